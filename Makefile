@@ -12,15 +12,15 @@ ifeq ($(SAN),1)
 endif
 
 WARN     := -Wall -Wextra
-INCLUDES := -Ilib/include -Ifirmware_iface/include -I$(BUILD)/gen -Isim/include -Ihost
-CFLAGS   += -std=c99 $(OPT) -g $(WARN) $(SANFLAGS) $(INCLUDES) -MMD -MP -D_POSIX_C_SOURCE=200809L
-CXXFLAGS += -std=c++17 $(OPT) -g $(WARN) $(SANFLAGS) $(INCLUDES) -MMD -MP \
+CFLAGS   += -std=c99 $(OPT) -g $(WARN) $(SANFLAGS) -MMD -MP -D_POSIX_C_SOURCE=200809L
+CXXFLAGS += -std=c++17 $(OPT) -g $(WARN) $(SANFLAGS) -MMD -MP \
             $(shell pkg-config --cflags eigen3) -DEIGEN_MPL2_ONLY
 LDFLAGS  += $(SANFLAGS)
 LDLIBS   += -lm
 
-# LCM 1.3.1's lcm.pc requires glib's .pc; plain -llcm links (FACTS.md).
+# LCM 1.3.1's lcm.pc requires glib's .pc; plain -llcm links.
 LCM_LIBS   := -llcm
+INIH_LIBS  := $(shell pkg-config --libs inih 2>/dev/null || echo -linih)
 ODE_CFLAGS := $(shell pkg-config --cflags ode 2>/dev/null)
 ODE_LIBS   := $(shell pkg-config --libs ode 2>/dev/null || echo -lode)
 CMOCKA_LIBS := -lcmocka
@@ -28,6 +28,29 @@ CMOCKA_LIBS := -lcmocka
 OBJ := $(BUILD)/obj
 BIN := $(BUILD)/bin
 LIBDIR := $(BUILD)/lib
+
+# The layers and what each may include. Every object is compiled with the include flags of its
+# folder only ($(INC), set per folder below), so an include that crosses a layer upwards fails
+# to compile: lib/ sees only lib/; firmware_iface/ itself and its generated types; sim/ those two
+# and lib/; host/ rooms see the layers below and (except link/ and io/) the other rooms as
+# "room/header.h". Executables compose libraries; no library reaches up.
+FWI_GEN  := $(BUILD)/gen
+INC_LIB  := -Ilib/include
+INC_FWI  := -Ifirmware_iface/include -I$(FWI_GEN)
+INC_SIM  := -Isim/include $(INC_FWI) $(INC_LIB)
+INC_HOSTLOW := $(INC_FWI) $(INC_LIB)
+INC_HOST := -Ihost $(INC_FWI) $(INC_LIB)
+INC_TEST := -Itests $(INC_HOST) -Isim/include
+
+# The libraries, lowest first; a program links the ones it needs, most dependent first.
+LIB_GT     := $(LIBDIR)/libgaintune.a
+LIB_FWI    := $(LIBDIR)/libfwi.a
+LIB_SIM    := $(LIBDIR)/libsim.a
+LIB_LINK   := $(LIBDIR)/libgt_link.a
+LIB_IO     := $(LIBDIR)/libgt_io.a
+LIB_DAEMON := $(LIBDIR)/libgt_daemon.a
+HOST_LIBS  := $(LIB_DAEMON) $(LIB_IO) $(LIB_LINK) $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
+HOST_EXT   := $(ODE_LIBS) $(LCM_LIBS) $(INIH_LIBS) -lpthread -lm
 
 # Filled in by the fragments.
 TEST_BINS :=        # cmocka executables, run by `make test`
@@ -45,18 +68,18 @@ GEN_STAMP :=
 include lib/lib.mk
 include firmware_iface/firmware_iface.mk
 include sim/sim.mk
-include $(filter-out host/host.mk,$(sort $(wildcard host/*.mk)))
 include host/host.mk
+include tests/tests.mk
 
 real-all: $(ALL_TARGETS)
 
 $(OBJ)/%.o: %.c | $(GEN_STAMP)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) -c $< -o $@
+	$(CC) $(CFLAGS) $(INC) -c $< -o $@
 
 $(OBJ)/%.o: %.cpp | $(GEN_STAMP)
 	@mkdir -p $(dir $@)
-	$(CXX) $(CXXFLAGS) -c $< -o $@
+	$(CXX) $(CXXFLAGS) $(INC) -c $< -o $@
 
 # Debian packages the project needs; `make deps` installs only the missing ones.
 DEPS_PKGS := build-essential pkg-config libeigen3-dev liblcm-dev liblcm-bin liblcm-java \

@@ -2,7 +2,6 @@
 # LCM message types in msg/*.lcm (package gtmsg). `make` generates their C code into
 # $(BUILD)/gen (compiled into libfwi.a) and a Java jar of the types for lcm-spy.
 FWI_MSGS := $(sort $(wildcard firmware_iface/msg/*.lcm))
-FWI_GEN  := $(BUILD)/gen
 FWI_GEN_C := $(patsubst firmware_iface/msg/%.lcm,$(FWI_GEN)/gtmsg_%.c,$(FWI_MSGS))
 FWI_GEN_H := $(FWI_GEN_C:.c=.h)
 GEN_STAMP := $(FWI_GEN)/.stamp
@@ -18,7 +17,8 @@ $(FWI_GEN_C) $(FWI_GEN_H): $(GEN_STAMP) ;
 $(FWI_GEN_C:%.c=$(OBJ)/%.o): CFLAGS += -Wno-unused-parameter
 
 FWI_SRCS := $(wildcard firmware_iface/src/*.c)
-LIB_FWI  := $(LIBDIR)/libfwi.a
+# firmware_iface/ sees itself and its generated types only (INC_FWI).
+$(OBJ)/firmware_iface/%.o $(OBJ)/$(FWI_GEN)/%.o: INC := $(INC_FWI)
 
 $(LIB_FWI): $(FWI_SRCS:%.c=$(OBJ)/%.o) $(FWI_GEN_C:%.c=$(OBJ)/%.o)
 	@mkdir -p $(dir $@)

@@ -1,6 +1,8 @@
 # lib/: the optimiser and the control core (C++17 + Eigen inside, C API in lib/include/gaintune/).
-LIB_SRCS := $(wildcard lib/src/*.cpp)
-LIB_GT   := $(LIBDIR)/libgaintune.a
+# lib/ sees only lib/ (INC_LIB): no link, no plant, no ODE, no LCM.
+LIB_SRCS := $(wildcard lib/src/*.cpp) $(wildcard host/tuner.cpp)
+$(OBJ)/lib/%.o: INC := $(INC_LIB) -Ilib/src
+$(OBJ)/host/tuner.o: INC := $(INC_LIB)
 
 $(LIB_GT): $(LIB_SRCS:%.cpp=$(OBJ)/%.o)
 	@mkdir -p $(dir $@)
@@ -9,7 +11,7 @@ $(LIB_GT): $(LIB_SRCS:%.cpp=$(OBJ)/%.o)
 
 ALL_TARGETS += $(LIB_GT)
 
-# Benchmarks of the optimiser (issue 2): the camel regret study and the speed table.
+# Benchmarks of the optimiser: the camel regret study and the speed table.
 .PHONY: bench-bo
 bench-bo: $(BIN)/gaintune
 	@mkdir -p $(BUILD)/bench

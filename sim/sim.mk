@@ -1,6 +1,9 @@
 # sim/: ODE plants and the simulated rig. Library sources in sim/src/, the rig's main in sim/main/.
 SIM_SRCS := $(wildcard sim/src/*.cpp)
-LIB_SIM  := $(LIBDIR)/libsim.a
+# The sim library sees sim/, firmware_iface/ and lib/ (INC_SIM), never host/. The rig's main is
+# an executable: it composes the sim library with host/link.
+$(OBJ)/sim/src/%.o: INC := $(INC_SIM)
+$(OBJ)/sim/main/%.o: INC := $(INC_SIM) -Ihost
 
 $(SIM_SRCS:%.cpp=$(OBJ)/%.o): CXXFLAGS += $(ODE_CFLAGS)
 
@@ -11,17 +14,15 @@ $(LIB_SIM): $(SIM_SRCS:%.cpp=$(OBJ)/%.o)
 
 ALL_TARGETS += $(LIB_SIM)
 
-# The simulated rig. host/host.mk (included after this file) defines ALL_LIBS and EXT_LIBS: the
-# recipe expands them late; the prerequisites name the archives by path.
+# The simulated rig: the sim library, the firmware's controller, and host/link for its transports.
 SIM_BIN := $(BIN)/gaintune-sim
-$(SIM_BIN): $(OBJ)/sim/main/gaintune_sim_main.o $(LIBDIR)/libhost.a $(LIB_SIM) $(LIBDIR)/libfwi.a \
-            $(LIBDIR)/libgaintune.a
+$(SIM_BIN): $(OBJ)/sim/main/gaintune_sim_main.o $(LIB_LINK) $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $< $(ALL_LIBS) $(EXT_LIBS) -o $@
+	$(CXX) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) -lpthread -lm -o $@
 
 ALL_TARGETS += $(SIM_BIN)
 
-# `make bench`: real-time factor per plant (host/bench_sim.cpp via `gaintune bench sim`).
+# `make bench`: real-time factor per plant (host/bench/bench_sim.cpp via `gaintune bench sim`).
 .PHONY: bench-sim
 bench-sim: $(BIN)/gaintune
 	$(BIN)/gaintune bench sim

@@ -8,7 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "config.h"
+#include "daemon/config.h"
 
 static const char *const good =
     "[rig]\n"                                        /* 1 */

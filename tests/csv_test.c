@@ -9,7 +9,7 @@
 #include <unistd.h>
 #include <cmocka.h>
 
-#include "csv.h"
+#include "io/csv.h"
 
 static char path[64];
 

@@ -18,12 +18,12 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "config.h"
-#include "daemon.h"
+#include "daemon/config.h"
+#include "daemon/daemon.h"
 #include "fwi_ctrl.h"
 #include "gaintune/gt_rng.h"
-#include "journal.h"
-#include "link.h"
+#include "io/journal.h"
+#include "link/link.h"
 
 /* The plant: x+ = A x + B u (noise-free so a repeated K gives the same J). dt 0.01 s.
  * An unstable, lightly coupled second-order system: open loop diverges, the LQR holds it. */

@@ -11,7 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "journal.h"
+#include "io/journal.h"
 
 static journal J; /* large: static storage */
 static char path[256];

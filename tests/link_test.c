@@ -23,8 +23,8 @@
 
 #include "fwi_frame.h"
 #include "fwi_proto.h"
-#include "link.h"
-#include "link_internal.h"
+#include "link/link.h"
+#include "link/link_internal.h"
 
 /* LCM 1.3.1 allocates a glib mutex in lcm_handle that lcm_destroy never frees ("definitely
  * lost" under memcheck): not ours, so under memcheck the LCM tests step aside and the rest of

@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #include "fwi_proto.h"
-#include "rig_log.h"
+#include "io/rig_log.h"
 
 static char path[256];
 

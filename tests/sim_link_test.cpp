@@ -20,7 +20,7 @@ extern "C" {
 #include <cmocka.h>
 }
 #include "fwi_proto.h"
-#include "link.h"
+#include "link/link.h"
 #include "sim_rig.h"
 
 namespace {

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "fwi_proto.h"
-#include "link.h"
+#include "link/link.h"
 #include "sim_record.h"
 #include "sim_rig.h"
 

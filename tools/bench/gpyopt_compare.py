@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Time GPyOpt 1.2.6 on the BO problem of `gaintune bench speed`, against gaintune, one run.
 
-Same problem as host/bench_bo.cpp (bo helper's `bench speed`): minimise
+Same problem as host/bench/bench_bo.cpp (bo helper's `bench speed`): minimise
     f(z) = 1 + sum_i [(z_i - 0.3 - 0.4 i/d)^2 + 0.05 (1 + sin(7 z_i + i))]  on [0, 1]^d,
 GP with an ARD Matern-5/2 kernel on log f (gaintune models log J; here Y = log f too),
 normalised outputs, GP-UCB/LCB with sqrt(beta) = 2 (gaintune's default beta = 4 is

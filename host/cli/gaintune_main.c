@@ -1,5 +1,5 @@
 /* gaintune — the command-line tool. Each subcommand is one function in its own file
- * (host/cmd_*.c, host/bench_*.cpp); a subcommand whose file is not linked reports so. */
+ * (host/cli/cmd_*.c, host/bench/bench_*.cpp); a subcommand whose file is not linked reports so. */
 #include <stdio.h>
 #include <string.h>
 

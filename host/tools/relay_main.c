@@ -50,7 +50,7 @@
 
 #include "fwi_frame.h"
 #include "gaintune/gt_rng.h"
-#include "link_internal.h"
+#include "link/link_internal.h"
 
 #define RELAY_RING 512
 #define UNIT_MAX (LINK_PAYLOAD_MAX > FWI_FRAME_MAX ? LINK_PAYLOAD_MAX : FWI_FRAME_MAX)

@@ -29,7 +29,7 @@
 #include <time.h>
 
 #include "fwi_proto.h"
-#include "link.h"
+#include "link/link.h"
 
 #define SEEN_MAX 16384  /* message numbers tracked per type for duplicates */
 

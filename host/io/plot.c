@@ -1,4 +1,4 @@
-/* Plots of gaintune output with gnuplot (see plot.h; `gaintune plot` is host/cmd_plot.c). */
+/* Plots of gaintune output with gnuplot (contract in plot.h; `gaintune plot` is host/cli/cmd_plot.c). */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>

@@ -11,7 +11,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "plot.h"
+#include "io/plot.h"
 
 int gt_cmd_plot(int argc, char **argv) {
     const char *in = NULL, *out = NULL, *title = NULL;

@@ -1,4 +1,4 @@
-/* gaintune — link internals shared by host/link*.c and the fault relay. Not a public API. */
+/* gaintune — link internals shared by host/link/*.c and the fault relay. Not a public API. */
 #ifndef GT_LINK_INTERNAL_H
 #define GT_LINK_INTERNAL_H
 

@@ -8,8 +8,8 @@
 #include <ctime>
 #include <memory>
 
-#include "csv.h"
-#include "rig_log.h"
+#include "io/csv.h"
+#include "io/rig_log.h"
 #include "gaintune/gt_kdomain.h"
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_sysid.h"

@@ -25,7 +25,7 @@
 #include <unistd.h>
 
 #include "fwi_proto.h"
-#include "link.h"
+#include "link/link.h"
 
 static long long mono_ms(void) {
     struct timespec ts;

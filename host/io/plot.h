@@ -1,4 +1,4 @@
-/* Plots of gaintune output (host/plot.c, in libhost; `gaintune plot` is host/cmd_plot.c).
+/* Plots of gaintune output (libgt_io; `gaintune plot` is host/cli/cmd_plot.c).
  * Both draw with gnuplot's pngcairo terminal; they return 0, or -1 with one line in err that
  * names the file (and line for a CSV). */
 #ifndef GT_HOST_PLOT_H

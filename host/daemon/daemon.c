@@ -16,10 +16,10 @@
 #include "gaintune/gt_kdomain.h"
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_sysid.h"
-#include "journal.h"
-#include "link.h"
-#include "plot.h"
-#include "rig_log.h"
+#include "io/journal.h"
+#include "link/link.h"
+#include "io/plot.h"
+#include "io/rig_log.h"
 #include "tuner.h"
 
 #define SAFE_CONFIRM_MS 1500   /* wait for the rig's SAFE after heartbeats stop */

@@ -40,7 +40,7 @@
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_rng.h"
 #include "gaintune/gt_sysid.h"
-#include "rig_log.h"
+#include "io/rig_log.h"
 #include "sim_plant.h"
 #include "sim_record.h"
 #include "sim_task.h"
