@@ -49,7 +49,10 @@ struct tuner {
     double preB[TUNER_MAX_PRECHECK_SAMPLES][GT_MAX_NX * GT_MAX_NU];
     bool pending;
     tuner_query q;                  // the pending query
-    int evals, rollouts, aborted, rej_pre, rej_inf, rej_inv, dda_events, vd_events;
+    int evals, rollouts, aborted, rej_pre, rej_inf, rej_inv, dda_events, vd_events, grow_events;
+    double post_scale;              // c used for the K domain
+    bool calibrated;
+    gt_calib_result calib;
     double J0, penalty, best_J;
     int best_index;
     double best_K[MAXK];
@@ -114,7 +117,22 @@ void tuner_settings_default(tuner_settings *s) {
     s->precheck_samples = TUNER_DEFAULT_PRECHECK_SAMPLES;
     s->penalty = 0;
     s->abort_cost = TUNER_DEFAULT_ABORT_COST;
+    s->posterior_scale = TUNER_DEFAULT_POSTERIOR_SCALE;
+    s->calib_inflate = TUNER_DEFAULT_CALIB_INFLATE;
+    s->precheck_calibrated = TUNER_DEFAULT_PRECHECK_CALIBRATED;
+    gt_calib_settings_default(&s->calib);
+    s->dda_min = TUNER_DEFAULT_DDA_MIN;
+    s->grow_successes = TUNER_DEFAULT_GROW_SUCCESSES;
+    s->grow_frac = TUNER_DEFAULT_GROW_FRAC;
+    s->grow_agree = 1;
     s->seed = 1;
+}
+
+void tuner_settings_paper(tuner_settings *s) {
+    s->posterior_scale = 1;
+    s->beta = 0.75;
+    s->dda_min = 0;
+    s->grow_successes = 0;
 }
 
 gt_status tuner_settings_validate(const tuner_settings *s, const char **why) {
@@ -151,6 +169,18 @@ gt_status tuner_settings_validate(const tuner_settings *s, const char **why) {
         BAD(s->precheck != 0 && s->precheck != 1, "precheck must be 0 or 1");
         BAD(!(s->precheck_threshold >= 0 && s->precheck_threshold <= 1), "precheck_threshold must be in [0, 1]");
         BAD(s->precheck_samples < 1 || s->precheck_samples > TUNER_MAX_PRECHECK_SAMPLES, "precheck_samples must be in 1..TUNER_MAX_PRECHECK_SAMPLES");
+        BAD(!(s->posterior_scale >= 0) || !std::isfinite(s->posterior_scale), "posterior_scale must be 0 (calibrate) or > 0");
+        BAD(s->calib_inflate != 0 && s->calib_inflate != 1, "calib_inflate must be 0 or 1");
+        BAD(s->precheck_calibrated != 0 && s->precheck_calibrated != 1, "precheck_calibrated must be 0 or 1");
+        BAD(!(s->dda_min >= 0) || !std::isfinite(s->dda_min), "dda_min must be >= 0 and finite");
+        BAD(s->grow_successes < 0, "grow_successes must be >= 0");
+        BAD(s->ls_sqrt_dim != 0 && s->ls_sqrt_dim != 1, "ls_sqrt_dim must be 0 or 1");
+        BAD(s->grow_agree != 0 && s->grow_agree != 1, "grow_agree must be 0 or 1");
+        BAD(!(s->grow_frac > 0) || !std::isfinite(s->grow_frac), "grow_frac must be > 0 and finite");
+        if (!w) {
+            const char *cw = nullptr;
+            if (gt_calib_settings_validate(&s->calib, &cw) != GT_OK) w = "calib settings are invalid";
+        }
     }
 #undef BAD
     if (why) *why = w;
@@ -188,6 +218,12 @@ const char *tuner_verdict_name(tuner_verdict v) {
 
 tuner *tuner_create(const tuner_settings *s, const gt_sysid_post *post, const double *Q,
                     const double *R, gt_status *stp, char *err, size_t cap) {
+    return tuner_create_calibrated(s, post, nullptr, Q, R, stp, err, cap);
+}
+
+tuner *tuner_create_calibrated(const tuner_settings *s, const gt_sysid_post *post, gt_calib *data,
+                               const double *Q, const double *R, gt_status *stp, char *err,
+                               size_t cap) {
     gt_status st = GT_OK;
     const char *why = nullptr;
     char buf[TUNER_MESSAGE_CAP + 64] = "";
@@ -239,6 +275,23 @@ tuner *tuner_create(const tuner_settings *s, const gt_sysid_post *post, const do
         return fail(st);
     }
 
+    // The posterior's scale: calibrated on held-out predictions, or as set.
+    t->post_scale = s->posterior_scale > 0 ? s->posterior_scale : 1.0;
+    if (!(s->posterior_scale > 0) && data) {
+        if (gt_calib_nx(data) != nx || gt_calib_nu(data) != nu) {
+            std::snprintf(buf, sizeof buf, "calibration data has nx=%d nu=%d, the posterior nx=%d nu=%d",
+                          gt_calib_nx(data), gt_calib_nu(data), nx, nu);
+            return fail(GT_E_DIMENSION);
+        }
+        if ((st = gt_calib_set_settings(data, &s->calib)) != GT_OK || (st = gt_calib_run(data, &t->calib)) != GT_OK) {
+            std::snprintf(buf, sizeof buf, "calibration: %.200s", gt_calib_message(data));
+            return fail(st);
+        }
+        t->post_scale = t->calib.factor;
+        t->calibrated = true;
+    }
+    gt_calib_sampler inflated{post, t->post_scale};
+
     gt_bo_settings b;
     const tuner_method m = s->method;
     int d = 0;
@@ -246,10 +299,12 @@ tuner *tuner_create(const tuner_settings *s, const gt_sysid_post *post, const do
         gt_kdomain_settings ks;
         gt_kdomain_settings_default(&ks);
         ks.n_samples = s->model_samples;
-        ks.beta = s->beta;
+        ks.beta = s->calib_inflate ? s->beta : s->beta * t->post_scale;
         ks.scale = s->scale;
         ks.seed = stream_seed(s->seed, STREAM_KDOMAIN);
-        if ((st = gt_kdomain_build_from_posterior(&t->kd, post, Q, R, &ks)) != GT_OK) {
+        st = s->calib_inflate ? gt_kdomain_build(&t->kd, nx, nu, gt_calib_sampler_fn, &inflated, Q, R, &ks)
+                              : gt_kdomain_build_from_posterior(&t->kd, post, Q, R, &ks);
+        if (st != GT_OK) {
             std::snprintf(buf, sizeof buf, "domain selection: %.200s", t->kd.message);
             return fail(st);
         }
@@ -335,6 +390,11 @@ tuner *tuner_create(const tuner_settings *s, const gt_sysid_post *post, const do
     b.refit_full_every = s->refit_full_every;
     b.dda_gamma = s->dda_gamma;
     b.dda_cap = s->dda_cap;
+    b.dda_min = s->dda_min;
+    b.grow_successes = s->grow_successes;
+    b.grow_frac = s->grow_frac;
+    b.gp_ls_sqrt_dim = s->ls_sqrt_dim;
+    b.grow_agree = s->grow_agree;
     b.vd_period = s->vd_every;
     b.seed = stream_seed(s->seed, STREAM_BO);
     t->bo = gt_bo_create(&b, &st);
@@ -350,7 +410,10 @@ tuner *tuner_create(const tuner_settings *s, const gt_sysid_post *post, const do
     if (t->npre) {
         gt_rng r;
         gt_rng_seed_stream(&r, s->seed, STREAM_PRECHECK);
-        for (int i = 0; i < t->npre; ++i) gt_sysid_sample(post, &r, t->preA[i], t->preB[i], nullptr);
+        for (int i = 0; i < t->npre; ++i) {
+            if (s->precheck_calibrated) gt_calib_sample(post, t->post_scale, &r, t->preA[i], t->preB[i]);
+            else gt_sysid_sample(post, &r, t->preA[i], t->preB[i], nullptr);
+        }
     }
     if (stp) *stp = GT_OK;
     if (err && cap) err[0] = 0;
@@ -543,6 +606,7 @@ gt_status tuner_tell(tuner *t, const tuner_query *q, double J, int steps, int ho
     while (gt_bo_next_event(t->bo, &ev)) {
         if (ev.kind == GT_BO_EVENT_DDA) ++t->dda_events;
         else if (ev.kind == GT_BO_EVENT_VD) ++t->vd_events;
+        else if (ev.kind == GT_BO_EVENT_GROW) ++t->grow_events;
         int slot = (t->ev_head + t->ev_n) % EVQ;
         if (t->ev_n == EVQ) t->ev_head = (t->ev_head + 1) % EVQ;  // full: drop the oldest
         else ++t->ev_n;
@@ -581,6 +645,10 @@ void tuner_get_info(const tuner *t, tuner_info *i) {
     i->best_index = t->best_index;
     i->kd_accepted = t->kd_built ? t->kd.n_accepted : 0;
     i->kd_drawn = t->kd_built ? t->kd.n_drawn : 0;
+    i->grow_events = t->grow_events;
+    i->posterior_scale = t->post_scale;
+    i->calibrated = t->calibrated;
+    i->calib = t->calib;
     double lo[GT_MAX_DIM], hi[GT_MAX_DIM];
     gt_bo_box(t->bo, lo, hi);
     if (t->s.method == TUNER_REMBO) {

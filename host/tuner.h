@@ -63,6 +63,7 @@
 #include <stdint.h>
 
 #include "gaintune/gt_bo.h"
+#include "gaintune/gt_calib.h"
 #include "gaintune/gt_capacity.h"
 #include "gaintune/gt_kdomain.h"
 #include "gaintune/gt_policy.h"
@@ -115,6 +116,12 @@ typedef enum tuner_abort_cost {
 #define TUNER_DEFAULT_VANILLA_REL 1.0      /* vanilla box K_MAP ± 1.0·|K_MAP| when not hand-set */
 #define TUNER_DEFAULT_REMBO_DIM 10
 #define TUNER_DEFAULT_ABORT_COST TUNER_ABORT_PENALTY
+#define TUNER_DEFAULT_POSTERIOR_SCALE 0.0 /* 0: calibrate from the system-ID data */
+#define TUNER_DEFAULT_CALIB_INFLATE 0
+#define TUNER_DEFAULT_PRECHECK_CALIBRATED 0
+#define TUNER_DEFAULT_DDA_MIN 0.0
+#define TUNER_DEFAULT_GROW_SUCCESSES 0
+#define TUNER_DEFAULT_GROW_FRAC GT_BO_DEFAULT_GROW_FRAC
 #define TUNER_MESSAGE_CAP 256
 
 typedef struct tuner_settings {
@@ -143,6 +150,18 @@ typedef struct tuner_settings {
     double penalty_floor;        /* ≥ 0: lower bound of the penalty derived from an aborted
                                     initial episode (e.g. a multiple of the nominal design's
                                     cost), so a failure never looks cheaper than a good gain */
+    double posterior_scale;      /* c applied to the posterior's spread for the K domain:
+                                    0 = calibrated from the system-ID data (gt_calib.h; 1 when
+                                    tuner_create gets no data), > 0 = that c (1 = the paper) */
+    int calib_inflate;           /* 1: K samples from the inflated posterior M + c·(draw − M);
+                                    0: K samples from the posterior, box half-widths × c */
+    int precheck_calibrated;     /* 1: pre-check models from the inflated posterior */
+    gt_calib_settings calib;     /* held-out prediction (folds, horizon, coverage, ...) */
+    double dda_min;              /* gt_bo dda_min: smallest DDA step in box widths */
+    int grow_successes;          /* gt_bo grow_successes (0: off) */
+    double grow_frac;            /* gt_bo grow_frac */
+    int grow_agree;              /* gt_bo grow_agree */
+    int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
     uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
 } tuner_settings;
 
@@ -175,9 +194,16 @@ typedef struct tuner_info {
     int best_index;                  /* its evaluation number (−1 if none) */
     int kd_accepted, kd_drawn;       /* domain selection: accepted / drawn model samples */
     double log10_volume;             /* current search box, own coordinates (REMBO: its base box) */
+    int grow_events;                 /* growth-on-success events */
+    double posterior_scale;          /* c the K domain used (1 = the posterior as identified) */
+    int calibrated;                  /* 1: c came from gt_calib on the system-ID data */
+    gt_calib_result calib;           /* the calibration's result (zero unless calibrated) */
 } tuner_info;
 
 void tuner_settings_default(tuner_settings *s);
+/* The paper's domain rule on top of the current settings: posterior as identified (c = 1),
+ * β = 0.75, DDA step ∝ the gradient only, no growth on success (methods "k-…-paper"). */
+void tuner_settings_paper(tuner_settings *s);
 /* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string). */
 GT_NODISCARD gt_status tuner_settings_validate(const tuner_settings *s, const char **why);
 
@@ -196,6 +222,13 @@ typedef struct tuner tuner;
  * accepted samples, method dimension above GT_MAX_DIM, ...). */
 tuner *tuner_create(const tuner_settings *s, const gt_sysid_post *post, const double *Q,
                     const double *R, gt_status *st, char *err, size_t cap);
+/* The same with the system-ID transitions (data may be NULL: no calibration): when
+ * settings.posterior_scale is 0 the posterior is calibrated on them with settings.calib
+ * (gt_calib_set_settings + gt_calib_run; data's settings and scratch are used, its transitions
+ * are not changed; data must have been created for at least those draws and starts). */
+tuner *tuner_create_calibrated(const tuner_settings *s, const gt_sysid_post *post, gt_calib *data,
+                               const double *Q, const double *R, gt_status *st, char *err,
+                               size_t cap);
 void tuner_destroy(tuner *t);
 
 /* The next evaluation. Index 0 is the MAP LQR (GT_E_STATE if it is not runnable, unless

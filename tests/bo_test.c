@@ -7,6 +7,7 @@
 #include <math.h>
 #include <cmocka.h>
 #include "gaintune/gt_bo.h"
+#include "gaintune/gt_rng.h"
 
 /* Smooth test cost > 0 with its minimum at m (per dimension). */
 static double cost(const double *z, int d, const double *m) {
@@ -210,6 +211,67 @@ static void test_dda_grows_the_face_toward_the_optimum_and_reports_it(void **sta
     double J;
     assert_int_equal(gt_bo_best(bo, z, &J), GT_OK);
     assert_true(fabs(z[0] - 3.0) < 0.3);
+    gt_bo_destroy(bo);
+}
+
+/* The cost falls toward an optimum at z0 = 4, beyond the upper face of dim 0, by about its
+ * noise sd across the box (0.022 against 0.02): the GP's gradient at θ* is mostly noise.
+ * Returns the final upper face of dim 0. */
+static double flat_run(uint64_t seed, int grow) {
+    gt_bo_settings s;
+    gt_bo_settings_default(&s, 2);
+    s.grow_successes = grow;
+    gt_bo *bo = make(&s);
+    gt_rng r;
+    gt_rng_seed(&r, seed);
+    double z[2], lo[2], hi[2];
+    for (int t = 0; t < 30; ++t) {
+        assert_int_equal(gt_bo_suggest(bo, z), GT_OK);
+        const double trend = 0.05 * (z[0] - 4.0) * (z[0] - 4.0) / 16;
+        assert_int_equal(gt_bo_observe(bo, z, 1.0 + trend + 0.02 * gt_rng_normal(&r)), GT_OK);
+    }
+    gt_bo_box(bo, lo, hi);
+    gt_bo_destroy(bo);
+    return hi[0];
+}
+
+static void test_growth_on_success_outgrows_dda_when_the_cost_is_within_its_noise(void **state) {
+    (void)state;
+    double paper = 0, grow = 0;
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+        const double p = flat_run(seed, 0), g = flat_run(seed, 1);
+        print_message("seed %d: upper face of dim 0 after 30: paper DDA %g, + growth on success %g\n",
+                      (int)seed, p, g);
+        assert_true(g > 3.5); /* toward the optimum at 4 on every seed */
+        paper += p, grow += g;
+    }
+    assert_true(grow > 1.3 * paper);
+}
+
+static void test_growth_on_success_needs_consecutive_successes_on_a_face(void **state) {
+    (void)state;
+    gt_bo_settings s;
+    gt_bo_settings_default(&s, 1);
+    s.domain = GT_BO_VANILLA;
+    s.grow_successes = 2;
+    s.grow_frac = 0.5;
+    gt_bo *bo = make(&s);
+    double lo, hi, z;
+    z = 0.5; assert_int_equal(gt_bo_observe(bo, &z, 10.0), GT_OK);
+    z = 1.0; assert_int_equal(gt_bo_observe(bo, &z, 9.0), GT_OK);  /* success 1, on the face */
+    gt_bo_box(bo, &lo, &hi);
+    assert_true(hi == 1.0);
+    z = 0.2; assert_int_equal(gt_bo_observe(bo, &z, 9.5), GT_OK);  /* failure: count restarts */
+    z = 1.0; assert_int_equal(gt_bo_observe(bo, &z, 8.0), GT_OK);  /* success 1 */
+    gt_bo_box(bo, &lo, &hi);
+    assert_true(hi == 1.0);
+    z = 1.0; assert_int_equal(gt_bo_observe(bo, &z, 7.0), GT_OK);  /* success 2: grows if θ* agrees */
+    gt_bo_box(bo, &lo, &hi);
+    gt_bo_event ev;
+    int grew = 0;
+    while (gt_bo_next_event(bo, &ev)) grew += ev.kind == GT_BO_EVENT_GROW;
+    assert_int_equal(grew, 1);
+    assert_true(fabs(hi - 1.5) < 1e-12 && lo == 0.0);
     gt_bo_destroy(bo);
 }
 
@@ -475,6 +537,8 @@ int main(void) {
         cmocka_unit_test(test_replaying_the_journal_resumes_bit_for_bit),
         cmocka_unit_test(test_incremental_and_full_factorisation_give_the_same_run),
         cmocka_unit_test(test_dda_grows_the_face_toward_the_optimum_and_reports_it),
+        cmocka_unit_test(test_growth_on_success_outgrows_dda_when_the_cost_is_within_its_noise),
+        cmocka_unit_test(test_growth_on_success_needs_consecutive_successes_on_a_face),
         cmocka_unit_test(test_dda_never_grows_past_the_clamp),
         cmocka_unit_test(test_vd_doubles_the_volume_every_k_observations),
         cmocka_unit_test(test_vanilla_box_is_fixed_and_ubq_uses_its_safety_box),

@@ -37,6 +37,7 @@
 #include <string>
 #include <vector>
 
+#include "gaintune/gt_calib.h"
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_rng.h"
 #include "gaintune/gt_sysid.h"
@@ -48,11 +49,15 @@
 
 namespace {
 
-constexpr int NSTAT = 10;  // rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted
+// rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted posterior_scale grow
+// precheck_would_complete
+constexpr int NSTAT = 13;
+constexpr long CALIB_MAX_TRANSITIONS = 20000;  // the longest experiment (quadcopter) has 5000
 
 struct Method {
     std::string label;
     tuner_settings s;
+    bool paper = false;  // the paper's domain rule, applied after --set (tuner_settings_paper)
 };
 
 struct Opts {
@@ -133,6 +138,18 @@ bool apply_set(tuner_settings *s, const std::string &kv, std::string *err) {
     else if (k == "qr_decades") s->qr_decades = x;
     else if (k == "vanilla_rel") s->vanilla_rel = x;
     else if (k == "vd_every") s->vd_every = (int)x;
+    else if (k == "posterior_scale") s->posterior_scale = x;
+    else if (k == "calib_inflate") s->calib_inflate = (int)x;
+    else if (k == "precheck_calibrated") s->precheck_calibrated = (int)x;
+    else if (k == "calib_horizon") s->calib.horizon = (int)x;
+    else if (k == "calib_coverage") s->calib.coverage = x;
+    else if (k == "calib_folds") s->calib.folds = (int)x;
+    else if (k == "calib_marginal") s->calib.marginal = (int)x;
+    else if (k == "dda_min") s->dda_min = x;
+    else if (k == "grow") s->grow_successes = (int)x;
+    else if (k == "grow_frac") s->grow_frac = x;
+    else if (k == "ls_sqrt_dim") s->ls_sqrt_dim = (int)x;
+    else if (k == "grow_agree") s->grow_agree = (int)x;
     else { *err = "unknown setting '" + k + "'"; return false; }
     return true;
 }
@@ -149,6 +166,7 @@ const char *default_methods(const std::string &plant) {
 // system-ID log, into the identifier.
 struct LogFeed {
     gt_sysid *id;
+    gt_calib *cal;  // the same transitions for the posterior's calibration (may be NULL)
     long episode;
 };
 
@@ -156,12 +174,15 @@ int feed(void *user, long episode, const double *x, const double *u, const doubl
     LogFeed *f = static_cast<LogFeed *>(user);
     if (episode != f->episode) {
         if (f->episode >= 0) gt_sysid_end_episode(f->id);
+        if (f->cal) gt_calib_end_episode(f->cal);
         f->episode = episode;
     }
+    if (f->cal && gt_calib_add_transition(f->cal, x, u, x_next) != GT_OK) return 1;
     return gt_sysid_add_transition(f->id, x, u, x_next) == GT_OK ? 0 : 1;
 }
 
-int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, std::string *err) {
+int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, gt_calib *cal,
+               std::string *err) {
     char path[] = "/tmp/gaintune-study-log-XXXXXX";
     int fd = mkstemp(path);
     if (fd < 0) { *err = std::string("experiment: mkstemp: ") + std::strerror(errno); return 1; }
@@ -177,7 +198,7 @@ int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, 
         *err = std::string("experiment: sim_record: ") + detail;
         rc = 1;
     } else {
-        LogFeed f{id, -1};
+        LogFeed f{id, cal, -1};
         char e2[RIG_LOG_ERR_MAX];
         if (rig_log_read(path, -1, task.nx, task.nu, feed, &f, nullptr, e2, sizeof e2)) {
             *err = std::string("experiment: ") + e2;
@@ -209,6 +230,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     std::string err;
     int rc = 1;
     tuner *tu = nullptr;
+    gt_calib *cal = nullptr;
     gt_sysid id;
     gt_sysid_post post;
     double Knom[SIM_MAX_NX * SIM_MAX_NU], Kbest[SIM_MAX_NX * SIM_MAX_NU];
@@ -216,7 +238,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     const uint64_t S = (uint64_t)o.seed;
     const uint64_t eval_seed = mix(S, (uint64_t)run, 1u << 19);
     double J_lqr = NAN, J_best_eval = NAN;
-    int best_seen = -1;
+    int best_seen = -1, would_complete = 0;
     bool ab;
     gt_status st;
     tuner_settings ts = m.s;
@@ -231,7 +253,9 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     J_lqr = rollout_cost(task, p, Knom, eval_seed, &ab);
     if (ab || !(J_lqr > 0)) { err = "the nominal LQR does not complete the task"; goto done; }
     if ((st = gt_sysid_init(&id, task.nx, task.nu, nullptr)) != GT_OK) { err = "sysid init"; goto done; }
-    if (experiment(task, mix(S, (uint64_t)run, 2), o.quantize, &id, &err)) goto done;
+    cal = gt_calib_create(task.nx, task.nu, CALIB_MAX_TRANSITIONS, nullptr, &st);
+    if (!cal) { err = "calib create failed"; goto done; }
+    if (experiment(task, mix(S, (uint64_t)run, 2), o.quantize, &id, cal, &err)) goto done;
     if ((st = gt_sysid_posterior(&id, &post)) != GT_OK) { err = std::string("sysid: ") + post.message; goto done; }
     ts.seed = mix(S, (uint64_t)run, 4);
     // A run whose MAP LQR aborts must not score failures below the nominal design: the penalty
@@ -261,8 +285,33 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     }
     {
         char e2[300];
-        tu = tuner_create(&ts, &post, task.Q, task.R, &st, e2, sizeof e2);
+        tu = tuner_create_calibrated(&ts, &post, cal, task.Q, task.R, &st, e2, sizeof e2);
         if (!tu) { err = e2; goto done; }
+        if (o.verbose) {
+            tuner_info ci;
+            tuner_get_info(tu, &ci);
+            std::fprintf(stderr, "run %d posterior scale %.3g (%s; fold %.3g, coverage %.3f -> %.3f, horizon %d, %d folds, %d predictions%s)\n",
+                         run, ci.posterior_scale, ci.calibrated ? "calibrated" : "set", ci.calib.fold_factor,
+                         ci.calib.coverage_raw, ci.calib.coverage, ci.calib.worst_horizon, ci.calib.folds,
+                         ci.calib.predictions, ci.calib.capped ? ", capped" : "");
+            const gt_kdomain *kd = tuner_kdomain(tu);
+            if (kd) {
+                double tot = 0, acc = 0;
+                for (int k = 0; k < kd->D; ++k) tot += kd->eigval[k];
+                std::fprintf(stderr, "run %d Sigma_K eigenvalue share (cumulative):", run);
+                for (int k = 0; k < kd->D; ++k) { acc += kd->eigval[k]; std::fprintf(stderr, " %.3f", acc / tot); }
+                std::fprintf(stderr, "\n");
+                const gt_kdomain_box *bx = &kd->pca;
+                double zn[GT_KDOMAIN_MAX_D], zm[GT_KDOMAIN_MAX_D];
+                gt_kdomain_box_project(bx, Knom, zn);
+                double Km2[GT_KDOMAIN_MAX_D];
+                tuner_k_map(tu, Km2);
+                gt_kdomain_box_project(bx, Km2, zm);
+                std::fprintf(stderr, "run %d (K_nom - K_MAP) in PCA half-widths (c*beta=%.3g):", run, ts.beta * ci.posterior_scale);
+                for (int k = 0; k < bx->d; ++k) std::fprintf(stderr, " %.2f", (zn[k] - zm[k]) / bx->half[k]);
+                std::fprintf(stderr, "\n");
+            }
+        }
     }
     for (int i = 0; i < o.iters; ++i) {
         tuner_query q;
@@ -279,6 +328,12 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
                 std::memcpy(xf, res.x_final, sizeof xf);
             }
             if (steps == task.horizon && !(J > 0)) J = 1e-300;
+        } else if (q.verdict == TUNER_REJECT_PRECHECK) {
+            // Diagnostic only (not told): would this rejected gain's episode have completed?
+            sim_episode_result res;
+            if (sim_task_rollout(&task, p, q.K, mix(S, (uint64_t)run, 100 + (uint64_t)i), &res) == GT_OK &&
+                res.steps == task.horizon)
+                ++would_complete;
         }
         if ((st = tuner_tell(tu, &q, J, steps, task.horizon, xf)) != GT_OK) { err = tuner_message(tu); goto done; }
         double Jb;
@@ -322,11 +377,15 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         stat[6] = inf.d;
         stat[7] = inf.evaluations;
         stat[9] = inf.kd_accepted;
+        stat[10] = inf.posterior_scale;
+        stat[11] = inf.grow_events;
+        stat[12] = would_complete;
     }
     rc = 0;
 done:
     if (rc) std::fprintf(stderr, "bench %s: %s run %d: %s\n", pl, m.label.c_str(), run, err.c_str());
     tuner_destroy(tu);
+    gt_calib_destroy(cal);
     if (p) sim_plant_destroy(p);
     stat[8] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rc;
@@ -395,6 +454,12 @@ extern "C" int gt_bench_study(int argc, char **argv) {
             size_t colon = tok.find(':');  // label:name
             m.label = tok;
             if (colon != std::string::npos) { m.label = tok.substr(0, colon); name = tok.substr(colon + 1); }
+            // "NAME-paper": the method with the paper's domain rule (tuner_settings_paper).
+            const std::string paper_sfx = "-paper";
+            if (name.size() > paper_sfx.size() && name.compare(name.size() - paper_sfx.size(), paper_sfx.size(), paper_sfx) == 0) {
+                name.resize(name.size() - paper_sfx.size());
+                m.paper = true;
+            }
             if (tuner_method_parse(name.c_str(), &m.s.method, &m.s.rembo_dim)) {
                 std::fprintf(stderr, "bench %s: unknown method '%s'\n", argv[0], name.c_str());
                 return 2;
@@ -418,6 +483,8 @@ extern "C" int gt_bench_study(int argc, char **argv) {
                 if (!apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", argv[0], err.c_str()); return 2; }
         }
     }
+    for (Method &m : o.methods)
+        if (m.paper) tuner_settings_paper(&m.s);
     for (const Method &m : o.methods) {
         const char *why;
         if (tuner_settings_validate(&m.s, &why) != GT_OK) {
@@ -505,13 +572,13 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     if (o.stats) {
         FILE *f = std::fopen(o.stats, "w");
         if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", argv[0], o.stats, std::strerror(errno)); return 1; }
-        std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds\n");
+        std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds,posterior_scale,grow_events,precheck_would_complete\n");
         for (long mi = 0; mi < nm; ++mi)
             for (long r = 0; r < o.runs; ++r) {
                 size_t t = (size_t)(mi * o.runs + r);
                 const double *s = &res[t * rowlen + (size_t)T];
-                std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
-                             s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8]);
+                std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f,%.4g,%g,%g\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
+                             s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8], s[10], s[11], s[12]);
             }
         std::fclose(f);
     }

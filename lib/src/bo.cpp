@@ -27,6 +27,7 @@ struct gt_bo {
     double Z[NM][DM];               // observations (search coordinates)
     double J[NM];
     int best;
+    int succ;                       // consecutive successes (growth on success)
     double tstar[DM];               // θ* after the last observe (on the box before growth)
     int have_tstar;
     double A[DM * DM];              // REMBO embedding, D×d_e
@@ -246,6 +247,14 @@ void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     s->dda_gamma = GT_BO_DEFAULT_DDA_GAMMA;
     s->dda_cap = GT_BO_DEFAULT_DDA_CAP;
     s->dda_tol = GT_BO_DEFAULT_DDA_TOL;
+    s->dda_min = GT_BO_DEFAULT_DDA_MIN;
+    s->gp_lengthscale = GT_GP_DEFAULT_LENGTHSCALE;
+    s->gp_ls_sqrt_dim = 0;
+    s->grow_successes = GT_BO_DEFAULT_GROW_SUCCESSES;
+    s->grow_frac = GT_BO_DEFAULT_GROW_FRAC;
+    s->grow_tol = GT_BO_DEFAULT_GROW_TOL;
+    s->grow_rel = GT_BO_DEFAULT_GROW_REL;
+    s->grow_agree = 1;
     s->vd_period = 0;
     s->ubq_box_factor = GT_BO_DEFAULT_UBQ_BOX_FACTOR;
     s->param_dim = 0;
@@ -280,6 +289,14 @@ gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why) {
     BAD(!(s->dda_gamma > 0) || !std::isfinite(s->dda_gamma), "dda_gamma must be positive and finite");
     BAD(!(s->dda_cap > 0) || !std::isfinite(s->dda_cap), "dda_cap must be positive and finite");
     BAD(!(s->dda_tol >= 0 && s->dda_tol < 0.5), "dda_tol must lie in [0, 0.5)");
+    BAD(!(s->dda_min >= 0) || !std::isfinite(s->dda_min), "dda_min must be >= 0 and finite");
+    BAD(s->grow_successes < 0, "grow_successes must be >= 0");
+    BAD(!(s->gp_lengthscale > 0) || !std::isfinite(s->gp_lengthscale), "gp_lengthscale must be positive and finite");
+    BAD(s->gp_ls_sqrt_dim != 0 && s->gp_ls_sqrt_dim != 1, "gp_ls_sqrt_dim must be 0 or 1");
+    BAD(!(s->grow_frac > 0) || !std::isfinite(s->grow_frac), "grow_frac must be positive and finite");
+    BAD(!(s->grow_tol >= 0 && s->grow_tol < 0.5), "grow_tol must lie in [0, 0.5)");
+    BAD(!(s->grow_rel >= 0) || !std::isfinite(s->grow_rel), "grow_rel must be >= 0 and finite");
+    BAD(s->grow_agree != 0 && s->grow_agree != 1, "grow_agree must be 0 or 1");
     BAD(s->vd_period < 0, "vd_period must be >= 0");
     BAD(!(s->ubq_box_factor >= 1) || !std::isfinite(s->ubq_box_factor), "ubq_box_factor must be >= 1 and finite");
     BAD(enum_int(s->map) != GT_BO_MAP_IDENTITY && enum_int(s->map) != GT_BO_MAP_AFFINE, "map is not a gt_bo_map");
@@ -331,6 +348,8 @@ gt_bo *gt_bo_create(const gt_bo_settings *s, gt_status *st) {
     gs.noise_sd = s->noise_sd;
     gs.noise_sd_min = s->noise_sd_min;
     gs.noise_sd_max = s->noise_sd_max;
+    gs.lengthscale = s->gp_lengthscale * (s->gp_ls_sqrt_dim ? std::sqrt((double)d) : 1.0);
+    if (gs.lengthscale > gs.ls_max) gs.lengthscale = gs.ls_max;
     for (int k = 0; k < d; ++k) {
         double lo = s->lo[k], hi = s->hi[k];
         if (s->domain == GT_BO_REMBO) {
@@ -424,6 +443,8 @@ gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
     const int i = bo->n;
     std::memcpy(bo->Z[i], z, sizeof(double) * d);
     bo->J[i] = J;
+    if (i > 0 && J < bo->J[bo->best] - bo->s.grow_rel * std::fabs(bo->J[bo->best])) ++bo->succ;
+    else if (i > 0) bo->succ = 0;
     if (i == 0 || J < bo->J[bo->best]) bo->best = i;
     bo->n = i + 1;
     const int n = bo->n;
@@ -471,12 +492,36 @@ gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
         if (gt_gp_predict(bo->gp, bo->tstar, &mu, nullptr, dmu, nullptr) == GT_OK) {
             for (int k = 0; k < d; ++k) dmu[k] *= bo->hi[k] - bo->lo[k];  // ∂μ/∂u
             gt_gp_lengthscales(bo->gp, ls);
-            gt_dda_params p{s.dda_gamma, s.dda_cap, s.dda_tol};
+            gt_dda_params p{s.dda_gamma, s.dda_cap, s.dda_tol, s.dda_min};
             uint64_t ml, mh;
             if (gt_domain_dda(d, bo->lo, bo->hi, bo->tstar, dmu, ls, &p, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
                 push_event(bo, GT_BO_EVENT_DDA, lo_old, hi_old, ml, mh);
                 renormalise(bo);
             }
+        }
+    }
+    if ((s.domain == GT_BO_DDA || s.domain == GT_BO_VANILLA) && s.grow_successes > 0 &&
+        bo->succ >= s.grow_successes) {
+        double lo2[DM], hi2[DM];
+        std::memcpy(lo2, bo->lo, sizeof lo2);
+        std::memcpy(hi2, bo->hi, sizeof hi2);
+        // A face grows when the incumbent and θ* (found on the box before this observation's
+        // DDA step, i.e. lo_old/hi_old) both sit on it: the data and the model agree that the
+        // optimum lies beyond. A flat GP's θ* sits at the incumbent, so it grows there too.
+        double zc[DM];
+        for (int k = 0; k < d; ++k) {
+            const double w = hi_old[k] - lo_old[k], tl = s.grow_tol * w;
+            const double zb = bo->Z[bo->best][k], ts = bo->tstar[k];
+            const bool low = zb <= lo_old[k] + tl && (!s.grow_agree || ts <= lo_old[k] + tl);
+            const bool high = zb >= hi_old[k] - tl && (!s.grow_agree || ts >= hi_old[k] - tl);
+            zc[k] = low ? bo->lo[k] : high ? bo->hi[k] : 0.5 * (bo->lo[k] + bo->hi[k]);
+        }
+        uint64_t ml, mh;
+        if (gt_domain_grow_faces(d, bo->lo, bo->hi, zc, s.grow_frac, 0.0, s.clamp_lo,
+                                 s.clamp_hi, &ml, &mh) > 0) {
+            push_event(bo, GT_BO_EVENT_GROW, lo2, hi2, ml, mh);
+            renormalise(bo);
+            bo->succ = 0;
         }
     }
     bo->msg[0] = 0;

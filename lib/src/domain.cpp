@@ -12,6 +12,7 @@ int gt_domain_dda(int d, double *lo, double *hi, const double *theta_star, const
     for (int i = 0; i < d; ++i) {
         double w = hi[i] - lo[i];
         double step = p->gamma * std::fabs(dmu_du[i]) * ls[i] * w;
+        if (step < p->min_step * w) step = p->min_step * w;
         if (step > p->cap * w) step = p->cap * w;
         if (!(step > 0)) continue;
         if (theta_star[i] <= lo[i] + p->tol * w) {
@@ -19,6 +20,29 @@ int gt_domain_dda(int d, double *lo, double *hi, const double *theta_star, const
             if (clamp_lo && nl < clamp_lo[i]) nl = clamp_lo[i];
             if (nl < lo[i]) { lo[i] = nl; ml |= (uint64_t)1 << i; ++moved; }
         } else if (theta_star[i] >= hi[i] - p->tol * w) {
+            double nh = hi[i] + step;
+            if (clamp_hi && nh > clamp_hi[i]) nh = clamp_hi[i];
+            if (nh > hi[i]) { hi[i] = nh; mh |= (uint64_t)1 << i; ++moved; }
+        }
+    }
+    if (moved_lo) *moved_lo = ml;
+    if (moved_hi) *moved_hi = mh;
+    return moved;
+}
+
+int gt_domain_grow_faces(int d, double *lo, double *hi, const double *z, double frac, double tol,
+                         const double *clamp_lo, const double *clamp_hi, uint64_t *moved_lo,
+                         uint64_t *moved_hi) {
+    uint64_t ml = 0, mh = 0;
+    int moved = 0;
+    for (int i = 0; i < d; ++i) {
+        const double w = hi[i] - lo[i], step = frac * w;
+        if (!(step > 0)) continue;
+        if (z[i] <= lo[i] + tol * w) {
+            double nl = lo[i] - step;
+            if (clamp_lo && nl < clamp_lo[i]) nl = clamp_lo[i];
+            if (nl < lo[i]) { lo[i] = nl; ml |= (uint64_t)1 << i; ++moved; }
+        } else if (z[i] >= hi[i] - tol * w) {
             double nh = hi[i] + step;
             if (clamp_hi && nh > clamp_hi[i]) nh = clamp_hi[i];
             if (nh > hi[i]) { hi[i] = nh; mh |= (uint64_t)1 << i; ++moved; }

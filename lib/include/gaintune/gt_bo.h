@@ -6,7 +6,12 @@
  *   affine   (e.g. the PCA domain):  θ = c + T z,   T is D×d row-major
  *   REMBO:   d = d_e, z = y ∈ [−√d_e, √d_e]^d_e,  θ = c + h ⊙ clip(A y, −1, 1)  (gt_domain.h)
  * Domain methods (the box is where the acquisition and θ* are optimised):
- *   VANILLA fixed box [lo, hi];  DDA grows the faces where θ* = argmin μ sits (gt_domain.h);
+ *   VANILLA fixed box [lo, hi];  DDA grows the faces where θ* = argmin μ sits (gt_domain.h),
+ *   each step at least dda_min box widths; growth on success (grow_successes > 0, DDA and
+ *   VANILLA boxes): after grow_successes consecutive observations that each lower the best J
+ *   by more than the relative grow_rel, every face within grow_tol of the new incumbent moves
+ *   out by grow_frac widths (gt_domain_grow_faces), without the GP's gradient (grow_agree 1:
+ *   only faces θ* sits on too);
  *   VD doubles the volume every vd_period observations;  UBQ: quadratic prior mean centred on
  *   [lo, hi] (c = centre, w = half-width) and a fixed safety box c ± ubq_box_factor·w;
  *   REMBO: fixed box [−√d_e, √d_e]^d_e (lo/hi ignored), A drawn from the seed at create.
@@ -55,6 +60,11 @@ typedef enum gt_bo_ucb_schedule { GT_BO_UCB_CONSTANT = 0, GT_BO_UCB_SRINIVAS = 1
 #define GT_BO_DEFAULT_DDA_GAMMA 4.0     /* chosen on bench camel, seeds 1 and 2 (1, 2, 4 tried) */
 #define GT_BO_DEFAULT_DDA_CAP 1.0      /* a face moves at most one box width per step */
 #define GT_BO_DEFAULT_DDA_TOL 0.01
+#define GT_BO_DEFAULT_DDA_MIN 0.0      /* the paper's DDA: step ∝ the gradient only */
+#define GT_BO_DEFAULT_GROW_SUCCESSES 0 /* growth on success off */
+#define GT_BO_DEFAULT_GROW_FRAC 0.5
+#define GT_BO_DEFAULT_GROW_TOL 0.05
+#define GT_BO_DEFAULT_GROW_REL 1e-3
 #define GT_BO_DEFAULT_UBQ_BOX_FACTOR 10.0
 #define GT_BO_DEFAULT_REFIT_EVALS 20   /* warm-started local refit after every observation */
 #define GT_BO_DEFAULT_REFIT_FULL_EVERY 5 /* 10 cost 1.5 ms less at d=48, n=100; regret within noise */
@@ -90,6 +100,14 @@ typedef struct gt_bo_settings {
     int acq_candidates;             /* quasi-random points ranked to pick the starts, >= 1 */
     int acq_evals;                  /* evaluations per local search */
     double dda_gamma, dda_cap, dda_tol; /* gt_dda_params */
+    double dda_min;                 /* >= 0: smallest DDA step in box widths (0: the paper's) */
+    double gp_lengthscale;          /* > 0: the GP's initial λ and prior median (unit-cube units) */
+    int gp_ls_sqrt_dim;             /* 1: that λ times √d (distances in a d-cube grow like √d) */
+    int grow_successes;             /* >= 0: consecutive successes that grow the box (0: off) */
+    double grow_frac;               /* > 0: face step of a growth on success, in box widths */
+    double grow_tol;                /* in [0, 0.5): incumbent "on a face" tolerance (widths) */
+    double grow_rel;                /* >= 0: a success lowers the best J by more than rel·J */
+    int grow_agree;                 /* 1: a face grows only if θ* sits on it too (default) */
     int vd_period;                  /* VD: double every k observations; 0 = 3d */
     double ubq_box_factor;          /* UBQ safety box half-width / initial half-width, >= 1 */
     double clamp_lo[GT_MAX_DIM], clamp_hi[GT_MAX_DIM]; /* default ∓inf; clamp_lo<=lo<hi<=clamp_hi */
@@ -101,7 +119,9 @@ typedef struct gt_bo_settings {
     uint64_t seed;
 } gt_bo_settings;
 
-typedef enum gt_bo_event_kind { GT_BO_EVENT_DDA = 1, GT_BO_EVENT_VD = 2 } gt_bo_event_kind;
+typedef enum gt_bo_event_kind {
+    GT_BO_EVENT_DDA = 1, GT_BO_EVENT_VD = 2, GT_BO_EVENT_GROW = 3 /* growth on success */
+} gt_bo_event_kind;
 
 typedef struct gt_bo_event {
     gt_bo_event_kind kind;

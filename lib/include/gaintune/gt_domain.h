@@ -6,7 +6,11 @@
  *     Δ_i = min(γ · |∂μ/∂u_i(θ*)| · λ_i · |Θ_i|,  cap · |Θ_i|)
  * with u the unit-cube coordinates of the box, μ in standardised output units (so γ is
  * unit-free), λ_i the ARD lengthscale in unit-cube units and |Θ_i| = hi_i − lo_i. Faces never
- * move past the clamp bounds. Other faces do not move.
+ * move past the clamp bounds. Other faces do not move. min_step > 0 (ours; 0 = the paper's rule)
+ * raises every such step to at least min_step·|Θ_i|: the gradient is flat where the cost varies
+ * less than its noise inside the box, and a face θ* sits on then still moves.
+ * Face growth on success (ours, after TuRBO's expansion on consecutive successes): every face
+ * the incumbent z lies on (within tol·|Θ_i|) moves outward by frac·|Θ_i|; it needs no gradient.
  * VD (Shahriari et al. 2016): each side × 2^(1/d) about the centre, so the volume doubles;
  * clamp bounds cut it (then the volume grows less, and the box is no longer centred).
  * REMBO (Wang et al. 2016): A ∈ R^{D×d_e}, entries N(0,1); y ∈ [−√d_e, √d_e]^{d_e};
@@ -28,6 +32,7 @@ typedef struct gt_dda_params {
     double gamma; /* γ > 0 */
     double cap;   /* > 0: largest step as a fraction of the width */
     double tol;   /* in [0, 0.5): "on the face" tolerance as a fraction of the width */
+    double min_step; /* >= 0: smallest step as a fraction of the width (0: the paper's rule) */
 } gt_dda_params;
 
 /* Applies DDA in place. dmu_du, ls: d entries. clamp_lo/hi may be NULL (no clamp).
@@ -35,6 +40,12 @@ typedef struct gt_dda_params {
 int gt_domain_dda(int d, double *lo, double *hi, const double *theta_star, const double *dmu_du,
                   const double *ls, const gt_dda_params *p, const double *clamp_lo,
                   const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi);
+
+/* Face growth in place: faces within tol·width of z move outward by frac·width (clamped).
+ * moved_lo/moved_hi as for DDA. Returns faces moved. */
+int gt_domain_grow_faces(int d, double *lo, double *hi, const double *z, double frac, double tol,
+                         const double *clamp_lo, const double *clamp_hi, uint64_t *moved_lo,
+                         uint64_t *moved_hi);
 
 /* Volume doubling in place; returns the number of faces that moved. */
 int gt_domain_vd(int d, double *lo, double *hi, const double *clamp_lo, const double *clamp_hi);
