@@ -125,14 +125,16 @@ void tuner_settings_default(tuner_settings *s) {
     s->grow_successes = TUNER_DEFAULT_GROW_SUCCESSES;
     s->grow_frac = TUNER_DEFAULT_GROW_FRAC;
     s->grow_agree = 1;
+    s->ls_sqrt_dim = TUNER_DEFAULT_LS_SQRT_DIM;
     s->seed = 1;
 }
 
 void tuner_settings_paper(tuner_settings *s) {
     s->posterior_scale = 1;
-    s->beta = 0.75;
+    s->beta = TUNER_PAPER_BETA;
     s->dda_min = 0;
     s->grow_successes = 0;
+    s->ls_sqrt_dim = 0;
 }
 
 gt_status tuner_settings_validate(const tuner_settings *s, const char **why) {

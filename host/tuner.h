@@ -103,7 +103,8 @@ typedef enum tuner_abort_cost {
 } tuner_abort_cost;
 
 /* Defaults (named constants; RESULTS.md "choices study" says why these values). */
-#define TUNER_DEFAULT_BETA 0.75            /* K-domain half-width, in posterior std */
+#define TUNER_DEFAULT_BETA 2.0             /* K-domain half-width, in calibrated posterior std */
+#define TUNER_PAPER_BETA 0.75              /* the paper's rule: in posterior std, no calibration */
 #define TUNER_DEFAULT_MODEL_SAMPLES 500
 #define TUNER_DEFAULT_DDA_GAMMA 1.0
 #define TUNER_DEFAULT_DDA_CAP 1.0
@@ -122,6 +123,7 @@ typedef enum tuner_abort_cost {
 #define TUNER_DEFAULT_DDA_MIN 0.0
 #define TUNER_DEFAULT_GROW_SUCCESSES 0
 #define TUNER_DEFAULT_GROW_FRAC GT_BO_DEFAULT_GROW_FRAC
+#define TUNER_DEFAULT_LS_SQRT_DIM 1
 #define TUNER_MESSAGE_CAP 256
 
 typedef struct tuner_settings {
@@ -202,7 +204,8 @@ typedef struct tuner_info {
 
 void tuner_settings_default(tuner_settings *s);
 /* The paper's domain rule on top of the current settings: posterior as identified (c = 1),
- * β = 0.75, DDA step ∝ the gradient only, no growth on success (methods "k-…-paper"). */
+ * β = TUNER_PAPER_BETA, DDA step ∝ the gradient only, no growth on success, the GP's
+ * lengthscale prior not scaled with √d (methods "k-…-paper"). */
 void tuner_settings_paper(tuner_settings *s);
 /* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string). */
 GT_NODISCARD gt_status tuner_settings_validate(const tuner_settings *s, const char **why);

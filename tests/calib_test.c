@@ -100,6 +100,19 @@ static void test_one_long_episode_is_cut_into_blocks(void **state) {
     gt_calib_destroy(c);
 }
 
+static void test_short_episodes_shorten_the_horizon(void **state) {
+    (void)state;
+    gt_status st;
+    gt_calib *c = gt_calib_create(2, 1, 5000, NULL, &st);
+    assert_non_null(c);
+    simulate(c, NULL, 6, 10, 0.3, 2); /* 10 transitions per episode, horizon 16 */
+    gt_calib_result r;
+    assert_int_equal(gt_calib_run(c, &r), GT_OK);
+    assert_int_equal(r.horizon, 10);
+    assert_true(r.predictions > 0);
+    gt_calib_destroy(c);
+}
+
 static void test_run_is_deterministic_and_does_not_allocate(void **state) {
     (void)state;
     gt_status st;
@@ -179,6 +192,7 @@ int main(void) {
         cmocka_unit_test(test_factor_is_about_one_on_data_from_the_models_own_class),
         cmocka_unit_test(test_factor_exceeds_one_for_a_biased_model),
         cmocka_unit_test(test_one_long_episode_is_cut_into_blocks),
+        cmocka_unit_test(test_short_episodes_shorten_the_horizon),
         cmocka_unit_test(test_run_is_deterministic_and_does_not_allocate),
         cmocka_unit_test(test_inflated_draws_spread_by_the_factor),
         cmocka_unit_test(test_bad_input_is_refused),

@@ -83,6 +83,13 @@ double gamma_p(double a, double x) {
     return 1 - std::exp(-x + a * std::log(x) - gln) * h;
 }
 
+// The checked horizons: 1, 2, 4, ... below the longest, and the longest.
+void set_horizons(gt_calib *c) {
+    c->nh = 0;
+    for (int h = 1; h < c->s.horizon && c->nh < MAXH - 1; h *= 2) c->hs[c->nh++] = h;
+    c->hs[c->nh++] = c->s.horizon;
+}
+
 // Folds: episode e → e mod F when there are enough episodes, else contiguous blocks.
 int assign_folds(gt_calib *c) {
     long neps = c->n ? c->ep[c->n - 1] + 1 : 0;
@@ -341,9 +348,7 @@ gt_status gt_calib_set_settings(gt_calib *c, const gt_calib_settings *s) {
         return GT_E_INVALID_ARG;
     }
     c->s = *s;
-    c->nh = 0;
-    for (int h = 1; h < s->horizon && c->nh < MAXH - 1; h *= 2) c->hs[c->nh++] = h;
-    c->hs[c->nh++] = s->horizon;
+    set_horizons(c);
     return GT_OK;
 }
 
@@ -407,6 +412,17 @@ gt_status gt_calib_run(gt_calib *c, gt_calib_result *out) {
         return GT_E_DATA;
     }
     c->nfolds = assign_folds(c);
+    // Short held-out segments: predict as far as the longest one reaches (>= 2 steps).
+    const int horizon = c->s.horizon;
+    long longest = 0;
+    for (long i = 0, len = 0; i < c->n; ++i) {
+        len = (i > 0 && c->fold[i] == c->fold[i - 1] && c->ep[i] == c->ep[i - 1]) ? len + 1 : 1;
+        if (len > longest) longest = len;
+    }
+    if (longest < c->s.horizon && longest >= 2) {
+        c->s.horizon = (int)longest;
+        set_horizons(c);
+    }
     gt_sysid sid;
     gt_sysid_post post;
     gt_rng rng;
@@ -419,13 +435,18 @@ gt_status gt_calib_run(gt_calib *c, gt_calib_result *out) {
             train += (double)c->folds[f].train;
         }
     if (fitted == 0) {
+        c->s.horizon = horizon;
+        set_horizons(c);
         say(c, "calib: no fold could be identified without its held-out part (%d folds, %ld transitions)",
             c->nfolds, c->n);
         return GT_E_DATA;
     }
     choose_starts(c);
+    out->horizon = c->s.horizon;
     if (c->nstarts == 0) {
-        say(c, "calib: no held-out segment of %d steps in %d folds", c->s.horizon, c->nfolds);
+        c->s.horizon = horizon;
+        set_horizons(c);
+        say(c, "calib: no held-out segment of 2 or more steps in %d folds", c->nfolds);
         return GT_E_DATA;
     }
     const double chi2 = gt_calib_chi2_quantile(c->s.marginal ? 1 : c->nx, c->s.coverage);
@@ -457,6 +478,8 @@ gt_status gt_calib_run(gt_calib *c, gt_calib_result *out) {
     out->worst_horizon = wh;
     out->folds = fitted;
     out->predictions = c->nstarts;
+    c->s.horizon = horizon;
+    set_horizons(c);
     c->msg[0] = 0;
     return GT_OK;
 }

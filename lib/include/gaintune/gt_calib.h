@@ -17,6 +17,8 @@
  * random walk with noise. The factor reported for the full-data posterior is the fold factor
  * times √(T_total / T_train) (mean over folds): a posterior's spread shrinks like 1/√T while
  * the bias does not.
+ * Held-out segments shorter than `horizon` (short episodes): the longest segment's length is
+ * predicted instead (result.horizon), down to 2 steps.
  * Folds: with ≥ `folds` episodes, episode e is in fold e mod folds (leave one experiment out);
  * with fewer, each episode is cut into ⌈folds / episodes⌉ contiguous blocks.
  * Units: c is dimensionless (1 = the posterior as identified). Factor = 1 when the posterior
@@ -71,6 +73,8 @@ typedef struct gt_calib_result {
     double coverage_raw;   /* coverage at c = 1 of the horizon with the smallest margin */
     double coverage;       /* the same at fold_factor */
     int worst_horizon;     /* the horizon that set the factor */
+    int horizon;           /* longest horizon predicted: settings.horizon, or the longest
+                              held-out segment when that is shorter (>= 2 steps) */
     int folds, predictions;/* folds used; start states predicted */
     int capped;            /* 1: max_factor did not reach the coverage */
 } gt_calib_result;
