@@ -1,4 +1,4 @@
-// `gaintune bench disk|cartpole|furuta|quadcopter`: the paper's studies through host/tuner (the
+// `gaintune bench disk|cartpole|furuta|quadcopter`: the paper's studies through gt_tuner (the
 // pipeline gaintuned runs).
 //
 // One run r of one method m (independent, seeded):
@@ -44,7 +44,7 @@
 #include "sim_plant.h"
 #include "sim_record.h"
 #include "sim_task.h"
-#include "tuner.h"
+#include "gaintune/gt_tuner.h"
 
 namespace {
 
@@ -52,7 +52,7 @@ constexpr int NSTAT = 10;  // rollouts aborted rej_pre rej_inf rej_inv dda d eva
 
 struct Method {
     std::string label;
-    tuner_settings s;
+    gt_tuner_settings s;
 };
 
 struct Opts {
@@ -89,7 +89,7 @@ bool parse_double(const char *s, double *out) {
 }
 
 // `--set key=value[,key=value]`: the settings the choices study varies. Applies to every method.
-bool apply_set(tuner_settings *s, const std::string &kv, std::string *err) {
+bool apply_set(gt_tuner_settings *s, const std::string &kv, std::string *err) {
     size_t eq = kv.find('=');
     if (eq == std::string::npos) { *err = "expected key=value in '" + kv + "'"; return false; }
     std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
@@ -113,9 +113,9 @@ bool apply_set(tuner_settings *s, const std::string &kv, std::string *err) {
         return true;
     }
     if (k == "abort") {
-        if (v == "penalty") s->abort_cost = TUNER_ABORT_PENALTY;
-        else if (v == "extrapolate") s->abort_cost = TUNER_ABORT_EXTRAPOLATE;
-        else if (v == "until-completed") s->abort_cost = TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED;
+        if (v == "penalty") s->abort_cost = GT_TUNER_ABORT_PENALTY;
+        else if (v == "extrapolate") s->abort_cost = GT_TUNER_ABORT_EXTRAPOLATE;
+        else if (v == "until-completed") s->abort_cost = GT_TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED;
         else { *err = "abort must be penalty, extrapolate or until-completed"; return false; }
         return true;
     }
@@ -208,7 +208,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     sim_plant *p = nullptr;
     std::string err;
     int rc = 1;
-    tuner *tu = nullptr;
+    gt_tuner *tu = nullptr;
     gt_sysid id;
     gt_sysid_post post;
     double Knom[SIM_MAX_NX * SIM_MAX_NU], Kbest[SIM_MAX_NX * SIM_MAX_NU];
@@ -219,7 +219,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     int best_seen = -1;
     bool ab;
     gt_status st;
-    tuner_settings ts = m.s;
+    gt_tuner_settings ts = m.s;
     if ((st = sim_task_get(pl, &task)) != GT_OK) { err = "unknown plant"; goto done; }
     {
         sim_plant_settings ps;
@@ -261,15 +261,15 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     }
     {
         char e2[300];
-        tu = tuner_create(&ts, &post, task.Q, task.R, &st, e2, sizeof e2);
+        tu = gt_tuner_create(&ts, &post, task.Q, task.R, &st, e2, sizeof e2);
         if (!tu) { err = e2; goto done; }
     }
     for (int i = 0; i < o.iters; ++i) {
-        tuner_query q;
-        if ((st = tuner_ask(tu, &q)) != GT_OK) { err = tuner_message(tu); goto done; }
+        gt_tuner_query q;
+        if ((st = gt_tuner_ask(tu, &q)) != GT_OK) { err = gt_tuner_message(tu); goto done; }
         double J = 0, xf[SIM_MAX_NX] = {0};
         int steps = 0;
-        if (q.verdict == TUNER_RUN) {
+        if (q.verdict == GT_TUNER_RUN) {
             sim_episode_result res;
             if ((st = sim_task_rollout(&task, p, q.K, mix(S, (uint64_t)run, 100 + (uint64_t)i), &res)) != GT_OK) {
                 // A diverging simulation is an aborted episode.
@@ -280,10 +280,10 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
             }
             if (steps == task.horizon && !(J > 0)) J = 1e-300;
         }
-        if ((st = tuner_tell(tu, &q, J, steps, task.horizon, xf)) != GT_OK) { err = tuner_message(tu); goto done; }
+        if ((st = gt_tuner_tell(tu, &q, J, steps, task.horizon, xf, nullptr)) != GT_OK) { err = gt_tuner_message(tu); goto done; }
         double Jb;
         int bi;
-        if (tuner_best(tu, Kbest, &Jb, &bi) == GT_OK) {
+        if (gt_tuner_best(tu, Kbest, &Jb, &bi) == GT_OK) {
             if (bi != best_seen) {
                 bool a2;
                 sim_episode_result res;
@@ -302,17 +302,17 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
                 best_seen = bi;
             }
         }
-        tuner_info inf;
-        tuner_get_info(tu, &inf);
+        gt_tuner_info inf;
+        gt_tuner_get_info(tu, &inf);
         if (o.verbose)
             std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d\n", run, i + 1,
-                         tuner_verdict_name(q.verdict), J, steps, q.unstable_fraction, inf.log10_volume, inf.dda_events);
+                         gt_tuner_verdict_name(q.verdict), J, steps, q.unstable_fraction, inf.log10_volume, inf.dda_events);
         double Jv = best_seen >= 0 && std::isfinite(J_best_eval) ? J_best_eval : inf.penalty;
         val[i] = (Jv - J_lqr) / J_lqr;
     }
     {
-        tuner_info inf;
-        tuner_get_info(tu, &inf);
+        gt_tuner_info inf;
+        gt_tuner_get_info(tu, &inf);
         stat[0] = inf.rollouts;
         stat[1] = inf.aborted;
         stat[2] = inf.rejected_precheck;
@@ -326,7 +326,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     rc = 0;
 done:
     if (rc) std::fprintf(stderr, "bench %s: %s run %d: %s\n", pl, m.label.c_str(), run, err.c_str());
-    tuner_destroy(tu);
+    gt_tuner_destroy(tu);
     if (p) sim_plant_destroy(p);
     stat[8] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rc;
@@ -390,18 +390,18 @@ extern "C" int gt_bench_study(int argc, char **argv) {
             pos = c == std::string::npos ? methods.size() + 1 : c + 1;
             if (tok.empty()) continue;
             Method m;
-            tuner_settings_default(&m.s);
+            gt_tuner_settings_default(&m.s);
             std::string name = tok;
             size_t colon = tok.find(':');  // label:name
             m.label = tok;
             if (colon != std::string::npos) { m.label = tok.substr(0, colon); name = tok.substr(colon + 1); }
-            if (tuner_method_parse(name.c_str(), &m.s.method, &m.s.rembo_dim)) {
+            if (gt_tuner_method_parse(name.c_str(), &m.s.method, &m.s.rembo_dim)) {
                 std::fprintf(stderr, "bench %s: unknown method '%s'\n", argv[0], name.c_str());
                 return 2;
             }
             // disk: vanilla BO on a large hand-set box, K_MAP ± [40 V/rad, 2 V·s/rad] (the nominal
             // gain is about [10, 0.4]: the box spans far more than the useful region).
-            if (o.plant == "disk" && m.s.method == TUNER_VANILLA) m.s.vanilla_half[0] = 40, m.s.vanilla_half[1] = 2;
+            if (o.plant == "disk" && m.s.method == GT_TUNER_VANILLA) m.s.vanilla_half[0] = 40, m.s.vanilla_half[1] = 2;
             o.methods.push_back(m);
         }
         if (o.methods.empty()) { std::fprintf(stderr, "bench %s: no method\n", argv[0]); return 2; }
@@ -420,7 +420,7 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     }
     for (const Method &m : o.methods) {
         const char *why;
-        if (tuner_settings_validate(&m.s, &why) != GT_OK) {
+        if (gt_tuner_settings_validate(&m.s, &why) != GT_OK) {
             std::fprintf(stderr, "bench %s: method %s: %s\n", argv[0], m.label.c_str(), why);
             return 2;
         }

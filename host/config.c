@@ -1,5 +1,5 @@
 #include "config.h"
-#include "tuner.h"
+#include "gaintune/gt_hash.h"
 
 #include <ini.h>
 #include <errno.h>
@@ -15,29 +15,21 @@
 #define DEF_RECORD_EPISODES 5
 #define DEF_RECORD_STEPS 400
 #define DEF_INPUT_STD 1.0
-#define DEF_MODEL_SAMPLES TUNER_DEFAULT_MODEL_SAMPLES
-/* Tuning defaults are the pipeline's own (host/tuner.h, chosen in docs/RESULTS.md). */
-#define DEF_BETA TUNER_DEFAULT_BETA
-#define DEF_GAMMA TUNER_DEFAULT_DDA_GAMMA
+#define DEF_MODEL_SAMPLES GT_TUNER_DEFAULT_MODEL_SAMPLES
+/* Tuning defaults are the pipeline's own (gaintune/gt_tuner.h). */
+#define DEF_BETA GT_TUNER_DEFAULT_BETA
+#define DEF_GAMMA GT_TUNER_DEFAULT_DDA_GAMMA
 #define DEF_EVALUATIONS 20
 #define DEF_SEED 1
 #define DEF_K_ABS_MAX 1000.0
-#define DEF_REMBO_DIM TUNER_DEFAULT_REMBO_DIM
-#define DEF_PRECHECK_THRESHOLD TUNER_DEFAULT_PRECHECK_THRESHOLD
+#define DEF_REMBO_DIM GT_TUNER_DEFAULT_REMBO_DIM
+#define DEF_PRECHECK_THRESHOLD GT_TUNER_DEFAULT_PRECHECK_THRESHOLD
 #define DEF_PRECHECK_SAMPLES 200
 #define DEF_ACK_TIMEOUT_MS 500
 #define DEF_REPORT_TIMEOUT_MS 30000
 #define DEF_RETRIES 3
 #define DEF_JOURNAL "gaintune.journal"
 #define DEF_STATUS_CHANNEL "GT_TUNER_STATUS"
-
-static const char *const method_names[CONFIG_METHOD_COUNT] = {
-    "k-pca-dda", "k-pca", "k-ind-dda", "k-ind", "vanilla", "vd", "ubq", "rembo", "ab", "qr",
-};
-
-const char *config_method_name(config_method m) {
-    return (m >= 0 && m < CONFIG_METHOD_COUNT) ? method_names[m] : NULL;
-}
 
 void config_default(config *c) {
     memset(c, 0, sizeof *c);
@@ -50,7 +42,7 @@ void config_default(config *c) {
     c->input_std = DEF_INPUT_STD;
     c->model_samples = DEF_MODEL_SAMPLES;
     for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = INFINITY;
-    c->method = CONFIG_METHOD_K_PCA_DDA;
+    c->method = GT_TUNER_K_PCA_DDA;
     c->beta = DEF_BETA;
     c->gamma = DEF_GAMMA;
     c->evaluations = DEF_EVALUATIONS;
@@ -136,6 +128,7 @@ typedef struct pstate {
     int last_key;       /* index of the key of the previous handler call, for continuation */
     mat m[4];           /* x0, Q, R, state_window */
     int too_long_line;
+    int rembo_dim_of_method; /* N of "method = remboN"; 0 = not given that way */
     char err[CONFIG_ERR_MAX];
     int failed;
     /* reader source */
@@ -306,18 +299,12 @@ static int handler(void *user, const char *section, const char *name, const char
             return 0;
         }
         break;
-    case K_METHOD: {
-        int m;
-        for (m = 0; m < CONFIG_METHOD_COUNT; ++m)
-            if (!strcasecmp(value, method_names[m])) break;
-        if (m == CONFIG_METHOD_COUNT) {
-            fail(p, p->line, "[tuner] method = '%s' is not one of k-pca-dda, k-pca, k-ind-dda, "
-                 "k-ind, vanilla, vd, ubq, rembo, ab, qr", value);
+    case K_METHOD:
+        if (gt_tuner_method_parse(value, &p->c.method, &p->rembo_dim_of_method)) {
+            fail(p, p->line, "[tuner] method = '%s' is not one of %s", value, gt_tuner_method_list());
             return 0;
         }
-        p->c.method = (config_method)m;
         break;
-    }
     case K_SCALE:
         if (!strcmp(value, "sqrt")) p->c.domain_scale_literal = 0;
         else if (!strcmp(value, "literal")) p->c.domain_scale_literal = 1;
@@ -470,6 +457,12 @@ static void validate(pstate *p) {
           "[tuner] penalty must be > 0 (or 'initial')");
     RANGE(c->k_abs_max > 0, "tuner", "k_abs_max", "[tuner] k_abs_max must be > 0");
     RANGE(c->vd_every >= 0, "tuner", "vd_every", "[tuner] vd_every must be >= 0");
+    if (p->rembo_dim_of_method) {
+        RANGE(!KL("tuner", "rembo_dim") || c->rembo_dim == p->rembo_dim_of_method, "tuner",
+              "rembo_dim", "[tuner] rembo_dim = %d contradicts method = rembo%d", c->rembo_dim,
+              p->rembo_dim_of_method);
+        c->rembo_dim = p->rembo_dim_of_method;
+    }
     RANGE(c->rembo_dim >= 1 && c->rembo_dim <= GT_MAX_DIM, "tuner", "rembo_dim",
           "[tuner] rembo_dim must be in 1..%d", GT_MAX_DIM);
     RANGE(c->precheck_threshold >= 0 && c->precheck_threshold <= 1, "precheck", "threshold",
@@ -540,10 +533,7 @@ static void cat(canon_buf *b, uint64_t *h, const char *fmt, ...) {
     va_end(ap);
     if (n < 0) return;
     if ((size_t)n >= sizeof tmp) n = (int)sizeof tmp - 1;
-    for (int i = 0; i < n; ++i) {
-        *h ^= (unsigned char)tmp[i];
-        *h *= 1099511628211ULL;
-    }
+    *h = gt_fnv1a64(*h, tmp, (size_t)n);
     if (b->s && b->len + (size_t)n + 1 < b->cap) {
         memcpy(b->s + b->len, tmp, (size_t)n);
         b->len += (size_t)n;
@@ -558,7 +548,7 @@ static void cat_vec(canon_buf *b, uint64_t *h, const char *name, const double *v
 }
 
 uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
-    uint64_t h = 1469598103934665603ULL;
+    uint64_t h = GT_FNV1A64_BASIS;
     canon_buf b = {canon, canoncap, 0};
     if (canon && canoncap) canon[0] = 0;
     cat(&b, &h, "rig_id=%u;nx=%d;nu=%d;horizon=%d;", c->rig_id, c->nx, c->nu, c->horizon);
@@ -567,7 +557,7 @@ uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
     cat_vec(&b, &h, "R", c->R, c->nu * c->nu);
     cat_vec(&b, &h, "window", c->state_window, c->nx);
     cat(&b, &h, "log=%s;model_samples=%d;method=%s;beta=%.17g;gamma=%.17g;seed=%llu;",
-        c->sysid_log, c->model_samples, config_method_name(c->method), c->beta, c->gamma,
+        c->sysid_log, c->model_samples, gt_tuner_method_name(c->method), c->beta, c->gamma,
         (unsigned long long)c->seed);
     if (isnan(c->penalty)) cat(&b, &h, "penalty=initial;");
     else cat(&b, &h, "penalty=%.17g;", c->penalty);

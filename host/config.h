@@ -24,6 +24,7 @@
 #include <stdint.h>
 #include <stddef.h>
 #include "gaintune/gt_capacity.h"
+#include "gaintune/gt_tuner.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -31,23 +32,6 @@ extern "C" {
 
 #define CONFIG_STR_MAX 256
 #define CONFIG_ERR_MAX 512
-
-typedef enum config_method {
-    CONFIG_METHOD_K_PCA_DDA = 0, /* K-learning on the PCA domain with DDA (default, the paper's) */
-    CONFIG_METHOD_K_PCA,         /* PCA domain, fixed box */
-    CONFIG_METHOD_K_IND_DDA,     /* independence domain with DDA */
-    CONFIG_METHOD_K_IND,         /* independence domain, fixed box */
-    CONFIG_METHOD_VANILLA,       /* K entries in a fixed box of +- k_abs_max / 2 around K_MAP */
-    CONFIG_METHOD_VD,            /* PCA box grown by volume doubling every vd_every evaluations */
-    CONFIG_METHOD_UBQ,           /* PCA box as a quadratic prior mean, no hard box */
-    CONFIG_METHOD_REMBO,         /* random embedding of dimension rembo_dim into the PCA box */
-    CONFIG_METHOD_AB,            /* theta = entries of (A, B), K = dlqr(A, B, Q, R) */
-    CONFIG_METHOD_QR,            /* theta = log10 diag(Q, R), K = dlqr(A_MAP, B_MAP, Q, R) */
-    CONFIG_METHOD_COUNT
-} config_method;
-
-/* The spelling used in files; NULL for an invalid value. */
-const char *config_method_name(config_method m);
 
 typedef struct config {
     char path[CONFIG_STR_MAX];        /* the file it was read from */
@@ -71,7 +55,7 @@ typedef struct config {
     double state_window[GT_MAX_NX];   /* use a transition only if |x_i| <= w_i at both ends;
                                          +inf (default) = every transition */
     /* [tuner] */
-    config_method method;
+    gt_tuner_method method;           /* gt_tuner_method_parse spellings */
     double beta, gamma;               /* domain half-width in std; DDA step constant */
     int evaluations;                  /* rollouts of the session, MAP-LQR one included */
     uint64_t seed;

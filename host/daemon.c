@@ -20,7 +20,7 @@
 #include "link.h"
 #include "plot.h"
 #include "rig_log.h"
-#include "tuner.h"
+#include "gaintune/gt_tuner.h"
 
 #define SAFE_CONFIRM_MS 1500   /* wait for the rig's SAFE after heartbeats stop */
 #define NEW_SEQ_WAIT_MS 2000   /* BUSY / NO_HEARTBEAT: wait this long for IDLE, then a new seq */
@@ -39,8 +39,8 @@ typedef struct sess {
     gt_sysid sid;
     gt_sysid_post post;
     rig_log_stats log_stats;
-    tuner *tu;                 /* the method pipeline (host/tuner.h), shared with the studies */
-    tuner_query q;             /* the pending evaluation */
+    gt_tuner *tu;                 /* the method pipeline (host/tuner.h), shared with the studies */
+    gt_tuner_query q;             /* the pending evaluation */
     uint64_t fingerprint;
     /* session */
     journal j;
@@ -245,10 +245,10 @@ static void publish_status(sess *s, int state) {
         for (int i = 0; i < s->c->nu; ++i)
             for (int k = 0; k < s->c->nx; ++k) ts.best_K[i][k] = s->j.evals[b].K[i * s->c->nx + k];
     if (s->tu) {
-        tuner_info ti;
-        tuner_get_info(s->tu, &ti);
+        gt_tuner_info ti;
+        gt_tuner_get_info(s->tu, &ti);
         ts.dim = ti.d;
-        tuner_box(s->tu, ts.box_lo, ts.box_hi);
+        gt_tuner_box(s->tu, ts.box_lo, ts.box_hi);
     }
     ts.dda_events = s->dda_events;
     ts.n_rejected = s->n_rejected;
@@ -288,12 +288,6 @@ static int on_transition(void *user, long episode, const double *x, const double
     return gt_sysid_add_transition(&s->sid, x, u, xn) != GT_OK;
 }
 
-static uint64_t fnv(uint64_t h, const void *p, size_t n) {
-    const unsigned char *b = p;
-    for (size_t i = 0; i < n; ++i) { h ^= b[i]; h *= 1099511628211ULL; }
-    return h;
-}
-
 static int identify(sess *s) {
     const config *c = s->c;
     if (access(c->sysid_log, R_OK) != 0)
@@ -316,15 +310,9 @@ static int identify(sess *s) {
 }
 
 /* The config's [tuner]/[precheck] keys as host/tuner settings (the studies' pipeline). */
-static void tuner_settings_of_config(const config *c, tuner_settings *ts) {
-    static const tuner_method method_of[CONFIG_METHOD_COUNT] = {
-        [CONFIG_METHOD_K_PCA_DDA] = TUNER_K_PCA_DDA, [CONFIG_METHOD_K_PCA] = TUNER_K_PCA,
-        [CONFIG_METHOD_K_IND_DDA] = TUNER_K_INDEP_DDA, [CONFIG_METHOD_K_IND] = TUNER_K_INDEP,
-        [CONFIG_METHOD_VANILLA] = TUNER_VANILLA, [CONFIG_METHOD_VD] = TUNER_VD,
-        [CONFIG_METHOD_UBQ] = TUNER_UBQ, [CONFIG_METHOD_REMBO] = TUNER_REMBO,
-        [CONFIG_METHOD_AB] = TUNER_AB, [CONFIG_METHOD_QR] = TUNER_QR};
-    tuner_settings_default(ts);
-    ts->method = method_of[c->method];
+static void tuner_settings_of_config(const config *c, gt_tuner_settings *ts) {
+    gt_tuner_settings_default(ts);
+    ts->method = c->method;
     ts->beta = c->beta;
     ts->scale = c->domain_scale_literal ? GT_KDOMAIN_SCALE_EIGENVALUE : GT_KDOMAIN_SCALE_STD;
     ts->model_samples = c->model_samples;
@@ -338,41 +326,29 @@ static void tuner_settings_of_config(const config *c, tuner_settings *ts) {
     ts->penalty = isnan(c->penalty) ? 0 : c->penalty; /* 0 = the initial policy's cost */
     /* Every aborted episode costs the penalty: the journal keeps (J, cost), not the abort state,
      * and resume must tell the tuner exactly what the live session told it. */
-    ts->abort_cost = TUNER_ABORT_PENALTY;
+    ts->abort_cost = GT_TUNER_ABORT_PENALTY;
     ts->seed = c->seed;
 }
 
 static int setup_tuner(sess *s) {
     const config *c = s->c;
-    tuner_settings ts;
+    gt_tuner_settings ts;
     tuner_settings_of_config(c, &ts);
     gt_status st;
-    char e[TUNER_MESSAGE_CAP + 64];
-    s->tu = tuner_create(&ts, &s->post, c->Q, c->R, &st, e, sizeof e);
-    if (!s->tu) return fail(s, "%s: method %s: %s", c->path, config_method_name(c->method), e);
-    tuner_info ti;
-    tuner_get_info(s->tu, &ti);
+    char e[GT_TUNER_MESSAGE_CAP + 64];
+    s->tu = gt_tuner_create(&ts, &s->post, c->Q, c->R, &st, e, sizeof e);
+    if (!s->tu) return fail(s, "%s: method %s: %s", c->path, gt_tuner_method_name(c->method), e);
+    gt_tuner_info ti;
+    gt_tuner_get_info(s->tu, &ti);
     if (ti.param_dim > JOURNAL_THETA_MAX)
         return fail(s, "method %s needs %d parameters, more than the journal holds (%d)",
-                    config_method_name(c->method), ti.param_dim, JOURNAL_THETA_MAX);
+                    gt_tuner_method_name(c->method), ti.param_dim, JOURNAL_THETA_MAX);
     int D = c->nx * c->nu;
     double K0[GT_MAX_NX * GT_MAX_NU], A[GT_MAX_NX * GT_MAX_NX], B[GT_MAX_NX * GT_MAX_NU];
-    double lo[GT_MAX_DIM], hi[GT_MAX_DIM];
-    tuner_k_map(s->tu, K0);
-    tuner_box(s->tu, lo, hi);
-    /* The journal's fingerprint covers what the model made of the log: K_MAP, the domain boxes
-     * and the initial search box, so a changed log file is refused, not mixed in. */
-    uint64_t h = fnv(s->fingerprint, K0, sizeof(double) * (size_t)D);
-    h = fnv(h, lo, sizeof(double) * (size_t)ti.d);
-    h = fnv(h, hi, sizeof(double) * (size_t)ti.d);
-    const gt_kdomain *kd = tuner_kdomain(s->tu);
-    for (int k = 0; kd && k < 2; ++k) {
-        const gt_kdomain_box *b = gt_kdomain_get(kd, k ? GT_KDOMAIN_INDEP : GT_KDOMAIN_PCA);
-        h = fnv(h, b->center, sizeof(double) * (size_t)D);
-        h = fnv(h, b->T, sizeof(double) * (size_t)(D * b->d));
-        h = fnv(h, b->half, sizeof(double) * (size_t)b->d);
-    }
-    s->fingerprint = h;
+    gt_tuner_k_map(s->tu, K0);
+    /* The journal's fingerprint covers what the model made of the log too, so a changed log
+     * file is refused, not mixed in. */
+    s->fingerprint = gt_tuner_fingerprint(s->tu, s->fingerprint);
     if (!s->o->quiet) {
         gt_sysid_map(&s->post, A, B);
         fprintf(s->out, "sysid: %ld transitions in %ld episodes from %s (%ld events, %ld skipped; "
@@ -383,67 +359,45 @@ static int setup_tuner(sess *s) {
         for (int i = 0; i < D; ++i)
             fprintf(s->out, "%s%.6g", i ? (i % c->nx ? ", " : "; ") : "", K0[i]);
         fprintf(s->out, "]\n");
-        if (kd)
+        if (gt_tuner_kdomain(s->tu))
             fprintf(s->out, "domain: %s, %d search dimensions for %d gains, %d/%d model samples "
-                    "accepted, log10 volume %.3f\n", tuner_method_name(ti.method), ti.d, D,
+                    "accepted, log10 volume %.3f\n", gt_tuner_method_name(ti.method), ti.d, D,
                     ti.kd_accepted, ti.kd_drawn, ti.log10_volume);
         else
             fprintf(s->out, "domain: %s box over %d parameters around the MAP LQR\n",
-                    tuner_method_name(ti.method), ti.d);
+                    gt_tuner_method_name(ti.method), ti.d);
     }
     return 0;
 }
 
 /* What the journal calls a verdict of the tuner (status and a blank-free reason). */
-static void journal_verdict(const sess *s, const tuner_query *q, journal_eval *e) {
-    switch (q->verdict) {
-    case TUNER_RUN: return;
-    case TUNER_REJECT_PRECHECK:
-        e->status = JOURNAL_REJECTED_PRECHECK;
-        snprintf(e->reason, sizeof e->reason, "predicted-unstable");
-        return;
-    case TUNER_REJECT_INFEASIBLE: {
-        const char *r = strchr(q->reason, ':'); /* "dlqr of theta: <lqr reason>" */
+static void journal_verdict(const gt_tuner_query *q, journal_eval *e) {
+    if (q->verdict == GT_TUNER_RUN) return;
+    e->status = q->verdict == GT_TUNER_REJECT_PRECHECK ? JOURNAL_REJECTED_PRECHECK
+                                                       : JOURNAL_REJECTED_INVALID;
+    if (q->reason == GT_TUNER_REASON_DLQR_FAILED) {
         char t[48];
-        clean_reason(t, sizeof t, r ? r + 2 : q->reason);
-        e->status = JOURNAL_REJECTED_INVALID;
+        clean_reason(t, sizeof t, gt_lqr_reason_name(q->lqr_reason));
         snprintf(e->reason, sizeof e->reason, "dlqr-%s", t);
-        return;
-    }
-    case TUNER_REJECT_INVALID: {
-        int D = s->c->nx * s->c->nu, nonfinite = 0, above = 0;
-        for (int i = 0; i < D; ++i) {
-            nonfinite |= !isfinite(q->K[i]);
-            above |= fabs(q->K[i]) > s->c->k_abs_max;
-        }
-        e->status = JOURNAL_REJECTED_INVALID;
-        snprintf(e->reason, sizeof e->reason, "%s", !strncmp(q->reason, "z[", 2) ? "z-outside-domain"
-                 : nonfinite ? "K-not-finite" : above ? "K-above-k_abs_max" : "invalid");
-        return;
-    }
+    } else {
+        snprintf(e->reason, sizeof e->reason, "%s", gt_tuner_reason_name(q->reason));
     }
 }
 
 /* Tells the tuner a journaled outcome: the same call live and on resume, so a resumed session
  * reproduces the uninterrupted one bit for bit. Rejected verdicts ignore J and steps; a run
- * that did not complete (aborted, refused by the rig) is told as aborted: the penalty. */
-static gt_status tell_journaled(sess *s, const tuner_query *q, const journal_eval *e) {
+ * that did not complete (aborted, refused by the rig) is told as aborted. *cost gets what the
+ * GP was told. */
+static gt_status tell_journaled(sess *s, const gt_tuner_query *q, const journal_eval *e,
+                                double *cost) {
     int H = s->c->horizon;
-    if (e->status == JOURNAL_OK) return tuner_tell(s->tu, q, e->J, H, H, NULL);
-    return tuner_tell(s->tu, q, 0.0, 0, H, NULL);
-}
-
-/* The penalty the tuner tells for rejected/aborted evaluations now (NAN before it is known). */
-static double penalty_now(const sess *s) {
-    if (!isnan(s->c->penalty)) return s->c->penalty;
-    tuner_info ti;
-    tuner_get_info(s->tu, &ti);
-    return ti.penalty;
+    if (e->status == JOURNAL_OK) return gt_tuner_tell(s->tu, q, e->J, H, H, NULL, cost);
+    return gt_tuner_tell(s->tu, q, 0.0, 0, H, NULL, cost);
 }
 
 static int journal_events(sess *s, int replaying, int *skip) {
     gt_bo_event ev;
-    while (tuner_next_event(s->tu, &ev)) {
+    while (gt_tuner_next_event(s->tu, &ev)) {
         s->dda_events++;
         if (replaying && *skip > 0) { --*skip; continue; }
         journal_domain d;
@@ -460,9 +414,9 @@ static int journal_events(sess *s, int replaying, int *skip) {
 }
 
 /* The verdict a journaled status implies (for the replay check). */
-static int status_matches(tuner_verdict v, journal_status st) {
-    if (v == TUNER_RUN) return st == JOURNAL_OK || st == JOURNAL_ABORTED || st == JOURNAL_REJECTED_RIG;
-    if (v == TUNER_REJECT_PRECHECK) return st == JOURNAL_REJECTED_PRECHECK;
+static int status_matches(gt_tuner_verdict v, journal_status st) {
+    if (v == GT_TUNER_RUN) return st == JOURNAL_OK || st == JOURNAL_ABORTED || st == JOURNAL_REJECTED_RIG;
+    if (v == GT_TUNER_REJECT_PRECHECK) return st == JOURNAL_REJECTED_PRECHECK;
     return st == JOURNAL_REJECTED_INVALID;
 }
 
@@ -473,10 +427,10 @@ static int open_journal(sess *s) {
     h.fingerprint = s->fingerprint;
     h.nx = s->c->nx;
     h.nu = s->c->nu;
-    tuner_info ti;
-    tuner_get_info(s->tu, &ti);
+    gt_tuner_info ti;
+    gt_tuner_get_info(s->tu, &ti);
     h.dim = ti.d;
-    snprintf(h.method, sizeof h.method, "%s", config_method_name(s->c->method));
+    snprintf(h.method, sizeof h.method, "%s", gt_tuner_method_name(s->c->method));
     char e[JOURNAL_ERR_MAX];
     if (journal_open(&s->j, s->c->journal, &h, e, sizeof e)) return fail(s, "%s", e);
     if (s->j.dropped_bytes && !s->o->quiet)
@@ -492,25 +446,30 @@ static int open_journal(sess *s) {
         memset(&d, 0, sizeof d);
         snprintf(d.kind, sizeof d.kind, "init");
         d.dim = h.dim;
-        tuner_box(s->tu, d.lo, d.hi);
+        gt_tuner_box(s->tu, d.lo, d.hi);
         if (journal_append_domain(&s->j, &d, e, sizeof e)) return fail(s, "%s", e);
     }
     for (int i = 0; i < s->j.n_evals; ++i) {
         const journal_eval *ev = &s->j.evals[i];
-        tuner_query *q = &s->q;
-        gt_status r = tuner_ask(s->tu, q);
+        gt_tuner_query *q = &s->q;
+        gt_status r = gt_tuner_ask(s->tu, q);
         if (r != GT_OK)
             return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
-                        gt_strerror(r), tuner_message(s->tu));
+                        gt_strerror(r), gt_tuner_message(s->tu));
         if (ev->dim != q->d || memcmp(ev->z, q->z, sizeof(double) * (size_t)q->d) ||
             !status_matches(q->verdict, ev->status))
             return fail(s, "%s: evaluation %u does not match what the tuner asks on replay (z or "
                         "verdict %s differs): the journal was written by another pipeline; move "
                         "it away to start afresh", s->c->journal, ev->eval,
-                        tuner_verdict_name(q->verdict));
-        if ((r = tell_journaled(s, q, ev)) != GT_OK)
+                        gt_tuner_verdict_name(q->verdict));
+        double told;
+        if ((r = tell_journaled(s, q, ev, &told)) != GT_OK)
             return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
-                        gt_strerror(r), tuner_message(s->tu));
+                        gt_strerror(r), gt_tuner_message(s->tu));
+        if (told != ev->cost)
+            return fail(s, "%s: evaluation %u: the tuner tells cost %.17g on replay, the journal "
+                        "says %.17g: the journal was written by another pipeline", s->c->journal,
+                        ev->eval, told, ev->cost);
         if (ev->status != JOURNAL_OK) s->n_rejected++;
         if (journal_events(s, 1, &journaled_events)) return -1;
     }
@@ -720,9 +679,9 @@ static daemon_result session(sess *s) {
     while (s->j.n_evals < c->evaluations) {
         if (stop_requested(s)) { go_safe(s); return DAEMON_STOPPED; }
         uint32_t eval = (uint32_t)s->j.n_evals + 1;
-        tuner_query *q = &s->q;
-        if (tuner_ask(s->tu, q) != GT_OK) {
-            fail(s, "optimiser: %s", tuner_message(s->tu));
+        gt_tuner_query *q = &s->q;
+        if (gt_tuner_ask(s->tu, q) != GT_OK) {
+            fail(s, "optimiser: %s", gt_tuner_message(s->tu));
             go_safe(s);
             return DAEMON_FAILED;
         }
@@ -745,27 +704,28 @@ static daemon_result session(sess *s) {
         memcpy(e.K, q->K, sizeof(double) * (size_t)(c->nx * c->nu));
         e.J = NAN;
         e.p_unstable = q->unstable_fraction;
-        journal_verdict(s, q, &e);
-        if (q->verdict == TUNER_RUN) {
+        journal_verdict(q, &e);
+        if (q->verdict == GT_TUNER_RUN) {
             int ep = run_episode(s, eval, e.z, e.K, &e);
             if (ep == EP_CRASH) return DAEMON_STOPPED;
             if (ep == EP_STOP) { go_safe(s); return DAEMON_STOPPED; }
             if (ep == EP_FAIL) { publish_status(s, ST_FAILED); go_safe(s); return DAEMON_FAILED; }
         }
-        if (e.status == JOURNAL_OK) {
-            e.cost = e.J;
-        } else {
-            double pen = eval == 1 ? s->c->penalty : penalty_now(s);
-            if (isnan(pen)) {
-                fail(s, "the initial policy (MAP LQR) was %s (%s), so the default penalty (its "
-                     "cost) is undefined: set [tuner] penalty, or record more system-ID data",
-                     journal_status_name(e.status), e.reason);
-                go_safe(s);
-                return DAEMON_FAILED;
-            }
-            e.cost = pen;
-            s->n_rejected++;
+        gt_status st = tell_journaled(s, q, &e, &e.cost);
+        if (st == GT_E_DATA && eval == 1) {
+            fail(s, "the initial policy (MAP LQR) was %s (%s), so the default penalty (its "
+                 "cost) is undefined: set [tuner] penalty, or record more system-ID data",
+                 journal_status_name(e.status), e.reason);
+            go_safe(s);
+            return DAEMON_FAILED;
         }
+        if (st != GT_OK) {
+            fail(s, "optimiser refused evaluation %u: %s (%s)", eval, gt_strerror(st),
+                 gt_tuner_message(s->tu));
+            go_safe(s);
+            return DAEMON_FAILED;
+        }
+        if (e.status != JOURNAL_OK) s->n_rejected++;
         char je[JOURNAL_ERR_MAX];
         if (journal_append_eval(&s->j, &e, je, sizeof je)) {
             fail(s, "%s", je);
@@ -773,13 +733,6 @@ static daemon_result session(sess *s) {
             return DAEMON_FAILED;
         }
         if (crash_here(s, DAEMON_CRASH_AFTER_EVAL, eval)) return DAEMON_STOPPED;
-        gt_status st = tell_journaled(s, q, &e);
-        if (st != GT_OK) {
-            fail(s, "optimiser refused evaluation %u: %s (%s)", eval, gt_strerror(st),
-                 tuner_message(s->tu));
-            go_safe(s);
-            return DAEMON_FAILED;
-        }
         int none = 0;
         if (journal_events(s, 0, &none)) { go_safe(s); return DAEMON_FAILED; }
         s->last_cost = e.cost;
@@ -816,7 +769,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     }
     journal_close(&s.j);
     if (s.lk) link_close(s.lk);
-    tuner_destroy(s.tu);
+    gt_tuner_destroy(s.tu);
     if (s.status_lcm) lcm_destroy(s.status_lcm);
     return r;
 }

@@ -2,7 +2,7 @@
  *   suggest → validate → pre-check → journal intent → send gains → ack → report → journal → observe
  * over one link to one rig, with the journal making every step crash-safe (docs/DAEMON.md).
  * The method pipeline (domain, BO, z → K, validation and pre-check verdicts, penalties) is
- * host/tuner.h, the code the paper studies run; the config's [tuner]/[precheck] keys map onto
+ * gaintune/gt_tuner.h, the code the paper studies run; the config's [tuner]/[precheck] keys map onto
  * tuner_settings, and a resume replays the journal through tuner_ask/tuner_tell in order.
  *
  * Safety rules the loop enforces (each is tested in tests/daemon_test.c or tests/sys_daemon_*):

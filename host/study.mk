@@ -1,4 +1,4 @@
-# The paper's studies (issue 7) through host/tuner, and the speed comparison with GPyOpt.
+# The paper's studies through gt_tuner (lib/), and the speed comparison with GPyOpt.
 #   make bench-study           the four plant studies (CSV, stats, PNG in $(BUILD)/bench)
 #   make bench-compare GPYOPT=1  GPyOpt 1.2.6 (venv under $(BUILD)/venv-gpyopt, from PyPI) timed on
 #                              the problem of `gaintune bench speed`, and the ratio

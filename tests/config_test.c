@@ -55,7 +55,7 @@ static void test_good_config_reads_matrices_over_continuation_lines(void **s) {
     assert_true(c.x0[0] == 0.785);
     assert_string_equal(c.sysid_log, "rig.lcm");
     assert_true(c.beta == 0.75);
-    assert_int_equal(c.method, CONFIG_METHOD_K_PCA_DDA); /* the default */
+    assert_int_equal(c.method, GT_TUNER_K_PCA_DDA); /* the default */
     assert_true(isnan(c.penalty));                       /* default: the initial policy's cost */
     assert_int_equal(c.precheck, 1);
     assert_true(isinf(c.state_window[0]) && isinf(c.state_window[3])); /* default: no window */

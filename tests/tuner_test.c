@@ -1,4 +1,4 @@
-/* host/tuner: the method pipeline shared by gaintuned and the studies. */
+/* gt_tuner: the method pipeline shared by gaintuned and the studies. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -12,7 +12,7 @@
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_rng.h"
 #include "gaintune/gt_sysid.h"
-#include "tuner.h"
+#include "gaintune/gt_tuner.h"
 
 /* A discretised double integrator with damping (nx = 2) and a 3-state chain (nx = 3, nu = 1). */
 static const double A2[] = {1.0, 0.05, 0.0, 0.98};
@@ -61,53 +61,53 @@ static double lq_cost(const double *K, int *steps) {
     return J;
 }
 
-static tuner *make(tuner_method m, const gt_sysid_post *post, tuner_settings *out) {
-    tuner_settings s;
-    tuner_settings_default(&s);
+static gt_tuner *make(gt_tuner_method m, const gt_sysid_post *post, gt_tuner_settings *out) {
+    gt_tuner_settings s;
+    gt_tuner_settings_default(&s);
     s.method = m;
     s.model_samples = 200;
     s.seed = 7;
     if (out) *out = s;
     gt_status st;
     char err[300];
-    tuner *t = tuner_create(&s, post, Q2, R2, &st, err, sizeof err);
-    if (!t) print_error("tuner_create(%s): %s\n", tuner_method_name(m), err);
+    gt_tuner *t = gt_tuner_create(&s, post, Q2, R2, &st, err, sizeof err);
+    if (!t) print_error("gt_tuner_create(%s): %s\n", gt_tuner_method_name(m), err);
     assert_non_null(t);
     return t;
 }
 
 static void test_method_names_round_trip_and_remboN_sets_the_dimension(void **state) {
     (void)state;
-    for (int i = 0; i < TUNER_METHOD_COUNT; ++i) {
-        tuner_method m;
-        assert_int_equal(tuner_method_parse(tuner_method_name((tuner_method)i), &m, NULL), 0);
+    for (int i = 0; i < GT_TUNER_METHOD_COUNT; ++i) {
+        gt_tuner_method m;
+        assert_int_equal(gt_tuner_method_parse(gt_tuner_method_name((gt_tuner_method)i), &m, NULL), 0);
         assert_int_equal(m, i);
     }
-    tuner_method m = TUNER_K_PCA;
+    gt_tuner_method m = GT_TUNER_K_PCA;
     int de = 0;
-    assert_int_equal(tuner_method_parse("rembo20", &m, &de), 0);
-    assert_int_equal(m, TUNER_REMBO);
+    assert_int_equal(gt_tuner_method_parse("rembo20", &m, &de), 0);
+    assert_int_equal(m, GT_TUNER_REMBO);
     assert_int_equal(de, 20);
-    assert_int_equal(tuner_method_parse("rembo0", &m, &de), -1);
-    assert_int_equal(tuner_method_parse("k-pca-dd", &m, &de), -1);
+    assert_int_equal(gt_tuner_method_parse("rembo0", &m, &de), -1);
+    assert_int_equal(gt_tuner_method_parse("k-pca-dd", &m, &de), -1);
     assert_int_equal(de, 20);
 }
 
 static void test_settings_validate_names_the_bad_field(void **state) {
     (void)state;
-    tuner_settings s;
-    tuner_settings_default(&s);
+    gt_tuner_settings s;
+    gt_tuner_settings_default(&s);
     const char *why = NULL;
-    assert_int_equal(tuner_settings_validate(&s, &why), GT_OK);
+    assert_int_equal(gt_tuner_settings_validate(&s, &why), GT_OK);
     s.precheck_threshold = 1.5;
-    assert_int_equal(tuner_settings_validate(&s, &why), GT_E_INVALID_ARG);
+    assert_int_equal(gt_tuner_settings_validate(&s, &why), GT_E_INVALID_ARG);
     assert_non_null(strstr(why, "precheck_threshold"));
-    tuner_settings_default(&s);
+    gt_tuner_settings_default(&s);
     s.beta = NAN;
-    assert_int_equal(tuner_settings_validate(&s, &why), GT_E_NOT_FINITE);
-    tuner_settings_default(&s);
+    assert_int_equal(gt_tuner_settings_validate(&s, &why), GT_E_NOT_FINITE);
+    gt_tuner_settings_default(&s);
     s.model_samples = 1;
-    assert_int_equal(tuner_settings_validate(&s, &why), GT_E_INVALID_ARG);
+    assert_int_equal(gt_tuner_settings_validate(&s, &why), GT_E_INVALID_ARG);
     assert_non_null(strstr(why, "model_samples"));
 }
 
@@ -118,18 +118,18 @@ static void test_every_method_starts_from_the_map_lqr(void **state) {
     double A[4], B[2], Kmap[2];
     gt_sysid_map(&post, A, B);
     assert_int_equal(gt_dlqr(2, 1, A, B, Q2, R2, Kmap, NULL, NULL), GT_OK);
-    for (int m = 0; m < TUNER_METHOD_COUNT; ++m) {
-        tuner *t = make((tuner_method)m, &post, NULL);
-        tuner_query q;
-        assert_int_equal(tuner_ask(t, &q), GT_OK);
+    for (int m = 0; m < GT_TUNER_METHOD_COUNT; ++m) {
+        gt_tuner *t = make((gt_tuner_method)m, &post, NULL);
+        gt_tuner_query q;
+        assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
         assert_int_equal(q.index, 0);
-        assert_int_equal(q.verdict, TUNER_RUN);
+        assert_int_equal(q.verdict, GT_TUNER_RUN);
         for (int i = 0; i < 2; ++i) assert_true(fabs(q.K[i] - Kmap[i]) <= 1e-9 * (1 + fabs(Kmap[i])));
-        tuner_info inf;
-        tuner_get_info(t, &inf);
-        int d = m == TUNER_AB ? 6 : m == TUNER_QR ? 3 : 2;
+        gt_tuner_info inf;
+        gt_tuner_get_info(t, &inf);
+        int d = m == GT_TUNER_AB ? 6 : m == GT_TUNER_QR ? 3 : 2;
         assert_int_equal(inf.d, d);
-        tuner_destroy(t);
+        gt_tuner_destroy(t);
     }
 }
 
@@ -138,131 +138,133 @@ static void test_precheck_fraction_is_one_for_a_destabilising_gain_and_zero_for_
     static const double Au[] = {1.02, 0.05, 0.0, 1.01}; /* open-loop unstable */
     gt_sysid_post post;
     make_post(&post, 2, 1, Au, B2, 1e-3, 400, 5);
-    tuner *t = make(TUNER_K_PCA_DDA, &post, NULL);
+    gt_tuner *t = make(GT_TUNER_K_PCA_DDA, &post, NULL);
     double K0[2] = {0, 0}, Kmap[2];
-    assert_true(tuner_unstable_fraction(t, K0) == 1.0);
-    tuner_k_map(t, Kmap);
-    assert_true(tuner_unstable_fraction(t, Kmap) == 0.0);
-    tuner_destroy(t);
+    assert_true(gt_tuner_unstable_fraction(t, K0) == 1.0);
+    gt_tuner_k_map(t, Kmap);
+    assert_true(gt_tuner_unstable_fraction(t, Kmap) == 0.0);
+    gt_tuner_destroy(t);
 }
 
 static void test_tell_must_answer_the_pending_ask_and_bad_costs_change_nothing(void **state) {
     (void)state;
     gt_sysid_post post;
     make_post(&post, 2, 1, A2, B2, 1e-3, 400, 3);
-    tuner *t = make(TUNER_K_INDEP, &post, NULL);
-    tuner_query q, q2;
-    assert_int_equal(tuner_ask(t, &q), GT_OK);
-    assert_int_equal(tuner_ask(t, &q2), GT_OK);       /* the same query again */
+    gt_tuner *t = make(GT_TUNER_K_INDEP, &post, NULL);
+    gt_tuner_query q, q2;
+    assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+    assert_int_equal(gt_tuner_ask(t, &q2), GT_OK);       /* the same query again */
     assert_memory_equal(q.z, q2.z, sizeof(double) * q.d);
-    assert_int_equal(tuner_tell(t, &q, NAN, 200, 200, NULL), GT_E_NOT_FINITE);
-    assert_int_equal(tuner_tell(t, &q, -1.0, 200, 200, NULL), GT_E_NOT_POSITIVE);
-    assert_int_equal(tuner_tell(t, &q, 1.0, 300, 200, NULL), GT_E_INVALID_ARG);
+    assert_int_equal(gt_tuner_tell(t, &q, NAN, 200, 200, NULL, NULL), GT_E_NOT_FINITE);
+    assert_int_equal(gt_tuner_tell(t, &q, -1.0, 200, 200, NULL, NULL), GT_E_NOT_POSITIVE);
+    assert_int_equal(gt_tuner_tell(t, &q, 1.0, 300, 200, NULL, NULL), GT_E_INVALID_ARG);
     q2.index = 5;
-    assert_int_equal(tuner_tell(t, &q2, 1.0, 200, 200, NULL), GT_E_STATE);
-    tuner_info inf;
-    tuner_get_info(t, &inf);
+    assert_int_equal(gt_tuner_tell(t, &q2, 1.0, 200, 200, NULL, NULL), GT_E_STATE);
+    gt_tuner_info inf;
+    gt_tuner_get_info(t, &inf);
     assert_int_equal(inf.evaluations, 0);
-    assert_int_equal(tuner_tell(t, &q, 3.0, 200, 200, NULL), GT_OK);
-    assert_int_equal(tuner_tell(t, &q, 3.0, 200, 200, NULL), GT_E_STATE); /* nothing pending */
-    tuner_get_info(t, &inf);
+    assert_int_equal(gt_tuner_tell(t, &q, 3.0, 200, 200, NULL, NULL), GT_OK);
+    assert_int_equal(gt_tuner_tell(t, &q, 3.0, 200, 200, NULL, NULL), GT_E_STATE); /* nothing pending */
+    gt_tuner_get_info(t, &inf);
     assert_int_equal(inf.evaluations, 1);
     assert_true(inf.penalty == 3.0);
-    tuner_destroy(t);
+    gt_tuner_destroy(t);
 }
 
 static void test_an_aborted_initial_episode_is_completed_at_its_abort_state_for_the_penalty(void **state) {
     (void)state;
     gt_sysid_post post;
     make_post(&post, 2, 1, A2, B2, 1e-3, 400, 3);
-    tuner *t = make(TUNER_K_PCA, &post, NULL);
-    tuner_query q;
-    assert_int_equal(tuner_ask(t, &q), GT_OK);
-    assert_int_equal(tuner_tell(t, &q, 2.0, 10, 100, NULL), GT_OK);
-    tuner_info inf;
-    tuner_get_info(t, &inf);
+    gt_tuner *t = make(GT_TUNER_K_PCA, &post, NULL);
+    gt_tuner_query q;
+    assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+    assert_int_equal(gt_tuner_tell(t, &q, 2.0, 10, 100, NULL, NULL), GT_OK);
+    gt_tuner_info inf;
+    gt_tuner_get_info(t, &inf);
     assert_true(fabs(inf.penalty - 20.0) < 1e-12);   /* no abort state: J·H/s */
     assert_int_equal(inf.aborted, 1);
-    assert_int_equal(tuner_best(t, NULL, NULL, NULL), GT_E_STATE); /* no completed episode */
-    tuner_destroy(t);
+    assert_int_equal(gt_tuner_best(t, NULL, NULL, NULL), GT_E_STATE); /* no completed episode */
+    gt_tuner_destroy(t);
     /* With the abort state: J + (H − s)·xᵀQx, here 2 + 90·(1·3² + 0.1·4²) = 956. */
-    t = make(TUNER_K_PCA, &post, NULL);
-    assert_int_equal(tuner_ask(t, &q), GT_OK);
+    t = make(GT_TUNER_K_PCA, &post, NULL);
+    assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
     const double xs[2] = {3.0, 4.0};
-    assert_int_equal(tuner_tell(t, &q, 2.0, 10, 100, xs), GT_OK);
-    tuner_get_info(t, &inf);
+    assert_int_equal(gt_tuner_tell(t, &q, 2.0, 10, 100, xs, NULL), GT_OK);
+    gt_tuner_get_info(t, &inf);
     assert_true(fabs(inf.penalty - 956.0) < 1e-9);
     /* An aborted later episode is told the penalty and never becomes the best. */
-    assert_int_equal(tuner_ask(t, &q), GT_OK);
-    if (q.verdict == TUNER_RUN) {
-        assert_int_equal(tuner_tell(t, &q, 0.5, 3, 100, NULL), GT_OK);
-        assert_int_equal(tuner_best(t, NULL, NULL, NULL), GT_E_STATE);
+    assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+    if (q.verdict == GT_TUNER_RUN) {
+        assert_int_equal(gt_tuner_tell(t, &q, 0.5, 3, 100, NULL, NULL), GT_OK);
+        assert_int_equal(gt_tuner_best(t, NULL, NULL, NULL), GT_E_STATE);
     }
-    tuner_destroy(t);
+    gt_tuner_destroy(t);
 }
 
 static void test_gains_beyond_k_abs_max_are_rejected_without_a_rollout(void **state) {
     (void)state;
     gt_sysid_post post;
     make_post(&post, 2, 1, A2, B2, 1e-3, 400, 3);
-    tuner_settings s;
-    tuner_settings_default(&s);
-    s.method = TUNER_VANILLA;
+    gt_tuner_settings s;
+    gt_tuner_settings_default(&s);
+    s.method = GT_TUNER_VANILLA;
     s.vanilla_rel = 3.0;  /* box K_MAP ± 3|K_MAP|: most of it is beyond the bound below */
     s.precheck = 0;
     double A[4], B[2], Kmap[2];
     gt_sysid_map(&post, A, B);
     assert_int_equal(gt_dlqr(2, 1, A, B, Q2, R2, Kmap, NULL, NULL), GT_OK);
     s.k_abs_max = 1.05 * fmax(fabs(Kmap[0]), fabs(Kmap[1]));
-    tuner *t = tuner_create(&s, &post, Q2, R2, NULL, NULL, 0);
+    gt_tuner *t = gt_tuner_create(&s, &post, Q2, R2, NULL, NULL, 0);
     assert_non_null(t);
     int rejected = 0, runs = 0;
     for (int i = 0; i < 12; ++i) {
-        tuner_query q;
-        assert_int_equal(tuner_ask(t, &q), GT_OK);
+        gt_tuner_query q;
+        assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
         int steps;
         double J = 0;
-        if (q.verdict == TUNER_RUN) {
+        if (q.verdict == GT_TUNER_RUN) {
             for (int k = 0; k < 2; ++k) assert_true(fabs(q.K[k]) <= s.k_abs_max);
             J = lq_cost(q.K, &steps);
             ++runs;
         } else {
-            assert_int_equal(q.verdict, TUNER_REJECT_INVALID);
-            assert_non_null(strstr(q.reason, "k_abs_max"));
+            assert_int_equal(q.verdict, GT_TUNER_REJECT_INVALID);
+            assert_int_equal(q.reason, GT_TUNER_REASON_K_ABOVE_MAX);
+            assert_string_equal(gt_tuner_reason_name(q.reason), "K-above-k_abs_max");
+            assert_non_null(strstr(q.detail, "k_abs_max"));
             steps = 0;
             ++rejected;
         }
-        assert_int_equal(tuner_tell(t, &q, J, steps, 200, NULL), GT_OK);
+        assert_int_equal(gt_tuner_tell(t, &q, J, steps, 200, NULL, NULL), GT_OK);
     }
-    tuner_info inf;
-    tuner_get_info(t, &inf);
+    gt_tuner_info inf;
+    gt_tuner_get_info(t, &inf);
     assert_true(rejected > 0);
     assert_int_equal(inf.rejected_invalid, rejected);
     assert_int_equal(inf.rollouts, runs);
     assert_int_equal(inf.evaluations, 12);
-    tuner_destroy(t);
+    gt_tuner_destroy(t);
 }
 
 /* Runs n evaluations on the true LQ cost; returns best J / J(K_MAP); fills z (n × d) if given. */
-static double tune(tuner_method m, const gt_sysid_post *post, int n, double *zs, int *rollouts) {
-    tuner *t = make(m, post, NULL);
+static double tune(gt_tuner_method m, const gt_sysid_post *post, int n, double *zs, int *rollouts) {
+    gt_tuner *t = make(m, post, NULL);
     double J0 = NAN;
     for (int i = 0; i < n; ++i) {
-        tuner_query q;
-        assert_int_equal(tuner_ask(t, &q), GT_OK);
+        gt_tuner_query q;
+        assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
         int steps = 0;
         double J = 0;
-        if (q.verdict == TUNER_RUN) J = lq_cost(q.K, &steps);
+        if (q.verdict == GT_TUNER_RUN) J = lq_cost(q.K, &steps);
         if (i == 0) J0 = J;
         if (zs) memcpy(zs + (size_t)i * q.d, q.z, sizeof(double) * q.d);
-        assert_int_equal(tuner_tell(t, &q, J, steps, 200, NULL), GT_OK);
+        assert_int_equal(gt_tuner_tell(t, &q, J, steps, 200, NULL, NULL), GT_OK);
     }
     double Jb;
-    assert_int_equal(tuner_best(t, NULL, &Jb, NULL), GT_OK);
-    tuner_info inf;
-    tuner_get_info(t, &inf);
+    assert_int_equal(gt_tuner_best(t, NULL, &Jb, NULL), GT_OK);
+    gt_tuner_info inf;
+    gt_tuner_get_info(t, &inf);
     if (rollouts) *rollouts = inf.rollouts;
-    tuner_destroy(t);
+    gt_tuner_destroy(t);
     return Jb / J0;
 }
 
@@ -271,8 +273,8 @@ static void test_same_seed_same_evaluations(void **state) {
     gt_sysid_post post;
     make_post(&post, 2, 1, A2, B2, 0.02, 60, 11);
     double za[15 * 2], zb[15 * 2];
-    double ra = tune(TUNER_K_PCA_DDA, &post, 15, za, NULL);
-    double rb = tune(TUNER_K_PCA_DDA, &post, 15, zb, NULL);
+    double ra = tune(GT_TUNER_K_PCA_DDA, &post, 15, za, NULL);
+    double rb = tune(GT_TUNER_K_PCA_DDA, &post, 15, zb, NULL);
     assert_memory_equal(za, zb, sizeof za);
     assert_true(ra == rb);
 }
@@ -285,7 +287,7 @@ static void test_k_pca_dda_improves_on_the_map_lqr_of_a_poor_model(void **state)
     for (uint64_t seed = 1; seed <= 4; ++seed) {
         gt_sysid_post post;
         make_post(&post, 2, 1, A2, B2, 0.05, 40, 100 + seed);
-        double r = tune(TUNER_K_PCA_DDA, &post, 20, NULL, NULL);
+        double r = tune(GT_TUNER_K_PCA_DDA, &post, 20, NULL, NULL);
         assert_true(r <= 1.0);
         improved += r < 0.999;
     }
@@ -296,9 +298,9 @@ static void test_ab_and_qr_infeasible_parameters_are_rejected_not_run(void **sta
     (void)state;
     gt_sysid_post post;
     make_post(&post, 2, 1, A2, B2, 0.02, 60, 11);
-    for (int m = TUNER_AB; m <= TUNER_QR; ++m) {
+    for (int m = GT_TUNER_AB; m <= GT_TUNER_QR; ++m) {
         int rollouts = 0;
-        double r = tune((tuner_method)m, &post, 12, NULL, &rollouts);
+        double r = tune((gt_tuner_method)m, &post, 12, NULL, &rollouts);
         assert_true(r <= 1.0);
         assert_true(rollouts >= 1 && rollouts <= 12);
     }
@@ -308,36 +310,36 @@ static void test_a_fixed_penalty_scores_an_unsendable_initial_policy_and_goes_on
     (void)state;
     static gt_sysid_post post;
     make_post(&post, 2, 1, A2, B2, 0.01, 400, 3);
-    tuner_settings s;
-    tuner_settings_default(&s);
+    gt_tuner_settings s;
+    gt_tuner_settings_default(&s);
     s.model_samples = 200;
     s.seed = 7;
     s.k_abs_max = 1e-6; /* every K is beyond it, the MAP LQR too */
     gt_status st;
     char err[300];
     /* without a fixed penalty the initial policy must be runnable */
-    tuner *t = tuner_create(&s, &post, Q2, R2, &st, err, sizeof err);
+    gt_tuner *t = gt_tuner_create(&s, &post, Q2, R2, &st, err, sizeof err);
     assert_non_null(t);
-    tuner_query q;
-    assert_int_equal(tuner_ask(t, &q), GT_E_STATE);
-    tuner_destroy(t);
+    gt_tuner_query q;
+    assert_int_equal(gt_tuner_ask(t, &q), GT_E_STATE);
+    gt_tuner_destroy(t);
     s.penalty = 123.0;
-    t = tuner_create(&s, &post, Q2, R2, &st, err, sizeof err);
+    t = gt_tuner_create(&s, &post, Q2, R2, &st, err, sizeof err);
     assert_non_null(t);
     for (int i = 0; i < 3; ++i) {
-        assert_int_equal(tuner_ask(t, &q), GT_OK);
+        assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
         assert_int_equal(q.index, i);
-        assert_int_equal(q.verdict, TUNER_REJECT_INVALID);
-        assert_int_equal(tuner_tell(t, &q, NAN, 0, 0, NULL), GT_OK);
+        assert_int_equal(q.verdict, GT_TUNER_REJECT_INVALID);
+        assert_int_equal(gt_tuner_tell(t, &q, NAN, 0, 0, NULL, NULL), GT_OK);
     }
-    tuner_info ti;
-    tuner_get_info(t, &ti);
+    gt_tuner_info ti;
+    gt_tuner_get_info(t, &ti);
     assert_int_equal(ti.rejected_invalid, 3);
     assert_int_equal(ti.rollouts, 0);
     assert_true(ti.penalty == 123.0);
     assert_true(isnan(ti.initial_cost));
-    assert_int_equal(tuner_best(t, NULL, NULL, NULL), GT_E_STATE);
-    tuner_destroy(t);
+    assert_int_equal(gt_tuner_best(t, NULL, NULL, NULL), GT_E_STATE);
+    gt_tuner_destroy(t);
 }
 
 int main(void) {

@@ -1,0 +1,215 @@
+/* gaintune — gt_tuner: the method pipeline, (sysid posterior, task Q/R, method, settings) →
+ * search box, the map z → K, the initial policy (the MAP LQR), the verdict of each proposal
+ * (run / infeasible / invalid / predicted unstable, with a reason code), the cost told to the
+ * GP (J or a penalty) and the best policy. gaintuned and the studies both run it; the stages,
+ * the methods and the penalty rule are described in lib/README.md ("gt_tuner").
+ *
+ * Sizes: nx ≤ GT_MAX_NX, nu ≤ GT_MAX_NU, search dimension ≤ GT_MAX_DIM, ≤ GT_MAX_OBS evaluations;
+ * K is nu × nx row-major (u = −K x), costs are the episode's quadratic cost (unitless, > 0).
+ * Determinism: everything is a function of the settings (seed) and the sequence of told costs;
+ * replaying the same outcomes through a fresh tuner asks the same points.
+ * Memory: gt_tuner_create allocates once (≈ 3 MB incl. gt_bo and the pre-check models); ask and
+ * tell allocate nothing. Not thread-safe; one tuner per session; the caller owns it.
+ * Errors: gt_status (0 = OK); on failure the object is unchanged and gt_tuner_message() (or err
+ * of gt_tuner_create) names what failed.
+ */
+#ifndef GT_TUNER_H
+#define GT_TUNER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "gaintune/gt_bo.h"
+#include "gaintune/gt_capacity.h"
+#include "gaintune/gt_kdomain.h"
+#include "gaintune/gt_lqr.h"
+#include "gaintune/gt_policy.h"
+#include "gaintune/gt_status.h"
+#include "gaintune/gt_sysid.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum gt_tuner_method {
+    GT_TUNER_K_PCA_DDA = 0, /* the paper's method, the default */
+    GT_TUNER_K_PCA,
+    GT_TUNER_K_INDEP_DDA,
+    GT_TUNER_K_INDEP,
+    GT_TUNER_VANILLA,
+    GT_TUNER_VD,
+    GT_TUNER_UBQ,
+    GT_TUNER_REMBO,
+    GT_TUNER_AB,
+    GT_TUNER_QR,
+    GT_TUNER_METHOD_COUNT
+} gt_tuner_method;
+
+typedef enum gt_tuner_verdict {
+    GT_TUNER_RUN = 0,            /* send K, run the episode, tell its cost */
+    GT_TUNER_REJECT_INFEASIBLE,  /* θ gives no K (dlqr failed): penalty */
+    GT_TUNER_REJECT_INVALID,     /* K non-finite or beyond k_abs_max: penalty */
+    GT_TUNER_REJECT_PRECHECK     /* predicted unstable on the posterior: penalty */
+} gt_tuner_verdict;
+
+/* Why a proposal was rejected (GT_TUNER_REASON_NONE for GT_TUNER_RUN). */
+typedef enum gt_tuner_reason {
+    GT_TUNER_REASON_NONE = 0,
+    GT_TUNER_REASON_DLQR_FAILED,        /* infeasible: dlqr of θ failed (query.lqr_reason) */
+    GT_TUNER_REASON_Z_OUTSIDE_BOX,      /* invalid: z outside the current hard box */
+    GT_TUNER_REASON_K_NOT_FINITE,       /* invalid: some K_ij is NaN or infinite */
+    GT_TUNER_REASON_K_ABOVE_MAX,        /* invalid: some |K_ij| > k_abs_max */
+    GT_TUNER_REASON_PREDICTED_UNSTABLE, /* pre-check: P[ρ ≥ 1] above the threshold */
+    GT_TUNER_REASON_COUNT
+} gt_tuner_reason;
+
+typedef enum gt_tuner_abort_cost {
+    GT_TUNER_ABORT_PENALTY = 0,     /* the paper's rule: every aborted episode costs the penalty */
+    GT_TUNER_ABORT_EXTRAPOLATE = 1, /* max(penalty, J + (H − s)·x_sᵀQx_s) */
+    GT_TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED = 2 /* EXTRAPOLATE until one episode has completed,
+                                                   then PENALTY (escape a flat start only) */
+} gt_tuner_abort_cost;
+
+/* Defaults (docs/RESULTS.md, "choices study", measures these values). */
+#define GT_TUNER_DEFAULT_BETA 0.75            /* K-domain half-width, in posterior std */
+#define GT_TUNER_DEFAULT_MODEL_SAMPLES 500
+#define GT_TUNER_DEFAULT_DDA_GAMMA 1.0
+#define GT_TUNER_DEFAULT_DDA_CAP 1.0
+#define GT_TUNER_DEFAULT_UCB_BETA 4.0         /* constant √β = 2 */
+#define GT_TUNER_DEFAULT_REFIT_FULL_EVERY 10
+#define GT_TUNER_DEFAULT_PRECHECK 1
+#define GT_TUNER_DEFAULT_PRECHECK_THRESHOLD 0.8
+#define GT_TUNER_DEFAULT_PRECHECK_SAMPLES 100
+#define GT_TUNER_MAX_PRECHECK_SAMPLES GT_MAX_K_SAMPLES /* gaintuned allows [precheck] samples up to it */
+#define GT_TUNER_DEFAULT_VANILLA_REL 1.0      /* vanilla box K_MAP ± 1.0·|K_MAP| when not hand-set */
+#define GT_TUNER_DEFAULT_REMBO_DIM 10
+#define GT_TUNER_DEFAULT_ABORT_COST GT_TUNER_ABORT_PENALTY
+#define GT_TUNER_DEFAULT_PENALTY_FLOOR 0.0
+#define GT_TUNER_MESSAGE_CAP 256
+
+typedef struct gt_tuner_settings {
+    gt_tuner_method method;
+    double beta;                 /* K-domain half-width (std units), > 0 */
+    gt_kdomain_scale scale;      /* PCA half-width rule: √λ (STD, default) or λ (literal) */
+    int model_samples;           /* posterior draws for domain selection, 2..GT_MAX_K_SAMPLES */
+    gt_kdomain_kind base_domain; /* box that vd, ubq and rembo start from (default PCA) */
+    double dda_gamma, dda_cap;   /* DDA step constant and per-step cap (box widths) */
+    int vd_every;                /* VD: double every k evaluations; 0 = 3·d */
+    int rembo_dim;               /* REMBO d_e, 1..GT_MAX_DIM */
+    double ab_beta;              /* AB box half-width in posterior std; ≤ 0 = gt_policy default */
+    double qr_decades;           /* QR box half-width in decades; ≤ 0 = gt_policy default */
+    double vanilla_half[GT_KDOMAIN_MAX_D]; /* vanilla: absolute half-widths (row-major K) */
+    double vanilla_rel;          /* vanilla when vanilla_half is all 0: half = rel·|K_MAP_ij| */
+    gt_bo_ucb_schedule ucb_schedule;
+    double ucb_beta;             /* constant-schedule β (UCB = μ − √β σ) */
+    int refit_every;             /* gt_bo: local hyperparameter refit every k-th observation */
+    int refit_full_every;        /* gt_bo: full multi-start refit every k-th observation */
+    double k_abs_max;            /* reject any |K_ij| above; +inf = no bound */
+    int precheck;                /* 1: pre-check on */
+    double precheck_threshold;   /* reject when P[ρ(A − BK) ≥ 1] > threshold, in [0, 1] */
+    int precheck_samples;        /* 1..GT_TUNER_MAX_PRECHECK_SAMPLES */
+    double penalty;              /* > 0: fixed penalty; ≤ 0: the initial policy's cost */
+    gt_tuner_abort_cost abort_cost; /* what an aborted episode tells the GP */
+    double penalty_floor;        /* ≥ 0: lower bound of the penalty derived from an aborted
+                                    initial episode (e.g. a multiple of the nominal design's
+                                    cost), so a failure never looks cheaper than a good gain */
+    uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
+} gt_tuner_settings;
+
+/* One evaluation, filled by gt_tuner_ask. */
+typedef struct gt_tuner_query {
+    int index;                       /* 0-based evaluation number; 0 = the initial policy */
+    int d;                           /* search dimension */
+    double z[GT_MAX_DIM];            /* search coordinates (what the GP sees) */
+    int param_dim;                   /* entries of theta */
+    double theta[GT_POLICY_MAX_DIM]; /* method parameters (vec K, [A B], log10 diag Q,R) */
+    int nx, nu;
+    double K[GT_MAX_NU * GT_MAX_NX]; /* nu × nx row-major, u = −K x (valid unless infeasible) */
+    gt_tuner_verdict verdict;
+    gt_tuner_reason reason;          /* why rejected (NONE for GT_TUNER_RUN) */
+    gt_lqr_reason lqr_reason;        /* REASON_DLQR_FAILED: what dlqr said (else GT_LQR_OK) */
+    double unstable_fraction;        /* pre-check P[ρ ≥ 1] (NaN when not computed) */
+    char detail[GT_TUNER_MESSAGE_CAP];  /* the rejection in words, for people ("" for RUN) */
+} gt_tuner_query;
+
+/* Counts for reports and the pre-check study. */
+typedef struct gt_tuner_info {
+    gt_tuner_method method;
+    int d, param_dim;                /* search and parameter dimension */
+    int evaluations;                 /* told so far */
+    int rollouts;                    /* GT_TUNER_RUN evaluations told (episodes actually run) */
+    int aborted;                     /* of those, aborted episodes */
+    int rejected_precheck, rejected_infeasible, rejected_invalid;
+    int dda_events, vd_events;
+    double penalty;                  /* current penalty (NaN before the initial cost is told) */
+    double initial_cost;             /* J_0 (NaN before) */
+    double best_cost;                /* lowest J of a completed episode (inf if none) */
+    int best_index;                  /* its evaluation number (−1 if none) */
+    int kd_accepted, kd_drawn;       /* domain selection: accepted / drawn model samples */
+    double log10_volume;             /* current search box, own coordinates (REMBO: its base box) */
+} gt_tuner_info;
+
+void gt_tuner_settings_default(gt_tuner_settings *s);
+/* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string). */
+GT_NODISCARD gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why);
+
+/* "k-pca-dda", "k-pca", "k-indep-dda", "k-indep", "vanilla", "vd", "ubq", "rembo", "ab", "qr". */
+const char *gt_tuner_method_name(gt_tuner_method m);
+/* Parses a method name, ignoring case: the names above, "k-ind-dda" and "k-ind" (the daemon
+ * config's spellings of k-indep-dda and k-indep), and "remboN" (e.g. rembo10), which also sets
+ * *rembo_dim = N (rembo_dim may be NULL; it is untouched for other names). Returns 0, or −1 for
+ * an unknown name (*m untouched). */
+int gt_tuner_method_parse(const char *name, gt_tuner_method *m, int *rembo_dim);
+/* The accepted spellings, for messages: "k-pca-dda, k-pca, ..., qr". */
+const char *gt_tuner_method_list(void);
+const char *gt_tuner_verdict_name(gt_tuner_verdict v); /* "run", "rejected: infeasible", ... */
+/* Blank-free names: "none", "dlqr-failed", "z-outside-domain", "K-not-finite",
+ * "K-above-k_abs_max", "predicted-unstable"; "unknown" out of range. */
+const char *gt_tuner_reason_name(gt_tuner_reason r);
+
+typedef struct gt_tuner gt_tuner;
+
+/* Runs domain selection, builds the BO and the pre-check models. post: the sysid posterior
+ * (copied); Q nx×nx, R nu×nu the task weights (copied). NULL on failure with *st (may be NULL)
+ * and err (cap bytes, may be NULL) saying why (bad settings, MAP not stabilisable, too few
+ * accepted samples, method dimension above GT_MAX_DIM, ...). */
+gt_tuner *gt_tuner_create(const gt_tuner_settings *s, const gt_sysid_post *post,
+                          const double *Q, const double *R, gt_status *st, char *err, size_t cap);
+void gt_tuner_destroy(gt_tuner *t);
+
+/* The next evaluation. Index 0 is the MAP LQR (GT_E_STATE if it is not runnable, unless
+ * settings.penalty > 0). Calling ask again before tell returns the same
+ * query. GT_E_CAPACITY when GT_MAX_OBS evaluations are told. */
+GT_NODISCARD gt_status gt_tuner_ask(gt_tuner *t, gt_tuner_query *q);
+/* Outcome of the last ask (q must be that query). verdict GT_TUNER_RUN: J is the episode cost
+ * (finite; > 0 when completed) after `steps` of `horizon` ticks; steps < horizon means the
+ * episode aborted; x_final (nx entries, may be NULL) is the state at the abort (the abort and
+ * penalty rules are in lib/README.md). Rejected verdicts: J, steps, horizon and x_final are
+ * ignored and the penalty is told. *told (may be NULL) receives the cost given to the GP (J,
+ * the penalty, or the completed abort cost). GT_E_STATE if q is not the pending query;
+ * GT_E_DATA when the initial policy aborts with no cost to derive a penalty from. */
+GT_NODISCARD gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int steps,
+                                     int horizon, const double *x_final, double *told);
+/* Best completed episode so far: K (nu × nx) and J. GT_E_STATE if none. */
+GT_NODISCARD gt_status gt_tuner_best(const gt_tuner *t, double *K, double *J, int *index);
+void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *info);
+/* Current search box (d entries each). */
+void gt_tuner_box(const gt_tuner *t, double *lo, double *hi);
+/* The domain selection result (μ_K, Σ_K, both boxes, rejection counts). */
+const gt_kdomain *gt_tuner_kdomain(const gt_tuner *t);
+/* MAP LQR K_MAP (nu × nx). */
+void gt_tuner_k_map(const gt_tuner *t, double *K);
+/* Pops the oldest DDA/VD event (1) or returns 0. */
+int gt_tuner_next_event(gt_tuner *t, gt_bo_event *ev);
+/* P[ρ(A − BK) ≥ 1] over the pre-check models, for any K (nu × nx). */
+double gt_tuner_unstable_fraction(const gt_tuner *t, const double *K);
+const char *gt_tuner_message(const gt_tuner *t);
+/* 64-bit FNV-1a, continued from `basis`, over what the tuner made of its inputs at create:
+ * K_MAP, the initial search box and the K-domain boxes (centre, T, half-widths). A journal
+ * stores it so a changed log or model is refused on resume instead of mixed in. */
+uint64_t gt_tuner_fingerprint(const gt_tuner *t, uint64_t basis);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
