@@ -15,16 +15,9 @@
 #define DEF_RECORD_EPISODES 5
 #define DEF_RECORD_STEPS 400
 #define DEF_INPUT_STD 1.0
-#define DEF_MODEL_SAMPLES GT_TUNER_DEFAULT_MODEL_SAMPLES
-/* Tuning defaults are the pipeline's own (gaintune/gt_tuner.h). */
-#define DEF_BETA GT_TUNER_DEFAULT_BETA
-#define DEF_GAMMA GT_TUNER_DEFAULT_DDA_GAMMA
+/* The tuning keys take gt_tuner_settings_default's values: one set of defaults for gaintuned and
+ * the studies. */
 #define DEF_EVALUATIONS 20
-#define DEF_SEED 1
-#define DEF_K_ABS_MAX 1000.0
-#define DEF_REMBO_DIM GT_TUNER_DEFAULT_REMBO_DIM
-#define DEF_PRECHECK_THRESHOLD GT_TUNER_DEFAULT_PRECHECK_THRESHOLD
-#define DEF_PRECHECK_SAMPLES 200
 #define DEF_ACK_TIMEOUT_MS 500
 #define DEF_REPORT_TIMEOUT_MS 30000
 #define DEF_RETRIES 3
@@ -40,19 +33,24 @@ void config_default(config *c) {
     c->record_episodes = DEF_RECORD_EPISODES;
     c->record_steps = DEF_RECORD_STEPS;
     c->input_std = DEF_INPUT_STD;
-    c->model_samples = DEF_MODEL_SAMPLES;
     for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = INFINITY;
-    c->method = GT_TUNER_K_PCA_DDA;
-    c->beta = DEF_BETA;
-    c->gamma = DEF_GAMMA;
     c->evaluations = DEF_EVALUATIONS;
-    c->seed = DEF_SEED;
-    c->penalty = NAN;
-    c->k_abs_max = DEF_K_ABS_MAX;
-    c->rembo_dim = DEF_REMBO_DIM;
-    c->precheck = 1;
-    c->precheck_threshold = DEF_PRECHECK_THRESHOLD;
-    c->precheck_samples = DEF_PRECHECK_SAMPLES;
+    gt_tuner_settings ts;
+    gt_tuner_settings_default(&ts);
+    c->model_samples = ts.model_samples;
+    c->method = ts.method;
+    c->beta = ts.beta;
+    c->gamma = ts.dda_gamma;
+    c->seed = ts.seed;
+    c->penalty = ts.penalty > 0 ? ts.penalty : NAN;
+    c->penalty_floor = ts.penalty_floor;
+    c->k_abs_max = ts.k_abs_max;
+    c->domain_scale_literal = ts.scale == GT_KDOMAIN_SCALE_EIGENVALUE;
+    c->vd_every = ts.vd_every;
+    c->rembo_dim = ts.rembo_dim;
+    c->precheck = ts.precheck;
+    c->precheck_threshold = ts.precheck_threshold;
+    c->precheck_samples = ts.precheck_samples;
     c->ack_timeout_ms = DEF_ACK_TIMEOUT_MS;
     c->report_timeout_ms = DEF_REPORT_TIMEOUT_MS;
     c->retries = DEF_RETRIES;
@@ -94,6 +92,7 @@ static const key keys[] = {
     {"tuner", "evaluations", K_INT, F(evaluations)},
     {"tuner", "seed", K_U64, F(seed)},
     {"tuner", "penalty", K_DBL_NAN, F(penalty)},
+    {"tuner", "penalty_floor", K_DBL, F(penalty_floor)},
     {"tuner", "k_abs_max", K_DBL, F(k_abs_max)},
     {"tuner", "domain_scale", K_SCALE, F(domain_scale_literal)},
     {"tuner", "vd_every", K_INT, F(vd_every)},
@@ -455,6 +454,7 @@ static void validate(pstate *p) {
           "[tuner] evaluations must be in 1..%d", GT_MAX_OBS);
     RANGE(isnan(c->penalty) || c->penalty > 0, "tuner", "penalty",
           "[tuner] penalty must be > 0 (or 'initial')");
+    RANGE(c->penalty_floor >= 0, "tuner", "penalty_floor", "[tuner] penalty_floor must be >= 0");
     RANGE(c->k_abs_max > 0, "tuner", "k_abs_max", "[tuner] k_abs_max must be > 0");
     RANGE(c->vd_every >= 0, "tuner", "vd_every", "[tuner] vd_every must be >= 0");
     if (p->rembo_dim_of_method) {
@@ -561,6 +561,8 @@ uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
         (unsigned long long)c->seed);
     if (isnan(c->penalty)) cat(&b, &h, "penalty=initial;");
     else cat(&b, &h, "penalty=%.17g;", c->penalty);
+    /* only when set, so the fingerprints of configs without it stay what they were */
+    if (c->penalty_floor > 0) cat(&b, &h, "penalty_floor=%.17g;", c->penalty_floor);
     cat(&b, &h, "k_abs_max=%.17g;scale=%d;vd_every=%d;rembo_dim=%d;", c->k_abs_max,
         c->domain_scale_literal, c->vd_every, c->rembo_dim);
     cat(&b, &h, "precheck=%d;threshold=%.17g;psamples=%d;", c->precheck, c->precheck_threshold,

@@ -4,8 +4,8 @@
  *   [rig]     link, rig_id, nx, nu, x0, horizon (steps)
  *   [task]    Q (nx x nx), R (nu x nu), lqr_cost (J of the nominal LQR on the true plant, for eta)
  *   [sysid]   log, record, record_episodes, record_steps, input_std, model_samples, state_window
- *   [tuner]   method, beta, gamma, evaluations, seed, penalty, k_abs_max, domain_scale,
- *             vd_every, rembo_dim
+ *   [tuner]   method, beta, gamma, evaluations, seed, penalty, penalty_floor, k_abs_max,
+ *             domain_scale, vd_every, rembo_dim
  *   [precheck] enabled, threshold, samples
  *   [safety]  ack_timeout_ms, report_timeout_ms, retries
  *   [journal] path
@@ -60,6 +60,8 @@ typedef struct config {
     int evaluations;                  /* rollouts of the session, MAP-LQR one included */
     uint64_t seed;
     double penalty;                   /* cost given to rejected/aborted K; NAN = initial cost */
+    double penalty_floor;             /* >= 0: least penalty derived from an aborted initial
+                                         episode (gt_tuner_settings.penalty_floor) */
     double k_abs_max;                 /* every |K_ij| must stay below this (absolute bound) */
     int domain_scale_literal;         /* 0: PCA half-width beta*sqrt(lambda); 1: beta*lambda */
     int vd_every;                     /* VD period in evaluations; 0 = 3 * dimension */
@@ -79,7 +81,8 @@ typedef struct config {
     char status_url[CONFIG_STR_MAX];  /* LCM URL the status is published on; "" = none */
 } config;
 
-/* Defaults (named constants in config.c); nx = nu = 0 so a config must state them. */
+/* Defaults: the tuning keys take gt_tuner_settings_default's values, the rest are named constants
+ * in config.c; nx = nu = 0 so a config must state them. */
 void config_default(config *c);
 
 /* Parse and validate FILE. Returns 0 on success, -1 with `err` (CONFIG_ERR_MAX) filled. */
@@ -90,7 +93,8 @@ int config_load_string(config *c, const char *text, const char *name, char *err,
 
 /* 64-bit FNV-1a over a canonical text of every key that changes what a journaled (theta, J)
  * means: rig_id, nx, nu, x0, horizon, Q, R, sysid log path, model_samples, state_window, method, beta, gamma,
- * seed, penalty, k_abs_max, domain_scale, vd_every, rembo_dim, precheck settings. Not covered
+ * seed, penalty, penalty_floor (when > 0), k_abs_max, domain_scale, vd_every, rembo_dim, precheck
+ * settings. Not covered
  * (they may change between a crash and a resume): link, timeouts, retries, evaluations, output
  * paths, lqr_cost. `canon` (may be NULL) receives the canonical text. */
 uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap);

@@ -324,6 +324,7 @@ static void tuner_settings_of_config(const config *c, gt_tuner_settings *ts) {
     ts->precheck_threshold = c->precheck_threshold;
     ts->precheck_samples = c->precheck_samples;
     ts->penalty = isnan(c->penalty) ? 0 : c->penalty; /* 0 = the initial policy's cost */
+    ts->penalty_floor = c->penalty_floor;
     /* Every aborted episode costs the penalty: the journal keeps (J, cost), not the abort state,
      * and resume must tell the tuner exactly what the live session told it. */
     ts->abort_cost = GT_TUNER_ABORT_PENALTY;

@@ -65,6 +65,59 @@ static void test_good_config_reads_matrices_over_continuation_lines(void **s) {
     assert_true(c.state_window[1] == 0.26);
 }
 
+/* One set of defaults: the tuning keys start from gt_tuner_settings_default. */
+static void test_tuning_keys_default_to_the_tuners_settings(void **s) {
+    (void)s;
+    config c;
+    config_default(&c);
+    gt_tuner_settings d;
+    gt_tuner_settings_default(&d);
+    assert_int_equal(c.method, d.method);
+    assert_true(c.beta == d.beta && c.gamma == d.dda_gamma);
+    assert_int_equal(c.model_samples, d.model_samples);
+    assert_true(c.seed == d.seed);
+    assert_true(c.k_abs_max == d.k_abs_max);
+    assert_int_equal(c.domain_scale_literal, d.scale == GT_KDOMAIN_SCALE_EIGENVALUE);
+    assert_int_equal(c.vd_every, d.vd_every);
+    assert_int_equal(c.rembo_dim, d.rembo_dim);
+    assert_int_equal(c.precheck, d.precheck);
+    assert_true(c.precheck_threshold == d.precheck_threshold);
+    assert_int_equal(c.precheck_samples, d.precheck_samples);
+    assert_true(c.penalty_floor == d.penalty_floor);
+    assert_true(isnan(c.penalty) && d.penalty == 0); /* both: the initial policy's cost */
+}
+
+static void test_penalty_floor_is_read_and_must_not_be_negative(void **s) {
+    (void)s;
+    config c;
+    char t[2048], err[CONFIG_ERR_MAX] = "";
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\npenalty_floor = 12.5");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_true(c.penalty_floor == 12.5);
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\npenalty_floor = -1");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), -1);
+    assert_non_null(strstr(err, "[tuner] penalty_floor must be >= 0"));
+}
+
+static void test_method_spellings_are_the_tuners_parser(void **s) {
+    (void)s;
+    config c;
+    char t[2048], err[CONFIG_ERR_MAX] = "";
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nmethod = k-ind-dda");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_int_equal(c.method, GT_TUNER_K_INDEP_DDA);
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nmethod = K-Indep");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_int_equal(c.method, GT_TUNER_K_INDEP);
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nmethod = rembo7");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_int_equal(c.method, GT_TUNER_REMBO);
+    assert_int_equal(c.rembo_dim, 7);
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nmethod = rembo7\nrembo_dim = 5");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), -1);
+    assert_non_null(strstr(err, "contradicts method = rembo7"));
+}
+
 static void test_unknown_key_names_file_and_line(void **s) {
     (void)s;
     char t[2048];
@@ -173,6 +226,9 @@ static void test_shipped_example_configs_parse(void **s) {
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_good_config_reads_matrices_over_continuation_lines),
+        cmocka_unit_test(test_tuning_keys_default_to_the_tuners_settings),
+        cmocka_unit_test(test_penalty_floor_is_read_and_must_not_be_negative),
+        cmocka_unit_test(test_method_spellings_are_the_tuners_parser),
         cmocka_unit_test(test_unknown_key_names_file_and_line),
         cmocka_unit_test(test_missing_value_names_file_and_line),
         cmocka_unit_test(test_wrong_dimensions_name_the_matrix_line),

@@ -399,7 +399,7 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->ucb_beta = GT_TUNER_DEFAULT_UCB_BETA;
     s->refit_every = 1;
     s->refit_full_every = GT_TUNER_DEFAULT_REFIT_FULL_EVERY;
-    s->k_abs_max = INFINITY;
+    s->k_abs_max = GT_TUNER_DEFAULT_K_ABS_MAX;
     s->precheck = GT_TUNER_DEFAULT_PRECHECK;
     s->precheck_threshold = GT_TUNER_DEFAULT_PRECHECK_THRESHOLD;
     s->precheck_samples = GT_TUNER_DEFAULT_PRECHECK_SAMPLES;

@@ -80,6 +80,7 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_PRECHECK 1
 #define GT_TUNER_DEFAULT_PRECHECK_THRESHOLD 0.8
 #define GT_TUNER_DEFAULT_PRECHECK_SAMPLES 100
+#define GT_TUNER_DEFAULT_K_ABS_MAX 1000.0    /* bound on every |K_ij| before a gain is run */
 #define GT_TUNER_MAX_PRECHECK_SAMPLES GT_MAX_K_SAMPLES /* gaintuned allows [precheck] samples up to it */
 #define GT_TUNER_DEFAULT_VANILLA_REL 1.0      /* vanilla box K_MAP ± 1.0·|K_MAP| when not hand-set */
 #define GT_TUNER_DEFAULT_REMBO_DIM 10
