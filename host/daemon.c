@@ -1,277 +1,21 @@
+/* gaintuned's session: model, tuner and the evaluation loop (contract in daemon.h; the rig
+ * session, the journal replay and the reporting are daemon_rig.c, daemon_replay.c and
+ * daemon_report.c). */
 #include "daemon.h"
 
 #include <errno.h>
 #include <inttypes.h>
-#include <lcm/lcm.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
-#include "fwi_proto.h"
-#include "gaintune/gt_bo.h"
-#include "gaintune/gt_kdomain.h"
+#include "daemon_internal.h"
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_sysid.h"
-#include "journal.h"
-#include "link.h"
-#include "plot.h"
-#include "rig_log.h"
-#include "gaintune/gt_tuner.h"
 
-#define SAFE_CONFIRM_MS 1500   /* wait for the rig's SAFE after heartbeats stop */
-#define NEW_SEQ_WAIT_MS 2000   /* BUSY / NO_HEARTBEAT: wait this long for IDLE, then a new seq */
-
-enum { ST_IDLE = 0, ST_SYSID = 1, ST_DOMAIN = 2, ST_OPT = 3, ST_DONE = 4, ST_FAILED = 5 };
-enum { P_GOT = 0, P_TIMEOUT, P_STOP, P_LINK };
-enum { W_STATUS, W_ACK, W_REPORT, W_SAFE };
-
-typedef struct sess {
-    const config *c;
-    const daemon_opts *o;
-    FILE *out, *diag;
-    link_t *lk;
-    lcm_t *status_lcm;
-    /* model */
-    gt_sysid sid;
-    gt_sysid_post post;
-    rig_log_stats log_stats;
-    gt_tuner *tu;                 /* the method pipeline (host/tuner.h), shared with the studies */
-    gt_tuner_query q;             /* the pending evaluation */
-    uint64_t fingerprint;
-    /* session */
-    journal j;
-    int64_t hb_seq, next_hb_ms;
-    int heartbeats_on;
-    int64_t rig_last_seq;
-    int rig_mode, have_status;
-    int64_t cur_seq;
-    int have_ack, have_report;
-    gtmsg_ack_t ack;
-    gtmsg_report_t report;
-    long ignored_reports, ignored_acks;
-    int64_t status_seq;
-    int dda_events, n_rejected;
-    double last_cost;
-    long last_episode;         /* rig_log episode of the last transition (sysid) */
-    long outside_window;       /* transitions left out by [sysid] state_window */
-    int64_t done_seq;          /* the previous sequence and its answers */
-    int done_have_ack, done_have_report;
-    gtmsg_ack_t done_ack;
-    gtmsg_report_t done_report;
-    int64_t status_seq_seen;   /* last rig_status.seq, to spot two rigs with one id */
-    int64_t last_regress_ms;
-    int regressions;
-    link_msg msg;
-    char err[DAEMON_ERR_MAX];
-} sess;
-
-static int64_t now_ms(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
-}
-
-static int fail(sess *s, const char *fmt, ...) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(s->err, sizeof s->err, fmt, ap);
-    va_end(ap);
-    return -1;
-}
-
-static int stop_requested(const sess *s) { return s->o->stop && *s->o->stop; }
-
-static void clean_reason(char *dst, size_t cap, const char *src) {
-    size_t n = 0;
-    for (; *src && n + 1 < cap; ++src)
-        dst[n++] = (*src == ' ' || *src == '\t' || *src == '=' || *src == '*') ? '-' : *src;
-    dst[n] = 0;
-    if (!n) snprintf(dst, cap, "unknown");
-}
-
-/* ---- wire ----------------------------------------------------------------------------------- */
-
-static int send_msg(sess *s, int type, const void *m) {
-    static uint8_t buf[FWI_PAYLOAD_MAX];
-    int n = fwi_msg_encode(type, m, buf, sizeof buf);
-    if (n < 0) return fail(s, "encode %s: %s", fwi_type_name(type), fwi_strerror(n));
-    if (link_send(s->lk, fwi_channel(type), buf, (size_t)n) != GT_OK)
-        return fail(s, "%s", link_last_error(s->lk));
-    return 0;
-}
-
-static int send_heartbeat(sess *s) {
-    gtmsg_host_heartbeat_t hb;
-    memset(&hb, 0, sizeof hb);
-    hb.rig_id = (int32_t)s->c->rig_id;
-    hb.seq = ++s->hb_seq;
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    hb.host_time_us = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-    return send_msg(s, FWI_MSG_HOST_HEARTBEAT, &hb);
-}
-
-/* Receive until the wanted message arrives (or timeout/stop/link failure), keeping the
- * heartbeat going. Every rig_status updates what we know of the rig. */
-static int pump(sess *s, int want, int timeout_ms) {
-    int64_t deadline = now_ms() + timeout_ms;
-    for (;;) {
-        if (want != W_SAFE && stop_requested(s)) return P_STOP;
-        int64_t t = now_ms();
-        if (s->heartbeats_on && t >= s->next_hb_ms) {
-            if (send_heartbeat(s)) return P_LINK;
-            s->next_hb_ms = t + DAEMON_HEARTBEAT_MS;
-        }
-        if (t >= deadline) return P_TIMEOUT;
-        int64_t until = deadline;
-        if (s->heartbeats_on && s->next_hb_ms < until) until = s->next_hb_ms;
-        int wait = (int)(until - t);
-        if (wait > 50) wait = 50; /* re-check the stop flag often */
-        int r = link_recv(s->lk, &s->msg, wait);
-        if (r < 0) { fail(s, "%s", link_last_error(s->lk)); return P_LINK; }
-        if (r == 0) continue;
-        int type = fwi_type_of_channel(s->msg.channel);
-        if (type == FWI_MSG_RIG_STATUS) {
-            gtmsg_rig_status_t st;
-            if (fwi_msg_decode(type, s->msg.payload, s->msg.len, &st) != FWI_OK) continue;
-            if (st.rig_id != (int32_t)s->c->rig_id) continue;
-            /* Two rigs with one id on one network interleave their status counters: one rig
-             * reboot goes back once, two rigs go back again and again. Never tune then. */
-            if (s->have_status && st.seq < s->status_seq_seen) { /* equal = a duplicate */
-                int64_t t = now_ms();
-                if (t - s->last_regress_ms < 5000 && ++s->regressions >= 2) {
-                    fail(s, "two rigs answer as rig %u on %s (their status counters interleave): "
-                         "rig ids must be unique on a link; refusing to go on", s->c->rig_id,
-                         s->c->link);
-                    return P_LINK;
-                }
-                if (t - s->last_regress_ms >= 5000) s->regressions = 1;
-                s->last_regress_ms = t;
-            }
-            s->status_seq_seen = st.seq;
-            s->have_status = 1;
-            s->rig_mode = st.mode;
-            if (st.last_seq > s->rig_last_seq) s->rig_last_seq = st.last_seq;
-            if (want == W_STATUS) return P_GOT;
-            if (want == W_SAFE && st.mode == FWI_MODE_SAFE) return P_GOT;
-        } else if (type == FWI_MSG_ACK) {
-            gtmsg_ack_t a;
-            if (fwi_msg_decode(type, s->msg.payload, s->msg.len, &a) != FWI_OK) continue;
-            if (a.rig_id != (int32_t)s->c->rig_id) continue;
-            if (a.seq > s->rig_last_seq) s->rig_last_seq = a.seq;
-            if (a.seq == s->done_seq && s->done_seq && s->done_have_ack &&
-                (a.tick != s->done_ack.tick || a.accepted != s->done_ack.accepted)) {
-                fail(s, "two rigs answer as rig %u on %s (two different acks for gains seq %"
-                     PRId64 "): rig ids must be unique on a link; refusing to go on",
-                     s->c->rig_id, s->c->link, a.seq);
-                return P_LINK;
-            }
-            if (a.seq != s->cur_seq || s->cur_seq == 0) { s->ignored_acks++; continue; }
-            /* a re-sent ack is the rig's stored one (same tick); a different one is another rig */
-            if (s->have_ack && (a.tick != s->ack.tick || a.accepted != s->ack.accepted)) {
-                fail(s, "two rigs answer as rig %u on %s (two different acks for gains seq %"
-                     PRId64 "): rig ids must be unique on a link; refusing to go on",
-                     s->c->rig_id, s->c->link, a.seq);
-                return P_LINK;
-            }
-            s->ack = a;
-            s->have_ack = 1;
-            if (want == W_ACK) return P_GOT;
-        } else if (type == FWI_MSG_REPORT) {
-            gtmsg_report_t rep;
-            if (fwi_msg_decode(type, s->msg.payload, s->msg.len, &rep) != FWI_OK) continue;
-            if (rep.rig_id != (int32_t)s->c->rig_id) continue;
-            /* a late report of an older sequence (e.g. from before a crash) never counts */
-            if (rep.seq == s->done_seq && s->done_seq && s->done_have_report &&
-                (rep.tick_end != s->done_report.tick_end || rep.cost != s->done_report.cost)) {
-                fail(s, "two rigs answer as rig %u on %s (two different reports for gains seq %"
-                     PRId64 "): rig ids must be unique on a link; refusing to go on",
-                     s->c->rig_id, s->c->link, rep.seq);
-                return P_LINK;
-            }
-            if (rep.seq != s->cur_seq || s->cur_seq == 0) { s->ignored_reports++; continue; }
-            if (s->have_report && (rep.tick_end != s->report.tick_end || rep.cost != s->report.cost)) {
-                fail(s, "two rigs answer as rig %u on %s (two different reports for gains seq %"
-                     PRId64 "): rig ids must be unique on a link; refusing to go on",
-                     s->c->rig_id, s->c->link, rep.seq);
-                return P_LINK;
-            }
-            s->report = rep;
-            s->have_report = 1;
-            if (want == W_REPORT || want == W_ACK) return P_GOT;
-        }
-    }
-}
-
-static int send_gains(sess *s, uint32_t eval, int64_t seq, const double *K) {
-    gtmsg_gains_t g;
-    memset(&g, 0, sizeof g);
-    g.rig_id = (int32_t)s->c->rig_id;
-    g.seq = seq;
-    g.episode_id = eval;
-    g.n_x = s->c->nx;
-    g.n_u = s->c->nu;
-    for (int i = 0; i < s->c->nu; ++i)
-        for (int k = 0; k < s->c->nx; ++k) g.K[i][k] = K[i * s->c->nx + k];
-    for (int k = 0; k < s->c->nx; ++k) g.x0[k] = s->c->x0[k];
-    g.horizon = s->c->horizon;
-    g.auth = 0;
-    return send_msg(s, FWI_MSG_GAINS, &g);
-}
-
-/* ---- status and progress -------------------------------------------------------------------- */
-
-static void publish_status(sess *s, int state) {
-    if (!s->status_lcm) return;
-    static gtmsg_tuner_status_t ts;
-    memset(&ts, 0, sizeof ts);
-    ts.rig_id = (int32_t)s->c->rig_id;
-    ts.seq = ++s->status_seq;
-    ts.iteration = s->j.n_evals;
-    ts.max_iterations = s->c->evaluations;
-    ts.state = state;
-    ts.last_cost = s->last_cost;
-    int b = journal_best(&s->j);
-    ts.best_cost = b >= 0 ? s->j.evals[b].cost : NAN;
-    ts.j_nominal = isnan(s->c->lqr_cost) ? (s->j.n_evals ? s->j.evals[0].J : NAN) : s->c->lqr_cost;
-    ts.eta = (b >= 0 && ts.j_nominal > 0) ? (ts.best_cost - ts.j_nominal) / ts.j_nominal : NAN;
-    ts.n_x = s->c->nx;
-    ts.n_u = s->c->nu;
-    if (b >= 0)
-        for (int i = 0; i < s->c->nu; ++i)
-            for (int k = 0; k < s->c->nx; ++k) ts.best_K[i][k] = s->j.evals[b].K[i * s->c->nx + k];
-    if (s->tu) {
-        gt_tuner_info ti;
-        gt_tuner_get_info(s->tu, &ti);
-        ts.dim = ti.d;
-        gt_tuner_box(s->tu, ts.box_lo, ts.box_hi);
-    }
-    ts.dda_events = s->dda_events;
-    ts.n_rejected = s->n_rejected;
-    static uint8_t buf[FWI_PAYLOAD_MAX];
-    int n = fwi_msg_encode(FWI_MSG_TUNER_STATUS, &ts, buf, sizeof buf);
-    if (n > 0) lcm_publish(s->status_lcm, s->c->status_channel, buf, (unsigned)n);
-}
-
-static double eta_ref(const sess *s) {
-    if (!isnan(s->c->lqr_cost)) return s->c->lqr_cost;
-    return s->j.n_evals && s->j.evals[0].status == JOURNAL_OK ? s->j.evals[0].J : NAN;
-}
-
-static void progress(sess *s, const journal_eval *e) {
-    if (s->o->quiet) return;
-    int b = journal_best(&s->j);
-    double best = s->j.evals[b].cost, ref = eta_ref(s);
-    fprintf(s->out, "eval %u/%d seq=%" PRIu32 " %s J=%.6g cost=%.6g best=%.6g eta=%+.4f "
-            "p_unstable=%.3f reason=%s box_events=%d\n", e->eval, s->c->evaluations, e->seq,
-            journal_status_name(e->status), e->J, e->cost, best, (best - ref) / ref,
-            e->p_unstable, e->reason, s->dda_events);
-    fflush(s->out);
-}
+#define NEXT_EVALUATION (-1) /* evaluate(): go on with the next evaluation */
 
 /* ---- model, domain, optimiser ---------------------------------------------------------------- */
 
@@ -309,8 +53,7 @@ static int identify(sess *s) {
     return 0;
 }
 
-/* The config's [tuner]/[precheck] keys as host/tuner settings (the studies' pipeline). */
-static void tuner_settings_of_config(const config *c, gt_tuner_settings *ts) {
+void daemon_tuner_settings(const config *c, gt_tuner_settings *ts) {
     gt_tuner_settings_default(ts);
     ts->method = c->method;
     ts->beta = c->beta;
@@ -334,7 +77,7 @@ static void tuner_settings_of_config(const config *c, gt_tuner_settings *ts) {
 static int setup_tuner(sess *s) {
     const config *c = s->c;
     gt_tuner_settings ts;
-    tuner_settings_of_config(c, &ts);
+    daemon_tuner_settings(c, &ts);
     gt_status st;
     char e[GT_TUNER_MESSAGE_CAP + 64];
     s->tu = gt_tuner_create(&ts, &s->post, c->Q, c->R, &st, e, sizeof e);
@@ -371,292 +114,12 @@ static int setup_tuner(sess *s) {
     return 0;
 }
 
-/* What the journal calls a verdict of the tuner (status and a blank-free reason). */
-static void journal_verdict(const gt_tuner_query *q, journal_eval *e) {
-    if (q->verdict == GT_TUNER_RUN) return;
-    e->status = q->verdict == GT_TUNER_REJECT_PRECHECK ? JOURNAL_REJECTED_PRECHECK
-                                                       : JOURNAL_REJECTED_INVALID;
-    if (q->reason == GT_TUNER_REASON_DLQR_FAILED) {
-        char t[48];
-        clean_reason(t, sizeof t, gt_lqr_reason_name(q->lqr_reason));
-        snprintf(e->reason, sizeof e->reason, "dlqr-%s", t);
-    } else {
-        snprintf(e->reason, sizeof e->reason, "%s", gt_tuner_reason_name(q->reason));
-    }
-}
-
-/* Tells the tuner a journaled outcome: the same call live and on resume, so a resumed session
- * reproduces the uninterrupted one bit for bit. Rejected verdicts ignore J and steps; a run
- * that did not complete (aborted, refused by the rig) is told as aborted. *cost gets what the
- * GP was told. */
-static gt_status tell_journaled(sess *s, const gt_tuner_query *q, const journal_eval *e,
-                                double *cost) {
-    int H = s->c->horizon;
-    if (e->status == JOURNAL_OK) return gt_tuner_tell(s->tu, q, e->J, H, H, NULL, cost);
-    return gt_tuner_tell(s->tu, q, 0.0, 0, H, NULL, cost);
-}
-
-static int journal_events(sess *s, int replaying, int *skip) {
-    gt_bo_event ev;
-    while (gt_tuner_next_event(s->tu, &ev)) {
-        s->dda_events++;
-        if (replaying && *skip > 0) { --*skip; continue; }
-        journal_domain d;
-        memset(&d, 0, sizeof d);
-        d.eval = (uint32_t)ev.iteration;
-        snprintf(d.kind, sizeof d.kind, "%s", ev.kind == GT_BO_EVENT_VD ? "vd" : "dda");
-        d.dim = ev.dim;
-        memcpy(d.lo, ev.lo_new, sizeof(double) * (size_t)ev.dim);
-        memcpy(d.hi, ev.hi_new, sizeof(double) * (size_t)ev.dim);
-        char e[JOURNAL_ERR_MAX];
-        if (journal_append_domain(&s->j, &d, e, sizeof e)) return fail(s, "%s", e);
-    }
-    return 0;
-}
-
-/* The verdict a journaled status implies (for the replay check). */
-static int status_matches(gt_tuner_verdict v, journal_status st) {
-    if (v == GT_TUNER_RUN) return st == JOURNAL_OK || st == JOURNAL_ABORTED || st == JOURNAL_REJECTED_RIG;
-    if (v == GT_TUNER_REJECT_PRECHECK) return st == JOURNAL_REJECTED_PRECHECK;
-    return st == JOURNAL_REJECTED_INVALID;
-}
-
-/* Open (or resume) the journal and replay it, in order, through the fresh tuner. */
-static int open_journal(sess *s) {
-    journal_header h;
-    memset(&h, 0, sizeof h);
-    h.fingerprint = s->fingerprint;
-    h.nx = s->c->nx;
-    h.nu = s->c->nu;
-    gt_tuner_info ti;
-    gt_tuner_get_info(s->tu, &ti);
-    h.dim = ti.d;
-    snprintf(h.method, sizeof h.method, "%s", gt_tuner_method_name(s->c->method));
-    char e[JOURNAL_ERR_MAX];
-    if (journal_open(&s->j, s->c->journal, &h, e, sizeof e)) return fail(s, "%s", e);
-    if (s->j.dropped_bytes && !s->o->quiet)
-        fprintf(s->diag, "journal: dropped a torn last record (%ld bytes) left by a crash\n",
-                s->j.dropped_bytes);
-    int journaled_events = 0, has_init = 0;
-    for (int i = 0; i < s->j.n_domain; ++i) {
-        if (!strcmp(s->j.domain[i].kind, "init")) has_init = 1;
-        else journaled_events++;
-    }
-    if (!has_init) {
-        journal_domain d;
-        memset(&d, 0, sizeof d);
-        snprintf(d.kind, sizeof d.kind, "init");
-        d.dim = h.dim;
-        gt_tuner_box(s->tu, d.lo, d.hi);
-        if (journal_append_domain(&s->j, &d, e, sizeof e)) return fail(s, "%s", e);
-    }
-    for (int i = 0; i < s->j.n_evals; ++i) {
-        const journal_eval *ev = &s->j.evals[i];
-        gt_tuner_query *q = &s->q;
-        gt_status r = gt_tuner_ask(s->tu, q);
-        if (r != GT_OK)
-            return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
-                        gt_strerror(r), gt_tuner_message(s->tu));
-        if (ev->dim != q->d || memcmp(ev->z, q->z, sizeof(double) * (size_t)q->d) ||
-            !status_matches(q->verdict, ev->status))
-            return fail(s, "%s: evaluation %u does not match what the tuner asks on replay (z or "
-                        "verdict %s differs): the journal was written by another pipeline; move "
-                        "it away to start afresh", s->c->journal, ev->eval,
-                        gt_tuner_verdict_name(q->verdict));
-        double told;
-        if ((r = tell_journaled(s, q, ev, &told)) != GT_OK)
-            return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
-                        gt_strerror(r), gt_tuner_message(s->tu));
-        if (told != ev->cost)
-            return fail(s, "%s: evaluation %u: the tuner tells cost %.17g on replay, the journal "
-                        "says %.17g: the journal was written by another pipeline", s->c->journal,
-                        ev->eval, told, ev->cost);
-        if (ev->status != JOURNAL_OK) s->n_rejected++;
-        if (journal_events(s, 1, &journaled_events)) return -1;
-    }
-    if (s->j.n_evals) {
-        s->last_cost = s->j.evals[s->j.n_evals - 1].cost;
-        if (!s->o->quiet)
-            fprintf(s->out, "journal: resumed %s: %d evaluations replayed%s\n", s->c->journal,
-                    s->j.n_evals, s->j.pending ? ", one episode in flight is re-requested with a "
-                                                 "new sequence" : "");
-    }
-    return 0;
-}
-
-/* ---- one episode on the rig ------------------------------------------------------------------ */
-
-enum { EP_DONE = 0, EP_REJECTED, EP_STOP, EP_FAIL, EP_CRASH };
-
-static int crash_here(const sess *s, daemon_crash_point p, uint32_t eval) {
-    return s->o->crash_point == p && (uint32_t)s->o->crash_eval == eval;
-}
-
-static int run_episode(sess *s, uint32_t eval, const double *z, const double *K,
-                       journal_eval *e) {
-    const config *c = s->c;
-    char je[JOURNAL_ERR_MAX];
-    int new_seqs = 0;
-new_seq:;
-    int64_t seq = (int64_t)s->j.last_seq > s->rig_last_seq ? (int64_t)s->j.last_seq : s->rig_last_seq;
-    seq += 1;
-    if (seq > UINT32_MAX) { fail(s, "sequence numbers exhausted"); return EP_FAIL; }
-    if (journal_append_intent(&s->j, (uint32_t)seq, z, s->q.d, je, sizeof je)) {
-        fail(s, "%s", je);
-        return EP_FAIL;
-    }
-    if (crash_here(s, DAEMON_CRASH_AFTER_INTENT, eval)) return EP_CRASH;
-    if (s->cur_seq) { /* remember the last answers: a different late one means two rigs */
-        s->done_seq = s->cur_seq;
-        s->done_have_ack = s->have_ack;
-        s->done_ack = s->ack;
-        s->done_have_report = s->have_report;
-        s->done_report = s->report;
-    }
-    s->cur_seq = seq;
-    s->have_ack = s->have_report = 0;
-    int sends = 0;
-    for (;;) { /* until acked */
-        if (send_gains(s, eval, seq, K)) return EP_FAIL;
-        ++sends;
-        if (crash_here(s, DAEMON_CRASH_AFTER_SEND, eval)) return EP_CRASH;
-        int r = pump(s, W_ACK, c->ack_timeout_ms);
-        if (r == P_STOP) return EP_STOP;
-        if (r == P_LINK) return EP_FAIL;
-        if (r == P_GOT) break;
-        if (sends > c->retries) {
-            fail(s, "rig %u did not acknowledge gains seq %" PRId64 " (evaluation %u) after %d "
-                 "sends %d ms apart: stopping", c->rig_id, seq, eval, sends, c->ack_timeout_ms);
-            return EP_FAIL;
-        }
-        fprintf(s->diag, "no ack for seq %" PRId64 " within %d ms: re-sending the same sequence\n",
-                seq, c->ack_timeout_ms);
-    }
-    if (!s->have_report && s->have_ack && !s->ack.accepted) {
-        int why = s->ack.reason;
-        if ((why == FWI_REASON_BUSY || why == FWI_REASON_NO_HEARTBEAT ||
-             why == FWI_REASON_STALE_SEQ) && new_seqs < c->retries) {
-            /* a transient refusal burns this sequence: wait for IDLE, then ask with a new one */
-            ++new_seqs;
-            fprintf(s->diag, "rig refused seq %" PRId64 " (%s): waiting for IDLE, then a new "
-                    "sequence\n", seq, fwi_reason_str(why));
-            int64_t until = now_ms() + NEW_SEQ_WAIT_MS;
-            while (now_ms() < until) {
-                int r = pump(s, W_STATUS, (int)(until - now_ms()));
-                if (r == P_STOP) return EP_STOP;
-                if (r == P_LINK) return EP_FAIL;
-                if (r == P_GOT && s->rig_mode == FWI_MODE_IDLE) break;
-            }
-            goto new_seq;
-        }
-        e->seq = (uint32_t)seq;
-        e->status = JOURNAL_REJECTED_RIG;
-        clean_reason(e->reason, sizeof e->reason, fwi_reason_str(why));
-        return EP_REJECTED;
-    }
-    int resends = 0;
-    while (!s->have_report) {
-        int r = pump(s, W_REPORT, c->report_timeout_ms);
-        if (r == P_STOP) return EP_STOP;
-        if (r == P_LINK) return EP_FAIL;
-        if (r == P_GOT) break;
-        if (resends >= c->retries) {
-            fail(s, "no episode report for gains seq %" PRId64 " (evaluation %u) within %d ms "
-                 "after %d re-sends: stopping", seq, eval, c->report_timeout_ms, resends);
-            return EP_FAIL;
-        }
-        ++resends;
-        fprintf(s->diag, "no report for seq %" PRId64 " within %d ms: re-sending the same "
-                "sequence (the rig answers a duplicate with its stored report)\n", seq,
-                c->report_timeout_ms);
-        if (send_gains(s, eval, seq, K)) return EP_FAIL;
-    }
-    if (crash_here(s, DAEMON_CRASH_AFTER_REPORT, eval)) return EP_CRASH;
-    e->seq = (uint32_t)seq;
-    if (s->report.abort_reason == FWI_REASON_NONE && isfinite(s->report.cost) && s->report.cost > 0) {
-        e->status = JOURNAL_OK;
-        e->J = s->report.cost;
-        snprintf(e->reason, sizeof e->reason, "none");
-    } else {
-        e->status = JOURNAL_ABORTED;
-        e->J = s->report.cost;
-        if (s->report.abort_reason == FWI_REASON_NONE)
-            snprintf(e->reason, sizeof e->reason, "cost-not-positive-finite");
-        else
-            clean_reason(e->reason, sizeof e->reason, fwi_reason_str(s->report.abort_reason));
-    }
-    return EP_DONE;
-}
 
 /* ---- the session ----------------------------------------------------------------------------- */
 
-static void go_safe(sess *s) {
-    /* Stopping the heartbeat is what puts the rig in SAFE (its watchdog aborts any episode). */
-    s->heartbeats_on = 0;
-    if (!s->lk) return;
-    int r = (s->have_status && s->rig_mode == FWI_MODE_SAFE) ? P_GOT : pump(s, W_SAFE, SAFE_CONFIRM_MS);
-    fprintf(s->diag, "rig %u: heartbeats stopped; SAFE mode %s\n", s->c->rig_id,
-            r == P_GOT ? "confirmed by its status" : "not confirmed (no status within 1.5 s)");
-}
-
-static int write_best_k(sess *s, const journal_eval *b) {
-    const char *p = s->c->best_k;
-    if (!p[0]) return 0;
-    char tmp[CONFIG_STR_MAX + 8];
-    snprintf(tmp, sizeof tmp, "%s.tmp", p);
-    FILE *f = fopen(tmp, "w");
-    if (!f) return fail(s, "%s: %s", tmp, strerror(errno));
-    for (int i = 0; i < s->c->nu; ++i)
-        for (int k = 0; k < s->c->nx; ++k)
-            fprintf(f, "%.17g%s", b->K[i * s->c->nx + k], k + 1 < s->c->nx ? "," : "\n");
-    if (fflush(f) || fsync(fileno(f)) || fclose(f) || rename(tmp, p))
-        return fail(s, "%s: %s", p, strerror(errno));
-    return 0;
-}
-
-static daemon_result finish(sess *s) {
-    char e[JOURNAL_ERR_MAX];
-    if (!s->j.ended && journal_append_end(&s->j, "done", e, sizeof e)) {
-        fail(s, "%s", e);
-        return DAEMON_FAILED;
-    }
-    int b = journal_best(&s->j);
-    const journal_eval *be = &s->j.evals[b];
-    double ref = eta_ref(s);
-    publish_status(s, ST_DONE);
-    if (write_best_k(s, be)) return DAEMON_FAILED;
-    if (s->c->plot[0]) {
-        char pe[600];
-        if (plot_journal(s->c->journal, s->c->plot, "gaintuned", pe, sizeof pe))
-            fprintf(s->diag, "warning: %s (the session itself is complete)\n", pe);
-    }
-    int rejected = 0, aborted = 0;
-    for (int i = 0; i < s->j.n_evals; ++i) {
-        rejected += s->j.evals[i].status == JOURNAL_REJECTED_PRECHECK;
-        aborted += s->j.evals[i].status == JOURNAL_ABORTED;
-    }
-    fprintf(s->out, "summary: best evaluation %u (J=%.6g, status %s); %d rejected by the "
-            "pre-check, %d aborted; eta relative to %s%s%s%s\n", be->eval, be->cost,
-            journal_status_name(be->status), rejected, aborted,
-            isnan(s->c->lqr_cost) ? "the initial (MAP LQR) policy's cost" : "[task] lqr_cost",
-            s->c->best_k[0] ? "; best K in " : "", s->c->best_k,
-            s->c->plot[0] ? "" : "");
-    fprintf(s->out, "best_cost=%.6g eta=%.4f evaluations=%d\n", be->cost, (be->cost - ref) / ref,
-            s->j.n_evals);
-    fflush(s->out);
-    return DAEMON_DONE;
-}
-
-static daemon_result session(sess *s) {
+/* Opens the link and waits for the rig's first status: NEXT_EVALUATION when it is alive. */
+static int connect_rig(sess *s) {
     const config *c = s->c;
-    s->fingerprint = config_fingerprint(c, NULL, 0);
-    publish_status(s, ST_SYSID);
-    if (identify(s)) return DAEMON_FAILED;
-    publish_status(s, ST_DOMAIN);
-    if (setup_tuner(s)) return DAEMON_FAILED;
-    if (open_journal(s)) return DAEMON_FAILED;
-    if (s->j.n_evals >= c->evaluations) return finish(s);
-
     link_settings ls;
     link_settings_default(&ls);
     ls.role = LINK_ROLE_HOST;
@@ -668,80 +131,105 @@ static daemon_result session(sess *s) {
     s->heartbeats_on = 1;
     s->next_hb_ms = 0;
     /* The rig must be alive, and its last answered sequence known, before anything is sent. */
-    int r = pump(s, W_STATUS, c->report_timeout_ms);
-    if (r == P_STOP) { go_safe(s); return DAEMON_STOPPED; }
+    int r = rig_pump(s, W_STATUS, c->report_timeout_ms);
+    if (r == P_STOP) { rig_go_safe(s); return DAEMON_STOPPED; }
     if (r == P_LINK) return DAEMON_FAILED;
     if (r == P_TIMEOUT) {
         fail(s, "rig %u silent: no rig_status on %s within %d ms", c->rig_id, c->link,
              c->report_timeout_ms);
         return DAEMON_FAILED;
     }
-    publish_status(s, ST_OPT);
-    while (s->j.n_evals < c->evaluations) {
-        if (stop_requested(s)) { go_safe(s); return DAEMON_STOPPED; }
-        uint32_t eval = (uint32_t)s->j.n_evals + 1;
-        gt_tuner_query *q = &s->q;
-        if (gt_tuner_ask(s->tu, q) != GT_OK) {
-            fail(s, "optimiser: %s", gt_tuner_message(s->tu));
-            go_safe(s);
-            return DAEMON_FAILED;
-        }
-        if (s->j.pending && memcmp(s->j.pending_z, q->z, sizeof(double) * (size_t)q->d)) {
-            fail(s, "%s: the episode in flight (intent seq %" PRIu32 ") is not the evaluation the "
-                 "tuner asks on replay: the journal was written by another pipeline",
-                 s->c->journal, s->j.pending_seq);
-            go_safe(s);
-            return DAEMON_FAILED;
-        }
-        static journal_eval e;
-        memset(&e, 0, sizeof e);
-        e.eval = eval;
-        e.dim = q->d;
-        memcpy(e.z, q->z, sizeof(double) * (size_t)q->d);
-        e.ntheta = q->param_dim;
-        memcpy(e.theta, q->theta, sizeof(double) * (size_t)q->param_dim);
-        e.nx = c->nx;
-        e.nu = c->nu;
-        memcpy(e.K, q->K, sizeof(double) * (size_t)(c->nx * c->nu));
-        e.J = NAN;
-        e.p_unstable = q->unstable_fraction;
-        journal_verdict(q, &e);
-        if (q->verdict == GT_TUNER_RUN) {
-            int ep = run_episode(s, eval, e.z, e.K, &e);
-            if (ep == EP_CRASH) return DAEMON_STOPPED;
-            if (ep == EP_STOP) { go_safe(s); return DAEMON_STOPPED; }
-            if (ep == EP_FAIL) { publish_status(s, ST_FAILED); go_safe(s); return DAEMON_FAILED; }
-        }
-        gt_status st = tell_journaled(s, q, &e, &e.cost);
-        if (st == GT_E_DATA && eval == 1) {
-            fail(s, "the initial policy (MAP LQR) was %s (%s), so the default penalty (its "
-                 "cost) is undefined: set [tuner] penalty, or record more system-ID data",
-                 journal_status_name(e.status), e.reason);
-            go_safe(s);
-            return DAEMON_FAILED;
-        }
-        if (st != GT_OK) {
-            fail(s, "optimiser refused evaluation %u: %s (%s)", eval, gt_strerror(st),
-                 gt_tuner_message(s->tu));
-            go_safe(s);
-            return DAEMON_FAILED;
-        }
-        if (e.status != JOURNAL_OK) s->n_rejected++;
-        char je[JOURNAL_ERR_MAX];
-        if (journal_append_eval(&s->j, &e, je, sizeof je)) {
-            fail(s, "%s", je);
-            go_safe(s);
-            return DAEMON_FAILED;
-        }
-        if (crash_here(s, DAEMON_CRASH_AFTER_EVAL, eval)) return DAEMON_STOPPED;
-        int none = 0;
-        if (journal_events(s, 0, &none)) { go_safe(s); return DAEMON_FAILED; }
-        s->last_cost = e.cost;
-        progress(s, &e);
-        publish_status(s, ST_OPT);
+    return NEXT_EVALUATION;
+}
+
+/* The journal record of a query before its outcome is known. */
+static void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journal_eval *e) {
+    memset(e, 0, sizeof *e);
+    e->eval = eval;
+    e->dim = q->d;
+    memcpy(e->z, q->z, sizeof(double) * (size_t)q->d);
+    e->ntheta = q->param_dim;
+    memcpy(e->theta, q->theta, sizeof(double) * (size_t)q->param_dim);
+    e->nx = s->c->nx;
+    e->nu = s->c->nu;
+    memcpy(e->K, q->K, sizeof(double) * (size_t)(s->c->nx * s->c->nu));
+    e->J = NAN;
+    e->p_unstable = q->unstable_fraction;
+    replay_journal_verdict(q, e);
+}
+
+static daemon_result failed(sess *s) {
+    rig_go_safe(s);
+    return DAEMON_FAILED;
+}
+
+/* One evaluation: ask, run it on the rig if the verdict lets it, tell, journal.
+ * NEXT_EVALUATION, or how the session ends. */
+static int evaluate(sess *s, uint32_t eval) {
+    gt_tuner_query *q = &s->q;
+    if (gt_tuner_ask(s->tu, q) != GT_OK) {
+        fail(s, "optimiser: %s", gt_tuner_message(s->tu));
+        return failed(s);
     }
-    daemon_result res = finish(s);
-    go_safe(s);
+    if (s->j.pending && memcmp(s->j.pending_z, q->z, sizeof(double) * (size_t)q->d)) {
+        fail(s, "%s: the episode in flight (intent seq %" PRIu32 ") is not the evaluation the "
+             "tuner asks on replay: the journal was written by another pipeline",
+             s->c->journal, s->j.pending_seq);
+        return failed(s);
+    }
+    static journal_eval e;
+    eval_of_query(s, q, eval, &e);
+    if (q->verdict == GT_TUNER_RUN) {
+        int ep = rig_run_episode(s, eval, e.z, e.K, &e);
+        if (ep == EP_CRASH) return DAEMON_STOPPED;
+        if (ep == EP_STOP) { rig_go_safe(s); return DAEMON_STOPPED; }
+        if (ep == EP_FAIL) { report_status(s, ST_FAILED); return failed(s); }
+    }
+    gt_status st = replay_tell(s, q, &e, &e.cost);
+    if (st == GT_E_DATA && eval == 1) {
+        fail(s, "the initial policy (MAP LQR) was %s (%s), so the default penalty (its "
+             "cost) is undefined: set [tuner] penalty, or record more system-ID data",
+             journal_status_name(e.status), e.reason);
+        return failed(s);
+    }
+    if (st != GT_OK) {
+        fail(s, "optimiser refused evaluation %u: %s (%s)", eval, gt_strerror(st),
+             gt_tuner_message(s->tu));
+        return failed(s);
+    }
+    if (e.status != JOURNAL_OK) s->n_rejected++;
+    char je[JOURNAL_ERR_MAX];
+    if (journal_append_eval(&s->j, &e, je, sizeof je)) {
+        fail(s, "%s", je);
+        return failed(s);
+    }
+    if (crash_here(s, DAEMON_CRASH_AFTER_EVAL, eval)) return DAEMON_STOPPED;
+    int none = 0;
+    if (replay_journal_events(s, 0, &none)) return failed(s);
+    s->last_cost = e.cost;
+    report_progress(s, &e);
+    report_status(s, ST_OPT);
+    return NEXT_EVALUATION;
+}
+
+static daemon_result session(sess *s) {
+    const config *c = s->c;
+    s->fingerprint = config_fingerprint(c, NULL, 0);
+    report_status(s, ST_SYSID);
+    if (identify(s)) return DAEMON_FAILED;
+    report_status(s, ST_DOMAIN);
+    if (setup_tuner(s)) return DAEMON_FAILED;
+    if (replay_open_journal(s)) return DAEMON_FAILED;
+    if (s->j.n_evals >= c->evaluations) return report_finish(s);
+    int r = connect_rig(s);
+    if (r != NEXT_EVALUATION) return (daemon_result)r;
+    report_status(s, ST_OPT);
+    while (s->j.n_evals < c->evaluations) {
+        if (stop_requested(s)) { rig_go_safe(s); return DAEMON_STOPPED; }
+        if ((r = evaluate(s, (uint32_t)s->j.n_evals + 1)) != NEXT_EVALUATION) return (daemon_result)r;
+    }
+    daemon_result res = report_finish(s);
+    rig_go_safe(s);
     return res;
 }
 
@@ -765,7 +253,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     }
     daemon_result r = session(&s);
     if (r == DAEMON_FAILED) {
-        publish_status(&s, ST_FAILED);
+        report_status(&s, ST_FAILED);
         snprintf(err, errcap, "%s", s.err);
     }
     journal_close(&s.j);

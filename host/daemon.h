@@ -1,30 +1,10 @@
-/* gaintuned's session: identify → select the domain → start from the MAP LQR → loop
- *   suggest → validate → pre-check → journal intent → send gains → ack → report → journal → observe
- * over one link to one rig, with the journal making every step crash-safe (docs/DAEMON.md).
- * The method pipeline (domain, BO, z → K, validation and pre-check verdicts, penalties) is
- * gaintune/gt_tuner.h, the code the paper studies run; the config's [tuner]/[precheck] keys map onto
- * tuner_settings, and a resume replays the journal through tuner_ask/tuner_tell in order.
- *
- * Safety rules the loop enforces (each is tested in tests/daemon_test.c or tests/sys_daemon_*):
- *  - nothing leaves unvalidated: K finite, nu x nx, every |K_ij| <= k_abs_max, z inside the
- *    current box (hard-box methods); a K that fails is journaled "rejected-invalid" with the
- *    penalty and never sent;
- *  - model pre-check: P[rho(A - B K) >= 1] over the session's posterior models (drawn once)
- *    above the threshold → never sent, journaled "rejected-precheck" (reason
- *    predicted-unstable) with the penalty; the initial policy is always checked, never refused;
- *  - the gains' sequence number is journaled (intent) before the message is sent; after a crash
- *    the episode is re-requested with a NEW, higher sequence (above both the journal's and the
- *    rig's last answered one), and reports of any other sequence are ignored, so an episode is
- *    never counted twice;
- *  - no ack within ack_timeout_ms or no report within report_timeout_ms → the SAME sequence is
- *    re-sent (the rig answers a duplicate with its stored ack/report, never a second episode)
- *    up to `retries` times, then the session stops with a message naming the sequence;
- *  - penalty for rejected/aborted episodes: [tuner] penalty, default the initial policy's cost;
- *  - a stop request (SIGINT/SIGTERM set *stop) is honoured between steps and inside every wait:
- *    the current journal write completes (writes are never interrupted), host heartbeats stop so
- *    the rig's watchdog aborts any episode and enters SAFE (confirmed from rig_status when the
- *    rig reports it), and daemon_run returns DAEMON_STOPPED. The journal resumes it later.
- * Host heartbeats are sent every DAEMON_HEARTBEAT_MS while the session runs.
+/* gaintuned's session: identify the model from the system-ID log, build the tuner (gt_tuner),
+ * then evaluate until [tuner] evaluations are journaled — ask → verdict → journal intent → gains
+ * → ack → report → tell → journal — over one link to one rig. Every step is crash-safe through
+ * the journal, and a resume replays it through a fresh tuner. The safety rules (validation,
+ * pre-check, sequences, retries, SAFE on stop) are listed in docs/DAEMON.md.
+ * One session per process (static storage); not thread-safe. Errors: DAEMON_FAILED with one
+ * line in err.
  */
 #ifndef GT_HOST_DAEMON_H
 #define GT_HOST_DAEMON_H
@@ -66,6 +46,11 @@ typedef struct daemon_opts {
     daemon_crash_point crash_point; /* tests: crash at this point ... */
     int crash_eval;              /* ... of this evaluation number (1-based) */
 } daemon_opts;
+
+/* The config's [tuner]/[precheck] keys as gt_tuner settings: what the session creates its tuner
+ * with (abort_cost is always GT_TUNER_ABORT_PENALTY: the journal keeps J and the cost, not the
+ * abort state, so a resume tells exactly what the live session told). */
+void daemon_tuner_settings(const config *c, gt_tuner_settings *ts);
 
 /* Runs (or resumes) the session the config describes. err (DAEMON_ERR_MAX) gets one line on
  * DAEMON_FAILED. The final stdout line on DAEMON_DONE is

@@ -1,0 +1,128 @@
+/* gaintuned's session internals, shared by daemon.c (model, tuner, the evaluation loop),
+ * daemon_rig.c (the rig session: heartbeats, gains, ack, report, retries), daemon_replay.c
+ * (journal open, replay and resume) and daemon_report.c (status messages, progress lines,
+ * summary, best K, plot). One sess per process (static storage: it holds the journal).
+ * Functions returning int give 0 or -1 with s->err filled by fail().
+ */
+#ifndef GT_HOST_DAEMON_INTERNAL_H
+#define GT_HOST_DAEMON_INTERNAL_H
+
+#include <lcm/lcm.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <time.h>
+
+#include "daemon.h"
+#include "fwi_proto.h"
+#include "gaintune/gt_sysid.h"
+#include "gaintune/gt_tuner.h"
+#include "journal.h"
+#include "link.h"
+#include "rig_log.h"
+
+/* tuner_status_t.state */
+enum { ST_IDLE = 0, ST_SYSID = 1, ST_DOMAIN = 2, ST_OPT = 3, ST_DONE = 4, ST_FAILED = 5 };
+/* rig_pump results and what it waits for */
+enum { P_GOT = 0, P_TIMEOUT, P_STOP, P_LINK };
+enum { W_STATUS, W_ACK, W_REPORT, W_SAFE };
+/* rig_run_episode results */
+enum { EP_DONE = 0, EP_REJECTED, EP_STOP, EP_FAIL, EP_CRASH };
+
+typedef struct sess {
+    const config *c;
+    const daemon_opts *o;
+    FILE *out, *diag;
+    link_t *lk;
+    lcm_t *status_lcm;
+    /* model */
+    gt_sysid sid;
+    gt_sysid_post post;
+    rig_log_stats log_stats;
+    gt_tuner *tu;              /* the method pipeline, shared with the studies */
+    gt_tuner_query q;          /* the pending evaluation */
+    uint64_t fingerprint;
+    /* session */
+    journal j;
+    int64_t hb_seq, next_hb_ms;
+    int heartbeats_on;
+    int64_t rig_last_seq;
+    int rig_mode, have_status;
+    int64_t cur_seq;
+    int have_ack, have_report;
+    gtmsg_ack_t ack;
+    gtmsg_report_t report;
+    long ignored_reports, ignored_acks;
+    int64_t status_seq;
+    int dda_events, n_rejected;
+    double last_cost;
+    long last_episode;         /* rig_log episode of the last transition (sysid) */
+    long outside_window;       /* transitions left out by [sysid] state_window */
+    int64_t done_seq;          /* the previous sequence and its answers */
+    int done_have_ack, done_have_report;
+    gtmsg_ack_t done_ack;
+    gtmsg_report_t done_report;
+    int64_t status_seq_seen;   /* last rig_status.seq, to spot two rigs with one id */
+    int64_t last_regress_ms;
+    int regressions;
+    link_msg msg;
+    char err[DAEMON_ERR_MAX];
+} sess;
+
+static inline int64_t now_ms(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+static inline int fail(sess *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static inline int fail(sess *s, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(s->err, sizeof s->err, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+static inline int stop_requested(const sess *s) { return s->o->stop && *s->o->stop; }
+
+static inline int crash_here(const sess *s, daemon_crash_point p, uint32_t eval) {
+    return s->o->crash_point == p && (uint32_t)s->o->crash_eval == eval;
+}
+
+/* src with blanks, '=' and '*' as '-' (journal reasons have no blanks); "unknown" if empty */
+static inline void clean_reason(char *dst, size_t cap, const char *src) {
+    size_t n = 0;
+    for (; *src && n + 1 < cap; ++src)
+        dst[n++] = (*src == ' ' || *src == '\t' || *src == '=' || *src == '*') ? '-' : *src;
+    dst[n] = 0;
+    if (!n) snprintf(dst, cap, "unknown");
+}
+
+/* daemon_rig.c */
+/* Receive until `want` arrives (P_GOT), or timeout / stop / link failure, keeping the
+ * heartbeat going; every rig_status updates what is known of the rig. */
+int rig_pump(sess *s, int want, int timeout_ms);
+/* One episode of evaluation `eval`: intent journaled, gains sent until acked, report awaited
+ * (same sequence re-sent on silence); fills e->seq, status, J and reason. EP_* result. */
+int rig_run_episode(sess *s, uint32_t eval, const double *z, const double *K, journal_eval *e);
+/* Heartbeats off (the rig's watchdog then goes SAFE); waits for SAFE in its status. */
+void rig_go_safe(sess *s);
+
+/* daemon_replay.c */
+/* Open (or resume) the journal and replay it, in order, through the fresh tuner. */
+int replay_open_journal(sess *s);
+/* The journal's status and reason of a verdict (GT_TUNER_RUN: untouched). */
+void replay_journal_verdict(const gt_tuner_query *q, journal_eval *e);
+/* Tells the tuner a journaled outcome, the same call live and on resume; *cost = told cost. */
+gt_status replay_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, double *cost);
+/* Journals the tuner's DDA/VD events (replaying: skip the first *skip already journaled). */
+int replay_journal_events(sess *s, int replaying, int *skip);
+
+/* daemon_report.c */
+void report_status(sess *s, int state);            /* tuner_status_t, when status_url is set */
+void report_progress(sess *s, const journal_eval *e); /* one line per evaluation */
+void report_setup(sess *s);                        /* sysid and domain lines after setup */
+daemon_result report_finish(sess *s);              /* end record, best K, plot, summary */
+
+#endif

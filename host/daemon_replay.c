@@ -1,0 +1,117 @@
+/* gaintuned's journal side: verdicts as journal records, the tell both the live session and a
+ * resume make, and the replay of a journal through a fresh tuner (daemon_internal.h). */
+#include <string.h>
+
+#include "daemon_internal.h"
+
+/* What the journal calls a verdict of the tuner (status and a blank-free reason). */
+void replay_journal_verdict(const gt_tuner_query *q, journal_eval *e) {
+    if (q->verdict == GT_TUNER_RUN) return;
+    e->status = q->verdict == GT_TUNER_REJECT_PRECHECK ? JOURNAL_REJECTED_PRECHECK
+                                                       : JOURNAL_REJECTED_INVALID;
+    if (q->reason == GT_TUNER_REASON_DLQR_FAILED) {
+        char t[48];
+        clean_reason(t, sizeof t, gt_lqr_reason_name(q->lqr_reason));
+        snprintf(e->reason, sizeof e->reason, "dlqr-%s", t);
+    } else {
+        snprintf(e->reason, sizeof e->reason, "%s", gt_tuner_reason_name(q->reason));
+    }
+}
+
+/* Tells the tuner a journaled outcome: the same call live and on resume, so a resumed session
+ * reproduces the uninterrupted one bit for bit. Rejected verdicts ignore J and steps; a run
+ * that did not complete (aborted, refused by the rig) is told as aborted. *cost gets what the
+ * GP was told. */
+gt_status replay_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, double *cost) {
+    int H = s->c->horizon;
+    if (e->status == JOURNAL_OK) return gt_tuner_tell(s->tu, q, e->J, H, H, NULL, cost);
+    return gt_tuner_tell(s->tu, q, 0.0, 0, H, NULL, cost);
+}
+
+int replay_journal_events(sess *s, int replaying, int *skip) {
+    gt_bo_event ev;
+    while (gt_tuner_next_event(s->tu, &ev)) {
+        s->dda_events++;
+        if (replaying && *skip > 0) { --*skip; continue; }
+        journal_domain d;
+        memset(&d, 0, sizeof d);
+        d.eval = (uint32_t)ev.iteration;
+        snprintf(d.kind, sizeof d.kind, "%s", ev.kind == GT_BO_EVENT_VD ? "vd" : "dda");
+        d.dim = ev.dim;
+        memcpy(d.lo, ev.lo_new, sizeof(double) * (size_t)ev.dim);
+        memcpy(d.hi, ev.hi_new, sizeof(double) * (size_t)ev.dim);
+        char e[JOURNAL_ERR_MAX];
+        if (journal_append_domain(&s->j, &d, e, sizeof e)) return fail(s, "%s", e);
+    }
+    return 0;
+}
+
+/* The verdict a journaled status implies (for the replay check). */
+static int status_matches(gt_tuner_verdict v, journal_status st) {
+    if (v == GT_TUNER_RUN) return st == JOURNAL_OK || st == JOURNAL_ABORTED || st == JOURNAL_REJECTED_RIG;
+    if (v == GT_TUNER_REJECT_PRECHECK) return st == JOURNAL_REJECTED_PRECHECK;
+    return st == JOURNAL_REJECTED_INVALID;
+}
+
+/* Open (or resume) the journal and replay it, in order, through the fresh tuner. */
+int replay_open_journal(sess *s) {
+    journal_header h;
+    memset(&h, 0, sizeof h);
+    h.fingerprint = s->fingerprint;
+    h.nx = s->c->nx;
+    h.nu = s->c->nu;
+    gt_tuner_info ti;
+    gt_tuner_get_info(s->tu, &ti);
+    h.dim = ti.d;
+    snprintf(h.method, sizeof h.method, "%s", gt_tuner_method_name(s->c->method));
+    char e[JOURNAL_ERR_MAX];
+    if (journal_open(&s->j, s->c->journal, &h, e, sizeof e)) return fail(s, "%s", e);
+    if (s->j.dropped_bytes && !s->o->quiet)
+        fprintf(s->diag, "journal: dropped a torn last record (%ld bytes) left by a crash\n",
+                s->j.dropped_bytes);
+    int journaled_events = 0, has_init = 0;
+    for (int i = 0; i < s->j.n_domain; ++i) {
+        if (!strcmp(s->j.domain[i].kind, "init")) has_init = 1;
+        else journaled_events++;
+    }
+    if (!has_init) {
+        journal_domain d;
+        memset(&d, 0, sizeof d);
+        snprintf(d.kind, sizeof d.kind, "init");
+        d.dim = h.dim;
+        gt_tuner_box(s->tu, d.lo, d.hi);
+        if (journal_append_domain(&s->j, &d, e, sizeof e)) return fail(s, "%s", e);
+    }
+    for (int i = 0; i < s->j.n_evals; ++i) {
+        const journal_eval *ev = &s->j.evals[i];
+        gt_tuner_query *q = &s->q;
+        gt_status r = gt_tuner_ask(s->tu, q);
+        if (r != GT_OK)
+            return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
+                        gt_strerror(r), gt_tuner_message(s->tu));
+        if (ev->dim != q->d || memcmp(ev->z, q->z, sizeof(double) * (size_t)q->d) ||
+            !status_matches(q->verdict, ev->status))
+            return fail(s, "%s: evaluation %u does not match what the tuner asks on replay (z or "
+                        "verdict %s differs): the journal was written by another pipeline; move "
+                        "it away to start afresh", s->c->journal, ev->eval,
+                        gt_tuner_verdict_name(q->verdict));
+        double told;
+        if ((r = replay_tell(s, q, ev, &told)) != GT_OK)
+            return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
+                        gt_strerror(r), gt_tuner_message(s->tu));
+        if (told != ev->cost)
+            return fail(s, "%s: evaluation %u: the tuner tells cost %.17g on replay, the journal "
+                        "says %.17g: the journal was written by another pipeline", s->c->journal,
+                        ev->eval, told, ev->cost);
+        if (ev->status != JOURNAL_OK) s->n_rejected++;
+        if (replay_journal_events(s, 1, &journaled_events)) return -1;
+    }
+    if (s->j.n_evals) {
+        s->last_cost = s->j.evals[s->j.n_evals - 1].cost;
+        if (!s->o->quiet)
+            fprintf(s->out, "journal: resumed %s: %d evaluations replayed%s\n", s->c->journal,
+                    s->j.n_evals, s->j.pending ? ", one episode in flight is re-requested with a "
+                                                 "new sequence" : "");
+    }
+    return 0;
+}

@@ -1,0 +1,106 @@
+/* gaintuned's reporting: tuner_status_t messages, progress lines, the summary, best K and the
+ * convergence plot (daemon_internal.h). */
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "daemon_internal.h"
+#include "plot.h"
+
+void report_status(sess *s, int state) {
+    if (!s->status_lcm) return;
+    static gtmsg_tuner_status_t ts;
+    memset(&ts, 0, sizeof ts);
+    ts.rig_id = (int32_t)s->c->rig_id;
+    ts.seq = ++s->status_seq;
+    ts.iteration = s->j.n_evals;
+    ts.max_iterations = s->c->evaluations;
+    ts.state = state;
+    ts.last_cost = s->last_cost;
+    int b = journal_best(&s->j);
+    ts.best_cost = b >= 0 ? s->j.evals[b].cost : NAN;
+    ts.j_nominal = isnan(s->c->lqr_cost) ? (s->j.n_evals ? s->j.evals[0].J : NAN) : s->c->lqr_cost;
+    ts.eta = (b >= 0 && ts.j_nominal > 0) ? (ts.best_cost - ts.j_nominal) / ts.j_nominal : NAN;
+    ts.n_x = s->c->nx;
+    ts.n_u = s->c->nu;
+    if (b >= 0)
+        for (int i = 0; i < s->c->nu; ++i)
+            for (int k = 0; k < s->c->nx; ++k) ts.best_K[i][k] = s->j.evals[b].K[i * s->c->nx + k];
+    if (s->tu) {
+        gt_tuner_info ti;
+        gt_tuner_get_info(s->tu, &ti);
+        ts.dim = ti.d;
+        gt_tuner_box(s->tu, ts.box_lo, ts.box_hi);
+    }
+    ts.dda_events = s->dda_events;
+    ts.n_rejected = s->n_rejected;
+    static uint8_t buf[FWI_PAYLOAD_MAX];
+    int n = fwi_msg_encode(FWI_MSG_TUNER_STATUS, &ts, buf, sizeof buf);
+    if (n > 0) lcm_publish(s->status_lcm, s->c->status_channel, buf, (unsigned)n);
+}
+
+static double eta_ref(const sess *s) {
+    if (!isnan(s->c->lqr_cost)) return s->c->lqr_cost;
+    return s->j.n_evals && s->j.evals[0].status == JOURNAL_OK ? s->j.evals[0].J : NAN;
+}
+
+void report_progress(sess *s, const journal_eval *e) {
+    if (s->o->quiet) return;
+    int b = journal_best(&s->j);
+    double best = s->j.evals[b].cost, ref = eta_ref(s);
+    fprintf(s->out, "eval %u/%d seq=%" PRIu32 " %s J=%.6g cost=%.6g best=%.6g eta=%+.4f "
+            "p_unstable=%.3f reason=%s box_events=%d\n", e->eval, s->c->evaluations, e->seq,
+            journal_status_name(e->status), e->J, e->cost, best, (best - ref) / ref,
+            e->p_unstable, e->reason, s->dda_events);
+    fflush(s->out);
+}
+
+static int write_best_k(sess *s, const journal_eval *b) {
+    const char *p = s->c->best_k;
+    if (!p[0]) return 0;
+    char tmp[CONFIG_STR_MAX + 8];
+    snprintf(tmp, sizeof tmp, "%s.tmp", p);
+    FILE *f = fopen(tmp, "w");
+    if (!f) return fail(s, "%s: %s", tmp, strerror(errno));
+    for (int i = 0; i < s->c->nu; ++i)
+        for (int k = 0; k < s->c->nx; ++k)
+            fprintf(f, "%.17g%s", b->K[i * s->c->nx + k], k + 1 < s->c->nx ? "," : "\n");
+    if (fflush(f) || fsync(fileno(f)) || fclose(f) || rename(tmp, p))
+        return fail(s, "%s: %s", p, strerror(errno));
+    return 0;
+}
+
+daemon_result report_finish(sess *s) {
+    char e[JOURNAL_ERR_MAX];
+    if (!s->j.ended && journal_append_end(&s->j, "done", e, sizeof e)) {
+        fail(s, "%s", e);
+        return DAEMON_FAILED;
+    }
+    int b = journal_best(&s->j);
+    const journal_eval *be = &s->j.evals[b];
+    double ref = eta_ref(s);
+    report_status(s, ST_DONE);
+    if (write_best_k(s, be)) return DAEMON_FAILED;
+    if (s->c->plot[0]) {
+        char pe[600];
+        if (plot_journal(s->c->journal, s->c->plot, "gaintuned", pe, sizeof pe))
+            fprintf(s->diag, "warning: %s (the session itself is complete)\n", pe);
+    }
+    int rejected = 0, aborted = 0;
+    for (int i = 0; i < s->j.n_evals; ++i) {
+        rejected += s->j.evals[i].status == JOURNAL_REJECTED_PRECHECK;
+        aborted += s->j.evals[i].status == JOURNAL_ABORTED;
+    }
+    fprintf(s->out, "summary: best evaluation %u (J=%.6g, status %s); %d rejected by the "
+            "pre-check, %d aborted; eta relative to %s%s%s%s\n", be->eval, be->cost,
+            journal_status_name(be->status), rejected, aborted,
+            isnan(s->c->lqr_cost) ? "the initial (MAP LQR) policy's cost" : "[task] lqr_cost",
+            s->c->best_k[0] ? "; best K in " : "", s->c->best_k,
+            s->c->plot[0] ? "" : "");
+    fprintf(s->out, "best_cost=%.6g eta=%.4f evaluations=%d\n", be->cost, (be->cost - ref) / ref,
+            s->j.n_evals);
+    fflush(s->out);
+    return DAEMON_DONE;
+}
