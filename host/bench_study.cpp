@@ -44,6 +44,7 @@
 #include "sim_plant.h"
 #include "sim_record.h"
 #include "sim_task.h"
+#include "study_pipeline.h"
 #include "gaintune/gt_tuner.h"
 
 namespace {
@@ -145,22 +146,8 @@ const char *default_methods(const std::string &plant) {
 }
 
 // The random-input experiment of the plant (sim_record: the paper's, values in sim/README.md)
-// written as an LCM log, then read back with rig_log_read exactly as gaintuned reads its
-// system-ID log, into the identifier.
-struct LogFeed {
-    gt_sysid *id;
-    long episode;
-};
-
-int feed(void *user, long episode, const double *x, const double *u, const double *x_next) {
-    LogFeed *f = static_cast<LogFeed *>(user);
-    if (episode != f->episode) {
-        if (f->episode >= 0) gt_sysid_end_episode(f->id);
-        f->episode = episode;
-    }
-    return gt_sysid_add_transition(f->id, x, u, x_next) == GT_OK ? 0 : 1;
-}
-
+// written as an LCM log, then read back with rig_log_read as gaintuned reads its system-ID log
+// (study_identify_log), into the identifier.
 int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, std::string *err) {
     char path[] = "/tmp/gaintune-study-log-XXXXXX";
     int fd = mkstemp(path);
@@ -177,13 +164,10 @@ int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, 
         *err = std::string("experiment: sim_record: ") + detail;
         rc = 1;
     } else {
-        LogFeed f{id, -1};
-        char e2[RIG_LOG_ERR_MAX];
-        if (rig_log_read(path, -1, task.nx, task.nu, feed, &f, nullptr, e2, sizeof e2)) {
+        char e2[RIG_LOG_ERR_MAX + 64];
+        if (study_identify_log(path, task.nx, task.nu, id, e2, sizeof e2)) {
             *err = std::string("experiment: ") + e2;
             rc = 1;
-        } else if (f.episode >= 0) {
-            gt_sysid_end_episode(id);
         }
     }
     unlink(path);
@@ -200,119 +184,65 @@ double rollout_cost(const sim_task &task, sim_plant *p, const double *K, uint64_
     return res.cost;
 }
 
-// One (method, run): writes iters values and NSTAT stats. Returns 0 or 1 (message on stderr).
-int run_task(const Opts &o, const Method &m, int run, double *val, double *stat) {
-    auto t0 = std::chrono::steady_clock::now();
-    const char *pl = o.plant.c_str();
+// One (method, run): the plant, its nominal cost, and what the observer keeps between calls.
+struct Run {
+    const Opts *o;
+    int run;
+    uint64_t S, eval_seed;
     sim_task task;
     sim_plant *p = nullptr;
-    std::string err;
-    int rc = 1;
-    gt_tuner *tu = nullptr;
-    gt_sysid id;
-    gt_sysid_post post;
-    double Knom[SIM_MAX_NX * SIM_MAX_NU], Kbest[SIM_MAX_NX * SIM_MAX_NU];
-    char detail[256] = "";
-    const uint64_t S = (uint64_t)o.seed;
-    const uint64_t eval_seed = mix(S, (uint64_t)run, 1u << 19);
     double J_lqr = NAN, J_best_eval = NAN;
     int best_seen = -1;
-    bool ab;
-    gt_status st;
-    gt_tuner_settings ts = m.s;
-    if ((st = sim_task_get(pl, &task)) != GT_OK) { err = "unknown plant"; goto done; }
-    {
-        sim_plant_settings ps;
-        sim_plant_settings_default(&ps);
-        ps.seed = mix(S, (uint64_t)run, 3);
-        if ((st = sim_task_make_plant(&task, &ps, &p)) != GT_OK) { err = "plant create failed"; goto done; }
+    double Kbest[SIM_MAX_NX * SIM_MAX_NU];
+    double *val, *stat;
+};
+
+// Evaluation i's episode on the plant with its own noise seed (r, i).
+int sim_episode(void *user, const gt_tuner_query *q, study_outcome *out) {
+    Run *r = static_cast<Run *>(user);
+    sim_episode_result res;
+    if (sim_task_rollout(&r->task, r->p, q->K, mix(r->S, (uint64_t)r->run, 100 + (uint64_t)q->index), &res) != GT_OK) {
+        out->J = 1, out->steps = 0;  // a diverging simulation is an aborted episode
+    } else {
+        out->J = res.cost, out->steps = res.steps;
+        std::memcpy(out->x_final, res.x_final, sizeof(double) * (size_t)r->task.nx);
     }
-    if ((st = sim_task_nominal_lqr(&task, p, Knom, detail)) != GT_OK) { err = std::string("nominal LQR: ") + detail; goto done; }
-    J_lqr = rollout_cost(task, p, Knom, eval_seed, &ab);
-    if (ab || !(J_lqr > 0)) { err = "the nominal LQR does not complete the task"; goto done; }
-    if ((st = gt_sysid_init(&id, task.nx, task.nu, nullptr)) != GT_OK) { err = "sysid init"; goto done; }
-    if (experiment(task, mix(S, (uint64_t)run, 2), o.quantize, &id, &err)) goto done;
-    if ((st = gt_sysid_posterior(&id, &post)) != GT_OK) { err = std::string("sysid: ") + post.message; goto done; }
-    ts.seed = mix(S, (uint64_t)run, 4);
-    // A run whose MAP LQR aborts must not score failures below the nominal design: the penalty
-    // derived from that abort is at least 2·J_LQR (a real rig sets [tuner] penalty likewise).
-    if (ts.penalty_floor <= 0) ts.penalty_floor = 2 * J_lqr;
-    if (o.verbose) {
-        double A[144], B[48];
-        gt_sysid_map(&post, A, B);
-        std::fprintf(stderr, "run %d T=%ld\nA_MAP:", run, post.transitions);
-        for (int i = 0; i < task.nx * task.nx; ++i) std::fprintf(stderr, " %.4g", A[i]);
-        std::fprintf(stderr, "\nB_MAP:");
-        for (int i = 0; i < task.nx * task.nu; ++i) std::fprintf(stderr, " %.4g", B[i]);
-        std::fprintf(stderr, "\nstd:");
-        for (int i = 0; i < task.nx * (task.nx + task.nu); ++i) std::fprintf(stderr, " %.2g", post.std[i]);
-        std::fprintf(stderr, "\n");
-        double At[144], Bt[48], Km[48];
-        if (sim_task_linearize(&task, p, At, Bt) == GT_OK && gt_dlqr(task.nx, task.nu, A, B, task.Q, task.R, Km, nullptr, nullptr) == GT_OK) {
-            sim_episode_result rr;
-            if (sim_task_rollout(&task, p, Km, eval_seed, &rr) == GT_OK)
-                std::fprintf(stderr, "K_MAP rho_true=%.4f steps=%d cost=%g abort=%d  J_lqr=%g\n", gt_closed_loop_radius(task.nx, task.nu, At, Bt, Km), rr.steps, rr.cost, rr.abort_reason, J_lqr);
-            std::fprintf(stderr, "K_MAP:");
-            for (int i = 0; i < task.nx * task.nu; ++i) std::fprintf(stderr, " %.4g", Km[i]);
-            std::fprintf(stderr, "\nK_nom:");
-            for (int i = 0; i < task.nx * task.nu; ++i) std::fprintf(stderr, " %.4g", Knom[i]);
-            std::fprintf(stderr, "\n");
-        }
+    out->has_x_final = 1;
+    if (out->steps == r->task.horizon && !(out->J > 0)) out->J = 1e-300;
+    return 0;
+}
+
+// J_e of the best K so far on the evaluation seed e_r (an abort completed at its abort state, as
+// the tuner's penalty rule does, and at least 2·J_LQR); NaN when the re-run fails.
+double rerun_best(const Run &r, const double *K) {
+    const sim_task &task = r.task;
+    sim_episode_result res;
+    if (sim_task_rollout(&task, r.p, K, r.eval_seed, &res) != GT_OK || res.steps < 1) return NAN;
+    if (res.steps >= task.horizon) return res.cost;
+    double l = 0;
+    for (int a = 0; a < task.nx; ++a)
+        for (int b = 0; b < task.nx; ++b) l += res.x_final[a] * task.Q[a * task.nx + b] * res.x_final[b];
+    return std::fmax(res.cost + (double)(task.horizon - res.steps) * l, 2 * r.J_lqr);
+}
+
+// After each tell: the value η_i of the best-so-far policy, and at the end the run's stats.
+int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study_outcome *out, double) {
+    Run *r = static_cast<Run *>(user);
+    double Jb;
+    int bi;
+    if (gt_tuner_best(tu, r->Kbest, &Jb, &bi) == GT_OK && bi != r->best_seen) {
+        r->J_best_eval = rerun_best(*r, r->Kbest);
+        r->best_seen = bi;
     }
-    {
-        char e2[300];
-        tu = gt_tuner_create(&ts, &post, task.Q, task.R, &st, e2, sizeof e2);
-        if (!tu) { err = e2; goto done; }
-    }
-    for (int i = 0; i < o.iters; ++i) {
-        gt_tuner_query q;
-        if ((st = gt_tuner_ask(tu, &q)) != GT_OK) { err = gt_tuner_message(tu); goto done; }
-        double J = 0, xf[SIM_MAX_NX] = {0};
-        int steps = 0;
-        if (q.verdict == GT_TUNER_RUN) {
-            sim_episode_result res;
-            if ((st = sim_task_rollout(&task, p, q.K, mix(S, (uint64_t)run, 100 + (uint64_t)i), &res)) != GT_OK) {
-                // A diverging simulation is an aborted episode.
-                J = 1, steps = 0;
-            } else {
-                J = res.cost, steps = res.steps;
-                std::memcpy(xf, res.x_final, sizeof xf);
-            }
-            if (steps == task.horizon && !(J > 0)) J = 1e-300;
-        }
-        if ((st = gt_tuner_tell(tu, &q, J, steps, task.horizon, xf, nullptr)) != GT_OK) { err = gt_tuner_message(tu); goto done; }
-        double Jb;
-        int bi;
-        if (gt_tuner_best(tu, Kbest, &Jb, &bi) == GT_OK) {
-            if (bi != best_seen) {
-                bool a2;
-                sim_episode_result res;
-                if (sim_task_rollout(&task, p, Kbest, eval_seed, &res) != GT_OK || res.steps < 1) {
-                    J_best_eval = NAN;
-                } else {
-                    a2 = res.steps < task.horizon;
-                    J_best_eval = res.cost;
-                    if (a2) {  // completed at its abort state, as the tuner's penalty rule does
-                        double l = 0;
-                        for (int a = 0; a < task.nx; ++a)
-                            for (int b = 0; b < task.nx; ++b) l += res.x_final[a] * task.Q[a * task.nx + b] * res.x_final[b];
-                        J_best_eval = std::fmax(J_best_eval + (double)(task.horizon - res.steps) * l, 2 * J_lqr);
-                    }
-                }
-                best_seen = bi;
-            }
-        }
-        gt_tuner_info inf;
-        gt_tuner_get_info(tu, &inf);
-        if (o.verbose)
-            std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d\n", run, i + 1,
-                         gt_tuner_verdict_name(q.verdict), J, steps, q.unstable_fraction, inf.log10_volume, inf.dda_events);
-        double Jv = best_seen >= 0 && std::isfinite(J_best_eval) ? J_best_eval : inf.penalty;
-        val[i] = (Jv - J_lqr) / J_lqr;
-    }
-    {
-        gt_tuner_info inf;
-        gt_tuner_get_info(tu, &inf);
+    gt_tuner_info inf;
+    gt_tuner_get_info(tu, &inf);
+    if (r->o->verbose)
+        std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d\n", r->run, q->index + 1,
+                     gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events);
+    double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
+    r->val[q->index] = (Jv - r->J_lqr) / r->J_lqr;
+    if (q->index == r->o->iters - 1) {
+        double *stat = r->stat;
         stat[0] = inf.rollouts;
         stat[1] = inf.aborted;
         stat[2] = inf.rejected_precheck;
@@ -323,11 +253,81 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         stat[7] = inf.evaluations;
         stat[9] = inf.kd_accepted;
     }
-    rc = 0;
-done:
-    if (rc) std::fprintf(stderr, "bench %s: %s run %d: %s\n", pl, m.label.c_str(), run, err.c_str());
-    gt_tuner_destroy(tu);
-    if (p) sim_plant_destroy(p);
+    return 0;
+}
+
+// --verbose: the run's MAP model, K_MAP against the nominal K and how K_MAP does on the task.
+void print_model(const Run &r, const gt_sysid_post &post, const double *Knom) {
+    const sim_task &task = r.task;
+    double A[144], B[48];
+    gt_sysid_map(&post, A, B);
+    std::fprintf(stderr, "run %d T=%ld\nA_MAP:", r.run, post.transitions);
+    for (int i = 0; i < task.nx * task.nx; ++i) std::fprintf(stderr, " %.4g", A[i]);
+    std::fprintf(stderr, "\nB_MAP:");
+    for (int i = 0; i < task.nx * task.nu; ++i) std::fprintf(stderr, " %.4g", B[i]);
+    std::fprintf(stderr, "\nstd:");
+    for (int i = 0; i < task.nx * (task.nx + task.nu); ++i) std::fprintf(stderr, " %.2g", post.std[i]);
+    std::fprintf(stderr, "\n");
+    double At[144], Bt[48], Km[48];
+    if (sim_task_linearize(&task, r.p, At, Bt) == GT_OK && gt_dlqr(task.nx, task.nu, A, B, task.Q, task.R, Km, nullptr, nullptr) == GT_OK) {
+        sim_episode_result rr;
+        if (sim_task_rollout(&task, r.p, Km, r.eval_seed, &rr) == GT_OK)
+            std::fprintf(stderr, "K_MAP rho_true=%.4f steps=%d cost=%g abort=%d  J_lqr=%g\n", gt_closed_loop_radius(task.nx, task.nu, At, Bt, Km), rr.steps, rr.cost, rr.abort_reason, r.J_lqr);
+        std::fprintf(stderr, "K_MAP:");
+        for (int i = 0; i < task.nx * task.nu; ++i) std::fprintf(stderr, " %.4g", Km[i]);
+        std::fprintf(stderr, "\nK_nom:");
+        for (int i = 0; i < task.nx * task.nu; ++i) std::fprintf(stderr, " %.4g", Knom[i]);
+        std::fprintf(stderr, "\n");
+    }
+}
+
+// The plant, the nominal LQR's cost J_LQR, the experiment and the posterior of run r.
+int prepare_run(Run &r, const char *pl, gt_sysid_post *post, double *Knom, std::string *err) {
+    char detail[256] = "";
+    gt_status st;
+    gt_sysid id;
+    bool ab;
+    if ((st = sim_task_get(pl, &r.task)) != GT_OK) { *err = "unknown plant"; return 1; }
+    sim_plant_settings ps;
+    sim_plant_settings_default(&ps);
+    ps.seed = mix(r.S, (uint64_t)r.run, 3);
+    if ((st = sim_task_make_plant(&r.task, &ps, &r.p)) != GT_OK) { *err = "plant create failed"; return 1; }
+    if ((st = sim_task_nominal_lqr(&r.task, r.p, Knom, detail)) != GT_OK) { *err = std::string("nominal LQR: ") + detail; return 1; }
+    r.J_lqr = rollout_cost(r.task, r.p, Knom, r.eval_seed, &ab);
+    if (ab || !(r.J_lqr > 0)) { *err = "the nominal LQR does not complete the task"; return 1; }
+    if ((st = gt_sysid_init(&id, r.task.nx, r.task.nu, nullptr)) != GT_OK) { *err = "sysid init"; return 1; }
+    if (experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->quantize, &id, err)) return 1;
+    if ((st = gt_sysid_posterior(&id, post)) != GT_OK) { *err = std::string("sysid: ") + post->message; return 1; }
+    return 0;
+}
+
+// One (method, run): writes iters values and NSTAT stats. Returns 0 or 1 (message on stderr).
+int run_task(const Opts &o, const Method &m, int run, double *val, double *stat) {
+    auto t0 = std::chrono::steady_clock::now();
+    Run r;
+    r.o = &o;
+    r.run = run;
+    r.S = (uint64_t)o.seed;
+    r.eval_seed = mix(r.S, (uint64_t)run, 1u << 19);
+    r.val = val;
+    r.stat = stat;
+    std::string err;
+    gt_sysid_post post;
+    double Knom[SIM_MAX_NX * SIM_MAX_NU];
+    int rc = prepare_run(r, o.plant.c_str(), &post, Knom, &err);
+    if (rc == 0) {
+        gt_tuner_settings ts = m.s;
+        ts.seed = mix(r.S, (uint64_t)run, 4);
+        // A run whose MAP LQR aborts must not score failures below the nominal design: the
+        // penalty derived from that abort is at least 2·J_LQR (a rig sets [tuner] penalty_floor).
+        if (ts.penalty_floor <= 0) ts.penalty_floor = 2 * r.J_lqr;
+        if (o.verbose) print_model(r, post, Knom);
+        char e2[GT_TUNER_MESSAGE_CAP + 64];
+        rc = study_tune(&ts, &post, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, sim_episode, observe, &r, e2, sizeof e2) ? 1 : 0;
+        if (rc) err = e2;
+    }
+    if (rc) std::fprintf(stderr, "bench %s: %s run %d: %s\n", o.plant.c_str(), m.label.c_str(), run, err.c_str());
+    if (r.p) sim_plant_destroy(r.p);
     stat[8] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rc;
 }
@@ -341,10 +341,8 @@ double quantile(std::vector<double> v, double q) {
     return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-}  // namespace
-
-extern "C" int gt_bench_study(int argc, char **argv) {
-    Opts o;
+// Command line into o (methods and --set still as text). 0, or the exit code (usage printed).
+int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector<std::string> &sets) {
     o.plant = argv[0];
     {
         sim_task tk;
@@ -353,8 +351,7 @@ extern "C" int gt_bench_study(int argc, char **argv) {
             return 2;
         }
     }
-    std::string methods = default_methods(o.plant);
-    std::vector<std::string> sets;
+    methods = default_methods(o.plant);
     o.runs = (o.plant == "disk") ? 10 : 30;
     o.iters = (o.plant == "quadcopter") ? 50 : 30;
     o.jobs = sysconf(_SC_NPROCESSORS_ONLN);
@@ -381,66 +378,73 @@ extern "C" int gt_bench_study(int argc, char **argv) {
         std::fprintf(stderr, "bench %s: bad value '%s' for %s\n", argv[0], argv[i], a);
         return 2;
     }
-    // Methods: "name" or "label=name" (a label lets the choices study run one method twice).
-    {
-        size_t pos = 0;
-        while (pos <= methods.size()) {
-            size_t c = methods.find(',', pos);
-            std::string tok = methods.substr(pos, c == std::string::npos ? std::string::npos : c - pos);
-            pos = c == std::string::npos ? methods.size() + 1 : c + 1;
-            if (tok.empty()) continue;
-            Method m;
-            gt_tuner_settings_default(&m.s);
-            std::string name = tok;
-            size_t colon = tok.find(':');  // label:name
-            m.label = tok;
-            if (colon != std::string::npos) { m.label = tok.substr(0, colon); name = tok.substr(colon + 1); }
-            if (gt_tuner_method_parse(name.c_str(), &m.s.method, &m.s.rembo_dim)) {
-                std::fprintf(stderr, "bench %s: unknown method '%s'\n", argv[0], name.c_str());
-                return 2;
-            }
-            // disk: vanilla BO on a large hand-set box, K_MAP ± [40 V/rad, 2 V·s/rad] (the nominal
-            // gain is about [10, 0.4]: the box spans far more than the useful region).
-            if (o.plant == "disk" && m.s.method == GT_TUNER_VANILLA) m.s.vanilla_half[0] = 40, m.s.vanilla_half[1] = 2;
-            o.methods.push_back(m);
-        }
-        if (o.methods.empty()) { std::fprintf(stderr, "bench %s: no method\n", argv[0]); return 2; }
+    return 0;
+}
+
+// The comma-separated tokens of a list ("a,b,,c" → a, b, c).
+std::vector<std::string> split_list(const std::string &list) {
+    std::vector<std::string> out;
+    size_t pos = 0;
+    while (pos <= list.size()) {
+        size_t c = list.find(',', pos);
+        std::string tok = list.substr(pos, c == std::string::npos ? std::string::npos : c - pos);
+        pos = c == std::string::npos ? list.size() + 1 : c + 1;
+        if (!tok.empty()) out.push_back(tok);
     }
-    for (const std::string &set : sets) {
-        size_t pos = 0;
-        while (pos <= set.size()) {
-            size_t c = set.find(',', pos);
-            std::string kv = set.substr(pos, c == std::string::npos ? std::string::npos : c - pos);
-            pos = c == std::string::npos ? set.size() + 1 : c + 1;
-            if (kv.empty()) continue;
+    return out;
+}
+
+// Methods: "name" or "label:name" (a label lets the choices study run one method twice), then
+// every --set applied to each, then validated. 0, or the exit code (message printed).
+int build_methods(Opts &o, const std::string &methods, const std::vector<std::string> &sets, const char *cmd) {
+    for (const std::string &tok : split_list(methods)) {
+        Method m;
+        gt_tuner_settings_default(&m.s);
+        std::string name = tok;
+        size_t colon = tok.find(':');
+        m.label = tok;
+        if (colon != std::string::npos) { m.label = tok.substr(0, colon); name = tok.substr(colon + 1); }
+        if (gt_tuner_method_parse(name.c_str(), &m.s.method, &m.s.rembo_dim)) {
+            std::fprintf(stderr, "bench %s: unknown method '%s'\n", cmd, name.c_str());
+            return 2;
+        }
+        // disk: vanilla BO on a large hand-set box, K_MAP ± [40 V/rad, 2 V·s/rad] (the nominal
+        // gain is about [10, 0.4]: the box spans far more than the useful region).
+        if (o.plant == "disk" && m.s.method == GT_TUNER_VANILLA) m.s.vanilla_half[0] = 40, m.s.vanilla_half[1] = 2;
+        o.methods.push_back(m);
+    }
+    if (o.methods.empty()) { std::fprintf(stderr, "bench %s: no method\n", cmd); return 2; }
+    for (const std::string &set : sets)
+        for (const std::string &kv : split_list(set)) {
             std::string err;
             for (Method &m : o.methods)
-                if (!apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", argv[0], err.c_str()); return 2; }
+                if (!apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", cmd, err.c_str()); return 2; }
         }
-    }
     for (const Method &m : o.methods) {
         const char *why;
         if (gt_tuner_settings_validate(&m.s, &why) != GT_OK) {
-            std::fprintf(stderr, "bench %s: method %s: %s\n", argv[0], m.label.c_str(), why);
+            std::fprintf(stderr, "bench %s: method %s: %s\n", cmd, m.label.c_str(), why);
             return 2;
         }
     }
+    return 0;
+}
+
+// Every (method, run) task in `jobs` forked children; each writes [task, ok, values..., stats...]
+// records to an unlinked temp file, read back into res/ok. Returns 1 when a child failed to run.
+int run_tasks(const Opts &o, long jobs, std::vector<double> &res, std::vector<int> &ok, const char *cmd) {
     const long nm = (long)o.methods.size(), ntask = nm * o.runs, T = o.iters;
     const size_t rowlen = (size_t)T + NSTAT;
-    std::vector<double> res((size_t)ntask * rowlen, NAN);
-    std::vector<int> ok((size_t)ntask, 0);
-    long jobs = std::max(1L, std::min(o.jobs, ntask));
-    // Children write [task, ok, values..., stats...] records to unlinked temp files.
     std::vector<int> fds;
     std::vector<pid_t> pids;
     for (long c = 0; c < jobs; ++c) {
         char path[] = "/tmp/gaintune-study-XXXXXX";
         int fd = mkstemp(path);
-        if (fd < 0) { std::fprintf(stderr, "bench %s: mkstemp: %s\n", argv[0], std::strerror(errno)); return 1; }
+        if (fd < 0) { std::fprintf(stderr, "bench %s: mkstemp: %s\n", cmd, std::strerror(errno)); return -1; }
         unlink(path);
         std::fflush(nullptr);
         pid_t pid = fork();
-        if (pid < 0) { std::fprintf(stderr, "bench %s: fork: %s\n", argv[0], std::strerror(errno)); return 1; }
+        if (pid < 0) { std::fprintf(stderr, "bench %s: fork: %s\n", cmd, std::strerror(errno)); return -1; }
         if (pid == 0) {
             std::vector<double> rec(rowlen + 2);
             int bad = 0;
@@ -487,66 +491,100 @@ extern "C" int gt_bench_study(int argc, char **argv) {
         }
         close(fds[c]);
     }
+    return failed;
+}
+
+// Rows method,run,iter,value of the runs that completed.
+int write_values(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
+    const long nm = (long)o.methods.size(), T = o.iters;
+    const size_t rowlen = (size_t)T + NSTAT;
+    FILE *f = std::fopen(o.out, "w");
+    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.out, std::strerror(errno)); return 1; }
+    std::fprintf(f, "method,run,iter,value\n");
+    for (long mi = 0; mi < nm; ++mi)
+        for (long r = 0; r < o.runs; ++r) {
+            size_t t = (size_t)(mi * o.runs + r);
+            if (!ok[t]) continue;
+            for (long i = 0; i < T; ++i)
+                std::fprintf(f, "%s,%ld,%ld,%.10g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1, res[t * rowlen + (size_t)i]);
+        }
+    if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", cmd, o.out); return 1; }
+    return 0;
+}
+
+// One row per (method, run): rollouts, rejections, aborts, DDA events, dimension, wall time.
+int write_stats(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
+    const long nm = (long)o.methods.size(), T = o.iters;
+    const size_t rowlen = (size_t)T + NSTAT;
+    FILE *f = std::fopen(o.stats, "w");
+    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.stats, std::strerror(errno)); return 1; }
+    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds\n");
+    for (long mi = 0; mi < nm; ++mi)
+        for (long r = 0; r < o.runs; ++r) {
+            size_t t = (size_t)(mi * o.runs + r);
+            const double *s = &res[t * rowlen + (size_t)T];
+            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
+                         s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8]);
+        }
+    std::fclose(f);
+    return 0;
+}
+
+// The median η [25 %, 75 %] table at a few iterations, and rollouts / rejections per run.
+void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok) {
+    const long nm = (long)o.methods.size(), T = o.iters;
+    const size_t rowlen = (size_t)T + NSTAT;
+    std::vector<long> its;
+    for (long i : {1L, 5L, 10L, 20L, 30L, 50L})
+        if (i <= T) its.push_back(i);
+    std::printf("%s: median eta [25%%, 75%%] over %ld runs (seed %ld)\n", o.plant.c_str(), o.runs, o.seed);
+    std::printf("%-14s", "method");
+    for (long i : its) std::printf("  it%-24ld", i);
+    std::printf("  roll/rej\n");
+    for (long mi = 0; mi < nm; ++mi) {
+        std::printf("%-14s", o.methods[(size_t)mi].label.c_str());
+        double rolls = 0, rej = 0;
+        int n = 0;
+        for (long i : its) {
+            std::vector<double> v;
+            for (long r = 0; r < o.runs; ++r) {
+                size_t t = (size_t)(mi * o.runs + r);
+                if (ok[t]) v.push_back(res[t * rowlen + (size_t)(i - 1)]);
+            }
+            char cell[64];
+            std::snprintf(cell, sizeof cell, "%+.4f [%+.3f,%+.3f]", quantile(v, .5), quantile(v, .25), quantile(v, .75));
+            std::printf("  %-26s", cell);
+        }
+        for (long r = 0; r < o.runs; ++r) {
+            size_t t = (size_t)(mi * o.runs + r);
+            if (!ok[t]) continue;
+            rolls += res[t * rowlen + (size_t)T];
+            rej += res[t * rowlen + (size_t)T + 2];
+            ++n;
+        }
+        std::printf("  %.1f/%.1f\n", n ? rolls / n : 0, n ? rej / n : 0);
+    }
+}
+
+}  // namespace
+
+extern "C" int gt_bench_study(int argc, char **argv) {
+    Opts o;
+    std::string methods;
+    std::vector<std::string> sets;
+    int rc = parse_args(argc, argv, o, methods, sets);
+    if (rc == 0) rc = build_methods(o, methods, sets, argv[0]);
+    if (rc) return rc;
+    const long ntask = (long)o.methods.size() * o.runs;
+    std::vector<double> res((size_t)ntask * ((size_t)o.iters + NSTAT), NAN);
+    std::vector<int> ok((size_t)ntask, 0);
+    int failed = run_tasks(o, std::max(1L, std::min(o.jobs, ntask)), res, ok, argv[0]);
+    if (failed < 0) return 1;
     long nbad = 0;
     for (long t = 0; t < ntask; ++t) nbad += !ok[(size_t)t];
-    if (o.out) {
-        FILE *f = std::fopen(o.out, "w");
-        if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", argv[0], o.out, std::strerror(errno)); return 1; }
-        std::fprintf(f, "method,run,iter,value\n");
-        for (long mi = 0; mi < nm; ++mi)
-            for (long r = 0; r < o.runs; ++r) {
-                size_t t = (size_t)(mi * o.runs + r);
-                if (!ok[t]) continue;
-                for (long i = 0; i < T; ++i)
-                    std::fprintf(f, "%s,%ld,%ld,%.10g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1, res[t * rowlen + (size_t)i]);
-            }
-        if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", argv[0], o.out); return 1; }
-    }
-    if (o.stats) {
-        FILE *f = std::fopen(o.stats, "w");
-        if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", argv[0], o.stats, std::strerror(errno)); return 1; }
-        std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds\n");
-        for (long mi = 0; mi < nm; ++mi)
-            for (long r = 0; r < o.runs; ++r) {
-                size_t t = (size_t)(mi * o.runs + r);
-                const double *s = &res[t * rowlen + (size_t)T];
-                std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
-                             s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8]);
-            }
-        std::fclose(f);
-    }
-    if (!o.quiet) {
-        std::vector<long> its;
-        for (long i : {1L, 5L, 10L, 20L, 30L, 50L})
-            if (i <= T) its.push_back(i);
-        std::printf("%s: median eta [25%%, 75%%] over %ld runs (seed %ld)\n", o.plant.c_str(), o.runs, o.seed);
-        std::printf("%-14s", "method");
-        for (long i : its) std::printf("  it%-24ld", i);
-        std::printf("  roll/rej\n");
-        for (long mi = 0; mi < nm; ++mi) {
-            std::printf("%-14s", o.methods[(size_t)mi].label.c_str());
-            double rolls = 0, rej = 0;
-            int n = 0;
-            for (long i : its) {
-                std::vector<double> v;
-                for (long r = 0; r < o.runs; ++r) {
-                    size_t t = (size_t)(mi * o.runs + r);
-                    if (ok[t]) v.push_back(res[t * rowlen + (size_t)(i - 1)]);
-                }
-                char cell[64];
-                std::snprintf(cell, sizeof cell, "%+.4f [%+.3f,%+.3f]", quantile(v, .5), quantile(v, .25), quantile(v, .75));
-                std::printf("  %-26s", cell);
-            }
-            for (long r = 0; r < o.runs; ++r) {
-                size_t t = (size_t)(mi * o.runs + r);
-                if (!ok[t]) continue;
-                rolls += res[t * rowlen + (size_t)T];
-                rej += res[t * rowlen + (size_t)T + 2];
-                ++n;
-            }
-            std::printf("  %.1f/%.1f\n", n ? rolls / n : 0, n ? rej / n : 0);
-        }
-    }
+    if (o.out && write_values(o, res, ok, argv[0])) return 1;
+    if (o.stats && write_stats(o, res, ok, argv[0])) return 1;
+    if (!o.quiet) print_summary(o, res, ok);
     if (nbad) std::fprintf(stderr, "bench %s: %ld of %ld runs failed\n", argv[0], nbad, ntask);
     return (failed || nbad) ? 1 : 0;
 }

@@ -1,7 +1,8 @@
 /* daemon: whole sessions against an in-process rig (firmware_iface's fwi_ctrl + a linear plant)
- * over loop://: completion, crash at every point of an episode then resume (same result as an
- * uninterrupted run), retries and clear stops, pre-check and validation never reaching the rig,
- * foreign journals refused, SIGTERM-style stop with the rig in SAFE. */
+ * over LCM loopback: completion, crash at every point of an episode then resume (same result as
+ * an uninterrupted run), retries and clear stops, pre-check and validation never reaching the
+ * rig, foreign journals refused, SIGTERM-style stop with the rig in SAFE, and the journal of a
+ * session replayed through the studies' pipeline entry by entry. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -24,6 +25,7 @@
 #include "gaintune/gt_rng.h"
 #include "journal.h"
 #include "link.h"
+#include "study_pipeline.h"
 
 /* The plant: x+ = A x + B u (noise-free so a repeated K gives the same J). dt 0.01 s.
  * An unstable, lightly coupled second-order system: open loop diverges, the LQR holds it. */
@@ -512,6 +514,119 @@ static void test_session_over_a_can_socketpair(void **s) {
     assert_int_equal(fwi_ctrl_get_stats(&r.ctrl)->n_completed, 4);
 }
 
+/* ---- the daemon and the studies run one pipeline -------------------------------------------- */
+
+typedef struct replay_ctx {
+    const journal *j;
+    int horizon;
+    int n, mismatches;            /* entries seen; entries that differ from the journal */
+    int verdicts[4];              /* gt_tuner_verdict counts */
+} replay_ctx;
+
+/* The outcome of an episode as gaintuned told it: the journaled J when it completed, else an
+ * abort after 0 steps (the rig's refusals too). */
+static int journaled_episode(void *user, const gt_tuner_query *q, study_outcome *o) {
+    replay_ctx *c = user;
+    if (q->index >= c->j->n_evals) return 1;
+    const journal_eval *e = &c->j->evals[q->index];
+    o->J = e->status == JOURNAL_OK ? e->J : 0.0;
+    o->steps = e->status == JOURNAL_OK ? c->horizon : 0;
+    o->has_x_final = 0;
+    return 0;
+}
+
+static int verdict_fits(const gt_tuner_query *q, const journal_eval *e) {
+    const char *name = gt_tuner_reason_name(q->reason);
+    switch (q->verdict) {
+    case GT_TUNER_RUN:
+        return e->status == JOURNAL_OK || e->status == JOURNAL_ABORTED ||
+               e->status == JOURNAL_REJECTED_RIG;
+    case GT_TUNER_REJECT_PRECHECK:
+        return e->status == JOURNAL_REJECTED_PRECHECK && !strcmp(e->reason, name);
+    case GT_TUNER_REJECT_INFEASIBLE:
+        return e->status == JOURNAL_REJECTED_INVALID && !strncmp(e->reason, "dlqr-", 5);
+    case GT_TUNER_REJECT_INVALID:
+        return e->status == JOURNAL_REJECTED_INVALID && !strcmp(e->reason, name);
+    }
+    return 0;
+}
+
+/* Same gains, verdict, GP observation (z, told cost) and pre-check fraction as the journal. */
+static int same_as_journal(void *user, const gt_tuner *t, const gt_tuner_query *q,
+                           const study_outcome *o, double told) {
+    (void)t;
+    (void)o;
+    replay_ctx *c = user;
+    const journal_eval *e = &c->j->evals[q->index];
+    int same = e->eval == (uint32_t)q->index + 1 && e->dim == q->d &&
+               !memcmp(e->z, q->z, sizeof(double) * (size_t)q->d) &&
+               !memcmp(e->K, q->K, sizeof(double) * NX * NU) && told == e->cost &&
+               verdict_fits(q, e) &&
+               (isnan(e->p_unstable) ? isnan(q->unstable_fraction)
+                                     : e->p_unstable == q->unstable_fraction);
+    if (!same && getenv("GT_TEST_VERBOSE"))
+        print_message("entry %d differs: verdict %s, told %.17g, journal %s cost %.17g\n",
+                      q->index + 1, gt_tuner_verdict_name(q->verdict), told,
+                      journal_status_name(e->status), e->cost);
+    c->n++;
+    c->mismatches += !same;
+    c->verdicts[q->verdict]++;
+    return 0;
+}
+
+/* The studies' path: the session's log read as the studies read theirs, its settings, and the
+ * journaled outcomes through study_tune. */
+static replay_ctx replay_through_the_study(const gt_tuner_settings *ts) {
+    static gt_sysid id;
+    static gt_sysid_post post;
+    char err[512];
+    assert_int_equal(gt_sysid_init(&id, NX, NU, NULL), GT_OK);
+    if (study_identify_log(log_path, NX, NU, &id, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(gt_sysid_posterior(&id, &post), GT_OK);
+    replay_ctx c;
+    memset(&c, 0, sizeof c);
+    c.j = &jr;
+    c.horizon = cfg.horizon;
+    if (study_tune(ts, &post, cfg.Q, cfg.R, jr.n_evals, cfg.horizon, journaled_episode,
+                   same_as_journal, &c, err, sizeof err))
+        fail_msg("study_tune: %s", err);
+    return c;
+}
+
+static void test_a_daemon_journal_replays_through_the_study_pipeline_entry_by_entry(void **s) {
+    (void)s;
+    /* plain runs with DDA; pre-check rejections; gains over k_abs_max rejected as invalid */
+    const char *tuners[] = {"evaluations = 8\nseed = 3\nbeta = 0.5",
+                            "evaluations = 8\nseed = 3\nbeta = 60\nmethod = k-ind",
+                            "evaluations = 4\nseed = 3\npenalty = 1000\nk_abs_max = 0.001"};
+    const char *extras[] = {NULL, "[precheck]\nthreshold = 0.2\n", NULL};
+    int verdicts[4] = {0, 0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+        unlink(journal_path);
+        write_config2(tuners[k], extras[k]);
+        static rig r;
+        rig_start(&r);
+        char err[DAEMON_ERR_MAX] = "";
+        daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+        rig_stop(&r);
+        if (res != DAEMON_DONE) fail_msg("session %d: %s", k, err);
+        read_journal();
+        gt_tuner_settings ts;
+        daemon_tuner_settings(&cfg, &ts);
+        replay_ctx c = replay_through_the_study(&ts);
+        assert_int_equal(c.n, jr.n_evals);
+        if (c.mismatches) fail_msg("session %d: %d of %d entries differ", k, c.mismatches, c.n);
+        for (int v = 0; v < 4; ++v) verdicts[v] += c.verdicts[v];
+        /* the comparison can fail: the same path with another seed differs */
+        gt_tuner_settings other = ts;
+        other.seed += 1;
+        assert_true(replay_through_the_study(&other).mismatches > 0);
+    }
+    assert_true(verdicts[GT_TUNER_RUN] > 0);
+    assert_true(verdicts[GT_TUNER_REJECT_PRECHECK] > 0);
+    assert_true(verdicts[GT_TUNER_REJECT_INVALID] > 0);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_session_completes_and_starts_from_the_map_lqr, setup, teardown),
@@ -525,6 +640,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_stop_request_puts_the_rig_in_safe_and_the_session_resumes, setup, teardown),
         cmocka_unit_test_setup_teardown(test_two_rigs_with_one_id_stop_the_session, setup, teardown),
         cmocka_unit_test_setup_teardown(test_session_over_a_can_socketpair, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_a_daemon_journal_replays_through_the_study_pipeline_entry_by_entry, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -93,6 +93,75 @@ static void test_method_names_round_trip_and_remboN_sets_the_dimension(void **st
     assert_int_equal(de, 20);
 }
 
+static void test_parser_takes_the_config_spellings_and_ignores_case(void **state) {
+    (void)state;
+    gt_tuner_method m = GT_TUNER_K_PCA;
+    assert_int_equal(gt_tuner_method_parse("k-ind-dda", &m, NULL), 0);
+    assert_int_equal(m, GT_TUNER_K_INDEP_DDA);
+    assert_int_equal(gt_tuner_method_parse("K-IND", &m, NULL), 0);
+    assert_int_equal(m, GT_TUNER_K_INDEP);
+    assert_int_equal(gt_tuner_method_parse("K-Pca-Dda", &m, NULL), 0);
+    assert_int_equal(m, GT_TUNER_K_PCA_DDA);
+    assert_int_equal(gt_tuner_method_parse("k-in", &m, NULL), -1);
+    assert_int_equal(m, GT_TUNER_K_PCA_DDA); /* untouched on failure */
+    assert_non_null(strstr(gt_tuner_method_list(), "k-ind-dda"));
+    assert_string_equal(gt_tuner_reason_name(GT_TUNER_REASON_NONE), "none");
+    assert_string_equal(gt_tuner_reason_name(GT_TUNER_REASON_PREDICTED_UNSTABLE), "predicted-unstable");
+    assert_string_equal(gt_tuner_reason_name(GT_TUNER_REASON_COUNT), "unknown");
+}
+
+/* tell returns what the GP was told: J when completed, the penalty when rejected or aborted. */
+static void test_tell_returns_the_cost_the_gp_was_told(void **state) {
+    (void)state;
+    gt_sysid_post post;
+    make_post(&post, 2, 1, A2, B2, 0.01, 400, 3);
+    gt_tuner_settings s;
+    gt_tuner_settings_default(&s);
+    s.model_samples = 200;
+    s.seed = 7;
+    s.penalty = 77.0;
+    gt_status st;
+    char err[300];
+    gt_tuner *t = gt_tuner_create(&s, &post, Q2, R2, &st, err, sizeof err);
+    assert_non_null(t);
+    gt_tuner_query q;
+    double told = 0;
+    assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+    assert_int_equal(q.reason, GT_TUNER_REASON_NONE);
+    assert_int_equal(gt_tuner_tell(t, &q, 3.5, 200, 200, NULL, &told), GT_OK);
+    assert_true(told == 3.5);
+    assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+    assert_int_equal(gt_tuner_tell(t, &q, 0.5, 10, 200, NULL, &told), GT_OK); /* aborted */
+    assert_true(told == 77.0);
+    gt_tuner_destroy(t);
+}
+
+/* The fingerprint is a function of what create made of the inputs, not of the evaluations. */
+static void test_fingerprint_follows_the_model_not_the_evaluations(void **state) {
+    (void)state;
+    gt_sysid_post post, other;
+    make_post(&post, 2, 1, A2, B2, 0.01, 400, 3);
+    make_post(&other, 2, 1, A2, B2, 0.01, 400, 4); /* another experiment */
+    gt_tuner *a = make(GT_TUNER_K_PCA_DDA, &post, NULL), *b = make(GT_TUNER_K_PCA_DDA, &post, NULL);
+    gt_tuner *c = make(GT_TUNER_K_PCA_DDA, &other, NULL);
+    uint64_t fa = gt_tuner_fingerprint(a, 42);
+    assert_true(fa == gt_tuner_fingerprint(b, 42));
+    assert_true(fa != gt_tuner_fingerprint(a, 43));
+    assert_true(fa != gt_tuner_fingerprint(c, 42));
+    for (int i = 0; i < 4; ++i) {
+        gt_tuner_query q;
+        int steps;
+        assert_int_equal(gt_tuner_ask(a, &q), GT_OK);
+        double J = q.verdict == GT_TUNER_RUN ? lq_cost(q.K, &steps) : 0;
+        if (q.verdict != GT_TUNER_RUN) steps = 0;
+        assert_int_equal(gt_tuner_tell(a, &q, J, steps, 200, NULL, NULL), GT_OK);
+    }
+    assert_true(fa == gt_tuner_fingerprint(a, 42));
+    gt_tuner_destroy(a);
+    gt_tuner_destroy(b);
+    gt_tuner_destroy(c);
+}
+
 static void test_settings_validate_names_the_bad_field(void **state) {
     (void)state;
     gt_tuner_settings s;
@@ -345,6 +414,9 @@ static void test_a_fixed_penalty_scores_an_unsendable_initial_policy_and_goes_on
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_method_names_round_trip_and_remboN_sets_the_dimension),
+        cmocka_unit_test(test_parser_takes_the_config_spellings_and_ignores_case),
+        cmocka_unit_test(test_tell_returns_the_cost_the_gp_was_told),
+        cmocka_unit_test(test_fingerprint_follows_the_model_not_the_evaluations),
         cmocka_unit_test(test_settings_validate_names_the_bad_field),
         cmocka_unit_test(test_every_method_starts_from_the_map_lqr),
         cmocka_unit_test(test_precheck_fraction_is_one_for_a_destabilising_gain_and_zero_for_the_lqr),

@@ -1,0 +1,78 @@
+// The studies' per-run pipeline (contract in study_pipeline.h).
+#include "study_pipeline.h"
+
+#include <cstdio>
+#include <cstring>
+
+#include "rig_log.h"
+
+namespace {
+
+struct LogFeed {
+    gt_sysid *id;
+    long episode;
+};
+
+int feed(void *user, long episode, const double *x, const double *u, const double *x_next) {
+    LogFeed *f = static_cast<LogFeed *>(user);
+    if (episode != f->episode) {
+        if (f->episode >= 0) gt_sysid_end_episode(f->id);
+        f->episode = episode;
+    }
+    return gt_sysid_add_transition(f->id, x, u, x_next) == GT_OK ? 0 : 1;
+}
+
+}  // namespace
+
+extern "C" int study_identify_log(const char *path, int nx, int nu, gt_sysid *id, char *err,
+                                  size_t cap) {
+    LogFeed f{id, -1};
+    char e2[RIG_LOG_ERR_MAX];
+    if (rig_log_read(path, -1, nx, nu, feed, &f, nullptr, e2, sizeof e2)) {
+        std::snprintf(err, cap, "%s", e2);
+        return -1;
+    }
+    if (f.episode >= 0) gt_sysid_end_episode(id);
+    return 0;
+}
+
+extern "C" int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,
+                          const double *R, int iters, int horizon, study_episode_fn episode,
+                          study_observe_fn observe, void *user, char *err, size_t cap) {
+    gt_status st;
+    char e2[GT_TUNER_MESSAGE_CAP + 64];
+    gt_tuner *tu = gt_tuner_create(s, post, Q, R, &st, e2, sizeof e2);
+    if (!tu) {
+        std::snprintf(err, cap, "%s", e2);
+        return -1;
+    }
+    int rc = 0;
+    for (int i = 0; i < iters && rc == 0; ++i) {
+        gt_tuner_query q;
+        if (gt_tuner_ask(tu, &q) != GT_OK) {
+            std::snprintf(err, cap, "%s", gt_tuner_message(tu));
+            rc = -1;
+            break;
+        }
+        study_outcome o;
+        std::memset(&o, 0, sizeof o);
+        if (q.verdict == GT_TUNER_RUN && episode && episode(user, &q, &o)) {
+            std::snprintf(err, cap, "evaluation %d: the episode failed", i);
+            rc = -1;
+            break;
+        }
+        double told;
+        if (gt_tuner_tell(tu, &q, o.J, o.steps, horizon, o.has_x_final ? o.x_final : nullptr,
+                          &told) != GT_OK) {
+            std::snprintf(err, cap, "%s", gt_tuner_message(tu));
+            rc = -1;
+            break;
+        }
+        if (observe && observe(user, tu, &q, &o, told)) {
+            std::snprintf(err, cap, "evaluation %d: stopped by the observer", i);
+            rc = -1;
+        }
+    }
+    gt_tuner_destroy(tu);
+    return rc;
+}

@@ -1,0 +1,50 @@
+/* The per-run pipeline of the paper studies (`gaintune bench`), callable outside the bench: read
+ * a system-ID log into the identifier, then tune — create a gt_tuner, and for each evaluation
+ * ask, run the episode when the verdict lets it (the caller's episode function), tell, and hand
+ * the told query to the caller's observer. gaintuned runs the same gt_tuner with its journal
+ * around it; tests/daemon_test.c checks that both give the same entries.
+ * Sizes: nx ≤ GT_MAX_NX. Errors: -1 with err (cap bytes) naming the step; 0 on success.
+ */
+#ifndef GT_HOST_STUDY_PIPELINE_H
+#define GT_HOST_STUDY_PIPELINE_H
+
+#include <stddef.h>
+
+#include "gaintune/gt_sysid.h"
+#include "gaintune/gt_tuner.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* What an episode gave: cost J after `steps` of the horizon (steps < horizon = aborted) and,
+ * when has_x_final, the state at its end (gt_tuner_tell's abort rule uses it). */
+typedef struct study_outcome {
+    double J;
+    int steps;
+    int has_x_final;
+    double x_final[GT_MAX_NX];
+} study_outcome;
+
+/* Runs the episode of q (verdict GT_TUNER_RUN); 0, or nonzero to stop the run. */
+typedef int (*study_episode_fn)(void *user, const gt_tuner_query *q, study_outcome *out);
+/* After each tell: the tuner, the query, its outcome (zero for rejected verdicts) and the cost
+ * the GP was told. 0, or nonzero to stop the run. */
+typedef int (*study_observe_fn)(void *user, const gt_tuner *t, const gt_tuner_query *q,
+                                const study_outcome *o, double told);
+
+/* Feeds every transition of the rig_state log at path (any rig id) to id, one gt_sysid episode
+ * per log episode, as the studies read their experiment. id must be initialised (nx, nu). */
+int study_identify_log(const char *path, int nx, int nu, gt_sysid *id, char *err, size_t cap);
+
+/* Creates the tuner from settings, posterior and Q/R, runs `iters` evaluations of `horizon`
+ * steps each, and destroys it. episode and observe may be NULL (no episode: every run
+ * verdict is told as aborted after 0 steps; no observer). */
+int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,
+               const double *R, int iters, int horizon, study_episode_fn episode,
+               study_observe_fn observe, void *user, char *err, size_t cap);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
