@@ -229,6 +229,8 @@ static int parse_bool(const char *v, int *out) {
     return -1;
 }
 
+static int store_value(pstate *p, const key *k, const char *value);
+
 static int handler(void *user, const char *section, const char *name, const char *value) {
     pstate *p = user;
     if (p->failed) return 1;
@@ -256,6 +258,12 @@ static int handler(void *user, const char *section, const char *name, const char
         fail(p, p->line, "missing value for [%s] %s", section, name);
         return 0;
     }
+    return store_value(p, k, value);
+}
+
+/* Parses value as key k's kind into the config. 1 = stored (inih: go on), 0 = failed. */
+static int store_value(pstate *p, const key *k, const char *value) {
+    const char *section = k->section, *name = k->name;
     char *dst = (char *)&p->c + k->off;
     char *end;
     switch (k->kind) {
@@ -387,6 +395,9 @@ static int key_idx(const char *section, const char *name) {
 
 #define KL(s, n) p->key_line[key_idx(s, n)]
 
+static void validate_ranges(pstate *p);
+
+/* Sizes, matrices (shape, symmetry, signs), then the ranges. */
 static void validate(pstate *p) {
     config *c = &p->c;
     if (!KL("rig", "nx")) { fail(p, 0, "missing key [rig] nx"); return; }
@@ -435,6 +446,12 @@ static void validate(pstate *p) {
                 return;
             }
     }
+    validate_ranges(p);
+}
+
+/* Every scalar key within its range (the first one out names its line). */
+static void validate_ranges(pstate *p) {
+    config *c = &p->c;
 #define RANGE(cond, s, n, ...) \
     do { if (!(cond)) { fail(p, KL(s, n), __VA_ARGS__); return; } } while (0)
     RANGE(c->horizon > 0, "rig", "horizon", "[rig] horizon must be > 0 steps");

@@ -234,6 +234,93 @@ typedef struct reader {
 } reader;
 
 /* Parse one checksummed body (without " *CRC"). Returns 0 or -1 with err. */
+#define MALFORMED 1 /* a record parser's "the fields do not parse" */
+
+static int parse_header(reader *r, const char *body) {
+    journal *j = r->j;
+    char fp[32];
+    uint64_t nx, nu, dim, v;
+    if (get_str(body, "fp", fp, sizeof fp) || get_u(body, "nx", &nx) || get_u(body, "nu", &nu) ||
+        get_u(body, "dim", &dim) || get_str(body, "method", j->h.method, sizeof j->h.method) ||
+        get_u(body, "v", &v) || v != 1 || nx < 1 || nx > GT_MAX_NX || nu < 1 ||
+        nu > GT_MAX_NU || dim < 1 || dim > GT_MAX_DIM)
+        return MALFORMED;
+    j->h.fingerprint = strtoull(fp, NULL, 16);
+    j->h.nx = (int)nx; j->h.nu = (int)nu; j->h.dim = (int)dim;
+    return 0;
+}
+
+static int parse_intent(reader *r, const char *body, long off) {
+    journal *j = r->j;
+    uint64_t ev, seq;
+    int n;
+    if (get_u(body, "eval", &ev) || get_u(body, "seq", &seq) ||
+        get_vec(body, "z", j->pending_z, GT_MAX_DIM, &n) || n != j->h.dim)
+        return MALFORMED;
+    if (ev != (uint64_t)j->n_evals + 1) {
+        seterr(r->err, r->errcap, "%s: byte %ld: intent for evaluation %" PRIu64
+               " after %d evaluations", r->path, off, ev, j->n_evals);
+        return -1;
+    }
+    j->pending = 1;
+    j->pending_seq = (uint32_t)seq;
+    if (seq > j->last_seq) j->last_seq = (uint32_t)seq;
+    return 0;
+}
+
+static int parse_eval(reader *r, const char *body, long off) {
+    journal *j = r->j;
+    if (j->n_evals >= GT_MAX_OBS) return MALFORMED;
+    journal_eval *e = &j->evals[j->n_evals];
+    uint64_t ev, seq;
+    char st[32];
+    int nk;
+    if (get_u(body, "eval", &ev) || get_u(body, "seq", &seq) ||
+        get_str(body, "status", st, sizeof st) ||
+        get_str(body, "reason", e->reason, sizeof e->reason) || get_num(body, "J", &e->J) ||
+        get_num(body, "cost", &e->cost) || get_num(body, "p_unstable", &e->p_unstable) ||
+        get_vec(body, "z", e->z, GT_MAX_DIM, &e->dim) ||
+        get_vec(body, "theta", e->theta, JOURNAL_THETA_MAX, &e->ntheta) ||
+        get_vec(body, "K", e->K, JOURNAL_KMAX, &nk))
+        return MALFORMED;
+    int s;
+    for (s = 0; s < JOURNAL_STATUS_COUNT; ++s)
+        if (!strcmp(st, status_names[s])) break;
+    if (s == JOURNAL_STATUS_COUNT || e->dim != j->h.dim || nk != j->h.nx * j->h.nu ||
+        !isfinite(e->cost))
+        return MALFORMED;
+    if (ev != (uint64_t)j->n_evals + 1) {
+        seterr(r->err, r->errcap, "%s: byte %ld: evaluation %" PRIu64 " after %d (counted "
+               "twice or lost)", r->path, off, ev, j->n_evals);
+        return -1;
+    }
+    e->eval = (uint32_t)ev;
+    e->seq = (uint32_t)seq;
+    e->status = (journal_status)s;
+    e->nx = j->h.nx;
+    e->nu = j->h.nu;
+    j->n_evals++;
+    j->pending = 0;
+    if (seq > j->last_seq) j->last_seq = (uint32_t)seq;
+    return 0;
+}
+
+static int parse_domain(reader *r, const char *body) {
+    journal *j = r->j;
+    if (j->n_domain >= JOURNAL_MAX_DOMAIN_EVENTS) return MALFORMED;
+    journal_domain *d = &j->domain[j->n_domain];
+    uint64_t u;
+    int nl, nh;
+    if (get_u(body, "eval", &u) || get_str(body, "kind", d->kind, sizeof d->kind) ||
+        get_vec(body, "lo", d->lo, GT_MAX_DIM, &nl) ||
+        get_vec(body, "hi", d->hi, GT_MAX_DIM, &nh) || nl != j->h.dim || nh != nl)
+        return MALFORMED;
+    d->eval = (uint32_t)u;
+    d->dim = nl;
+    j->n_domain++;
+    return 0;
+}
+
 static int parse_record(reader *r, const char *body, long off, int first) {
     journal *j = r->j;
     if (strncmp(body, MAGIC, 5) || !body[5] || body[6] != ' ') {
@@ -246,97 +333,22 @@ static int parse_record(reader *r, const char *body, long off, int first) {
                first ? "first record is not a header (not a gaintune journal?)" : "second header");
         return -1;
     }
-    uint64_t u;
-    double x;
+    int rc = MALFORMED;
     switch (t) {
-    case 'H': {
-        char fp[32];
-        uint64_t nx, nu, dim;
-        if (get_str(body, "fp", fp, sizeof fp) || get_u(body, "nx", &nx) ||
-            get_u(body, "nu", &nu) || get_u(body, "dim", &dim) ||
-            get_str(body, "method", j->h.method, sizeof j->h.method) || get_u(body, "v", &u) ||
-            u != 1 || nx < 1 || nx > GT_MAX_NX || nu < 1 || nu > GT_MAX_NU || dim < 1 ||
-            dim > GT_MAX_DIM)
-            goto bad;
-        j->h.fingerprint = strtoull(fp, NULL, 16);
-        j->h.nx = (int)nx; j->h.nu = (int)nu; j->h.dim = (int)dim;
-        return 0;
-    }
-    case 'I': {
-        uint64_t ev, seq;
-        int n;
-        if (get_u(body, "eval", &ev) || get_u(body, "seq", &seq) ||
-            get_vec(body, "z", j->pending_z, GT_MAX_DIM, &n) || n != j->h.dim)
-            goto bad;
-        if (ev != (uint64_t)j->n_evals + 1) {
-            seterr(r->err, r->errcap, "%s: byte %ld: intent for evaluation %" PRIu64
-                   " after %d evaluations", r->path, off, ev, j->n_evals);
-            return -1;
-        }
-        j->pending = 1;
-        j->pending_seq = (uint32_t)seq;
-        if (seq > j->last_seq) j->last_seq = (uint32_t)seq;
-        return 0;
-    }
-    case 'E': {
-        if (j->n_evals >= GT_MAX_OBS) goto bad;
-        journal_eval *e = &j->evals[j->n_evals];
-        uint64_t ev, seq;
-        char st[32];
-        int nk;
-        if (get_u(body, "eval", &ev) || get_u(body, "seq", &seq) ||
-            get_str(body, "status", st, sizeof st) ||
-            get_str(body, "reason", e->reason, sizeof e->reason) || get_num(body, "J", &e->J) ||
-            get_num(body, "cost", &e->cost) || get_num(body, "p_unstable", &e->p_unstable) ||
-            get_vec(body, "z", e->z, GT_MAX_DIM, &e->dim) ||
-            get_vec(body, "theta", e->theta, JOURNAL_THETA_MAX, &e->ntheta) ||
-            get_vec(body, "K", e->K, JOURNAL_KMAX, &nk))
-            goto bad;
-        int s;
-        for (s = 0; s < JOURNAL_STATUS_COUNT; ++s)
-            if (!strcmp(st, status_names[s])) break;
-        if (s == JOURNAL_STATUS_COUNT || e->dim != j->h.dim || nk != j->h.nx * j->h.nu ||
-            !isfinite(e->cost))
-            goto bad;
-        if (ev != (uint64_t)j->n_evals + 1) {
-            seterr(r->err, r->errcap, "%s: byte %ld: evaluation %" PRIu64 " after %d (counted "
-                   "twice or lost)", r->path, off, ev, j->n_evals);
-            return -1;
-        }
-        e->eval = (uint32_t)ev;
-        e->seq = (uint32_t)seq;
-        e->status = (journal_status)s;
-        e->nx = j->h.nx;
-        e->nu = j->h.nu;
-        j->n_evals++;
-        j->pending = 0;
-        if (seq > j->last_seq) j->last_seq = (uint32_t)seq;
-        return 0;
-    }
-    case 'D': {
-        if (j->n_domain >= JOURNAL_MAX_DOMAIN_EVENTS) goto bad;
-        journal_domain *d = &j->domain[j->n_domain];
-        int nl, nh;
-        if (get_u(body, "eval", &u) || get_str(body, "kind", d->kind, sizeof d->kind) ||
-            get_vec(body, "lo", d->lo, GT_MAX_DIM, &nl) ||
-            get_vec(body, "hi", d->hi, GT_MAX_DIM, &nh) || nl != j->h.dim || nh != nl)
-            goto bad;
-        d->eval = (uint32_t)u;
-        d->dim = nl;
-        j->n_domain++;
-        return 0;
-    }
+    case 'H': rc = parse_header(r, body); break;
+    case 'I': rc = parse_intent(r, body, off); break;
+    case 'E': rc = parse_eval(r, body, off); break;
+    case 'D': rc = parse_domain(r, body); break;
     case 'X':
-        if (get_str(body, "reason", j->end_reason, sizeof j->end_reason)) goto bad;
-        (void)x;
+        if (get_str(body, "reason", j->end_reason, sizeof j->end_reason)) break;
         j->ended = 1;
-        return 0;
-    default:
+        rc = 0;
         break;
+    default: break;
     }
-bad:
-    seterr(r->err, r->errcap, "%s: byte %ld: malformed '%c' record", r->path, off, t);
-    return -1;
+    if (rc == MALFORMED)
+        seterr(r->err, r->errcap, "%s: byte %ld: malformed '%c' record", r->path, off, t);
+    return rc ? -1 : 0;
 }
 
 /* Scan the file. *good_end = offset after the last good record. A torn tail is reported via

@@ -1,24 +1,12 @@
-/* gaintuned's journal: the append-only, crash-safe record of one tuning session.
- *
- * Format (text, one record per line, every line checksummed; docs/DAEMON.md has the full list):
- *   GTJ1 <T> key=value ... *XXXXXXXX\n
- * T is H (header: version, config fingerprint, nx, nu, dim, method), I (intent: the sequence
- * number and z of a gains message, written BEFORE it is sent), E (evaluation: eval number,
- * sequence, status, z, theta, K, measured J, the cost the optimiser observed, pre-check
- * fraction, abort reason), D (domain event: initial box or a DDA/VD growth, lo/hi in z) and
- * X (session end). Vectors are comma-separated %.17g (exact round trip); XXXXXXXX is the
- * CRC-32/ISO-HDLC (IEEE; check value 0xCBF43926) of every byte before " *".
- *
- * Durability: each append is one write() of the whole line followed by fsync(); it returns only
- * once the record is on disk, so "journaled" means "survives kill -9 or power loss".
- * Crash recovery on open: a last line that is incomplete or fails its checksum is the torn
- * write of a killed process; it is dropped (the file is truncated back to the last good
- * record) and never counted. A bad line followed by good ones is not a torn write: the file
- * is refused with its byte offset. A header whose fingerprint differs from the config's is
- * refused; the file is never overwritten or truncated in that case.
- *
- * Memory: the journal object holds every evaluation of the session (GT_MAX_OBS) so replay and
- * plotting need no allocation; sizeof(journal) is about 400 KB, so give it static storage.
+/* gaintuned's journal: the append-only, crash-safe record of one tuning session — header (H),
+ * intent before a gains message is sent (I), evaluation (E), domain event (D), end (X); one
+ * checksummed text line each (CRC-32/ISO-HDLC), vectors as %.17g. The format and the recovery
+ * rules are in docs/DAEMON.md ("Journal format").
+ * Durability: each append is one write() + fsync(); it returns once the record is on disk.
+ * Open drops a torn last record (a killed writer); a bad line followed by good ones, or a
+ * header of another config, is refused and the file left untouched.
+ * Memory: a journal holds every evaluation (GT_MAX_OBS), ≈ 400 KB: give it static storage.
+ * Errors: -1 with err naming the file and byte offset.
  */
 #ifndef GT_HOST_JOURNAL_H
 #define GT_HOST_JOURNAL_H
