@@ -1,0 +1,141 @@
+// gt_tuner's settings (defaults, validation) and names (contract in gt_tuner.h).
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+#include "tuner_internal.hpp"
+
+namespace {
+
+const char *const NAMES[GT_TUNER_METHOD_COUNT] = {"k-pca-dda", "k-pca", "k-indep-dda", "k-indep",
+                                                  "vanilla", "vd", "ubq", "rembo", "ab", "qr"};
+// Further accepted spellings (the daemon config's historical names).
+struct Alias {
+    const char *name;
+    gt_tuner_method method;
+};
+const Alias ALIASES[] = {{"k-ind-dda", GT_TUNER_K_INDEP_DDA}, {"k-ind", GT_TUNER_K_INDEP}};
+const char *const METHOD_LIST =
+    "k-pca-dda, k-pca, k-indep-dda (k-ind-dda), k-indep (k-ind), vanilla, vd, ubq, rembo, remboN, ab, qr";
+
+const char *const REASON_NAMES[GT_TUNER_REASON_COUNT] = {
+    "none", "dlqr-failed", "z-outside-domain", "K-not-finite", "K-above-k_abs_max",
+    "predicted-unstable"};
+
+bool same_name(const char *a, const char *b) {
+    for (; *a && *b; ++a, ++b)
+        if (std::tolower((unsigned char)*a) != std::tolower((unsigned char)*b)) return false;
+    return *a == *b;
+}
+
+}  // namespace
+
+extern "C" {
+
+void gt_tuner_settings_default(gt_tuner_settings *s) {
+    std::memset(s, 0, sizeof *s);
+    s->method = GT_TUNER_K_PCA_DDA;
+    s->beta = GT_TUNER_DEFAULT_BETA;
+    s->scale = GT_KDOMAIN_SCALE_STD;
+    s->model_samples = GT_TUNER_DEFAULT_MODEL_SAMPLES;
+    s->base_domain = GT_KDOMAIN_PCA;
+    s->dda_gamma = GT_TUNER_DEFAULT_DDA_GAMMA;
+    s->dda_cap = GT_TUNER_DEFAULT_DDA_CAP;
+    s->vd_every = 0;
+    s->rembo_dim = GT_TUNER_DEFAULT_REMBO_DIM;
+    s->ab_beta = 0;
+    s->qr_decades = 0;
+    s->vanilla_rel = GT_TUNER_DEFAULT_VANILLA_REL;
+    s->ucb_schedule = GT_BO_UCB_CONSTANT;
+    s->ucb_beta = GT_TUNER_DEFAULT_UCB_BETA;
+    s->refit_every = 1;
+    s->refit_full_every = GT_TUNER_DEFAULT_REFIT_FULL_EVERY;
+    s->k_abs_max = GT_TUNER_DEFAULT_K_ABS_MAX;
+    s->precheck = GT_TUNER_DEFAULT_PRECHECK;
+    s->precheck_threshold = GT_TUNER_DEFAULT_PRECHECK_THRESHOLD;
+    s->precheck_samples = GT_TUNER_DEFAULT_PRECHECK_SAMPLES;
+    s->penalty = 0;
+    s->abort_cost = GT_TUNER_DEFAULT_ABORT_COST;
+    s->penalty_floor = GT_TUNER_DEFAULT_PENALTY_FLOOR;
+    s->seed = 1;
+}
+
+gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why) {
+    const char *w = nullptr;
+    gt_status st = GT_E_INVALID_ARG;
+#define BAD(cond, text) do { if (!w && (cond)) w = text; } while (0)
+    BAD(!s, "settings is NULL");
+    if (!w) {
+        if (!std::isfinite(s->beta) || !std::isfinite(s->dda_gamma) || !std::isfinite(s->dda_cap) ||
+            !std::isfinite(s->ucb_beta) || !std::isfinite(s->precheck_threshold) ||
+            !std::isfinite(s->vanilla_rel) || std::isnan(s->k_abs_max) || !std::isfinite(s->penalty) ||
+            !std::isfinite(s->ab_beta) || !std::isfinite(s->qr_decades) || !std::isfinite(s->penalty_floor)) {
+            w = "a real-valued setting is NaN or infinite";
+            st = GT_E_NOT_FINITE;
+        }
+        BAD(s->method < 0 || s->method >= GT_TUNER_METHOD_COUNT, "method is not a gt_tuner_method");
+        BAD(!(s->beta > 0), "beta must be > 0");
+        BAD(s->scale != GT_KDOMAIN_SCALE_STD && s->scale != GT_KDOMAIN_SCALE_EIGENVALUE, "scale is not a gt_kdomain_scale");
+        BAD(s->model_samples < 2 || s->model_samples > GT_MAX_K_SAMPLES, "model_samples must be in 2..GT_MAX_K_SAMPLES");
+        BAD(s->base_domain != GT_KDOMAIN_INDEP && s->base_domain != GT_KDOMAIN_PCA, "base_domain is not a gt_kdomain_kind");
+        BAD(!(s->dda_gamma > 0), "dda_gamma must be > 0");
+        BAD(!(s->dda_cap > 0), "dda_cap must be > 0");
+        BAD(s->vd_every < 0, "vd_every must be >= 0");
+        BAD(s->rembo_dim < 1 || s->rembo_dim > GT_MAX_DIM, "rembo_dim must be in 1..GT_MAX_DIM");
+        BAD(!(s->vanilla_rel > 0), "vanilla_rel must be > 0");
+        for (int i = 0; i < GT_KDOMAIN_MAX_D && !w; ++i)
+            BAD(!(s->vanilla_half[i] >= 0) || !std::isfinite(s->vanilla_half[i]), "vanilla_half entries must be finite and >= 0");
+        BAD(s->ucb_schedule != GT_BO_UCB_CONSTANT && s->ucb_schedule != GT_BO_UCB_SRINIVAS, "ucb_schedule is not a gt_bo_ucb_schedule");
+        BAD(!(s->ucb_beta > 0), "ucb_beta must be > 0");
+        BAD(s->refit_every < 0 || s->refit_full_every < 0, "refit_every and refit_full_every must be >= 0");
+        BAD(!(s->k_abs_max > 0), "k_abs_max must be > 0 (inf = no bound)");
+        BAD(s->penalty_floor < 0, "penalty_floor must be >= 0");
+        BAD(s->abort_cost < GT_TUNER_ABORT_PENALTY || s->abort_cost > GT_TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED, "abort_cost is not a gt_tuner_abort_cost");
+        BAD(s->precheck != 0 && s->precheck != 1, "precheck must be 0 or 1");
+        BAD(!(s->precheck_threshold >= 0 && s->precheck_threshold <= 1), "precheck_threshold must be in [0, 1]");
+        BAD(s->precheck_samples < 1 || s->precheck_samples > GT_TUNER_MAX_PRECHECK_SAMPLES, "precheck_samples must be in 1..GT_TUNER_MAX_PRECHECK_SAMPLES");
+    }
+#undef BAD
+    if (why) *why = w;
+    return w ? st : GT_OK;
+}
+
+const char *gt_tuner_method_name(gt_tuner_method m) {
+    return (m >= 0 && m < GT_TUNER_METHOD_COUNT) ? NAMES[m] : "unknown";
+}
+
+int gt_tuner_method_parse(const char *name, gt_tuner_method *m, int *rembo_dim) {
+    if (!name || !m) return -1;
+    for (int i = 0; i < GT_TUNER_METHOD_COUNT; ++i)
+        if (same_name(name, NAMES[i])) { *m = (gt_tuner_method)i; return 0; }
+    for (const Alias &a : ALIASES)
+        if (same_name(name, a.name)) { *m = a.method; return 0; }
+    if (!std::strncmp(name, "rembo", 5) && name[5]) {
+        char *end;
+        long v = std::strtol(name + 5, &end, 10);
+        if (*end || v < 1 || v > GT_MAX_DIM) return -1;
+        *m = GT_TUNER_REMBO;
+        if (rembo_dim) *rembo_dim = (int)v;
+        return 0;
+    }
+    return -1;
+}
+
+const char *gt_tuner_method_list(void) { return METHOD_LIST; }
+
+const char *gt_tuner_reason_name(gt_tuner_reason r) {
+    return (r >= 0 && r < GT_TUNER_REASON_COUNT) ? REASON_NAMES[r] : "unknown";
+}
+
+const char *gt_tuner_verdict_name(gt_tuner_verdict v) {
+    switch (v) {
+    case GT_TUNER_RUN: return "run";
+    case GT_TUNER_REJECT_INFEASIBLE: return "rejected: infeasible";
+    case GT_TUNER_REJECT_INVALID: return "rejected: invalid gains";
+    case GT_TUNER_REJECT_PRECHECK: return "rejected: predicted unstable";
+    }
+    return "unknown";
+}
+
+}  // extern "C"
