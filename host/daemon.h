@@ -34,7 +34,7 @@ typedef enum daemon_crash_point {
     DAEMON_CRASH_AFTER_INTENT,   /* intent on disk, gains not sent */
     DAEMON_CRASH_AFTER_SEND,     /* gains sent, no ack/report read */
     DAEMON_CRASH_AFTER_REPORT,   /* report received, evaluation not journaled */
-    DAEMON_CRASH_AFTER_EVAL      /* evaluation journaled, not yet observed */
+    DAEMON_CRASH_AFTER_EVAL      /* evaluation told and journaled, its box events not yet */
 } daemon_crash_point;
 
 typedef struct daemon_opts {
