@@ -78,7 +78,7 @@ static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
         if (r->drop_reports) return 0;
     }
     if (type == FWI_MSG_ACK && r->drop_acks) return 0;
-    return link_send(r->lk, fwi_channel(type), p, n) == GT_OK ? 0 : 1;
+    return link_send(r->lk, type, p, n) == GT_OK ? 0 : 1;
 }
 
 static int rig_reset(void *user, const double *x0, int n) {
@@ -94,8 +94,7 @@ static void *rig_main(void *arg) {
     while (!r->quit) {
         int got;
         while ((got = link_recv(r->lk, m, 0)) == 1) {
-            int type = fwi_type_of_channel(m->channel);
-            if (type < 0) continue;
+            int type = m->type;
             if (type == FWI_MSG_GAINS && r->n_gains_msgs < 1024) {
                 gtmsg_gains_t g;
                 if (fwi_msg_decode(type, m->payload, m->len, &g) == FWI_OK)

@@ -98,8 +98,8 @@ static void make_sample(int type, int salt, sample *s) {
 static void expect_msg(link_t *l, const sample *s, int timeout_ms) {
     static link_msg m;  /* 4 KiB: keep it off small thread stacks */
     int r = link_recv(l, &m, timeout_ms);
-    if (r != 1) fail_msg("recv %s: got %d (%s)", fwi_channel(s->type), r, link_last_error(l));
-    assert_string_equal(m.channel, fwi_channel(s->type));
+    if (r != 1) fail_msg("recv %s: got %d (%s)", fwi_type_name(s->type), r, link_last_error(l));
+    assert_int_equal(m.type, s->type);
     assert_int_equal(m.len, s->len);
     assert_memory_equal(m.payload, s->buf, s->len);
 }
@@ -122,17 +122,17 @@ static void *rig_thread(void *arg) {
         sample s;
         make_sample(to_rig[i], p->salt, &s);
         int r = link_recv(p->l, &p->m, 5000);
-        if (r != 1 || strcmp(p->m.channel, fwi_channel(s.type)) || p->m.len != s.len ||
+        if (r != 1 || p->m.type != s.type || p->m.len != s.len ||
             memcmp(p->m.payload, s.buf, s.len)) {
-            snprintf(p->why, sizeof p->why, "rig: message %zu: r=%d ch=%s (%s)", i, r,
-                     r == 1 ? p->m.channel : "-", link_last_error(p->l));
+            snprintf(p->why, sizeof p->why, "rig: message %zu: r=%d type=%d (%s)", i, r,
+                     r == 1 ? p->m.type : -1, link_last_error(p->l));
             return NULL;
         }
     }
     for (size_t i = 0; i < 4; ++i) {
         sample s;
         make_sample(to_host[i], p->salt, &s);
-        if (link_send(p->l, fwi_channel(s.type), s.buf, s.len) != GT_OK) {
+        if (link_send(p->l, s.type, s.buf, s.len) != GT_OK) {
             snprintf(p->why, sizeof p->why, "rig send: %s", link_last_error(p->l));
             return NULL;
         }
@@ -152,7 +152,7 @@ static void roundtrip_all(link_t *host, link_t *rig, int salt) {
     for (size_t i = 0; i < 2; ++i) {
         sample s;
         make_sample(to_rig[i], salt, &s);
-        if (link_send(host, fwi_channel(s.type), s.buf, s.len) != GT_OK)
+        if (link_send(host, s.type, s.buf, s.len) != GT_OK)
             fail_msg("host send: %s", link_last_error(host));
     }
     for (size_t i = 0; i < 4; ++i) {
@@ -244,7 +244,7 @@ static void test_loop_carries_every_type_and_a_third_open_fails(void **st) {
     link_close(h);
 }
 
-static void test_roles_drop_channels_flowing_the_other_way(void **st) {
+static void test_roles_drop_types_flowing_the_other_way(void **st) {
     (void)st;
     link_error e;
     link_t *h = link_open("loop://roles", LINK_ROLE_HOST, &e);
@@ -252,12 +252,12 @@ static void test_roles_drop_channels_flowing_the_other_way(void **st) {
     sample g;
     make_sample(FWI_MSG_GAINS, 0, &g);
     /* A rig never sees a report, a host never sees gains. */
-    assert_int_equal(link_send(h, "GT_REPORT", g.buf, 10), GT_OK);
-    assert_int_equal(link_send(r, "GT_GAINS", g.buf, g.len), GT_OK);
-    assert_int_equal(link_send(h, "GT_GAINS", g.buf, g.len), GT_OK);
+    assert_int_equal(link_send(h, FWI_MSG_REPORT, g.buf, 10), GT_OK);
+    assert_int_equal(link_send(r, FWI_MSG_GAINS, g.buf, g.len), GT_OK);
+    assert_int_equal(link_send(h, FWI_MSG_GAINS, g.buf, g.len), GT_OK);
     link_msg m;
     assert_int_equal(link_recv(r, &m, 1000), 1);
-    assert_string_equal(m.channel, "GT_GAINS");
+    assert_int_equal(m.type, FWI_MSG_GAINS);
     assert_int_equal(link_recv(r, &m, 50), 0);
     assert_int_equal(link_recv(h, &m, 50), 0);
     link_stats s;
@@ -274,9 +274,11 @@ static void test_oversize_payload_is_refused_before_any_io(void **st) {
     link_error e;
     link_t *h = link_open("loop://big", LINK_ROLE_HOST, &e);
     static uint8_t big[LINK_PAYLOAD_MAX + 1];
-    assert_int_equal(link_send(h, "GT_GAINS", big, sizeof big), GT_E_CAPACITY);
+    assert_int_equal(link_send(h, FWI_MSG_GAINS, big, sizeof big), GT_E_CAPACITY);
     assert_non_null(strstr(link_last_error(h), "exceed LINK_PAYLOAD_MAX"));
-    assert_int_equal(link_send(h, "", big, 1), GT_E_INVALID_ARG);
+    assert_int_equal(link_send(h, 0, big, 1), GT_E_INVALID_ARG);
+    assert_int_equal(link_send(h, FWI_MSG_TYPE_MAX + 1, big, 1), GT_E_INVALID_ARG);
+    assert_non_null(strstr(link_last_error(h), "is not a message type"));
     link_stats s;
     link_get_stats(h, &s);
     assert_int_equal(s.tx_msgs, 0);
@@ -325,12 +327,12 @@ static void test_lcm_one_zero_timeout_poll_drains_ignored_traffic_to_the_next_me
     make_sample(FWI_MSG_RIG_STATE, 0, &state);
     make_sample(FWI_MSG_GAINS, 0, &gains);
     for (int i = 0; i < 40; ++i)
-        assert_int_equal(link_send(r, "GT_RIG_STATE", state.buf, state.len), GT_OK);
-    assert_int_equal(link_send(h, "GT_GAINS", gains.buf, gains.len), GT_OK);
+        assert_int_equal(link_send(r, FWI_MSG_RIG_STATE, state.buf, state.len), GT_OK);
+    assert_int_equal(link_send(h, FWI_MSG_GAINS, gains.buf, gains.len), GT_OK);
     usleep(50 * 1000); /* every datagram is in the rig's socket buffer */
     link_msg m;
     assert_int_equal(link_recv(r, &m, 0), 1);
-    assert_string_equal(m.channel, "GT_GAINS");
+    assert_int_equal(m.type, FWI_MSG_GAINS);
     assert_int_equal(m.len, gains.len);
     assert_memory_equal(m.payload, gains.buf, gains.len);
     link_close(h);
@@ -345,7 +347,7 @@ static void test_lcm_memq_monitor_hears_tuner_status(void **st) {
     assert_non_null(mon);
     sample s;
     make_sample(FWI_MSG_TUNER_STATUS, 0, &s);
-    assert_int_equal(link_send(mon, "GT_TUNER_STATUS", s.buf, s.len), GT_OK);
+    assert_int_equal(link_send(mon, FWI_MSG_TUNER_STATUS, s.buf, s.len), GT_OK);
     expect_msg(mon, &s, 1000);
     link_close(mon);
 }
@@ -434,7 +436,7 @@ static void test_serial_reassembles_frames_from_partial_reads_and_skips_a_corrup
     assert_int_equal(link_recv(host, &msg, 1000), -1);
     assert_non_null(strstr(link_last_error(host), url));
     assert_true(strstr(link_last_error(host), "EIO") || strstr(link_last_error(host), "hung up"));
-    assert_int_equal(link_send(host, "GT_GAINS", a.buf, a.len), GT_E_STATE);
+    assert_int_equal(link_send(host, FWI_MSG_GAINS, a.buf, a.len), GT_E_STATE);
     link_close(host);
 }
 
@@ -452,7 +454,7 @@ static void test_pty_once_reports_eio_when_the_peer_closes(void **st) {
     assert_non_null(host);
     sample g;
     make_sample(FWI_MSG_GAINS, 0, &g);
-    assert_int_equal(link_send(host, "GT_GAINS", g.buf, g.len), GT_OK);
+    assert_int_equal(link_send(host, FWI_MSG_GAINS, g.buf, g.len), GT_OK);
     expect_msg(rig, &g, 1000);
     link_close(host);
     link_msg m;
@@ -482,7 +484,7 @@ static void test_pty_device_survives_a_host_reconnect(void **st) {
     /* No host: sending is dropped, never blocks the rig, never fails. */
     sample s;
     make_sample(FWI_MSG_RIG_STATE, 0, &s);
-    for (int i = 0; i < 200; ++i) assert_int_equal(link_send(rig, "GT_RIG_STATE", s.buf, s.len), GT_OK);
+    for (int i = 0; i < 200; ++i) assert_int_equal(link_send(rig, FWI_MSG_RIG_STATE, s.buf, s.len), GT_OK);
     link_stats st2;
     link_get_stats(rig, &st2);
     assert_true(st2.tx_dropped > 0);
@@ -522,7 +524,7 @@ typedef struct send_ctx { link_t *l; const sample *s; gt_status st; } send_ctx;
 
 static void *send_thread(void *arg) {
     send_ctx *c = arg;
-    c->st = link_send(c->l, fwi_channel(c->s->type), c->s->buf, c->s->len);
+    c->st = link_send(c->l, c->s->type, c->s->buf, c->s->len);
     return NULL;
 }
 
@@ -675,7 +677,7 @@ static void test_can_short_records_and_foreign_ids_are_not_delivered(void **st) 
     assert_int_equal(send(sv[1], &f, sizeof f, 0), (ssize_t)sizeof f);
     link_msg m;
     assert_int_equal(link_recv(h, &m, 1000), 1);
-    assert_string_equal(m.channel, "GT_ACK");
+    assert_int_equal(m.type, FWI_MSG_ACK);
     assert_int_equal(m.len, 1);
     assert_int_equal(m.payload[0], 0x42);
     assert_int_equal(link_recv(h, &m, 20), 0);
@@ -700,7 +702,7 @@ static void test_can_peer_gone_is_a_clear_error(void **st) {
     assert_non_null(strstr(link_last_error(h), "peer closed"));
     sample s;
     make_sample(FWI_MSG_GAINS, 0, &s);
-    assert_int_equal(link_send(h, "GT_GAINS", s.buf, s.len), GT_E_STATE);
+    assert_int_equal(link_send(h, FWI_MSG_GAINS, s.buf, s.len), GT_E_STATE);
     link_close(h);
 }
 
@@ -714,7 +716,7 @@ static void test_can_send_to_a_gone_peer_is_a_clear_error_not_a_signal(void **st
     link_close(r);
     sample s;
     make_sample(FWI_MSG_HOST_HEARTBEAT, 0, &s);
-    assert_int_equal(link_send(h, "GT_HOST_HEARTBEAT", s.buf, s.len), GT_E_IO);
+    assert_int_equal(link_send(h, FWI_MSG_HOST_HEARTBEAT, s.buf, s.len), GT_E_IO);
     assert_non_null(strstr(link_last_error(h), link_url(h)));
     assert_non_null(strstr(link_last_error(h), "Broken pipe"));
     assert_true(link_failed(h));
@@ -780,9 +782,9 @@ static void test_serial_traffic_is_republished_on_lcm_and_tuner_status_stays_off
     sample g, a;
     make_sample(FWI_MSG_GAINS, 0, &g);
     make_sample(FWI_MSG_ACK, 0, &a);
-    assert_int_equal(link_send(host, "GT_GAINS", g.buf, g.len), GT_OK);
+    assert_int_equal(link_send(host, FWI_MSG_GAINS, g.buf, g.len), GT_OK);
     expect_msg(rig, &g, 1000);
-    assert_int_equal(link_send(rig, "GT_ACK", a.buf, a.len), GT_OK);
+    assert_int_equal(link_send(rig, FWI_MSG_ACK, a.buf, a.len), GT_OK);
     expect_msg(host, &a, 1000);
     for (int i = 0; i < 50 && hd.n < 2; ++i) lcm_handle_timeout(spy, 20);
     assert_int_equal(hd.n, 2);
@@ -798,7 +800,7 @@ static void test_serial_traffic_is_republished_on_lcm_and_tuner_status_stays_off
     uint64_t wire = s.tx_bytes;
     sample ts;
     make_sample(FWI_MSG_TUNER_STATUS, 0, &ts);
-    assert_int_equal(link_send(host, "GT_TUNER_STATUS", ts.buf, ts.len), GT_OK);
+    assert_int_equal(link_send(host, FWI_MSG_TUNER_STATUS, ts.buf, ts.len), GT_OK);
     for (int i = 0; i < 50 && hd.n < 3; ++i) lcm_handle_timeout(spy, 20);
     assert_int_equal(hd.n, 3);
     assert_string_equal(hd.ch[2], "rig3/GT_TUNER_STATUS");
@@ -822,7 +824,7 @@ static void burst_then_drain(link_t *h, link_t *r, int n_msgs) {
     sample s[64];
     for (int i = 0; i < n_msgs; ++i) {
         make_sample(FWI_MSG_RIG_STATUS, i, &s[i]);
-        assert_int_equal(link_send(r, "GT_RIG_STATUS", s[i].buf, s[i].len), GT_OK);
+        assert_int_equal(link_send(r, FWI_MSG_RIG_STATUS, s[i].buf, s[i].len), GT_OK);
     }
     usleep(50000);
     for (int i = 0; i < n_msgs; ++i) expect_msg(h, &s[i], 1000);
@@ -861,7 +863,7 @@ static void count_allocs_over(link_t *h, link_t *r, long *allocs) {
     long before = n_allocs;
     for (int i = 0; i < 50; ++i) {
         /* 2 bytes: a single CAN frame, so no flow control needs a second thread */
-        assert_int_equal(link_send(r, "GT_RIG_STATE", s.buf, 2), GT_OK);
+        assert_int_equal(link_send(r, FWI_MSG_RIG_STATE, s.buf, 2), GT_OK);
         assert_int_equal(link_recv(h, &m, 1000), 1);
     }
     *allocs = n_allocs - before;
@@ -900,7 +902,7 @@ int main(void) {
         cmocka_unit_test(test_bad_urls_are_refused_with_the_url_and_the_cause),
         cmocka_unit_test(test_can_probes_af_can_and_names_the_missing_family),
         cmocka_unit_test(test_loop_carries_every_type_and_a_third_open_fails),
-        cmocka_unit_test(test_roles_drop_channels_flowing_the_other_way),
+        cmocka_unit_test(test_roles_drop_types_flowing_the_other_way),
         cmocka_unit_test(test_oversize_payload_is_refused_before_any_io),
         cmocka_unit_test(test_lcm_udpm_carries_every_type_between_two_lcm_instances),
         cmocka_unit_test(test_lcm_one_zero_timeout_poll_drains_ignored_traffic_to_the_next_message),

@@ -64,7 +64,7 @@ template <class T> void send(link_t *l, int type, const T &m) {
     uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(type, &m, buf, sizeof buf);
     assert_true(n > 0);
-    assert_int_equal(link_send(l, fwi_channel(type), buf, (size_t)n), GT_OK);
+    assert_int_equal(link_send(l, type, buf, (size_t)n), GT_OK);
 }
 
 gtmsg_gains_t nominal_gains(int64_t seq, const double **K_out = nullptr) {
@@ -147,7 +147,7 @@ static void test_rig_on_a_link_acks_runs_and_reports(void **) {
             if (rc < 0) std::printf("# link: %s\n", link_last_error(l));
             assert_true(rc >= 0);
             if (rc == 0) continue;
-            const int type = fwi_type_of_channel(m.channel);
+            const int type = m.type;
             if (type == FWI_MSG_ACK) {
                 gtmsg_ack_t a;
                 assert_int_equal(fwi_msg_decode(type, m.payload, m.len, &a), FWI_OK);
@@ -198,7 +198,7 @@ static void test_rig_without_host_heartbeats_refuses_gains(void **) {
         if (i % 5 == 0) send(l, FWI_MSG_GAINS, nominal_gains(1));  // resent: UDP may drop it
         int rc = link_recv(l, &m, 20);
         assert_true(rc >= 0);
-        if (rc == 1 && fwi_type_of_channel(m.channel) == FWI_MSG_ACK) {
+        if (rc == 1 && m.type == FWI_MSG_ACK) {
             gtmsg_ack_t a;
             assert_int_equal(fwi_msg_decode(FWI_MSG_ACK, m.payload, m.len, &a), FWI_OK);
             assert_false(a.accepted);

@@ -73,7 +73,7 @@ int gt_cmd_record(int argc, char **argv) {
             gtmsg_host_heartbeat_t hb = {(int32_t)rig, ++hb_seq, t * 1000};
             uint8_t b[64];
             int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, b, sizeof b);
-            if (n < 0 || link_send(lk, fwi_channel(FWI_MSG_HOST_HEARTBEAT), b, (size_t)n) != GT_OK) {
+            if (n < 0 || link_send(lk, FWI_MSG_HOST_HEARTBEAT, b, (size_t)n) != GT_OK) {
                 fprintf(stderr, "record: %s\n", link_last_error(lk));
                 rc = 1;
                 break;
@@ -83,14 +83,15 @@ int gt_cmd_record(int argc, char **argv) {
         if (t - last > timeout_ms) break;
         int r = link_recv(lk, &m, 50);
         if (r < 0) { fprintf(stderr, "record: %s\n", link_last_error(lk)); rc = 1; break; }
-        if (r == 0 || fwi_type_of_channel(m.channel) != FWI_MSG_RIG_STATE) continue;
+        if (r == 0 || m.type != FWI_MSG_RIG_STATE) continue;
         gtmsg_rig_state_t st;
         if (fwi_msg_decode(FWI_MSG_RIG_STATE, m.payload, m.len, &st) != FWI_OK || st.rig_id != rig)
             continue;
         struct timespec ts;
         clock_gettime(CLOCK_REALTIME, &ts);
+        char *ch = (char *)fwi_channel(FWI_MSG_RIG_STATE);  /* the log's channel, as LCM names it */
         lcm_eventlog_event_t ev = {0, (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000,
-                                   (int32_t)strlen(m.channel), (int32_t)m.len, m.channel, m.payload};
+                                   (int32_t)strlen(ch), (int32_t)m.len, ch, m.payload};
         if (lcm_eventlog_write_event(log, &ev)) {
             fprintf(stderr, "record: %s: write failed\n", part);
             rc = 1;

@@ -2,7 +2,6 @@
 
 #include <errno.h>
 #include <inttypes.h>
-#include <lcm/lcm.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -34,7 +33,7 @@ typedef struct sess {
     const daemon_opts *o;
     FILE *out, *diag;
     link_t *lk;
-    lcm_t *status_lcm;
+    link_t *status_lk;         /* publishes the tuner status, or NULL */
     /* model */
     gt_sysid sid;
     gt_sysid_post post;
@@ -99,7 +98,7 @@ static int send_msg(sess *s, int type, const void *m) {
     static uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(type, m, buf, sizeof buf);
     if (n < 0) return fail(s, "encode %s: %s", fwi_type_name(type), fwi_strerror(n));
-    if (link_send(s->lk, fwi_channel(type), buf, (size_t)n) != GT_OK)
+    if (link_send(s->lk, type, buf, (size_t)n) != GT_OK)
         return fail(s, "%s", link_last_error(s->lk));
     return 0;
 }
@@ -134,7 +133,7 @@ static int pump(sess *s, int want, int timeout_ms) {
         int r = link_recv(s->lk, &s->msg, wait);
         if (r < 0) { fail(s, "%s", link_last_error(s->lk)); return P_LINK; }
         if (r == 0) continue;
-        int type = fwi_type_of_channel(s->msg.channel);
+        int type = s->msg.type;
         if (type == FWI_MSG_RIG_STATUS) {
             gtmsg_rig_status_t st;
             if (fwi_msg_decode(type, s->msg.payload, s->msg.len, &st) != FWI_OK) continue;
@@ -226,7 +225,7 @@ static int send_gains(sess *s, uint32_t eval, int64_t seq, const double *K) {
 /* ---- status and progress -------------------------------------------------------------------- */
 
 static void publish_status(sess *s, int state) {
-    if (!s->status_lcm) return;
+    if (!s->status_lk) return;
     static gtmsg_tuner_status_t ts;
     memset(&ts, 0, sizeof ts);
     ts.rig_id = (int32_t)s->c->rig_id;
@@ -254,7 +253,10 @@ static void publish_status(sess *s, int state) {
     ts.n_rejected = s->n_rejected;
     static uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(FWI_MSG_TUNER_STATUS, &ts, buf, sizeof buf);
-    if (n > 0) lcm_publish(s->status_lcm, s->c->status_channel, buf, (unsigned)n);
+    if (n > 0) {  /* monitoring only: a status that does not go out never stops the session */
+        gt_status sent = link_send(s->status_lk, FWI_MSG_TUNER_STATUS, buf, (size_t)n);
+        (void)sent;
+    }
 }
 
 static double eta_ref(const sess *s) {
@@ -700,8 +702,7 @@ static daemon_result session(sess *s) {
     link_settings ls;
     link_settings_default(&ls);
     ls.role = LINK_ROLE_HOST;
-    if (c->status_url[0] && strncmp(c->link, "lcm", 3) && strncmp(c->link, "udpm", 4))
-        ls.republish_url = c->status_url;
+    if (c->status_url[0]) ls.republish_url = c->status_url;  /* LCM links ignore it */
     link_error le;
     s->lk = link_open_with(c->link, &ls, &le);
     if (!s->lk) { fail(s, "%s", le.text); return DAEMON_FAILED; }
@@ -802,10 +803,14 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     s.j.fd = -1;
     s.last_episode = -1;
     if (s.c->status_url[0]) {
-        s.status_lcm = lcm_create(s.c->status_url);
-        if (!s.status_lcm) {
-            snprintf(err, errcap, "%s: [output] status_url '%s': lcm_create failed", s.c->path,
-                     s.c->status_url);
+        link_settings ss;
+        link_settings_default(&ss);
+        ss.role = LINK_ROLE_PUBLISH;
+        ss.lcm_channel[FWI_MSG_TUNER_STATUS] = s.c->status_channel;
+        link_error le;
+        s.status_lk = link_open_with(s.c->status_url, &ss, &le);
+        if (!s.status_lk) {
+            snprintf(err, errcap, "%s: [output] status_url '%s': %s", s.c->path, s.c->status_url, le.text);
             return DAEMON_FAILED;
         }
     }
@@ -817,6 +822,6 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     journal_close(&s.j);
     if (s.lk) link_close(s.lk);
     tuner_destroy(s.tu);
-    if (s.status_lcm) lcm_destroy(s.status_lcm);
+    link_close(s.status_lk);
     return r;
 }

@@ -1,4 +1,5 @@
-/* gaintune — link core: URL dispatch, receive queue, republish, errors. */
+/* gaintune — link core: the provider table, settings, the role filter, the receive queue,
+ * errors and the OS helpers the transports share. */
 #include <errno.h>
 #include <poll.h>
 #include <stdio.h>
@@ -8,9 +9,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#include <lcm/lcm.h>
-
-#include "fwi_proto.h"
 #include "link_internal.h"
 
 void link_settings_default(link_settings *s) {
@@ -18,12 +16,15 @@ void link_settings_default(link_settings *s) {
     s->republish_url = NULL;
     s->republish_prefix = "";
     s->wait_ms = LINK_WAIT_MS_DEFAULT;
+    for (int t = 0; t <= FWI_MSG_TYPE_MAX; ++t) s->lcm_channel[t] = NULL;
 }
 
 gt_status link_settings_validate(const link_settings *s, link_error *err) {
     if (!s) { link_err_to(err, "(settings)", "settings is NULL"); return GT_E_INVALID_ARG; }
-    if (s->role != LINK_ROLE_HOST && s->role != LINK_ROLE_RIG && s->role != LINK_ROLE_MONITOR) {
-        link_err_to(err, "(settings)", "role %d is not host (0), rig (1) or monitor (2)", (int)s->role);
+    if (s->role != LINK_ROLE_HOST && s->role != LINK_ROLE_RIG && s->role != LINK_ROLE_MONITOR &&
+        s->role != LINK_ROLE_PUBLISH) {
+        link_err_to(err, "(settings)", "role %d is not host (0), rig (1), monitor (2) or publish (3)",
+                    (int)s->role);
         return GT_E_INVALID_ARG;
     }
     if (s->wait_ms < 0) {
@@ -33,6 +34,14 @@ gt_status link_settings_validate(const link_settings *s, link_error *err) {
     if (s->republish_prefix && strlen(s->republish_prefix) >= LINK_CHANNEL_MAX / 2) {
         link_err_to(err, "(settings)", "republish_prefix longer than %d chars", LINK_CHANNEL_MAX / 2 - 1);
         return GT_E_INVALID_ARG;
+    }
+    for (int t = 0; t <= FWI_MSG_TYPE_MAX; ++t) {
+        const char *ch = s->lcm_channel[t];
+        if (ch && (!link_type_valid(t) || !*ch || strlen(ch) >= LINK_CHANNEL_MAX)) {
+            link_err_to(err, "(settings)", "lcm_channel[%d] '%s': %s", t, ch,
+                        link_type_valid(t) ? "empty or too long for LCM" : "not a message type");
+            return GT_E_INVALID_ARG;
+        }
     }
     return GT_OK;
 }
@@ -122,56 +131,107 @@ gt_status link_write_all(link_t *l, int fd, const uint8_t *buf, size_t len, int 
     return GT_OK;
 }
 
-static void republish(link_t *l, const char *channel, const uint8_t *payload, size_t len) {
-    if (!l->repub) return;
-    char ch[LINK_CHANNEL_MAX * 2];
-    snprintf(ch, sizeof ch, "%s%s", l->repub_prefix, channel);
-    if (lcm_publish((lcm_t *)l->repub, ch, payload, (unsigned)len) == 0) l->stats.republished++;
+
+/* ---- transports ------------------------------------------------------------------------- */
+
+/* One entry per URL scheme. A new transport is an entry here and its file. */
+static const link_provider providers[] = {
+    {"lcm", link_lcm_open},       {"udpm", link_lcm_open},         {"memq", link_lcm_open},
+    {"file", link_lcm_open},      {"serial", link_serial_open},    {"pty", link_pty_open},
+    {"can", link_can_open},       {"can+fd", link_can_fd_open},    {"can+unix", link_can_unix_open},
+    {"loop", link_loop_open},
+};
+#define N_PROVIDERS (sizeof providers / sizeof providers[0])
+
+static const link_provider *provider_of(const char *scheme) {
+    for (size_t i = 0; i < N_PROVIDERS; ++i)
+        if (!strcmp(providers[i].scheme, scheme)) return &providers[i];
+    return NULL;
 }
 
-void link_deliver(link_t *l, const char *channel, const uint8_t *payload, size_t len) {
-    if (l->set.role != LINK_ROLE_MONITOR) {
-        link_dir want = l->set.role == LINK_ROLE_HOST ? LINK_DIR_TO_HOST : LINK_DIR_TO_RIG;
-        if (link_channel_dir(channel) != want) { l->stats.rx_ignored++; return; }
+/* "lcm, udpm, ..., loop" for error messages. */
+static void scheme_list(char *out, size_t cap) {
+    size_t n = 0;
+    out[0] = 0;
+    for (size_t i = 0; i < N_PROVIDERS && n < cap; ++i) {
+        int w = snprintf(out + n, cap - n, "%s%s", i ? ", " : "", providers[i].scheme);
+        if (w < 0) break;
+        n += (size_t)w;
     }
-    if (len > LINK_PAYLOAD_MAX || strlen(channel) >= LINK_CHANNEL_MAX) { l->stats.rx_bad++; return; }
+}
+
+/* ---- messages --------------------------------------------------------------------------- */
+
+bool link_type_valid(int type) { return type >= FWI_MSG_TYPE_MIN && type <= FWI_MSG_TYPE_MAX; }
+
+link_dir link_type_dir(int type) {
+    switch (type) {
+    case FWI_MSG_GAINS:
+    case FWI_MSG_HOST_HEARTBEAT: return LINK_DIR_TO_RIG;
+    case FWI_MSG_ACK:
+    case FWI_MSG_REPORT:
+    case FWI_MSG_RIG_STATE:
+    case FWI_MSG_RIG_STATUS: return LINK_DIR_TO_HOST;
+    default: return LINK_DIR_NONE;  /* tuner status, and anything that is not a type */
+    }
+}
+
+static bool role_receives(link_role role, int type) {
+    switch (role) {
+    case LINK_ROLE_MONITOR: return true;
+    case LINK_ROLE_HOST: return link_type_dir(type) == LINK_DIR_TO_HOST;
+    case LINK_ROLE_RIG: return link_type_dir(type) == LINK_DIR_TO_RIG;
+    default: return false;
+    }
+}
+
+void link_deliver(link_t *l, int type, const uint8_t *payload, size_t len) {
+    if (!link_type_valid(type) || len > LINK_PAYLOAD_MAX) { l->stats.rx_bad++; return; }
+    if (!role_receives(l->set.role, type)) { l->stats.rx_ignored++; return; }
     l->stats.rx_msgs++;
-    republish(l, channel, payload, len);
+    link_republish(l, type, payload, len);
     if (l->q_count == LINK_QUEUE_DEPTH) { l->stats.rx_overflow++; return; }
     link_msg *m = &l->q[(l->q_head + l->q_count) % LINK_QUEUE_DEPTH];
-    strcpy(m->channel, channel);
+    m->type = type;
     m->len = len;
     m->recv_utime = link_now_us();
     memcpy(m->payload, payload, len);
     l->q_count++;
 }
 
-void link_sent(link_t *l, const char *channel, const uint8_t *payload, size_t len) {
-    l->stats.tx_msgs++;
-    republish(l, channel, payload, len);
-}
-
-static bool lcm_scheme(const char *s) {
-    return !strcmp(s, "lcm") || !strcmp(s, "udpm") || !strcmp(s, "memq") || !strcmp(s, "file");
-}
-
-bool link_lcm_provider(const char *url, char *out, size_t cap) {
-    link_url_parts u;
-    if (!link_url_split(url, &u) || !lcm_scheme(u.scheme)) return false;
-    const char *p = url;
-    if (!strcmp(u.scheme, "lcm")) {
-        p = url + strlen("lcm://");
-        if (!*p) p = "udpm://239.255.76.67:7667?ttl=0";
-        else if (!strcmp(p, "memq")) p = "memq://";
-    }
-    return (size_t)snprintf(out, cap, "%s", p) < cap;
-}
+/* ---- open, send, receive ---------------------------------------------------------------- */
 
 link_t *link_open(const char *url, link_role role, link_error *err) {
     link_settings s;
     link_settings_default(&s);
     s.role = role;
     return link_open_with(url, &s, err);
+}
+
+/* The transport named by the URL's scheme, then what the settings ask of it. */
+static gt_status open_transport(link_t *l) {
+    char schemes[160];
+    link_url_parts u;
+    if (!link_url_split(l->url, &u)) {
+        scheme_list(schemes, sizeof schemes);
+        link_seterr(l, "not a link URL (want SCHEME://...; schemes %s)", schemes);
+        return GT_E_INVALID_ARG;
+    }
+    const link_provider *p = provider_of(u.scheme);
+    if (!p) {
+        scheme_list(schemes, sizeof schemes);
+        link_seterr(l, "unknown scheme '%s' (want %s)", u.scheme, schemes);
+        return GT_E_INVALID_ARG;
+    }
+    gt_status st = p->open(l, &u);
+    if (st != GT_OK) return st;
+    bool on_lcm = l->ops->caps & LINK_CAP_ON_LCM;
+    if (l->set.role == LINK_ROLE_PUBLISH && !on_lcm) {
+        link_seterr(l, "the publish role needs an LCM URL (%s links carry rig traffic)", l->ops->kind);
+        return GT_E_INVALID_ARG;
+    }
+    if (l->set.republish_url && !on_lcm) return link_republish_open(l);
+    return GT_OK;
 }
 
 link_t *link_open_with(const char *url, const link_settings *s, link_error *err) {
@@ -182,43 +242,12 @@ link_t *link_open_with(const char *url, const link_settings *s, link_error *err)
         link_err_to(err, "(url)", "URL longer than %d chars", LINK_URL_MAX - 1);
         return NULL;
     }
-    link_url_parts u;
-    if (!link_url_split(url, &u)) {
-        link_err_to(err, url, "not a link URL (want SCHEME://...; schemes lcm, serial, pty, can, "
-                              "can+fd, can+unix, loop)");
-        return NULL;
-    }
     link_t *l = calloc(1, sizeof *l);
     if (!l) { link_err_to(err, url, "out of memory"); return NULL; }
     l->set = *s;
     l->fd = -1;
     strcpy(l->url, url);
-    gt_status st;
-    char provider[LINK_URL_MAX];
-    if (link_lcm_provider(url, provider, sizeof provider)) st = link_lcm_open(l, provider);
-    else if (!strcmp(u.scheme, "loop")) st = link_loop_open(l, u.rest);
-    else if (!strcmp(u.scheme, "serial")) st = link_serial_open(l, &u);
-    else if (!strcmp(u.scheme, "pty")) st = link_pty_open(l, &u);
-    else if (!strncmp(u.scheme, "can", 3)) st = link_can_open(l, &u);
-    else {
-        link_seterr(l, "unknown scheme '%s' (want lcm, udpm, memq, file, serial, pty, can, "
-                       "can+fd, can+unix, loop)", u.scheme);
-        st = GT_E_INVALID_ARG;
-    }
-    if (st == GT_OK && s->republish_url && strcmp(l->ops->kind, "lcm")) {
-        char rp[LINK_URL_MAX];
-        if (!link_lcm_provider(s->republish_url, rp, sizeof rp)) {
-            link_seterr(l, "republish URL '%s' is not an LCM URL", s->republish_url);
-            st = GT_E_INVALID_ARG;
-        } else if (!(l->repub = lcm_create(rp))) {
-            link_seterr(l, "republish: lcm_create(%s) failed", rp);
-            st = GT_E_IO;
-        } else {
-            snprintf(l->repub_prefix, sizeof l->repub_prefix, "%s",
-                     s->republish_prefix ? s->republish_prefix : "");
-        }
-    }
-    if (st != GT_OK) {
+    if (open_transport(l) != GT_OK) {
         if (err) snprintf(err->text, sizeof err->text, "%s", l->err);
         link_close(l);
         return NULL;
@@ -226,37 +255,41 @@ link_t *link_open_with(const char *url, const link_settings *s, link_error *err)
     return l;
 }
 
-gt_status link_send(link_t *l, const char *channel, const void *payload, size_t len) {
+gt_status link_send(link_t *l, int type, const void *payload, size_t len) {
     if (!l) return GT_E_INVALID_ARG;
     if (l->failed) return GT_E_STATE;
-    if (!channel || !*channel || strlen(channel) >= LINK_CHANNEL_MAX) {
-        link_seterr(l, "send: channel name empty or longer than %d chars", LINK_CHANNEL_MAX - 1);
+    if (!link_type_valid(type)) {
+        link_seterr(l, "send: %d is not a message type (%d..%d)", type, FWI_MSG_TYPE_MIN, FWI_MSG_TYPE_MAX);
         return GT_E_INVALID_ARG;
     }
+    const char *name = fwi_type_name(type);
     if (len > LINK_PAYLOAD_MAX) {
-        link_seterr(l, "send %s: %zu payload bytes exceed LINK_PAYLOAD_MAX %d", channel, len, LINK_PAYLOAD_MAX);
+        link_seterr(l, "send %s: %zu payload bytes exceed LINK_PAYLOAD_MAX %d", name, len, LINK_PAYLOAD_MAX);
         return GT_E_CAPACITY;
     }
-    if (len && !payload) { link_seterr(l, "send %s: payload is NULL", channel); return GT_E_INVALID_ARG; }
-    /* PROTOCOL.md §2: tuner status is for monitors on LCM only, never sent to a rig. On serial
-     * and CAN it goes to the republish URL (if any) and not onto the wire. */
-    if (strcmp(l->ops->kind, "lcm") && strcmp(l->ops->kind, "loop") &&
-        link_channel_type(channel) == FWI_MSG_TUNER_STATUS) {
-        link_sent(l, channel, payload, len);
-        return GT_OK;
+    if (len && !payload) { link_seterr(l, "send %s: payload is NULL", name); return GT_E_INVALID_ARG; }
+    /* Tuner status is for monitors, never sent to a rig: where the wire leads to a rig it goes
+     * to the republish URL (if any) only. */
+    bool to_wire = type != FWI_MSG_TUNER_STATUS || (l->ops->caps & LINK_CAP_MONITOR_TYPES);
+    gt_status st = to_wire ? l->ops->send(l, type, (const uint8_t *)payload, len) : GT_OK;
+    if (st == GT_OK) {
+        l->stats.tx_msgs++;
+        link_republish(l, type, payload, len);
     }
-    gt_status st = l->ops->send(l, channel, (const uint8_t *)payload, len);
-    if (st == GT_OK) link_sent(l, channel, payload, len);
     return st;
 }
 
 int link_recv(link_t *l, link_msg *out, int timeout_ms) {
     if (!l || !out) return -1;
+    if (l->set.role == LINK_ROLE_PUBLISH) {
+        link_seterr(l, "recv: a publish link receives nothing");
+        return -1;
+    }
     int64_t deadline = timeout_ms < 0 ? -1 : link_now_us() + (int64_t)timeout_ms * 1000;
     for (;;) {
         if (l->q_count) {
             link_msg *m = &l->q[l->q_head];
-            strcpy(out->channel, m->channel);
+            out->type = m->type;
             out->len = m->len;
             out->recv_utime = m->recv_utime;
             memcpy(out->payload, m->payload, m->len);
@@ -289,6 +322,27 @@ void link_get_stats(const link_t *l, link_stats *out) {
 void link_close(link_t *l) {
     if (!l) return;
     if (l->ops && l->ops->close) l->ops->close(l);
-    if (l->repub) lcm_destroy((lcm_t *)l->repub);
+    link_republish_close(l);
     free(l);
+}
+
+/* ---- raw access ------------------------------------------------------------------------- */
+
+link_raw_unit link_raw_unit_of(const link_t *l) { return l && l->ops ? l->ops->raw_unit : LINK_RAW_NONE; }
+const char *link_kind(const link_t *l) { return l && l->ops ? l->ops->kind : ""; }
+
+int link_raw_read(link_t *l, uint8_t *buf, size_t cap, int timeout_ms) {
+    if (!l || !l->ops->raw_read) {
+        if (l) link_seterr(l, "raw read: %s links have no raw access", l->ops->kind);
+        return -1;
+    }
+    return l->ops->raw_read(l, buf, cap, timeout_ms);
+}
+
+gt_status link_raw_write(link_t *l, const uint8_t *buf, size_t len) {
+    if (!l || !l->ops->raw_write) {
+        if (l) link_seterr(l, "raw write: %s links have no raw access", l->ops->kind);
+        return GT_E_INVALID_ARG;
+    }
+    return l->ops->raw_write(l, buf, len);
 }

@@ -86,9 +86,7 @@ static void on_frame(link_t *l, can_impl *im, const struct can_frame *cf) {
     fwi_isotp_rx_result r = fwi_isotp_rx_frame(&im->rx, &f, now, &fc);
     if (r.send_fc) write_frame(l, &fc);
     if (r.status == FWI_OK) {
-        const char *ch = fwi_channel(r.type);
-        if (ch) link_deliver(l, ch, r.payload, r.len);
-        else l->stats.rx_bad++;
+        link_deliver(l, r.type, r.payload, r.len);  /* counts a type byte of no type as bad */
     } else if (r.status < 0) {
         l->stats.rx_bad++;
     }
@@ -128,16 +126,12 @@ static int can_pump(link_t *l, int timeout_ms) {
     return read_frames(l, im);
 }
 
-static gt_status can_send(link_t *l, const char *channel, const uint8_t *payload, size_t len) {
+static gt_status can_send(link_t *l, int type, const uint8_t *payload, size_t len) {
     can_impl *im = l->impl;
-    int type = fwi_type_of_channel(channel);
-    if (type < 0) {
-        link_seterr(l, "send: '%s' is not a gaintune channel (CAN carries only protocol types)", channel);
-        return GT_E_INVALID_ARG;
-    }
+    const char *name = fwi_type_name(type);
     int n = fwi_packet_build((uint8_t)type, payload, len, im->pkt, sizeof im->pkt);
     if (n < 0 || (size_t)n > FWI_ISOTP_MAX_LEN) {
-        link_seterr(l, "send %s: %zu bytes do not fit one ISO-TP message (%s)", channel, len,
+        link_seterr(l, "send %s: %zu bytes do not fit one ISO-TP message (%s)", name, len,
                     n < 0 ? fwi_strerror(n) : "over 4095");
         return GT_E_CAPACITY;
     }
@@ -148,7 +142,7 @@ static gt_status can_send(link_t *l, const char *channel, const uint8_t *payload
     }
     fwi_isotp_tx_init(&im->tx);
     if (fwi_isotp_tx_start(&im->tx, im->tx_id, im->pkt, (size_t)n, (uint64_t)link_now_us()) != FWI_OK) {
-        link_seterr(l, "send %s: ISO-TP start failed", channel);
+        link_seterr(l, "send %s: ISO-TP start failed", name);
         return GT_E_STATE;
     }
     for (;;) {
@@ -169,7 +163,7 @@ static gt_status can_send(link_t *l, const char *channel, const uint8_t *payload
             continue;
         }
         /* No FC within N_Bs, or the receiver overflowed: this message is lost, the link lives. */
-        link_seterr(l, "send %s: ISO-TP %s", channel, fwi_strerror(r));
+        link_seterr(l, "send %s: ISO-TP %s", name, fwi_strerror(r));
         return GT_E_IO;
     }
 }
@@ -215,7 +209,8 @@ static gt_status can_raw_write(link_t *l, const uint8_t *buf, size_t len) {
     return st;
 }
 
-static const link_ops can_ops = {"can", can_send, can_pump, can_close, can_raw_read, can_raw_write};
+static const link_ops can_ops = {"can", 0, LINK_RAW_FRAMES, can_send, can_pump, can_close,
+                                 can_raw_read, can_raw_write};
 
 static gt_status open_af_can(link_t *l, const char *iface) {
     int s = socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC | SOCK_NONBLOCK, CAN_RAW);
@@ -301,20 +296,35 @@ static gt_status open_unix(link_t *l, can_impl *im, const char *path, const char
     return GT_OK;
 }
 
-gt_status link_can_open(link_t *l, const link_url_parts *u) {
+/* An inherited descriptor: it must be a SOCK_SEQPACKET socket (a socketpair end). */
+static gt_status open_inherited(link_t *l, const char *num) {
+    char *end;
+    long fd = strtol(num, &end, 10);
+    int type = 0;
+    socklen_t tl = sizeof type;
+    if (!num[0] || *end || fd < 0 || fd > 65535) {
+        link_seterr(l, "'%s' is not a descriptor number", num);
+        return GT_E_INVALID_ARG;
+    }
+    if (getsockopt((int)fd, SOL_SOCKET, SO_TYPE, &type, &tl) || type != SOCK_SEQPACKET) {
+        link_seterr(l, "descriptor %ld is not a SOCK_SEQPACKET socket (%s)", fd,
+                    errno ? strerror(errno) : "other type");
+        return GT_E_INVALID_ARG;
+    }
+    l->fd = (int)fd;
+    fcntl(l->fd, F_SETFL, fcntl(l->fd, F_GETFL) | O_NONBLOCK);
+    return GT_OK;
+}
+
+/* What every CAN scheme shares: the options, the role's identifiers, the ISO-TP state. */
+static gt_status can_setup(link_t *l, const link_url_parts *u, can_impl **out) {
     static const char *const keys[] = {"rig", "listen", "once", "wait_ms", NULL};
     char bad[64], v[32];
     if (!link_query_only(u->query, keys, bad, sizeof bad)) {
         link_seterr(l, "unknown option '%s' (CAN takes rig, and for can+unix listen, once, wait_ms)", bad);
         return GT_E_INVALID_ARG;
     }
-    bool is_af = !strcmp(u->scheme, "can"), is_fd = !strcmp(u->scheme, "can+fd"),
-         is_unix = !strcmp(u->scheme, "can+unix");
-    if (!is_af && !is_fd && !is_unix) {
-        link_seterr(l, "unknown scheme '%s' (want can, can+fd, can+unix)", u->scheme);
-        return GT_E_INVALID_ARG;
-    }
-    if (l->set.role == LINK_ROLE_MONITOR) {
+    if (l->set.role != LINK_ROLE_HOST && l->set.role != LINK_ROLE_RIG) {
         link_seterr(l, "CAN links need role host or rig (it picks the transmit identifier)");
         return GT_E_INVALID_ARG;
     }
@@ -340,30 +350,12 @@ gt_status link_can_open(link_t *l, const link_url_parts *u) {
         return GT_E_STATE;
     }
     l->impl = im;
-    gt_status st = GT_OK;
-    if (is_af) {
-        st = open_af_can(l, u->rest);
-    } else if (is_fd) {
-        char *end;
-        long fd = strtol(u->rest, &end, 10);
-        int type = 0;
-        socklen_t tl = sizeof type;
-        if (!u->rest[0] || *end || fd < 0 || fd > 65535) {
-            link_seterr(l, "'%s' is not a descriptor number", u->rest);
-            st = GT_E_INVALID_ARG;
-        } else if (getsockopt((int)fd, SOL_SOCKET, SO_TYPE, &type, &tl) || type != SOCK_SEQPACKET) {
-            link_seterr(l, "descriptor %ld is not a SOCK_SEQPACKET socket (%s)", fd,
-                        errno ? strerror(errno) : "other type");
-            st = GT_E_INVALID_ARG;
-        } else {
-            l->fd = (int)fd;
-            fcntl(l->fd, F_SETFL, fcntl(l->fd, F_GETFL) | O_NONBLOCK);
-        }
-    } else {
-        im->listen_mode = link_query_get(u->query, "listen", NULL, 0);
-        im->once = link_query_get(u->query, "once", NULL, 0);
-        st = open_unix(l, im, u->rest, u->query);
-    }
+    *out = im;
+    return GT_OK;
+}
+
+/* The last step of an open: on success the link is a CAN link, else nothing is left over. */
+static gt_status can_finish(link_t *l, can_impl *im, gt_status st) {
     if (st != GT_OK) {
         if (im->listen_fd >= 0) close(im->listen_fd);
         free(im);
@@ -372,4 +364,25 @@ gt_status link_can_open(link_t *l, const link_url_parts *u) {
     }
     l->ops = &can_ops;
     return GT_OK;
+}
+
+gt_status link_can_open(link_t *l, const link_url_parts *u) {
+    can_impl *im;
+    gt_status st = can_setup(l, u, &im);
+    return st != GT_OK ? st : can_finish(l, im, open_af_can(l, u->rest));
+}
+
+gt_status link_can_fd_open(link_t *l, const link_url_parts *u) {
+    can_impl *im;
+    gt_status st = can_setup(l, u, &im);
+    return st != GT_OK ? st : can_finish(l, im, open_inherited(l, u->rest));
+}
+
+gt_status link_can_unix_open(link_t *l, const link_url_parts *u) {
+    can_impl *im;
+    gt_status st = can_setup(l, u, &im);
+    if (st != GT_OK) return st;
+    im->listen_mode = link_query_get(u->query, "listen", NULL, 0);
+    im->once = link_query_get(u->query, "once", NULL, 0);
+    return can_finish(l, im, open_unix(l, im, u->rest, u->query));
 }

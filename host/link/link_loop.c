@@ -1,6 +1,6 @@
 /* gaintune — loop:// links: an in-process pair over socketpair(AF_UNIX, SOCK_SEQPACKET), so
  * each end has a real pollable descriptor and the kernel keeps record boundaries. A record is
- * channel length (1 byte) | channel | payload. */
+ * type (1 byte) | payload. */
 #include <errno.h>
 #include <poll.h>
 #include <pthread.h>
@@ -14,7 +14,7 @@
 
 #define LOOP_MAX 16
 #define LOOP_NAME_MAX 64
-#define LOOP_REC_MAX (1 + LINK_CHANNEL_MAX + LINK_PAYLOAD_MAX)
+#define LOOP_REC_MAX (1 + LINK_PAYLOAD_MAX)
 
 typedef struct loop_slot {
     char name[LOOP_NAME_MAX];
@@ -30,20 +30,18 @@ typedef struct loop_impl {
     uint8_t rec[LOOP_REC_MAX];
 } loop_impl;
 
-static gt_status loop_send(link_t *l, const char *channel, const uint8_t *payload, size_t len) {
+static gt_status loop_send(link_t *l, int type, const uint8_t *payload, size_t len) {
     loop_impl *im = l->impl;
-    size_t cn = strlen(channel);
-    im->rec[0] = (uint8_t)cn;
-    memcpy(im->rec + 1, channel, cn);
-    memcpy(im->rec + 1 + cn, payload, len);
+    im->rec[0] = (uint8_t)type;
+    memcpy(im->rec + 1, payload, len);
     for (;;) {
-        ssize_t w = send(l->fd, im->rec, 1 + cn + len, MSG_NOSIGNAL);
+        ssize_t w = send(l->fd, im->rec, 1 + len, MSG_NOSIGNAL);
         if (w >= 0) break;
         if (errno == EINTR) continue;
         link_fail(l, "send: %s", errno == EPIPE ? "peer closed" : strerror(errno));
         return GT_E_IO;
     }
-    l->stats.tx_bytes += 1 + cn + len;
+    l->stats.tx_bytes += 1 + len;
     return GT_OK;
 }
 
@@ -59,12 +57,7 @@ static int loop_pump(link_t *l, int timeout_ms) {
         if (n < 0) return link_fail(l, "recv: %s", strerror(errno));
         if (n == 0) return link_fail(l, "peer closed");
         l->stats.rx_bytes += (uint64_t)n;
-        size_t cn = im->rec[0];
-        if (cn == 0 || cn >= LINK_CHANNEL_MAX || 1 + cn > (size_t)n) { l->stats.rx_bad++; continue; }
-        char ch[LINK_CHANNEL_MAX];
-        memcpy(ch, im->rec + 1, cn);
-        ch[cn] = 0;
-        link_deliver(l, ch, im->rec + 1 + cn, (size_t)n - 1 - cn);
+        link_deliver(l, im->rec[0], im->rec + 1, (size_t)n - 1);
     }
     return 0;
 }
@@ -84,9 +77,11 @@ static void loop_close(link_t *l) {
     l->impl = NULL;
 }
 
-static const link_ops loop_ops = {"loop", loop_send, loop_pump, loop_close, NULL, NULL};
+static const link_ops loop_ops = {"loop", LINK_CAP_MONITOR_TYPES, LINK_RAW_NONE,
+                                  loop_send, loop_pump, loop_close, NULL, NULL};
 
-gt_status link_loop_open(link_t *l, const char *name) {
+gt_status link_loop_open(link_t *l, const link_url_parts *u) {
+    const char *name = u->rest;
     if (!*name || strlen(name) >= LOOP_NAME_MAX) {
         link_seterr(l, "loop name must be 1..%d chars", LOOP_NAME_MAX - 1);
         return GT_E_INVALID_ARG;

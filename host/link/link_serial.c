@@ -1,5 +1,6 @@
 /* gaintune — serial:// (a tty) and pty:// (a pseudo-terminal we create) links. Bytes carry
- * firmware_iface frames: COBS(type | LCM payload | CRC-32) 0x00 (fwi_frame.h). */
+ * firmware_iface frames: COBS(type | LCM payload | CRC-32) 0x00 (fwi_frame.h); a 0x00 on open
+ * ends any partial frame the peer holds. */
 #define _DEFAULT_SOURCE  /* cfmakeraw, posix_openpt helpers */
 #define _XOPEN_SOURCE 700
 #include <errno.h>
@@ -92,24 +93,18 @@ static gt_status serial_write_bytes(link_t *l, serial_impl *im, const uint8_t *b
     return st;
 }
 
-static gt_status serial_send(link_t *l, const char *channel, const uint8_t *payload, size_t len) {
+static gt_status serial_send(link_t *l, int type, const uint8_t *payload, size_t len) {
     serial_impl *im = l->impl;
-    int type = fwi_type_of_channel(channel);
-    if (type < 0) {
-        link_seterr(l, "send: '%s' is not a gaintune channel (serial carries only protocol types)", channel);
-        return GT_E_INVALID_ARG;
-    }
     if (len > FWI_PAYLOAD_MAX) {
-        link_seterr(l, "send %s: %zu bytes exceed the protocol maximum %d", channel, len, FWI_PAYLOAD_MAX);
+        link_seterr(l, "send %s: %zu bytes exceed the protocol maximum %d", fwi_type_name(type), len, FWI_PAYLOAD_MAX);
         return GT_E_CAPACITY;
     }
     int n = fwi_frame_encode((uint8_t)type, payload, len, im->tx, sizeof im->tx);
     if (n < 0) {
-        link_seterr(l, "send %s: frame encode: %s", channel, fwi_strerror(n));
+        link_seterr(l, "send %s: frame encode: %s", fwi_type_name(type), fwi_strerror(n));
         return GT_E_CAPACITY;
     }
-    gt_status st = serial_write_bytes(l, im, im->tx, (size_t)n);
-    return st;
+    return serial_write_bytes(l, im, im->tx, (size_t)n);
 }
 
 /* Decodes the bytes held in im->rx[rx_off..rx_len) until they are used up or the receive
@@ -119,9 +114,7 @@ static void feed(link_t *l, serial_impl *im) {
         fwi_frame_result r = fwi_frame_decode(&im->dec, im->rx + im->rx_off, im->rx_len - im->rx_off);
         im->rx_off += r.consumed;
         if (r.status == FWI_OK) {
-            const char *ch = fwi_channel(r.type);
-            if (ch) link_deliver(l, ch, r.payload, r.len);
-            else l->stats.rx_bad++;
+            link_deliver(l, r.type, r.payload, r.len);  /* counts a type byte of no type as bad */
         } else if (r.status < 0) {
             l->stats.rx_bad++;
         }
@@ -189,8 +182,8 @@ static void serial_close(link_t *l) {
     l->fd = -1;
 }
 
-static const link_ops serial_ops = {"serial", serial_send, serial_pump, serial_close,
-                                    serial_raw_read, serial_raw_write};
+static const link_ops serial_ops = {"serial", 0, LINK_RAW_BYTES, serial_send, serial_pump,
+                                    serial_close, serial_raw_read, serial_raw_write};
 
 static serial_impl *impl_new(link_t *l) {
     serial_impl *im = calloc(1, sizeof *im);
@@ -244,7 +237,7 @@ gt_status link_serial_open(link_t *l, const link_url_parts *u) {
     l->fd = fd;
     l->impl = im;
     l->ops = &serial_ops;
-    static const uint8_t zero = 0;  /* ends any partial frame the peer holds (PROTOCOL.md) */
+    static const uint8_t zero = 0;  /* ends any partial frame the peer holds */
     if (write(fd, &zero, 1) == 1) l->stats.tx_bytes++;
     return GT_OK;
 }

@@ -152,7 +152,7 @@ const char *abort_token(int reason) {
     }
 }
 
-// Link transport: a rig message (type | payload) ↔ (channel, payload) of link.h.
+// Link transport: a rig message (type | payload) ↔ (type, payload) of link.h.
 struct link_io {
     link_t *l;
     link_msg m;
@@ -160,8 +160,7 @@ struct link_io {
 };
 int link_send_cb(void *user, const uint8_t *msg, size_t len) {
     link_io *io = static_cast<link_io *>(user);
-    const char *ch = fwi_channel(msg[0]);
-    if (!ch || link_send(io->l, ch, msg + 1, len - 1) != GT_OK) {
+    if (len < 1 || link_send(io->l, msg[0], msg + 1, len - 1) != GT_OK) {
         io->send_errors++;
         return -1;
     }
@@ -173,10 +172,8 @@ int link_poll_cb(void *user, uint8_t *buf, size_t cap) {
         int rc = link_recv(io->l, &io->m, 0);
         if (rc < 0) return -1;
         if (rc == 0) return 0;
-        const int type = fwi_type_of_channel(io->m.channel);
-        if (type < 0) continue;  // not a gaintune channel: nothing for the controller
         if (io->m.len + 1 > cap) continue;
-        buf[0] = (uint8_t)type;
+        buf[0] = (uint8_t)io->m.type;
         std::memcpy(buf + 1, io->m.payload, io->m.len);
         return (int)io->m.len + 1;
     }
