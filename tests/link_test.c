@@ -353,7 +353,7 @@ static void test_serial_traffic_is_republished_on_lcm_and_tuner_status_stays_off
     link_stats s;
     link_get_stats(host, &s);
     assert_int_equal(s.republished, 2);
-    /* Tuner status is for monitors: republished, never on the serial wire (PROTOCOL.md §2). */
+    /* Tuner status is for monitors: republished, never on the serial wire. */
     uint64_t wire = s.tx_bytes;
     sample ts;
     make_sample(FWI_MSG_TUNER_STATUS, 0, &ts);

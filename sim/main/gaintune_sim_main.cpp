@@ -152,7 +152,7 @@ const char *abort_token(int reason) {
     }
 }
 
-// Link transport: a rig message (type | payload) ↔ (type, payload) of link.h.
+// Link transport: the rig's message is type | payload, link.h carries (type, payload).
 struct link_io {
     link_t *l;
     link_msg m;
