@@ -1,6 +1,7 @@
 # lib/: the optimiser and the control core (C++17 + Eigen inside, C API in lib/include/gaintune/).
+# lib/ sees only lib/ (INC_LIB): no link, no plant, no ODE, no LCM.
 LIB_SRCS := $(wildcard lib/src/*.cpp)
-LIB_GT   := $(LIBDIR)/libgaintune.a
+$(OBJ)/lib/%.o: INC := $(INC_LIB) -Ilib/src
 
 $(LIB_GT): $(LIB_SRCS:%.cpp=$(OBJ)/%.o)
 	@mkdir -p $(dir $@)
@@ -9,7 +10,7 @@ $(LIB_GT): $(LIB_SRCS:%.cpp=$(OBJ)/%.o)
 
 ALL_TARGETS += $(LIB_GT)
 
-# Benchmarks of the optimiser (issue 2): the camel regret study and the speed table.
+# Benchmarks of the optimiser: the camel regret study and the speed table.
 .PHONY: bench-bo
 bench-bo: $(BIN)/gaintune
 	@mkdir -p $(BUILD)/bench

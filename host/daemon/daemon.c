@@ -123,8 +123,7 @@ static int connect_rig(sess *s) {
     link_settings ls;
     link_settings_default(&ls);
     ls.role = LINK_ROLE_HOST;
-    if (c->status_url[0] && strncmp(c->link, "lcm", 3) && strncmp(c->link, "udpm", 4))
-        ls.republish_url = c->status_url;
+    if (c->status_url[0]) ls.republish_url = c->status_url;  /* LCM links ignore it */
     link_error le;
     s->lk = link_open_with(c->link, &ls, &le);
     if (!s->lk) { fail(s, "%s", le.text); return DAEMON_FAILED; }
@@ -244,10 +243,14 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     s.j.fd = -1;
     s.last_episode = -1;
     if (s.c->status_url[0]) {
-        s.status_lcm = lcm_create(s.c->status_url);
-        if (!s.status_lcm) {
-            snprintf(err, errcap, "%s: [output] status_url '%s': lcm_create failed", s.c->path,
-                     s.c->status_url);
+        link_settings ss;
+        link_settings_default(&ss);
+        ss.role = LINK_ROLE_PUBLISH;
+        ss.lcm_channel[FWI_MSG_TUNER_STATUS] = s.c->status_channel;
+        link_error le;
+        s.status_lk = link_open_with(s.c->status_url, &ss, &le);
+        if (!s.status_lk) {
+            snprintf(err, errcap, "%s: [output] status_url '%s': %s", s.c->path, s.c->status_url, le.text);
             return DAEMON_FAILED;
         }
     }
@@ -259,6 +262,6 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     journal_close(&s.j);
     if (s.lk) link_close(s.lk);
     gt_tuner_destroy(s.tu);
-    if (s.status_lcm) lcm_destroy(s.status_lcm);
+    link_close(s.status_lk);
     return r;
 }

@@ -7,10 +7,10 @@
 #include <unistd.h>
 
 #include "daemon_internal.h"
-#include "plot.h"
+#include "io/plot.h"
 
 void report_status(sess *s, int state) {
-    if (!s->status_lcm) return;
+    if (!s->status_lk) return;
     static gtmsg_tuner_status_t ts;
     memset(&ts, 0, sizeof ts);
     ts.rig_id = (int32_t)s->c->rig_id;
@@ -38,7 +38,10 @@ void report_status(sess *s, int state) {
     ts.n_rejected = s->n_rejected;
     static uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(FWI_MSG_TUNER_STATUS, &ts, buf, sizeof buf);
-    if (n > 0) lcm_publish(s->status_lcm, s->c->status_channel, buf, (unsigned)n);
+    if (n > 0) {  /* monitoring only: a status that does not go out never stops the session */
+        gt_status sent = link_send(s->status_lk, FWI_MSG_TUNER_STATUS, buf, (size_t)n);
+        (void)sent;
+    }
 }
 
 static double eta_ref(const sess *s) {

@@ -7,7 +7,6 @@
 #ifndef GT_HOST_DAEMON_INTERNAL_H
 #define GT_HOST_DAEMON_INTERNAL_H
 
-#include <lcm/lcm.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -17,9 +16,9 @@
 #include "fwi_proto.h"
 #include "gaintune/gt_sysid.h"
 #include "gaintune/gt_tuner.h"
-#include "journal.h"
-#include "link.h"
-#include "rig_log.h"
+#include "io/journal.h"
+#include "io/rig_log.h"
+#include "link/link.h"
 
 /* tuner_status_t.state */
 enum { ST_IDLE = 0, ST_SYSID = 1, ST_DOMAIN = 2, ST_OPT = 3, ST_DONE = 4, ST_FAILED = 5 };
@@ -34,7 +33,7 @@ typedef struct sess {
     const daemon_opts *o;
     FILE *out, *diag;
     link_t *lk;
-    lcm_t *status_lcm;
+    link_t *status_lk;         /* publishes the tuner status, or NULL */
     /* model */
     gt_sysid sid;
     gt_sysid_post post;
@@ -120,7 +119,7 @@ gt_status replay_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, d
 int replay_journal_events(sess *s, int replaying, int *skip);
 
 /* daemon_report.c */
-void report_status(sess *s, int state);            /* tuner_status_t, when status_url is set */
+void report_status(sess *s, int state);            /* tuner_status_t on the status link, if any */
 void report_progress(sess *s, const journal_eval *e); /* one line per evaluation */
 void report_setup(sess *s);                        /* sysid and domain lines after setup */
 daemon_result report_finish(sess *s);              /* end record, best K, plot, summary */

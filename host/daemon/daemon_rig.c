@@ -15,7 +15,7 @@ static int send_msg(sess *s, int type, const void *m) {
     static uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(type, m, buf, sizeof buf);
     if (n < 0) return fail(s, "encode %s: %s", fwi_type_name(type), fwi_strerror(n));
-    if (link_send(s->lk, fwi_channel(type), buf, (size_t)n) != GT_OK)
+    if (link_send(s->lk, type, buf, (size_t)n) != GT_OK)
         return fail(s, "%s", link_last_error(s->lk));
     return 0;
 }
@@ -138,7 +138,7 @@ int rig_pump(sess *s, int want, int timeout_ms) {
         int r = link_recv(s->lk, &s->msg, wait);
         if (r < 0) { fail(s, "%s", link_last_error(s->lk)); return P_LINK; }
         if (r == 0) continue;
-        int type = fwi_type_of_channel(s->msg.channel);
+        int type = s->msg.type;
         r = type == FWI_MSG_RIG_STATUS ? on_status(s, want)
             : type == FWI_MSG_ACK      ? on_ack(s, want)
             : type == FWI_MSG_REPORT   ? on_report(s, want)

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "rig_log.h"
+#include "io/rig_log.h"
 
 namespace {
 

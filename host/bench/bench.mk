@@ -28,3 +28,11 @@ else
 endif
 
 BENCH_TARGETS += bench-study bench-compare
+
+# The studies' per-run pipeline (host/bench/study_pipeline.*: log → sysid, then gt_tuner's loop)
+# as a library, so gaintune and tests/daemon_test.c link the same code. Sees io/ and lib/.
+$(LIB_STUDY): $(OBJ)/host/bench/study_pipeline.o
+	@mkdir -p $(dir $@)
+	@rm -f $@
+	ar rcs $@ $^
+ALL_TARGETS += $(LIB_STUDY)
