@@ -65,7 +65,7 @@ inline rhs furuta(double v, bool damped = true, bool motor_on = true) {
     };
 }
 
-// Gym/Barto cart-pole (FACTS.md), g = 9.81 as in the plant.
+// Gym/Barto cart-pole, g = 9.81 as in the plant.
 inline rhs cartpole(double F) {
     return [=](const double *x, double *dx) {
         const double mc = SIM_CARTPOLE_MC, m = SIM_CARTPOLE_MP, l = SIM_CARTPOLE_L, M = mc + m;

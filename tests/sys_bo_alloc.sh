@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # valgrind counts the heap allocations of `gaintune bench camel --runs 1` (four methods, one
 # process) for 10 and for 40 iterations: equal totals mean the BO loop allocates nothing per
-# iteration (issue 2). About 8 s, so it is part of `make test`.
+# iteration. About 8 s, so it is part of `make test`.
 set -u
 # `make BUILD=... test` passes BUILD in the environment (command-line make variables are exported).
 bin=${GAINTUNE:-${BUILD:-build}/bin/gaintune}

@@ -4,7 +4,7 @@
  *
  * so that u = −K x minimises Σ xᵀQx + uᵀRu for x⁺ = A x + B u.
  *
- * Method: structure-preserving doubling (Chu, Fan, Lin, Wang 2004; FACTS.md "DARE"):
+ * Method: structure-preserving doubling (Chu, Fan, Lin, Wang 2004):
  *   A₀ = A, G₀ = B R⁻¹ Bᵀ, H₀ = Q;  W = I + G_k H_k;  V₁ = W⁻¹ A_k;  V₂ = G_k W⁻ᵀ;
  *   G_{k+1} = G_k + A_k V₂ A_kᵀ;  H_{k+1} = H_k + V₁ᵀ H_k A_k;  A_{k+1} = A_k V₁;
  * stop when ‖H_{k+1} − H_k‖_F ≤ tol ‖H_{k+1}‖_F; P = H. W is never inverted: LU solves; R enters
