@@ -1,5 +1,5 @@
 #include "config.h"
-#include "tuner.h"
+#include "gaintune/gt_hash.h"
 
 #include <ini.h>
 #include <errno.h>
@@ -15,29 +15,14 @@
 #define DEF_RECORD_EPISODES 5
 #define DEF_RECORD_STEPS 400
 #define DEF_INPUT_STD 1.0
-#define DEF_MODEL_SAMPLES TUNER_DEFAULT_MODEL_SAMPLES
-/* Tuning defaults are the pipeline's own (host/tuner.h, chosen in docs/RESULTS.md). */
-#define DEF_BETA TUNER_DEFAULT_BETA
-#define DEF_GAMMA TUNER_DEFAULT_DDA_GAMMA
+/* The tuning keys take gt_tuner_settings_default's values: one set of defaults for gaintuned and
+ * the studies. */
 #define DEF_EVALUATIONS 20
-#define DEF_SEED 1
-#define DEF_K_ABS_MAX 1000.0
-#define DEF_REMBO_DIM TUNER_DEFAULT_REMBO_DIM
-#define DEF_PRECHECK_THRESHOLD TUNER_DEFAULT_PRECHECK_THRESHOLD
-#define DEF_PRECHECK_SAMPLES 200
 #define DEF_ACK_TIMEOUT_MS 500
 #define DEF_REPORT_TIMEOUT_MS 30000
 #define DEF_RETRIES 3
 #define DEF_JOURNAL "gaintune.journal"
 #define DEF_STATUS_CHANNEL "GT_TUNER_STATUS"
-
-static const char *const method_names[CONFIG_METHOD_COUNT] = {
-    "k-pca-dda", "k-pca", "k-ind-dda", "k-ind", "vanilla", "vd", "ubq", "rembo", "ab", "qr",
-};
-
-const char *config_method_name(config_method m) {
-    return (m >= 0 && m < CONFIG_METHOD_COUNT) ? method_names[m] : NULL;
-}
 
 void config_default(config *c) {
     memset(c, 0, sizeof *c);
@@ -48,19 +33,24 @@ void config_default(config *c) {
     c->record_episodes = DEF_RECORD_EPISODES;
     c->record_steps = DEF_RECORD_STEPS;
     c->input_std = DEF_INPUT_STD;
-    c->model_samples = DEF_MODEL_SAMPLES;
     for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = INFINITY;
-    c->method = CONFIG_METHOD_K_PCA_DDA;
-    c->beta = DEF_BETA;
-    c->gamma = DEF_GAMMA;
     c->evaluations = DEF_EVALUATIONS;
-    c->seed = DEF_SEED;
-    c->penalty = NAN;
-    c->k_abs_max = DEF_K_ABS_MAX;
-    c->rembo_dim = DEF_REMBO_DIM;
-    c->precheck = 1;
-    c->precheck_threshold = DEF_PRECHECK_THRESHOLD;
-    c->precheck_samples = DEF_PRECHECK_SAMPLES;
+    gt_tuner_settings ts;
+    gt_tuner_settings_default(&ts);
+    c->model_samples = ts.model_samples;
+    c->method = ts.method;
+    c->beta = ts.beta;
+    c->gamma = ts.dda_gamma;
+    c->seed = ts.seed;
+    c->penalty = ts.penalty > 0 ? ts.penalty : NAN;
+    c->penalty_floor = ts.penalty_floor;
+    c->k_abs_max = ts.k_abs_max;
+    c->domain_scale_literal = ts.scale == GT_KDOMAIN_SCALE_EIGENVALUE;
+    c->vd_every = ts.vd_every;
+    c->rembo_dim = ts.rembo_dim;
+    c->precheck = ts.precheck;
+    c->precheck_threshold = ts.precheck_threshold;
+    c->precheck_samples = ts.precheck_samples;
     c->ack_timeout_ms = DEF_ACK_TIMEOUT_MS;
     c->report_timeout_ms = DEF_REPORT_TIMEOUT_MS;
     c->retries = DEF_RETRIES;
@@ -102,6 +92,7 @@ static const key keys[] = {
     {"tuner", "evaluations", K_INT, F(evaluations)},
     {"tuner", "seed", K_U64, F(seed)},
     {"tuner", "penalty", K_DBL_NAN, F(penalty)},
+    {"tuner", "penalty_floor", K_DBL, F(penalty_floor)},
     {"tuner", "k_abs_max", K_DBL, F(k_abs_max)},
     {"tuner", "domain_scale", K_SCALE, F(domain_scale_literal)},
     {"tuner", "vd_every", K_INT, F(vd_every)},
@@ -136,6 +127,7 @@ typedef struct pstate {
     int last_key;       /* index of the key of the previous handler call, for continuation */
     mat m[4];           /* x0, Q, R, state_window */
     int too_long_line;
+    int rembo_dim_of_method; /* N of "method = remboN"; 0 = not given that way */
     char err[CONFIG_ERR_MAX];
     int failed;
     /* reader source */
@@ -237,6 +229,8 @@ static int parse_bool(const char *v, int *out) {
     return -1;
 }
 
+static int store_value(pstate *p, const key *k, const char *value);
+
 static int handler(void *user, const char *section, const char *name, const char *value) {
     pstate *p = user;
     if (p->failed) return 1;
@@ -264,6 +258,12 @@ static int handler(void *user, const char *section, const char *name, const char
         fail(p, p->line, "missing value for [%s] %s", section, name);
         return 0;
     }
+    return store_value(p, k, value);
+}
+
+/* Parses value as key k's kind into the config. 1 = stored (inih: go on), 0 = failed. */
+static int store_value(pstate *p, const key *k, const char *value) {
+    const char *section = k->section, *name = k->name;
     char *dst = (char *)&p->c + k->off;
     char *end;
     switch (k->kind) {
@@ -306,18 +306,12 @@ static int handler(void *user, const char *section, const char *name, const char
             return 0;
         }
         break;
-    case K_METHOD: {
-        int m;
-        for (m = 0; m < CONFIG_METHOD_COUNT; ++m)
-            if (!strcasecmp(value, method_names[m])) break;
-        if (m == CONFIG_METHOD_COUNT) {
-            fail(p, p->line, "[tuner] method = '%s' is not one of k-pca-dda, k-pca, k-ind-dda, "
-                 "k-ind, vanilla, vd, ubq, rembo, ab, qr", value);
+    case K_METHOD:
+        if (gt_tuner_method_parse(value, &p->c.method, &p->rembo_dim_of_method)) {
+            fail(p, p->line, "[tuner] method = '%s' is not one of %s", value, gt_tuner_method_list());
             return 0;
         }
-        p->c.method = (config_method)m;
         break;
-    }
     case K_SCALE:
         if (!strcmp(value, "sqrt")) p->c.domain_scale_literal = 0;
         else if (!strcmp(value, "literal")) p->c.domain_scale_literal = 1;
@@ -401,6 +395,9 @@ static int key_idx(const char *section, const char *name) {
 
 #define KL(s, n) p->key_line[key_idx(s, n)]
 
+static void validate_ranges(pstate *p);
+
+/* Sizes, matrices (shape, symmetry, signs), then the ranges. */
 static void validate(pstate *p) {
     config *c = &p->c;
     if (!KL("rig", "nx")) { fail(p, 0, "missing key [rig] nx"); return; }
@@ -449,6 +446,12 @@ static void validate(pstate *p) {
                 return;
             }
     }
+    validate_ranges(p);
+}
+
+/* Every scalar key within its range (the first one out names its line). */
+static void validate_ranges(pstate *p) {
+    config *c = &p->c;
 #define RANGE(cond, s, n, ...) \
     do { if (!(cond)) { fail(p, KL(s, n), __VA_ARGS__); return; } } while (0)
     RANGE(c->horizon > 0, "rig", "horizon", "[rig] horizon must be > 0 steps");
@@ -468,8 +471,15 @@ static void validate(pstate *p) {
           "[tuner] evaluations must be in 1..%d", GT_MAX_OBS);
     RANGE(isnan(c->penalty) || c->penalty > 0, "tuner", "penalty",
           "[tuner] penalty must be > 0 (or 'initial')");
+    RANGE(c->penalty_floor >= 0, "tuner", "penalty_floor", "[tuner] penalty_floor must be >= 0");
     RANGE(c->k_abs_max > 0, "tuner", "k_abs_max", "[tuner] k_abs_max must be > 0");
     RANGE(c->vd_every >= 0, "tuner", "vd_every", "[tuner] vd_every must be >= 0");
+    if (p->rembo_dim_of_method) {
+        RANGE(!KL("tuner", "rembo_dim") || c->rembo_dim == p->rembo_dim_of_method, "tuner",
+              "rembo_dim", "[tuner] rembo_dim = %d contradicts method = rembo%d", c->rembo_dim,
+              p->rembo_dim_of_method);
+        c->rembo_dim = p->rembo_dim_of_method;
+    }
     RANGE(c->rembo_dim >= 1 && c->rembo_dim <= GT_MAX_DIM, "tuner", "rembo_dim",
           "[tuner] rembo_dim must be in 1..%d", GT_MAX_DIM);
     RANGE(c->precheck_threshold >= 0 && c->precheck_threshold <= 1, "precheck", "threshold",
@@ -540,10 +550,7 @@ static void cat(canon_buf *b, uint64_t *h, const char *fmt, ...) {
     va_end(ap);
     if (n < 0) return;
     if ((size_t)n >= sizeof tmp) n = (int)sizeof tmp - 1;
-    for (int i = 0; i < n; ++i) {
-        *h ^= (unsigned char)tmp[i];
-        *h *= 1099511628211ULL;
-    }
+    *h = gt_fnv1a64(*h, tmp, (size_t)n);
     if (b->s && b->len + (size_t)n + 1 < b->cap) {
         memcpy(b->s + b->len, tmp, (size_t)n);
         b->len += (size_t)n;
@@ -558,7 +565,7 @@ static void cat_vec(canon_buf *b, uint64_t *h, const char *name, const double *v
 }
 
 uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
-    uint64_t h = 1469598103934665603ULL;
+    uint64_t h = GT_FNV1A64_BASIS;
     canon_buf b = {canon, canoncap, 0};
     if (canon && canoncap) canon[0] = 0;
     cat(&b, &h, "rig_id=%u;nx=%d;nu=%d;horizon=%d;", c->rig_id, c->nx, c->nu, c->horizon);
@@ -567,10 +574,12 @@ uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
     cat_vec(&b, &h, "R", c->R, c->nu * c->nu);
     cat_vec(&b, &h, "window", c->state_window, c->nx);
     cat(&b, &h, "log=%s;model_samples=%d;method=%s;beta=%.17g;gamma=%.17g;seed=%llu;",
-        c->sysid_log, c->model_samples, config_method_name(c->method), c->beta, c->gamma,
+        c->sysid_log, c->model_samples, gt_tuner_method_name(c->method), c->beta, c->gamma,
         (unsigned long long)c->seed);
     if (isnan(c->penalty)) cat(&b, &h, "penalty=initial;");
     else cat(&b, &h, "penalty=%.17g;", c->penalty);
+    /* only when set, so the fingerprints of configs without it stay what they were */
+    if (c->penalty_floor > 0) cat(&b, &h, "penalty_floor=%.17g;", c->penalty_floor);
     cat(&b, &h, "k_abs_max=%.17g;scale=%d;vd_every=%d;rembo_dim=%d;", c->k_abs_max,
         c->domain_scale_literal, c->vd_every, c->rembo_dim);
     cat(&b, &h, "precheck=%d;threshold=%.17g;psamples=%d;", c->precheck, c->precheck_threshold,
