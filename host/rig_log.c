@@ -4,10 +4,12 @@
 #include <lcm/eventlog.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
 #include "fwi_proto.h"
+#include "gaintune/gt_sysid.h"
 
 #define EVENT_HEADER_BYTES 28 /* sync, eventnum, timestamp, channel length, data length */
 
@@ -58,8 +60,11 @@ static int is_state_channel(const char *ch, int len) {
     return len >= wl && !strncmp(ch + len - wl, want, (size_t)wl);
 }
 
-int rig_log_read(const char *path, int rig_id, int nx, int nu, rig_log_fn fn, void *user,
-                 rig_log_stats *stats, char *err, size_t errcap) {
+/* The one pass over the file: every used sample to on_sample (new = 1 when it starts an
+ * episode segment) and, for rig_log_read, every transition to fn. */
+static int read_core(const char *path, int rig_id, int nx, int nu, rig_log_fn fn,
+                     rig_log_sample_fn on_sample, void *user, rig_log_stats *stats, char *err,
+                     size_t errcap) {
     rig_log_stats st;
     memset(&st, 0, sizeof st);
     struct stat sb;
@@ -137,21 +142,36 @@ int rig_log_read(const char *path, int rig_id, int nx, int nu, rig_log_fn fn, vo
         for (int i = 0; i < nx; ++i) finite &= isfinite(m.x[i]);
         for (int i = 0; i < nu; ++i) finite &= isfinite(m.u[i]);
         if (!finite) {
-            snprintf(err, errcap, "%s: byte %ld: rig_state_t tick %lld has a non-finite x or u",
-                     path, start, (long long)m.tick);
+            int bad = 0;
+            while (bad < nx && isfinite(m.x[bad])) ++bad;
+            if (bad < nx)
+                snprintf(err, errcap, "%s: byte %ld: rig_state_t tick %lld has a non-finite x_%d "
+                         "(%g)", path, start, (long long)m.tick, bad + 1, m.x[bad]);
+            else {
+                bad = 0;
+                while (bad < nu && isfinite(m.u[bad])) ++bad;
+                snprintf(err, errcap, "%s: byte %ld: rig_state_t tick %lld has a non-finite u_%d "
+                         "(%g)", path, start, (long long)m.tick, bad + 1, m.u[bad]);
+            }
             goto out;
         }
         st.used++;
-        if (have_prev && m.tick == prev_tick + 1 && m.active_seq == prev_seq) {
+        const int cont = have_prev && m.tick == prev_tick + 1 && m.active_seq == prev_seq;
+        if (cont) {
             if (in_episode == 0) { ++episode; st.episodes++; }
             ++in_episode;
             st.transitions++;
-            if (fn(user, episode, px, pu, m.x)) {
+            if (fn && fn(user, episode, px, pu, m.x)) {
                 snprintf(err, errcap, "%s: byte %ld: stopped by the consumer", path, start);
                 goto out;
             }
         } else {
             in_episode = 0;
+        }
+        if (on_sample && on_sample(user, !cont, m.tick, m.t_us, m.x, m.u)) {
+            snprintf(err, errcap, "%s: byte %ld: tick %lld: stopped by the consumer", path, start,
+                     (long long)m.tick);
+            goto out;
         }
         memcpy(px, m.x, sizeof(double) * (size_t)nx);
         memcpy(pu, m.u, sizeof(double) * (size_t)nu);
@@ -170,4 +190,129 @@ out:
     lcm_eventlog_destroy(log);
     if (stats) *stats = st;
     return rc;
+}
+
+int rig_log_read(const char *path, int rig_id, int nx, int nu, rig_log_fn fn, void *user,
+                 rig_log_stats *stats, char *err, size_t errcap) {
+    return read_core(path, rig_id, nx, nu, fn, NULL, user, stats, err, errcap);
+}
+
+/* ---- the system-ID feeder ---------------------------------------------------------------- */
+
+void rig_log_sysid_opts_default(rig_log_sysid_opts *o, int nx) {
+    memset(o, 0, sizeof *o);
+    o->rig_id = -1;
+    o->reconstruct = 1;
+    o->dt = 0;
+    o->kappa_from_data = 1;
+    gt_sysid_recon_default(&o->recon, nx, 1.0);
+    for (int i = 0; i < GT_MAX_NX; ++i) o->window[i] = INFINITY;
+}
+
+typedef struct clock_pass {
+    int64_t prev_us, step_us;
+    int64_t bad_tick, bad_step;
+    int have;
+    gt_sysid_kappa_est *kappa;
+} clock_pass;
+
+static int on_clock(void *user, int new_segment, int64_t tick, int64_t t_us, const double *x,
+                    const double *u) {
+    clock_pass *c = user;
+    if (!new_segment && c->have) {
+        const int64_t step = t_us - c->prev_us;
+        if (c->step_us == 0) c->step_us = step;
+        else if (c->bad_tick < 0 && llabs(step - c->step_us) * 100 > llabs(c->step_us))
+            c->bad_tick = tick, c->bad_step = step;
+    }
+    c->prev_us = t_us;
+    c->have = 1;
+    if (c->kappa) gt_sysid_kappa_add(c->kappa, new_segment, x, u);
+    return 0;
+}
+
+typedef struct feed_pass {
+    gt_sysid *id;
+    long in_segment;
+    char *err;
+    size_t errcap;
+} feed_pass;
+
+static int on_feed(void *user, int new_segment, int64_t tick, int64_t t_us, const double *x,
+                   const double *u) {
+    (void)t_us;
+    feed_pass *f = user;
+    if (new_segment) {
+        if (f->in_segment > 1) gt_sysid_end_episode(f->id);
+        else f->id->ring_n = 0;
+        f->in_segment = 0;
+    }
+    f->in_segment++;
+    if (gt_sysid_add_sample(f->id, x, u) != GT_OK) {
+        snprintf(f->err, f->errcap, "tick %lld: %s", (long long)tick, f->id->message);
+        return 1;
+    }
+    return 0;
+}
+
+int rig_log_identify(const char *path, const rig_log_sysid_opts *o, gt_sysid *id,
+                     rig_log_stats *stats, double *dt_used, double *kappa_used, char *err,
+                     size_t errcap) {
+    const int nx = id->nx, nu = id->nu;
+    if (gt_sysid_set_window(id, o->window) != GT_OK) {
+        snprintf(err, errcap, "%s: %s", path, id->message);
+        return -1;
+    }
+    double dt = o->dt;
+    double kappa = o->recon.kappa;
+    if (o->reconstruct && (!(dt > 0) || o->kappa_from_data)) {
+        gt_sysid_kappa_est ke;
+        clock_pass c = {0, 0, -1, 0, 0, NULL};
+        if (o->kappa_from_data) {
+            if (gt_sysid_kappa_init(&ke, nx, nu, o->recon.velocity_of) != GT_OK) {
+                snprintf(err, errcap, "%s: bad velocity layout", path);
+                return -1;
+            }
+            c.kappa = &ke;
+        }
+        if (read_core(path, o->rig_id, nx, nu, NULL, on_clock, &c, stats, err, errcap)) return -1;
+        if (o->kappa_from_data && gt_sysid_kappa_result(&ke, &kappa) != GT_OK) {
+            snprintf(err, errcap, "%s: %s", path, ke.message);
+            return -1;
+        }
+        if (c.step_us <= 0) {
+            snprintf(err, errcap, "%s: the control period is unknown: no two consecutive ticks "
+                     "with an advancing t_us (set dt)", path);
+            return -1;
+        }
+        if (c.bad_tick >= 0) {
+            snprintf(err, errcap, "%s: tick %lld: t_us advanced by %lld us, earlier ticks by "
+                     "%lld us: the velocities cannot be rebuilt on an uneven clock (set dt)",
+                     path, (long long)c.bad_tick, (long long)c.bad_step, (long long)c.step_us);
+            return -1;
+        }
+        if (!(dt > 0)) dt = (double)c.step_us * 1e-6;
+    }
+    if (o->reconstruct) {
+        gt_sysid_recon r = o->recon;
+        r.dt = dt;
+        r.kappa = kappa;
+        if (gt_sysid_set_recon(id, &r) != GT_OK) {
+            snprintf(err, errcap, "%s: %s", path, id->message);
+            return -1;
+        }
+    }
+    if (dt_used) *dt_used = o->reconstruct ? dt : 0;
+    if (kappa_used) *kappa_used = kappa;
+    char ferr[GT_SYSID_MESSAGE_CAP + 32] = "";
+    feed_pass f = {id, 0, ferr, sizeof ferr};
+    if (read_core(path, o->rig_id, nx, nu, NULL, on_feed, &f, stats, err, errcap)) {
+        if (ferr[0]) {
+            size_t n = strlen(err);
+            snprintf(err + n, errcap > n ? errcap - n : 0, ": %s", ferr);
+        }
+        return -1;
+    }
+    if (f.in_segment > 1) gt_sysid_end_episode(id);
+    return 0;
 }

@@ -17,13 +17,16 @@
  * bytes that are not an LCM event ("byte N: not an LCM event (no sync word 0xEDA1DA01)"), a
  * log with no usable rig_state_t ("no gtmsg.rig_state_t events: 12 on other channels, 3
  * fingerprint mismatches"), or dimensions other than the caller's.
- * Memory: streaming; the callback gets each transition; nothing is kept.
+ * Memory: streaming; the callback gets each transition; nothing is kept (the feeder below
+ * keeps the identifier's fixed sample ring).
  */
 #ifndef GT_HOST_RIG_LOG_H
 #define GT_HOST_RIG_LOG_H
 
 #include <stddef.h>
 #include <stdint.h>
+
+#include "gaintune/gt_sysid.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -50,6 +53,41 @@ typedef int (*rig_log_fn)(void *user, long episode, const double *x, const doubl
  * (> 0), a mismatch is an error naming the offset. Returns 0, or -1 with err filled. */
 int rig_log_read(const char *path, int rig_id, int nx, int nu, rig_log_fn fn, void *user,
                  rig_log_stats *stats, char *err, size_t errcap);
+
+/* Sample-level callback: every used sample in file order; new_segment = 1 when it does not
+ * continue the previous one (first sample, tick gap, new active_seq). Non-zero return stops. */
+typedef int (*rig_log_sample_fn)(void *user, int new_segment, int64_t tick, int64_t t_us,
+                                 const double *x, const double *u);
+
+/* The system-ID feeder: every path that identifies from a rig-state log (gaintuned, the
+ * studies, `gaintune sysid --log`) goes through rig_log_identify.
+ *   reconstruct 1 (default): velocities rebuilt offline from the logged positions
+ *     (gt_sysid_set_recon with `recon`; default layout [positions; their velocities] for even
+ *     nx), so the rig's real-time velocity filter and the encoders' quantisation are undone and
+ *     compensated (gaintune/gt_sysid.h). dt 0 = the control period from the log's controller
+ *     clock t_us (the step between consecutive ticks; an uneven clock, > 1 % off the first
+ *     step, is an error naming the tick);
+ *   reconstruct 0: the logged state at face value (a diagnostic).
+ *   window: transitions with |x_i| > window[i] at either end are skipped (default +inf). */
+typedef struct rig_log_sysid_opts {
+    int rig_id;                 /* < 0: any rig (the first one seen decides) */
+    int reconstruct;            /* 1 rebuild velocities (default), 0 face value */
+    double dt;                  /* control period [s]; 0 = from the log */
+    int kappa_from_data;        /* 1 (default): recon.kappa from gt_sysid_kappa_* on the log */
+    gt_sysid_recon recon;       /* layout, window half-width, compensation (dt ignored) */
+    double window[GT_MAX_NX];   /* state window, +inf = none */
+} rig_log_sysid_opts;
+
+void rig_log_sysid_opts_default(rig_log_sysid_opts *o, int nx);
+
+/* Read PATH into id (gt_sysid_init'ed with the log's nx, nu; empty). Returns 0, or -1 with err
+ * filled (the reader's errors above, the clock, a sample the identifier refused); dt_used and
+ * kappa_used (may be NULL) get the period (0 for face value) and κ used. Reads the file twice
+ * when dt or κ come from the log. The caller then calls gt_sysid_posterior, whose GT_E_DATA message names what the
+ * data lack. */
+int rig_log_identify(const char *path, const rig_log_sysid_opts *o, gt_sysid *id,
+                     rig_log_stats *stats, double *dt_used, double *kappa_used, char *err,
+                     size_t errcap);
 
 #ifdef __cplusplus
 }

@@ -84,7 +84,7 @@ static void test_posterior_satisfies_the_mniw_identities_on_raw_data(void **stat
     set.prior_v = 0.5; /* a strong prior, so the V0 terms matter */
     set.prior_psi = 0.3;
     assert_int_equal(gt_sysid_init(&s, NX, NU, &set), GT_OK);
-    const long T = 40;
+    const long T = 60;
     simulate(&r, T, 0.2);
     assert_int_equal(gt_sysid_add_episode(&s, xs, us, T), GT_OK);
     gt_sysid_post p;

@@ -18,10 +18,30 @@
  * one at a time; a transition never spans two episodes.
  *
  * Degenerate data is refused by gt_sysid_posterior with GT_E_DATA and a message naming the
- * problem: fewer transitions than regressors d; an input column that is constant or zero
- * (B's column is not identifiable from the data); a state column that is zero throughout; any
- * other rank deficiency of the normalised data Gram matrix (its smallest eigenvalue
- * ≤ rank_tol). NaN/inf samples are refused at gt_sysid_add_* (nothing is added).
+ * problem and the counts: fewer than min_per_regressor·d transitions; an input that is zero or
+ * constant, or saturated (more than saturation_fraction of the samples at its extremes while
+ * it also takes values between them: a clipped signal); a state that is zero or constant, or
+ * (a rebuilt position) moves by fewer than 3 quantisation steps; a rebuilt velocity that
+ * does not follow the logged one (correlation < 0.5: the layout is wrong); any other rank
+ * deficiency of the normalised data Gram matrix (its smallest eigenvalue ≤ rank_tol); a
+ * compensated Gram that is not positive definite (quantisation swamps the motion). NaN/inf
+ * samples are refused at gt_sysid_add_* (nothing is added).
+ *
+ * Encoder logs (gt_sysid_set_recon, gt_sysid_add_sample; docs/MODEL_FORMAT.md "Velocities
+ * from encoder logs"). A velocity x_i that is the derivative of a position x_j
+ * (velocity_of[i] = j) is not taken as logged (the rig's real-time filter lags it): it is
+ * rebuilt offline from x_j. Every regressor goes through one prefilter F = G∘T over L + 1
+ * samples (G an L-sample moving average, T the two-sample mean): states and inputs as F x,
+ * F u, a rebuilt velocity as G of the forward differences of x_j — which equals F v exactly
+ * when the acceleration is constant over a tick (zero-order-held input). An LTI filter
+ * commutes with x_{t+1} = A x_t + B u_t, so [A B] is unchanged: no lag, and no leak of u_t
+ * into the velocity regressor (a zero-phase difference has both). The last L + 1 samples of an
+ * episode give no transition. The positions' quantisation error (uniform, step Δ_j, variance
+ * Δ_j²/12, Δ_j the smallest non-zero step of x_j unless set) reaches z_t and x_{t+1} through
+ * the filter weights; its known moments are subtracted from ZᵀZ, ZᵀY, YᵀY (bias-compensated
+ * least squares), V_N is the sandwich G_c⁻¹ (ZᵀZ + V₀⁻¹) G_c⁻¹ of the compensated Gram G_c and
+ * Ψ_N the scatter of the actual residuals, so the posterior keeps the measurement error in its
+ * spread. Memory: a ring of L + 2 samples inside gt_sysid.
  *
  * Sampling. Σ ~ IW(Ψ_N, ν_N) by Bartlett's decomposition (chi-square draws via Marsaglia–Tsang
  * gamma on gt_rng), then Θ = M_N + F X L_Vᵀ, FFᵀ = Σ, L_V L_Vᵀ = V_N, X iid N(0,1).
@@ -48,6 +68,11 @@ extern "C" {
 #define GT_SYSID_DEFAULT_PRIOR_NU 0.0    /* ν₀; 0 means nx + 2 (smallest with finite E[Σ]) */
 #define GT_SYSID_DEFAULT_RANK_TOL 1e-10  /* on the normalised data Gram's smallest eigenvalue */
 #define GT_SYSID_DEFAULT_CONST_TOL 1e-12 /* input range ≤ tol·max(1, |u|max) counts as constant */
+#define GT_SYSID_DEFAULT_MIN_PER_REGRESSOR 10 /* at least 10·d transitions */
+#define GT_SYSID_DEFAULT_SATURATION_FRACTION 0.5 /* clipped input: > half the samples at the ends */
+#define GT_SYSID_MAX_SMOOTH_LEN 16                /* prefilter moving-average length cap */
+#define GT_SYSID_RING_CAP (GT_SYSID_MAX_SMOOTH_LEN + 2)
+#define GT_SYSID_DEFAULT_SMOOTH_LEN 4             /* chosen by measurement, docs/MODEL_FORMAT.md */
 
 typedef struct gt_sysid_settings {
     double prior_v;   /* > 0 */
@@ -55,7 +80,20 @@ typedef struct gt_sysid_settings {
     double prior_nu;  /* 0 (= nx + 2) or > nx − 1 */
     double rank_tol;  /* in (0, 1) */
     double const_tol; /* > 0 */
+    double min_per_regressor;   /* ≥ 1: transitions needed per regressor */
+    double saturation_fraction; /* in (0, 1]: 1 disables the saturation test */
 } gt_sysid_settings;
+
+/* Velocity reconstruction for encoder logs (see the contract above). */
+typedef struct gt_sysid_recon {
+    double dt;                     /* control period [s], > 0 */
+    int velocity_of[GT_MAX_NX];    /* −1: x_i as logged; j: x_i = dx_j/dt, rebuilt from x_j */
+    int smooth_len;                /* L in 1..GT_SYSID_MAX_SMOOTH_LEN (1 = forward difference) */
+    double kappa;                  /* kinematics over a tick: x_j,t+1 − x_j,t = dt((1 − κ) v_t +
+                                      κ v_t+1); ½ continuous time, 1 semi-implicit Euler; [0, 1] */
+    int eiv;                       /* 1: compensate the quantisation error's moments */
+    double quant_step[GT_MAX_NX];  /* Δ of each position; 0 = estimate from the data */
+} gt_sysid_recon;
 
 /* The identifier: settings + sufficient statistics. Plain caller-owned storage (≈ 5 KB). */
 typedef struct gt_sysid {
@@ -68,6 +106,18 @@ typedef struct gt_sysid {
     double YtY[GT_MAX_NX * GT_MAX_NX];                /* nx × nx */
     double zsum[GT_SYSID_MAX_D];                      /* Σ z_t, d */
     double umin[GT_MAX_NU], umax[GT_MAX_NU];          /* range of each input (constant test) */
+    long umin_n[GT_MAX_NU], umax_n[GT_MAX_NU];        /* samples at umin / umax (saturation) */
+    double xmin[GT_MAX_NX], xmax[GT_MAX_NX];          /* range of each state over the z_t */
+    double window[GT_MAX_NX];                         /* |x_i| ≤ window_i at both ends, else skip */
+    long outside_window;                              /* transitions skipped by the window */
+    /* reconstruction (gt_sysid_set_recon) */
+    int recon_on;
+    gt_sysid_recon recon;
+    double ring_x[GT_SYSID_RING_CAP * GT_MAX_NX], ring_u[GT_SYSID_RING_CAP * GT_MAX_NU];
+    int ring_n;                                       /* samples in the ring (episode so far) */
+    long recon_transitions;                           /* transitions built from the ring */
+    double qstep[GT_MAX_NX];                          /* smallest non-zero |Δx_j| seen */
+    double vlog_vrec[GT_MAX_NX], vlog2[GT_MAX_NX], vrec2[GT_MAX_NX]; /* layout check moments */
     char message[GT_SYSID_MESSAGE_CAP];               /* why the last call failed ("" if not) */
 } gt_sysid;
 
@@ -92,8 +142,25 @@ GT_NODISCARD gt_status gt_sysid_settings_validate(const gt_sysid_settings *s, in
 /* Start an empty identifier. settings NULL = defaults. GT_E_DIMENSION for sizes out of
  * 1..GT_MAX_NX / 1..GT_MAX_NU, GT_E_INVALID_ARG for bad settings. */
 GT_NODISCARD gt_status gt_sysid_init(gt_sysid *s, int nx, int nu, const gt_sysid_settings *set);
-/* Forget all data (keeps sizes and settings). */
+/* Forget all data (keeps sizes, settings, window and reconstruction). */
 void gt_sysid_reset(gt_sysid *s);
+
+/* Keep only transitions with |x_i| ≤ window[i] at both ends (NULL = no window, the default);
+ * window entries > 0 (+inf allowed). GT_E_INVALID_ARG otherwise. */
+GT_NODISCARD gt_status gt_sysid_set_window(gt_sysid *s, const double *window);
+
+/* Reconstruction defaults for the [positions; their velocities] layout: nx even → x_{i+nx/2} =
+ * dx_i/dt for i < nx/2; nx odd → nothing rebuilt. smooth_len GT_SYSID_DEFAULT_SMOOTH_LEN,
+ * eiv on, Δ estimated. */
+void gt_sysid_recon_default(gt_sysid_recon *r, int nx, double dt);
+/* Turn reconstruction on (r) or off (NULL) before any data: GT_E_STATE after data, GT_E_INVALID_ARG
+ * for dt ≤ 0, smooth_len out of range, velocity_of not −1 or a non-velocity state index. */
+GT_NODISCARD gt_status gt_sysid_set_recon(gt_sysid *s, const gt_sysid_recon *r);
+/* Streaming: one logged sample (x nx, u nu: the input applied from this sample to the next).
+ * With reconstruction on, a transition is formed once L + 2 samples of the episode are in;
+ * without it, each sample after the first forms (x_prev, u_prev) → x. gt_sysid_end_episode
+ * closes the episode. GT_E_NOT_FINITE names the entry and adds nothing. */
+GT_NODISCARD gt_status gt_sysid_add_sample(gt_sysid *s, const double *x, const double *u);
 
 /* Add one episode: x (T × nx) and u (T × nu), row t the sample at step t; adds the T − 1
  * transitions (x_t, u_t) → x_{t+1}; u's last row is not used. T ≥ 1 (T = 1 adds nothing).
@@ -102,8 +169,36 @@ GT_NODISCARD gt_status gt_sysid_add_episode(gt_sysid *s, const double *x, const 
 /* Add one transition (x nx, u nu) → x_next nx; for streaming readers. */
 GT_NODISCARD gt_status gt_sysid_add_transition(gt_sysid *s, const double *x, const double *u,
                                                const double *x_next);
-/* Count an episode boundary for gt_sysid_add_transition users (only for the report). */
+/* Close the episode: counts it for the report and empties the sample ring. */
 void gt_sysid_end_episode(gt_sysid *s);
+
+/* κ from the data: per position x_j of the layout, the least-squares fit of the second
+ * difference x_j,t+1 − 2x_j,t + x_j,t−1 on [u_{t−1}, u_t] (episode by episode) gives weights
+ * β_{t−1}, β_t ∝ (1 − κ), κ; κ = Σ|β_t| / Σ(|β_{t−1}| + |β_t|) over positions and inputs.
+ * Plain storage; gt_sysid_kappa_result: GT_E_DATA (message) with fewer than 20 second
+ * differences or no input response. */
+typedef struct gt_sysid_kappa_est {
+    int nx, nu, n_in;
+    int velocity_of[GT_MAX_NX];
+    double x[3 * GT_MAX_NX], u[3 * GT_MAX_NU];
+    long count;
+    double G[4 * GT_MAX_NU * GT_MAX_NU], c[2 * GT_MAX_NU * GT_MAX_NX];
+    char message[GT_SYSID_MESSAGE_CAP];
+} gt_sysid_kappa_est;
+GT_NODISCARD gt_status gt_sysid_kappa_init(gt_sysid_kappa_est *k, int nx, int nu,
+                                           const int *velocity_of);
+/* new_segment 1 starts an episode; x nx, u nu (the input applied after this sample). */
+void gt_sysid_kappa_add(gt_sysid_kappa_est *k, int new_segment, const double *x, const double *u);
+GT_NODISCARD gt_status gt_sysid_kappa_result(gt_sysid_kappa_est *k, double *kappa);
+
+/* Closed-loop spectral radius of u = −K x̂ where x̂ is the rig's measured state: positions as
+ * they are, each velocity x_i with velocity_of[i] = j replaced by the first-order low-pass of
+ * the backward difference of x_j, v_k = p v_{k−1} + (1 − p)(x_j,k − x_j,k−1)/dt (pole p in
+ * [0, 1); p = 0 is the raw difference); velocity_of NULL or all −1 = ρ(A − BK). The augmented
+ * state is [x_k; x_j,k−1; v_{k−1}] (nx + 2·nvel ≤ 3·GT_MAX_NX). Returns ρ, or NAN for bad
+ * arguments. No allocation. */
+double gt_sysid_filtered_radius(int nx, int nu, const double *A, const double *B, const double *K,
+                                const int *velocity_of, double pole, double dt);
 
 /* Posterior from the statistics so far (the identifier is not changed). On failure out->message
  * and s is untouched; GT_E_DATA names the degeneracy, GT_E_NOT_PD a numerically broken Gram. */
