@@ -147,20 +147,6 @@ const char *default_methods(const std::string &plant) {
 // The random-input experiment of the plant (sim_record: the paper's, values in sim/README.md)
 // written as an LCM log, then read back with rig_log_read exactly as gaintuned reads its
 // system-ID log, into the identifier.
-struct LogFeed {
-    gt_sysid *id;
-    long episode;
-};
-
-int feed(void *user, long episode, const double *x, const double *u, const double *x_next) {
-    LogFeed *f = static_cast<LogFeed *>(user);
-    if (episode != f->episode) {
-        if (f->episode >= 0) gt_sysid_end_episode(f->id);
-        f->episode = episode;
-    }
-    return gt_sysid_add_transition(f->id, x, u, x_next) == GT_OK ? 0 : 1;
-}
-
 int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, std::string *err) {
     char path[] = "/tmp/gaintune-study-log-XXXXXX";
     int fd = mkstemp(path);
@@ -177,13 +163,15 @@ int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, 
         *err = std::string("experiment: sim_record: ") + detail;
         rc = 1;
     } else {
-        LogFeed f{id, -1};
+        // Encoder logs: velocities rebuilt offline (rig_log_identify); --no-quantize logs true
+        // states and identifies them at face value (the diagnostic).
+        rig_log_sysid_opts lo;
+        rig_log_sysid_opts_default(&lo, task.nx);
+        lo.reconstruct = quantize;
         char e2[RIG_LOG_ERR_MAX];
-        if (rig_log_read(path, -1, task.nx, task.nu, feed, &f, nullptr, e2, sizeof e2)) {
+        if (rig_log_identify(path, &lo, id, nullptr, nullptr, nullptr, e2, sizeof e2)) {
             *err = std::string("experiment: ") + e2;
             rc = 1;
-        } else if (f.episode >= 0) {
-            gt_sysid_end_episode(id);
         }
     }
     unlink(path);

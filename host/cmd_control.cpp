@@ -182,29 +182,7 @@ extern "C" int gt_cmd_lqr(int argc, char **argv) {
     return 0;
 }
 
-/* gaintune sysid --log: every transition of the rig-state log goes into the regression; an
- * episode change (host/rig_log.h decides: tick gap, new run) closes the previous episode. */
-struct LogFeed {
-    gt_sysid *s;
-    long episode;
-    long added;
-    char err[256];
-};
-
-static int feed_log_transition(void *user, long episode, const double *x, const double *u,
-                               const double *x_next) {
-    LogFeed *f = static_cast<LogFeed *>(user);
-    if (episode != f->episode && f->added > 0) gt_sysid_end_episode(f->s);
-    if (episode != f->episode) f->added = 0;
-    f->episode = episode;
-    if (gt_sysid_add_transition(f->s, x, u, x_next) != GT_OK) {
-        std::snprintf(f->err, sizeof f->err, "episode %ld: %s", episode, f->s->message);
-        return 1;
-    }
-    ++f->added;
-    return 0;
-}
-
+/* gaintune sysid --log: host/rig_log.h's feeder (velocities rebuilt from the logged angles). */
 static int finish_sysid(gt_sysid *s, const char *source, const char *out, int nx, int w, int sd);
 
 extern "C" int gt_cmd_sysid(int argc, char **argv) {
@@ -240,14 +218,14 @@ extern "C" int gt_cmd_sysid(int argc, char **argv) {
     }
     const int w = (int)(nx + nu);
     if (log) {
-        LogFeed f{s.get(), -1, 0, ""};
+        rig_log_sysid_opts lo;
+        rig_log_sysid_opts_default(&lo, (int)nx);
         rig_log_stats st;
         char err[RIG_LOG_ERR_MAX];
-        if (rig_log_read(log, -1, (int)nx, (int)nu, feed_log_transition, &f, &st, err, sizeof err) != 0) {
-            std::fprintf(stderr, "gaintune sysid: %s%s%s\n", err, f.err[0] ? ": " : "", f.err);
+        if (rig_log_identify(log, &lo, s.get(), &st, nullptr, nullptr, err, sizeof err) != 0) {
+            std::fprintf(stderr, "gaintune sysid: %s\n", err);
             return 1;
         }
-        if (f.added > 0) gt_sysid_end_episode(s.get());
         std::fprintf(stderr, "gaintune sysid: %s: %ld transitions in %ld episodes (%ld events, %ld skipped)\n",
                      log, st.transitions, st.episodes, st.events, st.events - st.used);
         return finish_sysid(s.get(), log, out, (int)nx, w, sd);

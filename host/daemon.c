@@ -275,19 +275,6 @@ static void progress(sess *s, const journal_eval *e) {
 
 /* ---- model, domain, optimiser ---------------------------------------------------------------- */
 
-static int on_transition(void *user, long episode, const double *x, const double *u,
-                         const double *xn) {
-    sess *s = user;
-    for (int i = 0; i < s->c->nx; ++i)
-        if (fabs(x[i]) > s->c->state_window[i] || fabs(xn[i]) > s->c->state_window[i]) {
-            s->outside_window++;
-            return 0;
-        }
-    if (episode != s->last_episode && s->last_episode >= 0) gt_sysid_end_episode(&s->sid);
-    s->last_episode = episode;
-    return gt_sysid_add_transition(&s->sid, x, u, xn) != GT_OK;
-}
-
 static uint64_t fnv(uint64_t h, const void *p, size_t n) {
     const unsigned char *b = p;
     for (size_t i = 0; i < n; ++i) { h ^= b[i]; h *= 1099511628211ULL; }
@@ -304,10 +291,13 @@ static int identify(sess *s) {
     if (gt_sysid_init(&s->sid, c->nx, c->nu, NULL) != GT_OK)
         return fail(s, "sysid init: %s", s->sid.message);
     char e[RIG_LOG_ERR_MAX];
-    if (rig_log_read(c->sysid_log, (int)c->rig_id, c->nx, c->nu, on_transition, s, &s->log_stats,
-                     e, sizeof e))
-        return fail(s, "%s%s%s", e, s->sid.message[0] ? ": " : "", s->sid.message);
-    gt_sysid_end_episode(&s->sid);
+    rig_log_sysid_opts lo;
+    rig_log_sysid_opts_default(&lo, c->nx);
+    lo.rig_id = (int)c->rig_id;
+    memcpy(lo.window, c->state_window, sizeof(double) * (size_t)c->nx);
+    int rr = rig_log_identify(c->sysid_log, &lo, &s->sid, &s->log_stats, NULL, NULL, e, sizeof e);
+    s->outside_window = s->sid.outside_window;
+    if (rr) return fail(s, "%s", e);
     gt_status r = gt_sysid_posterior(&s->sid, &s->post);
     if (r != GT_OK)
         return fail(s, "%s: identification failed: %s (%s)", c->sysid_log, gt_strerror(r),
