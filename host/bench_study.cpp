@@ -167,7 +167,7 @@ int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, 
         // states and identifies them at face value (the diagnostic).
         rig_log_sysid_opts lo;
         rig_log_sysid_opts_default(&lo, task.nx);
-        lo.reconstruct = quantize;
+        lo.reconstruct = quantize ? RIG_LOG_REBUILD : RIG_LOG_FACE_VALUE;
         char e2[RIG_LOG_ERR_MAX];
         if (rig_log_identify(path, &lo, id, nullptr, nullptr, nullptr, e2, sizeof e2)) {
             *err = std::string("experiment: ") + e2;

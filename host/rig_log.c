@@ -202,7 +202,7 @@ int rig_log_read(const char *path, int rig_id, int nx, int nu, rig_log_fn fn, vo
 void rig_log_sysid_opts_default(rig_log_sysid_opts *o, int nx) {
     memset(o, 0, sizeof *o);
     o->rig_id = -1;
-    o->reconstruct = 1;
+    o->reconstruct = RIG_LOG_AUTO;
     o->dt = 0;
     o->kappa_from_data = 1;
     gt_sysid_recon_default(&o->recon, nx, 1.0);
@@ -214,6 +214,12 @@ typedef struct clock_pass {
     int64_t bad_tick, bad_step;
     int have;
     gt_sysid_kappa_est *kappa;
+    const int *velocity_of;
+    int nx;
+    double prev_x[GT_MAX_NX];
+    double step[GT_MAX_NX];  /* smallest non-zero |Δx_j| */
+    long off_grid[GT_MAX_NX], moves[GT_MAX_NX];
+    double dx[GT_MAX_NX][64]; /* the first non-zero |Δx_j| (the grid check) */
 } clock_pass;
 
 static int on_clock(void *user, int new_segment, int64_t tick, int64_t t_us, const double *x,
@@ -225,9 +231,33 @@ static int on_clock(void *user, int new_segment, int64_t tick, int64_t t_us, con
         else if (c->bad_tick < 0 && llabs(step - c->step_us) * 100 > llabs(c->step_us))
             c->bad_tick = tick, c->bad_step = step;
     }
+    for (int j = 0; j < c->nx && !new_segment && c->have; ++j) {
+        const double d = fabs(x[j] - c->prev_x[j]);
+        if (!(d > 0)) continue;
+        if (c->moves[j] < 64) c->dx[j][c->moves[j]] = d;
+        c->moves[j]++;
+        if (d < c->step[j]) c->step[j] = d;
+    }
+    memcpy(c->prev_x, x, sizeof(double) * (size_t)c->nx);
     c->prev_us = t_us;
     c->have = 1;
     if (c->kappa) gt_sysid_kappa_add(c->kappa, new_segment, x, u);
+    return 0;
+}
+
+/* An encoder log: some position of the layout moves only by whole multiples of one step. */
+static int quantised(const clock_pass *c) {
+    for (int i = 0; i < c->nx; ++i) {
+        const int j = c->velocity_of[i];
+        if (j < 0 || c->moves[j] < 8 || !isfinite(c->step[j])) continue;
+        const long n = c->moves[j] < 64 ? c->moves[j] : 64;
+        int on_grid = 1;
+        for (long k = 0; k < n && on_grid; ++k) {
+            const double r = c->dx[j][k] / c->step[j];
+            on_grid = fabs(r - nearbyint(r)) < 1e-6 * r;
+        }
+        if (on_grid) return 1;
+    }
     return 0;
 }
 
@@ -265,35 +295,42 @@ int rig_log_identify(const char *path, const rig_log_sysid_opts *o, gt_sysid *id
     }
     double dt = o->dt;
     double kappa = o->recon.kappa;
-    if (o->reconstruct && (!(dt > 0) || o->kappa_from_data)) {
+    int rebuild = o->reconstruct == RIG_LOG_REBUILD;
+    if (o->reconstruct != RIG_LOG_FACE_VALUE) {
         gt_sysid_kappa_est ke;
-        clock_pass c = {0, 0, -1, 0, 0, NULL};
-        if (o->kappa_from_data) {
-            if (gt_sysid_kappa_init(&ke, nx, nu, o->recon.velocity_of) != GT_OK) {
-                snprintf(err, errcap, "%s: bad velocity layout", path);
+        clock_pass c;
+        memset(&c, 0, sizeof c);
+        c.bad_tick = -1;
+        c.velocity_of = o->recon.velocity_of;
+        c.nx = nx;
+        for (int j = 0; j < GT_MAX_NX; ++j) c.step[j] = INFINITY;
+        if (gt_sysid_kappa_init(&ke, nx, nu, o->recon.velocity_of) != GT_OK) {
+            snprintf(err, errcap, "%s: bad velocity layout", path);
+            return -1;
+        }
+        c.kappa = &ke;
+        if (read_core(path, o->rig_id, nx, nu, NULL, on_clock, &c, stats, err, errcap)) return -1;
+        if (o->reconstruct == RIG_LOG_AUTO) rebuild = quantised(&c);
+        if (rebuild && !(dt > 0)) {
+            if (c.step_us <= 0) {
+                snprintf(err, errcap, "%s: the control period is unknown: no two consecutive "
+                         "ticks with an advancing t_us (set dt)", path);
                 return -1;
             }
-            c.kappa = &ke;
+            if (c.bad_tick >= 0) {
+                snprintf(err, errcap, "%s: tick %lld: t_us advanced by %lld us, earlier ticks by "
+                         "%lld us: the velocities cannot be rebuilt on an uneven clock (set dt)",
+                         path, (long long)c.bad_tick, (long long)c.bad_step, (long long)c.step_us);
+                return -1;
+            }
+            dt = (double)c.step_us * 1e-6;
         }
-        if (read_core(path, o->rig_id, nx, nu, NULL, on_clock, &c, stats, err, errcap)) return -1;
-        if (o->kappa_from_data && gt_sysid_kappa_result(&ke, &kappa) != GT_OK) {
+        if (rebuild && o->kappa_from_data && gt_sysid_kappa_result(&ke, &kappa) != GT_OK) {
             snprintf(err, errcap, "%s: %s", path, ke.message);
             return -1;
         }
-        if (c.step_us <= 0) {
-            snprintf(err, errcap, "%s: the control period is unknown: no two consecutive ticks "
-                     "with an advancing t_us (set dt)", path);
-            return -1;
-        }
-        if (c.bad_tick >= 0) {
-            snprintf(err, errcap, "%s: tick %lld: t_us advanced by %lld us, earlier ticks by "
-                     "%lld us: the velocities cannot be rebuilt on an uneven clock (set dt)",
-                     path, (long long)c.bad_tick, (long long)c.bad_step, (long long)c.step_us);
-            return -1;
-        }
-        if (!(dt > 0)) dt = (double)c.step_us * 1e-6;
     }
-    if (o->reconstruct) {
+    if (rebuild) {
         gt_sysid_recon r = o->recon;
         r.dt = dt;
         r.kappa = kappa;
@@ -302,7 +339,7 @@ int rig_log_identify(const char *path, const rig_log_sysid_opts *o, gt_sysid *id
             return -1;
         }
     }
-    if (dt_used) *dt_used = o->reconstruct ? dt : 0;
+    if (dt_used) *dt_used = rebuild ? dt : 0;
     if (kappa_used) *kappa_used = kappa;
     char ferr[GT_SYSID_MESSAGE_CAP + 32] = "";
     feed_pass f = {id, 0, ferr, sizeof ferr};

@@ -61,17 +61,23 @@ typedef int (*rig_log_sample_fn)(void *user, int new_segment, int64_t tick, int6
 
 /* The system-ID feeder: every path that identifies from a rig-state log (gaintuned, the
  * studies, `gaintune sysid --log`) goes through rig_log_identify.
- *   reconstruct 1 (default): velocities rebuilt offline from the logged positions
+ *   reconstruct RIG_LOG_REBUILD: velocities rebuilt offline from the logged positions
  *     (gt_sysid_set_recon with `recon`; default layout [positions; their velocities] for even
  *     nx), so the rig's real-time velocity filter and the encoders' quantisation are undone and
- *     compensated (gaintune/gt_sysid.h). dt 0 = the control period from the log's controller
- *     clock t_us (the step between consecutive ticks; an uneven clock, > 1 % off the first
- *     step, is an error naming the tick);
- *   reconstruct 0: the logged state at face value (a diagnostic).
+ *     compensated (gaintune/gt_sysid.h); κ from the data (gt_sysid_kappa_*) unless
+ *     kappa_from_data = 0. dt 0 = the control period from the log's controller clock t_us (the
+ *     step between consecutive ticks; an uneven clock, > 1 % off the first step, is an error
+ *     naming the tick);
+ *   RIG_LOG_AUTO (default): rebuild when the log is an encoder log — a position of the layout
+ *     moves only by whole multiples of one step (checked on its first 64 moves) — else face
+ *     value (true-state logs, e.g. `gaintune-sim --record --no-quantize`, or states that are not
+ *     encoder angles); dt_used reports which (0 = face value);
+ *   RIG_LOG_FACE_VALUE: the logged state at face value (a diagnostic).
  *   window: transitions with |x_i| > window[i] at either end are skipped (default +inf). */
+enum { RIG_LOG_FACE_VALUE = 0, RIG_LOG_REBUILD = 1, RIG_LOG_AUTO = 2 };
 typedef struct rig_log_sysid_opts {
     int rig_id;                 /* < 0: any rig (the first one seen decides) */
-    int reconstruct;            /* 1 rebuild velocities (default), 0 face value */
+    int reconstruct;            /* RIG_LOG_AUTO (default), RIG_LOG_REBUILD, RIG_LOG_FACE_VALUE */
     double dt;                  /* control period [s]; 0 = from the log */
     int kappa_from_data;        /* 1 (default): recon.kappa from gt_sysid_kappa_* on the log */
     gt_sysid_recon recon;       /* layout, window half-width, compensation (dt ignored) */
@@ -83,7 +89,7 @@ void rig_log_sysid_opts_default(rig_log_sysid_opts *o, int nx);
 /* Read PATH into id (gt_sysid_init'ed with the log's nx, nu; empty). Returns 0, or -1 with err
  * filled (the reader's errors above, the clock, a sample the identifier refused); dt_used and
  * kappa_used (may be NULL) get the period (0 for face value) and κ used. Reads the file twice
- * when dt or κ come from the log. The caller then calls gt_sysid_posterior, whose GT_E_DATA message names what the
+ * unless face value is asked for. The caller then calls gt_sysid_posterior, whose GT_E_DATA message names what the
  * data lack. */
 int rig_log_identify(const char *path, const rig_log_sysid_opts *o, gt_sysid *id,
                      rig_log_stats *stats, double *dt_used, double *kappa_used, char *err,

@@ -117,9 +117,9 @@ gt_status check_data(const gt_sysid *s, char *m, int cap) {
     const long need = (long)std::ceil(s->settings.min_per_regressor * d);
     if (T < need) {
         msg(m, cap,
-            "sysid: too little data: %ld transitions (%ld episodes%s) for %d regressors (nx + nu); "
-            "need at least %ld", T, s->episodes,
-            s->outside_window ? ", window skipped some" : "", d, need);
+            "sysid: too little data: %ld transitions for %d regressors (nx + nu) in %ld "
+            "episodes%s; need at least %ld", T, d, s->episodes,
+            s->outside_window ? " (the state window skipped some)" : "", need);
         return GT_E_DATA;
     }
     gt_status st = check_inputs(s, m, cap);

@@ -269,7 +269,7 @@ gt_status gt_sysid_kappa_init(gt_sysid_kappa_est *k, int nx, int nu, const int *
 }
 
 void gt_sysid_kappa_add(gt_sysid_kappa_est *k, int new_segment, const double *x, const double *u) {
-    const int nx = k->nx, nu = k->nu, r = 2 * nu;
+    const int nx = k->nx, nu = k->nu, r = nx + 2 * nu;
     if (new_segment) k->n_in = 0;
     if (k->n_in == 3) {
         std::memmove(k->x, k->x + nx, sizeof(double) * nx * 2);
@@ -279,8 +279,11 @@ void gt_sysid_kappa_add(gt_sysid_kappa_est *k, int new_segment, const double *x,
     std::memcpy(k->x + k->n_in * nx, x, sizeof(double) * nx);
     std::memcpy(k->u + k->n_in * nu, u, sizeof(double) * nu);
     if (++k->n_in < 3) return;
-    double z[2 * GT_MAX_NU];
-    for (int q = 0; q < nu; ++q) z[q] = k->u[q], z[nu + q] = k->u[nu + q];  // u_{t−1}, u_t
+    // Regressors [u_{t−1}, u_t, x_{t−1}]: the logged state soaks up the state's share of the
+    // second difference (and a feedback loop's correlation between u and the state).
+    double z[GT_MAX_NX + 2 * GT_MAX_NU];
+    for (int q = 0; q < nu; ++q) z[q] = k->u[q], z[nu + q] = k->u[nu + q];
+    for (int i = 0; i < nx; ++i) z[2 * nu + i] = k->x[i];
     for (int a = 0; a < r; ++a) {
         for (int b = 0; b < r; ++b) k->G[a * r + b] += z[a] * z[b];
         for (int j = 0; j < nx; ++j) {
@@ -292,22 +295,23 @@ void gt_sysid_kappa_add(gt_sysid_kappa_est *k, int new_segment, const double *x,
 }
 
 gt_status gt_sysid_kappa_result(gt_sysid_kappa_est *k, double *kappa) {
-    const int nx = k->nx, nu = k->nu, r = 2 * nu;
+    const int nx = k->nx, nu = k->nu, r = nx + 2 * nu;
     if (k->count < 20) {
         msg(k->message, GT_SYSID_MESSAGE_CAP, "sysid: %ld second differences are too few to "
             "find the kinematics over a tick (need 20)", k->count);
         return GT_E_DATA;
     }
-    using MatR = Mat<2 * GT_MAX_NU, 2 * GT_MAX_NU>;
-    using MatC = Mat<2 * GT_MAX_NU, GT_MAX_NX>;
+    using MatR = Mat<GT_MAX_NX + 2 * GT_MAX_NU, GT_MAX_NX + 2 * GT_MAX_NU>;
+    using MatC = Mat<GT_MAX_NX + 2 * GT_MAX_NU, GT_MAX_NX>;
     MatR G;
     MatC C;
     load(G, k->G, r, r);
     load(C, k->c, r, nx);
     Eigen::LDLT<MatR> f(G);
     if (f.info() != Eigen::Success || !(f.vectorD().minCoeff() > 0)) {
-        msg(k->message, GT_SYSID_MESSAGE_CAP, "sysid: the inputs are not excited: the "
-            "kinematics over a tick cannot be found");
+        msg(k->message, GT_SYSID_MESSAGE_CAP, "sysid: the inputs or states are not excited "
+            "(singular Gram over %ld second differences): the kinematics over a tick cannot be "
+            "found", k->count);
         return GT_E_DATA;
     }
     MatC Bt = f.solve(C);

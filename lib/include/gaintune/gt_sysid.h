@@ -173,8 +173,9 @@ GT_NODISCARD gt_status gt_sysid_add_transition(gt_sysid *s, const double *x, con
 void gt_sysid_end_episode(gt_sysid *s);
 
 /* κ from the data: per position x_j of the layout, the least-squares fit of the second
- * difference x_j,t+1 − 2x_j,t + x_j,t−1 on [u_{t−1}, u_t] (episode by episode) gives weights
- * β_{t−1}, β_t ∝ (1 − κ), κ; κ = Σ|β_t| / Σ(|β_{t−1}| + |β_t|) over positions and inputs.
+ * difference x_j,t+1 − 2x_j,t + x_j,t−1 on [u_{t−1}, u_t, x_{t−1}] (episode by episode) gives
+ * input weights β_{t−1}, β_t ∝ (1 − κ), κ; κ = Σ|β_t| / Σ(|β_{t−1}| + |β_t|) over positions
+ * and inputs.
  * Plain storage; gt_sysid_kappa_result: GT_E_DATA (message) with fewer than 20 second
  * differences or no input response. */
 typedef struct gt_sysid_kappa_est {
@@ -182,7 +183,8 @@ typedef struct gt_sysid_kappa_est {
     int velocity_of[GT_MAX_NX];
     double x[3 * GT_MAX_NX], u[3 * GT_MAX_NU];
     long count;
-    double G[4 * GT_MAX_NU * GT_MAX_NU], c[2 * GT_MAX_NU * GT_MAX_NX];
+    double G[(GT_MAX_NX + 2 * GT_MAX_NU) * (GT_MAX_NX + 2 * GT_MAX_NU)];
+    double c[(GT_MAX_NX + 2 * GT_MAX_NU) * GT_MAX_NX];
     char message[GT_SYSID_MESSAGE_CAP];
 } gt_sysid_kappa_est;
 GT_NODISCARD gt_status gt_sysid_kappa_init(gt_sysid_kappa_est *k, int nx, int nu,
