@@ -5,6 +5,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 #include <lcm/eventlog.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -159,12 +160,80 @@ static void test_wrong_dimensions_name_the_event(void **s) {
     expect_err(4, "cannot open");
 }
 
+
+/* A 2-state log [angle, rate] at 4 ms ticks: the angle a slow sine, on the encoder grid when
+ * `grid`, the rate its derivative; u a white-ish sequence. t_us steps by 4000 us, except at
+ * tick `odd_tick` (if ≥ 0), which steps by 6000 us. */
+static void write_angle_log(int grid, int64_t odd_tick) {
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "w");
+    const double step = 2 * 3.141592653589793 / 2048, dt = 0.004;
+    int64_t t_us = 0;
+    for (int64_t t = 0; t < 400; ++t) {
+        gtmsg_rig_state_t m;
+        memset(&m, 0, sizeof m);
+        m.rig_id = 1;
+        m.tick = t;
+        t_us += t == 0 ? 0 : (t == odd_tick ? 6000 : 4000);
+        m.t_us = t_us;
+        m.n_x = 2;
+        m.n_u = 1;
+        const double q = 0.5 * sin(3.0 * t * dt) + 0.05 * sin(41.0 * t * dt);
+        m.x[0] = grid ? nearbyint(q / step) * step : q;
+        m.x[1] = 1.5 * cos(3.0 * t * dt) + 2.05 * cos(41.0 * t * dt);
+        m.u[0] = sin(0.7 * (double)(t * t));
+        uint8_t buf[1024];
+        int n = fwi_msg_encode(FWI_MSG_RIG_STATE, &m, buf, sizeof buf);
+        assert_true(n > 0);
+        put(log, "GT_RIG_STATE", buf, n);
+    }
+    lcm_eventlog_destroy(log);
+}
+
+static void test_feeder_rebuilds_encoder_logs_and_takes_true_states_at_face_value(void **s) {
+    (void)s;
+    gt_sysid id;
+    rig_log_sysid_opts o;
+    rig_log_sysid_opts_default(&o, 2);
+    char err[RIG_LOG_ERR_MAX] = "";
+    double dt = -1, kappa = -1;
+    write_angle_log(1, -1);
+    assert_int_equal(gt_sysid_init(&id, 2, 1, NULL), GT_OK);
+    if (rig_log_identify(path, &o, &id, NULL, &dt, &kappa, err, sizeof err)) fail_msg("%s", err);
+    assert_true(fabs(dt - 0.004) < 1e-12); /* rebuilt, the period from the controller clock */
+    assert_int_equal(id.recon_on, 1);
+    assert_int_equal(id.transitions, 400 - (GT_SYSID_DEFAULT_SMOOTH_LEN + 1));
+    write_angle_log(0, -1);
+    assert_int_equal(gt_sysid_init(&id, 2, 1, NULL), GT_OK);
+    if (rig_log_identify(path, &o, &id, NULL, &dt, NULL, err, sizeof err)) fail_msg("%s", err);
+    assert_true(dt == 0); /* off the grid: true states, face value */
+    assert_int_equal(id.recon_on, 0);
+    assert_int_equal(id.transitions, 399);
+}
+
+static void test_feeder_refuses_an_uneven_clock_by_tick(void **s) {
+    (void)s;
+    gt_sysid id;
+    rig_log_sysid_opts o;
+    rig_log_sysid_opts_default(&o, 2);
+    char err[RIG_LOG_ERR_MAX] = "";
+    write_angle_log(1, 123);
+    assert_int_equal(gt_sysid_init(&id, 2, 1, NULL), GT_OK);
+    assert_int_equal(rig_log_identify(path, &o, &id, NULL, NULL, NULL, err, sizeof err), -1);
+    if (!strstr(err, "tick 123: t_us advanced by 6000 us, earlier ticks by 4000 us"))
+        fail_msg("'%s'", err);
+    o.dt = 0.004; /* a given period needs no clock */
+    assert_int_equal(gt_sysid_init(&id, 2, 1, NULL), GT_OK);
+    if (rig_log_identify(path, &o, &id, NULL, NULL, NULL, err, sizeof err)) fail_msg("%s", err);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_consecutive_ticks_make_episodes_and_other_events_are_skipped, setup, teardown),
         cmocka_unit_test_setup_teardown(test_truncated_log_names_the_offset_of_the_cut_event, setup, teardown),
         cmocka_unit_test_setup_teardown(test_foreign_file_and_log_of_another_type_are_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(test_wrong_dimensions_name_the_event, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_feeder_rebuilds_encoder_logs_and_takes_true_states_at_face_value, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_feeder_refuses_an_uneven_clock_by_tick, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
