@@ -11,7 +11,8 @@
  * backward tick, or a change of active_seq ends it (gaintune-sim --record restarts the tick at
  * every run and numbers the runs in active_seq). Each pair of
  * consecutive samples (x_t, u_t) -> x_{t+1} in an episode is one transition (u_t is the input
- * applied at tick t, after saturation). Log timestamps are not used (FACTS.md).
+ * applied at tick t, after saturation). Log timestamps are not used: the messages carry the
+ * controller's own tick and clock (t_us, which the feeder below reads for the period).
  *
  * Errors name the file and the byte offset: an event cut short ("truncated event at byte N"),
  * bytes that are not an LCM event ("byte N: not an LCM event (no sync word 0xEDA1DA01)"), a
