@@ -16,6 +16,8 @@
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_sysid.h"
 
+#include "alloc_count.h"
+
 enum { NX = 2, NU = 1, TMAX = 4000 };
 static const double W2 = 100.0, C = 2.0, BU = 50.0, DT = 0.01;
 static const double STEP = 2.0 * M_PI / 2048.0; /* encoder resolution */
@@ -207,6 +209,72 @@ static void test_filtered_radius_is_the_plain_one_without_filter_and_grows_with_
     assert_true(isnan(gt_sysid_filtered_radius(NX, NU, A, B, K, vel, 1.0, DT)));
 }
 
+
+/* The augmented matrix against the loop itself: plant, the rig's filter recursion and
+ * u = −K x̂ run step by step; the growth rate of the state over the last steps is ρ. */
+static void test_filtered_radius_is_the_growth_rate_of_the_simulated_loop(void **st) {
+    (void)st;
+    double A[4], B[2];
+    reference(A, B);
+    const double K[2] = {3.0, 1.0};
+    const int vel[2] = {-1, 0};
+    const double pole = 0.7;
+    const double rho = gt_sysid_filtered_radius(NX, NU, A, B, K, vel, pole, DT);
+    double x[2] = {0.01, -0.2}, v = 0.05, qprev = 0.0, logn = 0;
+    const int N = 4000, W = 2000;
+    for (int k = 0; k < N; ++k) {
+        v = pole * v + (1 - pole) * (x[0] - qprev) / DT;
+        qprev = x[0];
+        const double u = -(K[0] * x[0] + K[1] * v);
+        const double x0 = A[0] * x[0] + A[1] * x[1] + B[0] * u;
+        const double x1 = A[2] * x[0] + A[3] * x[1] + B[1] * u;
+        x[0] = x0, x[1] = x1;
+        /* renormalise the whole loop state (x, last angle, filter) to stay finite */
+        const double n = sqrt(x[0] * x[0] + x[1] * x[1] + qprev * qprev + v * v);
+        if (k >= N - W) logn += log(n);
+        x[0] /= n, x[1] /= n, qprev /= n, v /= n;
+    }
+    const double rate = exp(logn / W);
+    const double plain = gt_closed_loop_radius(NX, NU, A, B, K);
+    print_message("rho %.6f (true states %.6f), simulated growth %.6f\n", rho, plain, rate);
+    assert_true(fabs(rho - plain) > 5e-3); /* the filter is in the loop */
+    assert_true(fabs(rate - rho) < 1e-4);
+}
+
+static void test_rebuilding_and_the_posterior_do_not_allocate(void **st) {
+    (void)st;
+#if COUNT_ALLOCS
+    gt_rng r;
+    gt_rng_seed(&r, 5);
+    record(&r, 900, 1.0, 1e9);
+    gt_sysid s;
+    gt_sysid_post p;
+    gt_sysid_recon rc;
+    gt_sysid_recon_default(&rc, NX, DT);
+    gt_sysid_kappa_est k;
+    double kappa = 0;
+    g_allocs = 0;
+    g_counting = 1;
+    gt_status a = gt_sysid_kappa_init(&k, NX, NU, rc.velocity_of);
+    for (long t = 0; t < 900; ++t) gt_sysid_kappa_add(&k, t == 0, xs + t * NX, us + t);
+    gt_status b = gt_sysid_kappa_result(&k, &kappa);
+    gt_status c = gt_sysid_init(&s, NX, NU, NULL);
+    rc.kappa = kappa;
+    gt_status d = gt_sysid_set_recon(&s, &rc);
+    gt_status e = gt_sysid_add_episode(&s, xs, us, 900);
+    gt_status f = gt_sysid_posterior(&s, &p);
+    const int vel[2] = {-1, 0};
+    const double K[2] = {1, 0.1};
+    double rho = gt_sysid_filtered_radius(NX, NU, p.M, p.M + 2, K, vel, 0.5, DT);
+    g_counting = 0;
+    assert_int_equal(a | b | c | d | e | f, GT_OK);
+    assert_true(isfinite(rho));
+    assert_int_equal(g_allocs, 0);
+#else
+    skip();
+#endif
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_face_value_filtered_velocities_miss_the_plant_and_rebuilt_ones_find_it),
@@ -214,6 +282,8 @@ int main(void) {
         cmocka_unit_test(test_a_log_that_cannot_identify_the_plant_names_what_is_missing),
         cmocka_unit_test(test_a_wrong_velocity_layout_is_named),
         cmocka_unit_test(test_filtered_radius_is_the_plain_one_without_filter_and_grows_with_lag),
+        cmocka_unit_test(test_filtered_radius_is_the_growth_rate_of_the_simulated_loop),
+        cmocka_unit_test(test_rebuilding_and_the_posterior_do_not_allocate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
