@@ -580,7 +580,7 @@ static replay_ctx replay_through_the_study(const gt_tuner_settings *ts) {
     static gt_sysid_post post;
     char err[512];
     assert_int_equal(gt_sysid_init(&id, NX, NU, NULL), GT_OK);
-    if (study_identify_log(log_path, NX, NU, &id, err, sizeof err)) fail_msg("%s", err);
+    if (study_identify_log(log_path, NX, RIG_LOG_AUTO, &id, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(gt_sysid_posterior(&id, &post), GT_OK);
     replay_ctx c;
     memset(&c, 0, sizeof c);

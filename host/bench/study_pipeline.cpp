@@ -6,33 +6,16 @@
 
 #include "io/rig_log.h"
 
-namespace {
-
-struct LogFeed {
-    gt_sysid *id;
-    long episode;
-};
-
-int feed(void *user, long episode, const double *x, const double *u, const double *x_next) {
-    LogFeed *f = static_cast<LogFeed *>(user);
-    if (episode != f->episode) {
-        if (f->episode >= 0) gt_sysid_end_episode(f->id);
-        f->episode = episode;
-    }
-    return gt_sysid_add_transition(f->id, x, u, x_next) == GT_OK ? 0 : 1;
-}
-
-}  // namespace
-
-extern "C" int study_identify_log(const char *path, int nx, int nu, gt_sysid *id, char *err,
-                                  size_t cap) {
-    LogFeed f{id, -1};
+extern "C" int study_identify_log(const char *path, int nx, int reconstruct, gt_sysid *id,
+                                  char *err, size_t cap) {
+    rig_log_sysid_opts lo;
+    rig_log_sysid_opts_default(&lo, nx);
+    lo.reconstruct = reconstruct;
     char e2[RIG_LOG_ERR_MAX];
-    if (rig_log_read(path, -1, nx, nu, feed, &f, nullptr, e2, sizeof e2)) {
+    if (rig_log_identify(path, &lo, id, nullptr, nullptr, nullptr, e2, sizeof e2)) {
         std::snprintf(err, cap, "%s", e2);
         return -1;
     }
-    if (f.episode >= 0) gt_sysid_end_episode(id);
     return 0;
 }
 

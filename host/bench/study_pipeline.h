@@ -12,6 +12,7 @@
 
 #include "gaintune/gt_sysid.h"
 #include "gaintune/gt_tuner.h"
+#include "io/rig_log.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -33,9 +34,11 @@ typedef int (*study_episode_fn)(void *user, const gt_tuner_query *q, study_outco
 typedef int (*study_observe_fn)(void *user, const gt_tuner *t, const gt_tuner_query *q,
                                 const study_outcome *o, double told);
 
-/* Feeds every transition of the rig_state log at path (any rig id) to id, one gt_sysid episode
- * per log episode, as the studies read their experiment. id must be initialised (nx, nu). */
-int study_identify_log(const char *path, int nx, int nu, gt_sysid *id, char *err, size_t cap);
+/* Identifies the rig_state log at path (any rig id) into id through rig_log_identify, as gaintuned
+ * does; reconstruct is RIG_LOG_AUTO, RIG_LOG_REBUILD or RIG_LOG_FACE_VALUE (io/rig_log.h). id
+ * must be initialised (nx, nu) and empty. 0, or -1 with err. */
+int study_identify_log(const char *path, int nx, int reconstruct, gt_sysid *id, char *err,
+                       size_t cap);
 
 /* Creates the tuner from settings, posterior and Q/R, runs `iters` evaluations of `horizon`
  * steps each, and destroys it. episode and observe may be NULL (no episode: every run

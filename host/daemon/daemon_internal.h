@@ -55,7 +55,6 @@ typedef struct sess {
     int64_t status_seq;
     int dda_events, n_rejected;
     double last_cost;
-    long last_episode;         /* rig_log episode of the last transition (sysid) */
     long outside_window;       /* transitions left out by [sysid] state_window */
     int64_t done_seq;          /* the previous sequence and its answers */
     int done_have_ack, done_have_report;
