@@ -147,7 +147,8 @@ const char *default_methods(const std::string &plant) {
 
 // The random-input experiment of the plant (sim_record: the paper's, values in sim/README.md)
 // written as an LCM log, then identified as gaintuned identifies its system-ID log
-// (study_identify_log → rig_log_identify): encoder logs with velocities rebuilt offline;
+// (study_identify_log → rig_log_identify): encoder logs with velocities rebuilt offline (the
+// plants without encoders log true states: face value);
 // --no-quantize logs true states and identifies them at face value (the diagnostic).
 int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, std::string *err) {
     char path[] = "/tmp/gaintune-study-log-XXXXXX";
@@ -166,7 +167,7 @@ int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, 
         rc = 1;
     } else {
         char e2[RIG_LOG_ERR_MAX + 64];
-        if (study_identify_log(path, task.nx, quantize ? RIG_LOG_REBUILD : RIG_LOG_FACE_VALUE, id, e2,
+        if (study_identify_log(path, task.nx, quantize ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE, id, e2,
                                sizeof e2)) {
             *err = std::string("experiment: ") + e2;
             rc = 1;
