@@ -8,7 +8,9 @@
 //   2. a fresh random-input experiment (sim_record, seed x_r) written as an LCM log and read back
 //      with rig_log_read as gaintuned does (the same log for every method of run r, so methods
 //      are compared on the same data), system ID (gt_sysid, MNIW), posterior;
-//   3. tuner (seed t_r) for method m: domain selection, the MAP LQR first, then BO;
+//   3. tuner (seed t_r) for method m: domain selection (the posterior calibrated on the same
+//      log when it was identified at face value, gt_calib.h), the MAP LQR first, then BO;
+//      "NAME-paper" runs NAME with the paper's domain rule (gt_tuner_settings_paper);
 //   4. each evaluation the tuner lets through is one episode with its own noise seed (r, i);
 //      rejected ones cost the penalty and use no episode;
 //   5. value at iteration i (1-based: evaluations so far, MAP LQR included) =
@@ -22,7 +24,9 @@
 // does on the task; --no-quantize records the system-ID log without the Qube encoders (a
 // diagnostic only: the studies keep the rig's sensors).
 // Rows `method,run,iter,value`. --stats FILE adds one row per (method, run): rollouts,
-// rejections, aborts, DDA events, dimension, wall time. Tasks (method × run) run in forked
+// rejections, aborts, DDA events, dimension, wall time, the posterior scale c, growth events,
+// and how many pre-check rejections would have completed (each rejected gain's episode is run
+// on the same noise seed for this count only; the tuner is told the penalty). Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
 #include <sys/wait.h>
 #include <unistd.h>
@@ -45,6 +49,7 @@
 #include "sim_record.h"
 #include "sim_task.h"
 #include "gaintune/gt_calib.h"
+#include "bench_settings.h"
 #include "study_pipeline.h"
 #include "gaintune/gt_tuner.h"
 
@@ -85,76 +90,6 @@ bool parse_long(const char *s, long lo, long hi, long *out) {
     return true;
 }
 
-bool parse_double(const char *s, double *out) {
-    char *end;
-    errno = 0;
-    double v = std::strtod(s, &end);
-    if (errno || end == s || *end || !std::isfinite(v)) return false;
-    *out = v;
-    return true;
-}
-
-// `--set key=value[,key=value]`: the settings the choices study varies. Applies to every method.
-bool apply_set(gt_tuner_settings *s, const std::string &kv, std::string *err) {
-    size_t eq = kv.find('=');
-    if (eq == std::string::npos) { *err = "expected key=value in '" + kv + "'"; return false; }
-    std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
-    double x;
-    if (k == "scale") {
-        if (v == "std") s->scale = GT_KDOMAIN_SCALE_STD;
-        else if (v == "eigenvalue") s->scale = GT_KDOMAIN_SCALE_EIGENVALUE;
-        else { *err = "scale must be std or eigenvalue"; return false; }
-        return true;
-    }
-    if (k == "ucb") {
-        if (v == "constant") s->ucb_schedule = GT_BO_UCB_CONSTANT;
-        else if (v == "srinivas") s->ucb_schedule = GT_BO_UCB_SRINIVAS;
-        else { *err = "ucb must be constant or srinivas"; return false; }
-        return true;
-    }
-    if (k == "base") {
-        if (v == "pca") s->base_domain = GT_KDOMAIN_PCA;
-        else if (v == "indep") s->base_domain = GT_KDOMAIN_INDEP;
-        else { *err = "base must be pca or indep"; return false; }
-        return true;
-    }
-    if (k == "abort") {
-        if (v == "penalty") s->abort_cost = GT_TUNER_ABORT_PENALTY;
-        else if (v == "extrapolate") s->abort_cost = GT_TUNER_ABORT_EXTRAPOLATE;
-        else if (v == "until-completed") s->abort_cost = GT_TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED;
-        else { *err = "abort must be penalty, extrapolate or until-completed"; return false; }
-        return true;
-    }
-    if (!parse_double(v.c_str(), &x)) { *err = "bad number in '" + kv + "'"; return false; }
-    if (k == "beta") s->beta = x;
-    else if (k == "gamma") s->dda_gamma = x;
-    else if (k == "cap") s->dda_cap = x;
-    else if (k == "ucb_beta") s->ucb_beta = x;
-    else if (k == "refit_every") s->refit_every = (int)x;
-    else if (k == "refit_full_every") s->refit_full_every = (int)x;
-    else if (k == "precheck") s->precheck = (int)x;
-    else if (k == "threshold") s->precheck_threshold = x;
-    else if (k == "samples") s->model_samples = (int)x;
-    else if (k == "ab_beta") s->ab_beta = x;
-    else if (k == "qr_decades") s->qr_decades = x;
-    else if (k == "vanilla_rel") s->vanilla_rel = x;
-    else if (k == "vd_every") s->vd_every = (int)x;
-    else if (k == "posterior_scale") s->posterior_scale = x;
-    else if (k == "calib_inflate") s->calib_inflate = (int)x;
-    else if (k == "precheck_calibrated") s->precheck_calibrated = (int)x;
-    else if (k == "calib_horizon") s->calib.horizon = (int)x;
-    else if (k == "calib_coverage") s->calib.coverage = x;
-    else if (k == "calib_folds") s->calib.folds = (int)x;
-    else if (k == "calib_marginal") s->calib.marginal = (int)x;
-    else if (k == "dda_min") s->dda_min = x;
-    else if (k == "grow") s->grow_successes = (int)x;
-    else if (k == "grow_frac") s->grow_frac = x;
-    else if (k == "grow_agree") s->grow_agree = (int)x;
-    else if (k == "ls_sqrt_dim") s->ls_sqrt_dim = (int)x;
-    else { *err = "unknown setting '" + k + "'"; return false; }
-    return true;
-}
-
 const char *default_methods(const std::string &plant) {
     if (plant == "disk") return "vanilla,k-indep";
     if (plant == "cartpole") return "k-indep,k-pca,k-pca-dda,qr,ab";
@@ -163,10 +98,13 @@ const char *default_methods(const std::string &plant) {
 }
 
 // The random-input experiment of the plant (sim_record: the paper's, values in sim/README.md)
-// written as an LCM log, then read back with rig_log_read as gaintuned reads its system-ID log
-// (study_identify_log), into the identifier.
+// written as an LCM log, then identified as gaintuned identifies its system-ID log
+// (study_identify_log → rig_log_identify): encoder logs with velocities rebuilt offline (the
+// plants without encoders log true states: face value);
+// --no-quantize logs true states and identifies them at face value (the diagnostic).
+// Face-value logs also fill cal (the calibration's data); rebuilt ones leave *calibratable 0.
 int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, gt_calib *cal,
-               std::string *err) {
+               int *calibratable, std::string *err) {
     char path[] = "/tmp/gaintune-study-log-XXXXXX";
     int fd = mkstemp(path);
     if (fd < 0) { *err = std::string("experiment: mkstemp: ") + std::strerror(errno); return 1; }
@@ -183,7 +121,8 @@ int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, 
         rc = 1;
     } else {
         char e2[RIG_LOG_ERR_MAX + 64];
-        if (study_identify_log_calib(path, task.nx, task.nu, id, cal, e2, sizeof e2)) {
+        if (study_identify_log_calib(path, task.nx, quantize ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE, id,
+                                     cal, calibratable, e2, sizeof e2)) {
             *err = std::string("experiment: ") + e2;
             rc = 1;
         }
@@ -247,7 +186,7 @@ double rerun_best(const Run &r, const double *K) {
 // largest |z_i| of (K_nom − K_MAP) in units of c·σ_i (about 1 and 2–3 when c is right).
 void print_domain(const Run &r, const gt_tuner *tu, const gt_tuner_info &inf) {
     std::fprintf(stderr, "run %d posterior scale %.3g (%s; fold %.3g, coverage %.3f -> %.3f, horizon %d of %d, %d folds, %d predictions%s)\n",
-                 r.run, inf.posterior_scale, inf.calibrated ? "calibrated" : "set", inf.calib.fold_factor,
+                 r.run, inf.posterior_scale, inf.calibrated ? "calibrated" : "set or not calibrated", inf.calib.fold_factor,
                  inf.calib.coverage_raw, inf.calib.coverage, inf.calib.worst_horizon, inf.calib.horizon,
                  inf.calib.folds, inf.calib.predictions, inf.calib.capped ? ", capped" : "");
     const gt_kdomain *kd = gt_tuner_kdomain(tu);
@@ -348,7 +287,9 @@ int prepare_run(Run &r, const char *pl, gt_sysid_post *post, gt_calib *cal, doub
     r.J_lqr = rollout_cost(r.task, r.p, Knom, r.eval_seed, &ab);
     if (ab || !(r.J_lqr > 0)) { *err = "the nominal LQR does not complete the task"; return 1; }
     if ((st = gt_sysid_init(&id, r.task.nx, r.task.nu, nullptr)) != GT_OK) { *err = "sysid init"; return 1; }
-    if (experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->quantize, &id, cal, err)) return 1;
+    int calibratable = 0;
+    if (experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->quantize, &id, cal, &calibratable, err)) return 1;
+    if (!calibratable) gt_calib_reset(cal);  // rebuilt velocities: the tuner gets no data (c = 1)
     if ((st = gt_sysid_posterior(&id, post)) != GT_OK) { *err = std::string("sysid: ") + post->message; return 1; }
     return 0;
 }
@@ -383,7 +324,8 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         if (ts.penalty_floor <= 0) ts.penalty_floor = 2 * r.J_lqr;
         if (o.verbose) print_model(r, post, Knom);
         char e2[GT_TUNER_MESSAGE_CAP + 64];
-        rc = study_tune_calibrated(&ts, &post, cal, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, sim_episode, observe, &r, e2, sizeof e2) ? 1 : 0;
+        gt_calib *data = cal && gt_calib_transitions(cal) > 0 ? cal : nullptr;
+        rc = study_tune_calibrated(&ts, &post, data, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, sim_episode, observe, &r, e2, sizeof e2) ? 1 : 0;
         if (rc) err = e2;
     }
     if (rc) std::fprintf(stderr, "bench %s: %s run %d: %s\n", o.plant.c_str(), m.label.c_str(), run, err.c_str());
@@ -484,7 +426,7 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
         for (const std::string &kv : split_list(set)) {
             std::string err;
             for (Method &m : o.methods)
-                if (!apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", cmd, err.c_str()); return 2; }
+                if (!bench_apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", cmd, err.c_str()); return 2; }
         }
     for (Method &m : o.methods)
         if (m.paper) gt_tuner_settings_paper(&m.s);

@@ -8,39 +8,48 @@
 
 namespace {
 
-struct LogFeed {
-    gt_sysid *id;
-    gt_calib *cal;  // may be NULL
+struct CalibFeed {
+    gt_calib *cal;
     long episode;
 };
 
-int feed(void *user, long episode, const double *x, const double *u, const double *x_next) {
-    LogFeed *f = static_cast<LogFeed *>(user);
+int feed_calib(void *user, long episode, const double *x, const double *u, const double *x_next) {
+    CalibFeed *f = static_cast<CalibFeed *>(user);
     if (episode != f->episode) {
-        if (f->episode >= 0) gt_sysid_end_episode(f->id);
-        if (f->cal) gt_calib_end_episode(f->cal);
+        gt_calib_end_episode(f->cal);
         f->episode = episode;
     }
-    if (f->cal && gt_calib_add_transition(f->cal, x, u, x_next) != GT_OK) return 1;
-    return gt_sysid_add_transition(f->id, x, u, x_next) == GT_OK ? 0 : 1;
+    return gt_calib_add_transition(f->cal, x, u, x_next) == GT_OK ? 0 : 1;
 }
 
 }  // namespace
 
-extern "C" int study_identify_log(const char *path, int nx, int nu, gt_sysid *id, char *err,
-                                  size_t cap) {
-    return study_identify_log_calib(path, nx, nu, id, nullptr, err, cap);
+extern "C" int study_identify_log(const char *path, int nx, int reconstruct, gt_sysid *id,
+                                  char *err, size_t cap) {
+    return study_identify_log_calib(path, nx, reconstruct, id, nullptr, nullptr, err, cap);
 }
 
-extern "C" int study_identify_log_calib(const char *path, int nx, int nu, gt_sysid *id,
-                                        gt_calib *cal, char *err, size_t cap) {
-    LogFeed f{id, cal, -1};
+extern "C" int study_identify_log_calib(const char *path, int nx, int reconstruct, gt_sysid *id,
+                                        gt_calib *cal, int *calibratable, char *err, size_t cap) {
+    rig_log_sysid_opts lo;
+    rig_log_sysid_opts_default(&lo, nx);
+    lo.reconstruct = reconstruct;
     char e2[RIG_LOG_ERR_MAX];
-    if (rig_log_read(path, -1, nx, nu, feed, &f, nullptr, e2, sizeof e2)) {
+    double dt_used = 0;
+    if (calibratable) *calibratable = 0;
+    if (rig_log_identify(path, &lo, id, nullptr, &dt_used, nullptr, e2, sizeof e2)) {
         std::snprintf(err, cap, "%s", e2);
         return -1;
     }
-    if (f.episode >= 0) gt_sysid_end_episode(id);
+    if (!cal || dt_used != 0) return 0;  // rebuilt velocities: not calibrated (header)
+    gt_calib_reset(cal);
+    CalibFeed f{cal, -1};
+    if (rig_log_read(path, lo.rig_id, nx, gt_calib_nu(cal), feed_calib, &f, nullptr, e2, sizeof e2)) {
+        std::snprintf(err, cap, "calibration data: %s", e2);
+        return -1;
+    }
+    gt_calib_end_episode(cal);
+    if (calibratable) *calibratable = 1;
     return 0;
 }
 

@@ -13,6 +13,7 @@
 #include "gaintune/gt_calib.h"
 #include "gaintune/gt_sysid.h"
 #include "gaintune/gt_tuner.h"
+#include "io/rig_log.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -34,13 +35,17 @@ typedef int (*study_episode_fn)(void *user, const gt_tuner_query *q, study_outco
 typedef int (*study_observe_fn)(void *user, const gt_tuner *t, const gt_tuner_query *q,
                                 const study_outcome *o, double told);
 
-/* Feeds every transition of the rig_state log at path (any rig id) to id, one gt_sysid episode
- * per log episode, as the studies read their experiment. id must be initialised (nx, nu). */
-int study_identify_log(const char *path, int nx, int nu, gt_sysid *id, char *err, size_t cap);
-/* The same, also storing every transition in cal (may be NULL) for the posterior's
- * calibration (gt_calib.h). */
-int study_identify_log_calib(const char *path, int nx, int nu, gt_sysid *id, gt_calib *cal,
-                             char *err, size_t cap);
+/* Identifies the rig_state log at path (any rig id) into id through rig_log_identify, as gaintuned
+ * does; reconstruct is RIG_LOG_AUTO, RIG_LOG_REBUILD or RIG_LOG_FACE_VALUE (io/rig_log.h). id
+ * must be initialised (nx, nu) and empty. 0, or -1 with err. */
+int study_identify_log(const char *path, int nx, int reconstruct, gt_sysid *id, char *err,
+                       size_t cap);
+/* The same, and when the log was identified at face value the same transitions into cal (may
+ * be NULL) for the posterior's calibration (gt_calib.h); *calibratable = 1 then. A log whose
+ * velocities were rebuilt leaves cal empty and *calibratable = 0: the calibration predicts
+ * the states as the model defines them, which the rebuilt (prefiltered) regressors are not. */
+int study_identify_log_calib(const char *path, int nx, int reconstruct, gt_sysid *id,
+                             gt_calib *cal, int *calibratable, char *err, size_t cap);
 
 /* Creates the tuner from settings, posterior and Q/R, runs `iters` evaluations of `horizon`
  * steps each, and destroys it. episode and observe may be NULL (no episode: every run
@@ -48,7 +53,8 @@ int study_identify_log_calib(const char *path, int nx, int nu, gt_sysid *id, gt_
 int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,
                const double *R, int iters, int horizon, study_episode_fn episode,
                study_observe_fn observe, void *user, char *err, size_t cap);
-/* The same with the system-ID transitions for the calibration (gt_tuner_create_calibrated). */
+/* The same with the system-ID transitions for the calibration (gt_tuner_create_calibrated;
+ * cal may be NULL). */
 int study_tune_calibrated(const gt_tuner_settings *s, const gt_sysid_post *post, gt_calib *cal,
                           const double *Q, const double *R, int iters, int horizon,
                           study_episode_fn episode, study_observe_fn observe, void *user,
