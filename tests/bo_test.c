@@ -248,6 +248,47 @@ static void test_growth_on_success_outgrows_dda_when_the_cost_is_within_its_nois
     assert_true(grow > 1.3 * paper);
 }
 
+/* Cost nearly constant (within 0.2 %) inside and around the box: growth when flat triples the
+ * box every flat_window observations; a cost that varies by more than flat_rel never grows it. */
+static void test_growth_when_flat_widens_every_face_and_only_when_flat(void **state) {
+    (void)state;
+    for (int flat = 0; flat < 2; ++flat) {
+        gt_bo_settings s;
+        gt_bo_settings_default(&s, 2);
+        s.flat_rel = 0.01;
+        s.flat_window = 3;
+        s.flat_frac = 1.0;
+        gt_bo *bo = make(&s);
+        const double m[2] = {0.5, 0.5};
+        double z[2], lo[2], hi[2];
+        int grows = 0;
+        for (int t = 0; t < 9; ++t) {
+            assert_int_equal(gt_bo_suggest(bo, z), GT_OK);
+            const double J = flat ? 1.0 + 0.001 * ((t * 7) % 3) : cost(z, 2, m) + 0.5 * t;
+            assert_int_equal(gt_bo_observe(bo, z, J), GT_OK);
+            gt_bo_event ev;
+            while (gt_bo_next_event(bo, &ev)) {
+                if (ev.kind != GT_BO_EVENT_GROW) continue;
+                ++grows;
+                assert_int_equal(ev.iteration % 3, 0); /* every flat_window observations */
+                for (int k = 0; k < 2; ++k) {          /* each face out by one old width */
+                    const double w = ev.hi_old[k] - ev.lo_old[k];
+                    assert_true(fabs(ev.lo_new[k] - (ev.lo_old[k] - w)) < 1e-12);
+                    assert_true(fabs(ev.hi_new[k] - (ev.hi_old[k] + w)) < 1e-12);
+                }
+            }
+        }
+        gt_bo_box(bo, lo, hi);
+        if (flat) {
+            assert_int_equal(grows, 3);
+            assert_true(fabs(hi[0] - lo[0] - 27.0) < 1e-9); /* width × 3 three times */
+        } else {
+            assert_int_equal(grows, 0);
+        }
+        gt_bo_destroy(bo);
+    }
+}
+
 static void test_growth_on_success_needs_consecutive_successes_on_a_face(void **state) {
     (void)state;
     gt_bo_settings s;
@@ -539,6 +580,7 @@ int main(void) {
         cmocka_unit_test(test_dda_grows_the_face_toward_the_optimum_and_reports_it),
         cmocka_unit_test(test_growth_on_success_outgrows_dda_when_the_cost_is_within_its_noise),
         cmocka_unit_test(test_growth_on_success_needs_consecutive_successes_on_a_face),
+        cmocka_unit_test(test_growth_when_flat_widens_every_face_and_only_when_flat),
         cmocka_unit_test(test_dda_never_grows_past_the_clamp),
         cmocka_unit_test(test_vd_doubles_the_volume_every_k_observations),
         cmocka_unit_test(test_vanilla_box_is_fixed_and_ubq_uses_its_safety_box),

@@ -76,6 +76,9 @@ bool bench_apply_set(gt_tuner_settings *s, const std::string &kv, std::string *e
     else if (k == "grow_frac") s->grow_frac = x;
     else if (k == "grow_agree") s->grow_agree = (int)x;
     else if (k == "ls_sqrt_dim") s->ls_sqrt_dim = (int)x;
+    else if (k == "flat") s->flat_rel = x;
+    else if (k == "flat_window") s->flat_window = (int)x;
+    else if (k == "flat_frac") s->flat_frac = x;
     else { *err = "unknown setting '" + k + "'"; return false; }
     return true;
 }

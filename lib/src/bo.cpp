@@ -28,6 +28,7 @@ struct gt_bo {
     double J[NM];
     int best;
     int succ;                       // consecutive successes (growth on success)
+    int flat_from;                  // first observation after the last growth when flat
     double tstar[DM];               // θ* after the last observe (on the box before growth)
     int have_tstar;
     double A[DM * DM];              // REMBO embedding, D×d_e
@@ -203,6 +204,37 @@ template <class E> int enum_int(const E &e) {
     return v;
 }
 
+// Growth when flat: the last flat_window observations, all made since the previous such growth,
+// have costs within a factor 1 + flat_rel of each other: nothing in the box is worth resolving,
+// so every face moves out by flat_frac of its width (clamped).
+void grow_if_flat(gt_bo *bo) {
+    const gt_bo_settings &s = bo->s;
+    const int d = bo->d, n = bo->n;
+    if (n - bo->flat_from < s.flat_window) return;
+    double jmin = INFINITY, jmax = -INFINITY;
+    for (int j = n - s.flat_window; j < n; ++j) {
+        jmin = std::fmin(jmin, bo->J[j]);
+        jmax = std::fmax(jmax, bo->J[j]);
+    }
+    if (!(jmax <= jmin + s.flat_rel * std::fabs(jmin))) return;
+    double lo_old[DM], hi_old[DM];
+    std::memcpy(lo_old, bo->lo, sizeof lo_old);
+    std::memcpy(hi_old, bo->hi, sizeof hi_old);
+    uint64_t ml = 0, mh = 0;
+    for (int k = 0; k < d; ++k) {
+        const double w = hi_old[k] - lo_old[k];
+        const double nl = std::fmax(lo_old[k] - s.flat_frac * w, s.clamp_lo[k]);
+        const double nh = std::fmin(hi_old[k] + s.flat_frac * w, s.clamp_hi[k]);
+        if (nl < lo_old[k]) { bo->lo[k] = nl; ml |= (uint64_t)1 << k; }
+        if (nh > hi_old[k]) { bo->hi[k] = nh; mh |= (uint64_t)1 << k; }
+    }
+    bo->flat_from = n;
+    if (ml | mh) {
+        push_event(bo, GT_BO_EVENT_GROW, lo_old, hi_old, ml, mh);
+        renormalise(bo);
+    }
+}
+
 bool finite_arr(const double *a, int n) {
     for (int i = 0; i < n; ++i)
         if (!std::isfinite(a[i])) return false;
@@ -255,6 +287,9 @@ void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     s->grow_tol = GT_BO_DEFAULT_GROW_TOL;
     s->grow_rel = GT_BO_DEFAULT_GROW_REL;
     s->grow_agree = 1;
+    s->flat_rel = GT_BO_DEFAULT_FLAT_REL;
+    s->flat_window = GT_BO_DEFAULT_FLAT_WINDOW;
+    s->flat_frac = GT_BO_DEFAULT_FLAT_FRAC;
     s->vd_period = 0;
     s->ubq_box_factor = GT_BO_DEFAULT_UBQ_BOX_FACTOR;
     s->param_dim = 0;
@@ -297,6 +332,9 @@ gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why) {
     BAD(!(s->grow_tol >= 0 && s->grow_tol < 0.5), "grow_tol must lie in [0, 0.5)");
     BAD(!(s->grow_rel >= 0) || !std::isfinite(s->grow_rel), "grow_rel must be >= 0 and finite");
     BAD(s->grow_agree != 0 && s->grow_agree != 1, "grow_agree must be 0 or 1");
+    BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
+    BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
+    BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be positive and finite");
     BAD(s->vd_period < 0, "vd_period must be >= 0");
     BAD(!(s->ubq_box_factor >= 1) || !std::isfinite(s->ubq_box_factor), "ubq_box_factor must be >= 1 and finite");
     BAD(enum_int(s->map) != GT_BO_MAP_IDENTITY && enum_int(s->map) != GT_BO_MAP_AFFINE, "map is not a gt_bo_map");
@@ -500,6 +538,7 @@ gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
             }
         }
     }
+    if (s.domain == GT_BO_DDA && s.flat_rel > 0) grow_if_flat(bo);
     if ((s.domain == GT_BO_DDA || s.domain == GT_BO_VANILLA) && s.grow_successes > 0 &&
         bo->succ >= s.grow_successes) {
         double lo2[DM], hi2[DM];

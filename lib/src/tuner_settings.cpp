@@ -67,6 +67,9 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->grow_frac = GT_TUNER_DEFAULT_GROW_FRAC;
     s->grow_agree = 1;
     s->ls_sqrt_dim = GT_TUNER_DEFAULT_LS_SQRT_DIM;
+    s->flat_rel = GT_TUNER_DEFAULT_FLAT_REL;
+    s->flat_window = GT_TUNER_DEFAULT_FLAT_WINDOW;
+    s->flat_frac = GT_TUNER_DEFAULT_FLAT_FRAC;
     s->seed = 1;
 }
 
@@ -75,6 +78,7 @@ void gt_tuner_settings_paper(gt_tuner_settings *s) {
     s->beta = GT_TUNER_PAPER_BETA;
     s->dda_min = 0;
     s->grow_successes = 0;
+    s->flat_rel = 0;
     s->ls_sqrt_dim = 0;
 }
 
@@ -120,6 +124,9 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
         BAD(!(s->grow_frac > 0) || !std::isfinite(s->grow_frac), "grow_frac must be > 0 and finite");
         BAD(s->grow_agree != 0 && s->grow_agree != 1, "grow_agree must be 0 or 1");
         BAD(s->ls_sqrt_dim != 0 && s->ls_sqrt_dim != 1, "ls_sqrt_dim must be 0 or 1");
+        BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
+        BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
+        BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be > 0 and finite");
         const char *cw = nullptr;
         BAD(gt_calib_settings_validate(&s->calib, &cw) != GT_OK, "calib settings are invalid (gt_calib_settings_validate)");
     }

@@ -135,6 +135,9 @@ void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b) {
     b->grow_successes = s->grow_successes;
     b->grow_frac = s->grow_frac;
     b->grow_agree = s->grow_agree;
+    b->flat_rel = s->flat_rel;
+    b->flat_window = s->flat_window;
+    b->flat_frac = s->flat_frac;
     b->gp_ls_sqrt_dim = s->ls_sqrt_dim;
     b->seed = stream_seed(s->seed, STREAM_BO);
 }

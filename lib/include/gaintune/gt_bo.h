@@ -11,7 +11,11 @@
  *   VANILLA boxes): after grow_successes consecutive observations that each lower the best J
  *   by more than the relative grow_rel, every face within grow_tol of the new incumbent moves
  *   out by grow_frac widths (gt_domain_grow_faces), without the GP's gradient (grow_agree 1:
- *   only faces θ* sits on too);
+ *   only faces θ* sits on too); growth when flat (flat_rel > 0, DDA boxes): when the last
+ *   flat_window observations, all made since the previous such growth, have costs within a
+ *   factor 1 + flat_rel (max J ≤ min J + flat_rel·|min J|), every face moves out by flat_frac
+ *   widths — the case DDA cannot handle, a cost that varies less inside the box than it is
+ *   worth resolving, whatever the GP makes of it;
  *   VD doubles the volume every vd_period observations;  UBQ: quadratic prior mean centred on
  *   [lo, hi] (c = centre, w = half-width) and a fixed safety box c ± ubq_box_factor·w;
  *   REMBO: fixed box [−√d_e, √d_e]^d_e (lo/hi ignored), A drawn from the seed at create.
@@ -65,6 +69,9 @@ typedef enum gt_bo_ucb_schedule { GT_BO_UCB_CONSTANT = 0, GT_BO_UCB_SRINIVAS = 1
 #define GT_BO_DEFAULT_GROW_FRAC 0.5
 #define GT_BO_DEFAULT_GROW_TOL 0.05
 #define GT_BO_DEFAULT_GROW_REL 1e-3
+#define GT_BO_DEFAULT_FLAT_REL 0.0     /* growth when flat off */
+#define GT_BO_DEFAULT_FLAT_WINDOW 4
+#define GT_BO_DEFAULT_FLAT_FRAC 0.5
 #define GT_BO_DEFAULT_UBQ_BOX_FACTOR 10.0
 #define GT_BO_DEFAULT_REFIT_EVALS 20   /* warm-started local refit after every observation */
 #define GT_BO_DEFAULT_REFIT_FULL_EVERY 5 /* 10 cost 1.5 ms less at d=48, n=100; regret within noise */
@@ -108,6 +115,9 @@ typedef struct gt_bo_settings {
     double grow_tol;                /* in [0, 0.5): incumbent "on a face" tolerance (widths) */
     double grow_rel;                /* >= 0: a success lowers the best J by more than rel·J */
     int grow_agree;                 /* 1: a face grows only if θ* sits on it too (default) */
+    double flat_rel;                /* >= 0: growth when flat (0: off), relative cost spread */
+    int flat_window;                /* 2..GT_MAX_OBS: observations the flatness test looks at */
+    double flat_frac;               /* > 0: face step of a growth when flat, in box widths */
     int vd_period;                  /* VD: double every k observations; 0 = 3d */
     double ubq_box_factor;          /* UBQ safety box half-width / initial half-width, >= 1 */
     double clamp_lo[GT_MAX_DIM], clamp_hi[GT_MAX_DIM]; /* default ∓inf; clamp_lo<=lo<hi<=clamp_hi */

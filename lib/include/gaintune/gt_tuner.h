@@ -85,6 +85,9 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_GROW_SUCCESSES 0     /* growth on success off */
 #define GT_TUNER_DEFAULT_GROW_FRAC GT_BO_DEFAULT_GROW_FRAC
 #define GT_TUNER_DEFAULT_LS_SQRT_DIM 1        /* GP lengthscale prior × √d */
+#define GT_TUNER_DEFAULT_FLAT_REL 0.002       /* growth when flat: costs within 0.2 % */
+#define GT_TUNER_DEFAULT_FLAT_WINDOW 3
+#define GT_TUNER_DEFAULT_FLAT_FRAC 1.0        /* each face out by one width: width × 3 */
 #define GT_TUNER_DEFAULT_MODEL_SAMPLES 500
 #define GT_TUNER_DEFAULT_DDA_GAMMA 1.0
 #define GT_TUNER_DEFAULT_DDA_CAP 1.0
@@ -138,6 +141,9 @@ typedef struct gt_tuner_settings {
     int grow_successes;          /* gt_bo grow_successes: growth on success (0: off) */
     double grow_frac;            /* gt_bo grow_frac */
     int grow_agree;              /* gt_bo grow_agree */
+    double flat_rel;             /* gt_bo flat_rel: growth when flat (0: off) */
+    int flat_window;             /* gt_bo flat_window */
+    double flat_frac;            /* gt_bo flat_frac */
     int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
     uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
 } gt_tuner_settings;
@@ -181,7 +187,7 @@ typedef struct gt_tuner_info {
 
 void gt_tuner_settings_default(gt_tuner_settings *s);
 /* The paper's domain rule over the current settings: posterior as identified (c = 1),
- * β = GT_TUNER_PAPER_BETA, DDA's step ∝ the gradient only, no growth on success, the GP's
+ * β = GT_TUNER_PAPER_BETA, DDA's step ∝ the gradient only, no growth on success or when flat, the GP's
  * lengthscale prior not scaled with √d (the studies' "k-…-paper" methods). */
 void gt_tuner_settings_paper(gt_tuner_settings *s);
 /* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string). */
