@@ -205,14 +205,16 @@ template <class E> int enum_int(const E &e) {
 }
 
 // Growth when flat: the last flat_window observations, all made since the previous such growth,
-// have costs within a factor 1 + flat_rel of each other: nothing in the box is worth resolving,
-// so every face moves out by flat_frac of its width (clamped).
+// have distinct costs within a factor 1 + flat_rel of each other: nothing in the box is worth
+// resolving, so every face moves out by flat_frac of its width (clamped).
 void grow_if_flat(gt_bo *bo) {
     const gt_bo_settings &s = bo->s;
     const int d = bo->d, n = bo->n;
     if (n - bo->flat_from < s.flat_window) return;
     double jmin = INFINITY, jmax = -INFINITY;
     for (int j = n - s.flat_window; j < n; ++j) {
+        for (int k = n - s.flat_window; k < j; ++k)  // equal costs are a repeated penalty (a
+            if (bo->J[k] == bo->J[j]) return;          // rejection or an abort), not flatness
         jmin = std::fmin(jmin, bo->J[j]);
         jmax = std::fmax(jmax, bo->J[j]);
     }

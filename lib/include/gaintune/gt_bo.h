@@ -12,8 +12,9 @@
  *   by more than the relative grow_rel, every face within grow_tol of the new incumbent moves
  *   out by grow_frac widths (gt_domain_grow_faces), without the GP's gradient (grow_agree 1:
  *   only faces θ* sits on too); growth when flat (flat_rel > 0, DDA boxes): when the last
- *   flat_window observations, all made since the previous such growth, have costs within a
- *   factor 1 + flat_rel (max J ≤ min J + flat_rel·|min J|), every face moves out by flat_frac
+ *   flat_window observations, all made since the previous such growth, have distinct costs
+ *   (equal ones are a repeated penalty) within a factor 1 + flat_rel (max J ≤ min J +
+ *   flat_rel·|min J|), every face moves out by flat_frac
  *   widths — the case DDA cannot handle, a cost that varies less inside the box than it is
  *   worth resolving, whatever the GP makes of it;
  *   VD doubles the volume every vd_period observations;  UBQ: quadratic prior mean centred on
