@@ -9,40 +9,12 @@
 #include "gaintune/gt_opt.h"
 #include "gaintune/gt_rng.h"
 
-namespace {
+#include "bo_internal.hpp"
 
-constexpr int DM = GT_MAX_DIM;
-constexpr int NM = GT_MAX_OBS;
-constexpr int NSTART = GT_MAX_STARTS;
-constexpr uint64_t REMBO_STREAM = ~(uint64_t)0;
-static_assert(GT_MAX_DIM <= 64, "gt_bo_event face masks are 64-bit");
-
-}  // namespace
-
-struct gt_bo {
-    gt_bo_settings s;
-    int d, D, n;
-    gt_gp *gp;
-    double lo[DM], hi[DM];          // current box
-    double Z[NM][DM];               // observations (search coordinates)
-    double J[NM];
-    int best;
-    int succ;                       // consecutive successes (growth on success)
-    int flat_from;                  // first observation after the last growth when flat
-    double tstar[DM];               // θ* after the last observe (on the box before growth)
-    int have_tstar;
-    double A[DM * DM];              // REMBO embedding, D×d_e
-    double rd[DM];                  // R_d quasi-random increments
-    gt_bo_event ev[GT_BO_EVENT_QUEUE];
-    int ev_head, ev_count;
-    unsigned ev_dropped;
-    // scratch (suggest/optimum/observe)
-    double top[NSTART][DM], topv[NSTART];
-    double xs[DM], xb[DM], tmp[DM];
-    gt_acq_params acq;
-    gt_opt_work ow;
-    char msg[160];
-};
+using gt_bo_detail::DM;
+using gt_bo_detail::NM;
+using gt_bo_detail::NSTART;
+using gt_bo_detail::REMBO_STREAM;
 
 namespace {
 
@@ -167,34 +139,6 @@ void find_optimum(gt_bo *bo, double *out) {
     multistart(bo, Obj::Mean, &rng, ncand, 2, bo->s.acq_evals, forced, nf, out, &f);
 }
 
-void push_event(gt_bo *bo, gt_bo_event_kind kind, const double *lo_old, const double *hi_old,
-                uint64_t ml, uint64_t mh) {
-    if (bo->ev_count == GT_BO_EVENT_QUEUE) {  // drop the oldest
-        bo->ev_head = (bo->ev_head + 1) % GT_BO_EVENT_QUEUE;
-        --bo->ev_count;
-        ++bo->ev_dropped;
-    }
-    gt_bo_event &e = bo->ev[(bo->ev_head + bo->ev_count) % GT_BO_EVENT_QUEUE];
-    ++bo->ev_count;
-    std::memset(&e, 0, sizeof e);
-    e.kind = kind;
-    e.iteration = bo->n;
-    e.dim = bo->d;
-    e.moved_lo = ml;
-    e.moved_hi = mh;
-    std::memcpy(e.lo_old, lo_old, sizeof(double) * bo->d);
-    std::memcpy(e.hi_old, hi_old, sizeof(double) * bo->d);
-    std::memcpy(e.lo_new, bo->lo, sizeof(double) * bo->d);
-    std::memcpy(e.hi_new, bo->hi, sizeof(double) * bo->d);
-}
-
-// The GP's unit cube follows the box. If refactorising fails the GP keeps its old
-// normalisation, which is still a valid model of the same data.
-void renormalise(gt_bo *bo) {
-    gt_status st = gt_gp_set_box(bo->gp, bo->lo, bo->hi);
-    (void)st;
-}
-
 // Enum fields may hold any int a C caller stored; read them as int (loading an out-of-range
 // value as the enum type is undefined behaviour).
 template <class E> int enum_int(const E &e) {
@@ -202,39 +146,6 @@ template <class E> int enum_int(const E &e) {
     int v;
     std::memcpy(&v, &e, sizeof v);
     return v;
-}
-
-// Growth when flat: the last flat_window observations, all made since the previous such growth,
-// have distinct costs within a factor 1 + flat_rel of each other: nothing in the box is worth
-// resolving, so every face moves out by flat_frac of its width (clamped).
-void grow_if_flat(gt_bo *bo) {
-    const gt_bo_settings &s = bo->s;
-    const int d = bo->d, n = bo->n;
-    if (n - bo->flat_from < s.flat_window) return;
-    double jmin = INFINITY, jmax = -INFINITY;
-    for (int j = n - s.flat_window; j < n; ++j) {
-        for (int k = n - s.flat_window; k < j; ++k)  // equal costs are a repeated penalty (a
-            if (bo->J[k] == bo->J[j]) return;          // rejection or an abort), not flatness
-        jmin = std::fmin(jmin, bo->J[j]);
-        jmax = std::fmax(jmax, bo->J[j]);
-    }
-    if (!(jmax <= jmin + s.flat_rel * std::fabs(jmin))) return;
-    double lo_old[DM], hi_old[DM];
-    std::memcpy(lo_old, bo->lo, sizeof lo_old);
-    std::memcpy(hi_old, bo->hi, sizeof hi_old);
-    uint64_t ml = 0, mh = 0;
-    for (int k = 0; k < d; ++k) {
-        const double w = hi_old[k] - lo_old[k];
-        const double nl = std::fmax(lo_old[k] - s.flat_frac * w, s.clamp_lo[k]);
-        const double nh = std::fmin(hi_old[k] + s.flat_frac * w, s.clamp_hi[k]);
-        if (nl < lo_old[k]) { bo->lo[k] = nl; ml |= (uint64_t)1 << k; }
-        if (nh > hi_old[k]) { bo->hi[k] = nh; mh |= (uint64_t)1 << k; }
-    }
-    bo->flat_from = n;
-    if (ml | mh) {
-        push_event(bo, GT_BO_EVENT_GROW, lo_old, hi_old, ml, mh);
-        renormalise(bo);
-    }
 }
 
 bool finite_arr(const double *a, int n) {
@@ -513,58 +424,7 @@ gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
     find_optimum(bo, bo->tmp);
     std::memcpy(bo->tstar, bo->tmp, sizeof(double) * d);
     bo->have_tstar = 1;
-    double lo_old[DM], hi_old[DM];
-    std::memcpy(lo_old, bo->lo, sizeof lo_old);
-    std::memcpy(hi_old, bo->hi, sizeof hi_old);
-    if (s.domain == GT_BO_VD) {
-        int period = s.vd_period ? s.vd_period : 3 * d;
-        if (n % period == 0 && gt_domain_vd(d, bo->lo, bo->hi, s.clamp_lo, s.clamp_hi) > 0) {
-            uint64_t ml = 0, mh = 0;
-            for (int k = 0; k < d; ++k) {
-                if (bo->lo[k] < lo_old[k]) ml |= (uint64_t)1 << k;
-                if (bo->hi[k] > hi_old[k]) mh |= (uint64_t)1 << k;
-            }
-            push_event(bo, GT_BO_EVENT_VD, lo_old, hi_old, ml, mh);
-            renormalise(bo);
-        }
-    } else if (s.domain == GT_BO_DDA) {
-        double mu, dmu[DM], ls[DM];
-        if (gt_gp_predict(bo->gp, bo->tstar, &mu, nullptr, dmu, nullptr) == GT_OK) {
-            for (int k = 0; k < d; ++k) dmu[k] *= bo->hi[k] - bo->lo[k];  // ∂μ/∂u
-            gt_gp_lengthscales(bo->gp, ls);
-            gt_dda_params p{s.dda_gamma, s.dda_cap, s.dda_tol, s.dda_min};
-            uint64_t ml, mh;
-            if (gt_domain_dda(d, bo->lo, bo->hi, bo->tstar, dmu, ls, &p, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
-                push_event(bo, GT_BO_EVENT_DDA, lo_old, hi_old, ml, mh);
-                renormalise(bo);
-            }
-        }
-    }
-    if (s.domain == GT_BO_DDA && s.flat_rel > 0) grow_if_flat(bo);
-    if ((s.domain == GT_BO_DDA || s.domain == GT_BO_VANILLA) && s.grow_successes > 0 &&
-        bo->succ >= s.grow_successes) {
-        double lo2[DM], hi2[DM];
-        std::memcpy(lo2, bo->lo, sizeof lo2);
-        std::memcpy(hi2, bo->hi, sizeof hi2);
-        // A face grows when the incumbent and θ* (found on the box before this observation's
-        // DDA step, i.e. lo_old/hi_old) both sit on it: the data and the model agree that the
-        // optimum lies beyond. A flat GP's θ* sits at the incumbent, so it grows there too.
-        double zc[DM];
-        for (int k = 0; k < d; ++k) {
-            const double w = hi_old[k] - lo_old[k], tl = s.grow_tol * w;
-            const double zb = bo->Z[bo->best][k], ts = bo->tstar[k];
-            const bool low = zb <= lo_old[k] + tl && (!s.grow_agree || ts <= lo_old[k] + tl);
-            const bool high = zb >= hi_old[k] - tl && (!s.grow_agree || ts >= hi_old[k] - tl);
-            zc[k] = low ? bo->lo[k] : high ? bo->hi[k] : 0.5 * (bo->lo[k] + bo->hi[k]);
-        }
-        uint64_t ml, mh;
-        if (gt_domain_grow_faces(d, bo->lo, bo->hi, zc, s.grow_frac, 0.0, s.clamp_lo,
-                                 s.clamp_hi, &ml, &mh) > 0) {
-            push_event(bo, GT_BO_EVENT_GROW, lo2, hi2, ml, mh);
-            renormalise(bo);
-            bo->succ = 0;
-        }
-    }
+    gt_bo_detail::grow_box(bo);
     bo->msg[0] = 0;
     return GT_OK;
 }

@@ -53,6 +53,48 @@ int gt_domain_grow_faces(int d, double *lo, double *hi, const double *z, double 
     return moved;
 }
 
+int gt_domain_grow_agreeing(int d, double *lo, double *hi, const double *ref_lo,
+                            const double *ref_hi, const double *z, const double *theta_star,
+                            double frac, double tol, const double *clamp_lo,
+                            const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi) {
+    double zc[64];  // z where both agree, the centre elsewhere (d <= 64: the face masks)
+    for (int k = 0; k < d; ++k) {
+        const double tl = tol * (ref_hi[k] - ref_lo[k]);
+        const bool low = z[k] <= ref_lo[k] + tl && (!theta_star || theta_star[k] <= ref_lo[k] + tl);
+        const bool high = z[k] >= ref_hi[k] - tl && (!theta_star || theta_star[k] >= ref_hi[k] - tl);
+        zc[k] = low ? lo[k] : high ? hi[k] : 0.5 * (lo[k] + hi[k]);
+    }
+    return gt_domain_grow_faces(d, lo, hi, zc, frac, 0.0, clamp_lo, clamp_hi, moved_lo, moved_hi);
+}
+
+int gt_domain_costs_flat(const double *J, int n, double rel) {
+    double jmin = INFINITY, jmax = -INFINITY;
+    for (int j = 0; j < n; ++j) {
+        for (int k = 0; k < j; ++k)
+            if (J[k] == J[j]) return 0;
+        jmin = std::fmin(jmin, J[j]);
+        jmax = std::fmax(jmax, J[j]);
+    }
+    return n > 0 && jmax <= jmin + rel * std::fabs(jmin);
+}
+
+int gt_domain_expand(int d, double *lo, double *hi, double frac, const double *clamp_lo,
+                     const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi) {
+    uint64_t ml = 0, mh = 0;
+    int moved = 0;
+    for (int k = 0; k < d; ++k) {
+        const double w = hi[k] - lo[k];
+        double nl = lo[k] - frac * w, nh = hi[k] + frac * w;
+        if (clamp_lo && nl < clamp_lo[k]) nl = clamp_lo[k];
+        if (clamp_hi && nh > clamp_hi[k]) nh = clamp_hi[k];
+        if (nl < lo[k]) { lo[k] = nl; ml |= (uint64_t)1 << k; ++moved; }
+        if (nh > hi[k]) { hi[k] = nh; mh |= (uint64_t)1 << k; ++moved; }
+    }
+    if (moved_lo) *moved_lo = ml;
+    if (moved_hi) *moved_hi = mh;
+    return moved;
+}
+
 int gt_domain_vd(int d, double *lo, double *hi, const double *clamp_lo, const double *clamp_hi) {
     double f = std::pow(2.0, 1.0 / d);
     int moved = 0;

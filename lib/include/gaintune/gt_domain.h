@@ -47,6 +47,21 @@ int gt_domain_grow_faces(int d, double *lo, double *hi, const double *z, double 
                          const double *clamp_lo, const double *clamp_hi, uint64_t *moved_lo,
                          uint64_t *moved_hi);
 
+/* Growth on success: the faces of [lo, hi] where z (the incumbent) and, when theta_star is not
+ * NULL, θ* both lie within tol·width of the same face of the reference box [ref_lo, ref_hi]
+ * move outward by frac·width (the width of [lo, hi]; clamped). Returns faces moved. */
+int gt_domain_grow_agreeing(int d, double *lo, double *hi, const double *ref_lo,
+                            const double *ref_hi, const double *z, const double *theta_star,
+                            double frac, double tol, const double *clamp_lo,
+                            const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi);
+
+/* Growth when flat, the test: 1 when the n costs J are pairwise distinct (equal costs are a
+ * repeated penalty) and max J ≤ min J + rel·|min J|; else 0. */
+int gt_domain_costs_flat(const double *J, int n, double rel);
+/* Every face out by frac·width (clamped). Returns faces moved. */
+int gt_domain_expand(int d, double *lo, double *hi, double frac, const double *clamp_lo,
+                     const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi);
+
 /* Volume doubling in place; returns the number of faces that moved. */
 int gt_domain_vd(int d, double *lo, double *hi, const double *clamp_lo, const double *clamp_hi);
 

@@ -1,0 +1,110 @@
+// gt_bo's box growth rules after each observation (contract in gt_bo.h and bo_internal.hpp).
+#include <cmath>
+#include <cstring>
+
+#include "bo_internal.hpp"
+#include "gaintune/gt_domain.h"
+
+namespace gt_bo_detail {
+
+void push_event(gt_bo *bo, gt_bo_event_kind kind, const double *lo_old, const double *hi_old,
+                uint64_t ml, uint64_t mh) {
+    if (bo->ev_count == GT_BO_EVENT_QUEUE) {  // drop the oldest
+        bo->ev_head = (bo->ev_head + 1) % GT_BO_EVENT_QUEUE;
+        --bo->ev_count;
+        ++bo->ev_dropped;
+    }
+    gt_bo_event &e = bo->ev[(bo->ev_head + bo->ev_count) % GT_BO_EVENT_QUEUE];
+    ++bo->ev_count;
+    std::memset(&e, 0, sizeof e);
+    e.kind = kind;
+    e.iteration = bo->n;
+    e.dim = bo->d;
+    e.moved_lo = ml;
+    e.moved_hi = mh;
+    std::memcpy(e.lo_old, lo_old, sizeof(double) * bo->d);
+    std::memcpy(e.hi_old, hi_old, sizeof(double) * bo->d);
+    std::memcpy(e.lo_new, bo->lo, sizeof(double) * bo->d);
+    std::memcpy(e.hi_new, bo->hi, sizeof(double) * bo->d);
+}
+
+// The GP's unit cube follows the box. If refactorising fails the GP keeps its old
+// normalisation, which is still a valid model of the same data.
+void renormalise(gt_bo *bo) {
+    gt_status st = gt_gp_set_box(bo->gp, bo->lo, bo->hi);
+    (void)st;
+}
+
+namespace {
+
+// Growth when flat: the last flat_window observations, all made since the previous such growth,
+// have distinct costs within a factor 1 + flat_rel of each other: nothing in the box is worth
+// resolving, so every face moves out by flat_frac of its width (clamped).
+void grow_if_flat(gt_bo *bo) {
+    const gt_bo_settings &s = bo->s;
+    const int n = bo->n;
+    if (n - bo->flat_from < s.flat_window) return;
+    if (!gt_domain_costs_flat(bo->J + (n - s.flat_window), s.flat_window, s.flat_rel)) return;
+    double lo_old[DM], hi_old[DM];
+    std::memcpy(lo_old, bo->lo, sizeof lo_old);
+    std::memcpy(hi_old, bo->hi, sizeof hi_old);
+    bo->flat_from = n;
+    uint64_t ml, mh;
+    if (gt_domain_expand(bo->d, bo->lo, bo->hi, s.flat_frac, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
+        push_event(bo, GT_BO_EVENT_GROW, lo_old, hi_old, ml, mh);
+        renormalise(bo);
+    }
+}
+
+}  // namespace
+
+void grow_box(gt_bo *bo) {
+    const gt_bo_settings &s = bo->s;
+    const int d = bo->d, n = bo->n;
+    double lo_old[DM], hi_old[DM];
+    std::memcpy(lo_old, bo->lo, sizeof lo_old);
+    std::memcpy(hi_old, bo->hi, sizeof hi_old);
+    if (s.domain == GT_BO_VD) {
+        int period = s.vd_period ? s.vd_period : 3 * d;
+        if (n % period == 0 && gt_domain_vd(d, bo->lo, bo->hi, s.clamp_lo, s.clamp_hi) > 0) {
+            uint64_t ml = 0, mh = 0;
+            for (int k = 0; k < d; ++k) {
+                if (bo->lo[k] < lo_old[k]) ml |= (uint64_t)1 << k;
+                if (bo->hi[k] > hi_old[k]) mh |= (uint64_t)1 << k;
+            }
+            push_event(bo, GT_BO_EVENT_VD, lo_old, hi_old, ml, mh);
+            renormalise(bo);
+        }
+    } else if (s.domain == GT_BO_DDA) {
+        double mu, dmu[DM], ls[DM];
+        if (gt_gp_predict(bo->gp, bo->tstar, &mu, nullptr, dmu, nullptr) == GT_OK) {
+            for (int k = 0; k < d; ++k) dmu[k] *= bo->hi[k] - bo->lo[k];  // ∂μ/∂u
+            gt_gp_lengthscales(bo->gp, ls);
+            gt_dda_params p{s.dda_gamma, s.dda_cap, s.dda_tol, s.dda_min};
+            uint64_t ml, mh;
+            if (gt_domain_dda(d, bo->lo, bo->hi, bo->tstar, dmu, ls, &p, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
+                push_event(bo, GT_BO_EVENT_DDA, lo_old, hi_old, ml, mh);
+                renormalise(bo);
+            }
+        }
+    }
+    if (s.domain == GT_BO_DDA && s.flat_rel > 0) grow_if_flat(bo);
+    if ((s.domain == GT_BO_DDA || s.domain == GT_BO_VANILLA) && s.grow_successes > 0 &&
+        bo->succ >= s.grow_successes) {
+        double lo2[DM], hi2[DM];
+        std::memcpy(lo2, bo->lo, sizeof lo2);
+        std::memcpy(hi2, bo->hi, sizeof hi2);
+        // Tested on the box θ* was found on (before this observation's DDA step); a flat GP's
+        // θ* sits at the incumbent, so it agrees there too.
+        uint64_t ml, mh;
+        if (gt_domain_grow_agreeing(d, bo->lo, bo->hi, lo_old, hi_old, bo->Z[bo->best],
+                                    s.grow_agree ? bo->tstar : nullptr, s.grow_frac, s.grow_tol,
+                                    s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
+            push_event(bo, GT_BO_EVENT_GROW, lo2, hi2, ml, mh);
+            renormalise(bo);
+            bo->succ = 0;
+        }
+    }
+}
+
+}  // namespace gt_bo_detail
