@@ -79,7 +79,7 @@ static void test_status_frame_decodes_byte_exact_vector(void **st)
         0x03, 0x09,       /* module id 777 */
         0x00, 0x02, 0x00, /* enc0 = 512 counts = quarter turn */
         0xFF, 0xFC, 0x00, /* enc1 = -1024 counts = -half turn */
-        0x00, 0x10, 0x00, /* tach 4096 */
+        0x00, 0x10, 0x00, /* tach: direction clear, period 4096 ticks */
         0x05,             /* amp fault + stall error */
         0x01, 0x2C,       /* current raw 300 */
         0, 0, 0,
@@ -89,7 +89,8 @@ static void test_status_frame_decodes_byte_exact_vector(void **st)
     assert_int_equal(s.module_id, 777);
     assert_int_equal(s.enc[0], 512);
     assert_int_equal(s.enc[1], -1024);
-    assert_int_equal(s.tach, 4096);
+    assert_int_equal(s.tach, 0x001000);
+    assert_true(fabs(fwi_qube_tach_counts_per_s(s.tach) - 1.6e8 / 4096.0) < 1e-9);
     assert_true(s.status & FWI_QUBE_S_AMP_FAULT);
     assert_false(s.status & FWI_QUBE_S_STALL_DETECTED);
     assert_true(s.status & FWI_QUBE_S_STALL_ERROR);
@@ -104,6 +105,62 @@ static void test_status_frame_decodes_byte_exact_vector(void **st)
     const uint8_t neg[17] = {0x03, 0x09, 0x80, 0x00, 0x00};
     assert_int_equal(fwi_qube_unpack(neg, 17, &s), FWI_OK);
     assert_int_equal(s.enc[0], -8388608);
+}
+
+/* The tachometer is a direction bit plus a 23-bit period in 40 MHz ticks, not a signed count. */
+static void test_tachometer_worked_examples_decode_to_speed(void **st)
+{
+    (void)st;
+    struct { uint8_t b[3]; double counts_per_s; } ex[] = {
+        {{0x7F, 0xFF, 0xFF}, 0.0},     /* stopped */
+        {{0x00, 0x9C, 0x40}, 4000.0},  /* T = 40000 */
+        {{0x80, 0x9C, 0x40}, -4000.0}, /* the other direction */
+        {{0xFF, 0xFF, 0xFF}, 0.0},     /* stopped, direction bit set */
+        {{0x00, 0x00, 0x00}, 0.0},     /* T = 0: treated as stopped */
+        {{0x00, 0x00, 0x01}, 1.6e8},
+    };
+    for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++) {
+        uint8_t in[17] = {0x03, 0x09};
+        memcpy(in + 8, ex[i].b, 3);
+        fwi_qube_status s;
+        assert_int_equal(fwi_qube_unpack(in, 17, &s), FWI_OK);
+        assert_int_equal(s.tach, ((uint32_t)ex[i].b[0] << 16) | (ex[i].b[1] << 8) | ex[i].b[2]);
+        assert_true(fabs(fwi_qube_tach_counts_per_s(s.tach) - ex[i].counts_per_s) < 1e-9);
+        uint8_t back[17];
+        assert_int_equal(fwi_qube_pack_status(&s, back, 17), 17);
+        assert_memory_equal(back, in, 17);
+    }
+    /* 4000 counts/s = 4000 · 2π/2048 rad/s */
+    assert_true(fabs(fwi_qube_tach_counts_per_s(0x009C40) * 2 * PI / 2048 - 12.271846303) < 1e-8);
+}
+
+static void test_tachometer_encode_inverts_decode_and_saturates_to_stopped(void **st)
+{
+    (void)st;
+    assert_int_equal(fwi_qube_tach_encode(4000.0), 0x009C40);
+    assert_int_equal(fwi_qube_tach_encode(-4000.0), 0x809C40);
+    assert_int_equal(fwi_qube_tach_encode(0.0), 0x7FFFFF);
+    assert_int_equal(fwi_qube_tach_encode(NAN), 0x7FFFFF);
+    assert_int_equal(fwi_qube_tach_encode(10.0), 0x7FFFFF);   /* period beyond 23 bits */
+    assert_int_equal(fwi_qube_tach_encode(-10.0), 0x7FFFFF);
+    assert_int_equal(fwi_qube_tach_encode(1e12), 0x000001);   /* shortest period */
+    assert_int_equal(fwi_qube_tach_encode(-1e12), 0x800001);
+    /* round trip within the period's resolution: |dv/v| <= 0.5 / T */
+    for (double v = 20.0; v < 2e5; v *= 1.37) {
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+            uint32_t w = fwi_qube_tach_encode(sgn * v);
+            double back = fwi_qube_tach_counts_per_s(w);
+            double T = 1.6e8 / v;
+            assert_true(back * sgn > 0);
+            assert_true(fabs(back - sgn * v) <= v * (0.5 / T) * 1.0001 + 1e-9);
+        }
+    }
+    fwi_qube_status s;
+    memset(&s, 0, sizeof s);
+    s.module_id = 777;
+    s.tach = 0x1000000u; /* 25 bits: not a tachometer word */
+    uint8_t buf[17];
+    assert_int_equal(fwi_qube_pack_status(&s, buf, 17), FWI_E_ARG);
 }
 
 static void test_wrong_module_id_and_short_frames_are_reported(void **st)
@@ -138,6 +195,8 @@ int main(void)
         cmocka_unit_test(test_command_frame_is_byte_exact),
         cmocka_unit_test(test_command_fields_out_of_range_are_refused_not_clamped),
         cmocka_unit_test(test_status_frame_decodes_byte_exact_vector),
+        cmocka_unit_test(test_tachometer_worked_examples_decode_to_speed),
+        cmocka_unit_test(test_tachometer_encode_inverts_decode_and_saturates_to_stopped),
         cmocka_unit_test(test_wrong_module_id_and_short_frames_are_reported),
         cmocka_unit_test(test_volts_to_duty_rounds_and_saturates),
     };

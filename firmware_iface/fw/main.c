@@ -1,8 +1,8 @@
 /* The firmware-check image: what a Qube rig's controller runs, with the peripherals reduced to
  * memory-mapped registers (addresses of a generic MCU, never executed here). It links every
  * firmware_iface module the way a real rig uses them: serial frames in and out, ISO-TP on CAN,
- * the controller with HMAC authentication, and the Qube SPI codec, so that the sizes and the
- * symbol check cover the real call graph. All state is static: nothing is allocated. */
+ * the controller with HMAC authentication, the Qube SPI codec and the estimator (counts and
+ * tachometer → state), so that the sizes and the symbol check cover the real call graph. All state is static: nothing is allocated. */
 #include <stdint.h>
 #include <string.h>
 
@@ -26,6 +26,7 @@ static uint8_t can_rx_buf[FWI_RIG_PACKET_MAX];
 static uint8_t can_tx_buf[FWI_RIG_PACKET_MAX];
 static volatile uint64_t now_us;
 static volatile int use_can;
+static fwi_est est;
 static double x_meas[4];
 
 static void can_put(const fwi_can_frame *f)
@@ -86,13 +87,8 @@ void fwi_systick_handler(void)
     double u[FWI_MAX_NU];
     for (int i = 0; i < FWI_QUBE_FRAME_LEN; i++) rx[i] = (uint8_t)SPI_DR;
     fwi_qube_status st;
-    if (fwi_qube_unpack(rx, sizeof rx, &st) == FWI_OK) {
-        double th = fwi_qube_counts_to_rad(st.enc[0]), al = fwi_qube_counts_to_rad(st.enc[1]);
-        x_meas[2] = (th - x_meas[0]) * 1000.0; /* finite-difference rates at 1 kHz */
-        x_meas[3] = (al - x_meas[1]) * 1000.0;
-        x_meas[0] = th;
-        x_meas[1] = al;
-    }
+    if (fwi_qube_unpack(rx, sizeof rx, &st) == FWI_OK)
+        fwi_est_update(&est, st.enc, fwi_qube_tach_counts_per_s(st.tach), x_meas);
     now_us += 1000;
     (void)fwi_ctrl_step(&ctrl, x_meas, now_us, u);
     fwi_qube_cmd c;
@@ -118,6 +114,11 @@ int main(void)
     cfg.x_min[0] = -1.8; cfg.x_max[0] = 1.8; /* arm travel */
     cfg.has_safe = 1;
     cfg.K_safe[0] = -2.0; cfg.K_safe[1] = 35.0; cfg.K_safe[2] = -1.5; cfg.K_safe[3] = 3.0;
+    fwi_est_settings es;
+    fwi_est_settings_qube(&es, 2, cfg.dt); /* Furuta: arm + pendulum encoders */
+    es.ch[0].vel = FWI_EST_VEL_TACH;       /* arm rate from the tachometer */
+    es.tach_filter_hz = 100.0;
+    if (fwi_est_init(&est, &es) != FWI_OK) return 1;
     const fwi_ctrl_io io = {link_send, NULL, NULL};
     if (fwi_ctrl_init(&ctrl, &cfg, &io, 0) != FWI_OK) return 1;
     if (fwi_frame_decoder_init(&uart_dec, uart_rx, sizeof uart_rx) != FWI_OK) return 1;

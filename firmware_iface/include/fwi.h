@@ -8,4 +8,5 @@
 #include "fwi_hmac.h"
 #include "fwi_ctrl.h"
 #include "fwi_qube.h"
+#include "fwi_est.h"
 #endif

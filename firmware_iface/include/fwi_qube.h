@@ -10,9 +10,18 @@
  *         duty": the sign lives in bit 14)
  * Qube → host (status), 17 bytes:
  *   0-1 module id (777 for the Qube Servo 2)   2-4 encoder 0 (arm)   5-7 encoder 1 (pendulum)
- *   (24-bit two's complement counts)   8-10 tachometer (24-bit two's complement, raw)
+ *   (24-bit two's complement counts)   8-10 tachometer word (below)
  *   11 status bits (FWI_QUBE_S_*)   12-13 motor current sense (unsigned raw)   14-16 unused
  * Encoders: 2048 counts per revolution.
+ *
+ * Tachometer word (24 bits): bit 23 = direction, bits 22..0 = period T in 40 MHz ticks between
+ * rising edges of encoder 0's A channel (4 counts). Speed = 4 / (T · 25 ns) = 1.6e8 / T counts/s.
+ * T = 0x7FFFFF (also the whole word 0xFFFFFF) and T = 0 mean stopped (speed 0).
+ * Sign convention of this codec: direction bit clear → positive speed, set → negative. The
+ * datasheet calls bit 23 = 0 "counter-clockwise"; which way encoder 0 counts then is not
+ * verified on hardware, so fwi_est takes a tach_sign setting (default: positive tach speed =
+ * encoder-0 counts increasing). Examples: 7F FF FF → 0; 00 9C 40 → +4000 counts/s;
+ * 80 9C 40 → −4000 counts/s; FF FF FF → 0.
  *
  * Portable C99, no allocation, reentrant.
  */
@@ -35,6 +44,13 @@ extern "C" {
 #define FWI_QUBE_LED_MAX 999
 #define FWI_QUBE_ENC_MIN (-8388608L) /* 24-bit two's complement range */
 #define FWI_QUBE_ENC_MAX 8388607L
+
+/* Tachometer word (bytes 8-10). */
+#define FWI_QUBE_TACH_DIR 0x800000u        /* direction bit (set = negative speed here) */
+#define FWI_QUBE_TACH_PERIOD 0x7FFFFFu     /* period mask; this value = stopped */
+#define FWI_QUBE_TACH_CLOCK_HZ 40000000.0  /* period counter clock */
+#define FWI_QUBE_TACH_COUNTS_PER_PERIOD 4  /* encoder counts per A-channel period */
+#define FWI_QUBE_TACH_K 1.6e8              /* counts/s = K / T */
 
 /* Write-mask bits (byte 2). */
 #define FWI_QUBE_W_MOTOR 0x01u
@@ -62,7 +78,8 @@ typedef struct fwi_qube_cmd {
 typedef struct fwi_qube_status {
     uint16_t module_id;
     int32_t enc[2];        /* counts: arm, pendulum */
-    int32_t tach;          /* raw */
+    uint32_t tach;         /* raw 24-bit word: direction bit | period (decode with
+                              fwi_qube_tach_counts_per_s) */
     uint8_t status;        /* FWI_QUBE_S_* */
     uint16_t current_raw;
 } fwi_qube_status;
@@ -77,6 +94,14 @@ FWI_NODISCARD int fwi_qube_unpack(const uint8_t *buf, size_t len, fwi_qube_statu
 FWI_NODISCARD int fwi_qube_unpack_cmd(const uint8_t *buf, size_t len, fwi_qube_cmd *c);
 /* Packs a status frame (for a simulated Qube / tests). */
 FWI_NODISCARD int fwi_qube_pack_status(const fwi_qube_status *s, uint8_t *buf, size_t cap);
+
+/* Tachometer word → encoder-0 speed in counts/s (sign as in the header comment); 0 for the
+ * stopped codes (period 0x7FFFFF or 0). Bits above 23 are ignored. */
+double fwi_qube_tach_counts_per_s(uint32_t tach);
+/* Inverse for a simulated Qube: T = round(1.6e8 / |v|) with the direction bit set for v < 0;
+ * speeds whose period would not fit in 23 bits (|v| < 1.6e8 / 0x7FFFFE ≈ 19.07 counts/s),
+ * v = 0 and non-finite v give the stopped word 0x7FFFFF; T >= 1 (|v| <= 1.6e8). */
+uint32_t fwi_qube_tach_encode(double counts_per_s);
 
 /* counts · 2π / 2048. */
 double fwi_qube_counts_to_rad(int32_t counts);

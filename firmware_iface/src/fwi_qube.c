@@ -67,7 +67,7 @@ int fwi_qube_unpack(const uint8_t *buf, size_t len, fwi_qube_status *s)
     s->module_id = (uint16_t)((buf[0] << 8) | buf[1]);
     s->enc[0] = get24(buf + 2);
     s->enc[1] = get24(buf + 5);
-    s->tach = get24(buf + 8);
+    s->tach = ((uint32_t)buf[8] << 16) | ((uint32_t)buf[9] << 8) | buf[10];
     s->status = buf[11];
     s->current_raw = (uint16_t)((buf[12] << 8) | buf[13]);
     return s->module_id == FWI_QUBE_MODULE_ID ? FWI_OK : FWI_E_MODULE;
@@ -79,13 +79,13 @@ int fwi_qube_pack_status(const fwi_qube_status *s, uint8_t *buf, size_t cap)
     if (cap < FWI_QUBE_FRAME_LEN) return FWI_E_CAPACITY;
     for (int i = 0; i < 2; i++)
         if (s->enc[i] < FWI_QUBE_ENC_MIN || s->enc[i] > FWI_QUBE_ENC_MAX) return FWI_E_ARG;
-    if (s->tach < FWI_QUBE_ENC_MIN || s->tach > FWI_QUBE_ENC_MAX) return FWI_E_ARG;
+    if (s->tach > 0xFFFFFFu) return FWI_E_ARG;
     memset(buf, 0, FWI_QUBE_FRAME_LEN);
     buf[0] = (uint8_t)(s->module_id >> 8);
     buf[1] = (uint8_t)s->module_id;
     put24(buf + 2, s->enc[0]);
     put24(buf + 5, s->enc[1]);
-    put24(buf + 8, s->tach);
+    put24(buf + 8, (int32_t)s->tach);
     buf[11] = s->status;
     buf[12] = (uint8_t)(s->current_raw >> 8);
     buf[13] = (uint8_t)s->current_raw;
@@ -104,4 +104,22 @@ int16_t fwi_qube_volts_to_duty(double v, double v_supply)
     if (d > FWI_QUBE_DUTY_MAX) return FWI_QUBE_DUTY_MAX;
     if (d < -FWI_QUBE_DUTY_MAX) return -FWI_QUBE_DUTY_MAX;
     return (int16_t)(d >= 0.0 ? d + 0.5 : d - 0.5);
+}
+
+double fwi_qube_tach_counts_per_s(uint32_t tach)
+{
+    const uint32_t t = tach & FWI_QUBE_TACH_PERIOD;
+    if (t == 0 || t == FWI_QUBE_TACH_PERIOD) return 0.0;
+    const double v = FWI_QUBE_TACH_K / (double)t;
+    return (tach & FWI_QUBE_TACH_DIR) ? -v : v;
+}
+
+uint32_t fwi_qube_tach_encode(double counts_per_s)
+{
+    if (!isfinite(counts_per_s) || counts_per_s == 0.0) return FWI_QUBE_TACH_PERIOD;
+    const double a = fabs(counts_per_s);
+    const double t = floor(FWI_QUBE_TACH_K / a + 0.5);
+    if (t >= (double)FWI_QUBE_TACH_PERIOD) return FWI_QUBE_TACH_PERIOD;
+    const uint32_t period = t < 1.0 ? 1u : (uint32_t)t;
+    return counts_per_s < 0.0 ? (period | FWI_QUBE_TACH_DIR) : period;
 }
