@@ -14,17 +14,17 @@ extern "C" {
 #include <setjmp.h>
 #include <cmocka.h>
 }
+#include "fwi_qube.h"
 #include "sim_plant.h"
+#include "sim_sensor.h"
 #include "sim_reference.h"
 
 namespace {
-sim_plant *make(const char *name, double substep, double noise = 0.0, int quantize = 0) {
+sim_plant *make(const char *name, double substep, double noise = 0.0) {
     sim_plant_settings s;
     sim_plant_settings_default(&s);
     s.substep = substep;
     s.noise_scale = noise;
-    s.quantize = quantize;
-    s.velocity_filter_hz = 0;
     sim_plant *p = nullptr;
     assert_int_equal(sim_plant_create(name, &s, &p), GT_OK);
     return p;
@@ -200,15 +200,21 @@ static void test_angles_are_unwrapped_across_full_turns(void **) {
 }
 
 static void test_qube_encoders_quantise_angles_to_2048_counts(void **) {
-    sim_plant *p = make("furuta", 0.0, 0.0, 1);
+    sim_plant *p = make("furuta", 0.0, 0.0);
     const double x0[] = {0.1, 0.2, 0, 0}, u[] = {1.0};
     assert_int_equal(sim_plant_reset(p, x0), GT_OK);
+    sim_sensor_settings ss;
+    sim_sensor_settings_default(&ss);
+    ss.velocity_filter_hz = 0;  // raw difference
+    sim_sensor sens;
+    assert_int_equal(sim_sensor_init(&sens, p, 0.004, &ss), GT_OK);
+    sim_sensor_reset(&sens, p, x0);
     const double res = 2 * M_PI / 2048;
     double y[4], yprev[4], x[4];
-    sim_plant_observe(p, yprev);
+    std::memcpy(yprev, sens.y, sizeof yprev);
     for (int k = 0; k < 20; ++k) {
         assert_int_equal(sim_plant_step(p, u, 0.004), GT_OK);
-        sim_plant_observe(p, y);
+        assert_int_equal(sim_sensor_read(&sens, p, y), GT_OK);
         sim_plant_state(p, x);
         for (int i = 0; i < 2; ++i) {
             const double c = y[i] / res;
@@ -218,6 +224,35 @@ static void test_qube_encoders_quantise_angles_to_2048_counts(void **) {
         }
         std::memcpy(yprev, y, sizeof y);
     }
+    sim_plant_destroy(p);
+}
+
+// The plant's SPI frame is the Qube's: module id, the counts in the Qube's convention (arm
+// negated, pendulum 1024 at upright), the tachometer word of the arm rate, the motor current.
+static void test_qube_plant_frame_carries_counts_tachometer_and_current(void **) {
+    sim_plant *p = make("furuta", 0.0, 0.0);
+    const double res = 2 * M_PI / 2048;
+    const double x0[] = {100.4 * res, -10.2 * res, 4000 * res, 0};  // arm at 4000 counts/s
+    assert_int_equal(sim_plant_reset(p, x0), GT_OK);
+    assert_true(sim_plant_is_qube(p));
+    uint8_t f[17];
+    assert_int_equal(sim_plant_qube_frame(p, f, sizeof f), GT_OK);
+    fwi_qube_status s;
+    assert_int_equal(fwi_qube_unpack(f, sizeof f, &s), FWI_OK);
+    assert_int_equal(s.module_id, 777);
+    assert_int_equal(s.enc[0], -100);
+    assert_int_equal(s.enc[1], 1024 - 10);
+    // positive arm rate = counts decreasing: direction bit set, T = 1.6e8 / 4000
+    assert_int_equal(s.tach, 0x800000u | 40000u);
+    assert_int_equal(s.status, 0);
+    // zero volts at 4000 counts/s: I = -km w / Rm, raw = 8190 + 9828 I
+    const double amps = -0.042 * 4000 * res / 8.4;
+    assert_true(std::fabs(s.current_raw - (8190 + 9828 * amps)) <= 0.5);
+    assert_int_equal(sim_plant_qube_frame(p, f, 16), GT_E_INVALID_ARG);
+    sim_plant *c = make("cartpole", 0.0);
+    assert_false(sim_plant_is_qube(c));
+    assert_int_equal(sim_plant_qube_frame(c, f, sizeof f), GT_E_INVALID_ARG);
+    sim_plant_destroy(c);
     sim_plant_destroy(p);
 }
 
@@ -305,14 +340,20 @@ static double encoder_velocity_error(double filter_hz) {
     sim_plant_settings s;
     sim_plant_settings_default(&s);
     s.noise_scale = 0;
-    s.velocity_filter_hz = filter_hz;
     sim_plant *p = nullptr;
     assert_int_equal(sim_plant_create("disk", &s, &p), GT_OK);
+    sim_sensor_settings ss;
+    sim_sensor_settings_default(&ss);
+    ss.velocity_filter_hz = filter_hz;
+    sim_sensor sens;
+    assert_int_equal(sim_sensor_init(&sens, p, 0.01, &ss), GT_OK);
+    const double zero[2] = {0, 0};
+    sim_sensor_reset(&sens, p, zero);
     const double u[] = {0.5};  // steady state 0.5 · 239.3 / 10.05 ≈ 11.9 rad/s
     double y[2], x[2], worst = 0;
     for (int k = 0; k < 300; ++k) {
         assert_int_equal(sim_plant_step(p, u, 0.01), GT_OK);
-        sim_plant_observe(p, y);
+        assert_int_equal(sim_sensor_read(&sens, p, y), GT_OK);
         sim_plant_state(p, x);
         if (k >= 200) worst = std::fmax(worst, std::fabs(y[1] - x[1]));
     }
@@ -351,6 +392,7 @@ int main(void) {
         cmocka_unit_test(test_reset_puts_every_plant_in_the_requested_state),
         cmocka_unit_test(test_angles_are_unwrapped_across_full_turns),
         cmocka_unit_test(test_qube_encoders_quantise_angles_to_2048_counts),
+        cmocka_unit_test(test_qube_plant_frame_carries_counts_tachometer_and_current),
         cmocka_unit_test(test_seeded_noise_repeats_exactly_and_seeds_differ),
         cmocka_unit_test(test_inputs_saturate_at_the_actuator_limits),
         cmocka_unit_test(test_bad_input_is_rejected_and_leaves_the_state),

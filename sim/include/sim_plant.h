@@ -15,12 +15,12 @@
  * period dt, split into n = ceil(dt / substep) fixed ODE world steps (dWorldStep) of dt/n.
  * Process noise: white, zero-order-held generalized forces, one N(0, σ_i² · noise_scale²) draw per
  * noise channel per control period from a gt_rng owned by the plant and seeded from settings.
- * Observation: Qube encoders (2048 counts/rev) quantise the angles of "disk" and "furuta"; their
- * velocities are the backward difference of the quantised angles over the last control period,
- * low-passed: v_k = v_{k−1} + a (d_k − v_{k−1}), a = 1 − exp(−2π f_c dt) (f_c =
- * velocity_filter_hz; 0 = raw difference) — the Qube's usual filtered-derivative estimate. After
- * reset the estimate starts at the true x0 velocities. The other plants observe the true state.
- *
+ * Sensors: the Qube plants ("disk", "furuta") produce what the Qube Servo 2's SPI read frame
+ * carries (sim_plant_qube_frame: module id 777, encoder 0 = arm/disk and encoder 1 = pendulum
+ * counts, 2048 per turn, in the Qube's counting convention — arm counts = −θ·2048/2π, pendulum
+ * counts reset hanging down, 1024 at upright, see fwi_est.h; the tachometer word of the arm rate;
+ * status 0; current sense of the motor law). Turning that into a measured state is the
+ * estimator's job (sim_sensor.h, fwi_est.h), not the plant's.
  * Ownership: a sim_plant owns its ODE world; create/destroy are the only calls that allocate.
  * Thread safety: one plant per thread, created on the thread that steps it (sim_plant_create
  * allocates that thread's ODE data); dInitODE2 runs once per process (guarded).
@@ -29,6 +29,7 @@
 #ifndef SIM_PLANT_H
 #define SIM_PLANT_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include "gaintune/gt_status.h"
 
@@ -40,7 +41,7 @@ extern "C" {
 #define SIM_MAX_NU 4
 #define SIM_MAX_PARAMS 24
 #define SIM_ENCODER_COUNTS_PER_REV 2048
-#define SIM_DEFAULT_VELOCITY_FILTER_HZ 20.0
+#define SIM_DEFAULT_VELOCITY_FILTER_HZ 20.0 /* the rig estimator's rate low-pass (sim_sensor.h) */
 
 typedef struct sim_plant sim_plant;
 
@@ -48,9 +49,6 @@ typedef struct sim_plant_settings {
     double substep;     /* upper bound on the ODE world step [s]; 0 = the plant's default */
     double noise_scale; /* multiplies the plant's nominal noise stds; 0 = deterministic [-] */
     uint64_t seed;      /* seed of the process-noise stream */
-    int quantize;       /* 1 = observe through the device's encoders (where it has them) */
-    double velocity_filter_hz; /* encoder plants: first-order low-pass on the differenced
-                                  velocity, cutoff [Hz]; 0 = raw backward difference */
 } sim_plant_settings;
 
 typedef struct sim_param {
@@ -59,11 +57,9 @@ typedef struct sim_param {
     const char *unit;
 } sim_param;
 
-/* Defaults: substep 0 (plant default), noise_scale 1, seed 0, quantize 1,
- * velocity_filter_hz SIM_DEFAULT_VELOCITY_FILTER_HZ. */
+/* Defaults: substep 0 (plant default), noise_scale 1, seed 0. */
 void sim_plant_settings_default(sim_plant_settings *s);
-/* GT_E_INVALID_ARG for substep outside [0, 0.1], noise_scale < 0, velocity_filter_hz < 0 or
- * quantize not 0/1; GT_E_NOT_FINITE for NaN/inf. */
+/* GT_E_INVALID_ARG for substep outside [0, 0.1] or noise_scale < 0; GT_E_NOT_FINITE for NaN/inf. */
 GT_NODISCARD gt_status sim_plant_settings_validate(const sim_plant_settings *s);
 
 /* Names accepted by sim_plant_create, NULL-terminated. */
@@ -100,8 +96,12 @@ GT_NODISCARD gt_status sim_plant_reset(sim_plant *p, const double *x0);
 GT_NODISCARD gt_status sim_plant_step(sim_plant *p, const double *u, double dt);
 /* True state (size nx) from the ODE bodies (angles unwrapped across steps). */
 void sim_plant_state(const sim_plant *p, double *x);
-/* What the device's sensors give (size nx), see the header comment. */
-void sim_plant_observe(const sim_plant *p, double *y);
+/* 1 for the plants with the Qube's SPI frame ("disk", "furuta"), else 0. */
+int sim_plant_is_qube(const sim_plant *p);
+/* The Qube's 17-byte SPI read frame of the current state into buf (cap >= 17), see the header
+ * comment. GT_E_INVALID_ARG if p is not a Qube plant or cap < 17; GT_E_NOT_FINITE if the state
+ * is not finite (a diverged simulation: no frame). */
+GT_NODISCARD gt_status sim_plant_qube_frame(const sim_plant *p, uint8_t *buf, size_t cap);
 /* Input applied in the last step after saturation (size nu). */
 void sim_plant_applied_input(const sim_plant *p, double *u);
 /* Simulated time since the last reset [s]. */

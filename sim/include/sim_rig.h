@@ -3,8 +3,9 @@
  *
  * One tick (sim_rig_tick):
  *   1. every pending host message is taken from transport.poll and given to fwi_ctrl_on_message;
- *   2. y = the plant's observation; u = fwi_ctrl_step(y, now_us);
- *   3. the plant is stepped with u over the task's dt (simulated time).
+ *   2. y = the measurement (sim_sensor.h: for the Qube plants the SPI frame decoded with
+ *      fwi_qube and turned into the state by fwi_est, as on the MCU); u = fwi_ctrl_step(y, now_us);
+ *   3. the plant is stepped with u over the task's dt (simulated time) and the sensor read.
  * Homing uses fwi_ctrl's reset_state hook: the plant is put exactly at the episode's x0 and its
  * noise stream reseeded (stream (seed, gains seq) of the rig's seed, or the seed given to
  * sim_rig_episode); that tick is running tick 0, as in fwi_ctrl.h. So an episode through the rig
@@ -32,6 +33,7 @@
 #include "fwi_ctrl.h"
 #include "gaintune/gt_status.h"
 #include "sim_plant.h"
+#include "sim_sensor.h"
 #include "sim_task.h"
 
 #ifdef __cplusplus
@@ -55,8 +57,9 @@ typedef struct sim_rig_settings {
     int32_t rig_id;                /* default 1 */
     uint64_t seed;                 /* default 0; episode noise = stream (seed, gains seq) */
     double noise_scale;            /* default 1 */
-    int quantize;                  /* default 1 (Qube encoders) */
-    double velocity_filter_hz;     /* encoder velocity low-pass, default SIM_DEFAULT_VELOCITY_FILTER_HZ */
+    int quantize;                  /* default 1: the Qube's SPI frame + fwi_est (sim_sensor.h);
+                                      0 = true state (diagnostic) */
+    double velocity_filter_hz;     /* fwi_est rate low-pass, default SIM_DEFAULT_VELOCITY_FILTER_HZ */
     sim_rig_clock clock;           /* default SIM_RIG_CLOCK_SIM */
     uint32_t heartbeat_timeout_us; /* fwi watchdog; default 0 (off) — turn on for a link */
     uint32_t state_decimation;     /* rig_state every N ticks; default 1; 0 = never */

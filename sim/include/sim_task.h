@@ -5,7 +5,8 @@
  * Episode semantics (identical to firmware_iface's fwi_ctrl, so sim_task_rollout and an episode
  * run through the firmware controller give the same numbers; a test checks it):
  *   reset the plant to x0 and its noise stream to seed; for t = 0 .. H−1:
- *     y_t = observed state (encoders where the device has them);
+ *     y_t = the measured state (sim_sensor: the Qube's SPI frame through fwi_qube and fwi_est
+ *           for the Qube plants, read after each step; tick 0 uses x0 itself);
  *     y_t non-finite → abort BAD_MEASUREMENT; y_t outside [x_min, x_max] → abort STATE_LIMIT
  *     (the aborted tick adds no cost);
  *     u_t = sat(−K y_t) to [u_min, u_max];  J += y_tᵀ Q y_t + u_tᵀ R u_t  (per tick, no dt);
@@ -19,6 +20,7 @@
 #include <stdint.h>
 #include "gaintune/gt_status.h"
 #include "sim_plant.h"
+#include "sim_sensor.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -59,10 +61,15 @@ GT_NODISCARD gt_status sim_task_linearize(const sim_task *t, sim_plant *p, doubl
  * untouched; *detail (if non-NULL, ≥ 160 chars) gets gt_dlqr's message. */
 GT_NODISCARD gt_status sim_task_nominal_lqr(const sim_task *t, sim_plant *p, double *K,
                                             char *detail);
-/* One episode with u = sat(−K y) (see the header comment), noise stream seeded with seed.
+/* One episode with u = sat(−K y) (see the header comment), noise stream seeded with seed,
+ * measured with the default sensor (sim_sensor_settings_default: the rig's encoders).
  * GT_E_NOT_FINITE for non-finite K; GT_E_DIMENSION if the plant is not the task's. */
 GT_NODISCARD gt_status sim_task_rollout(const sim_task *t, sim_plant *p, const double *K,
                                         uint64_t seed, sim_episode_result *out);
+/* The same with sensor settings ss (NULL = defaults); GT_E_INVALID_ARG for invalid ss. */
+GT_NODISCARD gt_status sim_task_rollout_sensed(const sim_task *t, sim_plant *p, const double *K,
+                                               uint64_t seed, const sim_sensor_settings *ss,
+                                               sim_episode_result *out);
 
 #ifdef __cplusplus
 }

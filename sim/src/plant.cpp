@@ -1,6 +1,10 @@
 // sim_plant C facade: validation, stepping, noise, encoders, finite-difference linearisation.
 #include "plant_impl.h"
 
+#include "fwi_est.h"
+#include "fwi_qube.h"
+#include "qube.h"
+
 #include <cmath>
 #include <cstring>
 #include <mutex>
@@ -16,8 +20,6 @@ bool finite_all(const double *v, int n) {
         if (!std::isfinite(v[i])) return false;
     return true;
 }
-const double kEncoderRes = 2.0 * M_PI / SIM_ENCODER_COUNTS_PER_REV;
-double quantise(double q) { return std::nearbyint(q / kEncoderRes) * kEncoderRes; }
 }  // namespace
 
 void sim::unwrapper::update(double raw_now) {
@@ -30,7 +32,7 @@ void sim::unwrapper::update(double raw_now) {
 
 sim_plant::sim_plant(const char *name_, int nx_, int nu_, int nq_, int nw_)
     : name(name_), nx(nx_), nu(nu_), nq(nq_), nw(nw_), world(nullptr), substep_default(1e-3),
-      substep(1e-3), noise_scale(1.0), quantize(1), velocity_filter_hz(0), t(0) {
+      substep(1e-3), noise_scale(1.0), t(0) {
     std::call_once(ode_once, ode_init);
     // Threads other than the first need their own ODE data; harmless when already allocated.
     dAllocateODEDataForThread(dAllocateMaskAll);
@@ -42,9 +44,6 @@ sim_plant::sim_plant(const char *name_, int nx_, int nu_, int nq_, int nw_)
     std::memset(u_min, 0, sizeof u_min);
     std::memset(u_max, 0, sizeof u_max);
     std::memset(u_applied, 0, sizeof u_applied);
-    std::memset(y, 0, sizeof y);
-    std::memset(q_quant, 0, sizeof q_quant);
-    std::memset(v_est, 0, sizeof v_est);
     gt_rng_seed(&rng, 0);
 }
 
@@ -58,18 +57,12 @@ void sim_plant_settings_default(sim_plant_settings *s) {
     s->substep = 0.0;
     s->noise_scale = 1.0;
     s->seed = 0;
-    s->quantize = 1;
-    s->velocity_filter_hz = SIM_DEFAULT_VELOCITY_FILTER_HZ;
 }
 
 gt_status sim_plant_settings_validate(const sim_plant_settings *s) {
     if (!s) return GT_E_INVALID_ARG;
-    if (!std::isfinite(s->substep) || !std::isfinite(s->noise_scale) ||
-        !std::isfinite(s->velocity_filter_hz))
-        return GT_E_NOT_FINITE;
-    if (s->substep < 0 || s->substep > 0.1 || s->noise_scale < 0 || s->velocity_filter_hz < 0)
-        return GT_E_INVALID_ARG;
-    if (s->quantize != 0 && s->quantize != 1) return GT_E_INVALID_ARG;
+    if (!std::isfinite(s->substep) || !std::isfinite(s->noise_scale)) return GT_E_NOT_FINITE;
+    if (s->substep < 0 || s->substep > 0.1 || s->noise_scale < 0) return GT_E_INVALID_ARG;
     return GT_OK;
 }
 
@@ -93,8 +86,6 @@ gt_status sim_plant_create(const char *name, const sim_plant_settings *s, sim_pl
     else return GT_E_INVALID_ARG;
     p->substep = s->substep > 0 ? s->substep : p->substep_default;
     p->noise_scale = s->noise_scale;
-    p->quantize = s->quantize;
-    p->velocity_filter_hz = s->velocity_filter_hz;
     gt_rng_seed(&p->rng, s->seed);
     double zero[SIM_MAX_NX] = {0};
     st = sim_plant_reset(p, zero);
@@ -144,14 +135,6 @@ gt_status sim_plant_reset(sim_plant *p, const double *x0) {
     p->set_state(x0);
     p->t = 0;
     for (int i = 0; i < p->nu; ++i) p->u_applied[i] = 0;
-    for (int i = 0; i < p->nx; ++i) p->y[i] = x0[i];
-    if (p->quantize) {
-        for (int i = 0; i < p->nq; ++i) {
-            p->q_quant[i] = quantise(x0[i]);
-            p->y[i] = p->q_quant[i];
-            p->v_est[i] = x0[p->nq + i];
-        }
-    }
     return GT_OK;
 }
 
@@ -178,26 +161,31 @@ gt_status sim_plant_step(sim_plant *p, const double *u, double dt) {
     p->t += dt;
     double x[SIM_MAX_NX];
     p->get_state(x);
-    for (int i = 0; i < p->nx; ++i) p->y[i] = x[i];
-    if (!finite_all(x, p->nx)) return GT_E_NOT_FINITE;  // observed as such, too
-    if (p->quantize && p->nq > 0) {
-        // Positions first, their velocities at [nq, 2nq): the Qube's filtered difference.
-        const double a =
-            p->velocity_filter_hz > 0 ? 1.0 - std::exp(-2 * M_PI * p->velocity_filter_hz * dt) : 1.0;
-        for (int i = 0; i < p->nq; ++i) {
-            double q = quantise(x[i]);
-            p->v_est[i] += a * ((q - p->q_quant[i]) / dt - p->v_est[i]);
-            p->y[p->nq + i] = p->v_est[i];
-            p->y[i] = q;
-            p->q_quant[i] = q;
-        }
-    }
-    return GT_OK;
+    return finite_all(x, p->nx) ? GT_OK : GT_E_NOT_FINITE;
 }
 
 void sim_plant_state(const sim_plant *p, double *x) { p->get_state(x); }
-void sim_plant_observe(const sim_plant *p, double *y) {
-    for (int i = 0; i < p->nx; ++i) y[i] = p->y[i];
+int sim_plant_is_qube(const sim_plant *p) { return p->nq > 0; }
+
+gt_status sim_plant_qube_frame(const sim_plant *p, uint8_t *buf, size_t cap) {
+    if (!p || !buf || p->nq == 0 || cap < FWI_QUBE_FRAME_LEN) return GT_E_INVALID_ARG;
+    double x[SIM_MAX_NX];
+    p->get_state(x);
+    if (!finite_all(x, p->nx)) return GT_E_NOT_FINITE;
+    // The device counts as the default Qube estimator expects (the rig's conventions).
+    fwi_est_settings q;
+    fwi_est_settings_qube(&q, p->nq, 1.0);
+    fwi_qube_status s;
+    std::memset(&s, 0, sizeof s);
+    s.module_id = FWI_QUBE_MODULE_ID;
+    for (int c = 0; c < p->nq; ++c) s.enc[c] = fwi_est_counts(&q, c, x[c]);
+    const double counts_per_rad = FWI_QUBE_COUNTS_PER_REV / (2 * M_PI);
+    s.tach = fwi_qube_tach_encode(q.ch[0].sign * q.tach_sign * x[p->nq] * counts_per_rad);
+    s.status = 0;
+    // Current sense (datasheet): raw = 8190 + 9828 · I, I = (V − km ω) / Rm.
+    const double amps = (p->u_applied[0] - sim::qube::km * x[p->nq]) / sim::qube::Rm;
+    s.current_raw = (uint16_t)std::fmin(65535.0, std::fmax(0.0, std::nearbyint(8190 + 9828 * amps)));
+    return fwi_qube_pack_status(&s, buf, cap) == FWI_QUBE_FRAME_LEN ? GT_OK : GT_E_INVALID_ARG;
 }
 void sim_plant_applied_input(const sim_plant *p, double *u) {
     for (int i = 0; i < p->nu; ++i) u[i] = p->u_applied[i];

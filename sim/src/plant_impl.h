@@ -24,21 +24,17 @@ struct sim_plant {
 
     const char *name;
     int nx, nu;
-    int nq;         // leading state entries that are positions measured by encoders (0 = none)
+    int nq;         // Qube encoders: leading state entries that are their angles, rates at
+                    // [nq, 2nq) (0 = not a Qube plant)
     int nw;         // noise channels
     dWorldID world;
     double substep_default;
     double substep;
     double noise_scale;
-    int quantize;
-    double velocity_filter_hz;
     gt_rng rng;
     double sigma[SIM_MAX_NX];
     double u_min[SIM_MAX_NU], u_max[SIM_MAX_NU];
     double u_applied[SIM_MAX_NU];
-    double y[SIM_MAX_NX];       // last observation
-    double q_quant[SIM_MAX_NX]; // last quantised positions
-    double v_est[SIM_MAX_NX];   // filtered velocity estimates of the encoder positions
     double t;
 };
 

@@ -10,6 +10,7 @@
 
 #include "fwi_proto.h"
 #include "gaintune/gt_rng.h"
+#include "sim_sensor.h"
 #include "sim_task.h"
 
 namespace {
@@ -93,11 +94,18 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     sim_plant_settings ps;
     sim_plant_settings_default(&ps);
     ps.noise_scale = s->noise_scale;
-    ps.quantize = s->quantize;
-    ps.velocity_filter_hz = s->velocity_filter_hz;
+    sim_sensor_settings ss;
+    sim_sensor_settings_default(&ss);
+    ss.quantize = s->quantize;
+    ss.velocity_filter_hz = s->velocity_filter_hz;
     sim_plant *p = nullptr;
     st = sim_task_make_plant(&t, &ps, &p);
     if (st != GT_OK) return st;
+    sim_sensor sens;
+    if ((st = sim_sensor_init(&sens, p, t.dt, &ss)) != GT_OK) {
+        sim_plant_destroy(p);
+        return st;
+    }
     double K[SIM_MAX_NU * SIM_MAX_NX];
     if (!std::strcmp(t.name, "quadcopter")) {
         st = sim_task_nominal_lqr(&t, p, K, detail);
@@ -143,8 +151,9 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
         // the LQR stays near hover, where the identified linear model is meant to hold.
         double ref[SIM_MAX_NX] = {0}, wp[SIM_MAX_NX] = {0};
         if (sim_plant_reset(p, x_zero) != GT_OK) w.ok = false;
+        sim_sensor_reset(&sens, p, x_zero);
         for (int64_t k = 0; k <= n && w.ok; ++k) {
-            sim_plant_observe(p, y);
+            std::memcpy(y, sens.y, sizeof y);
             if (k == n) {
                 w.put(1, k, y, zero_u);
                 break;
@@ -176,6 +185,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
             }
             for (int i = 0; i < t.nu; ++i) u[i] = clampd(u[i], t.u_min[i], t.u_max[i]);
             if (sim_plant_step(p, u, t.dt) != GT_OK) w.ok = false;
+            (void)sim_sensor_read(&sens, p, nullptr);
             sim_plant_applied_input(p, u_app);
             w.put(1, k, y, u_app);
         }
@@ -195,15 +205,17 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
                 xs[2] = 2 * gt_rng_uniform(&in) - 1;  // ż0 ∈ [−1, 1] m/s
             }
             if (sim_plant_reset(p, xs) != GT_OK) w.ok = false;
+            sim_sensor_reset(&sens, p, xs);
             int64_t k = 0;
             for (; k <= kmax && w.ok; ++k) {
-                sim_plant_observe(p, y);
+                std::memcpy(y, sens.y, sizeof y);
                 if (std::fabs(y[1]) > 30 * kDeg || k == kmax) {
                     w.put(run, k, y, zero_u);
                     break;
                 }
                 u[0] = clampd(sigma * gt_rng_normal(&in), t.u_min[0], t.u_max[0]);
                 if (sim_plant_step(p, u, t.dt) != GT_OK) w.ok = false;
+                (void)sim_sensor_read(&sens, p, nullptr);
                 sim_plant_applied_input(p, u_app);
                 w.put(run, k, y, u_app);
             }

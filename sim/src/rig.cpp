@@ -17,6 +17,7 @@ struct sim_rig {
     int has_tr;
     sim_task task;
     sim_plant *plant;
+    sim_sensor sensor;
     double K_nom[SIM_MAX_NU * SIM_MAX_NX];
     fwi_ctrl ctrl;
     int64_t ticks;
@@ -68,6 +69,7 @@ int on_reset(void *user, const double *x0, int n_x) {
         sim_plant_seed(r->plant, gt_rng_u64(&g));
     }
     if (sim_plant_reset(r->plant, x0) != GT_OK) return -1;
+    sim_sensor_reset(&r->sensor, r->plant, x0);
     r->reset_this_tick = 1;
     return 0;
 }
@@ -154,11 +156,18 @@ gt_status sim_rig_create(const char *system, const sim_rig_settings *s,
     sim_plant_settings ps;
     sim_plant_settings_default(&ps);
     ps.noise_scale = s->noise_scale;
-    ps.quantize = s->quantize;
-    ps.velocity_filter_hz = s->velocity_filter_hz;
     ps.seed = s->seed;
+    sim_sensor_settings ss;
+    sim_sensor_settings_default(&ss);
+    ss.quantize = s->quantize;
+    ss.velocity_filter_hz = s->velocity_filter_hz;
     st = sim_task_make_plant(&r->task, &ps, &r->plant);
     if (st == GT_OK) st = sim_task_nominal_lqr(&r->task, r->plant, r->K_nom, detail);
+    if (st == GT_OK) {
+        st = sim_sensor_init(&r->sensor, r->plant, r->task.dt, &ss);
+        const double zero[SIM_MAX_NX] = {0};  // the linearisation leaves the plant reset at 0
+        if (st == GT_OK) sim_sensor_reset(&r->sensor, r->plant, zero);
+    }
     if (st != GT_OK) {
         if (r->plant) sim_plant_destroy(r->plant);
         delete r;
@@ -237,15 +246,17 @@ gt_status sim_rig_tick(sim_rig *r) {
             (void)fwi_ctrl_on_message(&r->ctrl, r->rxbuf, (size_t)n, now_us(r));
         }
     }
+    // The measurement read after the last plant step (or at the last reset) is this tick's.
     double y[SIM_MAX_NX], u[SIM_MAX_NU];
-    sim_plant_observe(r->plant, y);
+    std::memcpy(y, r->sensor.y, sizeof(double) * (size_t)r->task.nx);
     r->reset_this_tick = 0;
     (void)fwi_ctrl_step(&r->ctrl, y, now_us(r), u);
     // A non-finite u cannot come out of fwi_ctrl (it saturates a finite product or outputs 0);
-    // a diverged plant shows up as a non-finite measurement, which the controller aborts on.
+    // a diverged plant reads as a non-finite measurement, which the controller aborts on.
     if (sim_plant_step(r->plant, u, r->task.dt) != GT_OK) {
-        // Diverged: the next measurement is non-finite and the controller aborts on it.
+        // Diverged: the sensor reads NaN and the controller aborts on it next tick.
     }
+    (void)sim_sensor_read(&r->sensor, r->plant, nullptr);
     r->ticks++;
     return st;
 }

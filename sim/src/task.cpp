@@ -139,22 +139,31 @@ gt_status sim_task_nominal_lqr(const sim_task *t, sim_plant *p, double *K, char 
 
 gt_status sim_task_rollout(const sim_task *t, sim_plant *p, const double *K, uint64_t seed,
                            sim_episode_result *out) {
+    return sim_task_rollout_sensed(t, p, K, seed, nullptr, out);
+}
+
+gt_status sim_task_rollout_sensed(const sim_task *t, sim_plant *p, const double *K, uint64_t seed,
+                                  const sim_sensor_settings *ss, sim_episode_result *out) {
     gt_status st = check_pair(t, p);
     if (st != GT_OK) return st;
     if (!K || !out) return GT_E_INVALID_ARG;
     const int nx = t->nx, nu = t->nu;
     for (int i = 0; i < nx * nu; ++i)
         if (!std::isfinite(K[i])) return GT_E_NOT_FINITE;
+    sim_sensor sens;
+    st = sim_sensor_init(&sens, p, t->dt, ss);
+    if (st != GT_OK) return st;
     sim_plant_seed(p, seed);
     st = sim_plant_reset(p, t->x0);
     if (st != GT_OK) return st;
+    sim_sensor_reset(&sens, p, t->x0);
     sim_episode_result r;
     std::memset(&r, 0, sizeof r);
     double y[SIM_MAX_NX], u[SIM_MAX_NU];
     for (int k = 0; k < t->horizon; ++k) {
         // Tick 0 runs from exactly x0, as fwi_ctrl does after its reset_state hook.
         if (k == 0) std::memcpy(y, t->x0, sizeof(double) * nx);
-        else sim_plant_observe(p, y);
+        else (void)sim_sensor_read(&sens, p, y);  // non-finite: y is NaN, the check aborts
         int bad = 0, out_of = 0;
         for (int i = 0; i < nx; ++i) {
             if (!std::isfinite(y[i])) bad = 1;
@@ -190,7 +199,7 @@ gt_status sim_task_rollout(const sim_task *t, sim_plant *p, const double *K, uin
         }
     }
     // Completed: the report carries the measurement of tick H; aborted: that of the abort tick.
-    if (r.abort_reason == 0) sim_plant_observe(p, y);
+    if (r.abort_reason == 0) (void)sim_sensor_read(&sens, p, y);
     for (int i = 0; i < nx; ++i) r.x_final[i] = y[i];
     *out = r;
     return GT_OK;
