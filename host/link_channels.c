@@ -7,7 +7,8 @@
 link_dir link_channel_dir(const char *channel) {
     switch (channel ? fwi_type_of_channel(channel) : -1) {
     case FWI_MSG_GAINS:
-    case FWI_MSG_HOST_HEARTBEAT: return LINK_DIR_TO_RIG;
+    case FWI_MSG_HOST_HEARTBEAT:
+    case FWI_MSG_EXCITE: return LINK_DIR_TO_RIG;
     case FWI_MSG_ACK:
     case FWI_MSG_REPORT:
     case FWI_MSG_RIG_STATE:

@@ -660,9 +660,10 @@ static void test_send_failures_are_counted_and_the_loop_goes_on(void **st)
 static void test_footprint_is_as_documented(void **st)
 {
     (void)st;
-    /* fwi_ctrl.h states ~3.7 kB; keep the statement honest. */
-    assert_true(sizeof(fwi_ctrl) < 3800);
-    assert_true(sizeof(fwi_ctrl) > 3500);
+    /* fwi_ctrl.h states ~4.8 kB (1.4 kB of it the excitation generator); keep it honest. */
+    assert_true(sizeof(fwi_ctrl) < 4950);
+    assert_true(sizeof(fwi_ctrl) > 4650);
+    assert_true(sizeof(fwi_excite_gen) > 1350 && sizeof(fwi_excite_gen) < 1450);
 }
 
 int main(void)

@@ -115,9 +115,10 @@ static void test_encoder_agrees_with_reference_cobs_and_worst_case_size(void **s
     assert_int_equal(fwi_frame_encode(0x03, payload, FWI_PAYLOAD_MAX + 1, buf, sizeof buf),
                      FWI_E_ARG);
     /* the bounds PROTOCOL.md §3 states */
-    assert_int_equal(FWI_RIG_FRAME_MAX, 562);
+    assert_int_equal(FWI_RIG_FRAME_MAX, 727);   /* excite_t: 723-byte packet */
     assert_int_equal(FWI_FRAME_MAX, 1504);
-    assert_int_equal(FWI_RIG_PACKET_MAX, 558);
+    assert_int_equal(FWI_RIG_PACKET_MAX, 723);
+    assert_int_equal(FWI_FRAME_ENCODED_MAX(fwi_msg_size(FWI_MSG_GAINS)), 562);
 }
 
 static int make_gains_frame(uint8_t *buf, size_t cap, int64_t seq, uint8_t *payload, int *plen)

@@ -122,7 +122,7 @@ static void test_gains_tag_covers_every_encoded_byte_but_itself(void **st)
     assert_int_equal(g.auth, 1);
     uint8_t buf[FWI_RIG_PAYLOAD_MAX], tag[32];
     int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
-    assert_int_equal(n, FWI_RIG_PAYLOAD_MAX);
+    assert_int_equal(n, 553);
     fwi_hmac_sha256(key, sizeof key, buf, (size_t)n - 32, tag);
     assert_memory_equal(tag, g.tag, 32);
     assert_memory_equal(buf + n - 32, g.tag, 32);

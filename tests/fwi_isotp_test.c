@@ -24,9 +24,9 @@ static int gains_packet(uint8_t *pkt, size_t cap, int64_t seq)
         for (int j = 0; j < 12; j++) g.K[i][j] = (i + 1) * 0.5 - j * 0.125;
     uint8_t pl[FWI_RIG_PAYLOAD_MAX];
     int n = fwi_msg_encode(FWI_MSG_GAINS, &g, pl, sizeof pl);
-    assert_int_equal(n, FWI_RIG_PAYLOAD_MAX);
+    assert_int_equal(n, 553);
     n = fwi_packet_build(FWI_MSG_GAINS, pl, (size_t)n, pkt, cap);
-    assert_int_equal(n, FWI_RIG_PACKET_MAX);
+    assert_int_equal(n, 558);
     return n;
 }
 

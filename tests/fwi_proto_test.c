@@ -168,7 +168,22 @@ static void test_declared_maxima_match_the_generated_sizes(void **st)
     gtmsg_tuner_status_t ts;
     assert_int_equal(sizeof ts.box_lo / sizeof ts.box_lo[0], FWI_MAX_DIM);
     assert_int_equal(fwi_msg_size(0), FWI_E_TYPE);
-    assert_int_equal(fwi_msg_size(8), FWI_E_TYPE);
+    assert_int_equal(fwi_msg_size(9), FWI_E_TYPE);
+    static const gtmsg_excite_t e0;
+    assert_int_equal(fwi_msg_size(FWI_MSG_EXCITE), gtmsg_excite_t_encoded_size(&e0));
+    assert_int_equal(fwi_msg_size(FWI_MSG_EXCITE), 718);
+    assert_int_equal(fwi_msg_size(FWI_MSG_RIG_STATE), 212);
+    /* the largest message a rig sends fits the controller's tx buffer */
+    int tx_max = 0;
+    const int sent[] = {FWI_MSG_ACK, FWI_MSG_REPORT, FWI_MSG_RIG_STATE, FWI_MSG_RIG_STATUS};
+    for (int i = 0; i < 4; i++) if (fwi_msg_size(sent[i]) > tx_max) tx_max = fwi_msg_size(sent[i]);
+    assert_int_equal(tx_max, FWI_RIG_TX_PAYLOAD_MAX);
+    gtmsg_rig_state_t rs;
+    assert_int_equal(sizeof rs.enc / sizeof rs.enc[0], FWI_MAX_ENC);
+    gtmsg_excite_t ex;
+    assert_int_equal(sizeof ex.K[0] / sizeof ex.K[0][0], FWI_MAX_NX);
+    assert_int_equal(sizeof ex.amplitude / sizeof ex.amplitude[0], FWI_MAX_NU);
+    assert_int_equal(sizeof ex.tag, FWI_TAG_LEN);
 }
 
 static void test_gains_payload_is_big_endian_with_fingerprint_first(void **st)
@@ -252,12 +267,15 @@ static void test_channels_map_both_ways_and_names_are_stable(void **st)
 {
     (void)st;
     const char *want[] = {"GT_GAINS", "GT_ACK", "GT_REPORT", "GT_RIG_STATE", "GT_RIG_STATUS",
-                          "GT_HOST_HEARTBEAT", "GT_TUNER_STATUS"};
-    for (int t = 1; t <= 7; t++) {
+                          "GT_HOST_HEARTBEAT", "GT_TUNER_STATUS", "GT_EXCITE"};
+    for (int t = 1; t <= 8; t++) {
         assert_string_equal(fwi_channel(t), want[t - 1]);
         assert_int_equal(fwi_type_of_channel(want[t - 1]), t);
     }
     assert_null(fwi_channel(0));
+    assert_null(fwi_channel(9));
+    assert_string_equal(fwi_type_name(FWI_MSG_EXCITE), "excite");
+    assert_string_equal(fwi_mode_str(FWI_MODE_EXCITING), "exciting");
     assert_int_equal(fwi_type_of_channel("LCM_SELF_TEST"), FWI_E_TYPE);
     assert_int_equal(fwi_type_of_channel(NULL), FWI_E_TYPE);
     for (int r = 0; r < FWI_REASON_COUNT; r++)

@@ -1,9 +1,9 @@
 /* libFuzzer harness: message decode + fwi_ctrl_on_message + fwi_ctrl_step under arbitrary
  * input. The input is a script of records: op byte then arguments. Ops: raw message bytes to
- * on_message; a structured gains message built from fuzz bytes (valid fingerprint, so the
- * validation paths are reached) optionally signed; a heartbeat; a step with fuzz state; time
- * jumps. Invariants checked on every step: u finite and inside [u_min, u_max]; mode one of the
- * four; every report answers an accepted seq; no seq is reported twice except as the stored
+ * on_message; a structured gains or excite message built from fuzz bytes (valid fingerprint,
+ * so the validation paths are reached) optionally signed; a heartbeat; a step with fuzz state
+ * (and fuzz raw counts); time jumps. Invariants checked on every step: u finite and inside
+ * [u_min, u_max]; mode one of the five; every report answers an accepted seq; no seq is reported twice except as the stored
  * duplicate (identical bytes); acks answer the message just delivered. */
 #include <math.h>
 #include <stdint.h>
@@ -108,7 +108,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     while (n) {
         uint8_t op = *p++;
         n--;
-        switch (op % 6) {
+        switch (op % 7) {
         case 0: { /* raw bytes as a message */
             size_t len = n ? (size_t)(*p++ % 80) : 0;
             if (n) n--;
@@ -137,12 +137,45 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             int flip = n && (*p & 2);
             if (n) { p++; n--; }
             msg[0] = FWI_MSG_GAINS;
-            if (fwi_msg_encode(FWI_MSG_GAINS, &g, msg + 1, sizeof msg - 1) != FWI_RIG_PAYLOAD_MAX)
-                abort();
-            if (flip && n) { msg[1 + (*p % FWI_RIG_PAYLOAD_MAX)] ^= 0x10; p++; n--; }
+            const int len = fwi_msg_encode(FWI_MSG_GAINS, &g, msg + 1, sizeof msg - 1);
+            if (len != fwi_msg_size(FWI_MSG_GAINS)) abort();
+            if (flip && n) { msg[1 + (*p % len)] ^= 0x10; p++; n--; }
             int acks = W.n_acks;
-            int r = fwi_ctrl_on_message(&c, msg, sizeof msg, now);
+            int r = fwi_ctrl_on_message(&c, msg, (size_t)len + 1, now);
             if (r >= 0 && W.n_acks == acks) abort(); /* an answer was promised */
+            break;
+        }
+        case 6: { /* structured excite */
+            gtmsg_excite_t e;
+            fwi_excite_fill(&e, &cfg);
+            e.rig_id = (n && (*p & 0x80)) ? 4 : 3;
+            e.seq = n ? (*p & 0x1F) : 1;
+            if (n) { p++; n--; }
+            e.experiment_id = 9;
+            if (n && (*p & 0x40)) e.n_u = (*p & 0x07);
+            e.signal = n ? (*p >> 3) % 5 : 1;
+            e.has_gain = n && (*p & 0x80);
+            if (n) { p++; n--; }
+            e.amplitude[0] = take_double(&p, &n);
+            if (e.has_gain) { e.K[0][0] = take_double(&p, &n); e.K[0][1] = take_double(&p, &n); }
+            e.x0[1] = take_double(&p, &n);
+            e.x_limit[1] = take_double(&p, &n);
+            e.f_max_hz = take_double(&p, &n);
+            e.n_sines = n ? (*p % 20) : 4;
+            e.hold_ticks = n ? (*p % 4) : 1;
+            e.duration = n ? (int32_t)(*p % 64) - 2 : 5;
+            e.seed = n ? *p : 0;
+            if (n) { p++; n--; }
+            if (cfg.auth_required && n && (*p & 1)) (void)fwi_excite_sign(&e, key, sizeof key - 1);
+            int flip = n && (*p & 2);
+            if (n) { p++; n--; }
+            msg[0] = FWI_MSG_EXCITE;
+            const int len = fwi_msg_encode(FWI_MSG_EXCITE, &e, msg + 1, sizeof msg - 1);
+            if (len != fwi_msg_size(FWI_MSG_EXCITE)) abort();
+            if (flip && n) { msg[1 + (*p % len)] ^= 0x10; p++; n--; }
+            int acks = W.n_acks;
+            int r = fwi_ctrl_on_message(&c, msg, (size_t)len + 1, now);
+            if (r >= 0 && W.n_acks == acks) abort();
             break;
         }
         case 2: { /* heartbeat */
@@ -161,8 +194,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             for (int i = 0; i < k; i++) {
                 double u[1] = {NAN};
                 now += 1000;
-                int m = fwi_ctrl_step(&c, x, now, u);
-                if (m < FWI_MODE_IDLE || m > FWI_MODE_SAFE) abort();
+                fwi_ctrl_raw raw = {(int32_t)(op & 3), {(int32_t)op, -1, 0, 0}, op, 0};
+                int m = fwi_ctrl_step_raw(&c, x, &raw, now, u);
+                if (m < FWI_MODE_IDLE || m > FWI_MODE_EXCITING) abort();
                 if (!isfinite(u[0]) || u[0] < cfg.u_min[0] || u[0] > cfg.u_max[0]) abort();
                 if (m == FWI_MODE_IDLE && c.mode == FWI_MODE_IDLE && u[0] != 0.0) {
                     /* idle after the tick: either an idle tick (0) or the report tick (0) */
@@ -171,7 +205,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
             break;
         }
-        default: /* time jump */
+        case 5: /* time jump */
             now += (uint64_t)(n ? *p : 0) * 100;
             if (n) { p++; n--; }
             break;

@@ -1,8 +1,8 @@
 /* The firmware-check image: what a Qube rig's controller runs, with the peripherals reduced to
  * memory-mapped registers (addresses of a generic MCU, never executed here). It links every
  * firmware_iface module the way a real rig uses them: serial frames in and out, ISO-TP on CAN,
- * the controller with HMAC authentication, the Qube SPI codec and the estimator (counts and
- * tachometer → state), so that the sizes and the symbol check cover the real call graph. All state is static: nothing is allocated. */
+ * the controller with HMAC authentication (gains and excitation experiments), the Qube SPI codec
+ * and the estimator (counts and tachometer → state, raw counts streamed), so that the sizes and the symbol check cover the real call graph. All state is static: nothing is allocated. */
 #include <stdint.h>
 #include <string.h>
 
@@ -87,10 +87,18 @@ void fwi_systick_handler(void)
     double u[FWI_MAX_NU];
     for (int i = 0; i < FWI_QUBE_FRAME_LEN; i++) rx[i] = (uint8_t)SPI_DR;
     fwi_qube_status st;
-    if (fwi_qube_unpack(rx, sizeof rx, &st) == FWI_OK)
+    fwi_ctrl_raw raw;
+    memset(&raw, 0, sizeof raw);
+    if (fwi_qube_unpack(rx, sizeof rx, &st) == FWI_OK) {
         fwi_est_update(&est, st.enc, fwi_qube_tach_counts_per_s(st.tach), x_meas);
+        raw.n_enc = 2;
+        raw.enc[0] = st.enc[0];
+        raw.enc[1] = st.enc[1];
+        raw.tach = st.tach;
+        raw.status = st.status;
+    }
     now_us += 1000;
-    (void)fwi_ctrl_step(&ctrl, x_meas, now_us, u);
+    (void)fwi_ctrl_step_raw(&ctrl, x_meas, &raw, now_us, u);
     fwi_qube_cmd c;
     memset(&c, 0, sizeof c);
     c.mode = 1;

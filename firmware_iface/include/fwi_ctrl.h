@@ -14,6 +14,7 @@
  * Modes and transitions (PROTOCOL.md §6):
  *
  *   SAFE ──heartbeat──▶ IDLE ──gains accepted (ack)──▶ HOMING ──at x0──▶ RUNNING ──horizon──▶ IDLE
+ *                          └──excite accepted (ack)─▶ HOMING ──at x0──▶ EXCITING ─duration─▶ IDLE
  *     ▲                   │                               │                 │      (report, u = 0)
  *     └──watchdog─────────┴───────────────────────────────┴─────────────────┘
  *           (heartbeat older than heartbeat_timeout_us; an episode in progress is aborted with
@@ -59,10 +60,25 @@
  * Host heartbeats (rig_id == config rig_id or -1) refresh the watchdog; any other type, or
  * another rig's heartbeat, returns FWI_E_NOT_MINE.
  *
- * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 3.7 kB with the default
- * capacities (config 2.2 kB incl. Q, R, K_safe; episode gains, stored ack and report, one
- * 553-byte tx buffer). Stack peak (-fstack-usage, Cortex-M4 -Os): ≈ 1.4 kB in
- * fwi_ctrl_on_message with authentication (decoded gains_t + HMAC), ≈ 0.6 kB in fwi_ctrl_step.
+ * Excitation experiments (excite_t, PROTOCOL.md §6.6) are episodes too: the same steps 1–6
+ * (one sequence space with gains, the same ack and stored report, so a duplicate never runs
+ * twice), with the content checks of fwi_excite_check in step 6; accepted → HOMING to x0 as for
+ * gains → mode EXCITING for `duration` ticks: u_t = sat(−K x_t + e_t) (has_gain) or sat(e_t),
+ * e_t from fwi_excite_gen (tick t of the experiment), cost summed as for gains. It stops,
+ * reports and outputs u = 0 (mode IDLE) when the duration is done (reason NONE), when x leaves
+ * the rig's limits or |x_i| > x_limit_i (STATE_LIMIT), on a non-finite x (BAD_MEASUREMENT);
+ * the watchdog ends it with WATCHDOG and SAFE. Every tick of an experiment (homing, exciting
+ * and the tick that ends it) sends a rig_state_t whatever state_decimation says, with
+ * active_seq = its seq and experiment_id = its experiment_id (the ending tick carries the last
+ * measured state with u = 0, so the last transition is in the stream).
+ * fwi_ctrl_step_raw also puts the raw sensor readings into rig_state_t (n_enc, enc, tach,
+ * sensor_status).
+ *
+ * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 4.8 kB with the default
+ * capacities (config 2.2 kB incl. Q, R, K_safe; episode gains, stored ack and report, the
+ * excitation generator 1.4 kB, one 212-byte tx buffer). Stack peak (-fstack-usage, Cortex-M4
+ * -Os): ≈ 1.6 kB in fwi_ctrl_on_message with authentication (a decoded excite_t + HMAC),
+ * ≈ 0.6 kB in fwi_ctrl_step.
  * Time per step: O(n_u n_x + n_x²) double operations.
  */
 #ifndef FWI_CTRL_H
@@ -71,6 +87,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "fwi_excite.h"
 #include "fwi_hmac.h"
 #include "fwi_proto.h"
 
@@ -132,6 +149,19 @@ typedef struct fwi_ctrl_io {
     void *user;
 } fwi_ctrl_io;
 
+/* Raw sensor readings of one tick, streamed in rig_state_t (fwi_ctrl_step_raw). */
+typedef struct fwi_ctrl_raw {
+    int32_t n_enc;              /* 0..FWI_MAX_ENC */
+    int32_t enc[FWI_MAX_ENC];   /* encoder counts */
+    uint32_t tach;              /* tachometer word (Qube: direction bit | period), 0 if none */
+    int32_t status;             /* device status bits */
+} fwi_ctrl_raw;
+
+/* Defaults of fwi_excite_fill(). */
+#define FWI_EXCITE_DEFAULT_SINES 8
+#define FWI_EXCITE_DEFAULT_F_MIN_HZ 0.2
+#define FWI_EXCITE_DEFAULT_F_MAX_HZ 10.0
+
 /* Counters (since init). */
 typedef struct fwi_ctrl_stats {
     uint32_t n_accepted, n_rejected, n_duplicates, n_completed, n_aborted;
@@ -145,8 +175,15 @@ typedef struct fwi_ctrl {
     fwi_ctrl_io io;
     int mode;
     int64_t tick;              /* step calls since init */
-    /* episode */
-    gtmsg_gains_t g;           /* the active (or last accepted) gains */
+    /* episode: a gains episode, or an excitation mapped onto g (K, x0, seq, episode_id =
+       experiment_id, horizon = duration) */
+    gtmsg_gains_t g;           /* the active (or last accepted) request */
+    int excite;                /* 1: the episode is an excitation */
+    int has_gain;
+    double x_limit[FWI_MAX_NX];/* excitation state limits */
+    fwi_excite_gen gen;
+    int64_t end_tick;          /* tick at which the last episode ended (-1 = none) */
+    const fwi_ctrl_raw *raw;   /* this step's raw readings (NULL outside fwi_ctrl_step_raw) */
     double cost;
     int32_t steps;
     int64_t tick_start;
@@ -168,13 +205,29 @@ typedef struct fwi_ctrl {
     uint64_t next_status_us;
     int status_started;
     fwi_ctrl_stats stats;
-    uint8_t tx[FWI_RIG_PAYLOAD_MAX];
+    uint8_t tx[FWI_RIG_TX_PAYLOAD_MAX];
 } fwi_ctrl;
 
 /* The content checks a rig applies to a gains message (steps DIMENSION … HORIZON above, in
  * that order), for a host to pre-validate against the rig's configuration before sending.
  * Returns FWI_REASON_NONE or the reason the rig would give. cfg must be valid. */
 int fwi_gains_check(const fwi_ctrl_config *cfg, const gtmsg_gains_t *g);
+
+/* The content checks a rig applies to an excite message (step 6 of the order above, after BUSY
+ * and NO_HEARTBEAT), in this order: DIMENSION (n_x/n_u != the rig's; an unused entry of K,
+ * x0, x_limit or amplitude non-zero; K non-zero without has_gain), NOT_FINITE (K if has_gain,
+ * x0, amplitude; NaN in x_limit), GAIN_BOUND, LIMITS (x_limit_i not > 0), X0_LIMIT (x0 outside
+ * the rig's limits or |x0_i| > x_limit_i), HORIZON (duration < 1 or > horizon_max), SIGNAL
+ * (unknown signal; white/PRBS hold_ticks < 1; multisine n_sines outside 1..16 or not
+ * 0 < f_min <= f_max < 1/(2 dt)), AMPLITUDE (< 0 or > max(|u_min_i|, |u_max_i|)).
+ * Returns FWI_REASON_NONE or the reason. cfg must be valid. */
+int fwi_excite_check(const fwi_ctrl_config *cfg, const gtmsg_excite_t *e);
+/* Host helper: fills e for a rig with configuration cfg — rig_id, n_x, n_u, white noise held
+ * 1 tick, seed 1, multisine band FWI_EXCITE_DEFAULT_* (f_max <= 1/(4 dt)), duration 1,
+ * x_limit = +inf on the used states (the rig's limits only), no gain, amplitudes 0, seq 0,
+ * no auth. The caller sets seq, experiment_id, amplitude, duration, ... then checks with
+ * fwi_excite_check and signs with fwi_excite_sign if the rig wants authentication. */
+void fwi_excite_fill(gtmsg_excite_t *e, const fwi_ctrl_config *cfg);
 
 /* Validates cfg (see fwi_ctrl_config_validate) and io (send non-NULL), copies both, sets the
  * initial mode (SAFE, or IDLE with the watchdog off). FWI_E_ARG on invalid input, ctrl then
@@ -193,9 +246,14 @@ int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t
  * IDLE and at episode end). Returns the mode after the tick (>= 0), or FWI_E_ARG for a NULL
  * argument (nothing changes then). */
 int fwi_ctrl_step(fwi_ctrl *ctrl, const double *x_measured, uint64_t now_us, double *u_out);
+/* The same, with the raw readings x_measured was estimated from (copied into this tick's
+ * rig_state_t; NULL = none). raw is read during the call only; FWI_E_ARG if n_enc is outside
+ * 0..FWI_MAX_ENC. */
+int fwi_ctrl_step_raw(fwi_ctrl *ctrl, const double *x_measured, const fwi_ctrl_raw *raw,
+                      uint64_t now_us, double *u_out);
 
 int fwi_ctrl_mode(const fwi_ctrl *ctrl);
-/* gains seq of the episode in HOMING/RUNNING, 0 otherwise. */
+/* seq of the episode or experiment in HOMING/RUNNING/EXCITING, 0 otherwise. */
 int64_t fwi_ctrl_active_seq(const fwi_ctrl *ctrl);
 int64_t fwi_ctrl_tick(const fwi_ctrl *ctrl);
 const fwi_ctrl_stats *fwi_ctrl_get_stats(const fwi_ctrl *ctrl);

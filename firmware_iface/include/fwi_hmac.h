@@ -4,7 +4,8 @@
  * Gains tag (PROTOCOL.md §5): with E = the LCM encoding of the gains_t (fingerprint included) with
  * auth = true, tag = HMAC-SHA256(key, E[0 .. len(E) - 32)), i.e. over every encoded byte except
  * the tag field itself (tag is the last field, so its 32 bytes are the last 32 of E). The key
- * is pre-shared per rig, 1..64 bytes. Verification compares in constant time.
+ * is pre-shared per rig, 1..64 bytes. Verification compares in constant time. excite_t is
+ * signed the same way (its tag is its last field too).
  *
  * Portable C99, no allocation; contexts live on the caller's stack.
  */
@@ -50,6 +51,11 @@ FWI_NODISCARD int fwi_gains_sign(gtmsg_gains_t *g, const uint8_t *key, size_t ke
  * arguments or length. Does not look at the auth flag. */
 FWI_NODISCARD int fwi_gains_verify(const uint8_t *payload, size_t len, const uint8_t *key,
                                    size_t key_len);
+
+/* The same for excite_t (fwi_msg_size(FWI_MSG_EXCITE) bytes for verify). */
+FWI_NODISCARD int fwi_excite_sign(gtmsg_excite_t *e, const uint8_t *key, size_t key_len);
+FWI_NODISCARD int fwi_excite_verify(const uint8_t *payload, size_t len, const uint8_t *key,
+                                    size_t key_len);
 
 #ifdef __cplusplus
 }

@@ -21,6 +21,7 @@
 #include <stdint.h>
 
 #include "gtmsg_ack_t.h"
+#include "gtmsg_excite_t.h"
 #include "gtmsg_gains_t.h"
 #include "gtmsg_host_heartbeat_t.h"
 #include "gtmsg_report_t.h"
@@ -43,6 +44,7 @@ extern "C" {
 #define FWI_MAX_NX 12
 #define FWI_MAX_NU 4
 #define FWI_MAX_DIM 64       /* tuner_status_t box entries */
+#define FWI_MAX_ENC 4        /* rig_state_t raw encoder entries */
 #define FWI_TAG_LEN 32       /* HMAC-SHA256 tag bytes */
 
 /* Status codes of the codecs: 0 = OK, negative = error. Functions documented as returning
@@ -75,13 +77,14 @@ typedef enum fwi_msg_type {
     FWI_MSG_RIG_STATE = 0x04,      /* gtmsg_rig_state_t,      rig  -> host  */
     FWI_MSG_RIG_STATUS = 0x05,     /* gtmsg_rig_status_t,     rig  -> host  */
     FWI_MSG_HOST_HEARTBEAT = 0x06, /* gtmsg_host_heartbeat_t, host -> rig   */
-    FWI_MSG_TUNER_STATUS = 0x07    /* gtmsg_tuner_status_t,   host -> monitors (LCM only) */
+    FWI_MSG_TUNER_STATUS = 0x07,   /* gtmsg_tuner_status_t,   host -> monitors (LCM only) */
+    FWI_MSG_EXCITE = 0x08          /* gtmsg_excite_t,         host -> rig   */
 } fwi_msg_type;
 #define FWI_MSG_TYPE_MIN 0x01
-#define FWI_MSG_TYPE_MAX 0x07
+#define FWI_MSG_TYPE_MAX 0x08
 
 /* LCM channel of a type: "GT_GAINS", "GT_ACK", "GT_REPORT", "GT_RIG_STATE", "GT_RIG_STATUS",
- * "GT_HOST_HEARTBEAT", "GT_TUNER_STATUS". One channel per type for every rig: the rig is the
+ * "GT_HOST_HEARTBEAT", "GT_TUNER_STATUS", "GT_EXCITE". One channel per type for every rig: the rig is the
  * rig_id field every message carries (so lcm-spy shows one row per type). NULL if unknown. */
 const char *fwi_channel(int type);
 /* Inverse of fwi_channel(); FWI_E_TYPE if the name is not a gaintune channel. */
@@ -89,8 +92,8 @@ int fwi_type_of_channel(const char *channel);
 /* Short type name ("gains", "ack", ...), "unknown" if not a type. */
 const char *fwi_type_name(int type);
 
-/* Why a gains message was rejected (ack_t.reason) or an episode stopped (report_t.abort_reason).
- * Stable numbers: they are on the wire. */
+/* Why a gains or excite message was rejected (ack_t.reason) or an episode / experiment stopped
+ * (report_t.abort_reason). Stable numbers: they are on the wire. */
 typedef enum fwi_reason {
     FWI_REASON_NONE = 0,            /* accepted / completed the full horizon */
     FWI_REASON_DECODE = 1,          /* not decodable as gains_t (never in an ack: no seq to answer) */
@@ -109,9 +112,12 @@ typedef enum fwi_reason {
     FWI_REASON_WATCHDOG = 14,       /* abort: host heartbeat timed out mid-episode */
     FWI_REASON_HOMING_TIMEOUT = 15, /* abort: initial state not reached within the homing timeout */
     FWI_REASON_HOMING_FAILED = 16,  /* abort: the reset_state hook reported failure */
-    FWI_REASON_BAD_MEASUREMENT = 17 /* abort: a measured state entry was NaN or infinite */
+    FWI_REASON_BAD_MEASUREMENT = 17,/* abort: a measured state entry was NaN or infinite */
+    FWI_REASON_SIGNAL = 18,         /* excite: unknown signal, or its hold/sines/band out of range */
+    FWI_REASON_AMPLITUDE = 19,      /* excite: an amplitude negative or above the input range */
+    FWI_REASON_LIMITS = 20          /* excite: an experiment state limit not > 0 */
 } fwi_reason;
-#define FWI_REASON_COUNT 18
+#define FWI_REASON_COUNT 21
 const char *fwi_reason_str(int reason);
 
 /* Controller modes (rig_state_t.mode, rig_status_t.mode). */
@@ -119,7 +125,8 @@ typedef enum fwi_mode {
     FWI_MODE_IDLE = 0,     /* zero output, waiting for gains */
     FWI_MODE_HOMING = 1,   /* bringing the plant to the episode's x0 */
     FWI_MODE_RUNNING = 2,  /* u = -K x, cost accumulating */
-    FWI_MODE_SAFE = 3      /* no live host heartbeat: safe controller, or zero output */
+    FWI_MODE_SAFE = 3,     /* no live host heartbeat: safe controller, or zero output */
+    FWI_MODE_EXCITING = 4  /* excitation experiment: u = sat(-K x + e) or sat(e) */
 } fwi_mode;
 const char *fwi_mode_str(int mode);
 
@@ -131,7 +138,8 @@ const char *fwi_mode_str(int mode);
 /* Largest LCM payload of any type and of the types a rig exchanges (checked by a test against
  * the generated *_encoded_size()). */
 #define FWI_PAYLOAD_MAX 1492     /* tuner_status_t */
-#define FWI_RIG_PAYLOAD_MAX 553  /* gains_t: the largest message a rig sends or receives */
+#define FWI_RIG_PAYLOAD_MAX 718  /* excite_t: the largest message a rig sends or receives */
+#define FWI_RIG_TX_PAYLOAD_MAX 212 /* rig_state_t: the largest message a rig sends */
 /* A packet adds the type byte and the CRC. */
 #define FWI_PACKET_OVERHEAD 5
 #define FWI_PACKET_MAX (FWI_PAYLOAD_MAX + FWI_PACKET_OVERHEAD)

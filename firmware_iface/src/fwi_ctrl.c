@@ -4,73 +4,6 @@
 #include <math.h>
 #include <string.h>
 
-void fwi_ctrl_config_default(fwi_ctrl_config *c)
-{
-    memset(c, 0, sizeof *c);
-    c->rig_id = 1;
-    c->dt = FWI_CTRL_DEFAULT_DT;
-    c->n_x = 4;
-    c->n_u = 1;
-    for (int i = 0; i < c->n_x; i++) c->Q[i * c->n_x + i] = 1.0;
-    for (int i = 0; i < FWI_MAX_NX; i++) {
-        c->x_min[i] = -INFINITY;
-        c->x_max[i] = INFINITY;
-        c->homing_tol[i] = FWI_CTRL_DEFAULT_HOMING_TOL;
-    }
-    for (int i = 0; i < c->n_u; i++) c->R[i * c->n_u + i] = 1.0;
-    for (int i = 0; i < FWI_MAX_NU; i++) {
-        c->u_min[i] = -FWI_CTRL_DEFAULT_U_LIMIT;
-        c->u_max[i] = FWI_CTRL_DEFAULT_U_LIMIT;
-    }
-    c->k_abs_max = FWI_CTRL_DEFAULT_K_ABS_MAX;
-    c->horizon_max = FWI_CTRL_DEFAULT_HORIZON_MAX;
-    c->heartbeat_timeout_us = FWI_CTRL_DEFAULT_HEARTBEAT_TIMEOUT_US;
-    c->has_safe = 0;
-    c->homing_settle_ticks = FWI_CTRL_DEFAULT_HOMING_SETTLE_TICKS;
-    c->homing_timeout_us = FWI_CTRL_DEFAULT_HOMING_TIMEOUT_US;
-    c->auth_required = 0;
-    c->key_len = 0;
-    c->state_decimation = 1;
-    c->status_period_us = FWI_CTRL_DEFAULT_STATUS_PERIOD_US;
-    c->seq_floor = 0;
-}
-
-#define BAD(name) do { if (what) *what = (name); return FWI_E_ARG; } while (0)
-
-int fwi_ctrl_config_validate(const fwi_ctrl_config *c, const char **what)
-{
-    if (!c) BAD("config");
-    if (c->rig_id < 0) BAD("rig_id");
-    if (!(c->dt > 0.0) || !isfinite(c->dt)) BAD("dt");
-    if (c->n_x < 1 || c->n_x > FWI_MAX_NX) BAD("n_x");
-    if (c->n_u < 1 || c->n_u > FWI_MAX_NU) BAD("n_u");
-    const int nx = c->n_x, nu = c->n_u;
-    for (int i = 0; i < nx * nx; i++) if (!isfinite(c->Q[i])) BAD("Q");
-    for (int i = 0; i < nx; i++) if (c->Q[i * nx + i] < 0.0) BAD("Q");
-    for (int i = 0; i < nu * nu; i++) if (!isfinite(c->R[i])) BAD("R");
-    for (int i = 0; i < nu; i++) if (c->R[i * nu + i] < 0.0) BAD("R");
-    for (int i = 0; i < nu; i++) {
-        if (!isfinite(c->u_min[i]) || !isfinite(c->u_max[i])) BAD("u_min/u_max");
-        if (!(c->u_min[i] < c->u_max[i])) BAD("u_min/u_max");
-    }
-    for (int i = 0; i < nx; i++) {
-        if (isnan(c->x_min[i]) || isnan(c->x_max[i]) || !(c->x_min[i] < c->x_max[i]))
-            BAD("x_min/x_max");
-        if (!isfinite(c->homing_tol[i]) || c->homing_tol[i] < 0.0) BAD("homing_tol");
-    }
-    if (!(c->k_abs_max > 0.0) || !isfinite(c->k_abs_max)) BAD("k_abs_max");
-    if (c->horizon_max < 1) BAD("horizon_max");
-    if (c->has_safe != 0 && c->has_safe != 1) BAD("has_safe");
-    if (c->has_safe)
-        for (int i = 0; i < nu * nx; i++) if (!isfinite(c->K_safe[i])) BAD("K_safe");
-    if (c->homing_settle_ticks < 1) BAD("homing_settle_ticks");
-    if (c->homing_timeout_us == 0) BAD("homing_timeout_us");
-    if (c->auth_required != 0 && c->auth_required != 1) BAD("auth_required");
-    if (c->key_len > FWI_HMAC_KEY_MAX || (c->auth_required && c->key_len == 0)) BAD("key_len");
-    if (c->seq_floor < 0) BAD("seq_floor");
-    return FWI_OK;
-}
-
 int fwi_ctrl_init(fwi_ctrl *ctrl, const fwi_ctrl_config *cfg, const fwi_ctrl_io *io,
                   uint64_t now_us)
 {
@@ -82,6 +15,7 @@ int fwi_ctrl_init(fwi_ctrl *ctrl, const fwi_ctrl_config *cfg, const fwi_ctrl_io 
     ctrl->mode = cfg->heartbeat_timeout_us ? FWI_MODE_SAFE : FWI_MODE_IDLE;
     ctrl->next_status_us = now_us;
     ctrl->tick_start = -1;
+    ctrl->end_tick = -1;
     return FWI_OK;
 }
 
@@ -141,13 +75,18 @@ static void safe_output(const fwi_ctrl *c, const double *x, const double *x_ref,
         feedback(c, c->cfg.K_safe, c->cfg.n_x, x, x_ref, u);
 }
 
-static void send_ack(fwi_ctrl *c, const gtmsg_gains_t *g, int reason)
+static int busy(int mode)
+{
+    return mode == FWI_MODE_HOMING || mode == FWI_MODE_RUNNING || mode == FWI_MODE_EXCITING;
+}
+
+static void send_ack(fwi_ctrl *c, int64_t seq, int64_t id, int reason)
 {
     gtmsg_ack_t a;
     memset(&a, 0, sizeof a);
     a.rig_id = c->cfg.rig_id;
-    a.seq = g->seq;
-    a.episode_id = g->episode_id;
+    a.seq = seq;
+    a.episode_id = id;
     a.accepted = reason == FWI_REASON_NONE;
     a.reason = reason;
     a.tick = c->tick;
@@ -178,73 +117,76 @@ static void finish(fwi_ctrl *c, int reason, const double *x)
         c->stats.n_completed++;
     }
     c->mode = FWI_MODE_IDLE;
+    c->end_tick = c->tick;
     emit(c, FWI_MSG_REPORT, r);
 }
 
-int fwi_gains_check(const fwi_ctrl_config *cfg, const gtmsg_gains_t *g)
+/* An accepted excitation as an episode: K, x0, seq, id and duration go into g. */
+static void start_excite(fwi_ctrl *c, const gtmsg_excite_t *e)
 {
-    const int nx = cfg->n_x, nu = cfg->n_u;
-    if (g->n_x != nx || g->n_u != nu) return FWI_REASON_DIMENSION;
-    for (int i = 0; i < FWI_MAX_NU; i++)
-        for (int j = 0; j < FWI_MAX_NX; j++)
-            if ((i >= nu || j >= nx) && g->K[i][j] != 0.0) return FWI_REASON_DIMENSION;
-    for (int j = nx; j < FWI_MAX_NX; j++) if (g->x0[j] != 0.0) return FWI_REASON_DIMENSION;
-    for (int i = 0; i < nu; i++) if (!all_finite(g->K[i], nx)) return FWI_REASON_NOT_FINITE;
-    if (!all_finite(g->x0, nx)) return FWI_REASON_NOT_FINITE;
-    for (int i = 0; i < nu; i++)
-        for (int j = 0; j < nx; j++)
-            if (fabs(g->K[i][j]) > cfg->k_abs_max) return FWI_REASON_GAIN_BOUND;
-    for (int i = 0; i < nx; i++)
-        if (!(g->x0[i] >= cfg->x_min[i] && g->x0[i] <= cfg->x_max[i])) return FWI_REASON_X0_LIMIT;
-    if (g->horizon < 1 || g->horizon > cfg->horizon_max) return FWI_REASON_HORIZON;
-    return FWI_REASON_NONE;
+    memset(&c->g, 0, sizeof c->g);
+    c->g.rig_id = e->rig_id;
+    c->g.seq = e->seq;
+    c->g.episode_id = e->experiment_id;
+    c->g.n_x = e->n_x;
+    c->g.n_u = e->n_u;
+    c->has_gain = e->has_gain != 0;
+    if (c->has_gain) memcpy(c->g.K, e->K, sizeof c->g.K);
+    memcpy(c->g.x0, e->x0, sizeof c->g.x0);
+    c->g.horizon = e->duration;
+    memcpy(c->x_limit, e->x_limit, sizeof c->x_limit);
+    c->excite = 1;
+    /* fwi_excite_check accepted the signal fields, so this cannot fail (if it did, the
+       generator outputs zeros) */
+    const int rc = fwi_excite_gen_init(&c->gen, e, c->cfg.dt);
+    (void)rc;
 }
 
-static int check_gains(const fwi_ctrl *c, const gtmsg_gains_t *g, uint64_t now)
+/* gains_t and excite_t share the checks, the sequence space and the stored answers. */
+static int on_request(fwi_ctrl *c, int type, const uint8_t *pl, size_t n, uint64_t now)
 {
-    if (c->mode == FWI_MODE_HOMING || c->mode == FWI_MODE_RUNNING) return FWI_REASON_BUSY;
-    if (!hb_live(c, now)) return FWI_REASON_NO_HEARTBEAT;
-    return fwi_gains_check(&c->cfg, g);
-}
-
-static int on_gains(fwi_ctrl *c, const uint8_t *pl, size_t n, uint64_t now)
-{
-    gtmsg_gains_t g;
-    if (fwi_msg_decode(FWI_MSG_GAINS, pl, n, &g) != FWI_OK) {
+    union { gtmsg_gains_t g; gtmsg_excite_t e; } m;
+    if (fwi_msg_decode(type, pl, n, &m) != FWI_OK) {
         c->stats.n_bad_messages++;
         return FWI_E_DECODE;
     }
-    if (g.rig_id != c->cfg.rig_id) {
+    const int ex = type == FWI_MSG_EXCITE;
+    const int32_t rig = ex ? m.e.rig_id : m.g.rig_id;
+    const int64_t seq = ex ? m.e.seq : m.g.seq, id = ex ? m.e.experiment_id : m.g.episode_id;
+    if (rig != c->cfg.rig_id) {
         c->stats.n_bad_messages++;
         return FWI_E_NOT_MINE;
     }
     int reason = FWI_REASON_NONE;
     /* Checks that do not trust the sequence number: answer, but remember nothing. */
-    if (c->cfg.auth_required && !g.auth)
+    if (c->cfg.auth_required && !(ex ? m.e.auth : m.g.auth))
         reason = FWI_REASON_AUTH_MISSING;
     else if (c->cfg.auth_required &&
-             fwi_gains_verify(pl, n, c->cfg.key, c->cfg.key_len) != FWI_OK)
+             (ex ? fwi_excite_verify(pl, n, c->cfg.key, c->cfg.key_len)
+                 : fwi_gains_verify(pl, n, c->cfg.key, c->cfg.key_len)) != FWI_OK)
         reason = FWI_REASON_AUTH_BAD;
-    else if (c->last_seq != 0 && g.seq == c->last_seq) {
+    else if (c->last_seq != 0 && seq == c->last_seq) {
         c->stats.n_duplicates++;
         emit(c, FWI_MSG_ACK, &c->last_ack);
-        if (c->have_report && c->last_report.seq == g.seq) emit(c, FWI_MSG_REPORT, &c->last_report);
+        if (c->have_report && c->last_report.seq == seq) emit(c, FWI_MSG_REPORT, &c->last_report);
         return c->last_ack.accepted ? 0 : c->last_ack.reason;
-    } else if (g.seq <= c->last_seq || g.seq <= c->cfg.seq_floor)
+    } else if (seq <= c->last_seq || seq <= c->cfg.seq_floor)
         reason = FWI_REASON_STALE_SEQ;
     if (reason) {
         c->stats.n_rejected++;
         c->last_reason = reason;
-        send_ack(c, &g, reason);
+        send_ack(c, seq, id, reason);
         return reason;
     }
     /* The sequence number is fresh: from here on it is answered for good. */
-    reason = check_gains(c, &g, now);
-    c->last_seq = g.seq;
+    if (busy(c->mode)) reason = FWI_REASON_BUSY;
+    else if (!hb_live(c, now)) reason = FWI_REASON_NO_HEARTBEAT;
+    else reason = ex ? fwi_excite_check(&c->cfg, &m.e) : fwi_gains_check(&c->cfg, &m.g);
+    c->last_seq = seq;
     memset(&c->last_ack, 0, sizeof c->last_ack);
     c->last_ack.rig_id = c->cfg.rig_id;
-    c->last_ack.seq = g.seq;
-    c->last_ack.episode_id = g.episode_id;
+    c->last_ack.seq = seq;
+    c->last_ack.episode_id = id;
     c->last_ack.accepted = reason == FWI_REASON_NONE;
     c->last_ack.reason = reason;
     c->last_ack.tick = c->tick;
@@ -253,7 +195,12 @@ static int on_gains(fwi_ctrl *c, const uint8_t *pl, size_t n, uint64_t now)
         c->last_reason = reason;
     } else {
         c->stats.n_accepted++;
-        c->g = g;
+        if (ex) {
+            start_excite(c, &m.e);
+        } else {
+            c->g = m.g;
+            c->excite = 0;
+        }
         c->cost = 0.0;
         c->steps = 0;
         c->tick_start = -1;
@@ -272,7 +219,8 @@ int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t
     if (!ctrl) return FWI_E_ARG;
     if (!msg || len < 1) return FWI_E_TRUNCATED;
     const uint8_t type = msg[0];
-    if (type == FWI_MSG_GAINS) return on_gains(ctrl, msg + 1, len - 1, now_us);
+    if (type == FWI_MSG_GAINS || type == FWI_MSG_EXCITE)
+        return on_request(ctrl, type, msg + 1, len - 1, now_us);
     if (type == FWI_MSG_HOST_HEARTBEAT) {
         gtmsg_host_heartbeat_t hb;
         if (fwi_msg_decode(FWI_MSG_HOST_HEARTBEAT, msg + 1, len - 1, &hb) != FWI_OK) {
@@ -293,6 +241,25 @@ int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t
     return fwi_msg_size(type) < 0 ? FWI_E_TYPE : FWI_E_NOT_MINE;
 }
 
+static int in_excite_limits(const fwi_ctrl *c, const double *x)
+{
+    for (int i = 0; i < c->cfg.n_x; i++) if (!(fabs(x[i]) <= c->x_limit[i])) return 0;
+    return 1;
+}
+
+/* u = sat(-K x + e) (or sat(e) without a gain), e the experiment's next excitation. */
+static void excite_input(fwi_ctrl *c, const double *x, double *u)
+{
+    double e[FWI_MAX_NU];
+    fwi_excite_gen_next(&c->gen, e);
+    for (int i = 0; i < c->cfg.n_u; i++) {
+        double s = 0.0;
+        if (c->has_gain)
+            for (int j = 0; j < c->cfg.n_x; j++) s += c->g.K[i][j] * x[j];
+        u[i] = sat(c, i, e[i] - s);
+    }
+}
+
 /* One running tick t = steps with state x; returns the mode that produced u. */
 static int run_tick(fwi_ctrl *c, const double *x, double *u)
 {
@@ -305,12 +272,13 @@ static int run_tick(fwi_ctrl *c, const double *x, double *u)
         finish(c, FWI_REASON_BAD_MEASUREMENT, x);
         return FWI_MODE_IDLE;
     }
-    if (!in_limits(c, x)) {
+    if (!in_limits(c, x) || (c->excite && !in_excite_limits(c, x))) {
         finish(c, FWI_REASON_STATE_LIMIT, x);
         return FWI_MODE_IDLE;
     }
     if (c->steps == 0) c->tick_start = c->tick;
-    feedback(c, &c->g.K[0][0], FWI_MAX_NX, x, NULL, u);
+    if (c->excite) excite_input(c, x, u);
+    else feedback(c, &c->g.K[0][0], FWI_MAX_NX, x, NULL, u);
     double j = 0.0;
     for (int a = 0; a < nx; a++) {
         double qa = 0.0;
@@ -324,7 +292,7 @@ static int run_tick(fwi_ctrl *c, const double *x, double *u)
     }
     c->cost += j;
     c->steps++;
-    return FWI_MODE_RUNNING;
+    return c->excite ? FWI_MODE_EXCITING : FWI_MODE_RUNNING;
 }
 
 static void send_status(fwi_ctrl *c, uint64_t now)
@@ -335,18 +303,87 @@ static void send_status(fwi_ctrl *c, uint64_t now)
     emit(c, FWI_MSG_RIG_STATUS, &s);
 }
 
-int fwi_ctrl_step(fwi_ctrl *ctrl, const double *x_measured, uint64_t now_us, double *u_out)
+/* The homing tick; returns the mode that produced u. */
+static int homing_tick(fwi_ctrl *c, const double **xp, uint64_t now_us, double *u)
+{
+    const int nx = c->cfg.n_x;
+    const double *x = *xp;
+    if (c->io.reset_state) {
+        if (c->io.reset_state(c->io.user, c->g.x0, nx) != 0) {
+            finish(c, FWI_REASON_HOMING_FAILED, x);
+            return FWI_MODE_IDLE;
+        }
+        /* The plant is at x0 now: this tick is running tick 0 from exactly x0. */
+        c->mode = c->excite ? FWI_MODE_EXCITING : FWI_MODE_RUNNING;
+        *xp = c->g.x0;
+        return run_tick(c, c->g.x0, u);
+    }
+    if (!all_finite(x, nx)) {
+        finish(c, FWI_REASON_BAD_MEASUREMENT, x);
+        return FWI_MODE_IDLE;
+    }
+    if (!in_limits(c, x)) {
+        finish(c, FWI_REASON_STATE_LIMIT, x);
+        return FWI_MODE_IDLE;
+    }
+    int at = 1;
+    for (int i = 0; i < nx; i++)
+        if (!(fabs(x[i] - c->g.x0[i]) <= c->cfg.homing_tol[i])) at = 0;
+    c->settle = at ? c->settle + 1 : 0;
+    if (c->settle >= c->cfg.homing_settle_ticks) {
+        c->mode = c->excite ? FWI_MODE_EXCITING : FWI_MODE_RUNNING;
+        return run_tick(c, x, u);
+    }
+    if (since(now_us, c->homing_start_us) > c->cfg.homing_timeout_us) {
+        finish(c, FWI_REASON_HOMING_TIMEOUT, x);
+        return FWI_MODE_IDLE;
+    }
+    safe_output(c, x, c->g.x0, u);
+    c->homing_ticks++;
+    return FWI_MODE_HOMING;
+}
+
+static void send_state(fwi_ctrl *c, int used, const double *x, const double *u, uint64_t now_us)
+{
+    const int nx = c->cfg.n_x, nu = c->cfg.n_u;
+    const int in_ep = busy(used);
+    /* every tick of an experiment, including the one that ends it, is streamed */
+    const int ex = c->excite && (in_ep || c->end_tick == c->tick);
+    if (!ex && !(c->cfg.state_decimation && c->tick % (int64_t)c->cfg.state_decimation == 0))
+        return;
+    gtmsg_rig_state_t s;
+    memset(&s, 0, sizeof s);
+    s.rig_id = c->cfg.rig_id;
+    s.tick = c->tick;
+    s.t_us = (int64_t)now_us;
+    s.mode = used;
+    s.active_seq = (in_ep || ex) ? c->g.seq : 0;
+    s.n_x = nx;
+    s.n_u = nu;
+    for (int i = 0; i < nx; i++) s.x[i] = x[i];
+    for (int i = 0; i < nu; i++) s.u[i] = u[i];
+    if (c->raw) {
+        s.n_enc = c->raw->n_enc;
+        for (int i = 0; i < c->raw->n_enc; i++) s.enc[i] = c->raw->enc[i];
+        s.tach = (int32_t)(c->raw->tach & 0xFFFFFFu);
+        s.sensor_status = c->raw->status;
+    }
+    s.experiment_id = ex ? c->g.episode_id : 0;
+    emit(c, FWI_MSG_RIG_STATE, &s);
+}
+
+int fwi_ctrl_step_raw(fwi_ctrl *ctrl, const double *x_measured, const fwi_ctrl_raw *raw,
+                      uint64_t now_us, double *u_out)
 {
     if (!ctrl || !x_measured || !u_out) return FWI_E_ARG;
+    if (raw && (raw->n_enc < 0 || raw->n_enc > FWI_MAX_ENC)) return FWI_E_ARG;
     fwi_ctrl *c = ctrl;
-    const int nx = c->cfg.n_x, nu = c->cfg.n_u;
     double u[FWI_MAX_NU] = {0};
     const double *x = x_measured;
     int used;
 
     if (!hb_live(c, now_us) && c->mode != FWI_MODE_SAFE) {
-        if (c->mode == FWI_MODE_HOMING || c->mode == FWI_MODE_RUNNING)
-            finish(c, FWI_REASON_WATCHDOG, x);
+        if (busy(c->mode)) finish(c, FWI_REASON_WATCHDOG, x);
         c->mode = FWI_MODE_SAFE;
     }
     used = c->mode;
@@ -355,69 +392,19 @@ int fwi_ctrl_step(fwi_ctrl *ctrl, const double *x_measured, uint64_t now_us, dou
         safe_output(c, x, NULL, u);
         break;
     case FWI_MODE_HOMING:
-        if (c->io.reset_state) {
-            if (c->io.reset_state(c->io.user, c->g.x0, nx) != 0) {
-                finish(c, FWI_REASON_HOMING_FAILED, x);
-                used = FWI_MODE_IDLE;
-                break;
-            }
-            /* The plant is at x0 now: this tick is running tick 0 from exactly x0. */
-            c->mode = FWI_MODE_RUNNING;
-            x = c->g.x0;
-            used = run_tick(c, x, u);
-            break;
-        }
-        if (!all_finite(x, nx)) {
-            finish(c, FWI_REASON_BAD_MEASUREMENT, x);
-            used = FWI_MODE_IDLE;
-            break;
-        }
-        if (!in_limits(c, x)) {
-            finish(c, FWI_REASON_STATE_LIMIT, x);
-            used = FWI_MODE_IDLE;
-            break;
-        }
-        {
-            int at = 1;
-            for (int i = 0; i < nx; i++)
-                if (!(fabs(x[i] - c->g.x0[i]) <= c->cfg.homing_tol[i])) at = 0;
-            c->settle = at ? c->settle + 1 : 0;
-        }
-        if (c->settle >= c->cfg.homing_settle_ticks) {
-            c->mode = FWI_MODE_RUNNING;
-            used = run_tick(c, x, u);
-            break;
-        }
-        if (since(now_us, c->homing_start_us) > c->cfg.homing_timeout_us) {
-            finish(c, FWI_REASON_HOMING_TIMEOUT, x);
-            used = FWI_MODE_IDLE;
-            break;
-        }
-        safe_output(c, x, c->g.x0, u);
-        c->homing_ticks++;
+        used = homing_tick(c, &x, now_us, u);
         break;
     case FWI_MODE_RUNNING:
+    case FWI_MODE_EXCITING:
         used = run_tick(c, x, u);
         break;
     default: /* IDLE: zero output */
         break;
     }
-    for (int i = 0; i < nu; i++) u_out[i] = u[i];
-
-    if (c->cfg.state_decimation && c->tick % (int64_t)c->cfg.state_decimation == 0) {
-        gtmsg_rig_state_t s;
-        memset(&s, 0, sizeof s);
-        s.rig_id = c->cfg.rig_id;
-        s.tick = c->tick;
-        s.t_us = (int64_t)now_us;
-        s.mode = used;
-        s.active_seq = (used == FWI_MODE_HOMING || used == FWI_MODE_RUNNING) ? c->g.seq : 0;
-        s.n_x = nx;
-        s.n_u = nu;
-        for (int i = 0; i < nx; i++) s.x[i] = x[i];
-        for (int i = 0; i < nu; i++) s.u[i] = u[i];
-        emit(c, FWI_MSG_RIG_STATE, &s);
-    }
+    for (int i = 0; i < c->cfg.n_u; i++) u_out[i] = u[i];
+    c->raw = raw;
+    send_state(c, used, x, u, now_us);
+    c->raw = NULL;
     if (c->cfg.status_period_us && (!c->status_started || now_us >= c->next_status_us)) {
         c->status_started = 1;
         c->next_status_us = now_us + c->cfg.status_period_us;
@@ -427,11 +414,16 @@ int fwi_ctrl_step(fwi_ctrl *ctrl, const double *x_measured, uint64_t now_us, dou
     return c->mode;
 }
 
+int fwi_ctrl_step(fwi_ctrl *ctrl, const double *x_measured, uint64_t now_us, double *u_out)
+{
+    return fwi_ctrl_step_raw(ctrl, x_measured, NULL, now_us, u_out);
+}
+
 int fwi_ctrl_mode(const fwi_ctrl *ctrl) { return ctrl->mode; }
 
 int64_t fwi_ctrl_active_seq(const fwi_ctrl *ctrl)
 {
-    return (ctrl->mode == FWI_MODE_HOMING || ctrl->mode == FWI_MODE_RUNNING) ? ctrl->g.seq : 0;
+    return busy(ctrl->mode) ? ctrl->g.seq : 0;
 }
 
 int64_t fwi_ctrl_tick(const fwi_ctrl *ctrl) { return ctrl->tick; }

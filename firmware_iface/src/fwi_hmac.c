@@ -105,23 +105,48 @@ int fwi_ct_equal(const uint8_t *a, const uint8_t *b, size_t n)
     return d == 0;
 }
 
+/* Signs a message whose last field is its 32-byte tag (gains_t, excite_t). */
+static int sign_msg(int type, void *msg, int8_t *auth, uint8_t *tag, const uint8_t *key,
+                    size_t key_len)
+{
+    if (!msg || !key || key_len == 0) return FWI_E_ARG;
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
+    *auth = 1;
+    memset(tag, 0, FWI_TAG_LEN);
+    int n = fwi_msg_encode(type, msg, buf, sizeof buf);
+    if (n < 0) return n;
+    fwi_hmac_sha256(key, key_len, buf, (size_t)n - FWI_TAG_LEN, tag);
+    return FWI_OK;
+}
+
+static int verify_msg(int type, const uint8_t *payload, size_t len, const uint8_t *key,
+                      size_t key_len)
+{
+    if (!payload || !key || key_len == 0) return FWI_E_ARG;
+    if (len != (size_t)fwi_msg_size(type)) return FWI_E_DECODE;
+    uint8_t tag[FWI_SHA256_LEN];
+    fwi_hmac_sha256(key, key_len, payload, len - FWI_TAG_LEN, tag);
+    return fwi_ct_equal(tag, payload + len - FWI_TAG_LEN, FWI_TAG_LEN) ? FWI_OK : FWI_E_CRC;
+}
+
 int fwi_gains_sign(gtmsg_gains_t *g, const uint8_t *key, size_t key_len)
 {
-    if (!g || !key || key_len == 0) return FWI_E_ARG;
-    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
-    g->auth = 1;
-    memset(g->tag, 0, sizeof g->tag);
-    int n = fwi_msg_encode(FWI_MSG_GAINS, g, buf, sizeof buf);
-    if (n < 0) return n;
-    fwi_hmac_sha256(key, key_len, buf, (size_t)n - FWI_TAG_LEN, g->tag);
-    return FWI_OK;
+    if (!g) return FWI_E_ARG;
+    return sign_msg(FWI_MSG_GAINS, g, &g->auth, g->tag, key, key_len);
 }
 
 int fwi_gains_verify(const uint8_t *payload, size_t len, const uint8_t *key, size_t key_len)
 {
-    if (!payload || !key || key_len == 0) return FWI_E_ARG;
-    if (len != (size_t)fwi_msg_size(FWI_MSG_GAINS)) return FWI_E_DECODE;
-    uint8_t tag[FWI_SHA256_LEN];
-    fwi_hmac_sha256(key, key_len, payload, len - FWI_TAG_LEN, tag);
-    return fwi_ct_equal(tag, payload + len - FWI_TAG_LEN, FWI_TAG_LEN) ? FWI_OK : FWI_E_CRC;
+    return verify_msg(FWI_MSG_GAINS, payload, len, key, key_len);
+}
+
+int fwi_excite_sign(gtmsg_excite_t *e, const uint8_t *key, size_t key_len)
+{
+    if (!e) return FWI_E_ARG;
+    return sign_msg(FWI_MSG_EXCITE, e, &e->auth, e->tag, key, key_len);
+}
+
+int fwi_excite_verify(const uint8_t *payload, size_t len, const uint8_t *key, size_t key_len)
+{
+    return verify_msg(FWI_MSG_EXCITE, payload, len, key, key_len);
 }

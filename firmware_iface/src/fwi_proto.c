@@ -26,11 +26,11 @@ const char *fwi_strerror(int status)
 
 static const char *const channels[] = {
     NULL, "GT_GAINS", "GT_ACK", "GT_REPORT", "GT_RIG_STATE", "GT_RIG_STATUS", "GT_HOST_HEARTBEAT",
-    "GT_TUNER_STATUS",
+    "GT_TUNER_STATUS", "GT_EXCITE",
 };
 static const char *const names[] = {
     "unknown", "gains", "ack", "report", "rig_state", "rig_status", "host_heartbeat",
-    "tuner_status",
+    "tuner_status", "excite",
 };
 
 const char *fwi_channel(int type)
@@ -55,15 +55,15 @@ const char *fwi_reason_str(int reason)
 {
     switch (reason) {
     case FWI_REASON_NONE: return "none";
-    case FWI_REASON_DECODE: return "gains not decodable";
-    case FWI_REASON_WRONG_RIG: return "gains for another rig";
+    case FWI_REASON_DECODE: return "request not decodable";
+    case FWI_REASON_WRONG_RIG: return "request for another rig";
     case FWI_REASON_AUTH_MISSING: return "authentication tag missing";
     case FWI_REASON_AUTH_BAD: return "authentication tag does not verify";
     case FWI_REASON_STALE_SEQ: return "stale sequence number (replay)";
     case FWI_REASON_BUSY: return "episode in progress";
     case FWI_REASON_NO_HEARTBEAT: return "no live host heartbeat";
     case FWI_REASON_DIMENSION: return "wrong dimensions or non-zero unused entries";
-    case FWI_REASON_NOT_FINITE: return "NaN or infinity in K or x0";
+    case FWI_REASON_NOT_FINITE: return "NaN or infinity in K, x0 or an excitation field";
     case FWI_REASON_GAIN_BOUND: return "gain entry above the absolute bound";
     case FWI_REASON_X0_LIMIT: return "initial state outside the state limits";
     case FWI_REASON_HORIZON: return "horizon out of range";
@@ -72,6 +72,9 @@ const char *fwi_reason_str(int reason)
     case FWI_REASON_HOMING_TIMEOUT: return "homing timed out";
     case FWI_REASON_HOMING_FAILED: return "state reset failed";
     case FWI_REASON_BAD_MEASUREMENT: return "non-finite measurement";
+    case FWI_REASON_SIGNAL: return "unknown excitation signal or its parameters out of range";
+    case FWI_REASON_AMPLITUDE: return "excitation amplitude negative or above the input range";
+    case FWI_REASON_LIMITS: return "experiment state limit not positive";
     default: return "unknown reason";
     }
 }
@@ -83,6 +86,7 @@ const char *fwi_mode_str(int mode)
     case FWI_MODE_HOMING: return "homing";
     case FWI_MODE_RUNNING: return "running";
     case FWI_MODE_SAFE: return "safe";
+    case FWI_MODE_EXCITING: return "exciting";
     default: return "unknown";
     }
 }
@@ -137,7 +141,7 @@ int fwi_packet_check(const uint8_t *pkt, size_t n, uint8_t *type, const uint8_t 
 /* Encoded sizes of the fixed-size types (fingerprint included); fwi_proto_test checks them
  * against the generated *_encoded_size() so a changed .lcm cannot leave them stale. A table
  * instead of calling the generated functions keeps 2 kB of zeroed structs out of flash. */
-static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 553, 41, 164, 176, 92, 28, 1492};
+static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 553, 41, 164, 212, 92, 28, 1492, 718};
 
 int fwi_msg_size(int type)
 {
@@ -159,6 +163,7 @@ int fwi_msg_encode(int type, const void *msg, uint8_t *buf, size_t cap)
     case FWI_MSG_RIG_STATE: n = gtmsg_rig_state_t_encode(buf, 0, max, msg); break;
     case FWI_MSG_RIG_STATUS: n = gtmsg_rig_status_t_encode(buf, 0, max, msg); break;
     case FWI_MSG_HOST_HEARTBEAT: n = gtmsg_host_heartbeat_t_encode(buf, 0, max, msg); break;
+    case FWI_MSG_EXCITE: n = gtmsg_excite_t_encode(buf, 0, max, msg); break;
     default: n = gtmsg_tuner_status_t_encode(buf, 0, max, msg); break;
     }
     return n == need ? n : FWI_E_CAPACITY;
@@ -178,6 +183,7 @@ int fwi_msg_decode(int type, const uint8_t *payload, size_t len, void *msg)
     case FWI_MSG_RIG_STATE: n = gtmsg_rig_state_t_decode(payload, 0, need, msg); break;
     case FWI_MSG_RIG_STATUS: n = gtmsg_rig_status_t_decode(payload, 0, need, msg); break;
     case FWI_MSG_HOST_HEARTBEAT: n = gtmsg_host_heartbeat_t_decode(payload, 0, need, msg); break;
+    case FWI_MSG_EXCITE: n = gtmsg_excite_t_decode(payload, 0, need, msg); break;
     default: n = gtmsg_tuner_status_t_decode(payload, 0, need, msg); break;
     }
     return n == need ? FWI_OK : FWI_E_DECODE;
