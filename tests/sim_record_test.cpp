@@ -19,6 +19,7 @@ extern "C" {
 #include <cmocka.h>
 }
 #include "fwi_proto.h"
+#include "fwi_est.h"
 #include "sim_record.h"
 #include "sim_task.h"
 
@@ -94,6 +95,18 @@ void check_falling_runs(const char *system, double u_lim) {
             assert_true(std::fabs(r[k].u[0]) <= u_lim);
             assert_int_equal(r[k].n_x, 4);
             assert_int_equal(r[k].n_u, 1);
+        }
+        // the Qube's raw counts behind the angles are in the log; the cart-pole has none
+        fwi_est_settings es;
+        fwi_est_settings_qube(&es, 2, 0.004);
+        for (auto &s : r) {
+            if (std::strcmp(system, "furuta")) {
+                assert_int_equal(s.n_enc, 0);
+                continue;
+            }
+            assert_int_equal(s.n_enc, 2);
+            assert_true(s.x[0] == fwi_est_angle(&es, 0, s.enc[0]));
+            assert_true(s.x[1] == fwi_est_angle(&es, 1, s.enc[1]));
         }
         assert_true(std::fabs(r.back().x[1]) > limit);
         assert_true(r.back().u[0] == 0.0);

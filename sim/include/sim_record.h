@@ -26,6 +26,9 @@
  *               x           the observed state at the tick (as the firmware measures it),
  *               u           the input applied from this tick to the next (after saturation);
  *                           the last tick of a run has u = 0 and nothing was applied after it;
+ *               n_enc, enc, tach, sensor_status
+ *                           the Qube plants' raw SPI readings behind x (n_enc = 0 otherwise);
+ *               experiment_id 0 (these runs are not excite_t experiments);
  *   eventnum  0, 1, 2, … over the file; timestamp: simulated µs since the first run started
  *             (runs follow each other back to back).
  * So (x_t, u_t) → x_{t+1} pairs are consecutive events with the same active_seq.

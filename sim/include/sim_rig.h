@@ -106,6 +106,18 @@ GT_NODISCARD gt_status sim_rig_run(sim_rig *r, int64_t max_ticks, volatile int *
 GT_NODISCARD gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed,
                                        sim_episode_result *out, char *detail);
 
+/* Fills e for this rig (fwi_excite_fill with the controller's configuration: rig id, n_x, n_u,
+ * white noise, +inf experiment limits, no gain; amplitude and duration still to set). */
+void sim_rig_excite_fill(const sim_rig *r, gtmsg_excite_t *e);
+/* One excitation experiment in process, as sim_rig_episode does a gains episode: e->seq = 0
+ * takes the rig's next seq (written back); the message is checked (fwi_excite_check: a refusal
+ * is GT_E_INVALID_ARG with the reason in *detail), handed to fwi_ctrl_on_message, and the rig
+ * ticks until the controller's report (*out). Every tick of the experiment is streamed as a
+ * rig_state_t (raw counts, measured state, applied input, experiment_id) to the transport, if
+ * there is one. Plant noise stream of the experiment: seed(seed). */
+GT_NODISCARD gt_status sim_rig_excite(sim_rig *r, gtmsg_excite_t *e, uint64_t seed,
+                                      gtmsg_report_t *out, char *detail);
+
 #ifdef __cplusplus
 }
 #endif

@@ -25,6 +25,13 @@ struct writer {
     const sim_task *t = nullptr;
     bool ok = true;
 
+    const sim_sensor *sens = nullptr;
+    int32_t n_enc = 0, enc[FWI_MAX_ENC] = {0}, status = 0;
+    uint32_t tach = 0;
+
+    // The raw readings behind the measurement just taken (before the plant steps on).
+    void take_raw() { sim_sensor_raw(sens, &n_enc, enc, &tach, &status); }
+
     void put(int64_t run, int64_t tick, const double *y, const double *u) {
         gtmsg_rig_state_t s;
         std::memset(&s, 0, sizeof s);
@@ -37,6 +44,10 @@ struct writer {
         s.n_u = t->nu;
         for (int i = 0; i < t->nx; ++i) s.x[i] = y[i];
         for (int i = 0; i < t->nu; ++i) s.u[i] = u[i];
+        s.n_enc = n_enc;
+        for (int i = 0; i < n_enc; ++i) s.enc[i] = enc[i];
+        s.tach = (int32_t)tach;
+        s.sensor_status = status;
         uint8_t buf[FWI_RIG_PAYLOAD_MAX];
         const int n = fwi_msg_encode(FWI_MSG_RIG_STATE, &s, buf, sizeof buf);
         if (n < 0) {
@@ -116,6 +127,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     }
     writer w;
     w.t = &t;
+    w.sens = &sens;
     w.rig_id = s->rig_id;
     w.log = lcm_eventlog_create(path, "w");
     if (!w.log) {
@@ -154,6 +166,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
         sim_sensor_reset(&sens, p, x_zero);
         for (int64_t k = 0; k <= n && w.ok; ++k) {
             std::memcpy(y, sens.y, sizeof y);
+            w.take_raw();
             if (k == n) {
                 w.put(1, k, y, zero_u);
                 break;
@@ -209,6 +222,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
             int64_t k = 0;
             for (; k <= kmax && w.ok; ++k) {
                 std::memcpy(y, sens.y, sizeof y);
+                w.take_raw();
                 if (std::fabs(y[1]) > 30 * kDeg || k == kmax) {
                     w.put(run, k, y, zero_u);
                     break;

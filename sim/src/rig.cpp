@@ -18,6 +18,7 @@ struct sim_rig {
     sim_task task;
     sim_plant *plant;
     sim_sensor sensor;
+    fwi_ctrl_raw raw;          // the raw readings behind sensor.y (streamed in rig_state_t)
     double K_nom[SIM_MAX_NU * SIM_MAX_NX];
     fwi_ctrl ctrl;
     int64_t ticks;
@@ -35,6 +36,10 @@ struct sim_rig {
 };
 
 namespace {
+void take_raw(sim_rig *r) {
+    sim_sensor_raw(&r->sensor, &r->raw.n_enc, r->raw.enc, &r->raw.tach, &r->raw.status);
+}
+
 uint64_t mono_ns() {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -70,6 +75,7 @@ int on_reset(void *user, const double *x0, int n_x) {
     }
     if (sim_plant_reset(r->plant, x0) != GT_OK) return -1;
     sim_sensor_reset(&r->sensor, r->plant, x0);
+    take_raw(r);  // fwi_ctrl reads it when it streams this tick, after this hook
     r->reset_this_tick = 1;
     return 0;
 }
@@ -166,7 +172,10 @@ gt_status sim_rig_create(const char *system, const sim_rig_settings *s,
     if (st == GT_OK) {
         st = sim_sensor_init(&r->sensor, r->plant, r->task.dt, &ss);
         const double zero[SIM_MAX_NX] = {0};  // the linearisation leaves the plant reset at 0
-        if (st == GT_OK) sim_sensor_reset(&r->sensor, r->plant, zero);
+        if (st == GT_OK) {
+            sim_sensor_reset(&r->sensor, r->plant, zero);
+            take_raw(r);
+        }
     }
     if (st != GT_OK) {
         if (r->plant) sim_plant_destroy(r->plant);
@@ -250,13 +259,14 @@ gt_status sim_rig_tick(sim_rig *r) {
     double y[SIM_MAX_NX], u[SIM_MAX_NU];
     std::memcpy(y, r->sensor.y, sizeof(double) * (size_t)r->task.nx);
     r->reset_this_tick = 0;
-    (void)fwi_ctrl_step(&r->ctrl, y, now_us(r), u);
+    (void)fwi_ctrl_step_raw(&r->ctrl, y, &r->raw, now_us(r), u);
     // A non-finite u cannot come out of fwi_ctrl (it saturates a finite product or outputs 0);
     // a diverged plant reads as a non-finite measurement, which the controller aborts on.
     if (sim_plant_step(r->plant, u, r->task.dt) != GT_OK) {
         // Diverged: the sensor reads NaN and the controller aborts on it next tick.
     }
     (void)sim_sensor_read(&r->sensor, r->plant, nullptr);
+    take_raw(r);
     r->ticks++;
     return st;
 }
@@ -283,6 +293,48 @@ gt_status sim_rig_run(sim_rig *r, int64_t max_ticks, volatile int *stop) {
     return worst;
 }
 
+}  // extern "C"
+
+namespace {
+// Hands one request (type | payload) to the controller as a link would and ticks until its
+// report (at most max_ticks), heartbeating if the watchdog is on.
+gt_status run_request(sim_rig *r, const uint8_t *buf, size_t len, uint64_t seed, int64_t max_ticks,
+                      char *detail) {
+    const sim_task &t = r->task;
+    const int hb = r->s.heartbeat_timeout_us != 0;
+    if (hb && feed_heartbeat(r) != GT_OK) return GT_E_STATE;
+    r->have_report = 0;
+    r->use_seed_override = 1;
+    r->seed_override = seed;
+    const int rc = fwi_ctrl_on_message(&r->ctrl, buf, len, now_us(r));
+    if (rc != 0) {
+        r->use_seed_override = 0;
+        set_detail(detail, "controller rejected the request: %s%s",
+                   rc > 0 ? fwi_reason_str(rc) : fwi_strerror(rc));
+        return GT_E_INVALID_ARG;
+    }
+    const double hb_every = 0.1;  // s of controller time between in-process heartbeats
+    double next_hb = hb_every;
+    gt_status st = GT_OK;
+    for (int64_t k = 0; k < max_ticks && !r->have_report; ++k) {
+        if (hb && (double)k * t.dt >= next_hb) {
+            next_hb += hb_every;
+            if (feed_heartbeat(r) != GT_OK) st = GT_E_STATE;
+        }
+        gt_status ts = sim_rig_tick(r);
+        if (ts != GT_OK) st = ts;
+    }
+    r->use_seed_override = 0;
+    if (!r->have_report) {
+        set_detail(detail, "no report from the controller within the horizon on %s%s", t.name);
+        return GT_E_STATE;
+    }
+    return st;
+}
+}  // namespace
+
+extern "C" {
+
 gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed, sim_episode_result *out,
                           char *detail) {
     if (!r || !K || !out) return GT_E_INVALID_ARG;
@@ -292,8 +344,6 @@ gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed, sim_episod
             set_detail(detail, "gains for %s: K has a non-finite entry%s", t.name);
             return GT_E_NOT_FINITE;
         }
-    const int hb = r->s.heartbeat_timeout_us != 0;
-    if (hb && feed_heartbeat(r) != GT_OK) return GT_E_STATE;
     gtmsg_gains_t g;
     std::memset(&g, 0, sizeof g);
     g.rig_id = r->s.rig_id;
@@ -309,33 +359,8 @@ gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed, sim_episod
     buf[0] = FWI_MSG_GAINS;
     const int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf + 1, sizeof buf - 1);
     if (n < 0) return GT_E_IO;
-    r->have_report = 0;
-    r->use_seed_override = 1;
-    r->seed_override = seed;
-    const int rc = fwi_ctrl_on_message(&r->ctrl, buf, (size_t)n + 1, now_us(r));
-    if (rc != 0) {
-        r->use_seed_override = 0;
-        set_detail(detail, "controller rejected the gains: %s%s",
-                   rc > 0 ? fwi_reason_str(rc) : fwi_strerror(rc));
-        return GT_E_INVALID_ARG;
-    }
-    const int64_t limit = (int64_t)t.horizon + 16;
-    const double hb_every = 0.1;  // s of controller time between in-process heartbeats
-    double next_hb = hb_every;
-    gt_status st = GT_OK;
-    for (int64_t k = 0; k < limit && !r->have_report; ++k) {
-        if (hb && (double)k * t.dt >= next_hb) {
-            next_hb += hb_every;
-            if (feed_heartbeat(r) != GT_OK) st = GT_E_STATE;
-        }
-        gt_status ts = sim_rig_tick(r);
-        if (ts != GT_OK) st = ts;
-    }
-    r->use_seed_override = 0;
-    if (!r->have_report) {
-        set_detail(detail, "no report from the controller within the horizon on %s%s", t.name);
-        return GT_E_STATE;
-    }
+    gt_status st = run_request(r, buf, (size_t)n + 1, seed, (int64_t)t.horizon + 16, detail);
+    if (st == GT_E_INVALID_ARG || !r->have_report) return st;
     sim_episode_result res;
     std::memset(&res, 0, sizeof res);
     res.cost = r->report.cost;
@@ -343,6 +368,31 @@ gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed, sim_episod
     res.abort_reason = r->report.abort_reason;
     for (int i = 0; i < t.nx; ++i) res.x_final[i] = r->report.x_final[i];
     *out = res;
+    return st;
+}
+
+void sim_rig_excite_fill(const sim_rig *r, gtmsg_excite_t *e) {
+    fwi_excite_fill(e, &r->ctrl.cfg);
+}
+
+gt_status sim_rig_excite(sim_rig *r, gtmsg_excite_t *e, uint64_t seed, gtmsg_report_t *out,
+                         char *detail) {
+    if (!r || !e || !out) return GT_E_INVALID_ARG;
+    if (e->seq == 0) e->seq = r->next_seq++;
+    else if (e->seq >= r->next_seq) r->next_seq = e->seq + 1;
+    const int reason = fwi_excite_check(&r->ctrl.cfg, e);
+    if (reason != FWI_REASON_NONE) {
+        set_detail(detail, "excitation for %s refused: %s", r->task.name, fwi_reason_str(reason));
+        return GT_E_INVALID_ARG;
+    }
+    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
+    buf[0] = FWI_MSG_EXCITE;
+    const int n = fwi_msg_encode(FWI_MSG_EXCITE, e, buf + 1, sizeof buf - 1);
+    if (n < 0) return GT_E_IO;
+    // homing (one tick with the reset hook) + duration + the reporting tick, with margin
+    gt_status st = run_request(r, buf, (size_t)n + 1, seed, (int64_t)e->duration + 16, detail);
+    if (st == GT_E_INVALID_ARG || !r->have_report) return st;
+    *out = r->report;
     return st;
 }
 
