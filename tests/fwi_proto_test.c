@@ -135,6 +135,31 @@ static void test_every_message_type_round_trips_field_by_field(void **st)
         assert_int_equal(a.dda_events, b.dda_events); assert_int_equal(a.n_rejected, b.n_rejected);
         assert_int_equal(a.n_x, b.n_x); assert_int_equal(a.n_u, b.n_u);
     }
+    {
+        gtmsg_excite_t a, b; memset(&a, 0, sizeof a);
+        a.rig_id = 2; a.seq = iv(&k); a.experiment_id = iv(&k); a.n_x = 4; a.n_u = 1;
+        a.signal = 3; a.amplitude[0] = dv(&k); a.seed = iv(&k); a.hold_ticks = 2; a.n_sines = 5;
+        a.f_min_hz = dv(&k); a.f_max_hz = dv(&k); a.duration = 1234;
+        for (int j = 0; j < 12; j++) { a.x0[j] = dv(&k); a.x_limit[j] = dv(&k); }
+        a.has_gain = 1;
+        for (int i = 0; i < 4; i++) for (int j = 0; j < 12; j++) a.K[i][j] = dv(&k);
+        a.auth = 1; a.tag[0] = 0x5A; a.tag[31] = 0xA5;
+        int n = fwi_msg_encode(FWI_MSG_EXCITE, &a, buf, sizeof buf);
+        assert_int_equal(n, fwi_msg_size(FWI_MSG_EXCITE));
+        memset(&b, 0xA5, sizeof b);
+        assert_int_equal(fwi_msg_decode(FWI_MSG_EXCITE, buf, (size_t)n, &b), FWI_OK);
+        assert_true(a.seq == b.seq && a.experiment_id == b.experiment_id && a.seed == b.seed);
+        assert_int_equal(a.signal, b.signal); assert_int_equal(a.duration, b.duration);
+        assert_int_equal(a.hold_ticks, b.hold_ticks); assert_int_equal(a.n_sines, b.n_sines);
+        assert_true(a.f_min_hz == b.f_min_hz && a.f_max_hz == b.f_max_hz);
+        assert_memory_equal(a.amplitude, b.amplitude, sizeof a.amplitude);
+        assert_memory_equal(a.x0, b.x0, sizeof a.x0);
+        assert_memory_equal(a.x_limit, b.x_limit, sizeof a.x_limit);
+        assert_memory_equal(a.K, b.K, sizeof a.K);
+        assert_int_equal(a.has_gain, b.has_gain); assert_int_equal(a.auth, b.auth);
+        assert_memory_equal(a.tag, b.tag, sizeof a.tag);
+        assert_int_equal(buf[n - 32], 0x5A); /* tag last, as for gains */
+    }
 }
 
 static void test_declared_maxima_match_the_generated_sizes(void **st)
@@ -207,6 +232,26 @@ static void test_gains_payload_is_big_endian_with_fingerprint_first(void **st)
     g.tag[0] = 0xAB; g.tag[31] = 0xCD;
     n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
     assert_int_equal(buf[n - 32], 0xAB); assert_int_equal(buf[n - 1], 0xCD);
+}
+
+/* PROTOCOL.md §2 states where the raw readings and the experiment id sit in rig_state_t. */
+static void test_rig_state_raw_fields_sit_at_the_documented_offsets(void **st)
+{
+    (void)st;
+    gtmsg_rig_state_t s; memset(&s, 0, sizeof s);
+    s.n_x = 4; s.x[0] = 1.0; s.u[0] = 1.0;
+    s.n_enc = 2; s.enc[0] = -2; s.enc[1] = 0x01020304;
+    s.tach = 0x809C40; s.sensor_status = 5;
+    s.experiment_id = 0x1122334455667788LL;
+    uint8_t buf[FWI_RIG_TX_PAYLOAD_MAX];
+    assert_int_equal(fwi_msg_encode(FWI_MSG_RIG_STATE, &s, buf, sizeof buf), 212);
+    const uint8_t one[8] = {0x3F, 0xF0, 0, 0, 0, 0, 0, 0};
+    assert_memory_equal(buf + 48, one, 8);   /* x[0] */
+    assert_memory_equal(buf + 144, one, 8);  /* u[0] */
+    const uint8_t tail[36] = {0, 0, 0, 2, 0xFF, 0xFF, 0xFF, 0xFE, 1, 2, 3, 4, 0, 0, 0, 0, 0, 0, 0, 0,
+                              0, 0x80, 0x9C, 0x40, 0, 0, 0, 5,
+                              0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88};
+    assert_memory_equal(buf + 176, tail, sizeof tail);
 }
 
 static void test_decode_refuses_wrong_length_and_wrong_fingerprint(void **st)
@@ -296,6 +341,7 @@ int main(void)
         cmocka_unit_test(test_crc32_ieee_check_value_and_incremental_use),
         cmocka_unit_test(test_packet_build_and_check_detect_corruption),
         cmocka_unit_test(test_channels_map_both_ways_and_names_are_stable),
+        cmocka_unit_test(test_rig_state_raw_fields_sit_at_the_documented_offsets),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
