@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # gaintune-sim command line: --linearize format, --lqr → --episode round trip, unstable gains
-# aborted, bad gain files and arguments rejected with one clear line, --record writes an LCM log.
+# aborted, bad gain files and arguments rejected with one clear line, --record writes an LCM log,
+# --excite runs excitation experiments through the firmware into an LCM log.
 set -u
 BIN=${BUILD:-build}/bin/gaintune-sim
 tmp=$(mktemp -d /tmp/sys_sim_cli.XXXXXX); trap 'rm -rf "$tmp"' EXIT
@@ -74,4 +75,14 @@ sysid_recovers_disk() {  # record → gaintune sysid --csv → [A B] within 1 % 
 }
 check "the disk log through gaintune sysid recovers the FD model to 1 %" sysid_recovers_disk
 check "--link to a bad URL fails with the link's error" rejects "bogus" --system disk --link "bogus://x"
+excite_log() {  # five firmware excitations until |alpha| > 30 deg → a log gaintune sysid reads
+  "$BIN" --system furuta --excite white --amplitude 3 --ticks 2500 --limit 1=0.5236 --runs 5 \
+    --log "$tmp/x.lcm" --seed 1 >"$tmp/xo" || return 1
+  [ "$(grep -Ec '^run=[1-5] steps=[0-9]+ abort=state_limit$' "$tmp/xo")" = 5 ] || { cat "$tmp/xo"; return 1; }
+  "${BUILD:-build}/bin/gaintune" sysid --log "$tmp/x.lcm" --nx 4 --nu 1 2>"$tmp/xs" >/dev/null || return 1
+  grep -q "transitions in 5 episodes" "$tmp/xs"
+}
+check "--excite runs firmware experiments to their limit into a log gaintune sysid reads" excite_log
+check "--excite with a bad signal is refused" rejects "white, prbs or multisine" --system disk --excite sine --log "$tmp/y.lcm"
+check "--excite with a bad limit is refused" rejects "--limit needs I=V" --system disk --excite white --log "$tmp/y.lcm" --limit 5=1
 exit $failed

@@ -8,6 +8,8 @@
 #include <cstring>
 #include <string>
 
+#include <lcm/eventlog.h>
+
 #include "fwi_proto.h"
 #include "link.h"
 #include "sim_record.h"
@@ -28,7 +30,13 @@ const char kUsage[] =
     "                               and optionally as the CSV `gaintune sysid --csv` reads\n"
     "    --link URL [--realtime] [--rig-id N] [--duration SECONDS] [--heartbeat-timeout-ms MS]\n"
     "               [--state-decimation N]\n"
-    "                               serve as a rig on a link (lcm://, serial://, pty://, can...)\n";
+    "                               serve as a rig on a link (lcm://, serial://, pty://, can...)\n"
+    "    --excite white|prbs|multisine --log LOG.lcm [--amplitude A] [--ticks N] [--hold N]\n"
+    "             [--limit I=V]... [--closed-loop] [--runs R]\n"
+    "                               R excitation experiments (excite_t) through the firmware\n"
+    "                               controller from the task's x0 = 0, |x_I| <= V, dithering\n"
+    "                               around the nominal LQR with --closed-loop; LOG gets every\n"
+    "                               message the rig sends (rig_state with raw counts, ack, report)\n";
 
 // sig_atomic_t is int on this platform, which is what sim_rig_run polls.
 volatile sig_atomic_t g_stop = 0;
@@ -152,6 +160,102 @@ const char *abort_token(int reason) {
     }
 }
 
+// --excite: every message the rig sends goes into an LCM event log on its channel.
+struct excite_opts {
+    const char *signal = nullptr, *log = nullptr;
+    double amplitude = 1.0;
+    uint64_t ticks = 0, hold = 1, runs = 1;
+    bool closed_loop = false;
+    double limit[SIM_MAX_NX];
+    int n_limits = 0;
+};
+struct log_io {
+    lcm_eventlog_t *log;
+    const sim_rig *rig;
+    int64_t events = 0;
+    bool ok = true;
+};
+int log_send_cb(void *user, const uint8_t *msg, size_t len) {
+    log_io *io = static_cast<log_io *>(user);
+    const char *ch = fwi_channel(msg[0]);
+    if (!ch) return -1;
+    lcm_eventlog_event_t ev;
+    ev.eventnum = io->events++;
+    ev.timestamp = (int64_t)sim_rig_now_us(io->rig);
+    ev.channellen = (int32_t)std::strlen(ch);
+    ev.datalen = (int32_t)(len - 1);
+    ev.channel = const_cast<char *>(ch);
+    ev.data = const_cast<uint8_t *>(msg + 1);
+    if (lcm_eventlog_write_event(io->log, &ev) != 0) io->ok = false;
+    return 0;
+}
+
+bool parse_limit(const char *v, int nx, excite_opts *o) {
+    char *end = nullptr;
+    errno = 0;
+    long i = std::strtol(v, &end, 10);
+    if (end == v || *end != '=' || errno || i < 0 || i >= nx) return false;
+    double lim;
+    if (!parse_double(end + 1, &lim) || lim <= 0) return false;
+    o->limit[i] = lim;
+    o->n_limits++;
+    return true;
+}
+
+int run_excite(const char *system, sim_rig_settings rs, const excite_opts &o, uint64_t seed) {
+    int signal = 0;
+    if (!std::strcmp(o.signal, "white")) signal = FWI_EXCITE_WHITE;
+    else if (!std::strcmp(o.signal, "prbs")) signal = FWI_EXCITE_PRBS;
+    else if (!std::strcmp(o.signal, "multisine")) signal = FWI_EXCITE_MULTISINE;
+    else return fail("--excite takes white, prbs or multisine, not '%s'", o.signal);
+    if (!o.log) return fail("--excite needs --log LOG.lcm");
+    log_io io;
+    io.log = lcm_eventlog_create(o.log, "w");
+    if (!io.log) return fail("cannot write %s: %s", o.log, std::strerror(errno));
+    rs.status_period_us = 0;
+    rs.state_decimation = 0;  // the experiment streams every one of its ticks regardless
+    sim_rig_transport tr = {log_send_cb, nullptr, &io};
+    sim_rig *r = nullptr;
+    char detail[SIM_RIG_DETAIL_CAP] = "";
+    if (sim_rig_create(system, &rs, &tr, &r, detail) != GT_OK) {
+        lcm_eventlog_destroy(io.log);
+        return fail("%s", detail);
+    }
+    io.rig = r;
+    const sim_task *t = sim_rig_task(r);
+    int rc = 0;
+    for (uint64_t run = 1; run <= o.runs && rc == 0; ++run) {
+        gtmsg_excite_t e;
+        sim_rig_excite_fill(r, &e);
+        e.experiment_id = (int64_t)run;
+        e.signal = signal;
+        e.amplitude[0] = o.amplitude;
+        for (int i = 1; i < t->nu; ++i) e.amplitude[i] = o.amplitude;
+        e.seed = (int64_t)(seed + run);
+        e.hold_ticks = (int32_t)o.hold;
+        e.duration = (int32_t)(o.ticks ? o.ticks : (uint64_t)t->horizon);
+        for (int i = 0; i < t->nx; ++i)
+            if (o.limit[i] > 0) e.x_limit[i] = o.limit[i];
+        if (o.closed_loop) {
+            e.has_gain = 1;
+            for (int i = 0; i < t->nu; ++i)
+                for (int j = 0; j < t->nx; ++j) e.K[i][j] = sim_rig_nominal_K(r)[i * t->nx + j];
+        }
+        gtmsg_report_t rep;
+        if (sim_rig_excite(r, &e, seed + run, &rep, detail) != GT_OK) {
+            rc = fail("%s", detail);
+            break;
+        }
+        std::printf("run=%llu steps=%d abort=%s\n", (unsigned long long)run, rep.steps,
+                    abort_token(rep.abort_reason));
+    }
+    sim_rig_destroy(r);
+    lcm_eventlog_destroy(io.log);
+    if (!io.ok && rc == 0) rc = fail("writing %s failed", o.log);
+    if (rc == 0) std::printf("events=%lld\n", (long long)io.events);
+    return rc;
+}
+
 // Link transport: a rig message (type | payload) ↔ (channel, payload) of link.h.
 struct link_io {
     link_t *l;
@@ -190,6 +294,10 @@ int main(int argc, char **argv) {
     double dt = NAN, noise = 1.0, duration = -1, vfilt = SIM_DEFAULT_VELOCITY_FILTER_HZ;
     uint64_t seed = 0, rig_id = 1, hb_ms = FWI_CTRL_DEFAULT_HEARTBEAT_TIMEOUT_US / 1000,
              decimation = 1;
+    excite_opts xo;
+    for (double &l : xo.limit) l = 0;
+    const char *limit_arg[SIM_MAX_NX * 4];
+    int n_limit_args = 0;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         auto value = [&](const char *name) -> const char * {
@@ -242,6 +350,28 @@ int main(int argc, char **argv) {
         } else if (!std::strcmp(a, "--state-decimation")) {
             if (!(v = value(a)) || !parse_u64(v, &decimation) || decimation > 1000000)
                 return fail("--state-decimation needs 0..1000000, got '%s'", v ? v : "");
+        } else if (!std::strcmp(a, "--excite")) {
+            if (!(xo.signal = value(a))) return fail("--excite needs white, prbs or multisine");
+        } else if (!std::strcmp(a, "--log")) {
+            if (!(xo.log = value(a))) return fail("--log needs a file");
+        } else if (!std::strcmp(a, "--amplitude")) {
+            if (!(v = value(a)) || !parse_double(v, &xo.amplitude) || xo.amplitude < 0)
+                return fail("--amplitude needs a value >= 0, got '%s'", v ? v : "");
+        } else if (!std::strcmp(a, "--ticks")) {
+            if (!(v = value(a)) || !parse_u64(v, &xo.ticks) || xo.ticks < 1 || xo.ticks > 100000)
+                return fail("--ticks needs 1..100000, got '%s'", v ? v : "");
+        } else if (!std::strcmp(a, "--hold")) {
+            if (!(v = value(a)) || !parse_u64(v, &xo.hold) || xo.hold < 1 || xo.hold > 100000)
+                return fail("--hold needs 1..100000 ticks, got '%s'", v ? v : "");
+        } else if (!std::strcmp(a, "--runs")) {
+            if (!(v = value(a)) || !parse_u64(v, &xo.runs) || xo.runs < 1 || xo.runs > 1000)
+                return fail("--runs needs 1..1000, got '%s'", v ? v : "");
+        } else if (!std::strcmp(a, "--limit")) {
+            if (!(v = value(a)) || n_limit_args >= (int)(sizeof limit_arg / sizeof *limit_arg))
+                return fail("--limit needs I=V (state index, bound > 0)");
+            limit_arg[n_limit_args++] = v;
+        } else if (!std::strcmp(a, "--closed-loop")) {
+            xo.closed_loop = true;
         } else if (!std::strcmp(a, "--heartbeat-timeout-ms")) {
             if (!(v = value(a)) || !parse_u64(v, &hb_ms) || hb_ms > 3600000)
                 return fail("--heartbeat-timeout-ms needs 0..3600000, got '%s'", v ? v : "");
@@ -253,9 +383,13 @@ int main(int argc, char **argv) {
     sim_task task;
     if (sim_task_get(system, &task) != GT_OK)
         return fail("unknown system '%s' (disk, furuta, cartpole, quadcopter)", system);
-    const int modes = linearize + lqr + episode + (record != nullptr) + (url != nullptr);
+    const int modes = linearize + lqr + episode + (record != nullptr) + (url != nullptr) +
+                      (xo.signal != nullptr);
     if (modes != 1)
-        return fail("give exactly one of --linearize, --lqr, --episode, --record, --link");
+        return fail("give exactly one of --linearize, --lqr, --episode, --record, --link, --excite");
+    for (int i = 0; i < n_limit_args; ++i)
+        if (!parse_limit(limit_arg[i], task.nx, &xo))
+            return fail("--limit needs I=V with 0 <= I < nx and V > 0, got '%s'", limit_arg[i]);
     if (episode && !gains) return fail("--episode needs --gains K.csv");
     if (csv && !record) return fail("--csv goes with --record");
 
@@ -309,6 +443,7 @@ int main(int argc, char **argv) {
     rs.quantize = quantize;
     rs.velocity_filter_hz = vfilt;
     rs.rig_id = (int32_t)rig_id;
+    if (xo.signal) return run_excite(system, rs, xo, seed);
     if (episode) {
         double K[SIM_MAX_NU * SIM_MAX_NX];
         std::string err;
