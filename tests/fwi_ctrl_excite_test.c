@@ -327,6 +327,43 @@ static void test_duplicate_excite_is_reacked_never_rerun_and_shares_the_gains_se
     assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), FWI_REASON_BUSY);
 }
 
+/* A real rig (no reset hook) homes with its safe controller, then excites from there. */
+static void test_without_a_reset_hook_the_rig_homes_first_then_excites(void **st)
+{
+    (void)st;
+    fwi_ctrl_config cfg;
+    config(&cfg);
+    cfg.has_safe = 1;
+    cfg.K_safe[0] = 0.5; cfg.K_safe[1] = 0.0;
+    cfg.homing_settle_ticks = 3;
+    fwi_ctrl c;
+    sink s;
+    memset(&s, 0, sizeof s);
+    fwi_ctrl_io io = {sink_send, NULL, &s};
+    assert_int_equal(fwi_ctrl_init(&c, &cfg, &io, 0), FWI_OK);
+    uint64_t now = 1000;
+    heartbeat(&c, now);
+    gtmsg_excite_t e;
+    excite(&e, &cfg, 1, 4);
+    e.x0[0] = 1.0;
+    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
+    double x[2] = {2.0, 0.0};
+    double u = run(&c, x, 1, &now);
+    assert_true(u == -0.5);  /* sat(-K_safe (x - x0)) */
+    assert_int_equal(s.states[0].mode, FWI_MODE_HOMING);
+    assert_int_equal(s.states[0].experiment_id, 501); /* homing ticks are streamed too */
+    x[0] = 1.01;
+    run(&c, x, 3, &now);  /* the third tick at x0 is excitation tick 0 */
+    assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_EXCITING);
+    assert_int_equal(s.states[s.n_states - 1].mode, FWI_MODE_EXCITING);
+    run(&c, x, 4, &now);
+    assert_int_equal(s.n_reports, 1);
+    assert_int_equal(s.reports[0].abort_reason, FWI_REASON_NONE);
+    assert_int_equal(s.reports[0].steps, 4);
+    assert_int_equal(s.reports[0].homing_ticks, 3);
+    assert_int_equal(s.n_states, 8); /* 3 homing + 4 exciting + the ending tick */
+}
+
 static void expect_reason(const fwi_ctrl_config *cfg, const gtmsg_excite_t *e, int reason)
 {
     fwi_ctrl c;
@@ -431,6 +468,7 @@ int main(void)
         cmocka_unit_test(test_excitation_stops_at_its_state_limit_with_zero_output),
         cmocka_unit_test(test_watchdog_during_excitation_goes_safe_and_reports),
         cmocka_unit_test(test_duplicate_excite_is_reacked_never_rerun_and_shares_the_gains_seq_space),
+        cmocka_unit_test(test_without_a_reset_hook_the_rig_homes_first_then_excites),
         cmocka_unit_test(test_invalid_experiments_are_rejected_with_the_right_reason),
         cmocka_unit_test(test_authenticated_rig_takes_signed_experiments_only),
     };

@@ -49,6 +49,7 @@ typedef struct sim_record_settings {
     double noise_scale;   /* plant process noise scale; default 1 */
     int quantize;         /* Qube encoders; default 1 */
     double velocity_filter_hz; /* encoder velocity low-pass; default SIM_DEFAULT_VELOCITY_FILTER_HZ */
+    int arm_tach;         /* 1 = the arm rate from the Qube's tachometer; default 0 */
     int32_t rig_id;       /* default 1 */
     const char *csv_path; /* also write the ticks as CSV (NULL, the default = no): one row
                              x_1..x_nx,u_1..u_nu per tick, a blank line between runs — the

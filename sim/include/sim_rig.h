@@ -60,6 +60,7 @@ typedef struct sim_rig_settings {
     int quantize;                  /* default 1: the Qube's SPI frame + fwi_est (sim_sensor.h);
                                       0 = true state (diagnostic) */
     double velocity_filter_hz;     /* fwi_est rate low-pass, default SIM_DEFAULT_VELOCITY_FILTER_HZ */
+    int arm_tach;                  /* 1 = the arm rate from the Qube's tachometer; default 0 */
     sim_rig_clock clock;           /* default SIM_RIG_CLOCK_SIM */
     uint32_t heartbeat_timeout_us; /* fwi watchdog; default 0 (off) — turn on for a link */
     uint32_t state_decimation;     /* rig_state every N ticks; default 1; 0 = never */

@@ -18,7 +18,7 @@
 namespace {
 const char kUsage[] =
     "usage: gaintune-sim --system NAME [--seed S] [--noise SCALE] [--no-quantize]\n"
-    "                    [--velocity-filter-hz F] MODE\n"
+    "                    [--velocity-filter-hz F] [--arm-tach] MODE\n"
     "  NAME: disk | furuta | cartpole | quadcopter\n"
     "  MODE:\n"
     "    --linearize [--dt DT]      discrete A and B at the target (FD of the ODE model), CSV\n"
@@ -290,7 +290,8 @@ int link_poll_cb(void *user, uint8_t *buf, size_t cap) {
 int main(int argc, char **argv) {
     const char *system = nullptr, *gains = nullptr, *record = nullptr, *url = nullptr,
                *csv = nullptr;
-    bool linearize = false, episode = false, lqr = false, realtime = false, quantize = true;
+    bool linearize = false, episode = false, lqr = false, realtime = false, quantize = true,
+         arm_tach = false;
     double dt = NAN, noise = 1.0, duration = -1, vfilt = SIM_DEFAULT_VELOCITY_FILTER_HZ;
     uint64_t seed = 0, rig_id = 1, hb_ms = FWI_CTRL_DEFAULT_HEARTBEAT_TIMEOUT_US / 1000,
              decimation = 1;
@@ -321,6 +322,8 @@ int main(int argc, char **argv) {
             realtime = true;
         } else if (!std::strcmp(a, "--no-quantize")) {
             quantize = false;
+        } else if (!std::strcmp(a, "--arm-tach")) {
+            arm_tach = true;
         } else if (!std::strcmp(a, "--gains")) {
             if (!(gains = value(a))) return fail("--gains needs a file");
         } else if (!std::strcmp(a, "--record")) {
@@ -402,6 +405,7 @@ int main(int argc, char **argv) {
         rs.rig_id = (int32_t)rig_id;
         rs.csv_path = csv;
         rs.velocity_filter_hz = vfilt;
+        rs.arm_tach = arm_tach;
         sim_record_info info;
         char detail[160] = "";
         gt_status st = sim_record(system, record, &rs, &info, detail);
@@ -442,6 +446,7 @@ int main(int argc, char **argv) {
     rs.noise_scale = noise;
     rs.quantize = quantize;
     rs.velocity_filter_hz = vfilt;
+    rs.arm_tach = arm_tach;
     rs.rig_id = (int32_t)rig_id;
     if (xo.signal) return run_excite(system, rs, xo, seed);
     if (episode) {

@@ -81,6 +81,7 @@ void sim_record_settings_default(sim_record_settings *s) {
     s->noise_scale = 1.0;
     s->quantize = 1;
     s->velocity_filter_hz = SIM_DEFAULT_VELOCITY_FILTER_HZ;
+    s->arm_tach = 0;
     s->rig_id = 1;
     s->csv_path = nullptr;
 }
@@ -92,8 +93,9 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     if (!s) s = &d;
     if (!path) return GT_E_INVALID_ARG;
     if (!std::isfinite(s->noise_scale) || s->noise_scale < 0 || (s->quantize != 0 && s->quantize != 1) ||
-        !std::isfinite(s->velocity_filter_hz) || s->velocity_filter_hz < 0) {
-        if (detail) std::snprintf(detail, 160, "record: invalid noise_scale, quantize or velocity_filter_hz");
+        !std::isfinite(s->velocity_filter_hz) || s->velocity_filter_hz < 0 ||
+        (s->arm_tach != 0 && s->arm_tach != 1)) {
+        if (detail) std::snprintf(detail, 160, "record: invalid noise_scale, quantize, velocity_filter_hz or arm_tach");
         return GT_E_INVALID_ARG;
     }
     sim_task t;
@@ -109,6 +111,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     sim_sensor_settings_default(&ss);
     ss.quantize = s->quantize;
     ss.velocity_filter_hz = s->velocity_filter_hz;
+    ss.arm_tach = s->arm_tach;
     sim_plant *p = nullptr;
     st = sim_task_make_plant(&t, &ps, &p);
     if (st != GT_OK) return st;

@@ -115,6 +115,7 @@ void sim_rig_settings_default(sim_rig_settings *s) {
     s->noise_scale = 1.0;
     s->quantize = 1;
     s->velocity_filter_hz = SIM_DEFAULT_VELOCITY_FILTER_HZ;
+    s->arm_tach = 0;
     s->clock = SIM_RIG_CLOCK_SIM;
     s->heartbeat_timeout_us = 0;
     s->state_decimation = 1;
@@ -128,6 +129,7 @@ gt_status sim_rig_settings_validate(const sim_rig_settings *s, const char **what
     else if (!std::isfinite(s->noise_scale) || s->noise_scale < 0) w = "noise_scale";
     else if (s->quantize != 0 && s->quantize != 1) w = "quantize";
     else if (!std::isfinite(s->velocity_filter_hz) || s->velocity_filter_hz < 0) w = "velocity_filter_hz";
+    else if (s->arm_tach != 0 && s->arm_tach != 1) w = "arm_tach";
     else if (s->clock != SIM_RIG_CLOCK_SIM && s->clock != SIM_RIG_CLOCK_WALL) w = "clock";
     else if (s->realtime != 0 && s->realtime != 1) w = "realtime";
     if (what) *what = w;
@@ -167,6 +169,7 @@ gt_status sim_rig_create(const char *system, const sim_rig_settings *s,
     sim_sensor_settings_default(&ss);
     ss.quantize = s->quantize;
     ss.velocity_filter_hz = s->velocity_filter_hz;
+    ss.arm_tach = s->arm_tach;
     st = sim_task_make_plant(&r->task, &ps, &r->plant);
     if (st == GT_OK) st = sim_task_nominal_lqr(&r->task, r->plant, r->K_nom, detail);
     if (st == GT_OK) {
