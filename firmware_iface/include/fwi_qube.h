@@ -1,5 +1,5 @@
 /* fwi_qube — Quanser Qube Servo 2 SPI device codec (SPI mode 2, 1 MHz, 17-byte full-duplex
- * frames; layout in ../shared/FACTS.md and PROTOCOL.md §7). Multi-byte fields are big-endian.
+ * frames; layout in PROTOCOL.md §7, checked against Quanser's embedded data sheet). Multi-byte fields are big-endian.
  *
  * Host → Qube (command), 17 bytes:
  *   0 mode (1 = normal)   1 0x00   2 write mask (FWI_QUBE_W_*)
