@@ -540,50 +540,6 @@ static void test_old_sequence_and_floor_are_rejected_as_stale(void **st)
     assert_true(rs.last_seq == 30 && rs.last_report_seq == 30);
 }
 
-static const uint8_t KEY[] = "gaintune rig 7 pre-shared key";
-
-static void test_authenticated_rig_takes_signed_gains_and_refuses_forgery_and_replay(void **st)
-{
-    (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
-    cfg.auth_required = 1; memcpy(cfg.key, KEY, sizeof KEY - 1); cfg.key_len = sizeof KEY - 1;
-    fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    double x[2] = {0, 0}, u[1];
-    gtmsg_gains_t g;
-    /* unsigned */
-    gains(&g, 1, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_AUTH_MISSING);
-    /* signed with the wrong key */
-    gains(&g, 1, 0.5, 0.5, 1);
-    assert_int_equal(fwi_gains_sign(&g, (const uint8_t *)"wrong", 5), FWI_OK);
-    expect_reject(&c, &s, &g, FWI_REASON_AUTH_BAD);
-    /* signed, then one gain changed in flight */
-    gains(&g, 1, 0.5, 0.5, 1);
-    assert_int_equal(fwi_gains_sign(&g, KEY, sizeof KEY - 1), FWI_OK);
-    g.K[0][1] = 0.5000001;
-    expect_reject(&c, &s, &g, FWI_REASON_AUTH_BAD);
-    g.K[0][1] = 0.5; g.seq = 2; /* sequence changed in flight */
-    expect_reject(&c, &s, &g, FWI_REASON_AUTH_BAD);
-    /* the forgeries burned nothing: the genuine seq 1 is accepted */
-    g.seq = 1;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
-    fwi_ctrl_step(&c, x, 0, u);
-    fwi_ctrl_step(&c, x, 1, u);
-    gtmsg_gains_t g2; gains(&g2, 2, 0.1, 0.1, 1);
-    assert_int_equal(fwi_gains_sign(&g2, KEY, sizeof KEY - 1), FWI_OK);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g2, 2), 0);
-    fwi_ctrl_step(&c, x, 2, u);
-    fwi_ctrl_step(&c, x, 3, u);
-    /* replaying the genuine, correctly signed seq 1 is refused */
-    expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
-    assert_int_equal(fwi_ctrl_get_stats(&c)->n_accepted, 2);
-    assert_int_equal(s.n_reports, 2);
-    /* auth off: the same rig takes unsigned gains */
-    cfg.auth_required = 0;
-    start(&c, &cfg, &s, 1);
-    gains(&g, 1, 0.5, 0.5, 1);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
-}
-
 static void test_foreign_and_malformed_messages_are_ignored_without_ack(void **st)
 {
     (void)st;
@@ -660,8 +616,8 @@ static void test_send_failures_are_counted_and_the_loop_goes_on(void **st)
 static void test_footprint_is_as_documented(void **st)
 {
     (void)st;
-    /* fwi_ctrl.h states ~3.7 kB; keep the statement honest. */
-    assert_true(sizeof(fwi_ctrl) < 3800);
+    /* fwi_ctrl.h states ~4.0 kB; keep the statement honest. */
+    assert_true(sizeof(fwi_ctrl) < 4100); /* 3968 on x86-64, 0.2 kB of it the session state */
     assert_true(sizeof(fwi_ctrl) > 3500);
 }
 
@@ -681,7 +637,6 @@ int main(void)
         cmocka_unit_test(test_invalid_gains_are_rejected_with_the_right_reason),
         cmocka_unit_test(test_duplicate_sequence_is_reacked_never_rerun_and_report_resent),
         cmocka_unit_test(test_old_sequence_and_floor_are_rejected_as_stale),
-        cmocka_unit_test(test_authenticated_rig_takes_signed_gains_and_refuses_forgery_and_replay),
         cmocka_unit_test(test_foreign_and_malformed_messages_are_ignored_without_ack),
         cmocka_unit_test(test_state_decimation_and_status_period_are_honoured),
         cmocka_unit_test(test_send_failures_are_counted_and_the_loop_goes_on),

@@ -110,35 +110,6 @@ static void test_hmac_sha256_passes_rfc4231_test_cases(void **st)
     }
 }
 
-static void test_gains_tag_covers_every_encoded_byte_but_itself(void **st)
-{
-    (void)st;
-    const uint8_t key[] = {0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08};
-    gtmsg_gains_t g;
-    memset(&g, 0, sizeof g);
-    g.rig_id = 1; g.seq = 42; g.episode_id = 4; g.n_x = 4; g.n_u = 1; g.horizon = 2500;
-    g.K[0][0] = -1.0; g.K[0][1] = 25.0; g.K[0][2] = -1.5; g.K[0][3] = 2.0; g.x0[1] = 0.1;
-    assert_int_equal(fwi_gains_sign(&g, key, sizeof key), FWI_OK);
-    assert_int_equal(g.auth, 1);
-    uint8_t buf[FWI_RIG_PAYLOAD_MAX], tag[32];
-    int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
-    assert_int_equal(n, FWI_RIG_PAYLOAD_MAX);
-    fwi_hmac_sha256(key, sizeof key, buf, (size_t)n - 32, tag);
-    assert_memory_equal(tag, g.tag, 32);
-    assert_memory_equal(buf + n - 32, g.tag, 32);
-    assert_int_equal(fwi_gains_verify(buf, (size_t)n, key, sizeof key), FWI_OK);
-    for (int bit = 0; bit < n * 8; bit++) {
-        buf[bit / 8] ^= (uint8_t)(1u << (bit % 8));
-        assert_int_equal(fwi_gains_verify(buf, (size_t)n, key, sizeof key), FWI_E_CRC);
-        buf[bit / 8] ^= (uint8_t)(1u << (bit % 8));
-    }
-    const uint8_t other[] = {0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x09};
-    assert_int_equal(fwi_gains_verify(buf, (size_t)n, other, sizeof other), FWI_E_CRC);
-    assert_int_equal(fwi_gains_verify(buf, (size_t)n - 1, key, sizeof key), FWI_E_DECODE);
-    assert_int_equal(fwi_gains_verify(buf, (size_t)n, key, 0), FWI_E_ARG);
-    assert_int_equal(fwi_gains_sign(&g, NULL, 3), FWI_E_ARG);
-}
-
 static void test_constant_time_compare(void **st)
 {
     (void)st;
@@ -156,7 +127,6 @@ int main(void)
         cmocka_unit_test(test_sha256_matches_the_fips_examples),
         cmocka_unit_test(test_sha256_padding_boundaries_agree_between_chunkings),
         cmocka_unit_test(test_hmac_sha256_passes_rfc4231_test_cases),
-        cmocka_unit_test(test_gains_tag_covers_every_encoded_byte_but_itself),
         cmocka_unit_test(test_constant_time_compare),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

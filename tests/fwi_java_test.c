@@ -60,8 +60,8 @@ static void test_java_classes_decode_what_c_publishes(void **st)
     memset(&g, 0, sizeof g);
     g.rig_id = 3; g.seq = 123456789012LL; g.n_x = 12; g.n_u = 4;
     g.K[0][0] = -1.25; g.K[3][11] = 0.5; g.x0[11] = 2.0; g.horizon = 2500;
-    const uint8_t key[4] = {1, 2, 3, 4};
-    assert_int_equal(fwi_gains_sign(&g, key, sizeof key), FWI_OK);
+    const uint8_t key[4] = {1, 2, 3, 4}, nh[FWI_NONCE_LEN] = {5}, nr[FWI_NONCE_LEN] = {6};
+    assert_int_equal(fwi_auth_sign_gains(&g, key, sizeof key, nh, nr), FWI_OK);
     assert_int_equal(gtmsg_gains_t_publish(lcm, fwi_channel(FWI_MSG_GAINS), &g), 0);
     gtmsg_report_t r;
     memset(&r, 0, sizeof r);

@@ -6,6 +6,7 @@
 #include "fwi_frame.h"
 #include "fwi_isotp.h"
 #include "fwi_hmac.h"
+#include "fwi_auth.h"
 #include "fwi_ctrl.h"
 #include "fwi_qube.h"
 #endif

@@ -46,8 +46,9 @@
  * that decodes, except WRONG_RIG):
  *   1. decode (fingerprint, length) → else return FWI_E_DECODE, no ack;
  *   2. rig_id != config rig_id → return FWI_E_NOT_MINE, no ack;
- *   3. auth_required: auth flag false → reject AUTH_MISSING; tag wrong → reject AUTH_BAD
- *      (neither touches the sequence state, so a forger cannot burn sequence numbers);
+ *   3. auth_required: auth flag false → reject AUTH_MISSING; tag not verifying under the active
+ *      session (fwi_auth.h) → reject AUTH_BAD (neither touches the sequence state, so a forger
+ *      cannot burn sequence numbers);
  *   4. seq == the last answered seq → duplicate: the stored ack is re-sent, and if that
  *      episode has already reported, the stored report is re-sent too; never a second episode;
  *   5. seq < last answered seq, or seq <= seq_floor → reject STALE_SEQ (replay);
@@ -56,12 +57,15 @@
  *      entry of K/x0 non-zero), NOT_FINITE, GAIN_BOUND (|K_ij| > k_abs_max), X0_LIMIT,
  *      HORIZON (< 1 or > horizon_max) → reject with that reason; otherwise accept: ack
  *      accepted, mode HOMING.
- * Host heartbeats (rig_id == config rig_id or -1) refresh the watchdog; any other type, or
- * another rig's heartbeat, returns FWI_E_NOT_MINE.
+ * Host heartbeats (rig_id == config rig_id or -1) refresh the watchdog; with auth_required only
+ * those that verify in a session (fwi_auth.h: a hello opens a session and is answered by an
+ * immediate rig_status, it does not feed the watchdog). Any other type, or another rig's
+ * heartbeat, returns FWI_E_NOT_MINE. Every message not taken is counted under its cause
+ * (fwi_ctrl_stats, rig_status_t); the link reports its decoder errors with fwi_ctrl_link_error.
  *
- * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 3.7 kB with the default
+ * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 4.0 kB with the default
  * capacities (config 2.2 kB incl. Q, R, K_safe; episode gains, stored ack and report, one
- * 553-byte tx buffer). Stack peak (-fstack-usage, Cortex-M4 -Os): ≈ 1.4 kB in
+ * 553-byte tx buffer, 0.2 kB session state). Stack peak (-fstack-usage, Cortex-M4 -Os): ≈ 1.4 kB in
  * fwi_ctrl_on_message with authentication (decoded gains_t + HMAC), ≈ 0.6 kB in fwi_ctrl_step.
  * Time per step: O(n_u n_x + n_x²) double operations.
  */
@@ -71,7 +75,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "fwi_hmac.h"
+#include "fwi_auth.h"
 #include "fwi_proto.h"
 
 #ifdef __cplusplus
@@ -105,13 +109,16 @@ typedef struct fwi_ctrl_config {
     double homing_tol[FWI_MAX_NX];   /* |x_i - x0_i| <= tol_i counts as "at x0" */
     uint32_t homing_settle_ticks;    /* consecutive ticks at x0 before RUNNING (>= 1) */
     uint32_t homing_timeout_us;      /* > 0 */
-    int auth_required;        /* 1: gains must carry a valid HMAC-SHA256 tag under key */
+    int auth_required;        /* 1: signed sessions (fwi_auth.h): gains and heartbeats must
+                                 verify under key, rig -> host messages are signed */
     uint8_t key[FWI_HMAC_KEY_MAX];
     size_t key_len;           /* 1..64 when auth_required */
     uint32_t state_decimation;/* send rig_state every N ticks (1 = every tick, 0 = never) */
     uint32_t status_period_us;/* send rig_status this often (0 = never) */
     int64_t seq_floor;        /* gains seq must exceed this (persist it across reboots to keep
                                  replays out after a power cycle; 0 otherwise) */
+    uint8_t nonce_seed[FWI_NONCE_LEN]; /* with auth: differs at every boot (hardware RNG, or a
+                                 boot counter + device id); the rig's session nonces derive from it */
 } fwi_ctrl_config;
 
 /* Fills every field: rig 1, dt 2 ms, n_x 4, n_u 1, Q = I, R = I, |u| <= 10, no state limits,
@@ -135,8 +142,14 @@ typedef struct fwi_ctrl_io {
 /* Counters (since init). */
 typedef struct fwi_ctrl_stats {
     uint32_t n_accepted, n_rejected, n_duplicates, n_completed, n_aborted;
-    uint32_t n_bad_messages;  /* undecodable / foreign / unknown type */
+    uint32_t n_bad_messages;  /* every message not taken: the sum of the causes below */
     uint32_t n_heartbeats, n_send_errors;
+    /* by cause (rig_status_t has the same counters) */
+    uint32_t n_crc, n_framing, n_oversize; /* reported by the link (fwi_ctrl_link_error) */
+    uint32_t n_fingerprint;   /* not decodable as its type (fingerprint, length, boolean, type) */
+    uint32_t n_foreign;       /* another rig's message, or a type a rig never takes */
+    uint32_t n_auth;          /* gains or heartbeat without a verifying tag */
+    uint32_t n_stale;         /* gains or heartbeat with a used sequence number */
 } fwi_ctrl_stats;
 
 /* The controller. Caller-owned; every field is private (read it through the accessors). */
@@ -169,6 +182,7 @@ typedef struct fwi_ctrl {
     int status_started;
     fwi_ctrl_stats stats;
     uint8_t tx[FWI_RIG_PAYLOAD_MAX];
+    fwi_auth_rig auth;         /* session state (off without auth_required) */
 } fwi_ctrl;
 
 /* The content checks a rig applies to a gains message (steps DIMENSION … HORIZON above, in
@@ -185,9 +199,15 @@ FWI_NODISCARD int fwi_ctrl_init(fwi_ctrl *ctrl, const fwi_ctrl_config *cfg, cons
 /* Handles one message from the host: msg[0] = type byte, msg[1..len) = LCM payload.
  * Returns 0 when a heartbeat was taken or gains were accepted (or a duplicate re-answered as
  * accepted), a positive fwi_reason when gains were rejected (the ack says the same), or a
- * negative fwi_status (FWI_E_TRUNCATED, FWI_E_TYPE, FWI_E_DECODE, FWI_E_NOT_MINE) when the
- * message was ignored (no ack); FWI_E_ARG for a NULL ctrl. */
+ * negative fwi_status (FWI_E_TRUNCATED, FWI_E_TYPE, FWI_E_DECODE, FWI_E_NOT_MINE, and for
+ * heartbeats FWI_E_AUTH, FWI_E_STALE) when the message was ignored (no ack); FWI_E_ARG for a
+ * NULL ctrl. */
 int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t now_us);
+
+/* The link's decoder rejected input (a fwi_frame_decode / fwi_isotp_rx_frame / rx_poll error):
+ * counts it under its cause (FWI_E_CRC; FWI_E_FRAMING, FWI_E_TRUNCATED, FWI_E_SEQUENCE,
+ * FWI_E_TIMEOUT, FWI_E_STATE as framing; FWI_E_OVERSIZE). FWI_E_ARG for another status. */
+int fwi_ctrl_link_error(fwi_ctrl *ctrl, int status);
 
 /* One control tick: x_measured has n_x entries, u_out receives n_u entries (always written; 0 in
  * IDLE and at episode end). Returns the mode after the tick (>= 0), or FWI_E_ARG for a NULL

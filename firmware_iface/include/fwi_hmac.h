@@ -1,10 +1,5 @@
-/* fwi_hmac — SHA-256 (FIPS 180-4), HMAC-SHA256 (RFC 2104; test vectors RFC 4231) and the
- * authentication of gains messages.
- *
- * Gains tag (PROTOCOL.md §5): with E = the LCM encoding of the gains_t (fingerprint included) with
- * auth = true, tag = HMAC-SHA256(key, E[0 .. len(E) - 32)), i.e. over every encoded byte except
- * the tag field itself (tag is the last field, so its 32 bytes are the last 32 of E). The key
- * is pre-shared per rig, 1..64 bytes. Verification compares in constant time.
+/* fwi_hmac — SHA-256 (FIPS 180-4) and HMAC-SHA256 (RFC 2104; test vectors RFC 4231), the
+ * primitives of the message tags (fwi_auth.h says what is signed).
  *
  * Portable C99, no allocation; contexts live on the caller's stack.
  */
@@ -41,15 +36,6 @@ void fwi_hmac_sha256(const uint8_t *key, size_t key_len, const uint8_t *msg, siz
 
 /* Constant-time comparison: 1 when the n bytes are equal. */
 int fwi_ct_equal(const uint8_t *a, const uint8_t *b, size_t n);
-
-/* Sets g->auth = 1 and g->tag to the tag of g under key (host side). FWI_E_ARG for a NULL or
- * empty key. */
-FWI_NODISCARD int fwi_gains_sign(gtmsg_gains_t *g, const uint8_t *key, size_t key_len);
-/* Checks an encoded gains payload (exactly fwi_msg_size(FWI_MSG_GAINS) bytes) against key:
- * FWI_OK when the tag verifies, FWI_E_CRC when it does not, FWI_E_ARG / FWI_E_DECODE for bad
- * arguments or length. Does not look at the auth flag. */
-FWI_NODISCARD int fwi_gains_verify(const uint8_t *payload, size_t len, const uint8_t *key,
-                                   size_t key_len);
 
 #ifdef __cplusplus
 }

@@ -61,7 +61,10 @@ typedef enum fwi_status {
     FWI_E_TIMEOUT = -10,     /* ISO-TP N_Cr / N_Bs timeout */
     FWI_E_STATE = -11,       /* call out of order (e.g. a CF without a FF, tx while busy) */
     FWI_E_NOT_MINE = -12,    /* a well-formed message for another rig, or one a rig never takes */
-    FWI_E_MODULE = -13       /* Qube module id is not 777 */
+    FWI_E_MODULE = -13,      /* Qube module id is not 777 */
+    FWI_E_AUTH = -14,        /* authentication tag missing or not verifying (fwi_auth.h) */
+    FWI_E_STALE = -15,       /* sequence number not above the last one taken (replay) */
+    FWI_E_SESSION = -16      /* signed under another session's nonces (fwi_auth.h) */
 } fwi_status;
 
 /* A static sentence for a status; never NULL. */
@@ -156,9 +159,9 @@ int fwi_msg_size(int type);
 /* Encodes msg (a pointer to the gtmsg_*_t of that type) as its LCM payload into buf.
  * Returns bytes or FWI_E_TYPE / FWI_E_CAPACITY / FWI_E_ARG. */
 FWI_NODISCARD int fwi_msg_encode(int type, const void *msg, uint8_t *buf, size_t cap);
-/* Decodes an LCM payload of the given type into msg. The length must be exactly the type's size
- * and the fingerprint must match: else FWI_E_DECODE (msg may be partly written). Never
- * allocates. Returns FWI_OK. */
+/* Decodes an LCM payload of the given type into msg. The length must be exactly the type's size,
+ * the fingerprint must match and every boolean byte must be 0x00 or 0x01: else FWI_E_DECODE
+ * (msg may be partly written). Never allocates. Returns FWI_OK. */
 FWI_NODISCARD int fwi_msg_decode(int type, const uint8_t *payload, size_t len, void *msg);
 
 #ifdef __cplusplus

@@ -82,16 +82,45 @@ int fwi_ctrl_init(fwi_ctrl *ctrl, const fwi_ctrl_config *cfg, const fwi_ctrl_io 
     ctrl->mode = cfg->heartbeat_timeout_us ? FWI_MODE_SAFE : FWI_MODE_IDLE;
     ctrl->next_status_us = now_us;
     ctrl->tick_start = -1;
+    if (fwi_auth_rig_init(&ctrl->auth, cfg->key, cfg->auth_required ? cfg->key_len : 0,
+                          cfg->nonce_seed) != FWI_OK)
+        return FWI_E_ARG;
     return FWI_OK;
 }
 
 /* ---- helpers ---- */
 
-static void emit(fwi_ctrl *c, int type, const void *msg)
+/* Encodes, signs (with auth: under the active session, or the pending one) and sends. */
+static void emit_as(fwi_ctrl *c, int type, const void *msg, int pending)
 {
     int n = fwi_msg_encode(type, msg, c->tx, sizeof c->tx);
+    if (n >= 0) (void)fwi_auth_rig_seal(&c->auth, (uint8_t)type, c->tx, (size_t)n, pending);
     if (n < 0 || c->io.send(c->io.user, (uint8_t)type, c->tx, (size_t)n) != 0)
         c->stats.n_send_errors++;
+}
+
+static void emit(fwi_ctrl *c, int type, const void *msg) { emit_as(c, type, msg, 0); }
+
+/* A message not taken, under its cause. */
+static void count_bad(fwi_ctrl *c, uint32_t *cause)
+{
+    (*cause)++;
+    c->stats.n_bad_messages++;
+}
+
+int fwi_ctrl_link_error(fwi_ctrl *ctrl, int status)
+{
+    if (!ctrl) return FWI_E_ARG;
+    switch (status) {
+    case FWI_E_CRC: count_bad(ctrl, &ctrl->stats.n_crc); return FWI_OK;
+    case FWI_E_OVERSIZE: count_bad(ctrl, &ctrl->stats.n_oversize); return FWI_OK;
+    case FWI_E_FRAMING:
+    case FWI_E_TRUNCATED:
+    case FWI_E_SEQUENCE:
+    case FWI_E_TIMEOUT:
+    case FWI_E_STATE: count_bad(ctrl, &ctrl->stats.n_framing); return FWI_OK;
+    default: return FWI_E_ARG;
+    }
 }
 
 static uint64_t since(uint64_t now, uint64_t then) { return now >= then ? now - then : 0; }
@@ -181,14 +210,17 @@ static void finish(fwi_ctrl *c, int reason, const double *x)
     emit(c, FWI_MSG_REPORT, r);
 }
 
+/* An unused entry must be +0.0 bit for bit: -0.0 and NaN are not zero (PROTOCOL.md §2). */
+static int plus_zero(double v) { return v == 0.0 && !signbit(v); }
+
 int fwi_gains_check(const fwi_ctrl_config *cfg, const gtmsg_gains_t *g)
 {
     const int nx = cfg->n_x, nu = cfg->n_u;
     if (g->n_x != nx || g->n_u != nu) return FWI_REASON_DIMENSION;
     for (int i = 0; i < FWI_MAX_NU; i++)
         for (int j = 0; j < FWI_MAX_NX; j++)
-            if ((i >= nu || j >= nx) && g->K[i][j] != 0.0) return FWI_REASON_DIMENSION;
-    for (int j = nx; j < FWI_MAX_NX; j++) if (g->x0[j] != 0.0) return FWI_REASON_DIMENSION;
+            if ((i >= nu || j >= nx) && !plus_zero(g->K[i][j])) return FWI_REASON_DIMENSION;
+    for (int j = nx; j < FWI_MAX_NX; j++) if (!plus_zero(g->x0[j])) return FWI_REASON_DIMENSION;
     for (int i = 0; i < nu; i++) if (!all_finite(g->K[i], nx)) return FWI_REASON_NOT_FINITE;
     if (!all_finite(g->x0, nx)) return FWI_REASON_NOT_FINITE;
     for (int i = 0; i < nu; i++)
@@ -211,19 +243,18 @@ static int on_gains(fwi_ctrl *c, const uint8_t *pl, size_t n, uint64_t now)
 {
     gtmsg_gains_t g;
     if (fwi_msg_decode(FWI_MSG_GAINS, pl, n, &g) != FWI_OK) {
-        c->stats.n_bad_messages++;
+        count_bad(c, &c->stats.n_fingerprint);
         return FWI_E_DECODE;
     }
     if (g.rig_id != c->cfg.rig_id) {
-        c->stats.n_bad_messages++;
+        count_bad(c, &c->stats.n_foreign);
         return FWI_E_NOT_MINE;
     }
     int reason = FWI_REASON_NONE;
     /* Checks that do not trust the sequence number: answer, but remember nothing. */
     if (c->cfg.auth_required && !g.auth)
         reason = FWI_REASON_AUTH_MISSING;
-    else if (c->cfg.auth_required &&
-             fwi_gains_verify(pl, n, c->cfg.key, c->cfg.key_len) != FWI_OK)
+    else if (c->cfg.auth_required && fwi_auth_rig_gains(&c->auth, pl, n) != FWI_OK)
         reason = FWI_REASON_AUTH_BAD;
     else if (c->last_seq != 0 && g.seq == c->last_seq) {
         c->stats.n_duplicates++;
@@ -235,6 +266,7 @@ static int on_gains(fwi_ctrl *c, const uint8_t *pl, size_t n, uint64_t now)
     if (reason) {
         c->stats.n_rejected++;
         c->last_reason = reason;
+        count_bad(c, reason == FWI_REASON_STALE_SEQ ? &c->stats.n_stale : &c->stats.n_auth);
         send_ack(c, &g, reason);
         return reason;
     }
@@ -276,12 +308,24 @@ int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t
     if (type == FWI_MSG_HOST_HEARTBEAT) {
         gtmsg_host_heartbeat_t hb;
         if (fwi_msg_decode(FWI_MSG_HOST_HEARTBEAT, msg + 1, len - 1, &hb) != FWI_OK) {
-            ctrl->stats.n_bad_messages++;
+            count_bad(ctrl, &ctrl->stats.n_fingerprint);
             return FWI_E_DECODE;
         }
         if (hb.rig_id != ctrl->cfg.rig_id && hb.rig_id != -1) {
-            ctrl->stats.n_bad_messages++;
+            count_bad(ctrl, &ctrl->stats.n_foreign);
             return FWI_E_NOT_MINE;
+        }
+        const int a = fwi_auth_rig_heartbeat(&ctrl->auth, hb.seq, msg + 1, len - 1);
+        if (a < 0) {
+            count_bad(ctrl, a == FWI_E_STALE ? &ctrl->stats.n_stale : &ctrl->stats.n_auth);
+            return a;
+        }
+        if (a == FWI_AUTH_HB_HELLO) { /* answer with the pending session's nonce at once */
+            gtmsg_rig_status_t s;
+            ctrl->status_seq++;
+            fwi_ctrl_fill_status(ctrl, now_us, &s);
+            emit_as(ctrl, FWI_MSG_RIG_STATUS, &s, 1);
+            return 0;
         }
         ctrl->hb_seen = 1;
         ctrl->last_hb_us = now_us;
@@ -289,8 +333,12 @@ int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t
         if (ctrl->mode == FWI_MODE_SAFE) ctrl->mode = FWI_MODE_IDLE;
         return 0;
     }
-    ctrl->stats.n_bad_messages++;
-    return fwi_msg_size(type) < 0 ? FWI_E_TYPE : FWI_E_NOT_MINE;
+    if (fwi_msg_size(type) < 0) {
+        count_bad(ctrl, &ctrl->stats.n_fingerprint);
+        return FWI_E_TYPE;
+    }
+    count_bad(ctrl, &ctrl->stats.n_foreign);
+    return FWI_E_NOT_MINE;
 }
 
 /* One running tick t = steps with state x; returns the mode that produced u. */
@@ -455,4 +503,11 @@ void fwi_ctrl_fill_status(const fwi_ctrl *c, uint64_t now_us, gtmsg_rig_status_t
     s->n_rejected = (int32_t)c->stats.n_rejected;
     s->n_aborted = (int32_t)c->stats.n_aborted;
     s->n_bad_messages = (int32_t)c->stats.n_bad_messages;
+    s->n_crc_errors = (int32_t)c->stats.n_crc;
+    s->n_framing_errors = (int32_t)c->stats.n_framing;
+    s->n_oversize = (int32_t)c->stats.n_oversize;
+    s->n_bad_fingerprint = (int32_t)c->stats.n_fingerprint;
+    s->n_foreign_rig = (int32_t)c->stats.n_foreign;
+    s->n_auth_failures = (int32_t)c->stats.n_auth;
+    s->n_stale_seq = (int32_t)c->stats.n_stale;
 }

@@ -104,24 +104,3 @@ int fwi_ct_equal(const uint8_t *a, const uint8_t *b, size_t n)
     for (size_t i = 0; i < n; i++) d |= (uint8_t)(a[i] ^ b[i]);
     return d == 0;
 }
-
-int fwi_gains_sign(gtmsg_gains_t *g, const uint8_t *key, size_t key_len)
-{
-    if (!g || !key || key_len == 0) return FWI_E_ARG;
-    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
-    g->auth = 1;
-    memset(g->tag, 0, sizeof g->tag);
-    int n = fwi_msg_encode(FWI_MSG_GAINS, g, buf, sizeof buf);
-    if (n < 0) return n;
-    fwi_hmac_sha256(key, key_len, buf, (size_t)n - FWI_TAG_LEN, g->tag);
-    return FWI_OK;
-}
-
-int fwi_gains_verify(const uint8_t *payload, size_t len, const uint8_t *key, size_t key_len)
-{
-    if (!payload || !key || key_len == 0) return FWI_E_ARG;
-    if (len != (size_t)fwi_msg_size(FWI_MSG_GAINS)) return FWI_E_DECODE;
-    uint8_t tag[FWI_SHA256_LEN];
-    fwi_hmac_sha256(key, key_len, payload, len - FWI_TAG_LEN, tag);
-    return fwi_ct_equal(tag, payload + len - FWI_TAG_LEN, FWI_TAG_LEN) ? FWI_OK : FWI_E_CRC;
-}

@@ -20,6 +20,9 @@ const char *fwi_strerror(int status)
     case FWI_E_STATE: return "call out of order";
     case FWI_E_NOT_MINE: return "message for another rig or of a type this side does not take";
     case FWI_E_MODULE: return "unexpected device module id";
+    case FWI_E_AUTH: return "authentication tag missing or wrong";
+    case FWI_E_STALE: return "stale sequence number (replay)";
+    case FWI_E_SESSION: return "signed under another session";
     default: return "unknown fwi status";
     }
 }
@@ -137,7 +140,7 @@ int fwi_packet_check(const uint8_t *pkt, size_t n, uint8_t *type, const uint8_t 
 /* Encoded sizes of the fixed-size types (fingerprint included); fwi_proto_test checks them
  * against the generated *_encoded_size() so a changed .lcm cannot leave them stale. A table
  * instead of calling the generated functions keeps 2 kB of zeroed structs out of flash. */
-static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 553, 41, 164, 176, 92, 28, 1492};
+static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 553, 74, 197, 176, 185, 93, 1492};
 
 int fwi_msg_size(int type)
 {
@@ -164,6 +167,24 @@ int fwi_msg_encode(int type, const void *msg, uint8_t *buf, size_t cap)
     return n == need ? n : FWI_E_CAPACITY;
 }
 
+/* A boolean is one byte 0x00 or 0x01 (PROTOCOL.md §1); lcm-gen keeps any other byte as is. */
+static int is_bool(int8_t b) { return b == 0 || b == 1; }
+
+static int bools_ok(int type, const void *msg)
+{
+    switch (type) {
+    case FWI_MSG_GAINS: return is_bool(((const gtmsg_gains_t *)msg)->auth);
+    case FWI_MSG_ACK: {
+        const gtmsg_ack_t *a = (const gtmsg_ack_t *)msg;
+        return is_bool(a->accepted) && is_bool(a->auth);
+    }
+    case FWI_MSG_REPORT: return is_bool(((const gtmsg_report_t *)msg)->auth);
+    case FWI_MSG_RIG_STATUS: return is_bool(((const gtmsg_rig_status_t *)msg)->auth);
+    case FWI_MSG_HOST_HEARTBEAT: return is_bool(((const gtmsg_host_heartbeat_t *)msg)->auth);
+    default: return 1;
+    }
+}
+
 int fwi_msg_decode(int type, const uint8_t *payload, size_t len, void *msg)
 {
     if (!payload || !msg) return FWI_E_ARG;
@@ -180,5 +201,6 @@ int fwi_msg_decode(int type, const uint8_t *payload, size_t len, void *msg)
     case FWI_MSG_HOST_HEARTBEAT: n = gtmsg_host_heartbeat_t_decode(payload, 0, need, msg); break;
     default: n = gtmsg_tuner_status_t_decode(payload, 0, need, msg); break;
     }
-    return n == need ? FWI_OK : FWI_E_DECODE;
+    if (n != need) return FWI_E_DECODE;
+    return bools_ok(type, msg) ? FWI_OK : FWI_E_DECODE;
 }
