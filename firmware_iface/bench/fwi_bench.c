@@ -89,7 +89,8 @@ static void bench_isotp_and_hmac(void)
     memset(&g, 0, sizeof g);
     g.n_x = 12; g.n_u = 4;
     const uint8_t key[32] = {1, 2, 3};
-    if (fwi_gains_sign(&g, key, sizeof key) != FWI_OK) return;
+    const uint8_t nh[FWI_NONCE_LEN] = {4}, nr[FWI_NONCE_LEN] = {5};
+    if (fwi_auth_sign_gains(&g, key, sizeof key, nh, nr) != FWI_OK) return;
     int n = fwi_msg_encode(FWI_MSG_GAINS, &g, pl, sizeof pl);
     int pn = fwi_packet_build(FWI_MSG_GAINS, pl, (size_t)n, pkt, sizeof pkt);
     const int N = 100000;
@@ -115,7 +116,7 @@ static void bench_isotp_and_hmac(void)
            1e6 * dt / N, N);
     t0 = now_s();
     int ok = 0;
-    for (int k = 0; k < N; k++) ok += fwi_gains_verify(pl, (size_t)n, key, sizeof key) == FWI_OK;
+    for (int k = 0; k < N; k++) ok += fwi_auth_check(FWI_MSG_GAINS, pl, (size_t)n, key, sizeof key, nh, nr) == FWI_OK;
     dt = now_s() - t0;
     printf("HMAC-SHA256 verify of gains: %.2f us/message (%d, %d verified)\n", 1e6 * dt / N, N, ok);
 }

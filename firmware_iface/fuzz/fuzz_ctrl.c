@@ -16,7 +16,7 @@ typedef struct watch {
     int64_t accepted[64];
     int n_accepted;
     int64_t reported[64];
-    uint8_t reports[64][164]; /* encoded: structs have padding, bytes do not */
+    uint8_t reports[64][197]; /* encoded: structs have padding, bytes do not */
     int n_reported;
     int n_acks;
 } watch;
@@ -44,7 +44,9 @@ static int sink(void *user, uint8_t type, const uint8_t *p, size_t len)
         for (int i = 0; i < W.n_accepted; i++) ok |= W.accepted[i] == r.seq;
         if (!ok && W.n_accepted < 64) abort(); /* a report for gains never accepted */
         for (int i = 0; i < W.n_reported; i++)
-            if (W.reported[i] == r.seq && memcmp(W.reports[i], p, len) != 0) abort();
+            if (W.reported[i] == r.seq &&
+                memcmp(W.reports[i], p, len - FWI_AUTH_OFF_FLAG) != 0) /* the tag is per session */
+                abort();
         if (W.n_reported < 64 && len == sizeof W.reports[0]) {
             W.reported[W.n_reported] = r.seq;
             memcpy(W.reports[W.n_reported++], p, len);
@@ -102,6 +104,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fwi_ctrl_io io = {sink, (size && (data[0] & 2)) ? reset : NULL, NULL};
     if (fwi_ctrl_init(&c, &cfg, &io, 0) != FWI_OK) abort();
     uint64_t now = 0;
+    int64_t hb_seq = 0;
     const uint8_t *p = size ? data + 1 : data;
     size_t n = size ? size - 1 : 0;
     static uint8_t msg[1 + FWI_RIG_PAYLOAD_MAX];
@@ -133,7 +136,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             g.x0[1] = take_double(&p, &n);
             g.horizon = n ? (int32_t)(*p % 64) - 2 : 5;
             if (n) { p++; n--; }
-            if (cfg.auth_required && n && (*p & 1)) (void)fwi_gains_sign(&g, key, sizeof key - 1);
+            if (cfg.auth_required && n && (*p & 1))
+                if (fwi_auth_sign_gains(&g, key, sizeof key - 1, c.auth.active.nh, c.auth.active.nr))
+                    abort();
             int flip = n && (*p & 2);
             if (n) { p++; n--; }
             msg[0] = FWI_MSG_GAINS;
@@ -146,10 +151,23 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             break;
         }
         case 2: { /* heartbeat */
-            gtmsg_host_heartbeat_t hb = {3, 1, 0};
+            gtmsg_host_heartbeat_t hb;
+            memset(&hb, 0, sizeof hb);
+            hb.rig_id = 3;
+            hb.seq = ++hb_seq;
             msg[0] = FWI_MSG_HOST_HEARTBEAT;
-            if (fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, msg + 1, sizeof msg - 1) < 0) abort();
-            if (fwi_ctrl_on_message(&c, msg, 1 + 28, now) != 0) abort();
+            int hn = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, msg + 1, sizeof msg - 1);
+            if (hn < 0) abort();
+            if (cfg.auth_required) { /* a host in the rig's session, or its hello */
+                static const uint8_t nh[FWI_NONCE_LEN] = {9}, zero[FWI_NONCE_LEN] = {0};
+                const fwi_auth_session *s = c.auth.active.valid    ? &c.auth.active
+                                            : c.auth.pending.valid ? &c.auth.pending
+                                                                   : NULL;
+                if (fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, msg + 1, (size_t)hn, key,
+                                  sizeof key - 1, s ? s->nh : nh, s ? s->nr : zero) != FWI_OK)
+                    abort();
+            }
+            if (fwi_ctrl_on_message(&c, msg, 1 + (size_t)hn, now) != 0) abort();
             break;
         }
         case 3:

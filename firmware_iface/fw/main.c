@@ -2,7 +2,9 @@
  * memory-mapped registers (addresses of a generic MCU, never executed here). It links every
  * firmware_iface module the way a real rig uses them: serial frames in and out, ISO-TP on CAN,
  * the controller with HMAC authentication, and the Qube SPI codec, so that the sizes and the
- * symbol check cover the real call graph. All state is static: nothing is allocated. */
+ * symbol check cover the real call graph. All state is static: nothing is allocated.
+ * The rig id and key come from the key block (fwi_auth.h) in the last flash page, written per
+ * rig with `fwi-tool keyblock` and flashed separately: the image itself holds no key. */
 #include <stdint.h>
 #include <string.h>
 
@@ -15,6 +17,10 @@
 #define CAN_TX REG(0x40006580u)
 #define CAN_RX REG(0x400065B0u)
 #define CAN_RX_ID REG(0x400065B4u)
+#define RNG_DR REG(0x50060808u)   /* hardware random number generator: the boot's nonce seed */
+
+/* The key block's flash page (cortex_m4.ld: a NOLOAD region the image never writes). */
+extern const uint8_t fwi_key_block[FWI_KEY_BLOCK_LEN];
 
 static fwi_ctrl ctrl;
 static fwi_frame_decoder uart_dec;
@@ -41,8 +47,8 @@ static int link_send(void *user, uint8_t type, const uint8_t *payload, size_t le
         if (fwi_isotp_tx_busy(&can_tx)) return -1; /* one message in flight; status retries */
         int n = fwi_packet_build(type, payload, len, can_tx_buf, sizeof can_tx_buf);
         if (n < 0) return n;
-        return fwi_isotp_tx_start(&can_tx, FWI_CAN_ID_RIG_TO_HOST(1), can_tx_buf, (size_t)n,
-                                  now_us);
+        return fwi_isotp_tx_start(&can_tx, FWI_CAN_ID_RIG_TO_HOST(ctrl.cfg.rig_id), can_tx_buf,
+                                  (size_t)n, now_us);
     }
     int n = fwi_frame_encode(type, payload, len, uart_tx, sizeof uart_tx);
     if (n < 0) return n;
@@ -59,8 +65,9 @@ static void poll_links(void)
         uint8_t b = (uint8_t)UART_DR;
         fwi_frame_result r = fwi_frame_decode(&uart_dec, &b, 1);
         if (r.status == FWI_OK) (void)fwi_ctrl_on_message(&ctrl, r.payload - 1, r.len + 1, now_us);
+        else if (r.status < 0) (void)fwi_ctrl_link_error(&ctrl, r.status);
     }
-    if (CAN_RX_ID == FWI_CAN_ID_HOST_TO_RIG(1)) {
+    if (CAN_RX_ID == FWI_CAN_ID_HOST_TO_RIG(ctrl.cfg.rig_id)) {
         fwi_can_frame f, fc;
         f.id = CAN_RX_ID;
         f.dlc = 8;
@@ -72,11 +79,14 @@ static void poll_links(void)
             if (r.send_fc) can_put(&fc);
             if (r.status == FWI_OK)
                 (void)fwi_ctrl_on_message(&ctrl, r.payload - 1, r.len + 1, now_us);
+            else if (r.status < 0)
+                (void)fwi_ctrl_link_error(&ctrl, r.status);
         }
     }
     fwi_can_frame out;
     while (fwi_isotp_tx_next(&can_tx, now_us, &out) == FWI_ISOTP_TX_FRAME) can_put(&out);
-    (void)fwi_isotp_rx_poll(&can_rx, now_us);
+    if (fwi_isotp_rx_poll(&can_rx, now_us) != FWI_OK)
+        (void)fwi_ctrl_link_error(&ctrl, FWI_E_TIMEOUT);
 }
 
 /* 1 kHz control tick: read the Qube, step the controller, write the motor command. */
@@ -105,24 +115,39 @@ void fwi_systick_handler(void)
         for (int i = 0; i < FWI_QUBE_FRAME_LEN; i++) SPI_DR = tx[i];
 }
 
+/* Rig id and key from the key block (erased or corrupt → refuse to run); a fresh nonce seed
+ * from the RNG at every boot. key_len 0 in a valid block runs without authentication. */
+static int load_key_block(fwi_ctrl_config *cfg)
+{
+    int32_t rig_id;
+    size_t key_len;
+    int st = fwi_key_block_read(fwi_key_block, FWI_KEY_BLOCK_LEN, &rig_id, cfg->key, &key_len);
+    if (st != FWI_OK) return st;
+    if (rig_id < 0 || rig_id > FWI_CAN_RIG_ID_MAX) return FWI_E_ARG;
+    cfg->rig_id = rig_id;
+    cfg->key_len = key_len;
+    cfg->auth_required = key_len > 0;
+    for (int i = 0; i < FWI_NONCE_LEN; i += 4) {
+        uint32_t r = RNG_DR;
+        memcpy(cfg->nonce_seed + i, &r, 4);
+    }
+    return FWI_OK;
+}
+
 int main(void)
 {
-    static const uint8_t key[16] = {0x67, 0x74, 0x2d, 0x72, 0x69, 0x67, 0x2d, 0x31,
-                                    0x2d, 0x6b, 0x65, 0x79, 0x2d, 0x30, 0x30, 0x31};
     static fwi_ctrl_config cfg;
     fwi_ctrl_config_default(&cfg);
     cfg.dt = 0.001;
-    cfg.auth_required = 1;
-    memcpy(cfg.key, key, sizeof key);
-    cfg.key_len = sizeof key;
+    if (load_key_block(&cfg) != FWI_OK) return 1; /* no valid block: never leave reset */
     cfg.x_min[0] = -1.8; cfg.x_max[0] = 1.8; /* arm travel */
     cfg.has_safe = 1;
     cfg.K_safe[0] = -2.0; cfg.K_safe[1] = 35.0; cfg.K_safe[2] = -1.5; cfg.K_safe[3] = 3.0;
     const fwi_ctrl_io io = {link_send, NULL, NULL};
     if (fwi_ctrl_init(&ctrl, &cfg, &io, 0) != FWI_OK) return 1;
     if (fwi_frame_decoder_init(&uart_dec, uart_rx, sizeof uart_rx) != FWI_OK) return 1;
-    if (fwi_isotp_rx_init(&can_rx, can_rx_buf, sizeof can_rx_buf, FWI_CAN_ID_RIG_TO_HOST(1), 0,
-                          0) != FWI_OK)
+    if (fwi_isotp_rx_init(&can_rx, can_rx_buf, sizeof can_rx_buf,
+                          FWI_CAN_ID_RIG_TO_HOST(ctrl.cfg.rig_id), 0, 0) != FWI_OK)
         return 1;
     fwi_isotp_tx_init(&can_tx);
     for (;;) poll_links();

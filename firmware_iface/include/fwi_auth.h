@@ -4,7 +4,7 @@
  * rig_status, host_heartbeat; rig_state is not signed). With E = the message's LCM encoding
  * (fingerprint included, auth = 1, the nonce fields filled where the type has them):
  *
- *     tag = HMAC-SHA256(key, "GTA1" | type (1) | host_nonce (16) | rig_nonce (16) | E[0 .. len(E) - 32))
+ *   tag = HMAC-SHA256(key, "GTA1" | type (1) | host_nonce (16) | rig_nonce (16) | E[0 .. len-32))
  *
  * E holds the rig id at bytes 8..11 and the message's sequence number at bytes 12..19 for every
  * signed type, so a tag binds session, rig, type and sequence. A session is the nonce pair: the
@@ -84,6 +84,20 @@ FWI_NODISCARD int fwi_auth_nonces(uint8_t type, const uint8_t *e, size_t len,
 FWI_NODISCARD int fwi_auth_sign_gains(gtmsg_gains_t *g, const uint8_t *key, size_t key_len,
                                       const uint8_t nh[FWI_NONCE_LEN],
                                       const uint8_t nr[FWI_NONCE_LEN]);
+
+/* ---- the rig's key block: the key lives in flash, written per rig, never in the image ----
+ * 80 bytes, integers BE: magic "GTK1" (4) | rig_id (4) | key_len (4, 0..64; 0 = no
+ * authentication) | key (64, zero-padded) | CRC-32/IEEE of the 76 bytes before it (4).
+ * Written by `fwi-tool keyblock` (firmware_iface/README.md), read by fw/main.c at start. */
+#define FWI_KEY_BLOCK_LEN 80
+#define FWI_KEY_BLOCK_MAGIC "GTK1"
+/* FWI_E_ARG for key_len > 64 or a NULL argument. */
+FWI_NODISCARD int fwi_key_block_write(int32_t rig_id, const uint8_t *key, size_t key_len,
+                                      uint8_t out[FWI_KEY_BLOCK_LEN]);
+/* FWI_OK with the fields, or FWI_E_TRUNCATED (n < 80), FWI_E_DECODE (magic: e.g. erased flash),
+ * FWI_E_CRC, FWI_E_ARG (key_len > 64). */
+FWI_NODISCARD int fwi_key_block_read(const uint8_t *in, size_t n, int32_t *rig_id,
+                                     uint8_t key[FWI_HMAC_KEY_MAX], size_t *key_len);
 
 /* ---- rig side ---- */
 typedef struct fwi_auth_session {

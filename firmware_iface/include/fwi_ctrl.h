@@ -65,8 +65,9 @@
  *
  * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 4.0 kB with the default
  * capacities (config 2.2 kB incl. Q, R, K_safe; episode gains, stored ack and report, one
- * 553-byte tx buffer, 0.2 kB session state). Stack peak (-fstack-usage, Cortex-M4 -Os): ≈ 1.4 kB in
- * fwi_ctrl_on_message with authentication (decoded gains_t + HMAC), ≈ 0.6 kB in fwi_ctrl_step.
+ * 553-byte tx buffer, 0.2 kB session state). Stack frames (-fstack-usage, Cortex-M4 -Os):
+ * fwi_ctrl_on_message 688 B, fwi_ctrl_step 304 B, plus the tag chain fwi_auth_tag + compress
+ * 632 B when signing or verifying: ≈ 1.4 kB peak in on_message, ≈ 1.0 kB in step with auth.
  * Time per step: O(n_u n_x + n_x²) double operations.
  */
 #ifndef FWI_CTRL_H
@@ -117,8 +118,8 @@ typedef struct fwi_ctrl_config {
     uint32_t status_period_us;/* send rig_status this often (0 = never) */
     int64_t seq_floor;        /* gains seq must exceed this (persist it across reboots to keep
                                  replays out after a power cycle; 0 otherwise) */
-    uint8_t nonce_seed[FWI_NONCE_LEN]; /* with auth: differs at every boot (hardware RNG, or a
-                                 boot counter + device id); the rig's session nonces derive from it */
+    uint8_t nonce_seed[FWI_NONCE_LEN]; /* with auth: differs at every boot (hardware RNG, or
+                                 a boot counter + device id); the rig's nonces derive from it */
 } fwi_ctrl_config;
 
 /* Fills every field: rig 1, dt 2 ms, n_x 4, n_u 1, Q = I, R = I, |u| <= 10, no state limits,

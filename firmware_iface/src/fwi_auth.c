@@ -110,6 +110,46 @@ int fwi_auth_sign_gains(gtmsg_gains_t *g, const uint8_t *key, size_t key_len,
     return FWI_OK;
 }
 
+/* ---- key block ---- */
+
+static void put_be32(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (24 - 8 * i));
+}
+
+static uint32_t get_be32(const uint8_t *p)
+{
+    return ((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) | p[3];
+}
+
+int fwi_key_block_write(int32_t rig_id, const uint8_t *key, size_t key_len,
+                        uint8_t out[FWI_KEY_BLOCK_LEN])
+{
+    if (!out || key_len > FWI_HMAC_KEY_MAX || (key_len && !key)) return FWI_E_ARG;
+    memset(out, 0, FWI_KEY_BLOCK_LEN);
+    memcpy(out, FWI_KEY_BLOCK_MAGIC, 4);
+    put_be32(out + 4, (uint32_t)rig_id);
+    put_be32(out + 8, (uint32_t)key_len);
+    if (key_len) memcpy(out + 12, key, key_len);
+    put_be32(out + 76, fwi_crc32(0, out, 76));
+    return FWI_OK;
+}
+
+int fwi_key_block_read(const uint8_t *in, size_t n, int32_t *rig_id,
+                       uint8_t key[FWI_HMAC_KEY_MAX], size_t *key_len)
+{
+    if (!in || !rig_id || !key || !key_len) return FWI_E_ARG;
+    if (n < FWI_KEY_BLOCK_LEN) return FWI_E_TRUNCATED;
+    if (memcmp(in, FWI_KEY_BLOCK_MAGIC, 4) != 0) return FWI_E_DECODE;
+    if (get_be32(in + 76) != fwi_crc32(0, in, 76)) return FWI_E_CRC;
+    const uint32_t len = get_be32(in + 8);
+    if (len > FWI_HMAC_KEY_MAX) return FWI_E_ARG;
+    *rig_id = (int32_t)get_be32(in + 4);
+    memcpy(key, in + 12, FWI_HMAC_KEY_MAX);
+    *key_len = len;
+    return FWI_OK;
+}
+
 /* ---- rig ---- */
 
 int fwi_auth_rig_init(fwi_auth_rig *a, const uint8_t *key, size_t key_len,
@@ -229,10 +269,7 @@ int fwi_auth_host_seal(const fwi_auth_host *h, uint8_t type, uint8_t *e, size_t 
     return fwi_auth_seal(type, e, len, h->key, h->key_len, h->nh, h->nr);
 }
 
-static int32_t be32(const uint8_t *p)
-{
-    return (int32_t)(((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) | p[3]);
-}
+static int32_t be32(const uint8_t *p) { return (int32_t)get_be32(p); }
 
 static int64_t be64(const uint8_t *p)
 {
