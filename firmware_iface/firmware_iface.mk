@@ -25,6 +25,13 @@ $(LIB_FWI): $(FWI_SRCS:%.c=$(OBJ)/%.o) $(FWI_GEN_C:%.c=$(OBJ)/%.o)
 	@rm -f $@
 	ar rcs $@ $^
 
+# fwi-tool: test vectors of PROTOCOL.md §5, tags of given bytes, the rig's flash key block.
+FWI_TOOL := $(BIN)/fwi-tool
+$(FWI_TOOL): $(OBJ)/firmware_iface/tools/fwi_tool.o $(LIB_FWI)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
+ALL_TARGETS += $(FWI_TOOL)
+
 # Java classes of the same types for lcm-spy (`make spy` puts this jar on the class path).
 FWI_JAR := $(BUILD)/share/gaintune_types.jar
 LCM_JAR ?= /usr/share/java/lcm.jar

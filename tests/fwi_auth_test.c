@@ -468,6 +468,32 @@ static void test_a_verified_status_with_a_new_rig_nonce_asks_the_host_to_restart
                      FWI_AUTH_RESTART);
 }
 
+static void test_key_block_round_trips_and_refuses_erased_or_corrupt_flash(void **st)
+{
+    (void)st;
+    uint8_t b[FWI_KEY_BLOCK_LEN], key[FWI_HMAC_KEY_MAX];
+    int32_t rig;
+    size_t kl;
+    assert_int_equal(fwi_key_block_write(7, KEY, KEYLEN, b), FWI_OK);
+    assert_memory_equal(b, "GTK1\0\0\0\x07\0\0\0\x1d", 12); /* magic, rig 7, key_len 29 BE */
+    assert_int_equal(fwi_key_block_read(b, sizeof b, &rig, key, &kl), FWI_OK);
+    assert_int_equal(rig, 7);
+    assert_int_equal((int)kl, (int)KEYLEN);
+    assert_memory_equal(key, KEY, KEYLEN);
+    for (size_t i = 0; i < sizeof b; i++) { /* any flipped byte: refused */
+        b[i] ^= 0x20;
+        assert_int_not_equal(fwi_key_block_read(b, sizeof b, &rig, key, &kl), FWI_OK);
+        b[i] ^= 0x20;
+    }
+    assert_int_equal(fwi_key_block_read(b, sizeof b - 1, &rig, key, &kl), FWI_E_TRUNCATED);
+    memset(b, 0xFF, sizeof b); /* erased flash */
+    assert_int_equal(fwi_key_block_read(b, sizeof b, &rig, key, &kl), FWI_E_DECODE);
+    assert_int_equal(fwi_key_block_write(7, KEY, 65, b), FWI_E_ARG);
+    assert_int_equal(fwi_key_block_write(3, NULL, 0, b), FWI_OK); /* a rig without a key */
+    assert_int_equal(fwi_key_block_read(b, sizeof b, &rig, key, &kl), FWI_OK);
+    assert_int_equal((int)kl, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -478,6 +504,7 @@ int main(void)
         cmocka_unit_test(test_flipped_forged_and_replayed_rig_messages_never_verify_at_the_host),
         cmocka_unit_test(test_a_recorded_session_replayed_after_a_reboot_gets_nothing_taken),
         cmocka_unit_test(test_a_verified_status_with_a_new_rig_nonce_asks_the_host_to_restart),
+        cmocka_unit_test(test_key_block_round_trips_and_refuses_erased_or_corrupt_flash),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

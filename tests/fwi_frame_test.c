@@ -340,6 +340,39 @@ static void test_reset_drops_a_partial_frame(void **st)
     assert_memory_equal(r.payload, pl, 3);
 }
 
+/* PROTOCOL.md §3: a packet ending right after 254 non-zero bytes is closed by a final 01 block;
+ * a receiver also takes the form without it, to the same packet. */
+static void test_final_block_after_a_255_block_is_emitted_and_both_forms_decode(void **st)
+{
+    (void)st;
+    /* type 0x06 + 249 non-zero payload bytes + CRC = a packet of exactly 254 non-zero bytes
+     * (pick a fill byte whose CRC has no zero byte) */
+    uint8_t pl[249], frame[300];
+    for (uint8_t fill = 1;; fill++) {
+        memset(pl, fill, sizeof pl);
+        uint32_t c = fwi_crc32(fwi_crc32(0, "\x06", 1), pl, sizeof pl);
+        if ((c & 0xFF) && (c >> 8 & 0xFF) && (c >> 16 & 0xFF) && (c >> 24)) break;
+    }
+    int n = fwi_frame_encode(0x06, pl, sizeof pl, frame, sizeof frame);
+    assert_int_equal(n, 1 + 254 + 1 + 1);
+    assert_int_equal(frame[0], 0xFF);
+    assert_int_equal(frame[255], 0x01);
+    assert_int_equal(frame[256], 0x00);
+    uint8_t rx[FWI_PACKET_MAX];
+    fwi_frame_decoder d;
+    assert_int_equal(fwi_frame_decoder_init(&d, rx, sizeof rx), FWI_OK);
+    fwi_frame_result r = fwi_frame_decode(&d, frame, (size_t)n);
+    assert_int_equal(r.status, FWI_OK);
+    assert_int_equal((int)r.len, (int)sizeof pl);
+    assert_memory_equal(r.payload, pl, sizeof pl);
+    /* without the final 01 block */
+    frame[255] = 0x00;
+    r = fwi_frame_decode(&d, frame, 256);
+    assert_int_equal(r.status, FWI_OK);
+    assert_int_equal((int)r.len, (int)sizeof pl);
+    assert_memory_equal(r.payload, pl, sizeof pl);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -352,6 +385,7 @@ int main(void)
         cmocka_unit_test(test_garbage_between_frames_is_rejected_and_decoding_resynchronises),
         cmocka_unit_test(test_oversized_and_truncated_frames_are_rejected),
         cmocka_unit_test(test_reset_drops_a_partial_frame),
+        cmocka_unit_test(test_final_block_after_a_255_block_is_emitted_and_both_forms_decode),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -268,6 +268,37 @@ static void test_channels_map_both_ways_and_names_are_stable(void **st)
     assert_string_equal(fwi_mode_str(FWI_MODE_SAFE), "safe");
 }
 
+/* PROTOCOL.md §1: a boolean byte is 0x00 or 0x01; anything else is not decodable. */
+static void test_boolean_bytes_other_than_0_and_1_are_not_decodable(void **st)
+{
+    (void)st;
+    const int types[] = {FWI_MSG_GAINS, FWI_MSG_ACK, FWI_MSG_REPORT, FWI_MSG_RIG_STATUS,
+                         FWI_MSG_HOST_HEARTBEAT};
+    static union { gtmsg_gains_t g; gtmsg_ack_t a; gtmsg_report_t r; gtmsg_rig_status_t s;
+                   gtmsg_host_heartbeat_t h; } m, out;
+    for (size_t t = 0; t < sizeof types / sizeof types[0]; t++) {
+        memset(&m, 0, sizeof m);
+        uint8_t e[FWI_PAYLOAD_MAX];
+        int n = fwi_msg_encode(types[t], &m, e, sizeof e);
+        assert_true(n > 33);
+        /* the auth flag sits 33 bytes before the end of every signed type */
+        for (int v = 0; v < 256; v++) {
+            e[n - 33] = (uint8_t)v;
+            assert_int_equal(fwi_msg_decode(types[t], e, (size_t)n, &out),
+                             v <= 1 ? FWI_OK : FWI_E_DECODE);
+        }
+    }
+    gtmsg_ack_t a;
+    memset(&a, 0, sizeof a);
+    uint8_t e[128];
+    int n = fwi_msg_encode(FWI_MSG_ACK, &a, e, sizeof e);
+    e[28] = 0x02; /* ack.accepted: fingerprint 8 + rig_id 4 + seq 8 + episode_id 8 */
+    assert_int_equal(fwi_msg_decode(FWI_MSG_ACK, e, (size_t)n, &a), FWI_E_DECODE);
+    e[28] = 0x01;
+    assert_int_equal(fwi_msg_decode(FWI_MSG_ACK, e, (size_t)n, &a), FWI_OK);
+    assert_int_equal(a.accepted, 1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -278,6 +309,7 @@ int main(void)
         cmocka_unit_test(test_crc32_ieee_check_value_and_incremental_use),
         cmocka_unit_test(test_packet_build_and_check_detect_corruption),
         cmocka_unit_test(test_channels_map_both_ways_and_names_are_stable),
+        cmocka_unit_test(test_boolean_bytes_other_than_0_and_1_are_not_decodable),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
