@@ -697,6 +697,50 @@ static void test_link_errors_and_rejections_are_counted_by_cause_in_the_status(v
     assert_int_equal(fwi_ctrl_link_error(NULL, FWI_E_CRC), FWI_E_ARG);
 }
 
+/* PROTOCOL.md §6.4: a report is repeated until a heartbeat (or newer gains) acknowledges it. */
+static void test_report_repeats_until_a_heartbeat_acknowledges_it(void **st)
+{
+    (void)st;
+    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
+    cfg.report_repeat_us = 10000;
+    fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
+    gtmsg_gains_t g; gains(&g, 3, 0.5, 0.5, 2);
+    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    double x[2] = {0, 0}, u[1];
+    uint64_t t = 0;
+    for (int k = 0; k < 3; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
+    assert_int_equal(s.n_reports, 1);
+    assert_int_equal(s.reports[0].repeat, 0);
+    for (int k = 0; k < 35; k++, t += 1000) fwi_ctrl_step(&c, x, t, u); /* 35 ms: 3 repeats */
+    assert_int_equal(s.n_reports, 4);
+    assert_int_equal(s.reports[3].repeat, 3);
+    assert_true(s.reports[3].seq == 3 && s.reports[3].cost == s.reports[0].cost);
+    /* a heartbeat acknowledging an older report does not stop it; one with seq 3 does */
+    gtmsg_host_heartbeat_t hb;
+    memset(&hb, 0, sizeof hb);
+    hb.rig_id = 7; hb.seq = 1; hb.report_ack_seq = 2;
+    assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, t), 0);
+    for (int k = 0; k < 10; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
+    assert_int_equal(s.n_reports, 5);
+    hb.seq = 2; hb.report_ack_seq = 3;
+    assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, t), 0);
+    for (int k = 0; k < 50; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
+    assert_int_equal(s.n_reports, 5);
+    assert_int_equal(fwi_ctrl_get_stats(&c)->n_report_repeats, 4);
+    /* newer gains acknowledge the previous report implicitly */
+    gains(&g, 4, 0.5, 0.5, 2);
+    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, t), 0);
+    for (int k = 0; k < 3; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
+    assert_int_equal(s.n_reports, 6);
+    gains(&g, 5, 0.5, 0.5, 2);
+    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, t), 0);
+    for (int k = 0; k < 2; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
+    for (int k = 0; k < 30; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
+    assert_true(s.reports[s.n_reports - 1].seq == 5); /* seq 4's report was not repeated */
+    for (int i = 0; i < s.n_reports; i++)
+        if (s.reports[i].seq == 4) assert_int_equal(s.reports[i].repeat, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -719,6 +763,7 @@ int main(void)
         cmocka_unit_test(test_footprint_is_as_documented),
         cmocka_unit_test(test_validation_order_and_unused_entries_follow_the_documented_rules),
         cmocka_unit_test(test_link_errors_and_rejections_are_counted_by_cause_in_the_status),
+        cmocka_unit_test(test_report_repeats_until_a_heartbeat_acknowledges_it),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

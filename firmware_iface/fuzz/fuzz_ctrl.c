@@ -16,7 +16,7 @@ typedef struct watch {
     int64_t accepted[64];
     int n_accepted;
     int64_t reported[64];
-    uint8_t reports[64][197]; /* encoded: structs have padding, bytes do not */
+    uint8_t reports[64][201]; /* encoded: structs have padding, bytes do not */
     int n_reported;
     int n_acks;
 } watch;
@@ -45,7 +45,7 @@ static int sink(void *user, uint8_t type, const uint8_t *p, size_t len)
         if (!ok && W.n_accepted < 64) abort(); /* a report for gains never accepted */
         for (int i = 0; i < W.n_reported; i++)
             if (W.reported[i] == r.seq &&
-                memcmp(W.reports[i], p, len - FWI_AUTH_OFF_FLAG) != 0) /* the tag is per session */
+                memcmp(W.reports[i], p, len - FWI_AUTH_OFF_FLAG - 4) != 0) /* repeat, tag differ */
                 abort();
         if (W.n_reported < 64 && len == sizeof W.reports[0]) {
             W.reported[W.n_reported] = r.seq;

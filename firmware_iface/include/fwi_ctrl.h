@@ -41,6 +41,8 @@
  * - Every tick (decimated by state_decimation) a rig_state_t with the tick counter, the
  *   measured x, the applied u and the mode that produced u is sent; a rig_status_t every
  *   status_period_us (and at the first step).
+ * - A report is repeated every report_repeat_us (report.repeat = 1, 2, ...) until a taken
+ *   heartbeat carries report_ack_seq >= its seq, or gains with a newer seq arrive.
  *
  * Gains handling, in this order (an ack is sent for every gains message addressed to this rig
  * that decodes, except WRONG_RIG):
@@ -93,6 +95,7 @@ extern "C" {
 #define FWI_CTRL_DEFAULT_HOMING_SETTLE_TICKS 10u
 #define FWI_CTRL_DEFAULT_HOMING_TIMEOUT_US 10000000u
 #define FWI_CTRL_DEFAULT_STATUS_PERIOD_US 100000u  /* 10 Hz */
+#define FWI_CTRL_DEFAULT_REPORT_REPEAT_US 100000u  /* repeat an unacknowledged report at 10 Hz */
 
 typedef struct fwi_ctrl_config {
     int32_t rig_id;           /* this rig's id (gains and heartbeats are filtered on it) */
@@ -120,6 +123,8 @@ typedef struct fwi_ctrl_config {
                                  replays out after a power cycle; 0 otherwise) */
     uint8_t nonce_seed[FWI_NONCE_LEN]; /* with auth: differs at every boot (hardware RNG, or
                                  a boot counter + device id); the rig's nonces derive from it */
+    uint32_t report_repeat_us;/* repeat the last report this often until a heartbeat's
+                                 report_ack_seq (or newer gains) acknowledges it; 0 = never */
 } fwi_ctrl_config;
 
 /* Fills every field: rig 1, dt 2 ms, n_x 4, n_u 1, Q = I, R = I, |u| <= 10, no state limits,
@@ -151,6 +156,7 @@ typedef struct fwi_ctrl_stats {
     uint32_t n_foreign;       /* another rig's message, or a type a rig never takes */
     uint32_t n_auth;          /* gains or heartbeat without a verifying tag */
     uint32_t n_stale;         /* gains or heartbeat with a used sequence number */
+    uint32_t n_report_repeats;/* reports sent again because no heartbeat acknowledged them */
 } fwi_ctrl_stats;
 
 /* The controller. Caller-owned; every field is private (read it through the accessors). */
@@ -184,6 +190,9 @@ typedef struct fwi_ctrl {
     fwi_ctrl_stats stats;
     uint8_t tx[FWI_RIG_PAYLOAD_MAX];
     fwi_auth_rig auth;         /* session state (off without auth_required) */
+    int report_acked;          /* the host has the last report */
+    int report_timer;          /* next_report_us is set */
+    uint64_t next_report_us;
 } fwi_ctrl;
 
 /* The content checks a rig applies to a gains message (steps DIMENSION … HORIZON above, in

@@ -32,6 +32,7 @@ void fwi_ctrl_config_default(fwi_ctrl_config *c)
     c->key_len = 0;
     c->state_decimation = 1;
     c->status_period_us = FWI_CTRL_DEFAULT_STATUS_PERIOD_US;
+    c->report_repeat_us = FWI_CTRL_DEFAULT_REPORT_REPEAT_US;
     c->seq_floor = 0;
 }
 
@@ -200,6 +201,8 @@ static void finish(fwi_ctrl *c, int reason, const double *x)
     r->tick_end = c->tick;
     r->homing_ticks = c->homing_ticks;
     c->have_report = 1;
+    c->report_acked = 0;
+    c->report_timer = 0;
     if (reason) {
         c->stats.n_aborted++;
         c->last_reason = reason;
@@ -270,7 +273,9 @@ static int on_gains(fwi_ctrl *c, const uint8_t *pl, size_t n, uint64_t now)
         send_ack(c, &g, reason);
         return reason;
     }
-    /* The sequence number is fresh: from here on it is answered for good. */
+    /* The sequence number is fresh: from here on it is answered for good. A newer seq also
+     * tells that the host has the previous report. */
+    if (c->have_report && g.seq > c->last_report.seq) c->report_acked = 1;
     reason = check_gains(c, &g, now);
     c->last_seq = g.seq;
     memset(&c->last_ack, 0, sizeof c->last_ack);
@@ -327,6 +332,8 @@ int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t
             emit_as(ctrl, FWI_MSG_RIG_STATUS, &s, 1);
             return 0;
         }
+        if (ctrl->have_report && hb.report_ack_seq >= ctrl->last_report.seq)
+            ctrl->report_acked = 1;
         ctrl->hb_seen = 1;
         ctrl->last_hb_us = now_us;
         ctrl->stats.n_heartbeats++;
@@ -373,6 +380,22 @@ static int run_tick(fwi_ctrl *c, const double *x, double *u)
     c->cost += j;
     c->steps++;
     return FWI_MODE_RUNNING;
+}
+
+/* The last report again, every report_repeat_us until the host acknowledged it. */
+static void repeat_report(fwi_ctrl *c, uint64_t now)
+{
+    if (!c->cfg.report_repeat_us || !c->have_report || c->report_acked) return;
+    if (!c->report_timer) { /* sent on this tick or just before: the period starts now */
+        c->report_timer = 1;
+        c->next_report_us = now + c->cfg.report_repeat_us;
+        return;
+    }
+    if (now < c->next_report_us) return;
+    c->next_report_us = now + c->cfg.report_repeat_us;
+    c->last_report.repeat++;
+    c->stats.n_report_repeats++;
+    emit(c, FWI_MSG_REPORT, &c->last_report);
 }
 
 static void send_status(fwi_ctrl *c, uint64_t now)
@@ -471,6 +494,7 @@ int fwi_ctrl_step(fwi_ctrl *ctrl, const double *x_measured, uint64_t now_us, dou
         c->next_status_us = now_us + c->cfg.status_period_us;
         send_status(c, now_us);
     }
+    repeat_report(c, now_us);
     c->tick++;
     return c->mode;
 }
