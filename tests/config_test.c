@@ -7,6 +7,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <stdlib.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "daemon/config.h"
 
@@ -170,6 +173,45 @@ static void test_shipped_example_configs_parse(void **s) {
     assert_non_null(strstr(err, "configs/does_not_exist.ini: cannot open"));
 }
 
+/* [rig] key_file: read at load; refused (naming the file) if group/world-accessible or malformed. */
+static void test_key_file_is_read_and_refused_when_exposed_or_malformed(void **s) {
+    (void)s;
+    char dir[] = "/tmp/gt_cfg_keyXXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[256], t[2048], want[400];
+    snprintf(path, sizeof path, "%s/rig.key", dir);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs("00112233445566778899aabbccddeeff\n", f);
+    fclose(f);
+    assert_int_equal(chmod(path, 0600), 0);
+    char line[300];
+    snprintf(line, sizeof line, "nx = 4\nkey_file = %s", path);
+    replace(t, sizeof t, good, "nx = 4", line);
+    config c;
+    char err[CONFIG_ERR_MAX] = "";
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_int_equal((int)c.key_len, 16);
+    assert_int_equal(c.key[15], 0xff);
+    assert_int_equal(chmod(path, 0644), 0);
+    snprintf(want, sizeof want, "t.ini:4: [rig] key_file %s is readable or writable by group or "
+             "others (mode 0644)", path);
+    expect_error(t, want);
+    assert_int_equal(chmod(path, 0600), 0);
+    f = fopen(path, "w");
+    fputs("not hex\n", f);
+    fclose(f);
+    snprintf(want, sizeof want, "t.ini:4: [rig] key_file %s is malformed", path);
+    expect_error(t, want);
+    unlink(path);
+    snprintf(want, sizeof want, "t.ini:4: [rig] key_file %s: No such file", path);
+    expect_error(t, want);
+    rmdir(dir);
+    /* no key_file: no key */
+    assert_int_equal(config_load_string(&c, good, "t.ini", err, sizeof err), 0);
+    assert_int_equal((int)c.key_len, 0);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_good_config_reads_matrices_over_continuation_lines),
@@ -181,6 +223,7 @@ int main(void) {
         cmocka_unit_test(test_overlong_line_is_an_error_not_a_silent_truncation),
         cmocka_unit_test(test_fingerprint_covers_meaning_not_paths_or_timeouts),
         cmocka_unit_test(test_shipped_example_configs_parse),
+        cmocka_unit_test(test_key_file_is_read_and_refused_when_exposed_or_malformed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -494,6 +494,26 @@ static void test_key_block_round_trips_and_refuses_erased_or_corrupt_flash(void 
     assert_int_equal((int)kl, 0);
 }
 
+static void test_key_files_hold_1_to_64_bytes_of_hex(void **st)
+{
+    (void)st;
+    uint8_t k[FWI_HMAC_KEY_MAX];
+    size_t n = 0;
+    const char *good = " 00ff A1\n7e\r\n";
+    assert_int_equal(fwi_key_parse_hex(good, strlen(good), k, &n), FWI_OK);
+    assert_int_equal((int)n, 4);
+    assert_memory_equal(k, "\x00\xff\xa1\x7e", 4);
+    assert_int_equal(fwi_key_parse_hex("abc", 3, k, &n), FWI_E_DECODE);
+    assert_int_equal(fwi_key_parse_hex("zz", 2, k, &n), FWI_E_DECODE);
+    assert_int_equal(fwi_key_parse_hex(" \n", 2, k, &n), FWI_E_ARG);
+    char big[2 * 65 + 1];
+    memset(big, 'a', sizeof big - 1);
+    big[sizeof big - 1] = 0;
+    assert_int_equal(fwi_key_parse_hex(big, 128, k, &n), FWI_OK);
+    assert_int_equal((int)n, 64);
+    assert_int_equal(fwi_key_parse_hex(big, 130, k, &n), FWI_E_ARG);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -505,6 +525,7 @@ int main(void)
         cmocka_unit_test(test_a_recorded_session_replayed_after_a_reboot_gets_nothing_taken),
         cmocka_unit_test(test_a_verified_status_with_a_new_rig_nonce_asks_the_host_to_restart),
         cmocka_unit_test(test_key_block_round_trips_and_refuses_erased_or_corrupt_flash),
+        cmocka_unit_test(test_key_files_hold_1_to_64_bytes_of_hex),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -99,6 +99,12 @@ FWI_NODISCARD int fwi_key_block_write(int32_t rig_id, const uint8_t *key, size_t
 FWI_NODISCARD int fwi_key_block_read(const uint8_t *in, size_t n, int32_t *rig_id,
                                      uint8_t key[FWI_HMAC_KEY_MAX], size_t *key_len);
 
+/* A key file's text: 1..64 bytes as hex digits (2..128), ASCII whitespace anywhere ignored.
+ * FWI_OK with the key, FWI_E_DECODE for a non-hex character or an odd digit count, FWI_E_ARG
+ * for no byte or more than 64. */
+FWI_NODISCARD int fwi_key_parse_hex(const char *text, size_t n, uint8_t key[FWI_HMAC_KEY_MAX],
+                                    size_t *key_len);
+
 /* ---- rig side ---- */
 typedef struct fwi_auth_session {
     uint8_t nh[FWI_NONCE_LEN], nr[FWI_NONCE_LEN];

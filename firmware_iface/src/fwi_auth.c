@@ -150,6 +150,33 @@ int fwi_key_block_read(const uint8_t *in, size_t n, int32_t *rig_id,
     return FWI_OK;
 }
 
+int fwi_key_parse_hex(const char *text, size_t n, uint8_t key[FWI_HMAC_KEY_MAX], size_t *key_len)
+{
+    if (!text || !key || !key_len) return FWI_E_ARG;
+    size_t k = 0;
+    int hi = -1;
+    for (size_t i = 0; i < n; i++) {
+        const char ch = text[i];
+        if (ch == ' ' || ch == '\t' || ch == '\n' || ch == '\r' || ch == '\v' || ch == '\f')
+            continue;
+        int v = (ch >= '0' && ch <= '9') ? ch - '0'
+                : (ch >= 'a' && ch <= 'f') ? ch - 'a' + 10
+                : (ch >= 'A' && ch <= 'F') ? ch - 'A' + 10 : -1;
+        if (v < 0) return FWI_E_DECODE;
+        if (hi < 0) {
+            hi = v;
+            continue;
+        }
+        if (k >= FWI_HMAC_KEY_MAX) return FWI_E_ARG;
+        key[k++] = (uint8_t)(hi << 4 | v);
+        hi = -1;
+    }
+    if (hi >= 0) return FWI_E_DECODE;
+    if (k == 0) return FWI_E_ARG;
+    *key_len = k;
+    return FWI_OK;
+}
+
 /* ---- rig ---- */
 
 int fwi_auth_rig_init(fwi_auth_rig *a, const uint8_t *key, size_t key_len,

@@ -102,7 +102,8 @@ static int cmd_vectors(void)
         h0.rig_id = 7; h0.seq = 1;
         uint8_t e[128];
         int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &h0, e, sizeof e);
-        if (n < 0 || fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, e, (size_t)n, V_KEY, V_KEYLEN, nh, zero) ||
+        if (n < 0 ||
+            fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, e, (size_t)n, V_KEY, V_KEYLEN, nh, zero) ||
             fwi_auth_rig_heartbeat(&rig, 1, e, (size_t)n) != FWI_AUTH_HB_HELLO ||
             memcmp(rig.pending.nr, nr, FWI_NONCE_LEN) != 0) {
             fprintf(stderr, "fwi-tool: the rig nonce derivation disagrees with fwi_auth\n");
@@ -196,9 +197,10 @@ static int cmd_keyblock(char **argv)
     fclose(f);
     text[tn] = 0;
     uint8_t key[FWI_HMAC_KEY_MAX], block[FWI_KEY_BLOCK_LEN];
-    int kl = tn < sizeof text - 1 ? unhex(text, key, sizeof key) : -1;
-    if (kl < 1) return fail("keyblock: key file %s must hold 1..64 bytes as hex", argv[1]);
-    if (fwi_key_block_write((int32_t)rig, key, (size_t)kl, block) != FWI_OK) return 1;
+    size_t kl = 0;
+    if (tn >= sizeof text - 1 || fwi_key_parse_hex(text, tn, key, &kl) != FWI_OK)
+        return fail("keyblock: key file %s must hold 1..64 bytes as hex digits", argv[1]);
+    if (fwi_key_block_write((int32_t)rig, key, kl, block) != FWI_OK) return 1;
     f = fopen(argv[2], "wb");
     if (!f) return fail("keyblock: cannot create %s", argv[2]);
     int ok = fwrite(block, 1, sizeof block, f) == sizeof block;

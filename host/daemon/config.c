@@ -9,6 +9,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
+
+#include "fwi_auth.h"
 
 #define DEF_LINK "lcm://udpm://239.255.76.67:7667?ttl=0"
 #define DEF_HORIZON 2500
@@ -82,6 +85,7 @@ typedef struct key {
 static const key keys[] = {
     {"rig", "link", K_STR, F(link)},
     {"rig", "rig_id", K_U32, F(rig_id)},
+    {"rig", "key_file", K_STR, F(key_file)},
     {"rig", "nx", K_INT, F(nx)},
     {"rig", "nu", K_INT, F(nu)},
     {"rig", "x0", K_MAT, F(x0)},
@@ -401,6 +405,40 @@ static int key_idx(const char *section, const char *name) {
 
 #define KL(s, n) p->key_line[key_idx(s, n)]
 
+/* [rig] key_file: a regular file only its owner may read, holding 1..64 bytes as hex. */
+static void load_key(pstate *p) {
+    config *c = &p->c;
+    const int line = KL("rig", "key_file");
+    struct stat st;
+    if (stat(c->key_file, &st) != 0) {
+        fail(p, line, "[rig] key_file %s: %s", c->key_file, strerror(errno));
+        return;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        fail(p, line, "[rig] key_file %s is not a regular file", c->key_file);
+        return;
+    }
+    if (st.st_mode & 077) {
+        fail(p, line, "[rig] key_file %s is readable or writable by group or others (mode %04o): "
+             "refusing it; chmod 600 %s", c->key_file, (unsigned)(st.st_mode & 07777), c->key_file);
+        return;
+    }
+    FILE *f = fopen(c->key_file, "r");
+    if (!f) {
+        fail(p, line, "[rig] key_file %s: %s", c->key_file, strerror(errno));
+        return;
+    }
+    char text[512];
+    size_t n = fread(text, 1, sizeof text, f);
+    fclose(f);
+    if (n == sizeof text || fwi_key_parse_hex(text, n, c->key, &c->key_len) != FWI_OK) {
+        fail(p, line, "[rig] key_file %s is malformed: it must hold 1..64 bytes as hex digits "
+             "(e.g. from `head -c 32 /dev/urandom | xxd -p -c 64`)", c->key_file);
+        c->key_len = 0;
+    }
+    memset(text, 0, sizeof text);
+}
+
 static void validate(pstate *p) {
     config *c = &p->c;
     if (!KL("rig", "nx")) { fail(p, 0, "missing key [rig] nx"); return; }
@@ -483,6 +521,7 @@ static void validate(pstate *p) {
           "[safety] retries must be in 0..100");
     RANGE(c->journal[0], "journal", "path", "[journal] path is empty");
 #undef RANGE
+    if (c->key_file[0]) load_key(p);
 }
 
 static int run(config *out, pstate *p, char *err, size_t errcap) {

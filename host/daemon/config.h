@@ -1,7 +1,7 @@
 /* gaintuned's configuration: one INI file (parsed by Debian's libinih), checked as a whole.
  *
  * Every key, its unit and default is listed in docs/DAEMON.md; the sections are
- *   [rig]     link, rig_id, nx, nu, x0, horizon (steps)
+ *   [rig]     link, rig_id, nx, nu, x0, horizon (steps), key_file
  *   [task]    Q (nx x nx), R (nu x nu), lqr_cost (J of the nominal LQR on the true plant, for eta)
  *   [sysid]   log, record, record_episodes, record_steps, input_std, model_samples, state_window
  *   [tuner]   method, beta, gamma, evaluations, seed, penalty, k_abs_max, domain_scale,
@@ -57,6 +57,9 @@ typedef struct config {
     int nx, nu;                       /* plant states and inputs, 1..GT_MAX_NX, 1..GT_MAX_NU */
     double x0[GT_MAX_NX];             /* initial state of every episode (nx) */
     int horizon;                      /* episode length in controller steps, > 0 */
+    char key_file[CONFIG_STR_MAX];    /* the rig's key (hex); "" = no authentication */
+    uint8_t key[64];                  /* read from key_file at load (mode must be 0600 or less) */
+    size_t key_len;                   /* 1..64 with a key file, else 0 */
     /* [task] */
     double Q[GT_MAX_NX * GT_MAX_NX];  /* nx x nx, row-major, symmetric PSD (checked by dlqr) */
     double R[GT_MAX_NU * GT_MAX_NU];  /* nu x nu, row-major, symmetric PD */

@@ -1,4 +1,5 @@
 #include "daemon.h"
+#include "daemon_wire.h"
 
 #include <errno.h>
 #include <inttypes.h>
@@ -65,6 +66,7 @@ typedef struct sess {
     int64_t last_regress_ms;
     int regressions;
     link_msg msg;
+    daemon_wire wire;          /* signed session, report acks, rejected-input counters */
     char err[DAEMON_ERR_MAX];
 } sess;
 
@@ -98,6 +100,7 @@ static int send_msg(sess *s, int type, const void *m) {
     static uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(type, m, buf, sizeof buf);
     if (n < 0) return fail(s, "encode %s: %s", fwi_type_name(type), fwi_strerror(n));
+    if (daemon_wire_outgoing(&s->wire, type, buf, (size_t)n, now_ms())) return 0; /* held */
     if (link_send(s->lk, type, buf, (size_t)n) != GT_OK)
         return fail(s, "%s", link_last_error(s->lk));
     return 0;
@@ -111,6 +114,7 @@ static int send_heartbeat(sess *s) {
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);
     hb.host_time_us = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+    hb.report_ack_seq = s->wire.report_ack_seq;
     return send_msg(s, FWI_MSG_HOST_HEARTBEAT, &hb);
 }
 
@@ -133,6 +137,13 @@ static int pump(sess *s, int want, int timeout_ms) {
         int r = link_recv(s->lk, &s->msg, wait);
         if (r < 0) { fail(s, "%s", link_last_error(s->lk)); return P_LINK; }
         if (r == 0) continue;
+        const int take =
+            daemon_wire_incoming(&s->wire, s->msg.type, s->msg.payload, s->msg.len, now_ms());
+        if (s->wire.heartbeat_now) { /* a signed session was just established */
+            s->wire.heartbeat_now = 0;
+            s->next_hb_ms = 0;
+        }
+        if (!take) continue; /* unsigned, forged, replayed, of another session, or the hello answer */
         int type = s->msg.type;
         if (type == FWI_MSG_RIG_STATUS) {
             gtmsg_rig_status_t st;
@@ -199,6 +210,7 @@ static int pump(sess *s, int want, int timeout_ms) {
                      s->c->rig_id, s->c->link, rep.seq);
                 return P_LINK;
             }
+            if (!s->have_report) daemon_wire_report_first(&s->wire, &rep);
             s->report = rep;
             s->have_report = 1;
             if (want == W_REPORT || want == W_ACK) return P_GOT;
@@ -713,8 +725,9 @@ static daemon_result session(sess *s) {
     if (r == P_STOP) { go_safe(s); return DAEMON_STOPPED; }
     if (r == P_LINK) return DAEMON_FAILED;
     if (r == P_TIMEOUT) {
-        fail(s, "rig %u silent: no rig_status on %s within %d ms", c->rig_id, c->link,
-             c->report_timeout_ms);
+        char hint[200];
+        fail(s, "rig %u silent: no rig_status on %s within %d ms%s", c->rig_id, c->link,
+             c->report_timeout_ms, daemon_wire_hint(&s->wire, hint, sizeof hint));
         return DAEMON_FAILED;
     }
     publish_status(s, ST_OPT);
@@ -802,6 +815,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     s.last_cost = NAN;
     s.j.fd = -1;
     s.last_episode = -1;
+    if (daemon_wire_init(&s.wire, s.c, s.diag, err, errcap)) return DAEMON_FAILED;
     if (s.c->status_url[0]) {
         link_settings ss;
         link_settings_default(&ss);
@@ -819,6 +833,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
         publish_status(&s, ST_FAILED);
         snprintf(err, errcap, "%s", s.err);
     }
+    if (s.lk) daemon_wire_summary(&s.wire, s.diag);
     journal_close(&s.j);
     if (s.lk) link_close(s.lk);
     tuner_destroy(s.tu);

@@ -185,6 +185,13 @@ static bool role_receives(link_role role, int type) {
     }
 }
 
+void link_count_bad(link_t *l, int fwi_status) {
+    l->stats.rx_bad++;
+    if (fwi_status == FWI_E_CRC) l->stats.rx_crc++;
+    else if (fwi_status == FWI_E_OVERSIZE) l->stats.rx_oversize++;
+    else l->stats.rx_framing++;
+}
+
 void link_deliver(link_t *l, int type, const uint8_t *payload, size_t len) {
     if (!link_type_valid(type) || len > LINK_PAYLOAD_MAX) { l->stats.rx_bad++; return; }
     if (!role_receives(l->set.role, type)) { l->stats.rx_ignored++; return; }

@@ -82,6 +82,8 @@ typedef struct link_stats {
     uint64_t tx_msgs, rx_msgs;    /* whole messages sent / delivered to link_recv */
     uint64_t tx_bytes, rx_bytes;  /* wire bytes (serial bytes, CAN frames * 16, LCM payload) */
     uint64_t rx_bad;              /* frames that failed their check (CRC, ISO-TP sequence, ...) */
+    uint64_t rx_crc, rx_framing, rx_oversize; /* rx_bad of the serial/ISO-TP decoders by cause:
+                                     CRC; COBS/PCI/truncated/sequence/timeout; too large */
     uint64_t rx_ignored;          /* messages of types this role does not receive */
     uint64_t rx_foreign;          /* LCM messages on channels of no gaintune type */
     uint64_t rx_overflow;         /* messages dropped because the receive queue was full */

@@ -88,7 +88,7 @@ static void on_frame(link_t *l, can_impl *im, const struct can_frame *cf) {
     if (r.status == FWI_OK) {
         link_deliver(l, r.type, r.payload, r.len);  /* counts a type byte of no type as bad */
     } else if (r.status < 0) {
-        l->stats.rx_bad++;
+        link_count_bad(l, r.status);
     }
 }
 
@@ -121,7 +121,7 @@ static int can_pump(link_t *l, int timeout_ms) {
     can_impl *im = l->impl;
     int r = link_poll1(l->fd, POLLIN, timeout_ms);
     if (r < 0) return link_fail(l, "poll: %s", strerror(errno));
-    if (fwi_isotp_rx_poll(&im->rx, (uint64_t)link_now_us()) < 0) l->stats.rx_bad++;
+    if (fwi_isotp_rx_poll(&im->rx, (uint64_t)link_now_us()) < 0) link_count_bad(l, FWI_E_TIMEOUT);
     if (r == 0) return 0;
     return read_frames(l, im);
 }

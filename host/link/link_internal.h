@@ -77,6 +77,8 @@ int link_fail(link_t *l, const char *fmt, ...) __attribute__((format(printf, 2, 
 
 /* Called by transports with one decoded message: checks the type, filters by role,
  * republishes, queues. */
+/* A decoder error (fwi_status): rx_bad and its cause counter. */
+void link_count_bad(link_t *l, int fwi_status);
 void link_deliver(link_t *l, int type, const uint8_t *payload, size_t len);
 /* True for FWI_MSG_TYPE_MIN..FWI_MSG_TYPE_MAX. */
 bool link_type_valid(int type);

@@ -116,7 +116,7 @@ static void feed(link_t *l, serial_impl *im) {
         if (r.status == FWI_OK) {
             link_deliver(l, r.type, r.payload, r.len);  /* counts a type byte of no type as bad */
         } else if (r.status < 0) {
-            l->stats.rx_bad++;
+            link_count_bad(l, r.status);
         }
         if (r.consumed == 0) break; /* defensive: the decoder always consumes */
     }

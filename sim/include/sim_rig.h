@@ -62,6 +62,10 @@ typedef struct sim_rig_settings {
     uint32_t state_decimation;     /* rig_state every N ticks; default 1; 0 = never */
     uint32_t status_period_us;     /* rig_status period; default FWI_CTRL_DEFAULT_STATUS_PERIOD_US */
     int realtime;                  /* default 0 */
+    uint8_t key[FWI_HMAC_KEY_MAX]; /* the rig's key (signed sessions, fwi_auth.h); for a rig on
+                                      a link only: sim_rig_episode sends unsigned gains */
+    size_t key_len;                /* default 0 = no authentication */
+    uint8_t nonce_seed[FWI_NONCE_LEN]; /* with a key: fresh for every run (e.g. getrandom) */
 } sim_rig_settings;
 
 typedef struct sim_rig sim_rig;
@@ -86,6 +90,10 @@ const fwi_ctrl *sim_rig_ctrl(const sim_rig *r);
 const double *sim_rig_nominal_K(const sim_rig *r);
 /* Controller clock now [µs] (see the header comment). */
 uint64_t sim_rig_now_us(const sim_rig *r);
+
+/* The link's decoder rejected input (fwi_status of fwi_frame_decode / ISO-TP): counted under
+ * its cause in the controller's rig_status (fwi_ctrl_link_error). */
+void sim_rig_link_error(sim_rig *r, int fwi_status);
 
 /* One tick (above). GT_E_IO if poll reports a link error (the tick still runs). */
 GT_NODISCARD gt_status sim_rig_tick(sim_rig *r);

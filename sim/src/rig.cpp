@@ -112,6 +112,9 @@ void sim_rig_settings_default(sim_rig_settings *s) {
     s->state_decimation = 1;
     s->status_period_us = FWI_CTRL_DEFAULT_STATUS_PERIOD_US;
     s->realtime = 0;
+    std::memset(s->key, 0, sizeof s->key);
+    s->key_len = 0;
+    std::memset(s->nonce_seed, 0, sizeof s->nonce_seed);
 }
 
 gt_status sim_rig_settings_validate(const sim_rig_settings *s, const char **what) {
@@ -192,6 +195,10 @@ gt_status sim_rig_create(const char *system, const sim_rig_settings *s,
     c.heartbeat_timeout_us = s->heartbeat_timeout_us;
     c.state_decimation = s->state_decimation;
     c.status_period_us = s->status_period_us;
+    c.auth_required = s->key_len > 0;
+    c.key_len = s->key_len;
+    std::memcpy(c.key, s->key, sizeof c.key);
+    std::memcpy(c.nonce_seed, s->nonce_seed, sizeof c.nonce_seed);
     fwi_ctrl_io io;
     io.send = on_send;
     io.reset_state = on_reset;
@@ -248,6 +255,10 @@ gt_status sim_rig_tick(sim_rig *r) {
     }
     r->ticks++;
     return st;
+}
+
+void sim_rig_link_error(sim_rig *r, int fwi_status) {
+    if (r) (void)fwi_ctrl_link_error(&r->ctrl, fwi_status);
 }
 
 gt_status sim_rig_run(sim_rig *r, int64_t max_ticks, volatile int *stop) {
