@@ -61,6 +61,8 @@ typedef struct sim_rig_settings {
     uint32_t heartbeat_timeout_us; /* fwi watchdog; default 0 (off) — turn on for a link */
     uint32_t state_decimation;     /* rig_state every N ticks; default 1; 0 = never */
     uint32_t status_period_us;     /* rig_status period; default FWI_CTRL_DEFAULT_STATUS_PERIOD_US */
+    uint32_t report_repeat_us;     /* unacknowledged report repeat; default
+                                      FWI_CTRL_DEFAULT_REPORT_REPEAT_US; 0 = never */
     int realtime;                  /* default 0 */
     uint8_t key[FWI_HMAC_KEY_MAX]; /* the rig's key (signed sessions, fwi_auth.h); for a rig on
                                       a link only: sim_rig_episode sends unsigned gains */

@@ -31,7 +31,7 @@ const char kUsage[] =
     "                               the random-input experiment as an LCM log (GT_RIG_STATE),\n"
     "                               and optionally as the CSV `gaintune sysid --csv` reads\n"
     "    --link URL [--realtime] [--rig-id N] [--duration SECONDS] [--heartbeat-timeout-ms MS]\n"
-    "               [--state-decimation N] [--key-file KEY]\n"
+    "               [--state-decimation N] [--key-file KEY] [--report-repeat-ms MS]\n"
     "                               serve as a rig on a link (lcm://, serial://, pty://, can...);\n"
     "                               --duration is wall-clock time (the episode in progress is\n"
     "                               finished first); --key-file (hex, mode 600): signed sessions\n";
@@ -244,7 +244,7 @@ int main(int argc, char **argv) {
     bool linearize = false, episode = false, lqr = false, realtime = false, quantize = true;
     double dt = NAN, noise = 1.0, duration = -1, vfilt = SIM_DEFAULT_VELOCITY_FILTER_HZ;
     uint64_t seed = 0, rig_id = 1, hb_ms = FWI_CTRL_DEFAULT_HEARTBEAT_TIMEOUT_US / 1000,
-             decimation = 1;
+             decimation = 1, repeat_ms = FWI_CTRL_DEFAULT_REPORT_REPEAT_US / 1000;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         auto value = [&](const char *name) -> const char * {
@@ -285,6 +285,9 @@ int main(int argc, char **argv) {
         } else if (!std::strcmp(a, "--velocity-filter-hz")) {
             if (!(v = value(a)) || !parse_double(v, &vfilt) || vfilt < 0)
                 return fail("--velocity-filter-hz needs a cutoff >= 0 (0 = raw difference), got '%s'", v ? v : "");
+        } else if (!std::strcmp(a, "--report-repeat-ms")) {
+            if (!(v = value(a)) || !parse_u64(v, &repeat_ms) || repeat_ms > 3600000)
+                return fail("--report-repeat-ms needs 0..3600000 (0 = never), got '%s'", v ? v : "");
         } else if (!std::strcmp(a, "--key-file")) {
             if (!(key_file = value(a))) return fail("--key-file needs a path");
         } else if (!std::strcmp(a, "--duration")) {
@@ -393,6 +396,7 @@ int main(int argc, char **argv) {
     rs.state_decimation = (uint32_t)decimation;
     rs.heartbeat_timeout_us = (uint32_t)(hb_ms * 1000);
     rs.realtime = realtime;
+    rs.report_repeat_us = (uint32_t)(repeat_ms * 1000);
     if (key_file) {
         std::string kerr;
         if (!read_key_file(key_file, &rs, &kerr)) {

@@ -111,6 +111,7 @@ void sim_rig_settings_default(sim_rig_settings *s) {
     s->heartbeat_timeout_us = 0;
     s->state_decimation = 1;
     s->status_period_us = FWI_CTRL_DEFAULT_STATUS_PERIOD_US;
+    s->report_repeat_us = FWI_CTRL_DEFAULT_REPORT_REPEAT_US;
     s->realtime = 0;
     std::memset(s->key, 0, sizeof s->key);
     s->key_len = 0;
@@ -195,6 +196,7 @@ gt_status sim_rig_create(const char *system, const sim_rig_settings *s,
     c.heartbeat_timeout_us = s->heartbeat_timeout_us;
     c.state_decimation = s->state_decimation;
     c.status_period_us = s->status_period_us;
+    c.report_repeat_us = s->report_repeat_us;
     c.auth_required = s->key_len > 0;
     c.key_len = s->key_len;
     std::memcpy(c.key, s->key, sizeof c.key);
