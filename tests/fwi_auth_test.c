@@ -292,6 +292,12 @@ static void test_forged_flipped_and_replayed_gains_and_heartbeats_are_never_take
     assert_int_equal(fwi_auth_sign_gains(&g, KEY, KEYLEN, NH2, h.nr), FWI_OK);
     assert_int_equal(host_send(&c, &h, FWI_MSG_GAINS, &g, 0, now), FWI_REASON_AUTH_BAD);
     assert_int_equal(s->n_auth, 2);
+    /* their acks are unsigned: the host cannot mistake them for answers to its own gains */
+    assert_int_equal(to_host.type[to_host.n - 1], FWI_MSG_ACK);
+    assert_int_equal(fwi_auth_host_check(&h, FWI_MSG_ACK, to_host.buf[to_host.n - 1],
+                                         to_host.len[to_host.n - 1]),
+                     FWI_E_AUTH);
+    assert_int_equal(to_host.buf[to_host.n - 1][to_host.len[to_host.n - 1] - 33], 0);
     /* every single-bit flip of genuine gains: refused, counted under a cause */
     assert_int_equal(fwi_auth_sign_gains(&g, KEY, KEYLEN, h.nh, h.nr), FWI_OK);
     uint8_t e[FWI_RIG_PAYLOAD_MAX];

@@ -15,7 +15,7 @@
 set -u
 BIN=${BIN:-${BUILD:-build}/bin}
 EVALS=${GT_SYS_EVALS:-4}
-OUT=$(mktemp -d /tmp/gt_sys_auth.XXXXXX); trap 'rm -rf "$OUT"' EXIT
+OUT=$(mktemp -d /tmp/gt_sys_auth.XXXXXX); [ -n "${GT_KEEP:-}" ] || trap 'rm -rf "$OUT"' EXIT
 URL='udpm://239.255.76.67:7667?ttl=0'
 n=0; failed=0
 check() { n=$((n + 1)); if eval "$2"; then echo "ok $n - $1"; else failed=1; echo "not ok $n - $1"; fi; }
@@ -49,7 +49,7 @@ if unshare -n true 2>/dev/null; then
 set -u
 ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
 # 1. a signed session, recorded
-lcm-logger -l '$URL' -f '$OUT/session.lcm' > /dev/null 2>&1 & lg=\$!
+lcm-logger --lcm-url='$URL' -q -f '$OUT/session.lcm' > /dev/null 2>&1 & lg=\$!
 '$BIN/gaintune-sim' --system furuta --link 'lcm://$URL' --key-file '$OUT/rig.key' > '$OUT/lcm.sim' 2>&1 & sim=\$!
 sleep 0.3
 timeout 120 '$BIN/gaintuned' --config '$OUT/lcm.ini' > '$OUT/lcm.out' 2> '$OUT/lcm.err'; echo \$? > '$OUT/lcm.rc'
@@ -57,21 +57,24 @@ kill -TERM \$sim; wait \$sim; sleep 0.2; kill -INT \$lg; wait \$lg
 # 2. the recording replayed onto a freshly started rig (no host)
 '$BIN/gaintune-sim' --system furuta --link 'lcm://$URL' --key-file '$OUT/rig.key' > '$OUT/replay.sim' 2>&1 & sim=\$!
 sleep 0.3
-lcm-logplayer -s 4 -l '$URL' '$OUT/session.lcm' > /dev/null 2>&1
+lcm-logplayer -s 4 --lcm-url='$URL' '$OUT/session.lcm' > /dev/null 2>&1
 sleep 0.3; kill -TERM \$sim; wait \$sim
-# 3. a live session while the recording is replayed and forgeries are sent
-'$BIN/gaintune-sim' --system furuta --link 'lcm://$URL' --key-file '$OUT/rig.key' > '$OUT/live.sim' 2>&1 & sim=\$!
+# 3. a live session (real time: ~1 s per episode) while the recording is replayed and
+#    forgeries are sent, both once the daemon has its link open (1 s after its start; its set-up
+#    takes ~0.3 s, the session ~5 s)
+'$BIN/gaintune-sim' --system furuta --link 'lcm://$URL' --key-file '$OUT/rig.key' --realtime > '$OUT/live.sim' 2>&1 & sim=\$!
 sleep 0.3
-( sleep 0.4; lcm-logplayer -l '$URL' '$OUT/session.lcm' > /dev/null 2>&1 ) & pl=\$!
-( sleep 0.2
-  for t in gains host_heartbeat; do
-    '$BIN/gaintune-linkcat' --url 'lcm://$URL' --role host --send \$t --count 5 --interval-ms 20 > /dev/null 2>&1
-  done
-  for t in ack report rig_status; do
-    '$BIN/gaintune-linkcat' --url 'lcm://$URL' --role rig --send \$t --count 5 --interval-ms 20 > /dev/null 2>&1
-  done ) & fg=\$!
-timeout 120 '$BIN/gaintuned' --config '$OUT/live.ini' > '$OUT/live.out' 2> '$OUT/live.err'; echo \$? > '$OUT/live.rc'
-wait \$pl \$fg
+timeout 120 '$BIN/gaintuned' --config '$OUT/live.ini' > '$OUT/live.out' 2> '$OUT/live.err' & dm=\$!
+sleep 1
+lcm-logplayer --lcm-url='$URL' '$OUT/session.lcm' > /dev/null 2>&1 & pl=\$!
+for t in gains host_heartbeat; do
+  '$BIN/gaintune-linkcat' --url 'lcm://$URL' --role host --send \$t --count 5 --interval-ms 50 > /dev/null 2>&1
+done
+for t in ack report rig_status; do
+  '$BIN/gaintune-linkcat' --url 'lcm://$URL' --role rig --send \$t --count 5 --interval-ms 50 > /dev/null 2>&1
+done
+wait \$pl
+wait \$dm; echo \$? > '$OUT/live.rc'
 kill -TERM \$sim; wait \$sim
 NS
   unshare -n bash "$OUT/ns.sh"
@@ -94,7 +97,7 @@ NS
   line=$(grep "signed session" "$OUT/live.err")
   check "live daemon: replayed and forged rig messages refused and counted ($line)" \
     '[[ "$line" =~ refused\ [1-9][0-9]*\ unsigned ]] && [[ "$line" =~ ,\ [1-9][0-9]*\ other\ session ]]'
-  check "live daemon: the rising counters were logged" 'grep -q "rejected input rising:.*auth +" "$OUT/live.err"'
+  check "live daemon: the rising counters were logged" 'grep -q "rejected input rising:.*auth +" "$OUT/live.err" && grep -q "rejected input rising:.*refused here" "$OUT/live.err"'
   check "live journal: every evaluation once (the replayed reports counted nothing)" \
     '[ "$(grep -c "^GTJ1 E " "$OUT/live.journal")" -eq "$EVALS" ]'
 else

@@ -91,11 +91,12 @@ int fwi_ctrl_init(fwi_ctrl *ctrl, const fwi_ctrl_config *cfg, const fwi_ctrl_io 
 
 /* ---- helpers ---- */
 
-/* Encodes, signs (with auth: under the active session, or the pending one) and sends. */
-static void emit_as(fwi_ctrl *c, int type, const void *msg, int pending)
+/* Encodes, signs (with auth: under the active session, or the pending one with how = 1; never
+ * with how = -1) and sends. */
+static void emit_as(fwi_ctrl *c, int type, const void *msg, int how)
 {
     int n = fwi_msg_encode(type, msg, c->tx, sizeof c->tx);
-    if (n >= 0) (void)fwi_auth_rig_seal(&c->auth, (uint8_t)type, c->tx, (size_t)n, pending);
+    if (n >= 0 && how >= 0) (void)fwi_auth_rig_seal(&c->auth, (uint8_t)type, c->tx, (size_t)n, how);
     if (n < 0 || c->io.send(c->io.user, (uint8_t)type, c->tx, (size_t)n) != 0)
         c->stats.n_send_errors++;
 }
@@ -171,6 +172,8 @@ static void safe_output(const fwi_ctrl *c, const double *x, const double *x_ref,
         feedback(c, c->cfg.K_safe, c->cfg.n_x, x, x_ref, u);
 }
 
+/* The answer to gains that did not change the sequence state. An authentication failure is
+ * answered unsigned: the rig never signs an answer to a message it could not authenticate. */
 static void send_ack(fwi_ctrl *c, const gtmsg_gains_t *g, int reason)
 {
     gtmsg_ack_t a;
@@ -181,7 +184,8 @@ static void send_ack(fwi_ctrl *c, const gtmsg_gains_t *g, int reason)
     a.accepted = reason == FWI_REASON_NONE;
     a.reason = reason;
     a.tick = c->tick;
-    emit(c, FWI_MSG_ACK, &a);
+    const int auth_failed = reason == FWI_REASON_AUTH_MISSING || reason == FWI_REASON_AUTH_BAD;
+    emit_as(c, FWI_MSG_ACK, &a, auth_failed ? -1 : 0);
 }
 
 /* Ends the episode: report, counters, mode IDLE (the caller may override, e.g. SAFE). */

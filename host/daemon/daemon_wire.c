@@ -82,7 +82,7 @@ static void log_rising(daemon_wire *w, int64_t now_ms)
             fprintf(w->diag, " %s +%d (%d)", cause_names[i], w->rig_counts[i] - w->logged_counts[i],
                     w->rig_counts[i]);
     if (host > w->logged_host)
-        fprintf(w->diag, "; refused here +%" PRIu64 " (unsigned %" PRIu64 ", bad tag %" PRIu64
+        fprintf(w->diag, " refused here +%" PRIu64 " (unsigned %" PRIu64 ", bad tag %" PRIu64
                 ", other session %" PRIu64 ", stale %" PRIu64 ")", host - w->logged_host,
                 w->n_unsigned, w->n_bad_tag, w->n_other_session, w->n_stale);
     fputc('\n', w->diag);
