@@ -1,8 +1,7 @@
 # lib/: the optimiser and the control core (C++17 + Eigen inside, C API in lib/include/gaintune/).
 # lib/ sees only lib/ (INC_LIB): no link, no plant, no ODE, no LCM.
-LIB_SRCS := $(wildcard lib/src/*.cpp) $(wildcard host/tuner.cpp)
+LIB_SRCS := $(wildcard lib/src/*.cpp)
 $(OBJ)/lib/%.o: INC := $(INC_LIB) -Ilib/src
-$(OBJ)/host/tuner.o: INC := $(INC_LIB)
 
 $(LIB_GT): $(LIB_SRCS:%.cpp=$(OBJ)/%.o)
 	@mkdir -p $(dir $@)

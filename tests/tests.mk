@@ -14,7 +14,7 @@ TEST_LIBS_fwi  := $(LIB_FWI)
 TEST_EXT_fwi   := $(LCM_LIBS) -lm
 TEST_LIBS_sim  := $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
 TEST_EXT_sim   := $(ODE_LIBS) $(LCM_LIBS) -lpthread -lm
-TEST_LIBS_host := $(LIB_DAEMON) $(LIB_IO) $(LIB_LINK) $(LIB_FWI) $(LIB_GT)
+TEST_LIBS_host := $(LIB_DAEMON) $(LIB_STUDY) $(LIB_IO) $(LIB_LINK) $(LIB_FWI) $(LIB_GT)
 TEST_EXT_host  := $(LCM_LIBS) $(INIH_LIBS) -lpthread -lm
 
 test_layer = $(if $(filter fwi_%,$1),fwi,$(if $(filter sim_%,$1),sim,$(if $(filter $(TESTS_HOST),$1),host,lib)))

@@ -70,8 +70,12 @@ int gt_cmd_record(int argc, char **argv) {
     while (got < samples) {
         long long t = mono_ms();
         if (t >= hb_at) {
-            gtmsg_host_heartbeat_t hb = {(int32_t)rig, ++hb_seq, t * 1000};
-            uint8_t b[64];
+            gtmsg_host_heartbeat_t hb;
+            memset(&hb, 0, sizeof hb);
+            hb.rig_id = (int32_t)rig;
+            hb.seq = ++hb_seq;
+            hb.host_time_us = t * 1000;
+            uint8_t b[FWI_RIG_PAYLOAD_MAX];
             int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, b, sizeof b);
             if (n < 0 || link_send(lk, FWI_MSG_HOST_HEARTBEAT, b, (size_t)n) != GT_OK) {
                 fprintf(stderr, "record: %s\n", link_last_error(lk));

@@ -151,7 +151,8 @@ int daemon_wire_incoming(daemon_wire *w, int type, const uint8_t *p, size_t n, i
             return 0;
         }
     }
-    if (type == FWI_MSG_REPORT && be64(p + 12) > w->report_ack_seq) w->report_ack_seq = be64(p + 12);
+    if (type == FWI_MSG_REPORT && be64(p + 12) > w->report_ack_seq)
+        w->report_ack_seq = be64(p + 12);
     log_rising(w, now_ms);
     return 1;
 }

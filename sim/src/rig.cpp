@@ -91,7 +91,7 @@ gt_status feed_heartbeat(sim_rig *r) {
     hb.rig_id = r->s.rig_id;
     hb.seq = ++r->hb_seq;
     hb.host_time_us = (int64_t)now_us(r);
-    uint8_t buf[64];
+    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
     buf[0] = FWI_MSG_HOST_HEARTBEAT;
     int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, buf + 1, sizeof buf - 1);
     if (n < 0) return GT_E_IO;
