@@ -68,7 +68,7 @@
  * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 4.0 kB with the default
  * capacities (config 2.2 kB incl. Q, R, K_safe; episode gains, stored ack and report, one
  * 553-byte tx buffer, 0.2 kB session state). Stack frames (-fstack-usage, Cortex-M4 -Os):
- * fwi_ctrl_on_message 688 B, fwi_ctrl_step 304 B, plus the tag chain fwi_auth_tag + compress
+ * fwi_ctrl_on_message 704 B, fwi_ctrl_step 304 B, plus the tag chain fwi_auth_tag + compress
  * 632 B when signing or verifying: ≈ 1.4 kB peak in on_message, ≈ 1.0 kB in step with auth.
  * Time per step: O(n_u n_x + n_x²) double operations.
  */
