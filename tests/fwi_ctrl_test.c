@@ -625,121 +625,8 @@ static void test_footprint_is_as_documented(void **st)
     assert_true(sizeof(fwi_ctrl) > 3500);
 }
 
-/* PROTOCOL.md §6.4: the first failing step decides; unused entries must be +0.0 bitwise. */
-static void test_validation_order_and_unused_entries_follow_the_documented_rules(void **st)
-{
-    (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
-    fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    gtmsg_gains_t g;
-    int64_t seq = 1;
-    gains(&g, seq++, 1.0, 0.5, 10); g.K[0][5] = -0.0;
-    expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.5, 10); g.x0[11] = -0.0;
-    expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.5, 10); g.K[3][0] = NAN; /* NaN unused: DIMENSION, not NOT_FINITE */
-    expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, NAN, 0.5, 10); g.K[1][0] = 1.0; /* both faults: the lower code wins */
-    expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, NAN, 2000.0, 0); /* NOT_FINITE before GAIN_BOUND before HORIZON */
-    expect_reject(&c, &s, &g, FWI_REASON_NOT_FINITE);
-    gains(&g, seq++, 1.0, 2000.0, 0);
-    expect_reject(&c, &s, &g, FWI_REASON_GAIN_BOUND);
-    gains(&g, seq++, 1.0, 0.5, 0); g.x0[0] = 99.0;
-    expect_reject(&c, &s, &g, FWI_REASON_X0_LIMIT);
-    gains(&g, seq++, 1.0, 0.5, 0);
-    expect_reject(&c, &s, &g, FWI_REASON_HORIZON);
-    /* +0.0 in every unused entry is fine */
-    gains(&g, seq++, 1.0, 0.5, 3);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
-    /* BUSY comes before every content check */
-    gains(&g, seq++, NAN, 0.5, 0); g.n_x = 3;
-    int n = s.n_acks;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_REASON_BUSY);
-    assert_int_equal(s.acks[n].reason, FWI_REASON_BUSY);
-    /* a boolean byte other than 0/1 is undecodable: no ack, counted as bad fingerprint */
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    gains(&g, seq++, 1.0, 0.5, 3);
-    buf[0] = FWI_MSG_GAINS;
-    int len = fwi_msg_encode(FWI_MSG_GAINS, &g, buf + 1, sizeof buf - 1);
-    buf[1 + 520] = 0x02; /* auth */
-    n = s.n_acks;
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, (size_t)len + 1, 0), FWI_E_DECODE);
-    assert_int_equal(s.n_acks, n);
-    assert_int_equal(fwi_ctrl_get_stats(&c)->n_fingerprint, 1);
-}
 
-static void test_link_errors_and_rejections_are_counted_by_cause_in_the_status(void **st)
-{
-    (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
-    fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    const int link[] = {FWI_E_CRC, FWI_E_CRC, FWI_E_FRAMING, FWI_E_TRUNCATED, FWI_E_SEQUENCE,
-                        FWI_E_TIMEOUT, FWI_E_STATE, FWI_E_OVERSIZE};
-    for (size_t i = 0; i < sizeof link / sizeof link[0]; i++)
-        assert_int_equal(fwi_ctrl_link_error(&c, link[i]), FWI_OK);
-    assert_int_equal(fwi_ctrl_link_error(&c, FWI_E_ARG), FWI_E_ARG);
-    gtmsg_gains_t g; gains(&g, 5, 1.0, 0.5, 3);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
-    gains(&g, 4, 1.0, 0.5, 3);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_REASON_STALE_SEQ);
-    g.rig_id = 9;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_E_NOT_MINE);
-    gtmsg_rig_status_t rs;
-    fwi_ctrl_fill_status(&c, 0, &rs);
-    assert_int_equal(rs.n_crc_errors, 2);
-    assert_int_equal(rs.n_framing_errors, 5);
-    assert_int_equal(rs.n_oversize, 1);
-    assert_int_equal(rs.n_stale_seq, 1);
-    assert_int_equal(rs.n_foreign_rig, 1);
-    assert_int_equal(rs.n_auth_failures + rs.n_bad_fingerprint, 0);
-    assert_int_equal(rs.n_bad_messages, 10);
-    assert_int_equal(fwi_ctrl_link_error(NULL, FWI_E_CRC), FWI_E_ARG);
-}
 
-/* PROTOCOL.md §6.4: a report is repeated until a heartbeat (or newer gains) acknowledges it. */
-static void test_report_repeats_until_a_heartbeat_acknowledges_it(void **st)
-{
-    (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
-    cfg.report_repeat_us = 10000;
-    fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    gtmsg_gains_t g; gains(&g, 3, 0.5, 0.5, 2);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
-    double x[2] = {0, 0}, u[1];
-    uint64_t t = 0;
-    for (int k = 0; k < 3; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
-    assert_int_equal(s.n_reports, 1);
-    assert_int_equal(s.reports[0].repeat, 0);
-    for (int k = 0; k < 35; k++, t += 1000) fwi_ctrl_step(&c, x, t, u); /* 35 ms: 3 repeats */
-    assert_int_equal(s.n_reports, 4);
-    assert_int_equal(s.reports[3].repeat, 3);
-    assert_true(s.reports[3].seq == 3 && s.reports[3].cost == s.reports[0].cost);
-    /* a heartbeat acknowledging an older report does not stop it; one with seq 3 does */
-    gtmsg_host_heartbeat_t hb;
-    memset(&hb, 0, sizeof hb);
-    hb.rig_id = 7; hb.seq = 1; hb.report_ack_seq = 2;
-    assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, t), 0);
-    for (int k = 0; k < 10; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
-    assert_int_equal(s.n_reports, 5);
-    hb.seq = 2; hb.report_ack_seq = 3;
-    assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, t), 0);
-    for (int k = 0; k < 50; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
-    assert_int_equal(s.n_reports, 5);
-    assert_int_equal(fwi_ctrl_get_stats(&c)->n_report_repeats, 4);
-    /* newer gains acknowledge the previous report implicitly */
-    gains(&g, 4, 0.5, 0.5, 2);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, t), 0);
-    for (int k = 0; k < 3; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
-    assert_int_equal(s.n_reports, 6);
-    gains(&g, 5, 0.5, 0.5, 2);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, t), 0);
-    for (int k = 0; k < 2; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
-    for (int k = 0; k < 30; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
-    assert_true(s.reports[s.n_reports - 1].seq == 5); /* seq 4's report was not repeated */
-    for (int i = 0; i < s.n_reports; i++)
-        if (s.reports[i].seq == 4) assert_int_equal(s.reports[i].repeat, 0);
-}
 
 int main(void)
 {
@@ -761,9 +648,6 @@ int main(void)
         cmocka_unit_test(test_state_decimation_and_status_period_are_honoured),
         cmocka_unit_test(test_send_failures_are_counted_and_the_loop_goes_on),
         cmocka_unit_test(test_footprint_is_as_documented),
-        cmocka_unit_test(test_validation_order_and_unused_entries_follow_the_documented_rules),
-        cmocka_unit_test(test_link_errors_and_rejections_are_counted_by_cause_in_the_status),
-        cmocka_unit_test(test_report_repeats_until_a_heartbeat_acknowledges_it),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

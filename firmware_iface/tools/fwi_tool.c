@@ -122,7 +122,8 @@ static int cmd_vectors(void)
     gtmsg_host_heartbeat_t hb;
     memset(&hb, 0, sizeof hb);
     hb.rig_id = 7; hb.seq = 1; hb.host_time_us = 1000000;
-    vector("hello (host_heartbeat_t, rig_nonce unknown)", "rig_id 7, seq 1, host_time_us 1000000",
+    vector("hello (host_heartbeat_t, rig_nonce unknown)",
+           "rig_id 7, seq 1, host_time_us 1000000, report_ack_seq 0",
            FWI_MSG_HOST_HEARTBEAT, &hb, nh, zero);
     gtmsg_rig_status_t rs;
     memset(&rs, 0, sizeof rs);
@@ -131,8 +132,9 @@ static int cmd_vectors(void)
     vector("hello answer (rig_status_t)",
            "rig_id 7, seq 1, tick 0, t_us 5000, mode 3, heartbeat_age_us -1, all else 0",
            FWI_MSG_RIG_STATUS, &rs, nh, nr);
-    hb.seq = 2; hb.host_time_us = 1100000;
-    vector("heartbeat in the session (host_heartbeat_t)", "rig_id 7, seq 2, host_time_us 1100000",
+    hb.seq = 2; hb.host_time_us = 1100000; hb.report_ack_seq = 41;
+    vector("heartbeat in the session (host_heartbeat_t)",
+           "rig_id 7, seq 2, host_time_us 1100000, report_ack_seq 41",
            FWI_MSG_HOST_HEARTBEAT, &hb, nh, nr);
     gtmsg_gains_t g;
     memset(&g, 0, sizeof g);
@@ -154,7 +156,8 @@ static int cmd_vectors(void)
     r.x_final[0] = 0.25; r.tick_start = 131; r.tick_end = 2631; r.homing_ticks = 11;
     vector("report (report_t)",
            "rig_id 7, seq 1, episode_id 42, cost 1234.5, steps 2500, abort_reason 0, n_x 4, "
-           "x_final[0] = 0.25, tick_start 131, tick_end 2631, homing_ticks 11, all else 0",
+           "x_final[0] = 0.25, tick_start 131, tick_end 2631, homing_ticks 11, repeat 0, "
+           "all else 0",
            FWI_MSG_REPORT, &r, nh, nr);
     return 0;
 }

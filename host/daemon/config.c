@@ -9,9 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/stat.h>
-
-#include "fwi_auth.h"
+#include "config_key.h"
 
 #define DEF_LINK "lcm://udpm://239.255.76.67:7667?ttl=0"
 #define DEF_HORIZON 2500
@@ -399,38 +397,11 @@ static int key_idx(const char *section, const char *name) {
 
 #define KL(s, n) p->key_line[key_idx(s, n)]
 
-/* [rig] key_file: a regular file only its owner may read, holding 1..64 bytes as hex. */
+/* [rig] key_file, read at load (config_key.h). */
 static void load_key(pstate *p) {
-    config *c = &p->c;
-    const int line = KL("rig", "key_file");
-    struct stat st;
-    if (stat(c->key_file, &st) != 0) {
-        fail(p, line, "[rig] key_file %s: %s", c->key_file, strerror(errno));
-        return;
-    }
-    if (!S_ISREG(st.st_mode)) {
-        fail(p, line, "[rig] key_file %s is not a regular file", c->key_file);
-        return;
-    }
-    if (st.st_mode & 077) {
-        fail(p, line, "[rig] key_file %s is readable or writable by group or others (mode %04o): "
-             "refusing it; chmod 600 %s", c->key_file, (unsigned)(st.st_mode & 07777), c->key_file);
-        return;
-    }
-    FILE *f = fopen(c->key_file, "r");
-    if (!f) {
-        fail(p, line, "[rig] key_file %s: %s", c->key_file, strerror(errno));
-        return;
-    }
-    char text[512];
-    size_t n = fread(text, 1, sizeof text, f);
-    fclose(f);
-    if (n == sizeof text || fwi_key_parse_hex(text, n, c->key, &c->key_len) != FWI_OK) {
-        fail(p, line, "[rig] key_file %s is malformed: it must hold 1..64 bytes as hex digits "
-             "(e.g. from `head -c 32 /dev/urandom | xxd -p -c 64`)", c->key_file);
-        c->key_len = 0;
-    }
-    memset(text, 0, sizeof text);
+    char why[CONFIG_ERR_MAX - 64];
+    if (config_key_read(p->c.key_file, p->c.key, &p->c.key_len, why, sizeof why))
+        fail(p, KL("rig", "key_file"), "[rig] key_file %s", why);
 }
 
 static void validate_ranges(pstate *p);
