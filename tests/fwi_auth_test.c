@@ -322,7 +322,7 @@ static void test_forged_flipped_and_replayed_gains_and_heartbeats_are_never_take
     const uint32_t stale0 = s->n_stale;
     for (int i = 0; i < to_rig.n; i++)
         if (to_rig.type[i] == FWI_MSG_GAINS &&
-            fwi_auth_rig_gains(&c.auth, to_rig.buf[i], to_rig.len[i]) == FWI_OK)
+            fwi_auth_rig_request(&c.auth, FWI_MSG_GAINS, to_rig.buf[i], to_rig.len[i]) == FWI_OK)
             assert_int_equal(deliver_raw(&c, FWI_MSG_GAINS, to_rig.buf[i], to_rig.len[i], now),
                              FWI_REASON_STALE_SEQ);
     assert_int_equal(s->n_stale - stale0, 1); /* seq 1, the only genuine gains recorded */

@@ -620,9 +620,11 @@ static void test_send_failures_are_counted_and_the_loop_goes_on(void **st)
 static void test_footprint_is_as_documented(void **st)
 {
     (void)st;
-    /* fwi_ctrl.h states ~4.0 kB; keep the statement honest. */
-    assert_true(sizeof(fwi_ctrl) < 4100); /* 3968 on x86-64, 0.2 kB of it the session state */
-    assert_true(sizeof(fwi_ctrl) > 3500);
+    /* fwi_ctrl.h states ~5.0 kB (1.4 kB of it the excitation generator, 0.2 kB the session
+     * state); keep it honest. */
+    assert_true(sizeof(fwi_ctrl) < 5300); /* 5192 on x86-64 */
+    assert_true(sizeof(fwi_ctrl) > 4850);
+    assert_true(sizeof(fwi_excite_gen) > 1350 && sizeof(fwi_excite_gen) < 1450);
 }
 
 

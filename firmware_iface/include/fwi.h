@@ -9,4 +9,5 @@
 #include "fwi_auth.h"
 #include "fwi_ctrl.h"
 #include "fwi_qube.h"
+#include "fwi_est.h"
 #endif

@@ -1,7 +1,7 @@
 /* fwi_auth — signed sessions between one host and one rig (PROTOCOL.md §5).
  *
- * Every authenticated message ends with `boolean auth; byte tag[32]` (gains, ack, report,
- * rig_status, host_heartbeat; rig_state is not signed). With E = the message's LCM encoding
+ * Every authenticated message ends with `boolean auth; byte tag[32]` (gains, excite, ack,
+ * report, rig_status, host_heartbeat; rig_state is not signed). With E = the message's LCM encoding
  * (fingerprint included, auth = 1, the nonce fields filled where the type has them):
  *
  *   tag = HMAC-SHA256(key, "GTA1" | type (1) | host_nonce (16) | rig_nonce (16) | E[0 .. len-32))
@@ -22,7 +22,7 @@
  * already pending; refused as stale if Nh is the active session's) and is answered by an
  * immediate status; it never feeds the watchdog. Any other heartbeat is refused: no tag or a
  * wrong one (FWI_E_AUTH), a session the rig does not have (FWI_E_SESSION), a used seq
- * (FWI_E_STALE). Gains verify under the active session only.
+ * (FWI_E_STALE). Requests (gains, excite) verify under the active session only.
  * Host rules: a status with its own Nh and a tag that verifies teaches it Nr; a later verified
  * status with its Nh but another Nr means: start again with a fresh Nh; so does a second
  * without a verified status (the rig rebooted and lost the session). Anything signed under
@@ -55,7 +55,7 @@ extern "C" {
 #define FWI_AUTH_OFF_RN (FWI_TAG_LEN + 1 + FWI_NONCE_LEN)     /* rig_nonce (status, heartbeat) */
 #define FWI_AUTH_OFF_HN (FWI_TAG_LEN + 1 + 2 * FWI_NONCE_LEN) /* host_nonce (status, heartbeat) */
 
-/* 1 when the type carries the auth trailer (gains, ack, report, rig_status, host_heartbeat);
+/* 1 when the type carries the auth trailer (gains, excite, ack, report, rig_status, heartbeat);
  * 2 when it also carries the nonce fields (rig_status, host_heartbeat); 0 otherwise. */
 int fwi_auth_kind(int type);
 
@@ -79,11 +79,14 @@ FWI_NODISCARD int fwi_auth_check(uint8_t type, const uint8_t *e, size_t len, con
 FWI_NODISCARD int fwi_auth_nonces(uint8_t type, const uint8_t *e, size_t len,
                                   uint8_t nh[FWI_NONCE_LEN], uint8_t nr[FWI_NONCE_LEN]);
 
-/* Signs a gains message (host side): sets g->auth = 1 and g->tag under the pair. FWI_E_ARG for
- * a NULL argument or a bad key. */
+/* Signs a request (host side): sets auth = 1 and the tag under the pair. FWI_E_ARG for a NULL
+ * argument or a bad key. */
 FWI_NODISCARD int fwi_auth_sign_gains(gtmsg_gains_t *g, const uint8_t *key, size_t key_len,
                                       const uint8_t nh[FWI_NONCE_LEN],
                                       const uint8_t nr[FWI_NONCE_LEN]);
+FWI_NODISCARD int fwi_auth_sign_excite(gtmsg_excite_t *x, const uint8_t *key, size_t key_len,
+                                       const uint8_t nh[FWI_NONCE_LEN],
+                                       const uint8_t nr[FWI_NONCE_LEN]);
 
 /* ---- the rig's key block: the key lives in flash, written per rig, never in the image ----
  * 80 bytes, integers BE: magic "GTK1" (4) | rig_id (4) | key_len (4, 0..64; 0 = no
@@ -130,8 +133,9 @@ FWI_NODISCARD int fwi_auth_rig_init(fwi_auth_rig *a, const uint8_t *key, size_t 
 /* ... or FWI_E_AUTH (no tag / tag wrong), FWI_E_SESSION (not a session of this rig),
  * FWI_E_STALE (seq not above the session's last, or a hello of the active session). */
 int fwi_auth_rig_heartbeat(fwi_auth_rig *a, int64_t seq, const uint8_t *e, size_t len);
-/* Gains payload: FWI_OK when its tag verifies under the active session, else FWI_E_AUTH. */
-int fwi_auth_rig_gains(const fwi_auth_rig *a, const uint8_t *e, size_t len);
+/* A request payload (gains_t or excite_t): FWI_OK when its tag verifies under the active
+ * session, else FWI_E_AUTH. */
+int fwi_auth_rig_request(const fwi_auth_rig *a, uint8_t type, const uint8_t *e, size_t len);
 /* Signs an outgoing encoded message in place when the type is signed and authentication is
  * on: under the active session, or the pending one when use_pending (or when there is no
  * active session). With no session the message leaves unsigned (auth = 0). Returns 1 when
@@ -154,8 +158,8 @@ FWI_NODISCARD int fwi_auth_host_init(fwi_auth_host *h, int32_t rig_id, const uin
                                      size_t key_len, const uint8_t nh[FWI_NONCE_LEN]);
 /* Starts a new session (fresh nh): forgets nr; statuses of the old session stop verifying. */
 void fwi_auth_host_restart(fwi_auth_host *h, const uint8_t nh[FWI_NONCE_LEN]);
-/* Signs an outgoing heartbeat (always: a hello while not established) or gains (FWI_E_STATE
- * while not established). Same errors as fwi_auth_seal. */
+/* Signs an outgoing heartbeat (always: a hello while not established), gains or excite
+ * (FWI_E_STATE while not established). Same errors as fwi_auth_seal. */
 FWI_NODISCARD int fwi_auth_host_seal(const fwi_auth_host *h, uint8_t type, uint8_t *e, size_t len);
 /* Checks an incoming rig -> host message (encoded payload):
  *   FWI_OK: verified (a status may have established the session: see h->established);

@@ -14,6 +14,7 @@
  * Modes and transitions (PROTOCOL.md §6):
  *
  *   SAFE ──heartbeat──▶ IDLE ──gains accepted (ack)──▶ HOMING ──at x0──▶ RUNNING ──horizon──▶ IDLE
+ *                          └──excite accepted (ack)─▶ HOMING ──at x0──▶ EXCITING ─duration─▶ IDLE
  *     ▲                   │                               │                 │      (report, u = 0)
  *     └──watchdog─────────┴───────────────────────────────┴─────────────────┘
  *           (heartbeat older than heartbeat_timeout_us; an episode in progress is aborted with
@@ -41,8 +42,6 @@
  * - Every tick (decimated by state_decimation) a rig_state_t with the tick counter, the
  *   measured x, the applied u and the mode that produced u is sent; a rig_status_t every
  *   status_period_us (and at the first step).
- * - A report is repeated every report_repeat_us (report.repeat = 1, 2, ...) until a taken
- *   heartbeat carries report_ack_seq >= its seq, or gains with a newer seq arrive.
  *
  * Gains handling, in this order (an ack is sent for every gains message addressed to this rig
  * that decodes, except WRONG_RIG):
@@ -50,7 +49,7 @@
  *   2. rig_id != config rig_id → return FWI_E_NOT_MINE, no ack;
  *   3. auth_required: auth flag false → reject AUTH_MISSING; tag not verifying under the active
  *      session (fwi_auth.h) → reject AUTH_BAD (neither touches the sequence state, so a forger
- *      cannot burn sequence numbers);
+ *      cannot burn sequence numbers; both acks go out unsigned);
  *   4. seq == the last answered seq → duplicate: the stored ack is re-sent, and if that
  *      episode has already reported, the stored report is re-sent too; never a second episode;
  *   5. seq < last answered seq, or seq <= seq_floor → reject STALE_SEQ (replay);
@@ -64,12 +63,29 @@
  * immediate rig_status, it does not feed the watchdog). Any other type, or another rig's
  * heartbeat, returns FWI_E_NOT_MINE. Every message not taken is counted under its cause
  * (fwi_ctrl_stats, rig_status_t); the link reports its decoder errors with fwi_ctrl_link_error.
+ * A report is repeated every report_repeat_us (report.repeat = 1, 2, ...) until a taken
+ * heartbeat carries report_ack_seq >= its seq, or a request with a newer seq arrives.
  *
- * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 4.0 kB with the default
- * capacities (config 2.2 kB incl. Q, R, K_safe; episode gains, stored ack and report, one
- * 553-byte tx buffer, 0.2 kB session state). Stack frames (-fstack-usage, Cortex-M4 -Os):
- * fwi_ctrl_on_message 704 B, fwi_ctrl_step 304 B, plus the tag chain fwi_auth_tag + compress
- * 632 B when signing or verifying: ≈ 1.4 kB peak in on_message, ≈ 1.0 kB in step with auth.
+ * Excitation experiments (excite_t, PROTOCOL.md §6.6) are episodes too: the same steps 1–6
+ * (one sequence space with gains, the same ack and stored report, so a duplicate never runs
+ * twice), with the content checks of fwi_excite_check in step 6; accepted → HOMING to x0 as for
+ * gains → mode EXCITING for `duration` ticks: u_t = sat(−K x_t + e_t) (has_gain) or sat(e_t),
+ * e_t from fwi_excite_gen (tick t of the experiment), cost summed as for gains. It stops,
+ * reports and outputs u = 0 (mode IDLE) when the duration is done (reason NONE), when x leaves
+ * the rig's limits or |x_i| > x_limit_i (STATE_LIMIT), on a non-finite x (BAD_MEASUREMENT);
+ * the watchdog ends it with WATCHDOG and SAFE. Every tick of an experiment (homing, exciting
+ * and the tick that ends it) sends a rig_state_t whatever state_decimation says, with
+ * active_seq = its seq and experiment_id = its experiment_id (the ending tick carries the last
+ * measured state with u = 0, so the last transition is in the stream).
+ * fwi_ctrl_step_raw also puts the raw sensor readings into rig_state_t (n_enc, enc, tach,
+ * sensor_status).
+ *
+ * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 5.0 kB with the default
+ * capacities (config 2.2 kB incl. Q, R, K_safe; episode gains, stored ack and report, the
+ * excitation generator 1.4 kB, the session state 0.2 kB, one 212-byte tx buffer). Stack
+ * (-fstack-usage, Cortex-M4 -Os): fwi_ctrl_on_message 904 B plus the tag chain (fwi_auth_tag
+ * 304 B + compress 328 B) ≈ 1.6 kB peak with authentication; fwi_ctrl_step_raw 320 B (+ the
+ * chain when it signs a report or status).
  * Time per step: O(n_u n_x + n_x²) double operations.
  */
 #ifndef FWI_CTRL_H
@@ -78,6 +94,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "fwi_excite.h"
 #include "fwi_auth.h"
 #include "fwi_proto.h"
 
@@ -113,8 +130,8 @@ typedef struct fwi_ctrl_config {
     double homing_tol[FWI_MAX_NX];   /* |x_i - x0_i| <= tol_i counts as "at x0" */
     uint32_t homing_settle_ticks;    /* consecutive ticks at x0 before RUNNING (>= 1) */
     uint32_t homing_timeout_us;      /* > 0 */
-    int auth_required;        /* 1: signed sessions (fwi_auth.h): gains and heartbeats must
-                                 verify under key, rig -> host messages are signed */
+    int auth_required;        /* 1: signed sessions (fwi_auth.h): gains, excite and heartbeats
+                                 must verify under key, rig -> host messages are signed */
     uint8_t key[FWI_HMAC_KEY_MAX];
     size_t key_len;           /* 1..64 when auth_required */
     uint32_t state_decimation;/* send rig_state every N ticks (1 = every tick, 0 = never) */
@@ -124,7 +141,7 @@ typedef struct fwi_ctrl_config {
     uint8_t nonce_seed[FWI_NONCE_LEN]; /* with auth: differs at every boot (hardware RNG, or
                                  a boot counter + device id); the rig's nonces derive from it */
     uint32_t report_repeat_us;/* repeat the last report this often until a heartbeat's
-                                 report_ack_seq (or newer gains) acknowledges it; 0 = never */
+                                 report_ack_seq (or a newer request) acknowledges it; 0 = never */
 } fwi_ctrl_config;
 
 /* Fills every field: rig 1, dt 2 ms, n_x 4, n_u 1, Q = I, R = I, |u| <= 10, no state limits,
@@ -145,6 +162,19 @@ typedef struct fwi_ctrl_io {
     void *user;
 } fwi_ctrl_io;
 
+/* Raw sensor readings of one tick, streamed in rig_state_t (fwi_ctrl_step_raw). */
+typedef struct fwi_ctrl_raw {
+    int32_t n_enc;              /* 0..FWI_MAX_ENC */
+    int32_t enc[FWI_MAX_ENC];   /* encoder counts */
+    uint32_t tach;              /* tachometer word (Qube: direction bit | period), 0 if none */
+    int32_t status;             /* device status bits */
+} fwi_ctrl_raw;
+
+/* Defaults of fwi_excite_fill(). */
+#define FWI_EXCITE_DEFAULT_SINES 8
+#define FWI_EXCITE_DEFAULT_F_MIN_HZ 0.2
+#define FWI_EXCITE_DEFAULT_F_MAX_HZ 10.0
+
 /* Counters (since init). */
 typedef struct fwi_ctrl_stats {
     uint32_t n_accepted, n_rejected, n_duplicates, n_completed, n_aborted;
@@ -154,8 +184,8 @@ typedef struct fwi_ctrl_stats {
     uint32_t n_crc, n_framing, n_oversize; /* reported by the link (fwi_ctrl_link_error) */
     uint32_t n_fingerprint;   /* not decodable as its type (fingerprint, length, boolean, type) */
     uint32_t n_foreign;       /* another rig's message, or a type a rig never takes */
-    uint32_t n_auth;          /* gains or heartbeat without a verifying tag */
-    uint32_t n_stale;         /* gains or heartbeat with a used sequence number */
+    uint32_t n_auth;          /* request or heartbeat without a verifying tag */
+    uint32_t n_stale;         /* request or heartbeat with a used sequence number */
     uint32_t n_report_repeats;/* reports sent again because no heartbeat acknowledged them */
 } fwi_ctrl_stats;
 
@@ -165,8 +195,15 @@ typedef struct fwi_ctrl {
     fwi_ctrl_io io;
     int mode;
     int64_t tick;              /* step calls since init */
-    /* episode */
-    gtmsg_gains_t g;           /* the active (or last accepted) gains */
+    /* episode: a gains episode, or an excitation mapped onto g (K, x0, seq, episode_id =
+       experiment_id, horizon = duration) */
+    gtmsg_gains_t g;           /* the active (or last accepted) request */
+    int excite;                /* 1: the episode is an excitation */
+    int has_gain;
+    double x_limit[FWI_MAX_NX];/* excitation state limits */
+    fwi_excite_gen gen;
+    int64_t end_tick;          /* tick at which the last episode ended (-1 = none) */
+    const fwi_ctrl_raw *raw;   /* this step's raw readings (NULL outside fwi_ctrl_step_raw) */
     double cost;
     int32_t steps;
     int64_t tick_start;
@@ -188,7 +225,7 @@ typedef struct fwi_ctrl {
     uint64_t next_status_us;
     int status_started;
     fwi_ctrl_stats stats;
-    uint8_t tx[FWI_RIG_PAYLOAD_MAX];
+    uint8_t tx[FWI_RIG_TX_PAYLOAD_MAX];
     fwi_auth_rig auth;         /* session state (off without auth_required) */
     int report_acked;          /* the host has the last report */
     int report_timer;          /* next_report_us is set */
@@ -200,6 +237,27 @@ typedef struct fwi_ctrl {
  * Returns FWI_REASON_NONE or the reason the rig would give. cfg must be valid. */
 int fwi_gains_check(const fwi_ctrl_config *cfg, const gtmsg_gains_t *g);
 
+/* The content checks a rig applies to an excite message (step 6 of the order above, after BUSY
+ * and NO_HEARTBEAT), in this order: DIMENSION (n_x/n_u != the rig's; an unused entry of K,
+ * x0, x_limit or amplitude non-zero; K non-zero without has_gain), NOT_FINITE (K if has_gain,
+ * x0, amplitude; NaN in x_limit), GAIN_BOUND, LIMITS (x_limit_i not > 0), X0_LIMIT (x0 outside
+ * the rig's limits or |x0_i| > x_limit_i), HORIZON (duration < 1 or > horizon_max), SIGNAL
+ * (unknown signal; white/PRBS hold_ticks < 1; multisine n_sines outside 1..16 or not
+ * 0 < f_min <= f_max < 1/(2 dt)), AMPLITUDE (< 0 or > max(|u_min_i|, |u_max_i|)).
+ * Returns FWI_REASON_NONE or the reason. cfg must be valid. */
+int fwi_excite_check(const fwi_ctrl_config *cfg, const gtmsg_excite_t *e);
+/* Host helper: fills e for a rig with configuration cfg — rig_id, n_x, n_u, white noise held
+ * 1 tick, seed 1, multisine band FWI_EXCITE_DEFAULT_* (f_max <= 1/(4 dt)), duration 1,
+ * x_limit = +inf on the used states (the rig's limits only), no gain, amplitudes 0, seq 0,
+ * no auth. The caller sets seq, experiment_id, amplitude, duration, ... then checks with
+ * fwi_excite_check and signs with fwi_auth_sign_excite if the rig wants authentication. */
+void fwi_excite_fill(gtmsg_excite_t *e, const fwi_ctrl_config *cfg);
+
+/* The link's decoder rejected input (a fwi_frame_decode / fwi_isotp_rx_frame / rx_poll error):
+ * counts it under its cause (FWI_E_CRC; FWI_E_FRAMING, FWI_E_TRUNCATED, FWI_E_SEQUENCE,
+ * FWI_E_TIMEOUT, FWI_E_STATE as framing; FWI_E_OVERSIZE). FWI_E_ARG for another status. */
+int fwi_ctrl_link_error(fwi_ctrl *ctrl, int status);
+
 /* Validates cfg (see fwi_ctrl_config_validate) and io (send non-NULL), copies both, sets the
  * initial mode (SAFE, or IDLE with the watchdog off). FWI_E_ARG on invalid input, ctrl then
  * untouched. */
@@ -210,22 +268,22 @@ FWI_NODISCARD int fwi_ctrl_init(fwi_ctrl *ctrl, const fwi_ctrl_config *cfg, cons
  * Returns 0 when a heartbeat was taken or gains were accepted (or a duplicate re-answered as
  * accepted), a positive fwi_reason when gains were rejected (the ack says the same), or a
  * negative fwi_status (FWI_E_TRUNCATED, FWI_E_TYPE, FWI_E_DECODE, FWI_E_NOT_MINE, and for
- * heartbeats FWI_E_AUTH, FWI_E_STALE) when the message was ignored (no ack); FWI_E_ARG for a
- * NULL ctrl. */
+ * heartbeats FWI_E_AUTH, FWI_E_SESSION, FWI_E_STALE) when the message was ignored (no ack);
+ * FWI_E_ARG for a NULL ctrl. */
 int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t now_us);
-
-/* The link's decoder rejected input (a fwi_frame_decode / fwi_isotp_rx_frame / rx_poll error):
- * counts it under its cause (FWI_E_CRC; FWI_E_FRAMING, FWI_E_TRUNCATED, FWI_E_SEQUENCE,
- * FWI_E_TIMEOUT, FWI_E_STATE as framing; FWI_E_OVERSIZE). FWI_E_ARG for another status. */
-int fwi_ctrl_link_error(fwi_ctrl *ctrl, int status);
 
 /* One control tick: x_measured has n_x entries, u_out receives n_u entries (always written; 0 in
  * IDLE and at episode end). Returns the mode after the tick (>= 0), or FWI_E_ARG for a NULL
  * argument (nothing changes then). */
 int fwi_ctrl_step(fwi_ctrl *ctrl, const double *x_measured, uint64_t now_us, double *u_out);
+/* The same, with the raw readings x_measured was estimated from (copied into this tick's
+ * rig_state_t; NULL = none). raw is read during the call only; FWI_E_ARG if n_enc is outside
+ * 0..FWI_MAX_ENC. */
+int fwi_ctrl_step_raw(fwi_ctrl *ctrl, const double *x_measured, const fwi_ctrl_raw *raw,
+                      uint64_t now_us, double *u_out);
 
 int fwi_ctrl_mode(const fwi_ctrl *ctrl);
-/* gains seq of the episode in HOMING/RUNNING, 0 otherwise. */
+/* seq of the episode or experiment in HOMING/RUNNING/EXCITING, 0 otherwise. */
 int64_t fwi_ctrl_active_seq(const fwi_ctrl *ctrl);
 int64_t fwi_ctrl_tick(const fwi_ctrl *ctrl);
 const fwi_ctrl_stats *fwi_ctrl_get_stats(const fwi_ctrl *ctrl);

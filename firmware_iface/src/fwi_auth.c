@@ -9,6 +9,7 @@ int fwi_auth_kind(int type)
 {
     switch (type) {
     case FWI_MSG_GAINS:
+    case FWI_MSG_EXCITE:
     case FWI_MSG_ACK:
     case FWI_MSG_REPORT: return 1;
     case FWI_MSG_RIG_STATUS:
@@ -95,19 +96,33 @@ int fwi_auth_nonces(uint8_t type, const uint8_t *e, size_t len, uint8_t nh[FWI_N
     return FWI_OK;
 }
 
+/* Signs a request struct whose last fields are auth and tag (gains_t, excite_t). */
+static int sign_request(int type, const void *msg, int8_t *auth, uint8_t *tag, const uint8_t *key,
+                        size_t key_len, const uint8_t *nh, const uint8_t *nr)
+{
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
+    *auth = 1;
+    memset(tag, 0, FWI_TAG_LEN);
+    int n = fwi_msg_encode(type, msg, buf, sizeof buf);
+    if (n < 0) return n;
+    int st = fwi_auth_seal((uint8_t)type, buf, (size_t)n, key, key_len, nh, nr);
+    if (st != FWI_OK) return st;
+    memcpy(tag, buf + n - FWI_TAG_LEN, FWI_TAG_LEN);
+    return FWI_OK;
+}
+
 int fwi_auth_sign_gains(gtmsg_gains_t *g, const uint8_t *key, size_t key_len,
                         const uint8_t nh[FWI_NONCE_LEN], const uint8_t nr[FWI_NONCE_LEN])
 {
     if (!g) return FWI_E_ARG;
-    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
-    g->auth = 1;
-    memset(g->tag, 0, sizeof g->tag);
-    int n = fwi_msg_encode(FWI_MSG_GAINS, g, buf, sizeof buf);
-    if (n < 0) return n;
-    int st = fwi_auth_seal(FWI_MSG_GAINS, buf, (size_t)n, key, key_len, nh, nr);
-    if (st != FWI_OK) return st;
-    memcpy(g->tag, buf + n - FWI_TAG_LEN, FWI_TAG_LEN);
-    return FWI_OK;
+    return sign_request(FWI_MSG_GAINS, g, &g->auth, g->tag, key, key_len, nh, nr);
+}
+
+int fwi_auth_sign_excite(gtmsg_excite_t *x, const uint8_t *key, size_t key_len,
+                         const uint8_t nh[FWI_NONCE_LEN], const uint8_t nr[FWI_NONCE_LEN])
+{
+    if (!x) return FWI_E_ARG;
+    return sign_request(FWI_MSG_EXCITE, x, &x->auth, x->tag, key, key_len, nh, nr);
 }
 
 /* ---- key block ---- */
@@ -248,12 +263,11 @@ int fwi_auth_rig_heartbeat(fwi_auth_rig *a, int64_t seq, const uint8_t *e, size_
     return FWI_AUTH_HB_HELLO;
 }
 
-int fwi_auth_rig_gains(const fwi_auth_rig *a, const uint8_t *e, size_t len)
+int fwi_auth_rig_request(const fwi_auth_rig *a, uint8_t type, const uint8_t *e, size_t len)
 {
     if (!a->key_len) return FWI_OK;
-    if (!a->active.valid) return FWI_E_AUTH;
-    return fwi_auth_check(FWI_MSG_GAINS, e, len, a->key, a->key_len, a->active.nh, a->active.nr) ==
-                   FWI_OK
+    if (!a->active.valid || (type != FWI_MSG_GAINS && type != FWI_MSG_EXCITE)) return FWI_E_AUTH;
+    return fwi_auth_check(type, e, len, a->key, a->key_len, a->active.nh, a->active.nr) == FWI_OK
                ? FWI_OK
                : FWI_E_AUTH;
 }
@@ -291,8 +305,9 @@ void fwi_auth_host_restart(fwi_auth_host *h, const uint8_t nh[FWI_NONCE_LEN])
 
 int fwi_auth_host_seal(const fwi_auth_host *h, uint8_t type, uint8_t *e, size_t len)
 {
-    if (type != FWI_MSG_HOST_HEARTBEAT && type != FWI_MSG_GAINS) return FWI_E_TYPE;
-    if (type == FWI_MSG_GAINS && !h->established) return FWI_E_STATE;
+    if (type != FWI_MSG_HOST_HEARTBEAT && type != FWI_MSG_GAINS && type != FWI_MSG_EXCITE)
+        return FWI_E_TYPE;
+    if (type != FWI_MSG_HOST_HEARTBEAT && !h->established) return FWI_E_STATE;
     return fwi_auth_seal(type, e, len, h->key, h->key_len, h->nh, h->nr);
 }
 

@@ -167,6 +167,7 @@ bool link_type_valid(int type) { return type >= FWI_MSG_TYPE_MIN && type <= FWI_
 link_dir link_type_dir(int type) {
     switch (type) {
     case FWI_MSG_GAINS:
+    case FWI_MSG_EXCITE:
     case FWI_MSG_HOST_HEARTBEAT: return LINK_DIR_TO_RIG;
     case FWI_MSG_ACK:
     case FWI_MSG_REPORT:

@@ -26,6 +26,9 @@
  *               x           the observed state at the tick (as the firmware measures it),
  *               u           the input applied from this tick to the next (after saturation);
  *                           the last tick of a run has u = 0 and nothing was applied after it;
+ *               n_enc, enc, tach, sensor_status
+ *                           the Qube plants' raw SPI readings behind x (n_enc = 0 otherwise);
+ *               experiment_id 0 (these runs are not excite_t experiments);
  *   eventnum  0, 1, 2, … over the file; timestamp: simulated µs since the first run started
  *             (runs follow each other back to back).
  * So (x_t, u_t) → x_{t+1} pairs are consecutive events with the same active_seq.
@@ -46,6 +49,7 @@ typedef struct sim_record_settings {
     double noise_scale;   /* plant process noise scale; default 1 */
     int quantize;         /* Qube encoders; default 1 */
     double velocity_filter_hz; /* encoder velocity low-pass; default SIM_DEFAULT_VELOCITY_FILTER_HZ */
+    int arm_tach;         /* 1 = the arm rate from the Qube's tachometer; default 0 */
     int32_t rig_id;       /* default 1 */
     const char *csv_path; /* also write the ticks as CSV (NULL, the default = no): one row
                              x_1..x_nx,u_1..u_nu per tick, a blank line between runs — the

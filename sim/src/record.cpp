@@ -10,6 +10,7 @@
 
 #include "fwi_proto.h"
 #include "gaintune/gt_rng.h"
+#include "sim_sensor.h"
 #include "sim_task.h"
 
 namespace {
@@ -24,6 +25,13 @@ struct writer {
     const sim_task *t = nullptr;
     bool ok = true;
 
+    const sim_sensor *sens = nullptr;
+    int32_t n_enc = 0, enc[FWI_MAX_ENC] = {0}, status = 0;
+    uint32_t tach = 0;
+
+    // The raw readings behind the measurement just taken (before the plant steps on).
+    void take_raw() { sim_sensor_raw(sens, &n_enc, enc, &tach, &status); }
+
     void put(int64_t run, int64_t tick, const double *y, const double *u) {
         gtmsg_rig_state_t s;
         std::memset(&s, 0, sizeof s);
@@ -36,6 +44,10 @@ struct writer {
         s.n_u = t->nu;
         for (int i = 0; i < t->nx; ++i) s.x[i] = y[i];
         for (int i = 0; i < t->nu; ++i) s.u[i] = u[i];
+        s.n_enc = n_enc;
+        for (int i = 0; i < n_enc; ++i) s.enc[i] = enc[i];
+        s.tach = (int32_t)tach;
+        s.sensor_status = status;
         uint8_t buf[FWI_RIG_PAYLOAD_MAX];
         const int n = fwi_msg_encode(FWI_MSG_RIG_STATE, &s, buf, sizeof buf);
         if (n < 0) {
@@ -69,6 +81,7 @@ void sim_record_settings_default(sim_record_settings *s) {
     s->noise_scale = 1.0;
     s->quantize = 1;
     s->velocity_filter_hz = SIM_DEFAULT_VELOCITY_FILTER_HZ;
+    s->arm_tach = 0;
     s->rig_id = 1;
     s->csv_path = nullptr;
 }
@@ -80,8 +93,9 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     if (!s) s = &d;
     if (!path) return GT_E_INVALID_ARG;
     if (!std::isfinite(s->noise_scale) || s->noise_scale < 0 || (s->quantize != 0 && s->quantize != 1) ||
-        !std::isfinite(s->velocity_filter_hz) || s->velocity_filter_hz < 0) {
-        if (detail) std::snprintf(detail, 160, "record: invalid noise_scale, quantize or velocity_filter_hz");
+        !std::isfinite(s->velocity_filter_hz) || s->velocity_filter_hz < 0 ||
+        (s->arm_tach != 0 && s->arm_tach != 1)) {
+        if (detail) std::snprintf(detail, 160, "record: invalid noise_scale, quantize, velocity_filter_hz or arm_tach");
         return GT_E_INVALID_ARG;
     }
     sim_task t;
@@ -93,11 +107,19 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     sim_plant_settings ps;
     sim_plant_settings_default(&ps);
     ps.noise_scale = s->noise_scale;
-    ps.quantize = s->quantize;
-    ps.velocity_filter_hz = s->velocity_filter_hz;
+    sim_sensor_settings ss;
+    sim_sensor_settings_default(&ss);
+    ss.quantize = s->quantize;
+    ss.velocity_filter_hz = s->velocity_filter_hz;
+    ss.arm_tach = s->arm_tach;
     sim_plant *p = nullptr;
     st = sim_task_make_plant(&t, &ps, &p);
     if (st != GT_OK) return st;
+    sim_sensor sens;
+    if ((st = sim_sensor_init(&sens, p, t.dt, &ss)) != GT_OK) {
+        sim_plant_destroy(p);
+        return st;
+    }
     double K[SIM_MAX_NU * SIM_MAX_NX];
     if (!std::strcmp(t.name, "quadcopter")) {
         st = sim_task_nominal_lqr(&t, p, K, detail);
@@ -108,6 +130,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     }
     writer w;
     w.t = &t;
+    w.sens = &sens;
     w.rig_id = s->rig_id;
     w.log = lcm_eventlog_create(path, "w");
     if (!w.log) {
@@ -143,8 +166,10 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
         // the LQR stays near hover, where the identified linear model is meant to hold.
         double ref[SIM_MAX_NX] = {0}, wp[SIM_MAX_NX] = {0};
         if (sim_plant_reset(p, x_zero) != GT_OK) w.ok = false;
+        sim_sensor_reset(&sens, p, x_zero);
         for (int64_t k = 0; k <= n && w.ok; ++k) {
-            sim_plant_observe(p, y);
+            std::memcpy(y, sens.y, sizeof y);
+            w.take_raw();
             if (k == n) {
                 w.put(1, k, y, zero_u);
                 break;
@@ -176,6 +201,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
             }
             for (int i = 0; i < t.nu; ++i) u[i] = clampd(u[i], t.u_min[i], t.u_max[i]);
             if (sim_plant_step(p, u, t.dt) != GT_OK) w.ok = false;
+            (void)sim_sensor_read(&sens, p, nullptr);
             sim_plant_applied_input(p, u_app);
             w.put(1, k, y, u_app);
         }
@@ -195,15 +221,18 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
                 xs[2] = 2 * gt_rng_uniform(&in) - 1;  // ż0 ∈ [−1, 1] m/s
             }
             if (sim_plant_reset(p, xs) != GT_OK) w.ok = false;
+            sim_sensor_reset(&sens, p, xs);
             int64_t k = 0;
             for (; k <= kmax && w.ok; ++k) {
-                sim_plant_observe(p, y);
+                std::memcpy(y, sens.y, sizeof y);
+                w.take_raw();
                 if (std::fabs(y[1]) > 30 * kDeg || k == kmax) {
                     w.put(run, k, y, zero_u);
                     break;
                 }
                 u[0] = clampd(sigma * gt_rng_normal(&in), t.u_min[0], t.u_max[0]);
                 if (sim_plant_step(p, u, t.dt) != GT_OK) w.ok = false;
+                (void)sim_sensor_read(&sens, p, nullptr);
                 sim_plant_applied_input(p, u_app);
                 w.put(run, k, y, u_app);
             }
