@@ -54,7 +54,8 @@ int daemon_wire_outgoing(daemon_wire *w, int type, uint8_t *buf, size_t n, int64
     if (type == FWI_MSG_HOST_HEARTBEAT && w->h.established &&
         now_ms - w->last_verified_ms > DAEMON_WIRE_RESTART_MS)
         restart(w, "no verified rig_status for 1 s: the rig lost the session");
-    if (type != FWI_MSG_HOST_HEARTBEAT && type != FWI_MSG_GAINS) return 0;
+    if (type != FWI_MSG_HOST_HEARTBEAT && type != FWI_MSG_GAINS && type != FWI_MSG_EXCITE)
+        return 0;
     int st = fwi_auth_host_seal(&w->h, (uint8_t)type, buf, n);
     if (st == FWI_E_STATE) {
         w->n_held++;

@@ -1,6 +1,6 @@
 /* The daemon's side of the rig exchange that is not the tuning loop itself:
  *  - the signed session (firmware_iface/fwi_auth.h, PROTOCOL.md §5) when [rig] key_file is set:
- *    heartbeats and gains are signed (a heartbeat before the session is the hello), acks,
+ *    heartbeats, gains and excite are signed (a heartbeat before the session is the hello), acks,
  *    reports and statuses are taken only when they verify; a status of our host nonce with a
  *    new rig nonce, or no verified status for DAEMON_WIRE_RESTART_MS, starts a new session
  *    with a fresh nonce from getrandom();
