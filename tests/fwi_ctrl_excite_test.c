@@ -87,8 +87,25 @@ static int deliver(fwi_ctrl *c, int type, const void *msg, uint64_t now)
 
 static void heartbeat(fwi_ctrl *c, uint64_t now)
 {
-    gtmsg_host_heartbeat_t hb = {7, 1, (int64_t)now};
+    gtmsg_host_heartbeat_t hb;
+    memset(&hb, 0, sizeof hb);
+    hb.rig_id = 7; hb.seq = 1; hb.host_time_us = (int64_t)now;
     assert_int_equal(deliver(c, FWI_MSG_HOST_HEARTBEAT, &hb, now), 0);
+}
+
+/* A signed heartbeat under (nh, nr) (fwi_auth.h); returns what the controller says. */
+static int signed_heartbeat(fwi_ctrl *c, const uint8_t *key, size_t kl, const uint8_t *nh,
+                            const uint8_t *nr, int64_t seq, uint64_t now)
+{
+    gtmsg_host_heartbeat_t hb;
+    memset(&hb, 0, sizeof hb);
+    hb.rig_id = 7; hb.seq = seq;
+    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
+    buf[0] = FWI_MSG_HOST_HEARTBEAT;
+    int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, buf + 1, sizeof buf - 1);
+    assert_int_equal(fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, buf + 1, (size_t)n, key, kl, nh, nr),
+                     FWI_OK);
+    return fwi_ctrl_on_message(c, buf, (size_t)n + 1, now);
 }
 
 static void excite(gtmsg_excite_t *e, const fwi_ctrl_config *cfg, int64_t seq, int32_t duration)
@@ -438,11 +455,19 @@ static void test_authenticated_rig_takes_signed_experiments_only(void **st)
     fwi_ctrl c;
     sink s;
     start(&c, &cfg, &s);
-    heartbeat(&c, 10);
+    /* a signed session: hello, the rig's nonce (read from its pending session here, where a
+     * host reads the answering rig_status), a heartbeat under the pair */
+    static const uint8_t nh[FWI_NONCE_LEN] = {0x42}, zero[FWI_NONCE_LEN] = {0};
+    assert_int_equal(signed_heartbeat(&c, key, sizeof key, nh, zero, 1, 10), 0);
+    uint8_t nr[FWI_NONCE_LEN];
+    memcpy(nr, c.auth.pending.nr, sizeof nr);
+    assert_int_equal(signed_heartbeat(&c, key, sizeof key, nh, nr, 2, 10), 0);
     gtmsg_excite_t e;
     excite(&e, &cfg, 2, 10);
     assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, 20), FWI_REASON_AUTH_MISSING);
-    assert_int_equal(fwi_excite_sign(&e, key, sizeof key), FWI_OK);
+    assert_int_equal(fwi_auth_sign_excite(&e, key, sizeof key, nh, zero), FWI_OK);
+    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, 20), FWI_REASON_AUTH_BAD); /* no session */
+    assert_int_equal(fwi_auth_sign_excite(&e, key, sizeof key, nh, nr), FWI_OK);
     gtmsg_excite_t forged = e;
     forged.amplitude[0] = 0.9; /* tampered after signing */
     assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &forged, 20), FWI_REASON_AUTH_BAD);
@@ -452,10 +477,12 @@ static void test_authenticated_rig_takes_signed_experiments_only(void **st)
     uint8_t buf[FWI_RIG_PAYLOAD_MAX];
     int n = fwi_msg_encode(FWI_MSG_EXCITE, &e, buf, sizeof buf);
     assert_int_equal(n, 718);
-    assert_int_equal(fwi_excite_verify(buf, (size_t)n, key, sizeof key), FWI_OK);
+    assert_int_equal(fwi_auth_check(FWI_MSG_EXCITE, buf, (size_t)n, key, sizeof key, nh, nr),
+                     FWI_OK);
     for (int i = 0; i < n - 32; i += 7) {
         buf[i] ^= 0x10;
-        assert_int_equal(fwi_excite_verify(buf, (size_t)n, key, sizeof key), FWI_E_CRC);
+        assert_int_not_equal(
+            fwi_auth_check(FWI_MSG_EXCITE, buf, (size_t)n, key, sizeof key, nh, nr), FWI_OK);
         buf[i] ^= 0x10;
     }
 }

@@ -16,16 +16,46 @@ int fwi_ctrl_init(fwi_ctrl *ctrl, const fwi_ctrl_config *cfg, const fwi_ctrl_io 
     ctrl->next_status_us = now_us;
     ctrl->tick_start = -1;
     ctrl->end_tick = -1;
+    if (fwi_auth_rig_init(&ctrl->auth, cfg->key, cfg->auth_required ? cfg->key_len : 0,
+                          cfg->nonce_seed) != FWI_OK)
+        return FWI_E_ARG;
     return FWI_OK;
 }
 
 /* ---- helpers ---- */
 
-static void emit(fwi_ctrl *c, int type, const void *msg)
+/* Encodes, signs (with auth: under the active session, or the pending one with how = 1; never
+ * with how = -1) and sends. */
+static void emit_as(fwi_ctrl *c, int type, const void *msg, int how)
 {
     int n = fwi_msg_encode(type, msg, c->tx, sizeof c->tx);
+    if (n >= 0 && how >= 0) (void)fwi_auth_rig_seal(&c->auth, (uint8_t)type, c->tx, (size_t)n, how);
     if (n < 0 || c->io.send(c->io.user, (uint8_t)type, c->tx, (size_t)n) != 0)
         c->stats.n_send_errors++;
+}
+
+static void emit(fwi_ctrl *c, int type, const void *msg) { emit_as(c, type, msg, 0); }
+
+/* A message not taken, under its cause. */
+static void count_bad(fwi_ctrl *c, uint32_t *cause)
+{
+    (*cause)++;
+    c->stats.n_bad_messages++;
+}
+
+int fwi_ctrl_link_error(fwi_ctrl *ctrl, int status)
+{
+    if (!ctrl) return FWI_E_ARG;
+    switch (status) {
+    case FWI_E_CRC: count_bad(ctrl, &ctrl->stats.n_crc); return FWI_OK;
+    case FWI_E_OVERSIZE: count_bad(ctrl, &ctrl->stats.n_oversize); return FWI_OK;
+    case FWI_E_FRAMING:
+    case FWI_E_TRUNCATED:
+    case FWI_E_SEQUENCE:
+    case FWI_E_TIMEOUT:
+    case FWI_E_STATE: count_bad(ctrl, &ctrl->stats.n_framing); return FWI_OK;
+    default: return FWI_E_ARG;
+    }
 }
 
 static uint64_t since(uint64_t now, uint64_t then) { return now >= then ? now - then : 0; }
@@ -80,6 +110,8 @@ static int busy(int mode)
     return mode == FWI_MODE_HOMING || mode == FWI_MODE_RUNNING || mode == FWI_MODE_EXCITING;
 }
 
+/* The answer to a request that did not change the sequence state. An authentication failure
+ * is answered unsigned: the rig never signs an answer to a message it could not authenticate. */
 static void send_ack(fwi_ctrl *c, int64_t seq, int64_t id, int reason)
 {
     gtmsg_ack_t a;
@@ -90,7 +122,8 @@ static void send_ack(fwi_ctrl *c, int64_t seq, int64_t id, int reason)
     a.accepted = reason == FWI_REASON_NONE;
     a.reason = reason;
     a.tick = c->tick;
-    emit(c, FWI_MSG_ACK, &a);
+    const int auth_failed = reason == FWI_REASON_AUTH_MISSING || reason == FWI_REASON_AUTH_BAD;
+    emit_as(c, FWI_MSG_ACK, &a, auth_failed ? -1 : 0);
 }
 
 /* Ends the episode: report, counters, mode IDLE (the caller may override, e.g. SAFE). */
@@ -110,6 +143,8 @@ static void finish(fwi_ctrl *c, int reason, const double *x)
     r->tick_end = c->tick;
     r->homing_ticks = c->homing_ticks;
     c->have_report = 1;
+    c->report_acked = 0;
+    c->report_timer = 0;
     if (reason) {
         c->stats.n_aborted++;
         c->last_reason = reason;
@@ -147,23 +182,21 @@ static int on_request(fwi_ctrl *c, int type, const uint8_t *pl, size_t n, uint64
 {
     union { gtmsg_gains_t g; gtmsg_excite_t e; } m;
     if (fwi_msg_decode(type, pl, n, &m) != FWI_OK) {
-        c->stats.n_bad_messages++;
+        count_bad(c, &c->stats.n_fingerprint);
         return FWI_E_DECODE;
     }
     const int ex = type == FWI_MSG_EXCITE;
     const int32_t rig = ex ? m.e.rig_id : m.g.rig_id;
     const int64_t seq = ex ? m.e.seq : m.g.seq, id = ex ? m.e.experiment_id : m.g.episode_id;
     if (rig != c->cfg.rig_id) {
-        c->stats.n_bad_messages++;
+        count_bad(c, &c->stats.n_foreign);
         return FWI_E_NOT_MINE;
     }
     int reason = FWI_REASON_NONE;
     /* Checks that do not trust the sequence number: answer, but remember nothing. */
     if (c->cfg.auth_required && !(ex ? m.e.auth : m.g.auth))
         reason = FWI_REASON_AUTH_MISSING;
-    else if (c->cfg.auth_required &&
-             (ex ? fwi_excite_verify(pl, n, c->cfg.key, c->cfg.key_len)
-                 : fwi_gains_verify(pl, n, c->cfg.key, c->cfg.key_len)) != FWI_OK)
+    else if (c->cfg.auth_required && fwi_auth_rig_request(&c->auth, type, pl, n) != FWI_OK)
         reason = FWI_REASON_AUTH_BAD;
     else if (c->last_seq != 0 && seq == c->last_seq) {
         c->stats.n_duplicates++;
@@ -175,10 +208,13 @@ static int on_request(fwi_ctrl *c, int type, const uint8_t *pl, size_t n, uint64
     if (reason) {
         c->stats.n_rejected++;
         c->last_reason = reason;
+        count_bad(c, reason == FWI_REASON_STALE_SEQ ? &c->stats.n_stale : &c->stats.n_auth);
         send_ack(c, seq, id, reason);
         return reason;
     }
-    /* The sequence number is fresh: from here on it is answered for good. */
+    /* The sequence number is fresh: from here on it is answered for good. A newer seq also
+     * tells that the host has the previous report. */
+    if (c->have_report && seq > c->last_report.seq) c->report_acked = 1;
     if (busy(c->mode)) reason = FWI_REASON_BUSY;
     else if (!hb_live(c, now)) reason = FWI_REASON_NO_HEARTBEAT;
     else reason = ex ? fwi_excite_check(&c->cfg, &m.e) : fwi_gains_check(&c->cfg, &m.g);
@@ -224,21 +260,39 @@ int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t
     if (type == FWI_MSG_HOST_HEARTBEAT) {
         gtmsg_host_heartbeat_t hb;
         if (fwi_msg_decode(FWI_MSG_HOST_HEARTBEAT, msg + 1, len - 1, &hb) != FWI_OK) {
-            ctrl->stats.n_bad_messages++;
+            count_bad(ctrl, &ctrl->stats.n_fingerprint);
             return FWI_E_DECODE;
         }
         if (hb.rig_id != ctrl->cfg.rig_id && hb.rig_id != -1) {
-            ctrl->stats.n_bad_messages++;
+            count_bad(ctrl, &ctrl->stats.n_foreign);
             return FWI_E_NOT_MINE;
         }
+        const int a = fwi_auth_rig_heartbeat(&ctrl->auth, hb.seq, msg + 1, len - 1);
+        if (a < 0) {
+            count_bad(ctrl, a == FWI_E_STALE ? &ctrl->stats.n_stale : &ctrl->stats.n_auth);
+            return a;
+        }
+        if (a == FWI_AUTH_HB_HELLO) { /* answer with the pending session's nonce at once */
+            gtmsg_rig_status_t s;
+            ctrl->status_seq++;
+            fwi_ctrl_fill_status(ctrl, now_us, &s);
+            emit_as(ctrl, FWI_MSG_RIG_STATUS, &s, 1);
+            return 0;
+        }
+        if (ctrl->have_report && hb.report_ack_seq >= ctrl->last_report.seq)
+            ctrl->report_acked = 1;
         ctrl->hb_seen = 1;
         ctrl->last_hb_us = now_us;
         ctrl->stats.n_heartbeats++;
         if (ctrl->mode == FWI_MODE_SAFE) ctrl->mode = FWI_MODE_IDLE;
         return 0;
     }
-    ctrl->stats.n_bad_messages++;
-    return fwi_msg_size(type) < 0 ? FWI_E_TYPE : FWI_E_NOT_MINE;
+    if (fwi_msg_size(type) < 0) {
+        count_bad(ctrl, &ctrl->stats.n_fingerprint);
+        return FWI_E_TYPE;
+    }
+    count_bad(ctrl, &ctrl->stats.n_foreign);
+    return FWI_E_NOT_MINE;
 }
 
 static int in_excite_limits(const fwi_ctrl *c, const double *x)
@@ -293,6 +347,22 @@ static int run_tick(fwi_ctrl *c, const double *x, double *u)
     c->cost += j;
     c->steps++;
     return c->excite ? FWI_MODE_EXCITING : FWI_MODE_RUNNING;
+}
+
+/* The last report again, every report_repeat_us until the host acknowledged it. */
+static void repeat_report(fwi_ctrl *c, uint64_t now)
+{
+    if (!c->cfg.report_repeat_us || !c->have_report || c->report_acked) return;
+    if (!c->report_timer) { /* sent on this tick or just before: the period starts now */
+        c->report_timer = 1;
+        c->next_report_us = now + c->cfg.report_repeat_us;
+        return;
+    }
+    if (now < c->next_report_us) return;
+    c->next_report_us = now + c->cfg.report_repeat_us;
+    c->last_report.repeat++;
+    c->stats.n_report_repeats++;
+    emit(c, FWI_MSG_REPORT, &c->last_report);
 }
 
 static void send_status(fwi_ctrl *c, uint64_t now)
@@ -410,6 +480,7 @@ int fwi_ctrl_step_raw(fwi_ctrl *ctrl, const double *x_measured, const fwi_ctrl_r
         c->next_status_us = now_us + c->cfg.status_period_us;
         send_status(c, now_us);
     }
+    repeat_report(c, now_us);
     c->tick++;
     return c->mode;
 }
@@ -447,4 +518,11 @@ void fwi_ctrl_fill_status(const fwi_ctrl *c, uint64_t now_us, gtmsg_rig_status_t
     s->n_rejected = (int32_t)c->stats.n_rejected;
     s->n_aborted = (int32_t)c->stats.n_aborted;
     s->n_bad_messages = (int32_t)c->stats.n_bad_messages;
+    s->n_crc_errors = (int32_t)c->stats.n_crc;
+    s->n_framing_errors = (int32_t)c->stats.n_framing;
+    s->n_oversize = (int32_t)c->stats.n_oversize;
+    s->n_bad_fingerprint = (int32_t)c->stats.n_fingerprint;
+    s->n_foreign_rig = (int32_t)c->stats.n_foreign;
+    s->n_auth_failures = (int32_t)c->stats.n_auth;
+    s->n_stale_seq = (int32_t)c->stats.n_stale;
 }
