@@ -121,6 +121,45 @@ static long allocs_in_loop(gt_bo_domain dom, gt_acq_kind acq, int d, int iters) 
     return n;
 }
 
+// Four rigs: a batch for the idle rigs at the start, then every completion is observed and the
+// freed rig gets the next point with the other three pending.
+static long allocs_in_batch_loop(int d, int iters) {
+    gt_bo_settings s;
+    gt_bo_settings_default(&s, d);
+    gt_status st;
+    gt_bo *bo = gt_bo_create(&s, &st);
+    assert_non_null(bo);
+    enum { Q = 4 };
+    double z[Q][GT_MAX_DIM], pend[Q * GT_MAX_DIM], th[GT_MAX_DIM], batch[Q * GT_MAX_DIM];
+    gt_bo_event ev;
+    g_allocs = 0;
+    g_counting = 1;
+    for (int i = 0; i < d; ++i) z[0][i] = 0.5;
+    st = gt_bo_observe(bo, z[0], cost(z[0], d));
+    if (st == GT_OK) st = gt_bo_suggest_batch(bo, nullptr, 0, Q, batch);
+    for (int r = 0; r < Q; ++r) std::memcpy(z[r], batch + r * d, sizeof(double) * d);
+    for (int t = 0; t < iters && st == GT_OK; ++t) {
+        const int r = t % Q;  // completion order: round robin
+        st = gt_bo_to_param(bo, z[r], th);
+        if (st == GT_OK) st = gt_bo_observe(bo, z[r], cost(th, d));
+        while (gt_bo_next_event(bo, &ev)) {}
+        int np = 0;
+        for (int o = 1; o < Q; ++o) std::memcpy(pend + d * np++, z[(r + o) % Q], sizeof(double) * d);
+        if (st == GT_OK) st = gt_bo_suggest_pending(bo, pend, np, z[r]);
+    }
+    double bad[GT_MAX_PENDING * GT_MAX_DIM] = {NAN};
+    gt_status bad_st = gt_bo_suggest_pending(bo, bad, 1, th);  // the error path formats a message
+    gt_status cap_st = gt_bo_suggest_batch(bo, bad, GT_MAX_PENDING, 1, th);
+    g_counting = 0;
+    long n = g_allocs;
+    assert_int_equal(st, GT_OK);
+    assert_int_equal(bad_st, GT_E_NOT_FINITE);
+    assert_int_equal(cap_st, GT_E_CAPACITY);
+    assert_int_equal(gt_bo_count(bo), iters + 1);
+    gt_bo_destroy(bo);
+    return n;
+}
+
 static void test_the_counter_sees_allocations(void **state) {
     (void)state;
     if (!interposed()) skip();
@@ -149,6 +188,13 @@ static void test_every_domain_and_acquisition_allocates_nothing(void **state) {
     assert_int_equal(allocs_in_loop(GT_BO_REMBO, GT_ACQ_UCB, 2, 50), 0);
 }
 
+static void test_batch_and_pending_suggestions_allocate_nothing(void **state) {
+    (void)state;
+    if (!interposed()) skip();
+    assert_int_equal(allocs_in_batch_loop(4, 40), 0);
+    assert_int_equal(allocs_in_batch_loop(12, 20), 0);
+}
+
 int main(void) {
 #ifndef GT_COUNTING
     std::printf("1..0 # SKIP AddressSanitizer owns malloc; the plain build counts\n");
@@ -162,6 +208,7 @@ int main(void) {
         cmocka_unit_test(test_the_counter_sees_allocations),
         cmocka_unit_test(test_fifty_dda_ucb_iterations_allocate_nothing),
         cmocka_unit_test(test_every_domain_and_acquisition_allocates_nothing),
+        cmocka_unit_test(test_batch_and_pending_suggestions_allocate_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,5 +1,5 @@
 /* gt_gp: posterior against offline references, analytic gradients against finite differences,
- * incremental Cholesky, hyperparameter recovery, and bad input. */
+ * incremental Cholesky, hyperparameter recovery, fantasies (batch suggestions), and bad input. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -271,6 +271,108 @@ static void test_box_change_keeps_the_model_in_raw_coordinates(void **state) {
     gt_gp_destroy(gp);
 }
 
+
+/* Fantasies (kriging believer): the target is the posterior mean, so only the variance moves. */
+static void test_a_fantasy_keeps_the_mean_and_has_the_variance_of_a_real_point(void **state) {
+    (void)state;
+    gt_gp *gp = ref_gp(GT_GP_MATERN52_ARD, 1);
+    gt_gp *real = ref_gp(GT_GP_MATERN52_ARD, 1);
+    const double *xf = ref_Xs; /* the fantasy sits at the first test point */
+    assert_int_equal(gt_gp_fantasy_add(gp, xf), GT_OK);
+    assert_int_equal(gt_gp_fantasy_count(gp), 1);
+    assert_int_equal(gt_gp_add(real, xf, 0.123), GT_OK); /* the variance does not depend on y */
+    assert_int_equal(gt_gp_set_hyper(real, ref_h), GT_OK);
+    gt_gp *plain = ref_gp(GT_GP_MATERN52_ARD, 1);
+    for (int j = 0; j < REF_M; ++j) {
+        const double *x = ref_Xs + j * REF_D;
+        double mu0, v0, dm0[REF_D], mu, v, dm[REF_D], mur, vr;
+        assert_int_equal(gt_gp_predict(plain, x, &mu0, &v0, dm0, NULL), GT_OK);
+        assert_int_equal(gt_gp_predict(gp, x, &mu, &v, dm, NULL), GT_OK);
+        assert_int_equal(gt_gp_predict(real, x, &mur, &vr, NULL, NULL), GT_OK);
+        assert_memory_equal(&mu, &mu0, sizeof mu);
+        assert_memory_equal(dm, dm0, sizeof dm);
+        assert_true(v <= v0);
+        assert_true(fabs(v - vr) < 1e-12);
+        if (j == 0) { /* at the fantasy: v0 σn² / (v0 + σn²) */
+            double h[REF_D + 2];
+            gt_gp_hyper(gp, h);
+            double sn2 = exp(2 * h[REF_D + 1]);
+            assert_true(fabs(v - v0 * sn2 / (v0 + sn2)) < 1e-10 * (1 + v0));
+            assert_true(v < 0.5 * v0);
+        }
+    }
+    gt_gp_destroy(gp);
+    gt_gp_destroy(real);
+    gt_gp_destroy(plain);
+}
+
+static void test_variance_gradient_with_fantasies_matches_finite_differences(void **state) {
+    (void)state;
+    gt_gp *gp = ref_gp(GT_GP_SE_ARD, 0);
+    assert_int_equal(gt_gp_fantasy_add(gp, ref_Xs), GT_OK);
+    assert_int_equal(gt_gp_fantasy_add(gp, ref_Xs + REF_D), GT_OK);
+    for (int j = 2; j < REF_M; ++j) {
+        const double *x = ref_Xs + j * REF_D;
+        double var, dvar[REF_D];
+        assert_int_equal(gt_gp_predict(gp, x, NULL, &var, NULL, dvar), GT_OK);
+        for (int q = 0; q < REF_D; ++q) {
+            double xp[REF_D], xm[REF_D], vp, vm, e = 1e-6 * (ref_hi[q] - ref_lo[q]);
+            memcpy(xp, x, sizeof xp);
+            memcpy(xm, x, sizeof xm);
+            xp[q] += e;
+            xm[q] -= e;
+            assert_int_equal(gt_gp_predict(gp, xp, NULL, &vp, NULL, NULL), GT_OK);
+            assert_int_equal(gt_gp_predict(gp, xm, NULL, &vm, NULL, NULL), GT_OK);
+            double fv = (vp - vm) / (2 * e);
+            assert_true(fabs(dvar[q] - fv) < 1e-6 * (1 + fabs(fv)));
+        }
+    }
+    gt_gp_destroy(gp);
+}
+
+static void test_clearing_fantasies_restores_the_gp_bit_for_bit(void **state) {
+    (void)state;
+    gt_gp *gp = ref_gp(GT_GP_MATERN52_ARD, 0);
+    gt_gp *never = ref_gp(GT_GP_MATERN52_ARD, 0);
+    for (int j = 0; j < 3; ++j) assert_int_equal(gt_gp_fantasy_add(gp, ref_Xs + j * REF_D), GT_OK);
+    gt_gp_fantasy_clear(gp);
+    assert_int_equal(gt_gp_fantasy_count(gp), 0);
+    for (int round = 0; round < 2; ++round) {
+        for (int j = 0; j < REF_M; ++j) {
+            double a[2 + 2 * REF_D], b[2 + 2 * REF_D];
+            const double *x = ref_Xs + j * REF_D;
+            assert_int_equal(gt_gp_predict(gp, x, &a[0], &a[1], a + 2, a + 2 + REF_D), GT_OK);
+            assert_int_equal(gt_gp_predict(never, x, &b[0], &b[1], b + 2, b + 2 + REF_D), GT_OK);
+            assert_memory_equal(a, b, sizeof a);
+        }
+        /* then real data on top of the dropped fantasy rows: still the same model */
+        for (int j = 0; j < 2; ++j) assert_int_equal(gt_gp_fantasy_add(gp, ref_Xs + (j + 3) * REF_D), GT_OK);
+        double x[REF_D] = {0.21, -0.4, 0.33};
+        assert_int_equal(gt_gp_add(gp, x, 0.7), GT_OK); /* drops the fantasies first */
+        assert_int_equal(gt_gp_fantasy_count(gp), 0);
+        assert_int_equal(gt_gp_add(never, x, 0.7), GT_OK);
+    }
+    gt_gp_destroy(gp);
+    gt_gp_destroy(never);
+}
+
+static void test_fantasies_are_bounded_and_checked(void **state) {
+    (void)state;
+    gt_gp *gp = ref_gp(GT_GP_SE_ARD, 0);
+    double bad[REF_D] = {0.1, NAN, 0.2};
+    assert_int_equal(gt_gp_fantasy_add(gp, bad), GT_E_NOT_FINITE);
+    assert_int_equal(gt_gp_fantasy_add(gp, NULL), GT_E_INVALID_ARG);
+    for (int i = 0; i < GT_MAX_PENDING; ++i) {
+        double x[REF_D] = {0.05 * i, 0.1, -0.05 * i};
+        assert_int_equal(gt_gp_fantasy_add(gp, x), GT_OK);
+    }
+    assert_int_equal(gt_gp_fantasy_add(gp, ref_Xs), GT_E_CAPACITY);
+    assert_int_equal(gt_gp_fantasy_count(gp), GT_MAX_PENDING);
+    assert_int_equal(gt_gp_set_hyper(gp, ref_h), GT_OK); /* a refactorisation drops them */
+    assert_int_equal(gt_gp_fantasy_count(gp), 0);
+    gt_gp_destroy(gp);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_posterior_matches_reference_se),
@@ -284,6 +386,10 @@ int main(void) {
         cmocka_unit_test(test_non_positive_pivot_is_an_error_and_changes_nothing),
         cmocka_unit_test(test_bad_input_is_rejected_and_changes_nothing),
         cmocka_unit_test(test_box_change_keeps_the_model_in_raw_coordinates),
+        cmocka_unit_test(test_a_fantasy_keeps_the_mean_and_has_the_variance_of_a_real_point),
+        cmocka_unit_test(test_variance_gradient_with_fantasies_matches_finite_differences),
+        cmocka_unit_test(test_clearing_fantasies_restores_the_gp_bit_for_bit),
+        cmocka_unit_test(test_fantasies_are_bounded_and_checked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -8,6 +8,7 @@
 #include "gaintune/gt_domain.h"
 #include "gaintune/gt_opt.h"
 #include "gaintune/gt_rng.h"
+#include "bo_batch.hpp"
 
 namespace {
 
@@ -39,6 +40,7 @@ struct gt_bo {
     double xs[DM], xb[DM], tmp[DM];
     gt_acq_params acq;
     gt_opt_work ow;
+    gt::BoBatch *batch;             // screening cache of batch suggestions (bo_batch.cpp)
     char msg[160];
 };
 
@@ -184,6 +186,24 @@ void push_event(gt_bo *bo, gt_bo_event_kind kind, const double *lo_old, const do
     std::memcpy(e.hi_old, hi_old, sizeof(double) * bo->d);
     std::memcpy(e.lo_new, bo->lo, sizeof(double) * bo->d);
     std::memcpy(e.hi_new, bo->hi, sizeof(double) * bo->d);
+}
+
+// Acquisition parameters for the current data. n = 0 happens only for batch suggestions (the
+// GP holds fantasies): β at t = 1, incumbent 0 (the prior mean's minimum).
+void prepare_acq(gt_bo *bo) {
+    const int n = bo->n, d = bo->d;
+    gt_acq_params &p = bo->acq;
+    p.kind = bo->s.acq;
+    p.beta = bo->s.ucb_schedule == GT_BO_UCB_SRINIVAS ? gt_acq_srinivas_beta(n > 0 ? n : 1, d, bo->s.ucb_delta) : bo->s.ucb_beta;
+    p.xi = bo->s.acq_xi;
+    p.y_best = INFINITY;
+    if (p.kind != GT_ACQ_UCB) {  // incumbent: lowest posterior mean at the observations
+        for (int j = 0; j < n; ++j) {
+            double mu;
+            if (gt_gp_predict(bo->gp, bo->Z[j], &mu, nullptr, nullptr, nullptr) == GT_OK && mu < p.y_best) p.y_best = mu;
+        }
+        if (n == 0) p.y_best = 0;
+    }
 }
 
 // The GP's unit cube follows the box. If refactorising fails the GP keeps its old
@@ -348,7 +368,10 @@ gt_bo *gt_bo_create(const gt_bo_settings *s, gt_status *st) {
         bo->hi[k] = gs.hi[k] = hi;
     }
     bo->gp = gt_gp_create(&gs, &v);
-    if (!bo->gp) {
+    bo->batch = bo->gp ? gt::bo_batch_create(s->acq_candidates) : nullptr;
+    if (!bo->batch) {
+        gt_gp_destroy(bo->gp);
+        if (bo->gp) v = GT_E_CAPACITY;
         std::free(bo);
         if (st) *st = v;
         return nullptr;
@@ -373,6 +396,7 @@ gt_bo *gt_bo_create(const gt_bo_settings *s, gt_status *st) {
 void gt_bo_destroy(gt_bo *bo) {
     if (!bo) return;
     gt_gp_destroy(bo->gp);
+    gt::bo_batch_destroy(bo->batch);
     std::free(bo);
 }
 
@@ -385,17 +409,7 @@ gt_status gt_bo_suggest(gt_bo *bo, double *z_out) {
         bo->msg[0] = 0;
         return GT_OK;
     }
-    gt_acq_params &p = bo->acq;
-    p.kind = bo->s.acq;
-    p.beta = bo->s.ucb_schedule == GT_BO_UCB_SRINIVAS ? gt_acq_srinivas_beta(n, d, bo->s.ucb_delta) : bo->s.ucb_beta;
-    p.xi = bo->s.acq_xi;
-    p.y_best = INFINITY;
-    if (p.kind != GT_ACQ_UCB) {  // incumbent: lowest posterior mean at the observations
-        for (int j = 0; j < n; ++j) {
-            double mu;
-            if (gt_gp_predict(bo->gp, bo->Z[j], &mu, nullptr, nullptr, nullptr) == GT_OK && mu < p.y_best) p.y_best = mu;
-        }
-    }
+    prepare_acq(bo);
     gt_rng rng;
     gt_rng_seed_stream(&rng, bo->s.seed, 3 * (uint64_t)n + 2);
     const double *forced[BEST_STARTS + 1];
@@ -541,6 +555,44 @@ int gt_bo_next_event(gt_bo *bo, gt_bo_event *ev) {
 }
 
 gt_gp *gt_bo_gp(gt_bo *bo) { return bo->gp; }
+
+} /* extern "C" */
+
+// Batch suggestions (bo_batch.cpp) reach the object through these.
+gt::BoBatch *gt::bo_batch_of(gt_bo *bo) { return bo->batch; }
+void gt::bo_set_message(gt_bo *bo, const char *m) { say(bo, m); }
+const double *gt::bo_rd(const gt_bo *bo) { return bo->rd; }
+const gt_bo_settings *gt::bo_settings(const gt_bo *bo) { return &bo->s; }
+const gt_acq_params *gt::bo_prepare_acq(gt_bo *bo) {
+    prepare_acq(bo);
+    return &bo->acq;
+}
+int gt::bo_forced_starts(const gt_bo *bo, const double **forced) { return forced_starts(bo, forced); }
+double gt::bo_acq_value(gt_bo *bo, const double *z) {
+    Ctx ctx{bo, Obj::Acq};
+    return objective(&ctx, z, nullptr);
+}
+// One local search of the acquisition from z (clipped into the box), as multistart runs it.
+gt_status gt::bo_acq_search(gt_bo *bo, double *z, int evals, double *f, int *used) {
+    const int d = bo->d;
+    Ctx ctx{bo, Obj::Acq};
+    gt_opt_settings os;
+    gt_opt_settings_default(&os);
+    os.max_evals = evals;
+    os.max_iter = evals;
+    os.pgtol = 1e-7;
+    os.ftol = 1e-12;
+    for (int k = 0; k < d; ++k) z[k] = clampd(z[k], bo->lo[k], bo->hi[k]);
+    gt_opt_result res;
+    gt_status st = gt_opt_minimize(&os, d, bo->lo, bo->hi, objective, &ctx, z, &bo->ow, &res);
+    if (st == GT_OK) {
+        *f = res.f;
+        if (used) *used = res.evals;
+    }
+    return st;
+}
+
+extern "C" {
 
 const char *gt_bo_message(const gt_bo *bo) { return bo ? bo->msg : "bo is NULL"; }
 

@@ -5,11 +5,12 @@
 #include <cstring>
 
 #include "gaintune/gt_opt.h"
+#include "gp_internal.hpp"
 #include "kernel.hpp"
 
 namespace {
 
-constexpr int NM = GT_MAX_OBS;  // row stride of the n×n matrices
+constexpr int NM = GT_MAX_OBS + GT_MAX_PENDING;  // rows: data, then fantasies
 constexpr int DM = GT_MAX_DIM;  // row stride of the n×d matrices
 constexpr double LOG_2PI = 1.8378770664093453;
 constexpr double SF_MIN = 0.05, SF_MAX = 20.0;  // σ_f bounds (standardised units)
@@ -24,11 +25,12 @@ struct Hyp {  // kernel constants derived from h
 struct gt_gp {
     gt_gp_settings s;
     int d, n;
+    int nf;                  // fantasies in rows n..n+nf−1 of X, U, L (targets: the posterior mean)
     double lo[DM], w[DM];
     double h[GT_OPT_MAX_N];
     Hyp hy;
     double ymean, yscale;
-    double *X, *U;           // NM×DM: raw and unit-cube inputs
+    double *X, *U;           // NM×DM: raw and unit-cube inputs (data rows, then fantasy rows)
     double *y, *r, *alpha;   // NM: raw targets, residual standardised targets, (K+σ²I)⁻¹ r
     double *L;               // NM×NM: lower Cholesky factor of the stored data
     double *W, *W2;          // NM×NM scratch (log evidence, refactorisation)
@@ -311,6 +313,7 @@ int gt_gp_hyper_count(const gt_gp *gp) { return gp->d + 2; }
 
 gt_status gt_gp_add(gt_gp *gp, const double *x, double y) {
     if (!gp || !x) return GT_E_INVALID_ARG;
+    gp->nf = 0;  // row n is the first fantasy's
     if (gp->n >= GT_MAX_OBS) return GT_E_CAPACITY;
     if (!std::isfinite(y)) return GT_E_NOT_FINITE;
     for (int k = 0; k < gp->d; ++k)
@@ -331,11 +334,13 @@ gt_status gt_gp_add(gt_gp *gp, const double *x, double y) {
 
 void gt_gp_clear(gt_gp *gp) {
     gp->n = 0;
+    gp->nf = 0;
     gp->ymean = 0;
     gp->yscale = 1;
 }
 
 gt_status gt_gp_refactor(gt_gp *gp) {
+    gp->nf = 0;
     if (!factor_into(gp, gp->hy, gp->U, gp->W)) return GT_E_NOT_PD;
     copy_lower(gp->L, gp->W, gp->n);
     update_targets(gp);
@@ -344,6 +349,7 @@ gt_status gt_gp_refactor(gt_gp *gp) {
 
 gt_status gt_gp_set_box(gt_gp *gp, const double *lo, const double *hi) {
     if (!gp || !lo || !hi) return GT_E_INVALID_ARG;
+    gp->nf = 0;
     for (int k = 0; k < gp->d; ++k) {
         if (!std::isfinite(lo[k]) || !std::isfinite(hi[k])) return GT_E_NOT_FINITE;
         if (!(lo[k] < hi[k])) return GT_E_INVALID_ARG;
@@ -379,6 +385,7 @@ void gt_gp_box(const gt_gp *gp, double *lo, double *hi) {
 
 gt_status gt_gp_set_hyper(gt_gp *gp, const double *h) {
     if (!gp || !h) return GT_E_INVALID_ARG;
+    gp->nf = 0;
     for (int j = 0; j < gp->d + 2; ++j)
         if (!std::isfinite(h[j])) return GT_E_NOT_FINITE;
     Hyp hy;
@@ -530,20 +537,24 @@ gt_status gt_gp_fit(gt_gp *gp, const gt_gp_fit_settings *f, gt_rng *rng) {
 
 gt_status gt_gp_predict(gt_gp *gp, const double *x, double *mu, double *var, double *dmu, double *dvar) {
     if (!gp || !x) return GT_E_INVALID_ARG;
-    const int n = gp->n, d = gp->d;
+    // Fantasies (rows n..m−1) take the posterior mean as target, so their weights in α are 0:
+    // the mean sums over the data only, the variance over data and fantasies.
+    const int n = gp->n, m = n + gp->nf, d = gp->d;
     double u[DM];
     for (int k = 0; k < d; ++k) {
         if (!std::isfinite(x[k])) return GT_E_NOT_FINITE;
         u[k] = (x[k] - gp->lo[k]) / gp->w[k];
     }
     const Hyp &hy = gp->hy;
-    double m = prior_mean(gp, x, dmu);
+    double mean = prior_mean(gp, x, dmu);
     double *ks = gp->ks, *gs = gp->gs;
-    double mean = m;
     for (int j = 0; j < n; ++j) {
         ks[j] = gt::kernel_profile(gp->s.kernel, hy.sf2, sqdist(u, gp->U + (size_t)j * DM, hy.ils2, d), &gs[j]);
         mean += ks[j] * gp->alpha[j];
     }
+    if (var || dvar)
+        for (int j = n; j < m; ++j)
+            ks[j] = gt::kernel_profile(gp->s.kernel, hy.sf2, sqdist(u, gp->U + (size_t)j * DM, hy.ils2, d), &gs[j]);
     if (mu) *mu = mean;
     double cu[DM];  // ∂(u-space r² term)/∂x prefactor: 2 / (λ² w)
     for (int k = 0; k < d; ++k) cu[k] = 2.0 * hy.ils2[k] / gp->w[k];
@@ -559,13 +570,13 @@ gt_status gt_gp_predict(gt_gp *gp, const double *x, double *mu, double *var, dou
     }
     if (var || dvar) {
         double *v = gp->v1;
-        fwd(gp->L, n, ks, v);
-        double vv = hy.sf2 - dot(v, v, n);
+        fwd(gp->L, m, ks, v);
+        double vv = hy.sf2 - dot(v, v, m);
         if (var) *var = vv > 0 ? vv : 0;
         if (dvar) {
-            bwd_inplace(gp->L, n, v);  // v = (K + σ²I)⁻¹ k*
+            bwd_inplace(gp->L, m, v);  // v = (K + σ²I)⁻¹ k*
             double sc = 0, acc[DM] = {0};
-            for (int j = 0; j < n; ++j) {
+            for (int j = 0; j < m; ++j) {
                 double c = v[j] * gs[j];
                 sc += c;
                 const double *uj = gp->U + (size_t)j * DM;
@@ -581,5 +592,68 @@ void gt_gp_standardisation(const gt_gp *gp, double *mean, double *scale) {
     if (mean) *mean = gp->ymean;
     if (scale) *scale = gp->yscale;
 }
+
+gt_status gt_gp_fantasy_add(gt_gp *gp, const double *x) {
+    if (!gp || !x) return GT_E_INVALID_ARG;
+    if (gp->nf >= GT_MAX_PENDING) return GT_E_CAPACITY;
+    for (int k = 0; k < gp->d; ++k)
+        if (!std::isfinite(x[k])) return GT_E_NOT_FINITE;
+    const int i = gp->n + gp->nf;
+    double *xi = gp->X + (size_t)i * DM, *ui = gp->U + (size_t)i * DM;
+    for (int k = 0; k < gp->d; ++k) {
+        xi[k] = x[k];
+        ui[k] = (x[k] - gp->lo[k]) / gp->w[k];
+    }
+    kernel_row(gp, gp->hy, gp->U, i, gp->L + (size_t)i * NM);
+    if (!chol_row(gp->L, i)) return GT_E_NOT_PD;  // row i is outside the factor: nothing changed
+    gp->nf += 1;
+    return GT_OK;
+}
+
+void gt_gp_fantasy_clear(gt_gp *gp) {
+    if (gp) gp->nf = 0;
+}
+
+int gt_gp_fantasy_count(const gt_gp *gp) { return gp ? gp->nf : 0; }
+
+} /* extern "C" */
+
+// The arithmetic of gt_gp_predict's value path (mean, forward solve, variance) in the same
+// order, so a cached screen and a direct prediction agree bit for bit.
+gt_status gt::gp_screen(gt_gp *gp, const double *x, double *v, int *filled, double *mu, double *var) {
+    const int n = gp->n, m = n + gp->nf, d = gp->d;
+    if (*filled > m || (*filled > 0 && *filled < n)) return GT_E_STATE;  // not this GP's cache
+    double u[DM];
+    for (int k = 0; k < d; ++k) {
+        if (!std::isfinite(x[k])) return GT_E_NOT_FINITE;
+        u[k] = (x[k] - gp->lo[k]) / gp->w[k];
+    }
+    const Hyp &hy = gp->hy;
+    double g;
+    if (*filled == 0) {
+        double mean = prior_mean(gp, x, nullptr);
+        for (int j = 0; j < n; ++j) {
+            v[j] = gt::kernel_profile(gp->s.kernel, hy.sf2, sqdist(u, gp->U + (size_t)j * DM, hy.ils2, d), &g);
+            mean += v[j] * gp->alpha[j];
+        }
+        for (int i = 0; i < n; ++i) {  // forward solve in place, as fwd()
+            const double *ri = gp->L + (size_t)i * NM;
+            v[i] = (v[i] - dot(ri, v, i)) / ri[i];
+        }
+        *mu = mean;
+        *filled = n;
+    }
+    for (int j = *filled; j < m; ++j) {  // the fantasy rows appended since the last call
+        const double *rj = gp->L + (size_t)j * NM;
+        double kj = gt::kernel_profile(gp->s.kernel, hy.sf2, sqdist(u, gp->U + (size_t)j * DM, hy.ils2, d), &g);
+        v[j] = (kj - dot(rj, v, j)) / rj[j];
+    }
+    *filled = m;
+    double vv = hy.sf2 - dot(v, v, m);
+    *var = vv > 0 ? vv : 0;
+    return GT_OK;
+}
+
+extern "C" {
 
 } /* extern "C" */

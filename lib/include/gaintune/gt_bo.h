@@ -26,7 +26,8 @@
  * refit_full_every; the acquisition is ranked on acq_candidates quasi-random points (value
  * only, O(n d + n²) each) and only the best acq_starts, the incumbent and θ* are refined.
  * Memory: gt_bo_create allocates once (the GP of gt_gp.h plus O(GT_MAX_STARTS·GT_MAX_DIM)
- * scratch and the observation store: ≈ 2.3 MB at the default capacities); nothing allocates after that.
+ * scratch, the observation store and the batch screening cache of acq_candidates ·
+ * (GT_MAX_OBS + GT_MAX_PENDING) doubles: ≈ 3.0 MB at the defaults); nothing allocates after that.
  * Errors: every function returning gt_status leaves the object unchanged on failure and puts a
  * sentence naming the argument into gt_bo_message(). Not thread-safe.
  */
@@ -145,6 +146,25 @@ GT_NODISCARD gt_status gt_bo_to_param(const gt_bo *bo, const double *z, double *
 int gt_bo_next_event(gt_bo *bo, gt_bo_event *ev);
 /* The GP, for inspection (hyperparameters, predictions). Owned by bo. */
 gt_gp *gt_bo_gp(gt_bo *bo);
+
+/* Batch suggestions, for evaluations run in parallel (kriging believer, Ginsbourger et al.
+ * 2010): each point still being evaluated becomes a GP fantasy whose value is the posterior
+ * mean; the mean (hence θ*, the incumbent, DDA/VD) is unchanged and the variance shrinks
+ * around it, so the acquisition moves elsewhere. pending_z: n_pending × d row-major, in the
+ * order they were suggested; z_out: q × d, point i chosen with the pending points and points
+ * 0..i−1 fantasised. n_pending + q <= GT_MAX_PENDING (else GT_E_CAPACITY). Before any
+ * observation the first point of an empty batch is the box centre (as gt_bo_suggest), later
+ * ones come from the prior and the fantasies. The fantasies are dropped before the call
+ * returns: like gt_bo_suggest it changes no state, hyperparameters and the box act on
+ * completed observations only, and the result depends only on the observations and pending_z.
+ * Cost: the acquisition screening of points 1..q−1 reuses that of point 0 (O(f (n + d)) per
+ * candidate for f new fantasies instead of O(n d + n²)); each point gets its own local search.
+ * With n_pending = 0 and q = 1 the result equals gt_bo_suggest bit for bit. */
+GT_NODISCARD gt_status gt_bo_suggest_batch(gt_bo *bo, const double *pending_z, int n_pending, int q,
+                                           double *z_out);
+/* gt_bo_suggest_batch with q = 1: the next point while n_pending others are being evaluated. */
+GT_NODISCARD gt_status gt_bo_suggest_pending(gt_bo *bo, const double *pending_z, int n_pending,
+                                             double *z_out);
 /* Detail of the last error, "" after success. Never NULL. */
 const char *gt_bo_message(const gt_bo *bo);
 

@@ -25,5 +25,8 @@
 #ifndef GT_MAX_STARTS
 #define GT_MAX_STARTS 64     /* multi-start points of the bounded optimiser */
 #endif
+#ifndef GT_MAX_PENDING
+#define GT_MAX_PENDING 8     /* BO points in flight at once (pending + suggested in one batch) */
+#endif
 
 #endif

@@ -19,9 +19,18 @@
  * triangular solve, one new row); a change of h or of the box refactorises in O(n³). A pivot
  * <= 0 (or non-finite) gives GT_E_NOT_PD and leaves the GP as it was.
  *
+ * Fantasies (kriging believer, Ginsbourger et al. 2010), for points still being evaluated: up to
+ * GT_MAX_PENDING inputs appended after the data with the posterior mean as their target. That
+ * target leaves α, the mean and its gradient exactly as they were (the fantasy weights in α are
+ * 0), so only the variance (and its gradient) sees them; each is one O((n+f)²) row of L, and
+ * gt_gp_fantasy_clear drops them, restoring the GP bit for bit (rows of L above are untouched).
+ * Hyperparameters, standardisation and the log evidence never see fantasies; every call that
+ * changes the data, box or hyperparameters (add, refactor, clear, set_box, set_hyper, fit)
+ * drops them first.
+ *
  * Memory: gt_gp_create allocates once: 3 n_max² + 3 n_max d_max + 7 n_max doubles with
- * n_max = GT_MAX_OBS, d_max = GT_MAX_DIM (≈ 2.0 MB at 256 × 64). After create no function
- * allocates. Not thread-safe: predictions use the object's scratch space.
+ * n_max = GT_MAX_OBS + GT_MAX_PENDING, d_max = GT_MAX_DIM (≈ 2.1 MB at 264 × 64). After create
+ * no function allocates. Not thread-safe: predictions use the object's scratch space.
  */
 #ifndef GT_GP_H
 #define GT_GP_H
@@ -116,6 +125,14 @@ GT_NODISCARD gt_status gt_gp_predict(gt_gp *gp, const double *x, double *mu, dou
                                      double *dmu, double *dvar);
 /* y = ȳ + s_y · y_s. */
 void gt_gp_standardisation(const gt_gp *gp, double *mean, double *scale);
+
+/* Append a fantasy at x (d finite entries; any point, inside the box or not). GT_E_CAPACITY
+ * with GT_MAX_PENDING fantasies, GT_E_NOT_PD when x adds no information the factor can hold
+ * (pivot <= 0, e.g. a duplicate at tiny noise); on failure nothing changes. */
+GT_NODISCARD gt_status gt_gp_fantasy_add(gt_gp *gp, const double *x);
+/* Drop every fantasy: the GP is again exactly the model of its data. */
+void gt_gp_fantasy_clear(gt_gp *gp);
+int gt_gp_fantasy_count(const gt_gp *gp);
 
 #ifdef __cplusplus
 }
