@@ -11,7 +11,11 @@
 // speed: median CPU ms (CLOCK_THREAD_CPUTIME_ID) of one BO iteration (observe + refit on schedule + θ*/DDA + suggest) for
 //   d × n, with the default settings and with the naive baseline (full multi-start refit from
 //   the prior every iteration, full Cholesky), and the ratio; the best cost each reached on the
-//   same test function (same 3 random starting points) as a regret check; peak RSS.
+//   same test function (same 3 random starting points) as a regret check; peak RSS. Then, per d
+//   at n = 100 (or --max-n), the batch row: median CPU ms of one gt_bo_suggest_batch of q points
+//   (--batch-q, default 4) against q single gt_bo_suggest calls and against q gt_bo_suggest_pending
+//   calls with the earlier points pending (the same points without the batch's shared work),
+//   measured on the same BO state in the same command, with the ratios.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -262,19 +266,67 @@ void time_bo(int d, bool naive, const int *ns, int nn, double *med, double *mean
     gt_bo_destroy(bo);
 }
 
+// The batch row: a BO fed n points as in time_bo, then reps rounds of q singles, q pending
+// suggestions and one batch of q, each timed on the same state.
+void time_batch(int d, int n, int q, int reps, double *single, double *pending, double *batch, double *mind) {
+    gt_bo_settings s;
+    gt_bo_settings_default(&s, d);
+    s.seed = 7;
+    gt_status st;
+    gt_bo *bo = gt_bo_create(&s, &st);
+    gt_rng r;
+    gt_rng_seed(&r, 99);
+    std::vector<double> z((size_t)q * d), zp((size_t)q * d);
+    for (int i = 0; i < n && st == GT_OK; ++i) {
+        if (i < 3) {
+            for (int k = 0; k < d; ++k) z[k] = gt_rng_uniform(&r);
+        } else if ((st = gt_bo_suggest(bo, z.data())) != GT_OK) break;
+        st = gt_bo_observe(bo, z.data(), speed_fn(z.data(), d));
+        gt_bo_event ev;
+        while (gt_bo_next_event(bo, &ev)) {}
+    }
+    std::vector<double> ts, tp, tb;
+    for (int k = 0; k < reps && st == GT_OK; ++k) {
+        double t0 = cpu_ms();
+        for (int i = 0; i < q && st == GT_OK; ++i) st = gt_bo_suggest(bo, z.data());
+        double t1 = cpu_ms();
+        for (int i = 0; i < q && st == GT_OK; ++i) st = gt_bo_suggest_pending(bo, zp.data(), i, zp.data() + (size_t)i * d);
+        double t2 = cpu_ms();
+        if (st == GT_OK) st = gt_bo_suggest_batch(bo, nullptr, 0, q, z.data());
+        double t3 = cpu_ms();
+        ts.push_back(t1 - t0);
+        tp.push_back(t2 - t1);
+        tb.push_back(t3 - t2);
+    }
+    if (st != GT_OK) std::fprintf(stderr, "bench speed: batch d=%d n=%d: %s (%s)\n", d, n, gt_strerror(st), gt_bo_message(bo));
+    *single = ts.empty() ? NAN : median(ts.data(), ts.size());
+    *pending = tp.empty() ? NAN : median(tp.data(), tp.size());
+    *batch = tb.empty() ? NAN : median(tb.data(), tb.size());
+    *mind = INFINITY;  // closest pair of the batch (search coordinates)
+    for (int i = 0; i < q; ++i)
+        for (int j = 0; j < i; ++j) {
+            double s2 = 0;
+            for (int k = 0; k < d; ++k) s2 += (z[(size_t)i * d + k] - z[(size_t)j * d + k]) * (z[(size_t)i * d + k] - z[(size_t)j * d + k]);
+            *mind = std::min(*mind, std::sqrt(s2));
+        }
+    gt_bo_destroy(bo);
+}
+
 }  // namespace
 
 extern "C" int gt_bench_speed(int argc, char **argv) {
     const char *out = nullptr;
     long maxn = 200;
     int ds[4] = {2, 4, 12, 48}, nd = 4;
-    long rseeds = 0;
+    long rseeds = 0, bq = 4;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
         else if (!std::strcmp(argv[i], "--max-n") && i + 1 < argc) {
             if (!parse_int(argv[++i], 10, 200, &maxn)) { std::fprintf(stderr, "bench speed: bad --max-n '%s'\n", argv[i]); return 2; }
         } else if (!std::strcmp(argv[i], "--regret-seeds") && i + 1 < argc) {
             if (!parse_int(argv[++i], 0, 100, &rseeds)) { std::fprintf(stderr, "bench speed: bad --regret-seeds '%s'\n", argv[i]); return 2; }
+        } else if (!std::strcmp(argv[i], "--batch-q") && i + 1 < argc) {
+            if (!parse_int(argv[++i], 1, GT_MAX_PENDING, &bq)) { std::fprintf(stderr, "bench speed: bad --batch-q '%s' (1..%d)\n", argv[i], GT_MAX_PENDING); return 2; }
         } else if (!std::strcmp(argv[i], "--dims") && i + 1 < argc) {  // e.g. 4,48
             nd = 0;
             for (char *p = argv[++i], *e; *p && nd < 4; p = *e ? e + 1 : e) {
@@ -283,7 +335,7 @@ extern "C" int gt_bench_speed(int argc, char **argv) {
                 ds[nd++] = (int)v;
             }
         } else {
-            std::fprintf(stderr, "bench speed: unknown option '%s' (usage: [--out FILE.csv] [--max-n N] [--dims d1,d2,..] [--regret-seeds K])\n", argv[i]);
+            std::fprintf(stderr, "bench speed: unknown option '%s' (usage: [--out FILE.csv] [--max-n N] [--dims d1,d2,..] [--regret-seeds K] [--batch-q Q])\n", argv[i]);
             return 2;
         }
     }
@@ -308,6 +360,15 @@ extern "C" int gt_bench_speed(int argc, char **argv) {
         std::fflush(stdout);
     }
     if (f && std::fclose(f)) { std::fprintf(stderr, "bench speed: error writing %s\n", out); return 1; }
+    const int bn = maxn < 100 ? (int)maxn : 100;
+    std::printf("batch: median CPU ms over 9 rounds on one BO state at n = %d: %ld x gt_bo_suggest, %ld x gt_bo_suggest_pending (earlier points pending), one gt_bo_suggest_batch of %ld\n", bn, bq, bq, bq);
+    std::printf("%4s %4s %3s %10s %11s %10s %13s %14s %10s\n", "d", "n", "q", "singles", "pendings", "batch", "batch/single", "batch/pending", "min_dist");
+    for (int di = 0; di < nd; ++di) {
+        double ts, tp, tb, md;
+        time_batch(ds[di], bn, (int)bq, 9, &ts, &tp, &tb, &md);
+        std::printf("%4d %4d %3ld %10.3f %11.3f %10.3f %13.3f %14.3f %10.3g\n", ds[di], bn, bq, ts, tp, tb, tb / ts, tb / tp, md);
+        std::fflush(stdout);
+    }
     if (rseeds > 0) {  // regret check over several seeds: best cost after 100 iterations
         std::printf("regret check: mean best J after 100 iterations over %ld seeds (same starts for both)\n", rseeds);
         std::printf("%4s %10s %10s\n", "d", "default", "naive");
