@@ -49,7 +49,8 @@ LIB_SIM    := $(LIBDIR)/libsim.a
 LIB_LINK   := $(LIBDIR)/libgt_link.a
 LIB_IO     := $(LIBDIR)/libgt_io.a
 LIB_DAEMON := $(LIBDIR)/libgt_daemon.a
-HOST_LIBS  := $(LIB_DAEMON) $(LIB_IO) $(LIB_LINK) $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
+LIB_STUDY  := $(LIBDIR)/libgt_study.a
+HOST_LIBS  := $(LIB_DAEMON) $(LIB_STUDY) $(LIB_IO) $(LIB_LINK) $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
 HOST_EXT   := $(ODE_LIBS) $(LCM_LIBS) $(INIH_LIBS) -lpthread -lm
 
 # Filled in by the fragments.

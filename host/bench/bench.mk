@@ -1,4 +1,4 @@
-# The paper's studies (issue 7) through host/tuner, and the speed comparison with GPyOpt.
+# The paper's studies through gt_tuner (lib/), and the speed comparison with GPyOpt.
 #   make bench-study           the four plant studies (CSV, stats, PNG in $(BUILD)/bench)
 #   make bench-compare GPYOPT=1  GPyOpt 1.2.6 (venv under $(BUILD)/venv-gpyopt, from PyPI) timed on
 #                              the problem of `gaintune bench speed`, and the ratio
@@ -28,3 +28,11 @@ else
 endif
 
 BENCH_TARGETS += bench-study bench-compare
+
+# The studies' per-run pipeline (host/bench/study_pipeline.*: log → sysid, then gt_tuner's loop)
+# as a library, so gaintune and tests/daemon_test.c link the same code. Sees io/ and lib/.
+$(LIB_STUDY): $(OBJ)/host/bench/study_pipeline.o
+	@mkdir -p $(dir $@)
+	@rm -f $@
+	ar rcs $@ $^
+ALL_TARGETS += $(LIB_STUDY)
