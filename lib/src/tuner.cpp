@@ -255,19 +255,19 @@ double gt_tuner_unstable_fraction(const gt_tuner *t, const double *K) {
     return (double)bad / t->npre;
 }
 
-gt_status gt_tuner_ask(gt_tuner *t, gt_tuner_query *q) {
-    if (!t || !q) return GT_E_INVALID_ARG;
-    if (t->pending) {
-        *q = t->q;
-        return GT_OK;
-    }
-    if (gt_bo_count(t->bo) >= GT_MAX_OBS) {
+} /* extern "C" */
+
+namespace {
+
+// A new query (index = queries asked so far) with the pending ones fantasised by the BO.
+gt_status ask_new(gt_tuner *t, gt_tuner_query *q) {
+    if (gt_bo_count(t->bo) + t->npend >= GT_MAX_OBS) {
         setmsg(t, "tuner: all %d observations of the GP are used", GT_MAX_OBS);
         return GT_E_CAPACITY;
     }
     gt_tuner_query n;
     std::memset(&n, 0, sizeof n);
-    n.index = t->evals;
+    n.index = t->asked;
     n.d = gt_bo_dim(t->bo);
     n.param_dim = gt_bo_param_dim(t->bo);
     n.nx = t->nx;
@@ -277,8 +277,10 @@ gt_status gt_tuner_ask(gt_tuner *t, gt_tuner_query *q) {
     n.reason = GT_TUNER_REASON_NONE;
     n.lqr_reason = GT_LQR_OK;
     gt_status st;
+    double pz[GT_MAX_PENDING * GT_MAX_DIM];
+    for (int i = 0; i < t->npend; ++i) std::memcpy(pz + (size_t)i * n.d, t->pend[i].z, sizeof(double) * n.d);
     if (n.index == 0) initial_point(t, n.z);
-    else if ((st = gt_bo_suggest(t->bo, n.z)) != GT_OK) {
+    else if ((st = t->npend ? gt_bo_suggest_pending(t->bo, pz, t->npend, n.z) : gt_bo_suggest(t->bo, n.z)) != GT_OK) {
         setmsg(t, "tuner: suggest: %s", gt_bo_message(t->bo));
         return st;
     }
@@ -290,20 +292,57 @@ gt_status gt_tuner_ask(gt_tuner *t, gt_tuner_query *q) {
         setmsg(t, "tuner: the initial policy is %s (%s)", gt_tuner_verdict_name(n.verdict), n.detail);
         return GT_E_STATE;
     }
-    t->q = n;
-    t->pending = true;
+    t->pend[t->npend++] = n;
+    ++t->asked;
     *q = n;
     t->msg[0] = 0;
     return GT_OK;
 }
 
+}  // namespace
+
+extern "C" {
+
+gt_status gt_tuner_ask(gt_tuner *t, gt_tuner_query *q) {
+    if (!t || !q) return GT_E_INVALID_ARG;
+    if (t->npend) {
+        *q = t->pend[0];
+        return GT_OK;
+    }
+    return ask_new(t, q);
+}
+
+gt_status gt_tuner_ask_more(gt_tuner *t, gt_tuner_query *q) {
+    if (!t || !q) return GT_E_INVALID_ARG;
+    if (t->npend == 0) return ask_new(t, q);
+    if (t->evals == 0) {
+        setmsg(t, "tuner: ask_more: the initial policy (evaluation 0) must be told first; its cost sets the penalty");
+        return GT_E_STATE;
+    }
+    if (t->npend >= GT_MAX_PENDING) {
+        setmsg(t, "tuner: ask_more: %d evaluations pending, GT_MAX_PENDING is %d", t->npend, GT_MAX_PENDING);
+        return GT_E_CAPACITY;
+    }
+    return ask_new(t, q);
+}
+
+int gt_tuner_pending(const gt_tuner *t, gt_tuner_query *q, int cap) {
+    if (!t) return 0;
+    for (int i = 0; q && i < t->npend && i < cap; ++i) q[i] = t->pend[i];
+    return t->npend;
+}
+
 gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int steps, int horizon,
                         const double *x_final, double *told) {
     if (!t || !q) return GT_E_INVALID_ARG;
-    if (!t->pending || q->index != t->q.index || std::memcmp(q->z, t->q.z, sizeof(double) * t->q.d)) {
-        setmsg(t, "tuner: tell does not answer the pending ask (evaluation %d)", t->evals);
+    int slot = -1;
+    for (int i = 0; i < t->npend && slot < 0; ++i)
+        if (q->index == t->pend[i].index && !std::memcmp(q->z, t->pend[i].z, sizeof(double) * t->pend[i].d)) slot = i;
+    if (slot < 0) {
+        setmsg(t, "tuner: tell does not answer a pending ask (evaluation %d; %d pending)", q->index, t->npend);
         return GT_E_STATE;
     }
+    t->q = t->pend[slot];
     const bool run = t->q.verdict == GT_TUNER_RUN;
     bool aborted = false;
     if (run) {
@@ -357,7 +396,8 @@ gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int step
     ++t->evals;
     count_outcome(t, run, aborted, J);
     queue_events(t);
-    t->pending = false;
+    --t->npend;
+    for (int i = slot; i < t->npend; ++i) t->pend[i] = t->pend[i + 1];
     t->msg[0] = 0;
     return GT_OK;
 }
@@ -377,6 +417,7 @@ void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *i) {
     i->d = gt_bo_dim(t->bo);
     i->param_dim = gt_bo_param_dim(t->bo);
     i->evaluations = t->evals;
+    i->pending = t->npend;
     i->rollouts = t->rollouts;
     i->aborted = t->aborted;
     i->rejected_precheck = t->rej_pre;

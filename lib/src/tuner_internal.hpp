@@ -40,8 +40,10 @@ struct gt_tuner {
     int npre;
     double preA[GT_TUNER_MAX_PRECHECK_SAMPLES][GT_MAX_NX * GT_MAX_NX];
     double preB[GT_TUNER_MAX_PRECHECK_SAMPLES][GT_MAX_NX * GT_MAX_NU];
-    bool pending;
-    gt_tuner_query q;               // the pending query
+    int npend;                      // queries asked and not yet told, in ask order
+    gt_tuner_query pend[GT_MAX_PENDING];
+    int asked;                      // queries asked so far: the next query's index
+    gt_tuner_query q;               // the query being told
     double init_lo[GT_MAX_DIM], init_hi[GT_MAX_DIM];  // the search box at create
     int evals, rollouts, aborted, rej_pre, rej_inf, rej_inv, dda_events, vd_events;
     double J0, penalty, best_J;

@@ -6,8 +6,11 @@
  *
  * Sizes: nx ≤ GT_MAX_NX, nu ≤ GT_MAX_NU, search dimension ≤ GT_MAX_DIM, ≤ GT_MAX_OBS evaluations;
  * K is nu × nx row-major (u = −K x), costs are the episode's quadratic cost (unitless, > 0).
- * Determinism: everything is a function of the settings (seed) and the sequence of told costs;
- * replaying the same outcomes through a fresh tuner asks the same points.
+ * Determinism: everything is a function of the settings (seed) and the sequence of asks and
+ * told costs; replaying the same sequence through a fresh tuner asks the same points.
+ * Parallel evaluations (several rigs): gt_tuner_ask_more asks while others are pending (up to
+ * GT_MAX_PENDING; the BO fantasises the pending points, gt_bo_suggest_pending); tell them in
+ * the order they complete. DDA and the penalty act on told evaluations only.
  * Memory: gt_tuner_create allocates once (≈ 3 MB incl. gt_bo and the pre-check models); ask and
  * tell allocate nothing. Not thread-safe; one tuner per session; the caller owns it.
  * Errors: gt_status (0 = OK); on failure the object is unchanged and gt_tuner_message() (or err
@@ -138,6 +141,7 @@ typedef struct gt_tuner_info {
     gt_tuner_method method;
     int d, param_dim;                /* search and parameter dimension */
     int evaluations;                 /* told so far */
+    int pending;                     /* asked, not yet told */
     int rollouts;                    /* GT_TUNER_RUN evaluations told (episodes actually run) */
     int aborted;                     /* of those, aborted episodes */
     int rejected_precheck, rejected_infeasible, rejected_invalid;
@@ -180,14 +184,23 @@ void gt_tuner_destroy(gt_tuner *t);
 
 /* The next evaluation. Index 0 is the MAP LQR (GT_E_STATE if it is not runnable, unless
  * settings.penalty > 0). Calling ask again before tell returns the same
- * query. GT_E_CAPACITY when GT_MAX_OBS evaluations are told. */
+ * query (with several pending: the oldest). GT_E_CAPACITY when GT_MAX_OBS evaluations are told. */
 GT_NODISCARD gt_status gt_tuner_ask(gt_tuner *t, gt_tuner_query *q);
-/* Outcome of the last ask (q must be that query). verdict GT_TUNER_RUN: J is the episode cost
+/* A further evaluation while others are pending (their points are fantasised; the query
+ * index is the number of queries asked before it). With none pending it is gt_tuner_ask.
+ * GT_E_STATE while the initial policy (index 0) is untold (its cost sets the penalty every
+ * later failure is told), GT_E_CAPACITY with GT_MAX_PENDING pending or GT_MAX_OBS used. */
+GT_NODISCARD gt_status gt_tuner_ask_more(gt_tuner *t, gt_tuner_query *q);
+/* Queries asked and not yet told, in ask order: copies up to cap into q (may be NULL), returns
+ * how many are pending. */
+int gt_tuner_pending(const gt_tuner *t, gt_tuner_query *q, int cap);
+/* Outcome of a pending ask (q must be one of them; with several pending, in the order they
+ * complete). verdict GT_TUNER_RUN: J is the episode cost
  * (finite; > 0 when completed) after `steps` of `horizon` ticks; steps < horizon means the
  * episode aborted; x_final (nx entries, may be NULL) is the state at the abort (the abort and
  * penalty rules are in lib/README.md). Rejected verdicts: J, steps, horizon and x_final are
  * ignored and the penalty is told. *told (may be NULL) receives the cost given to the GP (J,
- * the penalty, or the completed abort cost). GT_E_STATE if q is not the pending query;
+ * the penalty, or the completed abort cost). GT_E_STATE if q is not a pending query;
  * GT_E_DATA when the initial policy aborts with no cost to derive a penalty from. */
 GT_NODISCARD gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int steps,
                                      int horizon, const double *x_final, double *told);
