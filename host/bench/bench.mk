@@ -29,9 +29,10 @@ endif
 
 BENCH_TARGETS += bench-study bench-compare
 
-# The studies' per-run pipeline (host/bench/study_pipeline.*: log → sysid, then gt_tuner's loop)
+# The studies' per-run pipeline (host/bench/study_pipeline.*: log → sysid, then gt_tuner's loop;
+# study_batch.*: the same on several simulated rigs)
 # as a library, so gaintune and tests/daemon_test.c link the same code. Sees io/ and lib/.
-$(LIB_STUDY): $(OBJ)/host/bench/study_pipeline.o
+$(LIB_STUDY): $(OBJ)/host/bench/study_pipeline.o $(OBJ)/host/bench/study_batch.o
 	@mkdir -p $(dir $@)
 	@rm -f $@
 	ar rcs $@ $^

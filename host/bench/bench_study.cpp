@@ -24,6 +24,11 @@
 // Rows `method,run,iter,value`. --stats FILE adds one row per (method, run): rollouts,
 // rejections, aborts, DDA events, dimension, wall time. Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
+// --batch Q runs every method a second time (label "m/qQ") with Q simulated rigs in parallel
+// (study_batch.h: evaluations told in completion order, the same seeds, episode i's noise seed
+// by its ask index) and adds a table: median η at 20 and 40 evaluations of both, and the
+// simulated wall-clock (an episode lasts its ticks × dt plus --episode-overhead seconds;
+// rejected proposals take none) to 20 evaluations and to the last, batched over sequential.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -44,26 +49,13 @@
 #include "sim_plant.h"
 #include "sim_record.h"
 #include "sim_task.h"
+#include "bench_study.h"
+#include "study_batch.h"
 #include "study_pipeline.h"
 #include "gaintune/gt_tuner.h"
 
 namespace {
-
-constexpr int NSTAT = 10;  // rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted
-
-struct Method {
-    std::string label;
-    gt_tuner_settings s;
-};
-
-struct Opts {
-    std::string plant;
-    long runs = 10, iters = 30, seed = 1, jobs = 0;
-    const char *out = nullptr, *stats = nullptr;
-    std::vector<Method> methods;
-    bool quiet = false, verbose = false;
-    int quantize = 1;
-};
+using namespace study;
 
 uint64_t mix(uint64_t seed, uint64_t a, uint64_t b) {
     gt_rng r;
@@ -198,6 +190,8 @@ struct Run {
     int best_seen = -1;
     double Kbest[SIM_MAX_NX * SIM_MAX_NU];
     double *val, *stat;
+    int told = 0;          // evaluations told so far
+    double clock = 0;      // simulated seconds at the last tell
 };
 
 // Evaluation i's episode on the plant with its own noise seed (r, i).
@@ -213,6 +207,12 @@ int sim_episode(void *user, const gt_tuner_query *q, study_outcome *out) {
     out->has_x_final = 1;
     if (out->steps == r->task.horizon && !(out->J > 0)) out->J = 1e-300;
     return 0;
+}
+
+// Simulated seconds of q's episode on a rig: its ticks at the control period plus the overhead.
+double episode_seconds(void *user, const gt_tuner_query *, const study_outcome *out) {
+    Run *r = static_cast<Run *>(user);
+    return out->steps * r->task.dt + r->o->overhead;
 }
 
 // J_e of the best K so far on the evaluation seed e_r (an abort completed at its abort state, as
@@ -231,6 +231,7 @@ double rerun_best(const Run &r, const double *K) {
 // After each tell: the value η_i of the best-so-far policy, and at the end the run's stats.
 int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study_outcome *out, double) {
     Run *r = static_cast<Run *>(user);
+    const int k = r->told++;  // completion number (the ask index differs on several rigs)
     double Jb;
     int bi;
     if (gt_tuner_best(tu, r->Kbest, &Jb, &bi) == GT_OK && bi != r->best_seen) {
@@ -243,9 +244,12 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d\n", r->run, q->index + 1,
                      gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events);
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
-    r->val[q->index] = (Jv - r->J_lqr) / r->J_lqr;
-    if (q->index == r->o->iters - 1) {
+    r->val[k] = (Jv - r->J_lqr) / r->J_lqr;
+    if (k + 1 == 20) r->stat[10] = r->clock;
+    if (k + 1 == 40) r->stat[11] = r->clock;
+    if (k == r->o->iters - 1) {
         double *stat = r->stat;
+        stat[12] = r->clock;
         stat[0] = inf.rollouts;
         stat[1] = inf.aborted;
         stat[2] = inf.rejected_precheck;
@@ -326,22 +330,14 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         if (ts.penalty_floor <= 0) ts.penalty_floor = 2 * r.J_lqr;
         if (o.verbose) print_model(r, post, Knom);
         char e2[GT_TUNER_MESSAGE_CAP + 64];
-        rc = study_tune(&ts, &post, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, sim_episode, observe, &r, e2, sizeof e2) ? 1 : 0;
+        rc = study_tune_async(&ts, &post, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, m.rigs, sim_episode,
+                              episode_seconds, observe, &r, &r.clock, e2, sizeof e2) ? 1 : 0;
         if (rc) err = e2;
     }
     if (rc) std::fprintf(stderr, "bench %s: %s run %d: %s\n", o.plant.c_str(), m.label.c_str(), run, err.c_str());
     if (r.p) sim_plant_destroy(r.p);
     stat[8] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rc;
-}
-
-double quantile(std::vector<double> v, double q) {
-    std::sort(v.begin(), v.end());
-    if (v.empty()) return NAN;
-    double pos = q * (double)(v.size() - 1);
-    size_t i = (size_t)pos;
-    double f = pos - (double)i;
-    return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
 // Command line into o (methods and --set still as text). 0, or the exit code (usage printed).
@@ -369,11 +365,13 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
         else if (!std::strcmp(a, "-j") && has) { if (!parse_long(argv[++i], 1, 256, &o.jobs)) goto bad; }
         else if (!std::strcmp(a, "--methods") && has) methods = argv[++i];
         else if (!std::strcmp(a, "--set") && has) sets.push_back(argv[++i]);
+        else if (!std::strcmp(a, "--batch") && has) { if (!parse_long(argv[++i], 2, GT_MAX_PENDING, &o.batch)) goto bad; }
+        else if (!std::strcmp(a, "--episode-overhead") && has) { if (!parse_double(argv[++i], &o.overhead) || o.overhead < 0) goto bad; }
         else if (!std::strcmp(a, "--quiet")) o.quiet = true;
         else if (!std::strcmp(a, "--verbose")) o.verbose = true;
         else if (!std::strcmp(a, "--no-quantize")) o.quantize = 0;
         else {
-            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--quiet] [--verbose] [--no-quantize])\n", argv[0], a);
+            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--batch Q [--episode-overhead S]] [--quiet] [--verbose] [--no-quantize])\n", argv[0], a);
             return 2;
         }
         continue;
@@ -423,6 +421,15 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
             for (Method &m : o.methods)
                 if (!apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", cmd, err.c_str()); return 2; }
         }
+    if (o.batch) {  // the batched twin of every method, after the sequential ones
+        const size_t nm = o.methods.size();
+        for (size_t i = 0; i < nm; ++i) {
+            Method b = o.methods[i];
+            b.rigs = (int)o.batch;
+            b.label += "/q" + std::to_string(o.batch);
+            o.methods.push_back(b);
+        }
+    }
     for (const Method &m : o.methods) {
         const char *why;
         if (gt_tuner_settings_validate(&m.s, &why) != GT_OK) {
@@ -497,78 +504,6 @@ int run_tasks(const Opts &o, long jobs, std::vector<double> &res, std::vector<in
     return failed;
 }
 
-// Rows method,run,iter,value of the runs that completed.
-int write_values(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
-    const long nm = (long)o.methods.size(), T = o.iters;
-    const size_t rowlen = (size_t)T + NSTAT;
-    FILE *f = std::fopen(o.out, "w");
-    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.out, std::strerror(errno)); return 1; }
-    std::fprintf(f, "method,run,iter,value\n");
-    for (long mi = 0; mi < nm; ++mi)
-        for (long r = 0; r < o.runs; ++r) {
-            size_t t = (size_t)(mi * o.runs + r);
-            if (!ok[t]) continue;
-            for (long i = 0; i < T; ++i)
-                std::fprintf(f, "%s,%ld,%ld,%.10g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1, res[t * rowlen + (size_t)i]);
-        }
-    if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", cmd, o.out); return 1; }
-    return 0;
-}
-
-// One row per (method, run): rollouts, rejections, aborts, DDA events, dimension, wall time.
-int write_stats(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
-    const long nm = (long)o.methods.size(), T = o.iters;
-    const size_t rowlen = (size_t)T + NSTAT;
-    FILE *f = std::fopen(o.stats, "w");
-    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.stats, std::strerror(errno)); return 1; }
-    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds\n");
-    for (long mi = 0; mi < nm; ++mi)
-        for (long r = 0; r < o.runs; ++r) {
-            size_t t = (size_t)(mi * o.runs + r);
-            const double *s = &res[t * rowlen + (size_t)T];
-            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
-                         s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8]);
-        }
-    std::fclose(f);
-    return 0;
-}
-
-// The median η [25 %, 75 %] table at a few iterations, and rollouts / rejections per run.
-void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok) {
-    const long nm = (long)o.methods.size(), T = o.iters;
-    const size_t rowlen = (size_t)T + NSTAT;
-    std::vector<long> its;
-    for (long i : {1L, 5L, 10L, 20L, 30L, 50L})
-        if (i <= T) its.push_back(i);
-    std::printf("%s: median eta [25%%, 75%%] over %ld runs (seed %ld)\n", o.plant.c_str(), o.runs, o.seed);
-    std::printf("%-14s", "method");
-    for (long i : its) std::printf("  it%-24ld", i);
-    std::printf("  roll/rej\n");
-    for (long mi = 0; mi < nm; ++mi) {
-        std::printf("%-14s", o.methods[(size_t)mi].label.c_str());
-        double rolls = 0, rej = 0;
-        int n = 0;
-        for (long i : its) {
-            std::vector<double> v;
-            for (long r = 0; r < o.runs; ++r) {
-                size_t t = (size_t)(mi * o.runs + r);
-                if (ok[t]) v.push_back(res[t * rowlen + (size_t)(i - 1)]);
-            }
-            char cell[64];
-            std::snprintf(cell, sizeof cell, "%+.4f [%+.3f,%+.3f]", quantile(v, .5), quantile(v, .25), quantile(v, .75));
-            std::printf("  %-26s", cell);
-        }
-        for (long r = 0; r < o.runs; ++r) {
-            size_t t = (size_t)(mi * o.runs + r);
-            if (!ok[t]) continue;
-            rolls += res[t * rowlen + (size_t)T];
-            rej += res[t * rowlen + (size_t)T + 2];
-            ++n;
-        }
-        std::printf("  %.1f/%.1f\n", n ? rolls / n : 0, n ? rej / n : 0);
-    }
-}
-
 }  // namespace
 
 extern "C" int gt_bench_study(int argc, char **argv) {
@@ -588,6 +523,7 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     if (o.out && write_values(o, res, ok, argv[0])) return 1;
     if (o.stats && write_stats(o, res, ok, argv[0])) return 1;
     if (!o.quiet) print_summary(o, res, ok);
+    if (!o.quiet && o.batch) print_batch_summary(o, res, ok);
     if (nbad) std::fprintf(stderr, "bench %s: %ld of %ld runs failed\n", argv[0], nbad, ntask);
     return (failed || nbad) ? 1 : 0;
 }

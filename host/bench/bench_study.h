@@ -1,0 +1,47 @@
+// `gaintune bench PLANT`: what the study's runner (bench_study.cpp) and its reports
+// (bench_study_report.cpp) share — the options, the methods, and the row layout of a result:
+// iters values η_1..η_T (by completion), then NSTAT stats.
+#ifndef GT_HOST_BENCH_STUDY_H
+#define GT_HOST_BENCH_STUDY_H
+
+#include <string>
+#include <vector>
+
+#include "gaintune/gt_tuner.h"
+
+namespace study {
+
+constexpr int NSTAT = 13;  // rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted
+                           // + simulated wall-clock at 20, 40 and iters evaluations
+
+struct Method {
+    std::string label;
+    gt_tuner_settings s;
+    int rigs = 1;  // evaluations in flight
+};
+
+struct Opts {
+    std::string plant;
+    long runs = 10, iters = 30, seed = 1, jobs = 0;
+    const char *out = nullptr, *stats = nullptr;
+    std::vector<Method> methods;
+    bool quiet = false, verbose = false;
+    int quantize = 1;
+    long batch = 0;         // --batch Q: every method also on Q rigs
+    double overhead = 0;    // --episode-overhead: seconds per episode beyond its ticks
+};
+
+// The q-quantile of v (linear interpolation); NaN when empty.
+double quantile(std::vector<double> v, double q);
+// Rows method,run,iter,value of the completed runs into o.out; 0 or 1 (message printed).
+int write_values(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
+// One row per (method, run) into o.stats; 0 or 1.
+int write_stats(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
+// The median η [25 %, 75 %] table, and rollouts / rejections per run.
+void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
+// --batch: the batched twins against the sequential methods (η at 20 and 40, wall-clock).
+void print_batch_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
+
+}  // namespace study
+
+#endif

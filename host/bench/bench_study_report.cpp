@@ -1,0 +1,120 @@
+// The reports of `gaintune bench PLANT` (bench_study.h): CSV rows, stats, the η tables.
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include <algorithm>
+
+#include "bench_study.h"
+
+namespace study {
+
+double quantile(std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    if (v.empty()) return NAN;
+    double pos = q * (double)(v.size() - 1);
+    size_t i = (size_t)pos;
+    double f = pos - (double)i;
+    return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+// Rows method,run,iter,value of the runs that completed.
+int write_values(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
+    const long nm = (long)o.methods.size(), T = o.iters;
+    const size_t rowlen = (size_t)T + NSTAT;
+    FILE *f = std::fopen(o.out, "w");
+    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.out, std::strerror(errno)); return 1; }
+    std::fprintf(f, "method,run,iter,value\n");
+    for (long mi = 0; mi < nm; ++mi)
+        for (long r = 0; r < o.runs; ++r) {
+            size_t t = (size_t)(mi * o.runs + r);
+            if (!ok[t]) continue;
+            for (long i = 0; i < T; ++i)
+                std::fprintf(f, "%s,%ld,%ld,%.10g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1, res[t * rowlen + (size_t)i]);
+        }
+    if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", cmd, o.out); return 1; }
+    return 0;
+}
+
+// One row per (method, run): rollouts, rejections, aborts, DDA events, dimension, wall time.
+int write_stats(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
+    const long nm = (long)o.methods.size(), T = o.iters;
+    const size_t rowlen = (size_t)T + NSTAT;
+    FILE *f = std::fopen(o.stats, "w");
+    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.stats, std::strerror(errno)); return 1; }
+    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds\n");
+    for (long mi = 0; mi < nm; ++mi)
+        for (long r = 0; r < o.runs; ++r) {
+            size_t t = (size_t)(mi * o.runs + r);
+            const double *s = &res[t * rowlen + (size_t)T];
+            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
+                         s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8]);
+        }
+    std::fclose(f);
+    return 0;
+}
+
+// The median η [25 %, 75 %] table at a few iterations, and rollouts / rejections per run.
+void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok) {
+    const long nm = (long)o.methods.size(), T = o.iters;
+    const size_t rowlen = (size_t)T + NSTAT;
+    std::vector<long> its;
+    for (long i : {1L, 5L, 10L, 20L, 30L, 50L})
+        if (i <= T) its.push_back(i);
+    std::printf("%s: median eta [25%%, 75%%] over %ld runs (seed %ld)\n", o.plant.c_str(), o.runs, o.seed);
+    std::printf("%-14s", "method");
+    for (long i : its) std::printf("  it%-24ld", i);
+    std::printf("  roll/rej\n");
+    for (long mi = 0; mi < nm; ++mi) {
+        std::printf("%-14s", o.methods[(size_t)mi].label.c_str());
+        double rolls = 0, rej = 0;
+        int n = 0;
+        for (long i : its) {
+            std::vector<double> v;
+            for (long r = 0; r < o.runs; ++r) {
+                size_t t = (size_t)(mi * o.runs + r);
+                if (ok[t]) v.push_back(res[t * rowlen + (size_t)(i - 1)]);
+            }
+            char cell[64];
+            std::snprintf(cell, sizeof cell, "%+.4f [%+.3f,%+.3f]", quantile(v, .5), quantile(v, .25), quantile(v, .75));
+            std::printf("  %-26s", cell);
+        }
+        for (long r = 0; r < o.runs; ++r) {
+            size_t t = (size_t)(mi * o.runs + r);
+            if (!ok[t]) continue;
+            rolls += res[t * rowlen + (size_t)T];
+            rej += res[t * rowlen + (size_t)T + 2];
+            ++n;
+        }
+        std::printf("  %.1f/%.1f\n", n ? rolls / n : 0, n ? rej / n : 0);
+    }
+}
+
+// --batch: per method, median η at 20 and 40 evaluations sequential against batched (same
+// runs), and the median over runs of the wall-clock ratio batched / sequential.
+void print_batch_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok) {
+    const long nm = (long)o.methods.size() / 2, T = o.iters;
+    const size_t rowlen = (size_t)T + NSTAT;
+    std::printf("batch q=%ld against sequential, same seeds: median eta, and median wall-clock ratio batched/sequential (episode = ticks x dt + %.3g s)\n", o.batch, o.overhead);
+    std::printf("%-14s %9s %9s %9s %9s %9s %9s %12s %12s\n", "method", "seq@20", "batch@20", "d@20", "seq@40", "batch@40", "d@40", "wall@20", "wall@last");
+    for (long mi = 0; mi < nm; ++mi) {
+        std::vector<double> e[2][2], w20, wT;
+        for (long r = 0; r < o.runs; ++r) {
+            size_t ts = (size_t)(mi * o.runs + r), tb = (size_t)((mi + nm) * o.runs + r);
+            if (!ok[ts] || !ok[tb]) continue;
+            for (int b = 0; b < 2; ++b)
+                for (int j = 0; j < 2; ++j) {
+                    long it = j ? 40 : 20;
+                    if (it <= T) e[b][j].push_back(res[(b ? tb : ts) * rowlen + (size_t)(it - 1)]);
+                }
+            if (T >= 20) w20.push_back(res[tb * rowlen + (size_t)T + 10] / res[ts * rowlen + (size_t)T + 10]);
+            wT.push_back(res[tb * rowlen + (size_t)T + 12] / res[ts * rowlen + (size_t)T + 12]);
+        }
+        double s20 = quantile(e[0][0], .5), b20 = quantile(e[1][0], .5), s40 = quantile(e[0][1], .5), b40 = quantile(e[1][1], .5);
+        std::printf("%-14s %+9.4f %+9.4f %+9.4f %+9.4f %+9.4f %+9.4f %12.3f %12.3f\n", o.methods[(size_t)mi].label.c_str(), s20, b20,
+                    b20 - s20, s40, b40, b40 - s40, quantile(w20, .5), quantile(wT, .5));
+    }
+}
+
+}  // namespace study
