@@ -88,18 +88,72 @@ static void header_line(lbuf *b, const journal_header *h) {
         h->nu, h->dim, h->method);
 }
 
-int journal_append_intent(journal *j, uint32_t seq, const double *z, int dim, char *err,
-                          size_t errcap) {
-    static lbuf b;
-    if (dim != j->h.dim) { seterr(err, errcap, "%s: intent z has %d entries, journal dim %d", j->path, dim, j->h.dim); return -1; }
-    b.n = 0; b.overflow = 0;
-    put(&b, MAGIC "I eval=%d seq=%" PRIu32, j->n_evals + 1, seq);
-    put_vec(&b, "z", z, dim);
-    if (emit(j, &b, err, errcap)) return -1;
+/* The ordering rules of I and E records (journal.h); NULL when `eval` may be recorded. */
+static const char *order_error(const journal *j, uint64_t eval, int is_eval) {
+    if (eval < 1 || eval > (uint64_t)j->n_asked + 1 || eval > GT_MAX_OBS) return "skips an evaluation (a lost record)";
+    if (j->told[eval]) return "is counted twice";
+    if (!is_eval && eval <= (uint64_t)j->n_asked) {
+        int open = 0;
+        for (int i = 0; i < j->n_open; ++i) open |= j->open[i].eval == eval;
+        if (!open) return "has an intent after it was asked without one";
+    }
+    if (!is_eval && eval == (uint64_t)j->n_asked + 1 && j->n_open >= GT_MAX_PENDING) return "opens more than GT_MAX_PENDING evaluations";
+    return NULL;
+}
+
+static void note_asked(journal *j, uint32_t eval) {
+    if (eval == (uint32_t)j->n_asked + 1) {
+        j->n_asked = (int)eval;
+        j->asked_after[eval] = j->n_evals;
+    }
+}
+
+static void note_intent(journal *j, uint32_t eval, uint32_t rig, uint32_t seq, const double *z) {
+    note_asked(j, eval);
+    int i = 0;
+    while (i < j->n_open && j->open[i].eval != eval) ++i;
+    if (i == j->n_open) j->n_open++;
+    j->open[i].eval = eval;
+    j->open[i].seq = seq;
+    j->open[i].rig = rig;
+    memcpy(j->open[i].z, z, sizeof(double) * (size_t)j->h.dim);
     j->pending = 1;
     j->pending_seq = seq;
-    memcpy(j->pending_z, z, sizeof(double) * (size_t)dim);
+    memcpy(j->pending_z, z, sizeof(double) * (size_t)j->h.dim);
     if (seq > j->last_seq) j->last_seq = seq;
+}
+
+static void note_eval(journal *j, journal_eval *e) {
+    note_asked(j, e->eval);
+    e->asked_after = j->asked_after[e->eval];
+    j->told[e->eval] = 1;
+    for (int i = 0; i < j->n_open; ++i)
+        if (j->open[i].eval == e->eval) {
+            j->open[i] = j->open[--j->n_open];
+            break;
+        }
+    j->pending = j->n_open > 0;
+    if (e->seq > j->last_seq) j->last_seq = e->seq;
+    j->n_evals++;
+}
+
+int journal_append_intent(journal *j, uint32_t seq, const double *z, int dim, char *err,
+                          size_t errcap) {
+    return journal_append_intent_rig(j, (uint32_t)j->n_evals + 1, 0, seq, z, dim, err, errcap);
+}
+
+int journal_append_intent_rig(journal *j, uint32_t eval, uint32_t rig, uint32_t seq,
+                              const double *z, int dim, char *err, size_t errcap) {
+    static lbuf b;
+    if (dim != j->h.dim) { seterr(err, errcap, "%s: intent z has %d entries, journal dim %d", j->path, dim, j->h.dim); return -1; }
+    const char *why = order_error(j, eval, 0);
+    if (why) { seterr(err, errcap, "%s: intent for evaluation %u out of order: it %s", j->path, eval, why); return -1; }
+    b.n = 0; b.overflow = 0;
+    put(&b, MAGIC "I eval=%" PRIu32 " seq=%" PRIu32, eval, seq);
+    if (rig) put(&b, " rig=%" PRIu32, rig);
+    put_vec(&b, "z", z, dim);
+    if (emit(j, &b, err, errcap)) return -1;
+    note_intent(j, eval, rig, seq, z);
     return 0;
 }
 
@@ -113,8 +167,9 @@ static int reason_ok(const char *r) {
 int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t errcap) {
     static lbuf b;
     if (j->n_evals >= GT_MAX_OBS) { seterr(err, errcap, "%s: journal full (%d evaluations)", j->path, GT_MAX_OBS); return -1; }
-    if (e->eval != (uint32_t)j->n_evals + 1) {
-        seterr(err, errcap, "%s: evaluation %u out of order (expected %d)", j->path, e->eval, j->n_evals + 1);
+    const char *why = order_error(j, e->eval, 1);
+    if (why) {
+        seterr(err, errcap, "%s: evaluation %u out of order: it %s (%d asked, %d told)", j->path, e->eval, why, j->n_asked, j->n_evals);
         return -1;
     }
     if (e->dim != j->h.dim || e->nx != j->h.nx || e->nu != j->h.nu || e->ntheta < 0 ||
@@ -130,13 +185,13 @@ int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t err
     put(&b, MAGIC "E eval=%" PRIu32 " seq=%" PRIu32 " status=%s reason=%s J=%.17g cost=%.17g "
         "p_unstable=%.17g", e->eval, e->seq, status_names[e->status], e->reason, e->J, e->cost,
         e->p_unstable);
+    if (e->rig) put(&b, " rig=%" PRIu32, e->rig);
     put_vec(&b, "z", e->z, e->dim);
     put_vec(&b, "theta", e->theta, e->ntheta);
     put_vec(&b, "K", e->K, e->nx * e->nu);
     if (emit(j, &b, err, errcap)) return -1;
-    j->evals[j->n_evals++] = *e;
-    j->pending = 0;
-    if (e->seq > j->last_seq) j->last_seq = e->seq;
+    j->evals[j->n_evals] = *e;
+    note_eval(j, &j->evals[j->n_evals]);
     return 0;
 }
 
@@ -252,19 +307,20 @@ static int parse_header(reader *r, const char *body) {
 
 static int parse_intent(reader *r, const char *body, long off) {
     journal *j = r->j;
-    uint64_t ev, seq;
+    uint64_t ev, seq, rig = 0;
     int n;
+    static double z[GT_MAX_DIM];
     if (get_u(body, "eval", &ev) || get_u(body, "seq", &seq) ||
-        get_vec(body, "z", j->pending_z, GT_MAX_DIM, &n) || n != j->h.dim)
+        get_vec(body, "z", z, GT_MAX_DIM, &n) || n != j->h.dim)
         return MALFORMED;
-    if (ev != (uint64_t)j->n_evals + 1) {
-        seterr(r->err, r->errcap, "%s: byte %ld: intent for evaluation %" PRIu64
-               " after %d evaluations", r->path, off, ev, j->n_evals);
+    if (strstr(body, " rig=") && (get_u(body, "rig", &rig) || rig > UINT32_MAX)) return MALFORMED;
+    const char *why = order_error(j, ev, 0);
+    if (why) {
+        seterr(r->err, r->errcap, "%s: byte %ld: intent for evaluation %" PRIu64 " after %d "
+               "evaluations: it %s", r->path, off, ev, j->n_evals, why);
         return -1;
     }
-    j->pending = 1;
-    j->pending_seq = (uint32_t)seq;
-    if (seq > j->last_seq) j->last_seq = (uint32_t)seq;
+    note_intent(j, (uint32_t)ev, (uint32_t)rig, (uint32_t)seq, z);
     return 0;
 }
 
@@ -289,9 +345,12 @@ static int parse_eval(reader *r, const char *body, long off) {
     if (s == JOURNAL_STATUS_COUNT || e->dim != j->h.dim || nk != j->h.nx * j->h.nu ||
         !isfinite(e->cost))
         return MALFORMED;
-    if (ev != (uint64_t)j->n_evals + 1) {
+    uint64_t rig = 0;
+    if (strstr(body, " rig=") && (get_u(body, "rig", &rig) || rig > UINT32_MAX)) return MALFORMED;
+    const char *why = order_error(j, ev, 1);
+    if (why) {
         seterr(r->err, r->errcap, "%s: byte %ld: evaluation %" PRIu64 " after %d (counted "
-               "twice or lost)", r->path, off, ev, j->n_evals);
+               "twice or lost): it %s", r->path, off, ev, j->n_evals, why);
         return -1;
     }
     e->eval = (uint32_t)ev;
@@ -299,9 +358,8 @@ static int parse_eval(reader *r, const char *body, long off) {
     e->status = (journal_status)s;
     e->nx = j->h.nx;
     e->nu = j->h.nu;
-    j->n_evals++;
-    j->pending = 0;
-    if (seq > j->last_seq) j->last_seq = (uint32_t)seq;
+    e->rig = (uint32_t)rig;
+    note_eval(j, e);
     return 0;
 }
 

@@ -50,7 +50,15 @@ typedef struct journal_eval {
     double cost;                      /* what the optimiser observed (J, or the penalty) */
     double p_unstable;                /* pre-check fraction; NAN when the check was off */
     char reason[JOURNAL_REASON_MAX];  /* abort/reject reason, no blanks; "none" when OK */
+    uint32_t rig;                     /* rig id that ran it; 0 = not recorded (one rig) */
+    int asked_after;                  /* E records before it was asked (its first I or E) */
 } journal_eval;
+
+/* An evaluation asked and sent (I record) whose E record is not written yet. */
+typedef struct journal_open_eval {
+    uint32_t eval, seq, rig;          /* the latest intent of the evaluation */
+    double z[GT_MAX_DIM];
+} journal_open_eval;
 
 typedef struct journal_domain {
     uint32_t eval;                    /* evaluations done when it happened (0 = initial) */
@@ -74,9 +82,16 @@ typedef struct journal {
     int n_domain;
     journal_domain domain[JOURNAL_MAX_DOMAIN_EVENTS];
     uint32_t last_seq;                /* highest sequence number of any I or E record */
-    int pending;                      /* 1: an intent for eval n_evals+1 has no E record */
+    int pending;                      /* 1: an intent has no E record (pending_*: the latest) */
     uint32_t pending_seq;
     double pending_z[GT_MAX_DIM];
+    /* Several rigs: E records come in completion order. Evaluation numbers are asked in order
+     * (the first I or E of eval k comes after those of 1..k-1), each has at most one E. */
+    int n_asked;                      /* highest evaluation number of any I or E record */
+    int asked_after[GT_MAX_OBS + 1];  /* by eval: E records before its first I or E */
+    unsigned char told[GT_MAX_OBS + 1]; /* by eval: 1 once its E record exists */
+    int n_open;                       /* evaluations with an intent and no E record */
+    journal_open_eval open[GT_MAX_PENDING];
     int ended;                        /* an X record was read or written */
     char end_reason[JOURNAL_REASON_MAX];
     long dropped_bytes;               /* bytes of a torn last record dropped at open */
@@ -97,6 +112,13 @@ int journal_read(journal *j, const char *path, char *err, size_t errcap);
  * updated only when the record is on disk. */
 int journal_append_intent(journal *j, uint32_t seq, const double *z, int dim, char *err,
                           size_t errcap);
+/* The intent of evaluation `eval` (asked before, or the next one: n_asked + 1; not yet told)
+ * on rig `rig` (written as rig=, unless 0). journal_append_intent is this with eval =
+ * n_evals + 1, rig 0. At most GT_MAX_PENDING evaluations open at once. */
+int journal_append_intent_rig(journal *j, uint32_t eval, uint32_t rig, uint32_t seq,
+                              const double *z, int dim, char *err, size_t errcap);
+/* e->eval must be asked (an open intent) or the next one, and not told; e->rig (0 = none) is
+ * written as rig=; e->asked_after is set by the journal. */
 int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t errcap);
 int journal_append_domain(journal *j, const journal_domain *d, char *err, size_t errcap);
 int journal_append_end(journal *j, const char *reason, char *err, size_t errcap);
