@@ -60,7 +60,7 @@ void config_default(config *c) {
 
 /* ---- parsing state ------------------------------------------------------------------------ */
 
-enum kind { K_STR, K_INT, K_U32, K_U64, K_DBL, K_DBL_NAN, K_BOOL, K_METHOD, K_SCALE, K_MAT };
+enum kind { K_STR, K_INT, K_U32, K_U64, K_DBL, K_DBL_NAN, K_BOOL, K_METHOD, K_SCALE, K_MAT, K_IDS };
 
 typedef struct key {
     const char *section, *name;
@@ -72,6 +72,7 @@ typedef struct key {
 static const key keys[] = {
     {"rig", "link", K_STR, F(link)},
     {"rig", "rig_id", K_U32, F(rig_id)},
+    {"rig", "rig_ids", K_IDS, F(rig_ids)},
     {"rig", "nx", K_INT, F(nx)},
     {"rig", "nu", K_INT, F(nu)},
     {"rig", "x0", K_MAT, F(x0)},
@@ -267,6 +268,22 @@ static int store_value(pstate *p, const key *k, const char *value) {
     char *dst = (char *)&p->c + k->off;
     char *end;
     switch (k->kind) {
+    case K_IDS: /* 1..GT_MAX_PENDING distinct ids, separated by commas or blanks */
+        for (const char *v = value; *v;) {
+            while (*v == ',' || *v == ' ' || *v == '\t') ++v;
+            if (!*v) break;
+            errno = 0;
+            unsigned long long x = strtoull(v, &end, 10);
+            if (errno || end == v || x > 0x7fffffffULL || p->c.n_rigs >= GT_MAX_PENDING) {
+                fail(p, p->line, "[rig] rig_ids needs 1..%d ids in 0..2147483647, separated by commas", GT_MAX_PENDING);
+                return 0;
+            }
+            for (int i = 0; i < p->c.n_rigs; ++i)
+                if (p->c.rig_ids[i] == x) { fail(p, p->line, "[rig] rig_ids names rig %llu twice", x); return 0; }
+            p->c.rig_ids[p->c.n_rigs++] = (uint32_t)x;
+            v = end;
+        }
+        break;
     case K_STR:
         if (strlen(value) >= CONFIG_STR_MAX) {
             fail(p, p->line, "[%s] %s is longer than %d characters", section, name,
@@ -455,6 +472,9 @@ static void validate_ranges(pstate *p) {
 #define RANGE(cond, s, n, ...) \
     do { if (!(cond)) { fail(p, KL(s, n), __VA_ARGS__); return; } } while (0)
     RANGE(c->horizon > 0, "rig", "horizon", "[rig] horizon must be > 0 steps");
+    RANGE(!KL("rig", "rig_ids") || c->n_rigs >= 1, "rig", "rig_ids", "[rig] rig_ids is empty");
+    if (c->n_rigs == 0) c->rig_ids[c->n_rigs++] = c->rig_id;
+    c->rig_id = c->rig_ids[0];
     RANGE(strstr(c->link, "://") != NULL,
           "rig", "link", "[rig] link '%s' is not a URL (lcm://, serial://, can://, loop://, ...)", c->link);
     RANGE(!KL("task", "lqr_cost") || c->lqr_cost > 0, "task", "lqr_cost",

@@ -208,6 +208,7 @@ static daemon_result session(sess *s) {
     if (identify(s)) return DAEMON_FAILED;
     report_status(s, ST_DOMAIN);
     if (setup_tuner(s)) return DAEMON_FAILED;
+    if (c->n_rigs > 1) return multi_session(s);
     if (replay_open_journal(s)) return DAEMON_FAILED;
     if (s->j.n_evals >= c->evaluations) return report_finish(s);
     int r = connect_rig(s);

@@ -64,6 +64,7 @@ typedef struct sess {
     int64_t last_regress_ms;
     int regressions;
     link_msg msg;
+    uint32_t status_rig;       /* rig id of the next tuner status (0: [rig] rig_id) */
     char err[DAEMON_ERR_MAX];
 } sess;
 
@@ -116,6 +117,10 @@ void replay_journal_verdict(const gt_tuner_query *q, journal_eval *e);
 gt_status replay_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, double *cost);
 /* Journals the tuner's DDA/VD events (replaying: skip the first *skip already journaled). */
 int replay_journal_events(sess *s, int replaying, int *skip);
+
+/* daemon_multi.c: the session with [rig] rig_ids of more than one rig (after the model and
+ * the tuner are set up): journal replay in completion order, then every idle rig gets work. */
+daemon_result multi_session(sess *s);
 
 /* daemon_report.c */
 void report_status(sess *s, int state);            /* tuner_status_t on the status link, if any */

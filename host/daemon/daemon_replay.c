@@ -53,6 +53,66 @@ static int status_matches(gt_tuner_verdict v, journal_status st) {
     return st == JOURNAL_REJECTED_INVALID;
 }
 
+/* The journaled z of evaluation `eval` (its E record, or its open intent); NULL if none. */
+static const double *journaled_z(const journal *j, uint32_t eval) {
+    for (int i = 0; i < j->n_evals; ++i)
+        if (j->evals[i].eval == eval) return j->evals[i].z;
+    for (int i = 0; i < j->n_open; ++i)
+        if (j->open[i].eval == eval) return j->open[i].z;
+    return NULL;
+}
+
+/* Asks evaluation `asked + 1` on replay and checks it against the journal. */
+static int replay_ask(sess *s, int asked) {
+    gt_tuner_query q;
+    gt_status r = asked == 0 ? gt_tuner_ask(s->tu, &q) : gt_tuner_ask_more(s->tu, &q);
+    if (r != GT_OK)
+        return fail(s, "%s: replaying the ask of evaluation %d: %s (%s)", s->c->journal, asked + 1,
+                    gt_strerror(r), gt_tuner_message(s->tu));
+    const double *z = journaled_z(&s->j, (uint32_t)asked + 1);
+    if (q.index != asked || !z || memcmp(z, q.z, sizeof(double) * (size_t)q.d))
+        return fail(s, "%s: evaluation %d does not match what the tuner asks on replay (z "
+                    "differs): the journal was written by another pipeline; move it away to start "
+                    "afresh", s->c->journal, asked + 1);
+    return 0;
+}
+
+/* Several rigs: the journal's asks and tells in the order they happened (an evaluation is
+ * asked after asked_after tells, its E record is its tell), through the same checks. */
+static int replay_in_order(sess *s, int *journaled_events) {
+    int asked = 0;
+    static gt_tuner_query pend[GT_MAX_PENDING];
+    for (int i = 0; i <= s->j.n_evals; ++i) {
+        while (asked < s->j.n_asked && s->j.asked_after[asked + 1] <= i)
+            if (replay_ask(s, asked++)) return -1;
+        if (i == s->j.n_evals) break;
+        const journal_eval *ev = &s->j.evals[i];
+        int np = gt_tuner_pending(s->tu, pend, GT_MAX_PENDING), k = 0;
+        while (k < np && pend[k].index + 1 != (int)ev->eval) ++k;
+        if (k == np || !status_matches(pend[k].verdict, ev->status))
+            return fail(s, "%s: evaluation %u does not match what the tuner asked on replay "
+                        "(verdict differs, or it was never asked)", s->c->journal, ev->eval);
+        double told;
+        gt_status r = replay_tell(s, &pend[k], ev, &told);
+        if (r != GT_OK)
+            return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
+                        gt_strerror(r), gt_tuner_message(s->tu));
+        if (told != ev->cost)
+            return fail(s, "%s: evaluation %u: the tuner tells cost %.17g on replay, the journal "
+                        "says %.17g: the journal was written by another pipeline", s->c->journal,
+                        ev->eval, told, ev->cost);
+        if (ev->status != JOURNAL_OK) s->n_rejected++;
+        if (replay_journal_events(s, 1, journaled_events)) return -1;
+    }
+    if (s->j.n_evals) {
+        s->last_cost = s->j.evals[s->j.n_evals - 1].cost;
+        if (!s->o->quiet)
+            fprintf(s->out, "journal: resumed %s: %d evaluations replayed in completion order\n",
+                    s->c->journal, s->j.n_evals);
+    }
+    return 0;
+}
+
 /* Open (or resume) the journal and replay it, in order, through the fresh tuner. */
 int replay_open_journal(sess *s) {
     journal_header h;
@@ -82,6 +142,7 @@ int replay_open_journal(sess *s) {
         gt_tuner_box(s->tu, d.lo, d.hi);
         if (journal_append_domain(&s->j, &d, e, sizeof e)) return fail(s, "%s", e);
     }
+    if (s->c->n_rigs > 1) return replay_in_order(s, &journaled_events);
     for (int i = 0; i < s->j.n_evals; ++i) {
         const journal_eval *ev = &s->j.evals[i];
         gt_tuner_query *q = &s->q;

@@ -13,7 +13,7 @@ void report_status(sess *s, int state) {
     if (!s->status_lk) return;
     static gtmsg_tuner_status_t ts;
     memset(&ts, 0, sizeof ts);
-    ts.rig_id = (int32_t)s->c->rig_id;
+    ts.rig_id = (int32_t)(s->status_rig ? s->status_rig : s->c->rig_id);
     ts.seq = ++s->status_seq;
     ts.iteration = s->j.n_evals;
     ts.max_iterations = s->c->evaluations;
