@@ -23,6 +23,8 @@ typedef struct mrig {
     journal_eval e;
     int64_t done_seq;           /* its last answered sequence and that report's cost */
     double done_cost;
+    int have_ack, ack_accepted; /* the ack of the sequence in flight (a different one: two rigs) */
+    int64_t ack_tick;
 } mrig;
 
 static struct {
@@ -159,6 +161,7 @@ static int start(sess *s, mrig *r, const gt_tuner_query *q) {
     record_of(s, q, r->id, &r->e);
     r->seq = seq;
     r->sends = 0;
+    r->have_ack = 0;
     r->state = R_ACK;
     r->deadline_ms = now_ms() + s->c->ack_timeout_ms;
     return send_gains_to(s, r);
@@ -217,7 +220,7 @@ static int on_status(sess *s) {
     mrig *r = rig_of(st.rig_id);
     if (!r) return 0;
     int64_t t = now_ms();
-    if (r->heard && st.seq < r->status_seq) { /* one reboot goes back once; two rigs again and again */
+    if (r->heard && st.seq < r->status_seq && !M.stopping) { /* one reboot goes back once; two rigs again and again */
         if (t - r->last_regress_ms < 5000 && ++r->regressions >= 2)
             return two_rigs(s, r, "their status counters interleave");
         if (t - r->last_regress_ms >= 5000) r->regressions = 1;
@@ -247,7 +250,13 @@ static int on_ack(sess *s) {
     if (!r) return 0;
     r->last_heard_ms = now_ms();
     if (a.seq > r->rig_last_seq) r->rig_last_seq = a.seq;
-    if (r->state != R_ACK || a.seq != r->seq) return 0;
+    if (r->state < R_ACK || a.seq != r->seq) return 0;
+    if (r->have_ack && (a.tick != r->ack_tick || a.accepted != r->ack_accepted))
+        return two_rigs(s, r, "two different acks for one sequence");
+    r->have_ack = 1;
+    r->ack_tick = a.tick;
+    r->ack_accepted = a.accepted;
+    if (r->state != R_ACK) return 0; /* a re-sent ack of an episode already running */
     if (a.accepted) {
         r->state = R_REPORT;
         r->sends = 0;
@@ -331,8 +340,8 @@ static int pump(sess *s, int wait_ms) {
     if (r == 0) return 0;
     switch (s->msg.type) {
     case FWI_MSG_RIG_STATUS: return on_status(s);
-    case FWI_MSG_ACK: return on_ack(s);
-    case FWI_MSG_REPORT: return on_report(s);
+    case FWI_MSG_ACK: return M.stopping ? 0 : on_ack(s);     /* stopping: nothing is told any more, */
+    case FWI_MSG_REPORT: return M.stopping ? 0 : on_report(s); /* what is in flight is re-run on resume */
     default: return 0;
     }
 }
@@ -367,6 +376,7 @@ daemon_result multi_session(sess *s) {
     for (int i = 0; i < np; ++i) M.queue[M.nq++] = pend[i];
     M.first_untold = np > 0 && pend[0].index == 0;
     if (np && !s->o->quiet) fprintf(s->out, "journal: %d evaluations in flight are re-queued\n", np);
+    fflush(s->out);
     if (s->j.n_evals >= c->evaluations) return report_finish(s);
     link_settings ls;
     link_settings_default(&ls);

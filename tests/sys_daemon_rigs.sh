@@ -1,0 +1,144 @@
+#!/usr/bin/env bash
+# Sim-in-the-loop with several rigs: gaintune-sim instances with distinct rig ids and gaintuned
+# ([rig] rig_ids) in separate processes on one LCM URL. Also `make run RIGS=N` (with --run N):
+# the 20-evaluation Furuta session of configs/furuta_lcm.ini on N simulated rigs in real time,
+# outputs in build/run-rigs/, and the line `rigs=N wall_s=… best_cost=… eta=… evaluations=…`.
+#
+# Test mode (private port, 3 rigs, 1 s episodes, temp dir):
+#   1. a session completes: every evaluation journaled exactly once, run on more than one rig;
+#   2. gaintuned killed -9 at 10 points while evaluations are in flight, restarted each time:
+#      the session completes, every evaluation exactly once in the final journal;
+#   3. one rig killed -9 mid-episode: its evaluation is re-run on another rig, the session
+#      completes on the others;
+#   4. two processes claiming one rig id: the session stops with a clear message.
+set -u
+BIN=${BIN:-build/bin}
+MODE=test
+N=3
+if [ "${1:-}" = "--run" ]; then MODE=run; N=${2:-4}; fi
+for b in gaintune-sim gaintuned; do
+  [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
+done
+if [ "$MODE" = run ]; then
+  OUT=build/run-rigs
+  mkdir -p "$OUT"
+  URL="udpm://239.255.76.67:7667?ttl=0"
+  EVALS=20
+  HORIZON=1250
+else
+  OUT=$(mktemp -d /tmp/gt_sys_daemon_rigs.XXXXXX)
+  PORT=$((20000 + $$ % 20000))
+  URL="udpm://239.255.76.67:$PORT?ttl=0"
+  EVALS=12
+  HORIZON=250
+fi
+CFG=$OUT/furuta_rigs.ini
+JOURNAL=$OUT/furuta_rigs.journal
+LOG=$OUT/furuta_sysid.lcm
+ids=$(seq -s, 1 "$N")
+write_cfg() { # $1 = rig ids
+  sed -e "s#^link = .*#link = lcm://$URL#" -e "s#^rig_id = .*#rig_ids = $1#" \
+      -e "s#^log = .*#log = $LOG#" -e "s#^path = .*#path = $JOURNAL#" \
+      -e "s#^plot = .*#plot = $OUT/furuta_rigs_convergence.png#" \
+      -e "s#^best_k = .*#best_k = $OUT/furuta_rigs_best_K.csv#" \
+      -e "s#^status_url = .*#status_url = $URL#" -e "s#^evaluations = .*#evaluations = $EVALS#" \
+      -e "s#^horizon = .*#horizon = $HORIZON#" configs/furuta_lcm.ini > "$CFG"
+}
+write_cfg "$ids"
+[ -s "$LOG" ] || "$BIN/gaintune-sim" --system furuta --no-quantize --record "$LOG" > "$OUT/record.out" 2>&1
+
+SIMS=()
+start_rig() { # $1 = rig id; the pid goes to SIM_PID
+  "$BIN/gaintune-sim" --system furuta --link "lcm://$URL" --realtime --rig-id "$1" >> "$OUT/sim$1.out" 2>&1 &
+  SIM_PID=$!
+  SIMS[$1]=$SIM_PID
+}
+stop_rigs() {
+  for p in "${SIMS[@]}"; do kill -TERM "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
+  SIMS=()
+}
+cleanup() { stop_rigs; [ "$MODE" = test ] && [ -z "${GT_KEEP:-}" ] && rm -rf "$OUT"; }
+trap cleanup EXIT
+evals_once() { # every evaluation 1..EVALS has exactly one E record
+  [ "$(grep -c '^GTJ1 E ' "$JOURNAL")" -eq "$EVALS" ] &&
+  [ "$(grep '^GTJ1 E ' "$JOURNAL" | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -n | uniq | wc -l)" -eq "$EVALS" ]
+}
+open_intents() { # evaluations with an I record and no E record
+  comm -23 <(grep '^GTJ1 I ' "$JOURNAL" | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -u) \
+           <(grep '^GTJ1 E ' "$JOURNAL" | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -u) | wc -l
+}
+
+if [ "$MODE" = run ]; then
+  rm -f "$JOURNAL"
+  for r in $(seq 1 "$N"); do start_rig "$r"; done
+  t0=$(date +%s.%N)
+  timeout 300 "$BIN/gaintuned" --config "$CFG" | tee "$OUT/gaintuned.out"
+  rc=${PIPESTATUS[0]}
+  t1=$(date +%s.%N)
+  stop_rigs
+  last=$(tail -n 1 "$OUT/gaintuned.out")
+  [ "$rc" -eq 0 ] && [[ "$last" =~ ^best_cost= ]] || { echo "make run RIGS=$N: gaintuned exit $rc"; exit 1; }
+  printf 'rigs=%d wall_s=%.1f %s\n' "$N" "$(awk -v a="$t0" -v b="$t1" 'BEGIN{print b-a}')" "$last"
+  exit 0
+fi
+
+n=0; failed=0
+ok()   { n=$((n + 1)); echo "ok $n - $1"; }
+bad()  { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
+check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
+
+# 1. a whole session on three rigs
+rm -f "$JOURNAL"
+for r in 1 2 3; do start_rig "$r"; done
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d1.out" 2> "$OUT/d1.err"; rc=$?
+check "3 rigs: gaintuned exit 0 (got $rc)" '[ "$rc" -eq 0 ]'
+check "3 rigs: final line ($(tail -n 1 "$OUT/d1.out"))" '[[ "$(tail -n 1 "$OUT/d1.out")" =~ ^best_cost=[0-9.e+-]+\ eta=[-0-9.e+]+\ evaluations=$EVALS$ ]]'
+check "3 rigs: every evaluation journaled exactly once" evals_once
+check "3 rigs: evaluations ran on all three rigs" \
+  '[ "$(grep "^GTJ1 E " "$JOURNAL" | sed -n "s/.* rig=\([0-9]*\) .*/\1/p" | sort -u | wc -l)" -eq 3 ]'
+
+# 2. gaintuned killed -9 at 10 points with evaluations in flight, restarted after each
+rm -f "$JOURNAL"
+kills=0; inflight=0
+for delay in 1.3 0.9 1.7 1.1 0.7 1.5 1.2 0.8 1.6 1.0; do
+  "$BIN/gaintuned" --config "$CFG" >> "$OUT/d2.out" 2>> "$OUT/d2.err" &
+  dp=$!
+  sleep "$delay"
+  if kill -9 "$dp" 2>/dev/null; then kills=$((kills + 1)); fi
+  wait "$dp" 2>/dev/null
+  [ "$(open_intents)" -ge 1 ] && inflight=$((inflight + 1))
+done
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d2f.out" 2>> "$OUT/d2.err"; rc=$?
+check "kill -9 x10: $kills kills, $inflight of them with evaluations in flight" '[ "$kills" -eq 10 ] && [ "$inflight" -ge 5 ]'
+check "kill -9 x10: the resumed session completes (exit $rc)" '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d2f.out")" =~ evaluations=$EVALS$ ]]'
+check "kill -9 x10: every evaluation exactly once in the final journal" evals_once
+check "kill -9 x10: every resume replayed in completion order" \
+  '[ "$(grep -c "replayed in completion order" "$OUT/d2.out" "$OUT/d2f.out" | awk -F: "{s+=\$2} END {print s}")" -ge 9 ]'
+
+# 3. one rig killed -9 mid-episode
+rm -f "$JOURNAL"
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d3.out" 2> "$OUT/d3.err" &
+dp=$!
+sleep 2.5
+kill -9 "${SIMS[2]}"; wait "${SIMS[2]}" 2>/dev/null; unset 'SIMS[2]'
+wait "$dp"; rc=$?
+check "rig 2 killed -9: the session completes on the others (exit $rc)" '[ "$rc" -eq 0 ]'
+check "rig 2 killed -9: its evaluation re-queued ($(grep -o "rig 2 out: evaluation [0-9]* re-queued" "$OUT/d3.out"))" \
+  'grep -q "rig 2 out: evaluation [0-9]* re-queued" "$OUT/d3.out"'
+ev=$(sed -n 's/^rig 2 out: evaluation \([0-9]*\) re-queued.*/\1/p' "$OUT/d3.out" | head -1)
+check "rig 2 killed -9: evaluation ${ev:-?} sent to rig 2, then run on another rig" \
+  '[ -n "$ev" ] && grep -q "^GTJ1 I eval=$ev .* rig=2 " "$JOURNAL" && grep "^GTJ1 E eval=$ev " "$JOURNAL" | grep -qv " rig=2 "'
+check "rig 2 killed -9: every evaluation exactly once" evals_once
+
+# 4. two processes claiming rig 2 (the second one started later, with its own noise seed)
+start_rig 2
+sleep 1.5
+"$BIN/gaintune-sim" --system furuta --seed 9 --link "lcm://$URL" --realtime --rig-id 2 >> "$OUT/sim2b.out" 2>&1 &
+SIMS[9]=$!
+rm -f "$JOURNAL"
+timeout 60 "$BIN/gaintuned" --config "$CFG" > "$OUT/d4.out" 2> "$OUT/d4.err"; rc=$?
+check "two processes as rig 2: exit 1 with a clear message" \
+  '[ "$rc" -eq 1 ] && grep -q "two rigs answer as rig 2 .*rig ids must be unique" "$OUT/d4.err"'
+
+[ $failed -eq 0 ] || { echo "# gaintuned stderr:"; for f in "$OUT"/d*.err; do tail -n 3 "$f" | sed "s|^|# $(basename "$f"): |"; done; }
+exit $failed
