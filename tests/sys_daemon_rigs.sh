@@ -2,7 +2,10 @@
 # Sim-in-the-loop with several rigs: gaintune-sim instances with distinct rig ids and gaintuned
 # ([rig] rig_ids) in separate processes on one LCM URL. Also `make run RIGS=N` (with --run N):
 # the 20-evaluation Furuta session of configs/furuta_lcm.ini on N simulated rigs in real time,
-# outputs in build/run-rigs/, and the line `rigs=N wall_s=… best_cost=… eta=… evaluations=…`.
+# outputs in build/run-rigs/, and the line `rigs=N wall_s=… best_cost=… eta=… evaluations=…`
+# (wall_s: gaintuned's start to its exit; eta against the nominal LQR's cost on the simulated
+# plant, as `make run`). `--run N --compare` (make run RIGS=N COMPARE=1) first runs the same
+# session on one rig and prints both lines and wall_ratio=.
 #
 # Test mode (private port, 3 rigs, 1 s episodes, temp dir):
 #   1. a session completes: every evaluation journaled exactly once, run on more than one rig;
@@ -15,7 +18,8 @@ set -u
 BIN=${BIN:-build/bin}
 MODE=test
 N=3
-if [ "${1:-}" = "--run" ]; then MODE=run; N=${2:-4}; fi
+COMPARE=0
+if [ "${1:-}" = "--run" ]; then MODE=run; N=${2:-4}; [ "${3:-}" = "--compare" ] && COMPARE=1; fi
 for b in gaintune-sim gaintuned; do
   [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
 done
@@ -69,16 +73,30 @@ open_intents() { # evaluations with an I record and no E record
 }
 
 if [ "$MODE" = run ]; then
-  rm -f "$JOURNAL"
-  for r in $(seq 1 "$N"); do start_rig "$r"; done
-  t0=$(date +%s.%N)
-  timeout 300 "$BIN/gaintuned" --config "$CFG" | tee "$OUT/gaintuned.out"
-  rc=${PIPESTATUS[0]}
-  t1=$(date +%s.%N)
-  stop_rigs
-  last=$(tail -n 1 "$OUT/gaintuned.out")
-  [ "$rc" -eq 0 ] && [[ "$last" =~ ^best_cost= ]] || { echo "make run RIGS=$N: gaintuned exit $rc"; exit 1; }
-  printf 'rigs=%d wall_s=%.1f %s\n' "$N" "$(awk -v a="$t0" -v b="$t1" 'BEGIN{print b-a}')" "$last"
+  # J_LQR for eta: the nominal LQR on the simulated plant through the firmware controller
+  "$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_lqr.csv" &&
+    JLQR=$("$BIN/gaintune-sim" --system furuta --episode --gains "$OUT/K_lqr.csv" | sed -n 's/^cost=\([^ ]*\) .*/\1/p')
+  session() { # $1 = rigs; prints the rigs= line, sets WALL
+    write_cfg "$(seq -s, 1 "$1")"
+    [ -n "${JLQR:-}" ] && sed -i "s/^R = \(.*\)$/R = \1\nlqr_cost = $JLQR/" "$CFG"
+    rm -f "$JOURNAL"
+    for r in $(seq 1 "$1"); do start_rig "$r"; done
+    local t0 t1 rc last
+    t0=$(date +%s.%N)
+    timeout 400 "$BIN/gaintuned" --config "$CFG" | tee "$OUT/gaintuned-$1.out"
+    rc=${PIPESTATUS[0]}
+    t1=$(date +%s.%N)
+    stop_rigs
+    last=$(tail -n 1 "$OUT/gaintuned-$1.out")
+    [ "$rc" -eq 0 ] && [[ "$last" =~ ^best_cost= ]] || { echo "make run RIGS=$1: gaintuned exit $rc"; exit 1; }
+    WALL=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.1f", b-a}')
+    LINE="rigs=$1 wall_s=$WALL $last"
+  }
+  if [ "$COMPARE" = 1 ]; then session 1; W1=$WALL; L1=$LINE; fi
+  session "$N"
+  [ "$COMPARE" = 1 ] && echo "$L1"
+  echo "$LINE"
+  [ "$COMPARE" = 1 ] && awk -v a="$WALL" -v b="$W1" -v n="$N" 'BEGIN{printf "wall_ratio=%.3f (rigs=%d over rigs=1)\n", a/b, n}'
   exit 0
 fi
 

@@ -269,19 +269,17 @@ static int store_value(pstate *p, const key *k, const char *value) {
     char *end;
     switch (k->kind) {
     case K_IDS: /* 1..GT_MAX_PENDING distinct ids, separated by commas or blanks */
-        for (const char *v = value; *v;) {
-            while (*v == ',' || *v == ' ' || *v == '\t') ++v;
-            if (!*v) break;
+        for (const char *v = value + strspn(value, ", \t"); *v; v = end + strspn(end, ", \t")) {
             errno = 0;
             unsigned long long x = strtoull(v, &end, 10);
-            if (errno || end == v || x > 0x7fffffffULL || p->c.n_rigs >= GT_MAX_PENDING) {
-                fail(p, p->line, "[rig] rig_ids needs 1..%d ids in 0..2147483647, separated by commas", GT_MAX_PENDING);
+            int dup = 0;
+            for (int i = 0; i < p->c.n_rigs; ++i) dup |= p->c.rig_ids[i] == x;
+            if (errno || end == v || x > 0x7fffffffULL || p->c.n_rigs >= GT_MAX_PENDING || dup) {
+                fail(p, p->line, "[rig] rig_ids needs 1..%d distinct ids in 0..2147483647, "
+                     "separated by commas", GT_MAX_PENDING);
                 return 0;
             }
-            for (int i = 0; i < p->c.n_rigs; ++i)
-                if (p->c.rig_ids[i] == x) { fail(p, p->line, "[rig] rig_ids names rig %llu twice", x); return 0; }
             p->c.rig_ids[p->c.n_rigs++] = (uint32_t)x;
-            v = end;
         }
         break;
     case K_STR:
@@ -556,53 +554,4 @@ int config_load_string(config *c, const char *text, const char *name, char *err,
     snprintf(p.c.path, sizeof p.c.path, "%s", name);
     p.s = text;
     return run(c, &p, err, errcap);
-}
-
-/* ---- fingerprint -------------------------------------------------------------------------- */
-
-typedef struct canon_buf { char *s; size_t cap, len; } canon_buf;
-
-static void cat(canon_buf *b, uint64_t *h, const char *fmt, ...) {
-    char tmp[512];
-    va_list ap;
-    va_start(ap, fmt);
-    int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
-    va_end(ap);
-    if (n < 0) return;
-    if ((size_t)n >= sizeof tmp) n = (int)sizeof tmp - 1;
-    *h = gt_fnv1a64(*h, tmp, (size_t)n);
-    if (b->s && b->len + (size_t)n + 1 < b->cap) {
-        memcpy(b->s + b->len, tmp, (size_t)n);
-        b->len += (size_t)n;
-        b->s[b->len] = 0;
-    }
-}
-
-static void cat_vec(canon_buf *b, uint64_t *h, const char *name, const double *v, int n) {
-    cat(b, h, "%s=", name);
-    for (int i = 0; i < n; ++i) cat(b, h, "%s%.17g", i ? "," : "", v[i]);
-    cat(b, h, ";");
-}
-
-uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
-    uint64_t h = GT_FNV1A64_BASIS;
-    canon_buf b = {canon, canoncap, 0};
-    if (canon && canoncap) canon[0] = 0;
-    cat(&b, &h, "rig_id=%u;nx=%d;nu=%d;horizon=%d;", c->rig_id, c->nx, c->nu, c->horizon);
-    cat_vec(&b, &h, "x0", c->x0, c->nx);
-    cat_vec(&b, &h, "Q", c->Q, c->nx * c->nx);
-    cat_vec(&b, &h, "R", c->R, c->nu * c->nu);
-    cat_vec(&b, &h, "window", c->state_window, c->nx);
-    cat(&b, &h, "log=%s;model_samples=%d;method=%s;beta=%.17g;gamma=%.17g;seed=%llu;",
-        c->sysid_log, c->model_samples, gt_tuner_method_name(c->method), c->beta, c->gamma,
-        (unsigned long long)c->seed);
-    if (isnan(c->penalty)) cat(&b, &h, "penalty=initial;");
-    else cat(&b, &h, "penalty=%.17g;", c->penalty);
-    /* only when set, so the fingerprints of configs without it stay what they were */
-    if (c->penalty_floor > 0) cat(&b, &h, "penalty_floor=%.17g;", c->penalty_floor);
-    cat(&b, &h, "k_abs_max=%.17g;scale=%d;vd_every=%d;rembo_dim=%d;", c->k_abs_max,
-        c->domain_scale_literal, c->vd_every, c->rembo_dim);
-    cat(&b, &h, "precheck=%d;threshold=%.17g;psamples=%d;", c->precheck, c->precheck_threshold,
-        c->precheck_samples);
-    return h;
 }
