@@ -223,6 +223,26 @@ static void test_shipped_example_configs_parse(void **s) {
     assert_non_null(strstr(err, "configs/does_not_exist.ini: cannot open"));
 }
 
+static void test_rig_ids_list_the_rigs_of_one_link(void **s) {
+    (void)s;
+    config c;
+    char err[CONFIG_ERR_MAX] = "", t[2048];
+    assert_int_equal(config_load_string(&c, good, "t.ini", err, sizeof err), 0);
+    assert_int_equal(c.n_rigs, 1); /* rig_id alone */
+    assert_int_equal(c.rig_ids[0], c.rig_id);
+    replace(t, sizeof t, good, "[task]", "rig_ids = 4, 2,7\n[task]");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_int_equal(c.n_rigs, 3);
+    assert_true(c.rig_ids[0] == 4 && c.rig_ids[1] == 2 && c.rig_ids[2] == 7);
+    assert_int_equal(c.rig_id, 4); /* the first is the rig whose log is read */
+    replace(t, sizeof t, good, "[task]", "rig_ids = 1, 2, 1\n[task]");
+    expect_error(t, "rig_ids needs 1..8 distinct ids");
+    replace(t, sizeof t, good, "[task]", "rig_ids = 1,2,3,4,5,6,7,8,9\n[task]");
+    expect_error(t, "rig_ids needs 1..8 distinct ids");
+    replace(t, sizeof t, good, "[task]", "rig_ids = 1, x\n[task]");
+    expect_error(t, "t.ini:");
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_good_config_reads_matrices_over_continuation_lines),
@@ -237,6 +257,7 @@ int main(void) {
         cmocka_unit_test(test_overlong_line_is_an_error_not_a_silent_truncation),
         cmocka_unit_test(test_fingerprint_covers_meaning_not_paths_or_timeouts),
         cmocka_unit_test(test_shipped_example_configs_parse),
+        cmocka_unit_test(test_rig_ids_list_the_rigs_of_one_link),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -127,6 +127,49 @@ static void test_intent_without_evaluation_is_pending_after_reopen(void **s) {
     assert_memory_equal(J.pending_z, z, sizeof z);
 }
 
+/* Several rigs: asked in order, told in completion order, each once; the order survives a reopen. */
+static void test_several_rigs_tell_out_of_order_and_reopen_keeps_the_order(void **s) {
+    (void)s;
+    char err[JOURNAL_ERR_MAX];
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    journal_eval e1 = make_eval(1, JOURNAL_OK), e2 = make_eval(2, JOURNAL_OK), e3 = make_eval(3, JOURNAL_OK);
+    assert_int_equal(journal_append_intent_rig(&J, 1, 5, 101, e1.z, 4, err, sizeof err), 0);
+    e1.rig = 5;
+    assert_int_equal(journal_append_eval(&J, &e1, err, sizeof err), 0);
+    assert_int_equal(journal_append_intent_rig(&J, 2, 5, 102, e2.z, 4, err, sizeof err), 0);
+    assert_int_equal(journal_append_intent_rig(&J, 3, 6, 103, e3.z, 4, err, sizeof err), 0);
+    e3.rig = 6;
+    assert_int_equal(journal_append_eval(&J, &e3, err, sizeof err), 0); /* 3 completes before 2 */
+    assert_int_equal(journal_append_eval(&J, &e3, err, sizeof err), -1);
+    assert_non_null(strstr(err, "counted twice"));
+    journal_eval e5 = make_eval(5, JOURNAL_OK);
+    assert_int_equal(journal_append_eval(&J, &e5, err, sizeof err), -1); /* 4 was never asked */
+    assert_non_null(strstr(err, "skips an evaluation"));
+    double z4[4] = {4, 4, 4, 4};
+    assert_int_equal(journal_append_intent_rig(&J, 4, 6, 104, z4, 4, err, sizeof err), 0);
+    journal_close(&J);
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    assert_int_equal(J.n_evals, 2);
+    assert_int_equal(J.n_asked, 4);
+    assert_true(J.evals[0].eval == 1 && J.evals[1].eval == 3);
+    assert_true(J.evals[0].rig == 5 && J.evals[1].rig == 6);
+    assert_true(J.asked_after[1] == 0 && J.asked_after[2] == 1 && J.asked_after[3] == 1 && J.asked_after[4] == 2);
+    assert_int_equal(J.n_open, 2); /* 2 on rig 5, 4 on rig 6 */
+    int saw2 = 0, saw4 = 0;
+    for (int i = 0; i < J.n_open; ++i) {
+        saw2 |= J.open[i].eval == 2 && J.open[i].rig == 5 && J.open[i].seq == 102;
+        saw4 |= J.open[i].eval == 4 && J.open[i].rig == 6 && !memcmp(J.open[i].z, z4, sizeof z4);
+    }
+    assert_true(saw2 && saw4);
+    /* evaluation 2 re-queued to rig 6 with a new sequence, then told */
+    assert_int_equal(journal_append_intent_rig(&J, 2, 6, 105, e2.z, 4, err, sizeof err), 0);
+    e2.rig = 6;
+    e2.seq = 105;
+    assert_int_equal(journal_append_eval(&J, &e2, err, sizeof err), 0);
+    assert_int_equal(J.n_open, 1);
+    assert_int_equal(J.last_seq, 105);
+}
+
 static void test_torn_last_record_is_dropped_at_every_cut_point(void **s) {
     (void)s;
     char err[JOURNAL_ERR_MAX];
@@ -249,6 +292,7 @@ int main(void) {
         cmocka_unit_test(test_crc32_matches_the_ieee_check_value),
         cmocka_unit_test_setup_teardown(test_records_round_trip_exactly, setup, teardown),
         cmocka_unit_test_setup_teardown(test_intent_without_evaluation_is_pending_after_reopen, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_several_rigs_tell_out_of_order_and_reopen_keeps_the_order, setup, teardown),
         cmocka_unit_test_setup_teardown(test_torn_last_record_is_dropped_at_every_cut_point, setup, teardown),
         cmocka_unit_test_setup_teardown(test_corrupt_record_followed_by_good_ones_is_refused_with_offset, setup, teardown),
         cmocka_unit_test_setup_teardown(test_journal_of_another_config_is_refused_and_left_intact, setup, teardown),
