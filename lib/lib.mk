@@ -21,5 +21,5 @@ BENCH_TARGETS += bench-bo
 # The GP/BO inner loops (Cholesky rows, triangular solves, kernel sums) need -O3's loop
 # vectorisation; sanitizer builds keep their own -O1.
 ifeq ($(SAN),)
-$(OBJ)/lib/src/gp.o $(OBJ)/lib/src/bo.o $(OBJ)/lib/src/opt.o: CXXFLAGS += -O3
+$(OBJ)/lib/src/gp.o $(OBJ)/lib/src/gp_fit.o $(OBJ)/lib/src/bo.o $(OBJ)/lib/src/bo_batch.o $(OBJ)/lib/src/opt.o: CXXFLAGS += -O3
 endif

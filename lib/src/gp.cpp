@@ -8,111 +8,9 @@
 #include "gp_internal.hpp"
 #include "kernel.hpp"
 
-namespace {
-
-constexpr int NM = GT_MAX_OBS + GT_MAX_PENDING;  // rows: data, then fantasies
-constexpr int DM = GT_MAX_DIM;  // row stride of the n×d matrices
-constexpr double LOG_2PI = 1.8378770664093453;
-constexpr double SF_MIN = 0.05, SF_MAX = 20.0;  // σ_f bounds (standardised units)
-
-struct Hyp {  // kernel constants derived from h
-    double ils2[GT_MAX_DIM];
-    double sf2, sn2;
-};
-
-}  // namespace
-
-struct gt_gp {
-    gt_gp_settings s;
-    int d, n;
-    int nf;                  // fantasies in rows n..n+nf−1 of X, U, L (targets: the posterior mean)
-    double lo[DM], w[DM];
-    double h[GT_OPT_MAX_N];
-    Hyp hy;
-    double ymean, yscale;
-    double *X, *U;           // NM×DM: raw and unit-cube inputs (data rows, then fantasy rows)
-    double *y, *r, *alpha;   // NM: raw targets, residual standardised targets, (K+σ²I)⁻¹ r
-    double *L;               // NM×NM: lower Cholesky factor of the stored data
-    double *W, *W2;          // NM×NM scratch (log evidence, refactorisation)
-    double *v1, *v2, *ks, *gs;  // NM scratch (predict)
-    double *Ut;              // NM×DM scratch (set_box)
-    gt_opt_work ow;
-    double hlo[GT_OPT_MAX_N], hhi[GT_OPT_MAX_N], hbest[GT_OPT_MAX_N], htry[GT_OPT_MAX_N];
-    double *buf;
-};
+using namespace gt::gpi;
 
 namespace {
-
-void make_hyp(const gt_gp *gp, const double *h, Hyp *hy) {
-    for (int k = 0; k < gp->d; ++k) hy->ils2[k] = std::exp(-2.0 * h[k]);
-    hy->sf2 = std::exp(2.0 * h[gp->d]);
-    hy->sn2 = std::exp(2.0 * h[gp->d + 1]);
-}
-
-// Four independent accumulators: without -ffast-math the compiler keeps a single-chain
-// reduction latency-bound; this fixed order is still deterministic across runs.
-inline double dot(const double *a, const double *b, int n) {
-    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    int i = 0;
-    for (; i + 4 <= n; i += 4) {
-        s0 += a[i] * b[i];
-        s1 += a[i + 1] * b[i + 1];
-        s2 += a[i + 2] * b[i + 2];
-        s3 += a[i + 3] * b[i + 3];
-    }
-    for (; i < n; ++i) s0 += a[i] * b[i];
-    return (s0 + s1) + (s2 + s3);
-}
-
-// Σ_k (a_k − b_k)² / λ_k², with the same four-accumulator order as dot().
-inline double sqdist(const double *a, const double *b, const double *ils2, int d) {
-    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    int k = 0;
-    for (; k + 4 <= d; k += 4) {
-        double t0 = a[k] - b[k], t1 = a[k + 1] - b[k + 1], t2 = a[k + 2] - b[k + 2], t3 = a[k + 3] - b[k + 3];
-        s0 += t0 * t0 * ils2[k];
-        s1 += t1 * t1 * ils2[k + 1];
-        s2 += t2 * t2 * ils2[k + 2];
-        s3 += t3 * t3 * ils2[k + 3];
-    }
-    for (; k < d; ++k) {
-        double t = a[k] - b[k];
-        s0 += t * t * ils2[k];
-    }
-    return (s0 + s1) + (s2 + s3);
-}
-
-// Row i of the Cholesky factor from row i of K (already in A[i][0..i]), in place
-// (Cholesky–Banachiewicz). The same code extends a factor by one row and builds it from scratch,
-// so an incremental update and a full factorisation give bit-identical factors.
-bool chol_row(double *A, int i) {
-    double *ri = A + (size_t)i * NM;
-    for (int j = 0; j < i; ++j) {
-        const double *rj = A + (size_t)j * NM;
-        ri[j] = (ri[j] - dot(ri, rj, j)) / rj[j];
-    }
-    double p = ri[i] - dot(ri, ri, i);
-    if (!(p > 0) || !std::isfinite(p)) return false;
-    ri[i] = std::sqrt(p);
-    return true;
-}
-
-void fwd(const double *L, int n, const double *b, double *x) {
-    for (int i = 0; i < n; ++i) {
-        const double *ri = L + (size_t)i * NM;
-        x[i] = (b[i] - dot(ri, x, i)) / ri[i];
-    }
-}
-
-// Solves Lᵀ x = b in place (x = b on entry), row-wise axpy.
-void bwd_inplace(const double *L, int n, double *x) {
-    for (int i = n - 1; i >= 0; --i) {
-        const double *ri = L + (size_t)i * NM;
-        x[i] /= ri[i];
-        double xi = x[i];
-        for (int k = 0; k < i; ++k) x[k] -= ri[k] * xi;
-    }
-}
 
 void kernel_row(const gt_gp *gp, const Hyp &hy, const double *U, int i, double *row) {
     const double *ui = U + (size_t)i * DM;
@@ -128,21 +26,6 @@ bool factor_into(const gt_gp *gp, const Hyp &hy, const double *U, double *A) {
         if (!chol_row(A, i)) return false;
     }
     return true;
-}
-
-double prior_mean(const gt_gp *gp, const double *x, double *dm) {
-    if (!gp->s.quadratic_mean) {
-        if (dm)
-            for (int k = 0; k < gp->d; ++k) dm[k] = 0;
-        return 0;
-    }
-    double m = 0;
-    for (int k = 0; k < gp->d; ++k) {
-        double t = (x[k] - gp->s.mean_c[k]) / gp->s.mean_w[k];
-        m += 0.5 * t * t;
-        if (dm) dm[k] = t / gp->s.mean_w[k];
-    }
-    return m;
 }
 
 // Standardisation, residual targets and α for the current factor.
@@ -177,31 +60,6 @@ void set_hyp_bounds(gt_gp *gp) {
     gp->hhi[gp->d] = std::log(SF_MAX);
     gp->hlo[gp->d + 1] = std::log(s.noise_sd_min);
     gp->hhi[gp->d + 1] = std::log(s.noise_sd_max);
-}
-
-void prior_medians(const gt_gp *gp, double *h) {
-    for (int k = 0; k < gp->d; ++k) h[k] = std::log(gp->s.lengthscale);
-    h[gp->d] = std::log(gp->s.signal_sd);
-    h[gp->d + 1] = std::log(gp->s.noise_sd);
-}
-
-inline double clampd(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
-
-struct FitCtx {
-    gt_gp *gp;
-    int failed;
-};
-
-double fit_objective(void *user, const double *h, double *grad) {
-    FitCtx *c = static_cast<FitCtx *>(user);
-    double v;
-    if (gt_gp_log_evidence(c->gp, h, 1, &v, grad) != GT_OK) {
-        ++c->failed;
-        return NAN;
-    }
-    int nh = c->gp->d + 2;
-    for (int j = 0; j < nh; ++j) grad[j] = -grad[j];
-    return -v;
 }
 
 // The enum may hold any int a C caller stored; loading an out-of-range value as the enum type
@@ -402,137 +260,6 @@ void gt_gp_hyper(const gt_gp *gp, double *h) { std::memcpy(h, gp->h, sizeof(doub
 
 void gt_gp_lengthscales(const gt_gp *gp, double *ls) {
     for (int k = 0; k < gp->d; ++k) ls[k] = std::exp(gp->h[k]);
-}
-
-gt_status gt_gp_log_evidence(gt_gp *gp, const double *h, int with_prior, double *value, double *grad) {
-    if (!gp || !h || !value) return GT_E_INVALID_ARG;
-    const int n = gp->n, d = gp->d;
-    if (n < 1) return GT_E_DATA;
-    for (int j = 0; j < d + 2; ++j)
-        if (!std::isfinite(h[j])) return GT_E_NOT_FINITE;
-    Hyp hy;
-    make_hyp(gp, h, &hy);
-    double *W = gp->W, *P = gp->W2, *a = gp->v1;
-    const gt_gp_kernel kind = gp->s.kernel;
-    // Lower triangle of W: K + σ_n² I, then its factor; upper triangle: k_ij (for the gradient).
-    for (int i = 0; i < n; ++i) {
-        const double *ui = gp->U + (size_t)i * DM;
-        double *wi = W + (size_t)i * NM, g;
-        for (int j = 0; j < i; ++j) {
-            double r2 = sqdist(ui, gp->U + (size_t)j * DM, hy.ils2, d);
-            wi[j] = gt::kernel_profile(kind, hy.sf2, r2, &g);
-            W[(size_t)j * NM + i] = wi[j];
-            P[(size_t)j * NM + i] = g;  // upper triangle of P is free: keep dk/dr² for the gradient
-        }
-        wi[i] = hy.sf2 + hy.sn2;
-        if (!chol_row(W, i)) return GT_E_NOT_PD;
-    }
-    fwd(W, n, gp->r, a);
-    double quad = dot(a, a, n), logdet = 0;
-    for (int i = 0; i < n; ++i) logdet += std::log(W[(size_t)i * NM + i]);
-    bwd_inplace(W, n, a);
-    double v = -0.5 * quad - logdet - 0.5 * n * LOG_2PI;
-    if (grad) {
-        // P = L⁻¹ (lower, row by row), then K⁻¹ = Pᵀ P into W's lower triangle (L is done).
-        for (int i = 0; i < n; ++i) {
-            double *pi = P + (size_t)i * NM;
-            const double *li = W + (size_t)i * NM;
-            for (int j = 0; j <= i; ++j) pi[j] = 0;
-            for (int k = 0; k < i; ++k) {
-                const double *pk = P + (size_t)k * NM;
-                double c = li[k];
-                for (int j = 0; j <= k; ++j) pi[j] -= c * pk[j];
-            }
-            pi[i] += 1.0;
-            double inv = 1.0 / li[i];
-            for (int j = 0; j <= i; ++j) pi[j] *= inv;
-        }
-        for (int i = 0; i < n; ++i) {
-            double *wi = W + (size_t)i * NM;
-            for (int j = 0; j <= i; ++j) wi[j] = 0;
-        }
-        for (int k = 0; k < n; ++k) {
-            const double *pk = P + (size_t)k * NM;
-            for (int i = 0; i <= k; ++i) {
-                double *wi = W + (size_t)i * NM, c = pk[i];
-                for (int j = 0; j <= i; ++j) wi[j] += c * pk[j];
-            }
-        }
-        double *acc = gp->htry;  // d accumulators
-        for (int k = 0; k < d; ++k) acc[k] = 0;
-        double gsf = 0, gsn = 0;
-        for (int i = 0; i < n; ++i) {
-            const double *ui = gp->U + (size_t)i * DM;
-            const double *wi = W + (size_t)i * NM;
-            double cii = a[i] * a[i] - wi[i];
-            gsf += cii * hy.sf2;
-            gsn += cii;
-            for (int j = 0; j < i; ++j) {
-                double c = a[i] * a[j] - wi[j];
-                double k = W[(size_t)j * NM + i], g = P[(size_t)j * NM + i];
-                gsf += 2.0 * c * k;
-                double cg = c * g;
-                const double *uj = gp->U + (size_t)j * DM;
-                for (int q = 0; q < d; ++q) {
-                    double t = ui[q] - uj[q];
-                    acc[q] += cg * t * t;
-                }
-            }
-        }
-        for (int q = 0; q < d; ++q) grad[q] = -2.0 * hy.ils2[q] * acc[q];
-        grad[d] = gsf;
-        grad[d + 1] = hy.sn2 * gsn;
-    }
-    if (with_prior) {
-        double m[GT_OPT_MAX_N], sd = gp->s.prior_log_sd;
-        prior_medians(gp, m);
-        for (int j = 0; j < d + 2; ++j) {
-            double t = (h[j] - m[j]) / sd;
-            v += -0.5 * t * t - std::log(sd) - 0.5 * LOG_2PI;
-            if (grad) grad[j] += -t / sd;
-        }
-    }
-    *value = v;
-    return GT_OK;
-}
-
-void gt_gp_fit_settings_default(gt_gp_fit_settings *f) {
-    f->random_starts = 0;
-    f->max_evals = 30;
-    f->warm_start = 1;
-}
-
-gt_status gt_gp_fit(gt_gp *gp, const gt_gp_fit_settings *f, gt_rng *rng) {
-    if (!gp || !f || f->random_starts < 0 || f->max_evals < 1) return GT_E_INVALID_ARG;
-    if (f->random_starts > 0 && !rng) return GT_E_INVALID_ARG;
-    if (gp->n < 1) return GT_E_DATA;
-    const int nh = gp->d + 2;
-    gt_opt_settings os;
-    gt_opt_settings_default(&os);
-    os.max_evals = f->max_evals;
-    os.max_iter = f->max_evals;
-    os.pgtol = 1e-5;
-    os.ftol = 1e-9;
-    FitCtx ctx{gp, 0};
-    double best = INFINITY, x[GT_OPT_MAX_N], med[GT_OPT_MAX_N];
-    prior_medians(gp, med);
-    for (int s = 0; s <= f->random_starts; ++s) {
-        for (int j = 0; j < nh; ++j) {
-            double v = s == 0 ? (f->warm_start ? gp->h[j] : med[j])
-                              : med[j] + gp->s.prior_log_sd * gt_rng_normal(rng);
-            x[j] = clampd(v, gp->hlo[j], gp->hhi[j]);
-        }
-        gt_opt_result res;
-        if (gt_opt_minimize(&os, nh, gp->hlo, gp->hhi, fit_objective, &ctx, x, &gp->ow, &res) != GT_OK) continue;
-        if (res.f < best) {
-            best = res.f;
-            std::memcpy(gp->hbest, x, sizeof(double) * nh);
-        }
-    }
-    if (!(best < INFINITY)) return GT_E_NOT_PD;
-    double hb[GT_OPT_MAX_N];
-    std::memcpy(hb, gp->hbest, sizeof(double) * nh);
-    return gt_gp_set_hyper(gp, hb);
 }
 
 gt_status gt_gp_predict(gt_gp *gp, const double *x, double *mu, double *var, double *dmu, double *dvar) {
