@@ -30,7 +30,6 @@ struct gt::BoBatch {
     int top[GT_MAX_STARTS];
     double topv[GT_MAX_STARTS];
     double shift[DM], x[DM], xbest[DM];
-    long evals_used; // local-search evaluations of the last batch (for the benchmark)
 };
 
 gt::BoBatch *gt::bo_batch_create(int candidates) {
@@ -138,9 +137,7 @@ gt_status suggest_one(gt_bo *bo, gt::BoBatch *b, double *z) {
             candidate(b, rd, lo, hi, d, b->top[i - nf], b->x);
         }
         double f;
-        int used = 0;
-        if (gt::bo_acq_search(bo, b->x, evals, &f, &used) != GT_OK) continue;
-        b->evals_used += used;
+        if (gt::bo_acq_search(bo, b->x, evals, &f, nullptr) != GT_OK) continue;
         std::memcpy(end, b->x, sizeof(double) * d);
         b->ended[slot] = 1;
         if (f < fbest) {
@@ -175,7 +172,6 @@ gt_status gt_bo_suggest_batch(gt_bo *bo, const double *pending_z, int n_pending,
     gt::BoBatch *b = gt::bo_batch_of(bo);
     std::memset(b->filled, 0, sizeof(int) * (size_t)b->ncand);
     std::memset(b->ended, 0, sizeof(int) * (size_t)(NFORCED + b->ncand));
-    b->evals_used = 0;
     gt_gp_fantasy_clear(gp);
     // A pending point the factor cannot take (pivot <= 0) duplicates what it already holds:
     // leaving it out changes no prediction beyond rounding.

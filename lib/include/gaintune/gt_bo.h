@@ -157,9 +157,12 @@ gt_gp *gt_bo_gp(gt_bo *bo);
  * ones come from the prior and the fantasies. The fantasies are dropped before the call
  * returns: like gt_bo_suggest it changes no state, hyperparameters and the box act on
  * completed observations only, and the result depends only on the observations and pending_z.
- * Cost: the acquisition screening of points 1..q−1 reuses that of point 0 (O(f (n + d)) per
- * candidate for f new fantasies instead of O(n d + n²)); each point gets its own local search.
- * With n_pending = 0 and q = 1 the result equals gt_bo_suggest bit for bit. */
+ * Points 1..q−1 share point 0's work: the acquisition screening adds only the new fantasy rows
+ * (O(f (n + d)) per candidate instead of O(n d + n²)), and each local search restarts from
+ * where the same start's search ended, with acq_evals / 4 evaluations (bench speed: a batch
+ * of 4 at d = 48, n = 100 costs 0.38 × four gt_bo_suggest calls). Point 0 is chosen exactly as
+ * gt_bo_suggest chooses (with the pending points fantasised): with n_pending = 0 and q = 1 the
+ * result equals gt_bo_suggest bit for bit. */
 GT_NODISCARD gt_status gt_bo_suggest_batch(gt_bo *bo, const double *pending_z, int n_pending, int q,
                                            double *z_out);
 /* gt_bo_suggest_batch with q = 1: the next point while n_pending others are being evaluated. */
