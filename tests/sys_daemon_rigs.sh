@@ -13,7 +13,9 @@
 #      the session completes, every evaluation exactly once in the final journal;
 #   3. one rig killed -9 mid-episode: its evaluation is re-run on another rig, the session
 #      completes on the others;
-#   4. two processes claiming one rig id: the session stops with a clear message.
+#   4. two processes claiming one rig id: the session stops with a clear message;
+#   5. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
+#      the project's default URL (skipped where unshare -n is not permitted).
 set -u
 BIN=${BIN:-build/bin}
 MODE=test
@@ -33,6 +35,7 @@ else
   OUT=$(mktemp -d /tmp/gt_sys_daemon_rigs.XXXXXX)
   PORT=$((20000 + $$ % 20000))
   URL="udpm://239.255.76.67:$PORT?ttl=0"
+  [ -n "${GT_RIGS_INNER:-}" ] && URL="udpm://239.255.76.67:7667?ttl=0" # a private namespace
   EVALS=12
   HORIZON=250
 fi
@@ -114,6 +117,7 @@ check "3 rigs: final line ($(tail -n 1 "$OUT/d1.out"))" '[[ "$(tail -n 1 "$OUT/d
 check "3 rigs: every evaluation journaled exactly once" evals_once
 check "3 rigs: evaluations ran on all three rigs" \
   '[ "$(grep "^GTJ1 E " "$JOURNAL" | sed -n "s/.* rig=\([0-9]*\) .*/\1/p" | sort -u | wc -l)" -eq 3 ]'
+[ -n "${GT_RIGS_INNER:-}" ] && exit $failed
 
 # 2. gaintuned killed -9 at 10 points with evaluations in flight, restarted after each
 rm -f "$JOURNAL"
@@ -157,6 +161,17 @@ rm -f "$JOURNAL"
 timeout 60 "$BIN/gaintuned" --config "$CFG" > "$OUT/d4.out" 2> "$OUT/d4.err"; rc=$?
 check "two processes as rig 2: exit 1 with a clear message" \
   '[ "$rc" -eq 1 ] && grep -q "two rigs answer as rig 2 .*rig ids must be unique" "$OUT/d4.err"'
+
+# 5. the 3-rig session in a private network namespace, rigs and daemon as separate processes
+stop_rigs
+if unshare -n true 2>/dev/null; then
+  ns=$(unshare -n bash -c "ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
+    GT_RIGS_INNER=1 BIN='$BIN' bash '$0'" 2>&1); rc=$?
+  check "private network namespace: 3 rigs + gaintuned on udpm://239.255.76.67:7667 ($(echo "$ns" | grep -c '^ok') checks ok)" \
+    '[ "$rc" -eq 0 ] && [ "$(echo "$ns" | grep -c "^ok")" -eq 4 ]'
+else
+  echo "# unshare -n not permitted here: the namespace run is skipped"
+fi
 
 [ $failed -eq 0 ] || { echo "# gaintuned stderr:"; for f in "$OUT"/d*.err; do tail -n 3 "$f" | sed "s|^|# $(basename "$f"): |"; done; }
 exit $failed
