@@ -12,7 +12,7 @@
 #   2. gaintuned killed -9 at 10 points while evaluations are in flight, restarted each time:
 #      the session completes, every evaluation exactly once in the final journal;
 #   3. one rig killed -9 mid-episode: its evaluation is re-run on another rig, the session
-#      completes on the others;
+#      goes on on the others; the rig started again rejoins and runs later evaluations;
 #   4. two processes claiming one rig id: the session stops with a clear message;
 #   5. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
 #      the project's default URL (skipped where unshare -n is not permitted).
@@ -137,12 +137,16 @@ check "kill -9 x10: every evaluation exactly once in the final journal" evals_on
 check "kill -9 x10: every resume replayed in completion order" \
   '[ "$(grep -c "replayed in completion order" "$OUT/d2.out" "$OUT/d2f.out" | awk -F: "{s+=\$2} END {print s}")" -ge 9 ]'
 
-# 3. one rig killed -9 mid-episode
+# 3. one rig killed -9 mid-episode, started again 3 s later (a 24-evaluation session)
 rm -f "$JOURNAL"
+EVALS=24
+sed -i "s#^evaluations = .*#evaluations = $EVALS#" "$CFG"
 timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d3.out" 2> "$OUT/d3.err" &
 dp=$!
 sleep 2.5
 kill -9 "${SIMS[2]}"; wait "${SIMS[2]}" 2>/dev/null; unset 'SIMS[2]'
+sleep 3
+start_rig 2
 wait "$dp"; rc=$?
 check "rig 2 killed -9: the session completes on the others (exit $rc)" '[ "$rc" -eq 0 ]'
 check "rig 2 killed -9: its evaluation re-queued ($(grep -o "rig 2 out: evaluation [0-9]* re-queued" "$OUT/d3.out"))" \
@@ -151,6 +155,11 @@ ev=$(sed -n 's/^rig 2 out: evaluation \([0-9]*\) re-queued.*/\1/p' "$OUT/d3.out"
 check "rig 2 killed -9: evaluation ${ev:-?} sent to rig 2, then run on another rig" \
   '[ -n "$ev" ] && grep -q "^GTJ1 I eval=$ev .* rig=2 " "$JOURNAL" && grep "^GTJ1 E eval=$ev " "$JOURNAL" | grep -qv " rig=2 "'
 check "rig 2 killed -9: every evaluation exactly once" evals_once
+last2=$(grep "^GTJ1 E " "$JOURNAL" | grep " rig=2 " | tail -1 | sed 's/.* eval=\([0-9]*\) .*/\1/')
+check "rig 2 started again: it rejoins and runs evaluation ${last2:-?} (> ${ev:-?})" \
+  'grep -q "^rig 2 answers again" "$OUT/d3.out" && [ -n "$last2" ] && [ -n "$ev" ] && [ "$last2" -gt "$ev" ]'
+EVALS=12
+sed -i "s#^evaluations = .*#evaluations = $EVALS#" "$CFG"
 
 # 4. two processes claiming rig 2 (the second one started later, with its own noise seed)
 start_rig 2
