@@ -315,7 +315,8 @@ static int timers(sess *s) {
             continue;
         }
         if (r->state < R_ACK || t < r->deadline_ms) continue;
-        if (r->sends > s->c->retries) {
+        /* ACK: sends counts the first send too; REPORT: only the re-sends (reset on the ack) */
+        if (r->sends > s->c->retries - (r->state == R_REPORT)) {
             take_out(s, r, r->state == R_ACK ? "no ack after every re-send" : "no report after every re-send");
             continue;
         }
