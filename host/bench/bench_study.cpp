@@ -8,7 +8,9 @@
 //   2. a fresh random-input experiment (sim_record, seed x_r) written as an LCM log and read back
 //      with rig_log_read as gaintuned does (the same log for every method of run r, so methods
 //      are compared on the same data), system ID (gt_sysid, MNIW), posterior;
-//   3. tuner (seed t_r) for method m: domain selection, the MAP LQR first, then BO;
+//   3. tuner (seed t_r) for method m: domain selection (the posterior calibrated on the same
+//      log when it was identified at face value, gt_calib.h), the MAP LQR first, then BO;
+//      "NAME-paper" runs NAME with the paper's domain rule (gt_tuner_settings_paper);
 //   4. each evaluation the tuner lets through is one episode with its own noise seed (r, i);
 //      rejected ones cost the penalty and use no episode;
 //   5. value at iteration i (1-based: evaluations so far, MAP LQR included) =
@@ -22,7 +24,10 @@
 // does on the task; --no-quantize records the system-ID log without the Qube encoders (a
 // diagnostic only: the studies keep the rig's sensors).
 // Rows `method,run,iter,value`. --stats FILE adds one row per (method, run): rollouts,
-// rejections, aborts, DDA events, dimension, wall time. Tasks (method × run) run in forked
+// rejections, aborts, DDA events, dimension, wall time, the posterior scale c, growth events,
+// and how many pre-check rejections would have completed (each rejected gain's episode is run
+// on the same noise seed for this count only; the tuner is told the penalty), the simulated
+// wall-clock at 20, 40 and all evaluations. Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
 // --batch Q runs every method a second time (label "m/qQ") with Q simulated rigs in parallel
 // (study_batch.h: evaluations told in completion order, the same seeds, episode i's noise seed
@@ -49,6 +54,8 @@
 #include "sim_plant.h"
 #include "sim_record.h"
 #include "sim_task.h"
+#include "gaintune/gt_calib.h"
+#include "bench_settings.h"
 #include "bench_study.h"
 #include "study_batch.h"
 #include "study_pipeline.h"
@@ -72,64 +79,6 @@ bool parse_long(const char *s, long lo, long hi, long *out) {
     return true;
 }
 
-bool parse_double(const char *s, double *out) {
-    char *end;
-    errno = 0;
-    double v = std::strtod(s, &end);
-    if (errno || end == s || *end || !std::isfinite(v)) return false;
-    *out = v;
-    return true;
-}
-
-// `--set key=value[,key=value]`: the settings the choices study varies. Applies to every method.
-bool apply_set(gt_tuner_settings *s, const std::string &kv, std::string *err) {
-    size_t eq = kv.find('=');
-    if (eq == std::string::npos) { *err = "expected key=value in '" + kv + "'"; return false; }
-    std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
-    double x;
-    if (k == "scale") {
-        if (v == "std") s->scale = GT_KDOMAIN_SCALE_STD;
-        else if (v == "eigenvalue") s->scale = GT_KDOMAIN_SCALE_EIGENVALUE;
-        else { *err = "scale must be std or eigenvalue"; return false; }
-        return true;
-    }
-    if (k == "ucb") {
-        if (v == "constant") s->ucb_schedule = GT_BO_UCB_CONSTANT;
-        else if (v == "srinivas") s->ucb_schedule = GT_BO_UCB_SRINIVAS;
-        else { *err = "ucb must be constant or srinivas"; return false; }
-        return true;
-    }
-    if (k == "base") {
-        if (v == "pca") s->base_domain = GT_KDOMAIN_PCA;
-        else if (v == "indep") s->base_domain = GT_KDOMAIN_INDEP;
-        else { *err = "base must be pca or indep"; return false; }
-        return true;
-    }
-    if (k == "abort") {
-        if (v == "penalty") s->abort_cost = GT_TUNER_ABORT_PENALTY;
-        else if (v == "extrapolate") s->abort_cost = GT_TUNER_ABORT_EXTRAPOLATE;
-        else if (v == "until-completed") s->abort_cost = GT_TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED;
-        else { *err = "abort must be penalty, extrapolate or until-completed"; return false; }
-        return true;
-    }
-    if (!parse_double(v.c_str(), &x)) { *err = "bad number in '" + kv + "'"; return false; }
-    if (k == "beta") s->beta = x;
-    else if (k == "gamma") s->dda_gamma = x;
-    else if (k == "cap") s->dda_cap = x;
-    else if (k == "ucb_beta") s->ucb_beta = x;
-    else if (k == "refit_every") s->refit_every = (int)x;
-    else if (k == "refit_full_every") s->refit_full_every = (int)x;
-    else if (k == "precheck") s->precheck = (int)x;
-    else if (k == "threshold") s->precheck_threshold = x;
-    else if (k == "samples") s->model_samples = (int)x;
-    else if (k == "ab_beta") s->ab_beta = x;
-    else if (k == "qr_decades") s->qr_decades = x;
-    else if (k == "vanilla_rel") s->vanilla_rel = x;
-    else if (k == "vd_every") s->vd_every = (int)x;
-    else { *err = "unknown setting '" + k + "'"; return false; }
-    return true;
-}
-
 const char *default_methods(const std::string &plant) {
     if (plant == "disk") return "vanilla,k-indep";
     if (plant == "cartpole") return "k-indep,k-pca,k-pca-dda,qr,ab";
@@ -142,7 +91,9 @@ const char *default_methods(const std::string &plant) {
 // (study_identify_log → rig_log_identify): encoder logs with velocities rebuilt offline (the
 // plants without encoders log true states: face value);
 // --no-quantize logs true states and identifies them at face value (the diagnostic).
-int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, std::string *err) {
+// Face-value logs also fill cal (the calibration's data); rebuilt ones leave *calibratable 0.
+int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, gt_calib *cal,
+               int *calibratable, std::string *err) {
     char path[] = "/tmp/gaintune-study-log-XXXXXX";
     int fd = mkstemp(path);
     if (fd < 0) { *err = std::string("experiment: mkstemp: ") + std::strerror(errno); return 1; }
@@ -159,8 +110,8 @@ int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, 
         rc = 1;
     } else {
         char e2[RIG_LOG_ERR_MAX + 64];
-        if (study_identify_log(path, task.nx, quantize ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE, id, e2,
-                               sizeof e2)) {
+        if (study_identify_log_calib(path, task.nx, quantize ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE, id,
+                                     cal, calibratable, e2, sizeof e2)) {
             *err = std::string("experiment: ") + e2;
             rc = 1;
         }
@@ -187,8 +138,8 @@ struct Run {
     sim_task task;
     sim_plant *p = nullptr;
     double J_lqr = NAN, J_best_eval = NAN;
-    int best_seen = -1;
-    double Kbest[SIM_MAX_NX * SIM_MAX_NU];
+    int best_seen = -1, would_complete = 0;
+    double Kbest[SIM_MAX_NX * SIM_MAX_NU], Knom[SIM_MAX_NX * SIM_MAX_NU];
     double *val, *stat;
     int told = 0;          // evaluations told so far
     double clock = 0;      // simulated seconds at the last tell
@@ -228,6 +179,29 @@ double rerun_best(const Run &r, const double *K) {
     return std::fmax(res.cost + (double)(task.horizon - res.steps) * l, 2 * r.J_lqr);
 }
 
+// --verbose: the posterior scale c and where the nominal K lies in the PCA box: the RMS and the
+// largest |z_i| of (K_nom − K_MAP) in units of c·σ_i (about 1 and 2–3 when c is right).
+void print_domain(const Run &r, const gt_tuner *tu, const gt_tuner_info &inf) {
+    std::fprintf(stderr, "run %d posterior scale %.3g (%s; fold %.3g, coverage %.3f -> %.3f, horizon %d of %d, %d folds, %d predictions%s)\n",
+                 r.run, inf.posterior_scale, inf.calibrated ? "calibrated" : "set or not calibrated", inf.calib.fold_factor,
+                 inf.calib.coverage_raw, inf.calib.coverage, inf.calib.worst_horizon, inf.calib.horizon,
+                 inf.calib.folds, inf.calib.predictions, inf.calib.capped ? ", capped" : "");
+    const gt_kdomain *kd = gt_tuner_kdomain(tu);
+    if (!kd) return;
+    const gt_kdomain_box *bx = &kd->pca;
+    double zn[GT_KDOMAIN_MAX_D], zm[GT_KDOMAIN_MAX_D], Km[GT_KDOMAIN_MAX_D], ss = 0, mx = 0;
+    gt_tuner_k_map(tu, Km);
+    gt_kdomain_box_project(bx, r.Knom, zn);
+    gt_kdomain_box_project(bx, Km, zm);
+    for (int k = 0; k < bx->d; ++k) {
+        const double z = (zn[k] - zm[k]) / (inf.posterior_scale * std::sqrt(kd->eigval[k]));
+        ss += z * z;
+        mx = std::fmax(mx, std::fabs(z));
+    }
+    std::fprintf(stderr, "run %d K_nom - K_MAP in calibrated posterior std (PCA axes): RMS %.3g, max %.3g over %d axes\n",
+                 r.run, bx->d ? std::sqrt(ss / bx->d) : 0.0, mx, bx->d);
+}
+
 // After each tell: the value η_i of the best-so-far policy, and at the end the run's stats.
 int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study_outcome *out, double) {
     Run *r = static_cast<Run *>(user);
@@ -238,18 +212,26 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         r->J_best_eval = rerun_best(*r, r->Kbest);
         r->best_seen = bi;
     }
+    if (q->verdict == GT_TUNER_REJECT_PRECHECK) {
+        // Diagnostic only (not told): would the rejected gain's episode have completed?
+        sim_episode_result res;
+        if (sim_task_rollout(&r->task, r->p, q->K, mix(r->S, (uint64_t)r->run, 100 + (uint64_t)q->index), &res) == GT_OK &&
+            res.steps == r->task.horizon)
+            ++r->would_complete;
+    }
     gt_tuner_info inf;
     gt_tuner_get_info(tu, &inf);
+    if (r->o->verbose && q->index == 0) print_domain(*r, tu, inf);
     if (r->o->verbose)
         std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d\n", r->run, q->index + 1,
                      gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events);
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
     r->val[k] = (Jv - r->J_lqr) / r->J_lqr;
-    if (k + 1 == 20) r->stat[10] = r->clock;
-    if (k + 1 == 40) r->stat[11] = r->clock;
+    if (k + 1 == 20) r->stat[STAT_WALL20] = r->clock;
+    if (k + 1 == 40) r->stat[STAT_WALL40] = r->clock;
     if (k == r->o->iters - 1) {
         double *stat = r->stat;
-        stat[12] = r->clock;
+        stat[STAT_WALL_LAST] = r->clock;
         stat[0] = inf.rollouts;
         stat[1] = inf.aborted;
         stat[2] = inf.rejected_precheck;
@@ -259,6 +241,9 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         stat[6] = inf.d;
         stat[7] = inf.evaluations;
         stat[9] = inf.kd_accepted;
+        stat[10] = inf.posterior_scale;
+        stat[11] = inf.grow_events;
+        stat[12] = r->would_complete;
     }
     return 0;
 }
@@ -289,7 +274,7 @@ void print_model(const Run &r, const gt_sysid_post &post, const double *Knom) {
 }
 
 // The plant, the nominal LQR's cost J_LQR, the experiment and the posterior of run r.
-int prepare_run(Run &r, const char *pl, gt_sysid_post *post, double *Knom, std::string *err) {
+int prepare_run(Run &r, const char *pl, gt_sysid_post *post, gt_calib *cal, double *Knom, std::string *err) {
     char detail[256] = "";
     gt_status st;
     gt_sysid id;
@@ -303,7 +288,9 @@ int prepare_run(Run &r, const char *pl, gt_sysid_post *post, double *Knom, std::
     r.J_lqr = rollout_cost(r.task, r.p, Knom, r.eval_seed, &ab);
     if (ab || !(r.J_lqr > 0)) { *err = "the nominal LQR does not complete the task"; return 1; }
     if ((st = gt_sysid_init(&id, r.task.nx, r.task.nu, nullptr)) != GT_OK) { *err = "sysid init"; return 1; }
-    if (experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->quantize, &id, err)) return 1;
+    int calibratable = 0;
+    if (experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->quantize, &id, cal, &calibratable, err)) return 1;
+    if (!calibratable) gt_calib_reset(cal);  // rebuilt velocities: the tuner gets no data (c = 1)
     if ((st = gt_sysid_posterior(&id, post)) != GT_OK) { *err = std::string("sysid: ") + post->message; return 1; }
     return 0;
 }
@@ -320,8 +307,16 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     r.stat = stat;
     std::string err;
     gt_sysid_post post;
-    double Knom[SIM_MAX_NX * SIM_MAX_NU];
-    int rc = prepare_run(r, o.plant.c_str(), &post, Knom, &err);
+    double *Knom = r.Knom;
+    gt_status cst;
+    gt_calib *cal = nullptr;
+    int rc = 0;
+    if (sim_task_get(o.plant.c_str(), &r.task) == GT_OK &&
+        !(cal = gt_calib_create(r.task.nx, r.task.nu, CALIB_MAX_TRANSITIONS, nullptr, &cst))) {
+        err = "calibration store: " + std::string(gt_strerror(cst));
+        rc = 1;
+    }
+    if (rc == 0) rc = prepare_run(r, o.plant.c_str(), &post, cal, Knom, &err);
     if (rc == 0) {
         gt_tuner_settings ts = m.s;
         ts.seed = mix(r.S, (uint64_t)run, 4);
@@ -330,12 +325,14 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         if (ts.penalty_floor <= 0) ts.penalty_floor = 2 * r.J_lqr;
         if (o.verbose) print_model(r, post, Knom);
         char e2[GT_TUNER_MESSAGE_CAP + 64];
-        rc = study_tune_async(&ts, &post, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, m.rigs, sim_episode,
+        gt_calib *data = cal && gt_calib_transitions(cal) > 0 ? cal : nullptr;
+        rc = study_tune_async(&ts, &post, data, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, m.rigs, sim_episode,
                               episode_seconds, observe, &r, &r.clock, e2, sizeof e2) ? 1 : 0;
         if (rc) err = e2;
     }
     if (rc) std::fprintf(stderr, "bench %s: %s run %d: %s\n", o.plant.c_str(), m.label.c_str(), run, err.c_str());
     if (r.p) sim_plant_destroy(r.p);
+    gt_calib_destroy(cal);
     stat[8] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rc;
 }
@@ -366,7 +363,11 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
         else if (!std::strcmp(a, "--methods") && has) methods = argv[++i];
         else if (!std::strcmp(a, "--set") && has) sets.push_back(argv[++i]);
         else if (!std::strcmp(a, "--batch") && has) { if (!parse_long(argv[++i], 2, GT_MAX_PENDING, &o.batch)) goto bad; }
-        else if (!std::strcmp(a, "--episode-overhead") && has) { if (!parse_double(argv[++i], &o.overhead) || o.overhead < 0) goto bad; }
+        else if (!std::strcmp(a, "--episode-overhead") && has) {
+            char *end;
+            o.overhead = std::strtod(argv[++i], &end);
+            if (*end || end == argv[i] || !(o.overhead >= 0) || !std::isfinite(o.overhead)) goto bad;
+        }
         else if (!std::strcmp(a, "--quiet")) o.quiet = true;
         else if (!std::strcmp(a, "--verbose")) o.verbose = true;
         else if (!std::strcmp(a, "--no-quantize")) o.quantize = 0;
@@ -405,6 +406,11 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
         size_t colon = tok.find(':');
         m.label = tok;
         if (colon != std::string::npos) { m.label = tok.substr(0, colon); name = tok.substr(colon + 1); }
+        const std::string paper_sfx = "-paper";  // "NAME-paper": NAME with the paper's domain rule
+        if (name.size() > paper_sfx.size() && name.compare(name.size() - paper_sfx.size(), paper_sfx.size(), paper_sfx) == 0) {
+            name.resize(name.size() - paper_sfx.size());
+            m.paper = true;
+        }
         if (gt_tuner_method_parse(name.c_str(), &m.s.method, &m.s.rembo_dim)) {
             std::fprintf(stderr, "bench %s: unknown method '%s'\n", cmd, name.c_str());
             return 2;
@@ -419,8 +425,10 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
         for (const std::string &kv : split_list(set)) {
             std::string err;
             for (Method &m : o.methods)
-                if (!apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", cmd, err.c_str()); return 2; }
+                if (!bench_apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", cmd, err.c_str()); return 2; }
         }
+    for (Method &m : o.methods)
+        if (m.paper) gt_tuner_settings_paper(&m.s);
     if (o.batch) {  // the batched twin of every method, after the sequential ones
         const size_t nm = o.methods.size();
         for (size_t i = 0; i < nm; ++i) {

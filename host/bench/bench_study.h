@@ -11,13 +11,17 @@
 
 namespace study {
 
-constexpr int NSTAT = 13;  // rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted
-                           // + simulated wall-clock at 20, 40 and iters evaluations
+// rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted posterior_scale
+// grow_events precheck_would_complete, then the simulated wall-clock at 20, 40, all evaluations
+constexpr int NSTAT = 16;
+constexpr int STAT_WALL20 = 13, STAT_WALL40 = 14, STAT_WALL_LAST = 15;
+constexpr long CALIB_MAX_TRANSITIONS = 20000;  // the longest experiment (quadcopter) has 5000
 
 struct Method {
     std::string label;
     gt_tuner_settings s;
-    int rigs = 1;  // evaluations in flight
+    bool paper = false;  // "NAME-paper": the paper's domain rule, applied after --set
+    int rigs = 1;        // evaluations in flight
 };
 
 struct Opts {

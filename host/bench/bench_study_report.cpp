@@ -43,13 +43,14 @@ int write_stats(const Opts &o, const std::vector<double> &res, const std::vector
     const size_t rowlen = (size_t)T + NSTAT;
     FILE *f = std::fopen(o.stats, "w");
     if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.stats, std::strerror(errno)); return 1; }
-    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds\n");
+    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds,posterior_scale,grow_events,precheck_would_complete,wall_s_20,wall_s_40,wall_s_last\n");
     for (long mi = 0; mi < nm; ++mi)
         for (long r = 0; r < o.runs; ++r) {
             size_t t = (size_t)(mi * o.runs + r);
             const double *s = &res[t * rowlen + (size_t)T];
-            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
-                         s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8]);
+            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f,%.4g,%g,%g,%.4g,%.4g,%.4g\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
+                         s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8], s[10], s[11], s[12],
+                         s[STAT_WALL20], s[STAT_WALL40], s[STAT_WALL_LAST]);
         }
     std::fclose(f);
     return 0;
@@ -108,8 +109,8 @@ void print_batch_summary(const Opts &o, const std::vector<double> &res, const st
                     long it = j ? 40 : 20;
                     if (it <= T) e[b][j].push_back(res[(b ? tb : ts) * rowlen + (size_t)(it - 1)]);
                 }
-            if (T >= 20) w20.push_back(res[tb * rowlen + (size_t)T + 10] / res[ts * rowlen + (size_t)T + 10]);
-            wT.push_back(res[tb * rowlen + (size_t)T + 12] / res[ts * rowlen + (size_t)T + 12]);
+            if (T >= 20) w20.push_back(res[tb * rowlen + (size_t)T + STAT_WALL20] / res[ts * rowlen + (size_t)T + STAT_WALL20]);
+            wT.push_back(res[tb * rowlen + (size_t)T + STAT_WALL_LAST] / res[ts * rowlen + (size_t)T + STAT_WALL_LAST]);
         }
         double s20 = quantile(e[0][0], .5), b20 = quantile(e[1][0], .5), s40 = quantile(e[0][1], .5), b40 = quantile(e[1][1], .5);
         std::printf("%-14s %+9.4f %+9.4f %+9.4f %+9.4f %+9.4f %+9.4f %12.3f %12.3f\n", o.methods[(size_t)mi].label.c_str(), s20, b20,

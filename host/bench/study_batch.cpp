@@ -52,8 +52,9 @@ int ask(Session &S, bool first, gt_tuner_query *q, study_outcome *o, double *dur
 
 }  // namespace
 
-extern "C" int study_tune_async(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,
-                                const double *R, int iters, int horizon, int rigs, study_episode_fn episode,
+extern "C" int study_tune_async(const gt_tuner_settings *s, const gt_sysid_post *post, gt_calib *cal,
+                                const double *Q, const double *R, int iters, int horizon, int rigs,
+                                study_episode_fn episode,
                                 study_duration_fn duration, study_observe_fn observe, void *user,
                                 double *clock, char *err, size_t cap) {
     if (rigs < 1 || rigs > GT_MAX_PENDING || !clock) {
@@ -62,7 +63,7 @@ extern "C" int study_tune_async(const gt_tuner_settings *s, const gt_sysid_post 
     }
     gt_status st;
     char e2[GT_TUNER_MESSAGE_CAP + 64];
-    gt_tuner *tu = gt_tuner_create(s, post, Q, R, &st, e2, sizeof e2);
+    gt_tuner *tu = gt_tuner_create_calibrated(s, post, cal, Q, R, &st, e2, sizeof e2);
     if (!tu) {
         std::snprintf(err, cap, "%s", e2);
         return -1;

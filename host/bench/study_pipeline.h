@@ -10,6 +10,7 @@
 
 #include <stddef.h>
 
+#include "gaintune/gt_calib.h"
 #include "gaintune/gt_sysid.h"
 #include "gaintune/gt_tuner.h"
 #include "io/rig_log.h"
@@ -39,6 +40,12 @@ typedef int (*study_observe_fn)(void *user, const gt_tuner *t, const gt_tuner_qu
  * must be initialised (nx, nu) and empty. 0, or -1 with err. */
 int study_identify_log(const char *path, int nx, int reconstruct, gt_sysid *id, char *err,
                        size_t cap);
+/* The same, and when the log was identified at face value the same transitions into cal (may
+ * be NULL) for the posterior's calibration (gt_calib.h); *calibratable = 1 then. A log whose
+ * velocities were rebuilt leaves cal empty and *calibratable = 0: the calibration predicts
+ * the states as the model defines them, which the rebuilt (prefiltered) regressors are not. */
+int study_identify_log_calib(const char *path, int nx, int reconstruct, gt_sysid *id,
+                             gt_calib *cal, int *calibratable, char *err, size_t cap);
 
 /* Creates the tuner from settings, posterior and Q/R, runs `iters` evaluations of `horizon`
  * steps each, and destroys it. episode and observe may be NULL (no episode: every run
@@ -46,6 +53,12 @@ int study_identify_log(const char *path, int nx, int reconstruct, gt_sysid *id, 
 int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,
                const double *R, int iters, int horizon, study_episode_fn episode,
                study_observe_fn observe, void *user, char *err, size_t cap);
+/* The same with the system-ID transitions for the calibration (gt_tuner_create_calibrated;
+ * cal may be NULL). */
+int study_tune_calibrated(const gt_tuner_settings *s, const gt_sysid_post *post, gt_calib *cal,
+                          const double *Q, const double *R, int iters, int horizon,
+                          study_episode_fn episode, study_observe_fn observe, void *user,
+                          char *err, size_t cap);
 
 #ifdef __cplusplus
 }

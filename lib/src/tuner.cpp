@@ -167,11 +167,34 @@ void queue_events(gt_tuner *t) {
     while (gt_bo_next_event(t->bo, &ev)) {
         if (ev.kind == GT_BO_EVENT_DDA) ++t->dda_events;
         else if (ev.kind == GT_BO_EVENT_VD) ++t->vd_events;
+        else if (ev.kind == GT_BO_EVENT_GROW) ++t->grow_events;
         int slot = (t->ev_head + t->ev_n) % EVQ;
         if (t->ev_n == EVQ) t->ev_head = (t->ev_head + 1) % EVQ;
         else ++t->ev_n;
         t->evq[slot] = ev;
     }
+}
+
+// The posterior scale c: calibrated on the system-ID data (posterior_scale 0 with data), as
+// set (> 0), or 1 (no data).
+gt_status posterior_scale(gt_tuner *t, gt_calib *data, Msg &buf) {
+    const gt_tuner_settings *s = &t->s;
+    t->post_scale = s->posterior_scale > 0 ? s->posterior_scale : 1.0;
+    if (s->posterior_scale > 0 || !data) return GT_OK;
+    if (gt_calib_nx(data) != t->nx || gt_calib_nu(data) != t->nu) {
+        std::snprintf(buf, sizeof buf, "calibration data have nx=%d nu=%d, the posterior nx=%d nu=%d",
+                      gt_calib_nx(data), gt_calib_nu(data), t->nx, t->nu);
+        return GT_E_DIMENSION;
+    }
+    gt_status st = gt_calib_set_settings(data, &s->calib);
+    if (st == GT_OK) st = gt_calib_run(data, &t->calib);
+    if (st != GT_OK) {
+        std::snprintf(buf, sizeof buf, "calibration: %.200s", gt_calib_message(data));
+        return st;
+    }
+    t->post_scale = t->calib.factor;
+    t->calibrated = true;
+    return GT_OK;
 }
 
 }  // namespace
@@ -180,6 +203,12 @@ extern "C" {
 
 gt_tuner *gt_tuner_create(const gt_tuner_settings *s, const gt_sysid_post *post,
                           const double *Q, const double *R, gt_status *stp, char *err, size_t cap) {
+    return gt_tuner_create_calibrated(s, post, nullptr, Q, R, stp, err, cap);
+}
+
+gt_tuner *gt_tuner_create_calibrated(const gt_tuner_settings *s, const gt_sysid_post *post,
+                                     gt_calib *data, const double *Q, const double *R,
+                                     gt_status *stp, char *err, size_t cap) {
     gt_status st = GT_OK;
     const char *why = nullptr;
     Msg buf = "";
@@ -218,6 +247,7 @@ gt_tuner *gt_tuner_create(const gt_tuner_settings *s, const gt_sysid_post *post,
         std::snprintf(buf, sizeof buf, "LQR of the MAP model: %s", li.message);
         return fail(st);
     }
+    if ((st = posterior_scale(t, data, buf)) != GT_OK) return fail(st);
     gt_bo_settings b;
     const gt_tuner_method m = s->method;
     st = is_kbox_method(m)        ? bo_of_kdomain(t, post, Q, R, &b, buf)
@@ -431,6 +461,10 @@ void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *i) {
     i->best_index = t->best_index;
     i->kd_accepted = t->kd_built ? t->kd.n_accepted : 0;
     i->kd_drawn = t->kd_built ? t->kd.n_drawn : 0;
+    i->grow_events = t->grow_events;
+    i->posterior_scale = t->post_scale;
+    i->calibrated = t->calibrated;
+    i->calib = t->calib;
     double lo[GT_MAX_DIM], hi[GT_MAX_DIM];
     gt_bo_box(t->bo, lo, hi);
     if (t->s.method == GT_TUNER_REMBO) {

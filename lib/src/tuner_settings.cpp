@@ -58,7 +58,28 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->penalty = 0;
     s->abort_cost = GT_TUNER_DEFAULT_ABORT_COST;
     s->penalty_floor = GT_TUNER_DEFAULT_PENALTY_FLOOR;
+    s->posterior_scale = GT_TUNER_DEFAULT_POSTERIOR_SCALE;
+    s->calib_inflate = GT_TUNER_DEFAULT_CALIB_INFLATE;
+    s->precheck_calibrated = GT_TUNER_DEFAULT_PRECHECK_CALIBRATED;
+    gt_calib_settings_default(&s->calib);
+    s->dda_min = GT_TUNER_DEFAULT_DDA_MIN;
+    s->grow_successes = GT_TUNER_DEFAULT_GROW_SUCCESSES;
+    s->grow_frac = GT_TUNER_DEFAULT_GROW_FRAC;
+    s->grow_agree = 1;
+    s->ls_sqrt_dim = GT_TUNER_DEFAULT_LS_SQRT_DIM;
+    s->flat_rel = GT_TUNER_DEFAULT_FLAT_REL;
+    s->flat_window = GT_TUNER_DEFAULT_FLAT_WINDOW;
+    s->flat_frac = GT_TUNER_DEFAULT_FLAT_FRAC;
     s->seed = 1;
+}
+
+void gt_tuner_settings_paper(gt_tuner_settings *s) {
+    s->posterior_scale = 1;
+    s->beta = GT_TUNER_PAPER_BETA;
+    s->dda_min = 0;
+    s->grow_successes = 0;
+    s->flat_rel = 0;
+    s->ls_sqrt_dim = 0;
 }
 
 gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why) {
@@ -95,6 +116,19 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
         BAD(s->precheck != 0 && s->precheck != 1, "precheck must be 0 or 1");
         BAD(!(s->precheck_threshold >= 0 && s->precheck_threshold <= 1), "precheck_threshold must be in [0, 1]");
         BAD(s->precheck_samples < 1 || s->precheck_samples > GT_TUNER_MAX_PRECHECK_SAMPLES, "precheck_samples must be in 1..GT_TUNER_MAX_PRECHECK_SAMPLES");
+        BAD(!(s->posterior_scale >= 0) || !std::isfinite(s->posterior_scale), "posterior_scale must be 0 (calibrate) or > 0");
+        BAD(s->calib_inflate != 0 && s->calib_inflate != 1, "calib_inflate must be 0 or 1");
+        BAD(s->precheck_calibrated != 0 && s->precheck_calibrated != 1, "precheck_calibrated must be 0 or 1");
+        BAD(!(s->dda_min >= 0) || !std::isfinite(s->dda_min), "dda_min must be >= 0 and finite");
+        BAD(s->grow_successes < 0, "grow_successes must be >= 0");
+        BAD(!(s->grow_frac > 0) || !std::isfinite(s->grow_frac), "grow_frac must be > 0 and finite");
+        BAD(s->grow_agree != 0 && s->grow_agree != 1, "grow_agree must be 0 or 1");
+        BAD(s->ls_sqrt_dim != 0 && s->ls_sqrt_dim != 1, "ls_sqrt_dim must be 0 or 1");
+        BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
+        BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
+        BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be > 0 and finite");
+        const char *cw = nullptr;
+        BAD(gt_calib_settings_validate(&s->calib, &cw) != GT_OK, "calib settings are invalid (gt_calib_settings_validate)");
     }
 #undef BAD
     if (why) *why = w;

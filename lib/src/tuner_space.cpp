@@ -23,10 +23,13 @@ gt_status bo_of_kdomain(gt_tuner *t, const gt_sysid_post *post, const double *Q,
     gt_kdomain_settings ks;
     gt_kdomain_settings_default(&ks);
     ks.n_samples = s->model_samples;
-    ks.beta = s->beta;
+    ks.beta = s->calib_inflate ? s->beta : s->beta * t->post_scale;  // half-widths × c
     ks.scale = s->scale;
     ks.seed = stream_seed(s->seed, STREAM_KDOMAIN);
-    if ((st = gt_kdomain_build_from_posterior(&t->kd, post, Q, R, &ks)) != GT_OK) {
+    gt_calib_sampler inflated{post, t->post_scale};
+    st = s->calib_inflate ? gt_kdomain_build(&t->kd, t->nx, t->nu, gt_calib_sampler_fn, &inflated, Q, R, &ks)
+                          : gt_kdomain_build_from_posterior(&t->kd, post, Q, R, &ks);
+    if (st != GT_OK) {
         std::snprintf(buf, sizeof buf, "domain selection: %.200s", t->kd.message);
         return st;
     }
@@ -128,6 +131,14 @@ void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b) {
     b->dda_gamma = s->dda_gamma;
     b->dda_cap = s->dda_cap;
     b->vd_period = s->vd_every;
+    b->dda_min = s->dda_min;
+    b->grow_successes = s->grow_successes;
+    b->grow_frac = s->grow_frac;
+    b->grow_agree = s->grow_agree;
+    b->flat_rel = s->flat_rel;
+    b->flat_window = s->flat_window;
+    b->flat_frac = s->flat_frac;
+    b->gp_ls_sqrt_dim = s->ls_sqrt_dim;
     b->seed = stream_seed(s->seed, STREAM_BO);
 }
 
@@ -137,7 +148,10 @@ void draw_precheck_models(gt_tuner *t, const gt_sysid_post *post) {
     if (!t->npre) return;
     gt_rng r;
     gt_rng_seed_stream(&r, t->s.seed, STREAM_PRECHECK);
-    for (int i = 0; i < t->npre; ++i) gt_sysid_sample(post, &r, t->preA[i], t->preB[i], nullptr);
+    for (int i = 0; i < t->npre; ++i) {
+        if (t->s.precheck_calibrated) gt_calib_sample(post, t->post_scale, &r, t->preA[i], t->preB[i]);
+        else gt_sysid_sample(post, &r, t->preA[i], t->preB[i], nullptr);
+    }
 }
 
 }  // namespace gt_tuner_detail
