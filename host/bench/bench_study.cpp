@@ -305,6 +305,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     r.eval_seed = mix(r.S, (uint64_t)run, 1u << 19);
     r.val = val;
     r.stat = stat;
+    stat[STAT_WALL20] = stat[STAT_WALL40] = stat[STAT_WALL_LAST] = NAN;  // NaN unless reached
     std::string err;
     gt_sysid_post post;
     double *Knom = r.Knom;
