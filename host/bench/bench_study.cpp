@@ -245,11 +245,11 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
                      gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events);
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
     r->val[k] = (Jv - r->J_lqr) / r->J_lqr;
-    if (k + 1 == 20) r->stat[10] = r->clock;
-    if (k + 1 == 40) r->stat[11] = r->clock;
+    if (k + 1 == 20) r->stat[STAT_WALL20] = r->clock;
+    if (k + 1 == 40) r->stat[STAT_WALL40] = r->clock;
     if (k == r->o->iters - 1) {
         double *stat = r->stat;
-        stat[12] = r->clock;
+        stat[STAT_WALL_LAST] = r->clock;
         stat[0] = inf.rollouts;
         stat[1] = inf.aborted;
         stat[2] = inf.rejected_precheck;
@@ -318,6 +318,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     r.eval_seed = mix(r.S, (uint64_t)run, 1u << 19);
     r.val = val;
     r.stat = stat;
+    stat[STAT_WALL20] = stat[STAT_WALL40] = stat[STAT_WALL_LAST] = NAN;  // NaN unless reached
     std::string err;
     gt_sysid_post post;
     double Knom[SIM_MAX_NX * SIM_MAX_NU];

@@ -12,7 +12,8 @@
 namespace study {
 
 constexpr int NSTAT = 13;  // rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted
-                           // + simulated wall-clock at 20, 40 and iters evaluations
+                           // + simulated wall-clock at 20, 40 and iters evaluations (NaN unless reached)
+constexpr int STAT_WALL20 = 10, STAT_WALL40 = 11, STAT_WALL_LAST = 12;
 
 struct Method {
     std::string label;

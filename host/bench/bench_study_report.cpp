@@ -108,8 +108,8 @@ void print_batch_summary(const Opts &o, const std::vector<double> &res, const st
                     long it = j ? 40 : 20;
                     if (it <= T) e[b][j].push_back(res[(b ? tb : ts) * rowlen + (size_t)(it - 1)]);
                 }
-            if (T >= 20) w20.push_back(res[tb * rowlen + (size_t)T + 10] / res[ts * rowlen + (size_t)T + 10]);
-            wT.push_back(res[tb * rowlen + (size_t)T + 12] / res[ts * rowlen + (size_t)T + 12]);
+            if (T >= 20) w20.push_back(res[tb * rowlen + (size_t)T + STAT_WALL20] / res[ts * rowlen + (size_t)T + STAT_WALL20]);
+            wT.push_back(res[tb * rowlen + (size_t)T + STAT_WALL_LAST] / res[ts * rowlen + (size_t)T + STAT_WALL_LAST]);
         }
         double s20 = quantile(e[0][0], .5), b20 = quantile(e[1][0], .5), s40 = quantile(e[0][1], .5), b40 = quantile(e[1][1], .5);
         std::printf("%-14s %+9.4f %+9.4f %+9.4f %+9.4f %+9.4f %+9.4f %12.3f %12.3f\n", o.methods[(size_t)mi].label.c_str(), s20, b20,
