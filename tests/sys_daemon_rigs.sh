@@ -9,7 +9,8 @@
 #
 # Test mode (private port, 3 rigs, 1 s episodes, temp dir):
 #   1. a session completes: every evaluation journaled exactly once, run on more than one rig;
-#   2. gaintuned killed -9 at 10 points while evaluations are in flight, restarted each time:
+#   2. gaintuned killed -9 at 10 random points (seed printed) while evaluations are in flight,
+#      restarted each time:
 #      the session completes, every evaluation exactly once in the final journal;
 #   3. one rig killed -9 mid-episode: its evaluation is re-run on another rig, the session
 #      goes on on the others; the rig started again rejoins and runs later evaluations;
@@ -121,17 +122,23 @@ check "3 rigs: evaluations ran on all three rigs" \
 
 # 2. gaintuned killed -9 at 10 points with evaluations in flight, restarted after each
 rm -f "$JOURNAL"
-kills=0; inflight=0
-for delay in 1.3 0.9 1.7 1.1 0.7 1.5 1.2 0.8 1.6 1.0; do
+kills=0; inflight=0; opens=""
+SEED=${GT_SEED:-$$}
+RANDOM=$SEED
+echo "# kill points: seed $SEED (GT_SEED=$SEED repeats them)"
+for k in $(seq 10); do
+  delay=$(awk -v r=$RANDOM 'BEGIN{printf "%.2f", 0.6 + 1.2 * r / 32767}')  # 0.6-1.8 s into each run
   "$BIN/gaintuned" --config "$CFG" >> "$OUT/d2.out" 2>> "$OUT/d2.err" &
   dp=$!
   sleep "$delay"
   if kill -9 "$dp" 2>/dev/null; then kills=$((kills + 1)); fi
   wait "$dp" 2>/dev/null
-  [ "$(open_intents)" -ge 1 ] && inflight=$((inflight + 1))
+  o=$(open_intents); opens="$opens $o"
+  [ "$o" -ge 3 ] && inflight=$((inflight + 1))
 done
 timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d2f.out" 2>> "$OUT/d2.err"; rc=$?
-check "kill -9 x10: $kills kills, $inflight of them with evaluations in flight" '[ "$kills" -eq 10 ] && [ "$inflight" -ge 5 ]'
+check "kill -9 x10: $kills kills, $inflight of them with evaluations in flight on all 3 rigs (in flight at each kill:$opens)" \
+  '[ "$kills" -eq 10 ] && [ "$inflight" -ge 5 ]'
 check "kill -9 x10: the resumed session completes (exit $rc)" '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d2f.out")" =~ evaluations=$EVALS$ ]]'
 check "kill -9 x10: every evaluation exactly once in the final journal" evals_once
 check "kill -9 x10: every resume replayed in completion order" \
