@@ -1,4 +1,4 @@
-// `gaintune bench camel` and `gaintune bench speed`: the BO benchmarks of issue 2.
+// `gaintune bench camel` and `gaintune bench speed`: the BO benchmarks (regret, CPU time per iteration, batch cost).
 //
 // camel: three-hump camel f(x, y) = 2x² − 1.05x⁴ + x⁶/6 + xy + y² (minimum 0 at the origin).
 //   Per run r an initial box of side 0.5 inside [−5, 5]² that excludes the origin, drawn from
