@@ -181,7 +181,9 @@ static void test_rig_answers_a_host_over_its_transport(void **) {
     assert_false(ack.accepted);
     assert_int_equal(ack.reason, FWI_REASON_NO_HEARTBEAT);
     // Heartbeats every 100 ms of controller time keep it live; the episode runs and reports.
-    gtmsg_host_heartbeat_t hb = {1, 1, 0};
+    gtmsg_host_heartbeat_t hb{};
+    hb.rig_id = 1;
+    hb.seq = 1;
     h.push(FWI_MSG_HOST_HEARTBEAT, hb);
     h.push(FWI_MSG_GAINS, gains_for(r, sim_rig_nominal_K(r), 2));
     const sim_task *t = sim_rig_task(r);

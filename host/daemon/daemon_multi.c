@@ -4,7 +4,8 @@
  * evaluation re-queued to the next idle rig) and rejoins when it is heard again. Heartbeats,
  * sequences, acks, reports and re-sends work per rig as for one rig (daemon_rig.c); resume
  * replays the journal's asks and tells in their order (daemon_replay.c's checks) and re-queues
- * every evaluation that was in flight. */
+ * every evaluation that was in flight. Reports are acknowledged per rig (heartbeat report_ack_seq);
+ * signed sessions ([rig] key_file) are for one rig and refused here. */
 #include <inttypes.h>
 #include <math.h>
 #include <string.h>
@@ -25,6 +26,7 @@ typedef struct mrig {
     double done_cost;
     int have_ack, ack_accepted; /* the ack of the sequence in flight (a different one: two rigs) */
     int64_t ack_tick;
+    int64_t report_ack_seq;     /* highest report seq heard from it: the rig stops repeating it */
 } mrig;
 
 static struct {
@@ -60,6 +62,7 @@ static int heartbeat(sess *s, mrig *r) {
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);
     hb.host_time_us = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+    hb.report_ack_seq = r->report_ack_seq;
     return send_to(s, FWI_MSG_HOST_HEARTBEAT, &hb);
 }
 
@@ -285,6 +288,7 @@ static int on_report(sess *s) {
     mrig *r = rig_of(rep.rig_id);
     if (!r) return 0;
     r->last_heard_ms = now_ms();
+    if (rep.seq > r->report_ack_seq) r->report_ack_seq = rep.seq;
     if (rep.seq == r->done_seq && r->done_seq && rep.cost != r->done_cost)
         return two_rigs(s, r, "two different reports for one sequence");
     if (r->state < R_ACK || rep.seq != r->seq) return 0;
@@ -367,6 +371,12 @@ static void all_safe(sess *s) {
 
 daemon_result multi_session(sess *s) {
     const config *c = s->c;
+    if (c->key_len > 0) {
+        fail(s, "%s: [rig] key_file with several rig_ids: signed sessions run with one rig per "
+             "session only (the key and its session nonce are per rig); drop key_file or use one "
+             "rig_id", c->path);
+        return DAEMON_FAILED;
+    }
     memset(&M, 0, sizeof M);
     M.n = c->n_rigs;
     for (int i = 0; i < M.n; ++i) M.r[i].id = c->rig_ids[i];
