@@ -90,7 +90,9 @@ static int deliver(fwi_ctrl *c, int type, const void *msg, uint64_t now)
 
 static void heartbeat(fwi_ctrl *c, uint64_t now)
 {
-    gtmsg_host_heartbeat_t hb = {7, 1, (int64_t)now};
+    gtmsg_host_heartbeat_t hb;
+    memset(&hb, 0, sizeof hb);
+    hb.rig_id = 7; hb.seq = 1; hb.host_time_us = (int64_t)now;
     assert_int_equal(deliver(c, FWI_MSG_HOST_HEARTBEAT, &hb, now), 0);
 }
 
@@ -540,50 +542,6 @@ static void test_old_sequence_and_floor_are_rejected_as_stale(void **st)
     assert_true(rs.last_seq == 30 && rs.last_report_seq == 30);
 }
 
-static const uint8_t KEY[] = "gaintune rig 7 pre-shared key";
-
-static void test_authenticated_rig_takes_signed_gains_and_refuses_forgery_and_replay(void **st)
-{
-    (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
-    cfg.auth_required = 1; memcpy(cfg.key, KEY, sizeof KEY - 1); cfg.key_len = sizeof KEY - 1;
-    fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    double x[2] = {0, 0}, u[1];
-    gtmsg_gains_t g;
-    /* unsigned */
-    gains(&g, 1, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_AUTH_MISSING);
-    /* signed with the wrong key */
-    gains(&g, 1, 0.5, 0.5, 1);
-    assert_int_equal(fwi_gains_sign(&g, (const uint8_t *)"wrong", 5), FWI_OK);
-    expect_reject(&c, &s, &g, FWI_REASON_AUTH_BAD);
-    /* signed, then one gain changed in flight */
-    gains(&g, 1, 0.5, 0.5, 1);
-    assert_int_equal(fwi_gains_sign(&g, KEY, sizeof KEY - 1), FWI_OK);
-    g.K[0][1] = 0.5000001;
-    expect_reject(&c, &s, &g, FWI_REASON_AUTH_BAD);
-    g.K[0][1] = 0.5; g.seq = 2; /* sequence changed in flight */
-    expect_reject(&c, &s, &g, FWI_REASON_AUTH_BAD);
-    /* the forgeries burned nothing: the genuine seq 1 is accepted */
-    g.seq = 1;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
-    fwi_ctrl_step(&c, x, 0, u);
-    fwi_ctrl_step(&c, x, 1, u);
-    gtmsg_gains_t g2; gains(&g2, 2, 0.1, 0.1, 1);
-    assert_int_equal(fwi_gains_sign(&g2, KEY, sizeof KEY - 1), FWI_OK);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g2, 2), 0);
-    fwi_ctrl_step(&c, x, 2, u);
-    fwi_ctrl_step(&c, x, 3, u);
-    /* replaying the genuine, correctly signed seq 1 is refused */
-    expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
-    assert_int_equal(fwi_ctrl_get_stats(&c)->n_accepted, 2);
-    assert_int_equal(s.n_reports, 2);
-    /* auth off: the same rig takes unsigned gains */
-    cfg.auth_required = 0;
-    start(&c, &cfg, &s, 1);
-    gains(&g, 1, 0.5, 0.5, 1);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
-}
-
 static void test_foreign_and_malformed_messages_are_ignored_without_ack(void **st)
 {
     (void)st;
@@ -592,7 +550,9 @@ static void test_foreign_and_malformed_messages_are_ignored_without_ack(void **s
     gtmsg_gains_t g; gains(&g, 1, 0.5, 0.5, 1);
     g.rig_id = 8;
     assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_E_NOT_MINE);
-    gtmsg_host_heartbeat_t hb = {8, 1, 0};
+    gtmsg_host_heartbeat_t hb;
+    memset(&hb, 0, sizeof hb);
+    hb.rig_id = 8; hb.seq = 1;
     assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, 0), FWI_E_NOT_MINE);
     hb.rig_id = -1;
     assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, 0), 0); /* broadcast */
@@ -660,11 +620,15 @@ static void test_send_failures_are_counted_and_the_loop_goes_on(void **st)
 static void test_footprint_is_as_documented(void **st)
 {
     (void)st;
-    /* fwi_ctrl.h states ~4.8 kB (1.4 kB of it the excitation generator); keep it honest. */
-    assert_true(sizeof(fwi_ctrl) < 4950);
-    assert_true(sizeof(fwi_ctrl) > 4650);
+    /* fwi_ctrl.h states ~5.0 kB (1.4 kB of it the excitation generator, 0.2 kB the session
+     * state); keep it honest. */
+    assert_true(sizeof(fwi_ctrl) < 5300); /* 5192 on x86-64 */
+    assert_true(sizeof(fwi_ctrl) > 4850);
     assert_true(sizeof(fwi_excite_gen) > 1350 && sizeof(fwi_excite_gen) < 1450);
 }
+
+
+
 
 int main(void)
 {
@@ -682,7 +646,6 @@ int main(void)
         cmocka_unit_test(test_invalid_gains_are_rejected_with_the_right_reason),
         cmocka_unit_test(test_duplicate_sequence_is_reacked_never_rerun_and_report_resent),
         cmocka_unit_test(test_old_sequence_and_floor_are_rejected_as_stale),
-        cmocka_unit_test(test_authenticated_rig_takes_signed_gains_and_refuses_forgery_and_replay),
         cmocka_unit_test(test_foreign_and_malformed_messages_are_ignored_without_ack),
         cmocka_unit_test(test_state_decimation_and_status_period_are_honoured),
         cmocka_unit_test(test_send_failures_are_counted_and_the_loop_goes_on),

@@ -47,8 +47,9 @@
  * that decodes, except WRONG_RIG):
  *   1. decode (fingerprint, length) → else return FWI_E_DECODE, no ack;
  *   2. rig_id != config rig_id → return FWI_E_NOT_MINE, no ack;
- *   3. auth_required: auth flag false → reject AUTH_MISSING; tag wrong → reject AUTH_BAD
- *      (neither touches the sequence state, so a forger cannot burn sequence numbers);
+ *   3. auth_required: auth flag false → reject AUTH_MISSING; tag not verifying under the active
+ *      session (fwi_auth.h) → reject AUTH_BAD (neither touches the sequence state, so a forger
+ *      cannot burn sequence numbers; both acks go out unsigned);
  *   4. seq == the last answered seq → duplicate: the stored ack is re-sent, and if that
  *      episode has already reported, the stored report is re-sent too; never a second episode;
  *   5. seq < last answered seq, or seq <= seq_floor → reject STALE_SEQ (replay);
@@ -57,8 +58,13 @@
  *      entry of K/x0 non-zero), NOT_FINITE, GAIN_BOUND (|K_ij| > k_abs_max), X0_LIMIT,
  *      HORIZON (< 1 or > horizon_max) → reject with that reason; otherwise accept: ack
  *      accepted, mode HOMING.
- * Host heartbeats (rig_id == config rig_id or -1) refresh the watchdog; any other type, or
- * another rig's heartbeat, returns FWI_E_NOT_MINE.
+ * Host heartbeats (rig_id == config rig_id or -1) refresh the watchdog; with auth_required only
+ * those that verify in a session (fwi_auth.h: a hello opens a session and is answered by an
+ * immediate rig_status, it does not feed the watchdog). Any other type, or another rig's
+ * heartbeat, returns FWI_E_NOT_MINE. Every message not taken is counted under its cause
+ * (fwi_ctrl_stats, rig_status_t); the link reports its decoder errors with fwi_ctrl_link_error.
+ * A report is repeated every report_repeat_us (report.repeat = 1, 2, ...) until a taken
+ * heartbeat carries report_ack_seq >= its seq, or a request with a newer seq arrives.
  *
  * Excitation experiments (excite_t, PROTOCOL.md §6.6) are episodes too: the same steps 1–6
  * (one sequence space with gains, the same ack and stored report, so a duplicate never runs
@@ -74,11 +80,12 @@
  * fwi_ctrl_step_raw also puts the raw sensor readings into rig_state_t (n_enc, enc, tach,
  * sensor_status).
  *
- * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 4.8 kB with the default
+ * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 5.0 kB with the default
  * capacities (config 2.2 kB incl. Q, R, K_safe; episode gains, stored ack and report, the
- * excitation generator 1.4 kB, one 212-byte tx buffer). Stack peak (-fstack-usage, Cortex-M4
- * -Os): ≈ 1.6 kB in fwi_ctrl_on_message with authentication (a decoded excite_t + HMAC),
- * ≈ 0.6 kB in fwi_ctrl_step.
+ * excitation generator 1.4 kB, the session state 0.2 kB, one 212-byte tx buffer). Stack
+ * (-fstack-usage, Cortex-M4 -Os): fwi_ctrl_on_message 904 B plus the tag chain (fwi_auth_tag
+ * 304 B + compress 328 B) ≈ 1.6 kB peak with authentication; fwi_ctrl_step_raw 320 B (+ the
+ * chain when it signs a report or status).
  * Time per step: O(n_u n_x + n_x²) double operations.
  */
 #ifndef FWI_CTRL_H
@@ -88,7 +95,7 @@
 #include <stdint.h>
 
 #include "fwi_excite.h"
-#include "fwi_hmac.h"
+#include "fwi_auth.h"
 #include "fwi_proto.h"
 
 #ifdef __cplusplus
@@ -105,6 +112,7 @@ extern "C" {
 #define FWI_CTRL_DEFAULT_HOMING_SETTLE_TICKS 10u
 #define FWI_CTRL_DEFAULT_HOMING_TIMEOUT_US 10000000u
 #define FWI_CTRL_DEFAULT_STATUS_PERIOD_US 100000u  /* 10 Hz */
+#define FWI_CTRL_DEFAULT_REPORT_REPEAT_US 100000u  /* repeat an unacknowledged report at 10 Hz */
 
 typedef struct fwi_ctrl_config {
     int32_t rig_id;           /* this rig's id (gains and heartbeats are filtered on it) */
@@ -122,13 +130,18 @@ typedef struct fwi_ctrl_config {
     double homing_tol[FWI_MAX_NX];   /* |x_i - x0_i| <= tol_i counts as "at x0" */
     uint32_t homing_settle_ticks;    /* consecutive ticks at x0 before RUNNING (>= 1) */
     uint32_t homing_timeout_us;      /* > 0 */
-    int auth_required;        /* 1: gains must carry a valid HMAC-SHA256 tag under key */
+    int auth_required;        /* 1: signed sessions (fwi_auth.h): gains, excite and heartbeats
+                                 must verify under key, rig -> host messages are signed */
     uint8_t key[FWI_HMAC_KEY_MAX];
     size_t key_len;           /* 1..64 when auth_required */
     uint32_t state_decimation;/* send rig_state every N ticks (1 = every tick, 0 = never) */
     uint32_t status_period_us;/* send rig_status this often (0 = never) */
     int64_t seq_floor;        /* gains seq must exceed this (persist it across reboots to keep
                                  replays out after a power cycle; 0 otherwise) */
+    uint8_t nonce_seed[FWI_NONCE_LEN]; /* with auth: differs at every boot (hardware RNG, or
+                                 a boot counter + device id); the rig's nonces derive from it */
+    uint32_t report_repeat_us;/* repeat the last report this often until a heartbeat's
+                                 report_ack_seq (or a newer request) acknowledges it; 0 = never */
 } fwi_ctrl_config;
 
 /* Fills every field: rig 1, dt 2 ms, n_x 4, n_u 1, Q = I, R = I, |u| <= 10, no state limits,
@@ -165,8 +178,15 @@ typedef struct fwi_ctrl_raw {
 /* Counters (since init). */
 typedef struct fwi_ctrl_stats {
     uint32_t n_accepted, n_rejected, n_duplicates, n_completed, n_aborted;
-    uint32_t n_bad_messages;  /* undecodable / foreign / unknown type */
+    uint32_t n_bad_messages;  /* every message not taken: the sum of the causes below */
     uint32_t n_heartbeats, n_send_errors;
+    /* by cause (rig_status_t has the same counters) */
+    uint32_t n_crc, n_framing, n_oversize; /* reported by the link (fwi_ctrl_link_error) */
+    uint32_t n_fingerprint;   /* not decodable as its type (fingerprint, length, boolean, type) */
+    uint32_t n_foreign;       /* another rig's message, or a type a rig never takes */
+    uint32_t n_auth;          /* request or heartbeat without a verifying tag */
+    uint32_t n_stale;         /* request or heartbeat with a used sequence number */
+    uint32_t n_report_repeats;/* reports sent again because no heartbeat acknowledged them */
 } fwi_ctrl_stats;
 
 /* The controller. Caller-owned; every field is private (read it through the accessors). */
@@ -206,6 +226,10 @@ typedef struct fwi_ctrl {
     int status_started;
     fwi_ctrl_stats stats;
     uint8_t tx[FWI_RIG_TX_PAYLOAD_MAX];
+    fwi_auth_rig auth;         /* session state (off without auth_required) */
+    int report_acked;          /* the host has the last report */
+    int report_timer;          /* next_report_us is set */
+    uint64_t next_report_us;
 } fwi_ctrl;
 
 /* The content checks a rig applies to a gains message (steps DIMENSION … HORIZON above, in
@@ -226,8 +250,13 @@ int fwi_excite_check(const fwi_ctrl_config *cfg, const gtmsg_excite_t *e);
  * 1 tick, seed 1, multisine band FWI_EXCITE_DEFAULT_* (f_max <= 1/(4 dt)), duration 1,
  * x_limit = +inf on the used states (the rig's limits only), no gain, amplitudes 0, seq 0,
  * no auth. The caller sets seq, experiment_id, amplitude, duration, ... then checks with
- * fwi_excite_check and signs with fwi_excite_sign if the rig wants authentication. */
+ * fwi_excite_check and signs with fwi_auth_sign_excite if the rig wants authentication. */
 void fwi_excite_fill(gtmsg_excite_t *e, const fwi_ctrl_config *cfg);
+
+/* The link's decoder rejected input (a fwi_frame_decode / fwi_isotp_rx_frame / rx_poll error):
+ * counts it under its cause (FWI_E_CRC; FWI_E_FRAMING, FWI_E_TRUNCATED, FWI_E_SEQUENCE,
+ * FWI_E_TIMEOUT, FWI_E_STATE as framing; FWI_E_OVERSIZE). FWI_E_ARG for another status. */
+int fwi_ctrl_link_error(fwi_ctrl *ctrl, int status);
 
 /* Validates cfg (see fwi_ctrl_config_validate) and io (send non-NULL), copies both, sets the
  * initial mode (SAFE, or IDLE with the watchdog off). FWI_E_ARG on invalid input, ctrl then
@@ -238,8 +267,9 @@ FWI_NODISCARD int fwi_ctrl_init(fwi_ctrl *ctrl, const fwi_ctrl_config *cfg, cons
 /* Handles one message from the host: msg[0] = type byte, msg[1..len) = LCM payload.
  * Returns 0 when a heartbeat was taken or gains were accepted (or a duplicate re-answered as
  * accepted), a positive fwi_reason when gains were rejected (the ack says the same), or a
- * negative fwi_status (FWI_E_TRUNCATED, FWI_E_TYPE, FWI_E_DECODE, FWI_E_NOT_MINE) when the
- * message was ignored (no ack); FWI_E_ARG for a NULL ctrl. */
+ * negative fwi_status (FWI_E_TRUNCATED, FWI_E_TYPE, FWI_E_DECODE, FWI_E_NOT_MINE, and for
+ * heartbeats FWI_E_AUTH, FWI_E_SESSION, FWI_E_STALE) when the message was ignored (no ack);
+ * FWI_E_ARG for a NULL ctrl. */
 int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t now_us);
 
 /* One control tick: x_measured has n_x entries, u_out receives n_u entries (always written; 0 in

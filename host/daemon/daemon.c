@@ -124,8 +124,9 @@ static int connect_rig(sess *s) {
     if (r == P_STOP) { rig_go_safe(s); return DAEMON_STOPPED; }
     if (r == P_LINK) return DAEMON_FAILED;
     if (r == P_TIMEOUT) {
-        fail(s, "rig %u silent: no rig_status on %s within %d ms", c->rig_id, c->link,
-             c->report_timeout_ms);
+        char hint[200];
+        fail(s, "rig %u silent: no rig_status on %s within %d ms%s", c->rig_id, c->link,
+             c->report_timeout_ms, daemon_wire_hint(&s->wire, hint, sizeof hint));
         return DAEMON_FAILED;
     }
     return NEXT_EVALUATION;
@@ -232,6 +233,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     s.diag = o->diag ? o->diag : s.out;
     s.last_cost = NAN;
     s.j.fd = -1;
+    if (daemon_wire_init(&s.wire, s.c, s.diag, err, errcap)) return DAEMON_FAILED;
     if (s.c->status_url[0]) {
         link_settings ss;
         link_settings_default(&ss);
@@ -249,6 +251,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
         report_status(&s, ST_FAILED);
         snprintf(err, errcap, "%s", s.err);
     }
+    if (s.lk) daemon_wire_summary(&s.wire, s.diag);
     journal_close(&s.j);
     if (s.lk) link_close(s.lk);
     gt_tuner_destroy(s.tu);

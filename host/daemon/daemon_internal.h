@@ -13,6 +13,7 @@
 #include <time.h>
 
 #include "daemon.h"
+#include "daemon_wire.h"
 #include "fwi_proto.h"
 #include "gaintune/gt_sysid.h"
 #include "gaintune/gt_tuner.h"
@@ -65,6 +66,7 @@ typedef struct sess {
     int regressions;
     link_msg msg;
     uint32_t status_rig;       /* rig id of the next tuner status (0: [rig] rig_id) */
+    daemon_wire wire;          /* signed session, report acks, rejected-input counters */
     char err[DAEMON_ERR_MAX];
 } sess;
 
