@@ -251,7 +251,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
         report_status(&s, ST_FAILED);
         snprintf(err, errcap, "%s", s.err);
     }
-    if (s.lk) daemon_wire_summary(&s.wire, s.diag);
+    if (s.lk && s.c->n_rigs <= 1) daemon_wire_summary(&s.wire, s.diag); /* one rig's counters */
     journal_close(&s.j);
     if (s.lk) link_close(s.lk);
     gt_tuner_destroy(s.tu);
