@@ -127,6 +127,7 @@ static int finish(sess *s, const gt_tuner_query *q, journal_eval *e) {
     s->last_cost = e->cost;
     report_progress(s, e);
     if (!s->o->quiet && e->rig) fprintf(s->out, "  (evaluation %u ran on rig %u)\n", e->eval, e->rig);
+    fflush(s->out);
     for (int i = 0; i < M.n; ++i) {
         s->status_rig = M.r[i].id;
         report_status(s, ST_OPT);
@@ -198,6 +199,7 @@ static void take_out(sess *s, mrig *r, const char *why) {
             r->state >= R_ACK ? "; its evaluation is re-queued" : "");
     if (r->state >= R_ACK) {
         fprintf(s->out, "rig %u out: evaluation %d re-queued (%s)\n", r->id, r->q.index + 1, why);
+        fflush(s->out);
         queue_front(&r->q);
     }
     r->state = R_DOWN;
@@ -234,6 +236,7 @@ static int on_status(sess *s) {
     if (st.last_seq > r->rig_last_seq) r->rig_last_seq = st.last_seq;
     if (r->out && !M.stopping) { /* heard again after it was taken out: heartbeats resume */
         fprintf(s->out, "rig %u answers again: heartbeats resume, it rejoins when IDLE\n", r->id);
+        fflush(s->out);
         r->out = 0;
     }
     if (r->state == R_DOWN && st.mode == FWI_MODE_IDLE) {
