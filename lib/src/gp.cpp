@@ -5,112 +5,12 @@
 #include <cstring>
 
 #include "gaintune/gt_opt.h"
+#include "gp_internal.hpp"
 #include "kernel.hpp"
 
-namespace {
-
-constexpr int NM = GT_MAX_OBS;  // row stride of the n×n matrices
-constexpr int DM = GT_MAX_DIM;  // row stride of the n×d matrices
-constexpr double LOG_2PI = 1.8378770664093453;
-constexpr double SF_MIN = 0.05, SF_MAX = 20.0;  // σ_f bounds (standardised units)
-
-struct Hyp {  // kernel constants derived from h
-    double ils2[GT_MAX_DIM];
-    double sf2, sn2;
-};
-
-}  // namespace
-
-struct gt_gp {
-    gt_gp_settings s;
-    int d, n;
-    double lo[DM], w[DM];
-    double h[GT_OPT_MAX_N];
-    Hyp hy;
-    double ymean, yscale;
-    double *X, *U;           // NM×DM: raw and unit-cube inputs
-    double *y, *r, *alpha;   // NM: raw targets, residual standardised targets, (K+σ²I)⁻¹ r
-    double *L;               // NM×NM: lower Cholesky factor of the stored data
-    double *W, *W2;          // NM×NM scratch (log evidence, refactorisation)
-    double *v1, *v2, *ks, *gs;  // NM scratch (predict)
-    double *Ut;              // NM×DM scratch (set_box)
-    gt_opt_work ow;
-    double hlo[GT_OPT_MAX_N], hhi[GT_OPT_MAX_N], hbest[GT_OPT_MAX_N], htry[GT_OPT_MAX_N];
-    double *buf;
-};
+using namespace gt::gpi;
 
 namespace {
-
-void make_hyp(const gt_gp *gp, const double *h, Hyp *hy) {
-    for (int k = 0; k < gp->d; ++k) hy->ils2[k] = std::exp(-2.0 * h[k]);
-    hy->sf2 = std::exp(2.0 * h[gp->d]);
-    hy->sn2 = std::exp(2.0 * h[gp->d + 1]);
-}
-
-// Four independent accumulators: without -ffast-math the compiler keeps a single-chain
-// reduction latency-bound; this fixed order is still deterministic across runs.
-inline double dot(const double *a, const double *b, int n) {
-    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    int i = 0;
-    for (; i + 4 <= n; i += 4) {
-        s0 += a[i] * b[i];
-        s1 += a[i + 1] * b[i + 1];
-        s2 += a[i + 2] * b[i + 2];
-        s3 += a[i + 3] * b[i + 3];
-    }
-    for (; i < n; ++i) s0 += a[i] * b[i];
-    return (s0 + s1) + (s2 + s3);
-}
-
-// Σ_k (a_k − b_k)² / λ_k², with the same four-accumulator order as dot().
-inline double sqdist(const double *a, const double *b, const double *ils2, int d) {
-    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    int k = 0;
-    for (; k + 4 <= d; k += 4) {
-        double t0 = a[k] - b[k], t1 = a[k + 1] - b[k + 1], t2 = a[k + 2] - b[k + 2], t3 = a[k + 3] - b[k + 3];
-        s0 += t0 * t0 * ils2[k];
-        s1 += t1 * t1 * ils2[k + 1];
-        s2 += t2 * t2 * ils2[k + 2];
-        s3 += t3 * t3 * ils2[k + 3];
-    }
-    for (; k < d; ++k) {
-        double t = a[k] - b[k];
-        s0 += t * t * ils2[k];
-    }
-    return (s0 + s1) + (s2 + s3);
-}
-
-// Row i of the Cholesky factor from row i of K (already in A[i][0..i]), in place
-// (Cholesky–Banachiewicz). The same code extends a factor by one row and builds it from scratch,
-// so an incremental update and a full factorisation give bit-identical factors.
-bool chol_row(double *A, int i) {
-    double *ri = A + (size_t)i * NM;
-    for (int j = 0; j < i; ++j) {
-        const double *rj = A + (size_t)j * NM;
-        ri[j] = (ri[j] - dot(ri, rj, j)) / rj[j];
-    }
-    double p = ri[i] - dot(ri, ri, i);
-    if (!(p > 0) || !std::isfinite(p)) return false;
-    ri[i] = std::sqrt(p);
-    return true;
-}
-
-void fwd(const double *L, int n, const double *b, double *x) {
-    for (int i = 0; i < n; ++i) {
-        const double *ri = L + (size_t)i * NM;
-        x[i] = (b[i] - dot(ri, x, i)) / ri[i];
-    }
-}
-
-// Solves Lᵀ x = b in place (x = b on entry), row-wise axpy.
-void bwd_inplace(const double *L, int n, double *x) {
-    for (int i = n - 1; i >= 0; --i) {
-        const double *ri = L + (size_t)i * NM;
-        x[i] /= ri[i];
-        double xi = x[i];
-        for (int k = 0; k < i; ++k) x[k] -= ri[k] * xi;
-    }
-}
 
 void kernel_row(const gt_gp *gp, const Hyp &hy, const double *U, int i, double *row) {
     const double *ui = U + (size_t)i * DM;
@@ -126,21 +26,6 @@ bool factor_into(const gt_gp *gp, const Hyp &hy, const double *U, double *A) {
         if (!chol_row(A, i)) return false;
     }
     return true;
-}
-
-double prior_mean(const gt_gp *gp, const double *x, double *dm) {
-    if (!gp->s.quadratic_mean) {
-        if (dm)
-            for (int k = 0; k < gp->d; ++k) dm[k] = 0;
-        return 0;
-    }
-    double m = 0;
-    for (int k = 0; k < gp->d; ++k) {
-        double t = (x[k] - gp->s.mean_c[k]) / gp->s.mean_w[k];
-        m += 0.5 * t * t;
-        if (dm) dm[k] = t / gp->s.mean_w[k];
-    }
-    return m;
 }
 
 // Standardisation, residual targets and α for the current factor.
@@ -175,31 +60,6 @@ void set_hyp_bounds(gt_gp *gp) {
     gp->hhi[gp->d] = std::log(SF_MAX);
     gp->hlo[gp->d + 1] = std::log(s.noise_sd_min);
     gp->hhi[gp->d + 1] = std::log(s.noise_sd_max);
-}
-
-void prior_medians(const gt_gp *gp, double *h) {
-    for (int k = 0; k < gp->d; ++k) h[k] = std::log(gp->s.lengthscale);
-    h[gp->d] = std::log(gp->s.signal_sd);
-    h[gp->d + 1] = std::log(gp->s.noise_sd);
-}
-
-inline double clampd(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
-
-struct FitCtx {
-    gt_gp *gp;
-    int failed;
-};
-
-double fit_objective(void *user, const double *h, double *grad) {
-    FitCtx *c = static_cast<FitCtx *>(user);
-    double v;
-    if (gt_gp_log_evidence(c->gp, h, 1, &v, grad) != GT_OK) {
-        ++c->failed;
-        return NAN;
-    }
-    int nh = c->gp->d + 2;
-    for (int j = 0; j < nh; ++j) grad[j] = -grad[j];
-    return -v;
 }
 
 // The enum may hold any int a C caller stored; loading an out-of-range value as the enum type
@@ -311,6 +171,7 @@ int gt_gp_hyper_count(const gt_gp *gp) { return gp->d + 2; }
 
 gt_status gt_gp_add(gt_gp *gp, const double *x, double y) {
     if (!gp || !x) return GT_E_INVALID_ARG;
+    gp->nf = 0;  // row n is the first fantasy's
     if (gp->n >= GT_MAX_OBS) return GT_E_CAPACITY;
     if (!std::isfinite(y)) return GT_E_NOT_FINITE;
     for (int k = 0; k < gp->d; ++k)
@@ -331,11 +192,13 @@ gt_status gt_gp_add(gt_gp *gp, const double *x, double y) {
 
 void gt_gp_clear(gt_gp *gp) {
     gp->n = 0;
+    gp->nf = 0;
     gp->ymean = 0;
     gp->yscale = 1;
 }
 
 gt_status gt_gp_refactor(gt_gp *gp) {
+    gp->nf = 0;
     if (!factor_into(gp, gp->hy, gp->U, gp->W)) return GT_E_NOT_PD;
     copy_lower(gp->L, gp->W, gp->n);
     update_targets(gp);
@@ -344,6 +207,7 @@ gt_status gt_gp_refactor(gt_gp *gp) {
 
 gt_status gt_gp_set_box(gt_gp *gp, const double *lo, const double *hi) {
     if (!gp || !lo || !hi) return GT_E_INVALID_ARG;
+    gp->nf = 0;
     for (int k = 0; k < gp->d; ++k) {
         if (!std::isfinite(lo[k]) || !std::isfinite(hi[k])) return GT_E_NOT_FINITE;
         if (!(lo[k] < hi[k])) return GT_E_INVALID_ARG;
@@ -379,6 +243,7 @@ void gt_gp_box(const gt_gp *gp, double *lo, double *hi) {
 
 gt_status gt_gp_set_hyper(gt_gp *gp, const double *h) {
     if (!gp || !h) return GT_E_INVALID_ARG;
+    gp->nf = 0;
     for (int j = 0; j < gp->d + 2; ++j)
         if (!std::isfinite(h[j])) return GT_E_NOT_FINITE;
     Hyp hy;
@@ -397,153 +262,26 @@ void gt_gp_lengthscales(const gt_gp *gp, double *ls) {
     for (int k = 0; k < gp->d; ++k) ls[k] = std::exp(gp->h[k]);
 }
 
-gt_status gt_gp_log_evidence(gt_gp *gp, const double *h, int with_prior, double *value, double *grad) {
-    if (!gp || !h || !value) return GT_E_INVALID_ARG;
-    const int n = gp->n, d = gp->d;
-    if (n < 1) return GT_E_DATA;
-    for (int j = 0; j < d + 2; ++j)
-        if (!std::isfinite(h[j])) return GT_E_NOT_FINITE;
-    Hyp hy;
-    make_hyp(gp, h, &hy);
-    double *W = gp->W, *P = gp->W2, *a = gp->v1;
-    const gt_gp_kernel kind = gp->s.kernel;
-    // Lower triangle of W: K + σ_n² I, then its factor; upper triangle: k_ij (for the gradient).
-    for (int i = 0; i < n; ++i) {
-        const double *ui = gp->U + (size_t)i * DM;
-        double *wi = W + (size_t)i * NM, g;
-        for (int j = 0; j < i; ++j) {
-            double r2 = sqdist(ui, gp->U + (size_t)j * DM, hy.ils2, d);
-            wi[j] = gt::kernel_profile(kind, hy.sf2, r2, &g);
-            W[(size_t)j * NM + i] = wi[j];
-            P[(size_t)j * NM + i] = g;  // upper triangle of P is free: keep dk/dr² for the gradient
-        }
-        wi[i] = hy.sf2 + hy.sn2;
-        if (!chol_row(W, i)) return GT_E_NOT_PD;
-    }
-    fwd(W, n, gp->r, a);
-    double quad = dot(a, a, n), logdet = 0;
-    for (int i = 0; i < n; ++i) logdet += std::log(W[(size_t)i * NM + i]);
-    bwd_inplace(W, n, a);
-    double v = -0.5 * quad - logdet - 0.5 * n * LOG_2PI;
-    if (grad) {
-        // P = L⁻¹ (lower, row by row), then K⁻¹ = Pᵀ P into W's lower triangle (L is done).
-        for (int i = 0; i < n; ++i) {
-            double *pi = P + (size_t)i * NM;
-            const double *li = W + (size_t)i * NM;
-            for (int j = 0; j <= i; ++j) pi[j] = 0;
-            for (int k = 0; k < i; ++k) {
-                const double *pk = P + (size_t)k * NM;
-                double c = li[k];
-                for (int j = 0; j <= k; ++j) pi[j] -= c * pk[j];
-            }
-            pi[i] += 1.0;
-            double inv = 1.0 / li[i];
-            for (int j = 0; j <= i; ++j) pi[j] *= inv;
-        }
-        for (int i = 0; i < n; ++i) {
-            double *wi = W + (size_t)i * NM;
-            for (int j = 0; j <= i; ++j) wi[j] = 0;
-        }
-        for (int k = 0; k < n; ++k) {
-            const double *pk = P + (size_t)k * NM;
-            for (int i = 0; i <= k; ++i) {
-                double *wi = W + (size_t)i * NM, c = pk[i];
-                for (int j = 0; j <= i; ++j) wi[j] += c * pk[j];
-            }
-        }
-        double *acc = gp->htry;  // d accumulators
-        for (int k = 0; k < d; ++k) acc[k] = 0;
-        double gsf = 0, gsn = 0;
-        for (int i = 0; i < n; ++i) {
-            const double *ui = gp->U + (size_t)i * DM;
-            const double *wi = W + (size_t)i * NM;
-            double cii = a[i] * a[i] - wi[i];
-            gsf += cii * hy.sf2;
-            gsn += cii;
-            for (int j = 0; j < i; ++j) {
-                double c = a[i] * a[j] - wi[j];
-                double k = W[(size_t)j * NM + i], g = P[(size_t)j * NM + i];
-                gsf += 2.0 * c * k;
-                double cg = c * g;
-                const double *uj = gp->U + (size_t)j * DM;
-                for (int q = 0; q < d; ++q) {
-                    double t = ui[q] - uj[q];
-                    acc[q] += cg * t * t;
-                }
-            }
-        }
-        for (int q = 0; q < d; ++q) grad[q] = -2.0 * hy.ils2[q] * acc[q];
-        grad[d] = gsf;
-        grad[d + 1] = hy.sn2 * gsn;
-    }
-    if (with_prior) {
-        double m[GT_OPT_MAX_N], sd = gp->s.prior_log_sd;
-        prior_medians(gp, m);
-        for (int j = 0; j < d + 2; ++j) {
-            double t = (h[j] - m[j]) / sd;
-            v += -0.5 * t * t - std::log(sd) - 0.5 * LOG_2PI;
-            if (grad) grad[j] += -t / sd;
-        }
-    }
-    *value = v;
-    return GT_OK;
-}
-
-void gt_gp_fit_settings_default(gt_gp_fit_settings *f) {
-    f->random_starts = 0;
-    f->max_evals = 30;
-    f->warm_start = 1;
-}
-
-gt_status gt_gp_fit(gt_gp *gp, const gt_gp_fit_settings *f, gt_rng *rng) {
-    if (!gp || !f || f->random_starts < 0 || f->max_evals < 1) return GT_E_INVALID_ARG;
-    if (f->random_starts > 0 && !rng) return GT_E_INVALID_ARG;
-    if (gp->n < 1) return GT_E_DATA;
-    const int nh = gp->d + 2;
-    gt_opt_settings os;
-    gt_opt_settings_default(&os);
-    os.max_evals = f->max_evals;
-    os.max_iter = f->max_evals;
-    os.pgtol = 1e-5;
-    os.ftol = 1e-9;
-    FitCtx ctx{gp, 0};
-    double best = INFINITY, x[GT_OPT_MAX_N], med[GT_OPT_MAX_N];
-    prior_medians(gp, med);
-    for (int s = 0; s <= f->random_starts; ++s) {
-        for (int j = 0; j < nh; ++j) {
-            double v = s == 0 ? (f->warm_start ? gp->h[j] : med[j])
-                              : med[j] + gp->s.prior_log_sd * gt_rng_normal(rng);
-            x[j] = clampd(v, gp->hlo[j], gp->hhi[j]);
-        }
-        gt_opt_result res;
-        if (gt_opt_minimize(&os, nh, gp->hlo, gp->hhi, fit_objective, &ctx, x, &gp->ow, &res) != GT_OK) continue;
-        if (res.f < best) {
-            best = res.f;
-            std::memcpy(gp->hbest, x, sizeof(double) * nh);
-        }
-    }
-    if (!(best < INFINITY)) return GT_E_NOT_PD;
-    double hb[GT_OPT_MAX_N];
-    std::memcpy(hb, gp->hbest, sizeof(double) * nh);
-    return gt_gp_set_hyper(gp, hb);
-}
-
 gt_status gt_gp_predict(gt_gp *gp, const double *x, double *mu, double *var, double *dmu, double *dvar) {
     if (!gp || !x) return GT_E_INVALID_ARG;
-    const int n = gp->n, d = gp->d;
+    // Fantasies (rows n..m−1) take the posterior mean as target, so their weights in α are 0:
+    // the mean sums over the data only, the variance over data and fantasies.
+    const int n = gp->n, m = n + gp->nf, d = gp->d;
     double u[DM];
     for (int k = 0; k < d; ++k) {
         if (!std::isfinite(x[k])) return GT_E_NOT_FINITE;
         u[k] = (x[k] - gp->lo[k]) / gp->w[k];
     }
     const Hyp &hy = gp->hy;
-    double m = prior_mean(gp, x, dmu);
+    double mean = prior_mean(gp, x, dmu);
     double *ks = gp->ks, *gs = gp->gs;
-    double mean = m;
     for (int j = 0; j < n; ++j) {
         ks[j] = gt::kernel_profile(gp->s.kernel, hy.sf2, sqdist(u, gp->U + (size_t)j * DM, hy.ils2, d), &gs[j]);
         mean += ks[j] * gp->alpha[j];
     }
+    if (var || dvar)
+        for (int j = n; j < m; ++j)
+            ks[j] = gt::kernel_profile(gp->s.kernel, hy.sf2, sqdist(u, gp->U + (size_t)j * DM, hy.ils2, d), &gs[j]);
     if (mu) *mu = mean;
     double cu[DM];  // ∂(u-space r² term)/∂x prefactor: 2 / (λ² w)
     for (int k = 0; k < d; ++k) cu[k] = 2.0 * hy.ils2[k] / gp->w[k];
@@ -559,13 +297,13 @@ gt_status gt_gp_predict(gt_gp *gp, const double *x, double *mu, double *var, dou
     }
     if (var || dvar) {
         double *v = gp->v1;
-        fwd(gp->L, n, ks, v);
-        double vv = hy.sf2 - dot(v, v, n);
+        fwd(gp->L, m, ks, v);
+        double vv = hy.sf2 - dot(v, v, m);
         if (var) *var = vv > 0 ? vv : 0;
         if (dvar) {
-            bwd_inplace(gp->L, n, v);  // v = (K + σ²I)⁻¹ k*
+            bwd_inplace(gp->L, m, v);  // v = (K + σ²I)⁻¹ k*
             double sc = 0, acc[DM] = {0};
-            for (int j = 0; j < n; ++j) {
+            for (int j = 0; j < m; ++j) {
                 double c = v[j] * gs[j];
                 sc += c;
                 const double *uj = gp->U + (size_t)j * DM;
@@ -581,5 +319,68 @@ void gt_gp_standardisation(const gt_gp *gp, double *mean, double *scale) {
     if (mean) *mean = gp->ymean;
     if (scale) *scale = gp->yscale;
 }
+
+gt_status gt_gp_fantasy_add(gt_gp *gp, const double *x) {
+    if (!gp || !x) return GT_E_INVALID_ARG;
+    if (gp->nf >= GT_MAX_PENDING) return GT_E_CAPACITY;
+    for (int k = 0; k < gp->d; ++k)
+        if (!std::isfinite(x[k])) return GT_E_NOT_FINITE;
+    const int i = gp->n + gp->nf;
+    double *xi = gp->X + (size_t)i * DM, *ui = gp->U + (size_t)i * DM;
+    for (int k = 0; k < gp->d; ++k) {
+        xi[k] = x[k];
+        ui[k] = (x[k] - gp->lo[k]) / gp->w[k];
+    }
+    kernel_row(gp, gp->hy, gp->U, i, gp->L + (size_t)i * NM);
+    if (!chol_row(gp->L, i)) return GT_E_NOT_PD;  // row i is outside the factor: nothing changed
+    gp->nf += 1;
+    return GT_OK;
+}
+
+void gt_gp_fantasy_clear(gt_gp *gp) {
+    if (gp) gp->nf = 0;
+}
+
+int gt_gp_fantasy_count(const gt_gp *gp) { return gp ? gp->nf : 0; }
+
+} /* extern "C" */
+
+// The arithmetic of gt_gp_predict's value path (mean, forward solve, variance) in the same
+// order, so a cached screen and a direct prediction agree bit for bit.
+gt_status gt::gp_screen(gt_gp *gp, const double *x, double *v, int *filled, double *mu, double *var) {
+    const int n = gp->n, m = n + gp->nf, d = gp->d;
+    if (*filled > m || (*filled > 0 && *filled < n)) return GT_E_STATE;  // not this GP's cache
+    double u[DM];
+    for (int k = 0; k < d; ++k) {
+        if (!std::isfinite(x[k])) return GT_E_NOT_FINITE;
+        u[k] = (x[k] - gp->lo[k]) / gp->w[k];
+    }
+    const Hyp &hy = gp->hy;
+    double g;
+    if (*filled == 0) {
+        double mean = prior_mean(gp, x, nullptr);
+        for (int j = 0; j < n; ++j) {
+            v[j] = gt::kernel_profile(gp->s.kernel, hy.sf2, sqdist(u, gp->U + (size_t)j * DM, hy.ils2, d), &g);
+            mean += v[j] * gp->alpha[j];
+        }
+        for (int i = 0; i < n; ++i) {  // forward solve in place, as fwd()
+            const double *ri = gp->L + (size_t)i * NM;
+            v[i] = (v[i] - dot(ri, v, i)) / ri[i];
+        }
+        *mu = mean;
+        *filled = n;
+    }
+    for (int j = *filled; j < m; ++j) {  // the fantasy rows appended since the last call
+        const double *rj = gp->L + (size_t)j * NM;
+        double kj = gt::kernel_profile(gp->s.kernel, hy.sf2, sqdist(u, gp->U + (size_t)j * DM, hy.ils2, d), &g);
+        v[j] = (kj - dot(rj, v, j)) / rj[j];
+    }
+    *filled = m;
+    double vv = hy.sf2 - dot(v, v, m);
+    *var = vv > 0 ? vv : 0;
+    return GT_OK;
+}
+
+extern "C" {
 
 } /* extern "C" */

@@ -1,0 +1,193 @@
+#!/usr/bin/env bash
+# Sim-in-the-loop with several rigs: gaintune-sim instances with distinct rig ids and gaintuned
+# ([rig] rig_ids) in separate processes on one LCM URL. Also `make run RIGS=N` (with --run N):
+# the 20-evaluation Furuta session of configs/furuta_lcm.ini on N simulated rigs in real time,
+# outputs in build/run-rigs/, and the line `rigs=N wall_s=… best_cost=… eta=… evaluations=…`
+# (wall_s: gaintuned's start to its exit; eta against the nominal LQR's cost on the simulated
+# plant, as `make run`). `--run N --compare` (make run RIGS=N COMPARE=1) first runs the same
+# session on one rig and prints both lines and wall_ratio=.
+#
+# Test mode (private port, 3 rigs, 1 s episodes, temp dir):
+#   1. a session completes: every evaluation journaled exactly once, run on more than one rig;
+#   2. gaintuned killed -9 at 10 random points (seed printed) while evaluations are in flight,
+#      restarted each time:
+#      the session completes, every evaluation exactly once in the final journal;
+#   3. one rig killed -9 mid-episode: its evaluation is re-run on another rig, the session
+#      goes on on the others; the rig started again rejoins and runs later evaluations;
+#   4. two processes claiming one rig id: the session stops with a clear message;
+#   5. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
+#      the project's default URL (skipped where unshare -n is not permitted).
+set -u
+BIN=${BIN:-build/bin}
+MODE=test
+N=3
+COMPARE=0
+if [ "${1:-}" = "--run" ]; then MODE=run; N=${2:-4}; [ "${3:-}" = "--compare" ] && COMPARE=1; fi
+for b in gaintune-sim gaintuned; do
+  [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
+done
+if [ "$MODE" = run ]; then
+  OUT=build/run-rigs
+  mkdir -p "$OUT"
+  URL="udpm://239.255.76.67:7667?ttl=0"
+  EVALS=20
+  HORIZON=1250
+else
+  OUT=$(mktemp -d /tmp/gt_sys_daemon_rigs.XXXXXX)
+  PORT=$((20000 + $$ % 20000))
+  URL="udpm://239.255.76.67:$PORT?ttl=0"
+  [ -n "${GT_RIGS_INNER:-}" ] && URL="udpm://239.255.76.67:7667?ttl=0" # a private namespace
+  EVALS=12
+  HORIZON=250
+fi
+CFG=$OUT/furuta_rigs.ini
+JOURNAL=$OUT/furuta_rigs.journal
+LOG=$OUT/furuta_sysid.lcm
+ids=$(seq -s, 1 "$N")
+write_cfg() { # $1 = rig ids
+  sed -e "s#^link = .*#link = lcm://$URL#" -e "s#^rig_id = .*#rig_ids = $1#" \
+      -e "s#^log = .*#log = $LOG#" -e "s#^path = .*#path = $JOURNAL#" \
+      -e "s#^plot = .*#plot = $OUT/furuta_rigs_convergence.png#" \
+      -e "s#^best_k = .*#best_k = $OUT/furuta_rigs_best_K.csv#" \
+      -e "s#^status_url = .*#status_url = $URL#" -e "s#^evaluations = .*#evaluations = $EVALS#" \
+      -e "s#^horizon = .*#horizon = $HORIZON#" configs/furuta_lcm.ini > "$CFG"
+}
+write_cfg "$ids"
+[ -s "$LOG" ] || "$BIN/gaintune-sim" --system furuta --no-quantize --record "$LOG" > "$OUT/record.out" 2>&1
+
+SIMS=()
+start_rig() { # $1 = rig id; the pid goes to SIM_PID
+  "$BIN/gaintune-sim" --system furuta --link "lcm://$URL" --realtime --rig-id "$1" >> "$OUT/sim$1.out" 2>&1 &
+  SIM_PID=$!
+  SIMS[$1]=$SIM_PID
+}
+stop_rigs() {
+  for p in "${SIMS[@]}"; do kill -TERM "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
+  SIMS=()
+}
+cleanup() { stop_rigs; [ "$MODE" = test ] && [ -z "${GT_KEEP:-}" ] && rm -rf "$OUT"; }
+trap cleanup EXIT
+evals_once() { # every evaluation 1..EVALS has exactly one E record
+  [ "$(grep -c '^GTJ1 E ' "$JOURNAL")" -eq "$EVALS" ] &&
+  [ "$(grep '^GTJ1 E ' "$JOURNAL" | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -n | uniq | wc -l)" -eq "$EVALS" ]
+}
+open_intents() { # evaluations with an I record and no E record
+  comm -23 <(grep '^GTJ1 I ' "$JOURNAL" | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -u) \
+           <(grep '^GTJ1 E ' "$JOURNAL" | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -u) | wc -l
+}
+
+if [ "$MODE" = run ]; then
+  # J_LQR for eta: the nominal LQR on the simulated plant through the firmware controller
+  "$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_lqr.csv" &&
+    JLQR=$("$BIN/gaintune-sim" --system furuta --episode --gains "$OUT/K_lqr.csv" | sed -n 's/^cost=\([^ ]*\) .*/\1/p')
+  session() { # $1 = rigs; prints the rigs= line, sets WALL
+    write_cfg "$(seq -s, 1 "$1")"
+    [ -n "${JLQR:-}" ] && sed -i "s/^R = \(.*\)$/R = \1\nlqr_cost = $JLQR/" "$CFG"
+    rm -f "$JOURNAL"
+    for r in $(seq 1 "$1"); do start_rig "$r"; done
+    local t0 t1 rc last
+    t0=$(date +%s.%N)
+    timeout 400 "$BIN/gaintuned" --config "$CFG" | tee "$OUT/gaintuned-$1.out"
+    rc=${PIPESTATUS[0]}
+    t1=$(date +%s.%N)
+    stop_rigs
+    last=$(tail -n 1 "$OUT/gaintuned-$1.out")
+    [ "$rc" -eq 0 ] && [[ "$last" =~ ^best_cost= ]] || { echo "make run RIGS=$1: gaintuned exit $rc"; exit 1; }
+    WALL=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.1f", b-a}')
+    LINE="rigs=$1 wall_s=$WALL $last"
+  }
+  if [ "$COMPARE" = 1 ]; then session 1; W1=$WALL; L1=$LINE; fi
+  session "$N"
+  [ "$COMPARE" = 1 ] && echo "$L1"
+  echo "$LINE"
+  [ "$COMPARE" = 1 ] && awk -v a="$WALL" -v b="$W1" -v n="$N" 'BEGIN{printf "wall_ratio=%.3f (rigs=%d over rigs=1)\n", a/b, n}'
+  exit 0
+fi
+
+n=0; failed=0
+ok()   { n=$((n + 1)); echo "ok $n - $1"; }
+bad()  { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
+check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
+
+# 1. a whole session on three rigs
+rm -f "$JOURNAL"
+for r in 1 2 3; do start_rig "$r"; done
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d1.out" 2> "$OUT/d1.err"; rc=$?
+check "3 rigs: gaintuned exit 0 (got $rc)" '[ "$rc" -eq 0 ]'
+check "3 rigs: final line ($(tail -n 1 "$OUT/d1.out"))" '[[ "$(tail -n 1 "$OUT/d1.out")" =~ ^best_cost=[0-9.e+-]+\ eta=[-0-9.e+]+\ evaluations=$EVALS$ ]]'
+check "3 rigs: every evaluation journaled exactly once" evals_once
+check "3 rigs: evaluations ran on all three rigs" \
+  '[ "$(grep "^GTJ1 E " "$JOURNAL" | sed -n "s/.* rig=\([0-9]*\) .*/\1/p" | sort -u | wc -l)" -eq 3 ]'
+[ -n "${GT_RIGS_INNER:-}" ] && exit $failed
+
+# 2. gaintuned killed -9 at 10 points with evaluations in flight, restarted after each
+rm -f "$JOURNAL"
+kills=0; inflight=0; opens=""
+SEED=${GT_SEED:-$$}
+RANDOM=$SEED
+echo "# kill points: seed $SEED (GT_SEED=$SEED repeats them)"
+for k in $(seq 10); do
+  delay=$(awk -v r=$RANDOM 'BEGIN{printf "%.2f", 0.6 + 1.2 * r / 32767}')  # 0.6-1.8 s into each run
+  "$BIN/gaintuned" --config "$CFG" >> "$OUT/d2.out" 2>> "$OUT/d2.err" &
+  dp=$!
+  sleep "$delay"
+  if kill -9 "$dp" 2>/dev/null; then kills=$((kills + 1)); fi
+  wait "$dp" 2>/dev/null
+  o=$(open_intents); opens="$opens $o"
+  [ "$o" -ge 3 ] && inflight=$((inflight + 1))
+done
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d2f.out" 2>> "$OUT/d2.err"; rc=$?
+check "kill -9 x10: $kills kills, $inflight of them with evaluations in flight on all 3 rigs (in flight at each kill:$opens)" \
+  '[ "$kills" -eq 10 ] && [ "$inflight" -ge 5 ]'
+check "kill -9 x10: the resumed session completes (exit $rc)" '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d2f.out")" =~ evaluations=$EVALS$ ]]'
+check "kill -9 x10: every evaluation exactly once in the final journal" evals_once
+check "kill -9 x10: every resume replayed in completion order" \
+  '[ "$(grep -c "replayed in completion order" "$OUT/d2.out" "$OUT/d2f.out" | awk -F: "{s+=\$2} END {print s}")" -ge 9 ]'
+
+# 3. one rig killed -9 mid-episode, started again 3 s later (a 24-evaluation session)
+rm -f "$JOURNAL"
+EVALS=24
+sed -i "s#^evaluations = .*#evaluations = $EVALS#" "$CFG"
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d3.out" 2> "$OUT/d3.err" &
+dp=$!
+sleep 2.5
+kill -9 "${SIMS[2]}"; wait "${SIMS[2]}" 2>/dev/null; unset 'SIMS[2]'
+sleep 3
+start_rig 2
+wait "$dp"; rc=$?
+check "rig 2 killed -9: the session completes on the others (exit $rc)" '[ "$rc" -eq 0 ]'
+check "rig 2 killed -9: its evaluation re-queued ($(grep -o "rig 2 out: evaluation [0-9]* re-queued" "$OUT/d3.out"))" \
+  'grep -q "rig 2 out: evaluation [0-9]* re-queued" "$OUT/d3.out"'
+ev=$(sed -n 's/^rig 2 out: evaluation \([0-9]*\) re-queued.*/\1/p' "$OUT/d3.out" | head -1)
+check "rig 2 killed -9: evaluation ${ev:-?} sent to rig 2, then run on another rig" \
+  '[ -n "$ev" ] && grep -q "^GTJ1 I eval=$ev .* rig=2 " "$JOURNAL" && grep "^GTJ1 E eval=$ev " "$JOURNAL" | grep -qv " rig=2 "'
+check "rig 2 killed -9: every evaluation exactly once" evals_once
+last2=$(grep "^GTJ1 E " "$JOURNAL" | grep " rig=2 " | tail -1 | sed 's/.* eval=\([0-9]*\) .*/\1/')
+check "rig 2 started again: it rejoins and runs evaluation ${last2:-?} (> ${ev:-?})" \
+  'grep -q "^rig 2 answers again" "$OUT/d3.out" && [ -n "$last2" ] && [ -n "$ev" ] && [ "$last2" -gt "$ev" ]'
+EVALS=12
+sed -i "s#^evaluations = .*#evaluations = $EVALS#" "$CFG"
+
+# 4. two processes claiming rig 2 (the second one started later, with its own noise seed)
+start_rig 2
+sleep 1.5
+"$BIN/gaintune-sim" --system furuta --seed 9 --link "lcm://$URL" --realtime --rig-id 2 >> "$OUT/sim2b.out" 2>&1 &
+SIMS[9]=$!
+rm -f "$JOURNAL"
+timeout 60 "$BIN/gaintuned" --config "$CFG" > "$OUT/d4.out" 2> "$OUT/d4.err"; rc=$?
+check "two processes as rig 2: exit 1 with a clear message" \
+  '[ "$rc" -eq 1 ] && grep -q "two rigs answer as rig 2 .*rig ids must be unique" "$OUT/d4.err"'
+
+# 5. the 3-rig session in a private network namespace, rigs and daemon as separate processes
+stop_rigs
+if unshare -n true 2>/dev/null; then
+  ns=$(unshare -n bash -c "ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
+    GT_RIGS_INNER=1 BIN='$BIN' bash '$0'" 2>&1); rc=$?
+  check "private network namespace: 3 rigs + gaintuned on udpm://239.255.76.67:7667 ($(echo "$ns" | grep -c '^ok') checks ok)" \
+    '[ "$rc" -eq 0 ] && [ "$(echo "$ns" | grep -c "^ok")" -eq 4 ]'
+else
+  echo "# unshare -n not permitted here: the namespace run is skipped"
+fi
+
+[ $failed -eq 0 ] || { echo "# gaintuned stderr:"; for f in "$OUT"/d*.err; do tail -n 3 "$f" | sed "s|^|# $(basename "$f"): |"; done; }
+exit $failed
