@@ -170,6 +170,61 @@ static void test_several_rigs_tell_out_of_order_and_reopen_keeps_the_order(void 
     assert_int_equal(J.last_seq, 105);
 }
 
+/* Q and R records: a re-queue is checked against the open evaluation and its rig, read back in
+ * place, and a wrong one (twice, another rig, not in flight) is refused live and on reopen. */
+static void test_requeue_and_rig_records_are_checked_and_read_back(void **s) {
+    (void)s;
+    char err[JOURNAL_ERR_MAX];
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    journal_eval e1 = make_eval(1, JOURNAL_OK), e2 = make_eval(2, JOURNAL_OK);
+    assert_int_equal(journal_append_intent_rig(&J, 1, 5, 101, e1.z, 4, err, sizeof err), 0);
+    e1.rig = 5;
+    assert_int_equal(journal_append_eval(&J, &e1, err, sizeof err), 0);
+    assert_int_equal(journal_append_intent_rig(&J, 2, 5, 102, e2.z, 4, err, sizeof err), 0);
+    assert_int_equal(journal_append_requeue(&J, 2, 6, "silent", err, sizeof err), -1);
+    assert_non_null(strstr(err, "another rig"));
+    assert_int_equal(journal_append_requeue(&J, 3, 5, "silent", err, sizeof err), -1);
+    assert_non_null(strstr(err, "not in flight"));
+    assert_int_equal(journal_append_rig(&J, 5, 1, "silent", err, sizeof err), 0);
+    assert_int_equal(journal_append_requeue(&J, 2, 5, "silent", err, sizeof err), 0);
+    assert_int_equal(journal_append_requeue(&J, 2, 5, "silent", err, sizeof err), -1);
+    assert_non_null(strstr(err, "twice"));
+    assert_int_equal(journal_append_rig(&J, 5, 1, "silent", err, sizeof err), -1);
+    assert_int_equal(journal_append_rig(&J, 6, 0, "heard", err, sizeof err), -1);
+    assert_int_equal(journal_append_requeue(&J, 2, 5, "has blank", err, sizeof err), -1);
+    journal_close(&J);
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    assert_int_equal(J.n_rig_events, 2);
+    assert_int_equal(J.rig_events_total, 2);
+    assert_true(J.rig_events[0].kind == JOURNAL_RIG_OUT && J.rig_events[0].rig == 5);
+    const journal_rig_event *q = &J.rig_events[1];
+    assert_true(q->kind == JOURNAL_REQUEUE && q->eval == 2 && q->rig == 5 && q->seq == 102);
+    assert_int_equal(q->after_evals, 1);
+    assert_string_equal(q->reason, "silent");
+    assert_true(journal_rig_is_out(&J, 5) && !journal_rig_is_out(&J, 6));
+    assert_int_equal(J.n_open, 1);
+    assert_int_equal(J.open[0].queued, 1);
+    /* the re-queued evaluation is sent to rig 6 and told; rig 5 comes back */
+    assert_int_equal(journal_append_intent_rig(&J, 2, 6, 103, e2.z, 4, err, sizeof err), 0);
+    assert_int_equal(J.open[0].queued, 0);
+    e2.rig = 6;
+    e2.seq = 103;
+    assert_int_equal(journal_append_eval(&J, &e2, err, sizeof err), 0);
+    assert_int_equal(journal_append_rig(&J, 5, 0, "heard", err, sizeof err), 0);
+    journal_close(&J);
+    assert_int_equal(journal_read(&J, path, err, sizeof err), 0);
+    assert_int_equal(J.n_evals, 2);
+    assert_int_equal(J.n_rig_events, 3);
+    assert_false(journal_rig_is_out(&J, 5));
+    /* a Q naming an evaluation that is not in flight, as a file would hold it, is refused */
+    FILE *f = fopen(path, "a");
+    const char *body = "GTJ1 Q eval=2 seq=103 from_rig=6 reason=silent";
+    fprintf(f, "%s *%08X\n", body, (unsigned)journal_crc32(body, strlen(body)));
+    fclose(f);
+    assert_int_equal(journal_read(&J, path, err, sizeof err), -1);
+    assert_non_null(strstr(err, "not in flight"));
+}
+
 static void test_torn_last_record_is_dropped_at_every_cut_point(void **s) {
     (void)s;
     char err[JOURNAL_ERR_MAX];
@@ -293,6 +348,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_records_round_trip_exactly, setup, teardown),
         cmocka_unit_test_setup_teardown(test_intent_without_evaluation_is_pending_after_reopen, setup, teardown),
         cmocka_unit_test_setup_teardown(test_several_rigs_tell_out_of_order_and_reopen_keeps_the_order, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_requeue_and_rig_records_are_checked_and_read_back, setup, teardown),
         cmocka_unit_test_setup_teardown(test_torn_last_record_is_dropped_at_every_cut_point, setup, teardown),
         cmocka_unit_test_setup_teardown(test_corrupt_record_followed_by_good_ones_is_refused_with_offset, setup, teardown),
         cmocka_unit_test_setup_teardown(test_journal_of_another_config_is_refused_and_left_intact, setup, teardown),

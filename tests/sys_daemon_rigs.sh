@@ -13,7 +13,9 @@
 #      restarted each time:
 #      the session completes, every evaluation exactly once in the final journal;
 #   3. one rig killed -9 mid-episode: its evaluation is re-run on another rig, the session
-#      goes on on the others; the rig started again rejoins and runs later evaluations;
+#      goes on on the others; the rig started again rejoins and runs later evaluations; the
+#      journal has R state=out, Q (before the evaluation's next I) and R state=in, and a resume
+#      of that journal shows them;
 #   4. two processes claiming one rig id: the session stops with a clear message;
 #   5. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
 #      the project's default URL (skipped where unshare -n is not permitted).
@@ -162,9 +164,19 @@ ev=$(sed -n 's/^rig 2 out: evaluation \([0-9]*\) re-queued.*/\1/p' "$OUT/d3.out"
 check "rig 2 killed -9: evaluation ${ev:-?} sent to rig 2, then run on another rig" \
   '[ -n "$ev" ] && grep -q "^GTJ1 I eval=$ev .* rig=2 " "$JOURNAL" && grep "^GTJ1 E eval=$ev " "$JOURNAL" | grep -qv " rig=2 "'
 check "rig 2 killed -9: every evaluation exactly once" evals_once
+qline=$(grep -n "^GTJ1 Q eval=${ev:-x} .* from_rig=2 reason=silent " "$JOURNAL" | head -1 | cut -d: -f1)
+ioth=$(grep -n "^GTJ1 I eval=${ev:-x} " "$JOURNAL" | grep -v " rig=2 " | head -1 | cut -d: -f1)
+check "rig 2 killed -9: journal R state=out, then Q eval=${ev:-?} from_rig=2 (line ${qline:-?}) before its I on another rig (line ${ioth:-?})" \
+  'grep -q "^GTJ1 R rig=2 state=out reason=silent " "$JOURNAL" && [ -n "$qline" ] && [ -n "$ioth" ] && [ "$qline" -lt "$ioth" ]'
+check "rig 2 started again: journal R rig=2 state=in" 'grep -q "^GTJ1 R rig=2 state=in reason=heard " "$JOURNAL"'
 last2=$(grep "^GTJ1 E " "$JOURNAL" | grep " rig=2 " | tail -1 | sed 's/.* eval=\([0-9]*\) .*/\1/')
 check "rig 2 started again: it rejoins and runs evaluation ${last2:-?} (> ${ev:-?})" \
   'grep -q "^rig 2 answers again" "$OUT/d3.out" && [ -n "$last2" ] && [ -n "$ev" ] && [ "$last2" -gt "$ev" ]'
+# the session's journal resumed with 4 more evaluations: its Q and R records are replayed
+sed -i "s#^evaluations = .*#evaluations = 28#" "$CFG"
+timeout 60 "$BIN/gaintuned" --config "$CFG" > "$OUT/d3r.out" 2> "$OUT/d3r.err"; rc=$?
+check "resume after a take-out: completes (exit $rc), shows the re-queue of evaluation ${ev:-?} from the journal" \
+  '[ "$rc" -eq 0 ] && grep -q "^journal: evaluation ${ev:-x} was re-queued off rig 2 (silent)" "$OUT/d3r.out" && grep -q "^journal: rig 2 back (heard)" "$OUT/d3r.out"'
 EVALS=12
 sed -i "s#^evaluations = .*#evaluations = $EVALS#" "$CFG"
 

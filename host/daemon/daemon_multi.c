@@ -192,18 +192,33 @@ static int dispatch(sess *s) {
     return 0;
 }
 
-/* A rig that stopped answering: its evaluation goes to the next idle rig; no more heartbeats
- * for it, so its watchdog puts it in SAFE. It rejoins when it is heard again. */
-static void take_out(sess *s, mrig *r, const char *why) {
+/* Q record, then the evaluation of r goes to the front of the queue. 0 or -1. */
+static int requeue(sess *s, mrig *r, const char *reason) {
+    char je[JOURNAL_ERR_MAX];
+    if (journal_append_requeue(&s->j, (uint32_t)r->q.index + 1, r->id, reason, je, sizeof je))
+        return fail(s, "%s", je);
+    queue_front(&r->q);
+    return 0;
+}
+
+/* A rig that stopped answering (`reason`: the journal's word for `why`): journaled out, its
+ * evaluation journaled re-queued and given to the next idle rig; no more heartbeats for it, so
+ * its watchdog puts it in SAFE. It rejoins when it is heard again. 0 or -1. */
+static int take_out(sess *s, mrig *r, const char *why, const char *reason) {
     fprintf(s->diag, "rig %u: %s: taken out%s\n", r->id, why,
             r->state >= R_ACK ? "; its evaluation is re-queued" : "");
+    char je[JOURNAL_ERR_MAX];
+    if (journal_append_rig(&s->j, r->id, 1, reason, je, sizeof je)) return fail(s, "%s", je);
     if (r->state >= R_ACK) {
+        if (requeue(s, r, reason)) return -1;
         fprintf(s->out, "rig %u out: evaluation %d re-queued (%s)\n", r->id, r->q.index + 1, why);
-        fflush(s->out);
-        queue_front(&r->q);
+    } else {
+        fprintf(s->out, "rig %u out (%s)\n", r->id, why);
     }
+    fflush(s->out);
     r->state = R_DOWN;
     r->out = 1;
+    return 0;
 }
 
 /* ---- receiving ----------------------------------------------------------------------------- */
@@ -235,6 +250,8 @@ static int on_status(sess *s) {
     r->mode = st.mode;
     if (st.last_seq > r->rig_last_seq) r->rig_last_seq = st.last_seq;
     if (r->out && !M.stopping) { /* heard again after it was taken out: heartbeats resume */
+        char je[JOURNAL_ERR_MAX];
+        if (journal_append_rig(&s->j, r->id, 0, "heard", je, sizeof je)) return fail(s, "%s", je);
         fprintf(s->out, "rig %u answers again: heartbeats resume, it rejoins when IDLE\n", r->id);
         fflush(s->out);
         r->out = 0;
@@ -274,7 +291,9 @@ static int on_ack(sess *s) {
         /* transient: the evaluation waits for the next idle rig, with a new sequence */
         fprintf(s->diag, "rig %u refused seq %" PRId64 " (%s): evaluation %d re-queued\n", r->id,
                 r->seq, fwi_reason_str(why), r->q.index + 1);
-        queue_front(&r->q);
+        char reason[JOURNAL_REASON_MAX] = "refused-";
+        clean_reason(reason + 8, sizeof reason - 8, fwi_reason_str(why));
+        if (requeue(s, r, reason)) return -1;
         r->state = R_DOWN; /* back when its status says IDLE */
         return 0;
     }
@@ -318,13 +337,16 @@ static int timers(sess *s) {
     for (int i = 0; i < M.n; ++i) {
         mrig *r = &M.r[i];
         if (r->state != R_DOWN && r->heard && t - r->last_heard_ms > silent_ms(s)) {
-            take_out(s, r, "silent (no message within the silence limit)");
+            if (take_out(s, r, "silent (no message within the silence limit)", "silent")) return -1;
             continue;
         }
         if (r->state < R_ACK || t < r->deadline_ms) continue;
         /* ACK: sends counts the first send too; REPORT: only the re-sends (reset on the ack) */
         if (r->sends > s->c->retries - (r->state == R_REPORT)) {
-            take_out(s, r, r->state == R_ACK ? "no ack after every re-send" : "no report after every re-send");
+            int ack = r->state == R_ACK;
+            if (take_out(s, r, ack ? "no ack after every re-send" : "no report after every re-send",
+                         ack ? "no-ack" : "no-report"))
+                return -1;
             continue;
         }
         fprintf(s->diag, "rig %u: no %s for seq %" PRId64 ": re-sending the same sequence\n", r->id,
@@ -372,6 +394,27 @@ static void all_safe(sess *s) {
 
 /* ---- the session ----------------------------------------------------------------------------- */
 
+/* After replay: the journal's re-queues and rig records on stdout, and the rigs it left out stay
+ * out (no heartbeats) until they are heard again. */
+static void resume_rigs(sess *s) {
+    const journal *j = &s->j;
+    for (int i = 0; i < j->n_rig_events && !s->o->quiet; ++i) {
+        const journal_rig_event *ev = &j->rig_events[i];
+        if (ev->kind == JOURNAL_REQUEUE)
+            fprintf(s->out, "journal: evaluation %u was re-queued off rig %u (%s) after %d "
+                    "evaluations\n", ev->eval, ev->rig, ev->reason, ev->after_evals);
+        else
+            fprintf(s->out, "journal: rig %u %s (%s) after %d evaluations\n", ev->rig,
+                    ev->kind == JOURNAL_RIG_OUT ? "taken out" : "back", ev->reason, ev->after_evals);
+    }
+    for (int i = 0; i < M.n; ++i) {
+        M.r[i].out = journal_rig_is_out(j, M.r[i].id);
+        if (M.r[i].out && !s->o->quiet)
+            fprintf(s->out, "journal: rig %u is out: no heartbeats until it is heard again\n", M.r[i].id);
+    }
+    fflush(s->out);
+}
+
 daemon_result multi_session(sess *s) {
     const config *c = s->c;
     if (c->key_len > 0) {
@@ -390,6 +433,7 @@ daemon_result multi_session(sess *s) {
     for (int i = 0; i < np; ++i) M.queue[M.nq++] = pend[i];
     M.first_untold = np > 0 && pend[0].index == 0;
     if (np && !s->o->quiet) fprintf(s->out, "journal: %d evaluations in flight are re-queued\n", np);
+    resume_rigs(s);
     fflush(s->out);
     if (s->j.n_evals >= c->evaluations) return report_finish(s);
     link_settings ls;

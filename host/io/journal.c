@@ -1,4 +1,5 @@
 #include "journal.h"
+#include "journal_internal.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -11,8 +12,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define MAGIC "GTJ1 "
-#define LINE_MAX_BYTES 16384 /* an E record of 64 + 192 + 48 doubles fits in ~8 KB */
 
 static const char *const status_names[JOURNAL_STATUS_COUNT] = {
     "ok", "aborted", "rejected-rig", "rejected-precheck", "rejected-invalid",
@@ -32,7 +31,7 @@ uint32_t journal_crc32(const void *data, size_t n) {
     return c ^ 0xFFFFFFFFu;
 }
 
-static void seterr(char *err, size_t cap, const char *fmt, ...) {
+void jn_seterr(char *err, size_t cap, const char *fmt, ...) {
     if (!err || !cap) return;
     va_list ap;
     va_start(ap, fmt);
@@ -42,9 +41,7 @@ static void seterr(char *err, size_t cap, const char *fmt, ...) {
 
 /* ---- writing ------------------------------------------------------------------------------ */
 
-typedef struct lbuf { char s[LINE_MAX_BYTES]; size_t n; int overflow; } lbuf;
-
-static void put(lbuf *b, const char *fmt, ...) {
+void jn_put(lbuf *b, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
     int k = vsnprintf(b->s + b->n, sizeof b->s - b->n, fmt, ap);
@@ -54,29 +51,29 @@ static void put(lbuf *b, const char *fmt, ...) {
 }
 
 static void put_vec(lbuf *b, const char *key, const double *v, int n) {
-    put(b, " %s=", key);
-    if (n == 0) put(b, "-");
-    for (int i = 0; i < n; ++i) put(b, "%s%.17g", i ? "," : "", v[i]);
+    jn_put(b, " %s=", key);
+    if (n == 0) jn_put(b, "-");
+    for (int i = 0; i < n; ++i) jn_put(b, "%s%.17g", i ? "," : "", v[i]);
 }
 
-static int emit(journal *j, lbuf *b, char *err, size_t errcap) {
-    if (j->fd < 0) { seterr(err, errcap, "%s: journal not open for writing", j->path); return -1; }
+int jn_emit(journal *j, lbuf *b, char *err, size_t errcap) {
+    if (j->fd < 0) { jn_seterr(err, errcap, "%s: journal not open for writing", j->path); return -1; }
     uint32_t crc = journal_crc32(b->s, b->n);
-    put(b, " *%08" PRIX32 "\n", crc);
-    if (b->overflow) { seterr(err, errcap, "%s: record too long", j->path); return -1; }
+    jn_put(b, " *%08" PRIX32 "\n", crc);
+    if (b->overflow) { jn_seterr(err, errcap, "%s: record too long", j->path); return -1; }
     size_t off = 0;
     while (off < b->n) {
         ssize_t w = write(j->fd, b->s + off, b->n - off);
         if (w < 0 && errno == EINTR) continue; /* a signal must not tear our own record */
         if (w <= 0) {
-            seterr(err, errcap, "%s: write: %s", j->path, strerror(errno));
+            jn_seterr(err, errcap, "%s: write: %s", j->path, strerror(errno));
             return -1;
         }
         off += (size_t)w;
     }
     while (fsync(j->fd) != 0) {
         if (errno == EINTR) continue;
-        seterr(err, errcap, "%s: fsync: %s", j->path, strerror(errno));
+        jn_seterr(err, errcap, "%s: fsync: %s", j->path, strerror(errno));
         return -1;
     }
     return 0;
@@ -84,7 +81,7 @@ static int emit(journal *j, lbuf *b, char *err, size_t errcap) {
 
 static void header_line(lbuf *b, const journal_header *h) {
     b->n = 0; b->overflow = 0;
-    put(b, MAGIC "H v=1 fp=%016" PRIx64 " nx=%d nu=%d dim=%d method=%s", h->fingerprint, h->nx,
+    jn_put(b, MAGIC "H v=1 fp=%016" PRIx64 " nx=%d nu=%d dim=%d method=%s", h->fingerprint, h->nx,
         h->nu, h->dim, h->method);
 }
 
@@ -116,6 +113,7 @@ static void note_intent(journal *j, uint32_t eval, uint32_t rig, uint32_t seq, c
     j->open[i].eval = eval;
     j->open[i].seq = seq;
     j->open[i].rig = rig;
+    j->open[i].queued = 0;
     memcpy(j->open[i].z, z, sizeof(double) * (size_t)j->h.dim);
     j->pending = 1;
     j->pending_seq = seq;
@@ -145,19 +143,19 @@ int journal_append_intent(journal *j, uint32_t seq, const double *z, int dim, ch
 int journal_append_intent_rig(journal *j, uint32_t eval, uint32_t rig, uint32_t seq,
                               const double *z, int dim, char *err, size_t errcap) {
     static lbuf b;
-    if (dim != j->h.dim) { seterr(err, errcap, "%s: intent z has %d entries, journal dim %d", j->path, dim, j->h.dim); return -1; }
+    if (dim != j->h.dim) { jn_seterr(err, errcap, "%s: intent z has %d entries, journal dim %d", j->path, dim, j->h.dim); return -1; }
     const char *why = order_error(j, eval, 0);
-    if (why) { seterr(err, errcap, "%s: intent for evaluation %u out of order: it %s", j->path, eval, why); return -1; }
+    if (why) { jn_seterr(err, errcap, "%s: intent for evaluation %u out of order: it %s", j->path, eval, why); return -1; }
     b.n = 0; b.overflow = 0;
-    put(&b, MAGIC "I eval=%" PRIu32 " seq=%" PRIu32, eval, seq);
-    if (rig) put(&b, " rig=%" PRIu32, rig);
+    jn_put(&b, MAGIC "I eval=%" PRIu32 " seq=%" PRIu32, eval, seq);
+    if (rig) jn_put(&b, " rig=%" PRIu32, rig);
     put_vec(&b, "z", z, dim);
-    if (emit(j, &b, err, errcap)) return -1;
+    if (jn_emit(j, &b, err, errcap)) return -1;
     note_intent(j, eval, rig, seq, z);
     return 0;
 }
 
-static int reason_ok(const char *r) {
+int jn_reason_ok(const char *r) {
     if (!r[0]) return 0;
     for (const char *p = r; *p; ++p)
         if (*p == ' ' || *p == '\t' || *p == '\n' || *p == '*' || *p == '=') return 0;
@@ -166,30 +164,30 @@ static int reason_ok(const char *r) {
 
 int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t errcap) {
     static lbuf b;
-    if (j->n_evals >= GT_MAX_OBS) { seterr(err, errcap, "%s: journal full (%d evaluations)", j->path, GT_MAX_OBS); return -1; }
+    if (j->n_evals >= GT_MAX_OBS) { jn_seterr(err, errcap, "%s: journal full (%d evaluations)", j->path, GT_MAX_OBS); return -1; }
     const char *why = order_error(j, e->eval, 1);
     if (why) {
-        seterr(err, errcap, "%s: evaluation %u out of order: it %s (%d asked, %d told)", j->path, e->eval, why, j->n_asked, j->n_evals);
+        jn_seterr(err, errcap, "%s: evaluation %u out of order: it %s (%d asked, %d told)", j->path, e->eval, why, j->n_asked, j->n_evals);
         return -1;
     }
     if (e->dim != j->h.dim || e->nx != j->h.nx || e->nu != j->h.nu || e->ntheta < 0 ||
         e->ntheta > JOURNAL_THETA_MAX) {
-        seterr(err, errcap, "%s: evaluation dimensions differ from the header", j->path);
+        jn_seterr(err, errcap, "%s: evaluation dimensions differ from the header", j->path);
         return -1;
     }
-    if (!reason_ok(e->reason) || e->status < 0 || e->status >= JOURNAL_STATUS_COUNT) {
-        seterr(err, errcap, "%s: bad status or reason '%s' (no blanks allowed)", j->path, e->reason);
+    if (!jn_reason_ok(e->reason) || e->status < 0 || e->status >= JOURNAL_STATUS_COUNT) {
+        jn_seterr(err, errcap, "%s: bad status or reason '%s' (no blanks allowed)", j->path, e->reason);
         return -1;
     }
     b.n = 0; b.overflow = 0;
-    put(&b, MAGIC "E eval=%" PRIu32 " seq=%" PRIu32 " status=%s reason=%s J=%.17g cost=%.17g "
+    jn_put(&b, MAGIC "E eval=%" PRIu32 " seq=%" PRIu32 " status=%s reason=%s J=%.17g cost=%.17g "
         "p_unstable=%.17g", e->eval, e->seq, status_names[e->status], e->reason, e->J, e->cost,
         e->p_unstable);
-    if (e->rig) put(&b, " rig=%" PRIu32, e->rig);
+    if (e->rig) jn_put(&b, " rig=%" PRIu32, e->rig);
     put_vec(&b, "z", e->z, e->dim);
     put_vec(&b, "theta", e->theta, e->ntheta);
     put_vec(&b, "K", e->K, e->nx * e->nu);
-    if (emit(j, &b, err, errcap)) return -1;
+    if (jn_emit(j, &b, err, errcap)) return -1;
     j->evals[j->n_evals] = *e;
     note_eval(j, &j->evals[j->n_evals]);
     return 0;
@@ -197,23 +195,23 @@ int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t err
 
 int journal_append_domain(journal *j, const journal_domain *d, char *err, size_t errcap) {
     static lbuf b;
-    if (j->n_domain >= JOURNAL_MAX_DOMAIN_EVENTS) { seterr(err, errcap, "%s: too many domain events", j->path); return -1; }
-    if (d->dim != j->h.dim || !reason_ok(d->kind)) { seterr(err, errcap, "%s: bad domain event", j->path); return -1; }
+    if (j->n_domain >= JOURNAL_MAX_DOMAIN_EVENTS) { jn_seterr(err, errcap, "%s: too many domain events", j->path); return -1; }
+    if (d->dim != j->h.dim || !jn_reason_ok(d->kind)) { jn_seterr(err, errcap, "%s: bad domain event", j->path); return -1; }
     b.n = 0; b.overflow = 0;
-    put(&b, MAGIC "D eval=%" PRIu32 " kind=%s", d->eval, d->kind);
+    jn_put(&b, MAGIC "D eval=%" PRIu32 " kind=%s", d->eval, d->kind);
     put_vec(&b, "lo", d->lo, d->dim);
     put_vec(&b, "hi", d->hi, d->dim);
-    if (emit(j, &b, err, errcap)) return -1;
+    if (jn_emit(j, &b, err, errcap)) return -1;
     j->domain[j->n_domain++] = *d;
     return 0;
 }
 
 int journal_append_end(journal *j, const char *reason, char *err, size_t errcap) {
     static lbuf b;
-    if (!reason_ok(reason) || strlen(reason) >= JOURNAL_REASON_MAX) { seterr(err, errcap, "%s: bad end reason", j->path); return -1; }
+    if (!jn_reason_ok(reason) || strlen(reason) >= JOURNAL_REASON_MAX) { jn_seterr(err, errcap, "%s: bad end reason", j->path); return -1; }
     b.n = 0; b.overflow = 0;
-    put(&b, MAGIC "X evaluations=%d reason=%s", j->n_evals, reason);
-    if (emit(j, &b, err, errcap)) return -1;
+    jn_put(&b, MAGIC "X evaluations=%d reason=%s", j->n_evals, reason);
+    if (jn_emit(j, &b, err, errcap)) return -1;
     j->ended = 1;
     snprintf(j->end_reason, sizeof j->end_reason, "%s", reason);
     return 0;
@@ -234,7 +232,7 @@ static const char *field(const char *line, const char *key, size_t *len) {
     return NULL;
 }
 
-static int get_str(const char *line, const char *key, char *out, size_t cap) {
+int jn_get_str(const char *line, const char *key, char *out, size_t cap) {
     size_t n;
     const char *v = field(line, key, &n);
     if (!v || n == 0 || n >= cap) return -1;
@@ -245,15 +243,15 @@ static int get_str(const char *line, const char *key, char *out, size_t cap) {
 
 static int get_num(const char *line, const char *key, double *out) {
     char tmp[64];
-    if (get_str(line, key, tmp, sizeof tmp)) return -1;
+    if (jn_get_str(line, key, tmp, sizeof tmp)) return -1;
     char *end;
     *out = strtod(tmp, &end);
     return *end ? -1 : 0;
 }
 
-static int get_u(const char *line, const char *key, uint64_t *out) {
+int jn_get_u(const char *line, const char *key, uint64_t *out) {
     char tmp[64];
-    if (get_str(line, key, tmp, sizeof tmp)) return -1;
+    if (jn_get_str(line, key, tmp, sizeof tmp)) return -1;
     char *end;
     errno = 0;
     *out = strtoull(tmp, &end, 10);
@@ -281,23 +279,14 @@ static int get_vec(const char *line, const char *key, double *out, int cap, int 
     return 0;
 }
 
-typedef struct reader {
-    journal *j;
-    const char *path;
-    char *err;
-    size_t errcap;
-} reader;
-
-/* Parse one checksummed body (without " *CRC"). Returns 0 or -1 with err. */
-#define MALFORMED 1 /* a record parser's "the fields do not parse" */
 
 static int parse_header(reader *r, const char *body) {
     journal *j = r->j;
     char fp[32];
     uint64_t nx, nu, dim, v;
-    if (get_str(body, "fp", fp, sizeof fp) || get_u(body, "nx", &nx) || get_u(body, "nu", &nu) ||
-        get_u(body, "dim", &dim) || get_str(body, "method", j->h.method, sizeof j->h.method) ||
-        get_u(body, "v", &v) || v != 1 || nx < 1 || nx > GT_MAX_NX || nu < 1 ||
+    if (jn_get_str(body, "fp", fp, sizeof fp) || jn_get_u(body, "nx", &nx) || jn_get_u(body, "nu", &nu) ||
+        jn_get_u(body, "dim", &dim) || jn_get_str(body, "method", j->h.method, sizeof j->h.method) ||
+        jn_get_u(body, "v", &v) || v != 1 || nx < 1 || nx > GT_MAX_NX || nu < 1 ||
         nu > GT_MAX_NU || dim < 1 || dim > GT_MAX_DIM)
         return MALFORMED;
     j->h.fingerprint = strtoull(fp, NULL, 16);
@@ -310,13 +299,13 @@ static int parse_intent(reader *r, const char *body, long off) {
     uint64_t ev, seq, rig = 0;
     int n;
     static double z[GT_MAX_DIM];
-    if (get_u(body, "eval", &ev) || get_u(body, "seq", &seq) ||
+    if (jn_get_u(body, "eval", &ev) || jn_get_u(body, "seq", &seq) ||
         get_vec(body, "z", z, GT_MAX_DIM, &n) || n != j->h.dim)
         return MALFORMED;
-    if (strstr(body, " rig=") && (get_u(body, "rig", &rig) || rig > UINT32_MAX)) return MALFORMED;
+    if (strstr(body, " rig=") && (jn_get_u(body, "rig", &rig) || rig > UINT32_MAX)) return MALFORMED;
     const char *why = order_error(j, ev, 0);
     if (why) {
-        seterr(r->err, r->errcap, "%s: byte %ld: intent for evaluation %" PRIu64 " after %d "
+        jn_seterr(r->err, r->errcap, "%s: byte %ld: intent for evaluation %" PRIu64 " after %d "
                "evaluations: it %s", r->path, off, ev, j->n_evals, why);
         return -1;
     }
@@ -331,9 +320,9 @@ static int parse_eval(reader *r, const char *body, long off) {
     uint64_t ev, seq;
     char st[32];
     int nk;
-    if (get_u(body, "eval", &ev) || get_u(body, "seq", &seq) ||
-        get_str(body, "status", st, sizeof st) ||
-        get_str(body, "reason", e->reason, sizeof e->reason) || get_num(body, "J", &e->J) ||
+    if (jn_get_u(body, "eval", &ev) || jn_get_u(body, "seq", &seq) ||
+        jn_get_str(body, "status", st, sizeof st) ||
+        jn_get_str(body, "reason", e->reason, sizeof e->reason) || get_num(body, "J", &e->J) ||
         get_num(body, "cost", &e->cost) || get_num(body, "p_unstable", &e->p_unstable) ||
         get_vec(body, "z", e->z, GT_MAX_DIM, &e->dim) ||
         get_vec(body, "theta", e->theta, JOURNAL_THETA_MAX, &e->ntheta) ||
@@ -346,10 +335,10 @@ static int parse_eval(reader *r, const char *body, long off) {
         !isfinite(e->cost))
         return MALFORMED;
     uint64_t rig = 0;
-    if (strstr(body, " rig=") && (get_u(body, "rig", &rig) || rig > UINT32_MAX)) return MALFORMED;
+    if (strstr(body, " rig=") && (jn_get_u(body, "rig", &rig) || rig > UINT32_MAX)) return MALFORMED;
     const char *why = order_error(j, ev, 1);
     if (why) {
-        seterr(r->err, r->errcap, "%s: byte %ld: evaluation %" PRIu64 " after %d (counted "
+        jn_seterr(r->err, r->errcap, "%s: byte %ld: evaluation %" PRIu64 " after %d (counted "
                "twice or lost): it %s", r->path, off, ev, j->n_evals, why);
         return -1;
     }
@@ -369,7 +358,7 @@ static int parse_domain(reader *r, const char *body) {
     journal_domain *d = &j->domain[j->n_domain];
     uint64_t u;
     int nl, nh;
-    if (get_u(body, "eval", &u) || get_str(body, "kind", d->kind, sizeof d->kind) ||
+    if (jn_get_u(body, "eval", &u) || jn_get_str(body, "kind", d->kind, sizeof d->kind) ||
         get_vec(body, "lo", d->lo, GT_MAX_DIM, &nl) ||
         get_vec(body, "hi", d->hi, GT_MAX_DIM, &nh) || nl != j->h.dim || nh != nl)
         return MALFORMED;
@@ -382,12 +371,12 @@ static int parse_domain(reader *r, const char *body) {
 static int parse_record(reader *r, const char *body, long off, int first) {
     journal *j = r->j;
     if (strncmp(body, MAGIC, 5) || !body[5] || body[6] != ' ') {
-        seterr(r->err, r->errcap, "%s: byte %ld: not a gaintune journal record", r->path, off);
+        jn_seterr(r->err, r->errcap, "%s: byte %ld: not a gaintune journal record", r->path, off);
         return -1;
     }
     char t = body[5];
     if (first != (t == 'H')) {
-        seterr(r->err, r->errcap, "%s: byte %ld: %s", r->path, off,
+        jn_seterr(r->err, r->errcap, "%s: byte %ld: %s", r->path, off,
                first ? "first record is not a header (not a gaintune journal?)" : "second header");
         return -1;
     }
@@ -397,15 +386,16 @@ static int parse_record(reader *r, const char *body, long off, int first) {
     case 'I': rc = parse_intent(r, body, off); break;
     case 'E': rc = parse_eval(r, body, off); break;
     case 'D': rc = parse_domain(r, body); break;
+    case 'Q': case 'R': rc = journal_parse_rig_record(r, t, body, off); break;
     case 'X':
-        if (get_str(body, "reason", j->end_reason, sizeof j->end_reason)) break;
+        if (jn_get_str(body, "reason", j->end_reason, sizeof j->end_reason)) break;
         j->ended = 1;
         rc = 0;
         break;
     default: break;
     }
     if (rc == MALFORMED)
-        seterr(r->err, r->errcap, "%s: byte %ld: malformed '%c' record", r->path, off, t);
+        jn_seterr(r->err, r->errcap, "%s: byte %ld: malformed '%c' record", r->path, off, t);
     return rc ? -1 : 0;
 }
 
@@ -428,14 +418,14 @@ static int scan(journal *j, FILE *f, const char *path, long *good_end, int *torn
         off += (long)n;
         if (bad_off >= 0) {
             /* something follows a bad record: not a torn write */
-            seterr(err, errcap, "%s: byte %ld: %s (and records follow it: not a torn write; "
+            jn_seterr(err, errcap, "%s: byte %ld: %s (and records follow it: not a torn write; "
                    "refusing)", path, bad_off, bad_why);
             return -1;
         }
         int complete = n > 0 && line[n - 1] == '\n';
         if (!complete) {
             if (n >= sizeof line - 1) {
-                seterr(err, errcap, "%s: byte %ld: record longer than %d bytes", path, this_off,
+                jn_seterr(err, errcap, "%s: byte %ld: record longer than %d bytes", path, this_off,
                        LINE_MAX_BYTES);
                 return -1;
             }
@@ -459,7 +449,7 @@ static int scan(journal *j, FILE *f, const char *path, long *good_end, int *torn
         first = 0;
         *good_end = off;
     }
-    if (ferror(f)) { seterr(err, errcap, "%s: read: %s", path, strerror(errno)); return -1; }
+    if (ferror(f)) { jn_seterr(err, errcap, "%s: read: %s", path, strerror(errno)); return -1; }
     if (bad_off >= 0) *torn = 1;
     if (first && *good_end == 0 && bad_off >= 0 && bad_off == 0) {
         /* only a torn header: treated as an empty journal by journal_open */
@@ -476,24 +466,24 @@ static void reset(journal *j, const char *path) {
 int journal_read(journal *j, const char *path, char *err, size_t errcap) {
     reset(j, path);
     FILE *f = fopen(path, "r");
-    if (!f) { seterr(err, errcap, "%s: cannot open: %s", path, strerror(errno)); return -1; }
+    if (!f) { jn_seterr(err, errcap, "%s: cannot open: %s", path, strerror(errno)); return -1; }
     long good_end;
     int torn;
     int rc = scan(j, f, path, &good_end, &torn, err, errcap);
     fclose(f);
     if (rc) return -1;
-    if (good_end == 0) { seterr(err, errcap, "%s: empty journal (no header)", path); return -1; }
+    if (good_end == 0) { jn_seterr(err, errcap, "%s: empty journal (no header)", path); return -1; }
     return 0;
 }
 
 int journal_open(journal *j, const char *path, const journal_header *h, char *err,
                  size_t errcap) {
     reset(j, path);
-    if (strlen(path) >= sizeof j->path) { seterr(err, errcap, "%s: path too long", path); return -1; }
+    if (strlen(path) >= sizeof j->path) { jn_seterr(err, errcap, "%s: path too long", path); return -1; }
     int fd = open(path, O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-    if (fd < 0) { seterr(err, errcap, "%s: cannot open: %s", path, strerror(errno)); return -1; }
+    if (fd < 0) { jn_seterr(err, errcap, "%s: cannot open: %s", path, strerror(errno)); return -1; }
     FILE *f = fdopen(dup(fd), "r");
-    if (!f) { close(fd); seterr(err, errcap, "%s: %s", path, strerror(errno)); return -1; }
+    if (!f) { close(fd); jn_seterr(err, errcap, "%s: %s", path, strerror(errno)); return -1; }
     long good_end;
     int torn;
     int rc = scan(j, f, path, &good_end, &torn, err, errcap);
@@ -502,7 +492,7 @@ int journal_open(journal *j, const char *path, const journal_header *h, char *er
     if (good_end > 0) {
         if (j->h.fingerprint != h->fingerprint || j->h.nx != h->nx || j->h.nu != h->nu ||
             j->h.dim != h->dim || strcmp(j->h.method, h->method)) {
-            seterr(err, errcap, "%s: written by a different config (fingerprint %016" PRIx64
+            jn_seterr(err, errcap, "%s: written by a different config (fingerprint %016" PRIx64
                    " nx=%d nu=%d dim=%d method=%s; this config: %016" PRIx64 " nx=%d nu=%d "
                    "dim=%d method=%s); refusing to resume: move it away or set [journal] path",
                    path, j->h.fingerprint, j->h.nx, j->h.nu, j->h.dim, j->h.method,
@@ -512,12 +502,12 @@ int journal_open(journal *j, const char *path, const journal_header *h, char *er
         }
     }
     struct stat st;
-    if (fstat(fd, &st)) { close(fd); seterr(err, errcap, "%s: %s", path, strerror(errno)); return -1; }
+    if (fstat(fd, &st)) { close(fd); jn_seterr(err, errcap, "%s: %s", path, strerror(errno)); return -1; }
     if (st.st_size > good_end) {
         /* the torn write of a killed process: drop it so the next record starts a fresh line */
         j->dropped_bytes = (long)st.st_size - good_end;
         if (ftruncate(fd, good_end) || fsync(fd)) {
-            seterr(err, errcap, "%s: cannot drop torn record: %s", path, strerror(errno));
+            jn_seterr(err, errcap, "%s: cannot drop torn record: %s", path, strerror(errno));
             close(fd);
             return -1;
         }
@@ -527,7 +517,7 @@ int journal_open(journal *j, const char *path, const journal_header *h, char *er
         static lbuf b;
         j->h = *h;
         header_line(&b, h);
-        if (emit(j, &b, err, errcap)) { close(fd); j->fd = -1; return -1; }
+        if (jn_emit(j, &b, err, errcap)) { close(fd); j->fd = -1; return -1; }
         /* make the new directory entry durable too */
         char dir[256];
         snprintf(dir, sizeof dir, "%s", path);

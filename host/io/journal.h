@@ -1,5 +1,6 @@
 /* gaintuned's journal: the append-only, crash-safe record of one tuning session — header (H),
- * intent before a gains message is sent (I), evaluation (E), domain event (D), end (X); one
+ * intent before a gains message is sent (I), evaluation (E), domain event (D), end (X), and with
+ * several rigs an evaluation re-queued off a rig (Q) and a rig taken out or back (R); one
  * checksummed text line each (CRC-32/ISO-HDLC), vectors as %.17g. The format and the recovery
  * rules are in docs/DAEMON.md ("Journal format").
  * Durability: each append is one write() + fsync(); it returns once the record is on disk.
@@ -24,6 +25,7 @@ extern "C" {
 #define JOURNAL_KMAX (GT_MAX_NX * GT_MAX_NU)
 #define JOURNAL_THETA_MAX (GT_MAX_NX * GT_MAX_NX + GT_MAX_NX * GT_MAX_NU) /* AB-learning */
 #define JOURNAL_MAX_DOMAIN_EVENTS 512
+#define JOURNAL_MAX_RIG_EVENTS 512    /* Q/R records kept in memory; more are written and counted */
 
 typedef enum journal_status {
     JOURNAL_OK = 0,         /* the rig ran the episode to the end; J is its cost */
@@ -57,8 +59,24 @@ typedef struct journal_eval {
 /* An evaluation asked and sent (I record) whose E record is not written yet. */
 typedef struct journal_open_eval {
     uint32_t eval, seq, rig;          /* the latest intent of the evaluation */
+    int queued;                       /* 1: re-queued (Q) since that intent: on no rig */
     double z[GT_MAX_DIM];
 } journal_open_eval;
+
+/* Several rigs: a Q or R record. */
+typedef enum journal_rig_kind {
+    JOURNAL_REQUEUE = 0,              /* Q: an evaluation in flight taken off rig `rig` */
+    JOURNAL_RIG_OUT,                  /* R state=out: the rig is taken out (no heartbeats) */
+    JOURNAL_RIG_IN                    /* R state=in: the rig is heard again and rejoins */
+} journal_rig_kind;
+
+typedef struct journal_rig_event {
+    journal_rig_kind kind;
+    uint32_t rig;                     /* Q: from_rig */
+    uint32_t eval, seq;               /* Q: the evaluation and its intent's sequence; else 0 */
+    int after_evals;                  /* E records before it */
+    char reason[JOURNAL_REASON_MAX];  /* no blanks: silent, no-ack, no-report, refused-busy ... */
+} journal_rig_event;
 
 typedef struct journal_domain {
     uint32_t eval;                    /* evaluations done when it happened (0 = initial) */
@@ -92,6 +110,11 @@ typedef struct journal {
     unsigned char told[GT_MAX_OBS + 1]; /* by eval: 1 once its E record exists */
     int n_open;                       /* evaluations with an intent and no E record */
     journal_open_eval open[GT_MAX_PENDING];
+    int n_rig_events;                 /* Q and R records kept (the first JOURNAL_MAX_RIG_EVENTS) */
+    long rig_events_total;            /* Q and R records in the file */
+    journal_rig_event rig_events[JOURNAL_MAX_RIG_EVENTS];
+    int n_out;                        /* rigs whose last R record says out */
+    uint32_t out[GT_MAX_PENDING];
     int ended;                        /* an X record was read or written */
     char end_reason[JOURNAL_REASON_MAX];
     long dropped_bytes;               /* bytes of a torn last record dropped at open */
@@ -120,6 +143,16 @@ int journal_append_intent_rig(journal *j, uint32_t eval, uint32_t rig, uint32_t 
 /* e->eval must be asked (an open intent) or the next one, and not told; e->rig (0 = none) is
  * written as rig=; e->asked_after is set by the journal. */
 int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t errcap);
+/* Q: evaluation `eval`, open with its latest intent on rig `from_rig` and not re-queued since,
+ * is taken off that rig (written before it is asked of another; its next I names that rig). */
+int journal_append_requeue(journal *j, uint32_t eval, uint32_t from_rig, const char *reason,
+                           char *err, size_t errcap);
+/* R: rig `rig` taken out (out = 1) or heard again (out = 0); at most GT_MAX_PENDING rigs out;
+ * an R in for a rig not out is refused. */
+int journal_append_rig(journal *j, uint32_t rig, int out, const char *reason, char *err,
+                       size_t errcap);
+/* 1 when the journal's last R record of `rig` says out. */
+int journal_rig_is_out(const journal *j, uint32_t rig);
 int journal_append_domain(journal *j, const journal_domain *d, char *err, size_t errcap);
 int journal_append_end(journal *j, const char *reason, char *err, size_t errcap);
 

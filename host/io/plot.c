@@ -106,8 +106,19 @@ int plot_journal(const char *journal_path, const char *png, const char *title, c
         }
         fclose(g);
     }
-    static char script[8192];
+    static char script[8192 + 96 * 32];
     char qo[600], qd[600], qdom[600], qt[600];
+    char marks[96 * 32] = "";      /* several rigs: a dashed line where an evaluation was re-queued */
+    size_t nm = 0;
+    for (int i = 0, k = 0; i < j.n_rig_events && k < 32; ++i) {
+        const journal_rig_event *ev = &j.rig_events[i];
+        if (ev->kind != JOURNAL_REQUEUE) continue;
+        nm += (size_t)snprintf(marks + nm, sizeof marks - nm, "set arrow from %.1f, graph 0 to %.1f, "
+                               "graph 1 nohead dt 3 lc rgb '#9467bd'\n", ev->after_evals + 0.5,
+                               ev->after_evals + 0.5);
+        if (nm >= sizeof marks) { marks[0] = 0; break; }
+        ++k;
+    }
     q(qo, sizeof qo, png);
     q(qd, sizeof qd, data);
     char t[300];
@@ -121,13 +132,14 @@ int plot_journal(const char *journal_path, const char *png, const char *title, c
         "set title %s\n"
         "set xlabel 'evaluation'\nset ylabel 'cost J'\n%sset grid\n"
         "set autoscale yfix\nset offsets 0, 0, graph 0.05, graph 0.05\n"
-        "set key top right\nset xrange [0:%d]\n"
+        "set key top right\nset xrange [0:%d]\n%s"
         "plot %s using 1:($4==0?$2:1/0) with points pt 7 ps 1 lc rgb '#1f77b4' title 'evaluated', "
         "'' using 1:($4==1?$2:1/0) with points pt 2 ps 1.5 lc rgb '#d62728' title 'aborted (penalty)', "
         "'' using 1:($4==2?$2:1/0) with points pt 8 ps 1.5 lc rgb '#ff7f0e' title 'rejected (penalty)', "
-        "'' using 1:3 with steps lw 2 lc rgb '#2ca02c' title 'best so far'\n",
+        "'' using 1:3 with steps lw 2 lc rgb '#2ca02c' title 'best so far'%s\n",
         two_d ? 1200 : 800, qo, two_d ? "set multiplot layout 1,2\n" : "", qt,
-        logy ? "set logscale y\n" : "", j.n_evals + 1, qd);
+        logy ? "set logscale y\n" : "", j.n_evals + 1, marks, qd,
+        marks[0] ? ", NaN with lines dt 3 lc rgb '#9467bd' title 'evaluation re-queued (rig out)'" : "");
     if (two_d) {
         q(qdom, sizeof qdom, dom);
         n += snprintf(script + n, sizeof script - (size_t)n,
