@@ -108,14 +108,13 @@ int plot_journal(const char *journal_path, const char *png, const char *title, c
     }
     static char script[8192 + 96 * 32];
     char qo[600], qd[600], qdom[600], qt[600];
-    char marks[96 * 32] = "";      /* several rigs: a dashed line where an evaluation was re-queued */
+    char marks[96 * 32] = "";      /* several rigs: a dashed line through each re-queued evaluation */
     size_t nm = 0;
     for (int i = 0, k = 0; i < j.n_rig_events && k < 32; ++i) {
         const journal_rig_event *ev = &j.rig_events[i];
         if (ev->kind != JOURNAL_REQUEUE) continue;
         nm += (size_t)snprintf(marks + nm, sizeof marks - nm, "set arrow from %.1f, graph 0 to %.1f, "
-                               "graph 1 nohead dt 3 lc rgb '#9467bd'\n", ev->after_evals + 0.5,
-                               ev->after_evals + 0.5);
+                               "graph 1 nohead dt 3 lc rgb '#9467bd'\n", (double)ev->eval, (double)ev->eval);
         if (nm >= sizeof marks) { marks[0] = 0; break; }
         ++k;
     }
@@ -139,7 +138,7 @@ int plot_journal(const char *journal_path, const char *png, const char *title, c
         "'' using 1:3 with steps lw 2 lc rgb '#2ca02c' title 'best so far'%s\n",
         two_d ? 1200 : 800, qo, two_d ? "set multiplot layout 1,2\n" : "", qt,
         logy ? "set logscale y\n" : "", j.n_evals + 1, marks, qd,
-        marks[0] ? ", NaN with lines dt 3 lc rgb '#9467bd' title 'evaluation re-queued (rig out)'" : "");
+        marks[0] ? ", NaN with lines dt 3 lc rgb '#9467bd' title 're-queued off a rig, run again'" : "");
     if (two_d) {
         q(qdom, sizeof qdom, dom);
         n += snprintf(script + n, sizeof script - (size_t)n,
