@@ -17,7 +17,10 @@
 #      journal has R state=out, Q (before the evaluation's next I) and R state=in, and a resume
 #      of that journal shows them;
 #   4. two processes claiming one rig id: the session stops with a clear message;
-#   5. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
+#   5. signed sessions with a key per rig ([rig] key_dir, gaintune-sim --key-file each): the
+#      session completes on all three; a rig holding another rig's key runs nothing; a group-
+#      writable key directory, a readable key and one key_file for several rigs are refused;
+#   6. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
 #      the project's default URL (skipped where unshare -n is not permitted).
 set -u
 BIN=${BIN:-build/bin}
@@ -58,7 +61,8 @@ write_cfg "$ids"
 [ -s "$LOG" ] || "$BIN/gaintune-sim" --system furuta --no-quantize --record "$LOG" > "$OUT/record.out" 2>&1
 
 SIMS=()
-start_rig() { # $1 = rig id; the pid goes to SIM_PID
+start_rig() { # $1 = rig id; the pid goes to SIM_PID (a rig still running as SIMS[$1] is stopped first)
+  [ -n "${SIMS[$1]:-}" ] && { kill -TERM "${SIMS[$1]}" 2>/dev/null; wait "${SIMS[$1]}" 2>/dev/null; }
   "$BIN/gaintune-sim" --system furuta --link "lcm://$URL" --realtime --rig-id "$1" >> "$OUT/sim$1.out" 2>&1 &
   SIM_PID=$!
   SIMS[$1]=$SIM_PID
@@ -190,8 +194,49 @@ timeout 60 "$BIN/gaintuned" --config "$CFG" > "$OUT/d4.out" 2> "$OUT/d4.err"; rc
 check "two processes as rig 2: exit 1 with a clear message" \
   '[ "$rc" -eq 1 ] && grep -q "two rigs answer as rig 2 .*rig ids must be unique" "$OUT/d4.err"'
 
-# 5. the 3-rig session in a private network namespace, rigs and daemon as separate processes
+# 5. signed sessions, one key per rig ([rig] key_dir holding rig<ID>.key)
 stop_rigs
+KEYS=$OUT/keys
+mkdir -p "$KEYS"; chmod 700 "$KEYS"
+for r in 1 2 3; do (umask 077; head -c 32 /dev/urandom | od -An -tx1 | tr -d ' \n' > "$KEYS/rig$r.key"); done
+sed -i "s#^rig_ids = .*#rig_ids = 1,2,3\nkey_dir = $KEYS#" "$CFG"
+start_keyed_rig() { # $1 = rig id, $2 = its key file
+  [ -n "${SIMS[$1]:-}" ] && { kill -TERM "${SIMS[$1]}" 2>/dev/null; wait "${SIMS[$1]}" 2>/dev/null; }
+  "$BIN/gaintune-sim" --system furuta --link "lcm://$URL" --realtime --rig-id "$1" --key-file "$2" >> "$OUT/sim$1.out" 2>&1 &
+  SIMS[$1]=$!
+}
+for r in 1 2 3; do start_keyed_rig "$r" "$KEYS/rig$r.key"; done
+rm -f "$JOURNAL"
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d5.out" 2> "$OUT/d5.err"; rc=$?
+check "signed, a key per rig: the 3-rig session completes (exit $rc)" \
+  '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d5.out")" =~ evaluations=$EVALS$ ]] && evals_once'
+check "signed, a key per rig: evaluations ran on all three rigs, each in a signed session with no refusals" \
+  '[ "$(grep "^GTJ1 E " "$JOURNAL" | sed -n "s/.* rig=\([0-9]*\) .*/\1/p" | sort -u | wc -l)" -eq 3 ] &&
+   [ "$(grep -c "signed session: [0-9]* restarts, refused 0 unsigned, 0 bad tag" "$OUT/d5.err")" -eq 3 ]'
+stop_rigs
+# rig 3 holds rig 1's key: it is never taken, the session completes on rigs 1 and 2
+start_keyed_rig 1 "$KEYS/rig1.key"; start_keyed_rig 2 "$KEYS/rig2.key"; start_keyed_rig 3 "$KEYS/rig1.key"
+rm -f "$JOURNAL"
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d5b.out" 2> "$OUT/d5b.err"; rc=$?
+check "signed: a rig with another rig's key runs nothing, its refused tags are counted; the others finish (exit $rc)" \
+  '[ "$rc" -eq 0 ] && evals_once && ! grep "^GTJ1 E " "$JOURNAL" | grep -q " rig=3 " &&
+   grep -Eq "^rig 3: .*signed session: .*refused ([1-9][0-9]* unsigned|[0-9]+ unsigned, [1-9][0-9]* bad tag)" "$OUT/d5b.err"'
+stop_rigs
+chmod 770 "$KEYS"
+msg=$("$BIN/gaintuned" --config "$CFG" 2>&1 >/dev/null); rc=$?
+check "signed: a key directory writable by the group is refused, naming it (exit $rc)" \
+  '[ "$rc" -ne 0 ] && [[ "$msg" == *"key_dir $KEYS is writable by group or others (mode 0770)"* ]]'
+chmod 700 "$KEYS"; chmod 644 "$KEYS/rig2.key"
+msg=$("$BIN/gaintuned" --config "$CFG" 2>&1 >/dev/null); rc=$?
+check "signed: a readable rig key is refused, naming the file and the rig (exit $rc)" \
+  '[ "$rc" -ne 0 ] && [[ "$msg" == *"$KEYS/rig2.key is readable or writable by group or others (mode 0644)"*"(the key of rig 2)"* ]]'
+sed -i "s#^key_dir = .*#key_file = $KEYS/rig1.key#" "$CFG"; chmod 600 "$KEYS/rig2.key"
+msg=$("$BIN/gaintuned" --config "$CFG" 2>&1 >/dev/null); rc=$?
+check "signed: one key_file for several rig_ids is refused, pointing at key_dir (exit $rc)" \
+  '[ "$rc" -ne 0 ] && [[ "$msg" == *"key_file with several rig_ids"*"key_dir"* ]]'
+sed -i "/^key_file = /d" "$CFG"
+
+# 6. the 3-rig session in a private network namespace, rigs and daemon as separate processes
 if unshare -n true 2>/dev/null; then
   ns=$(unshare -n bash -c "ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
     GT_RIGS_INNER=1 BIN='$BIN' bash '$0'" 2>&1); rc=$?

@@ -75,6 +75,7 @@ static const key keys[] = {
     {"rig", "rig_id", K_U32, F(rig_id)},
     {"rig", "rig_ids", K_IDS, F(rig_ids)},
     {"rig", "key_file", K_STR, F(key_file)},
+    {"rig", "key_dir", K_STR, F(key_dir)},
     {"rig", "nx", K_INT, F(nx)},
     {"rig", "nu", K_INT, F(nu)},
     {"rig", "x0", K_MAT, F(x0)},
@@ -419,6 +420,20 @@ static void load_key(pstate *p) {
         fail(p, KL("rig", "key_file"), "[rig] key_file %s", why);
 }
 
+/* [rig] key_dir: one key per rig id (config_key.h); the first is also key/key_len. */
+static void load_key_dir(pstate *p) {
+    char why[CONFIG_ERR_MAX - 64];
+    config *c = &p->c;
+    if (c->key_file[0]) { fail(p, KL("rig", "key_dir"), "[rig] key_dir and key_file: set one of them"); return; }
+    if (config_key_dir_read(c->key_dir, c->rig_ids, c->n_rigs, c->rig_keys, c->rig_key_lens, why, sizeof why))
+        { fail(p, KL("rig", "key_dir"), "[rig] key_dir %s", why); return; }
+    memcpy(c->key, c->rig_keys[0], sizeof c->key);
+    c->key_len = c->rig_key_lens[0];
+    if (snprintf(c->key_file, sizeof c->key_file, "%s/rig%u.key", c->key_dir, c->rig_ids[0]) >=
+        (int)sizeof c->key_file)
+        snprintf(c->key_file, sizeof c->key_file, "[rig] key_dir");
+}
+
 static void validate_ranges(pstate *p);
 
 /* Sizes, matrices (shape, symmetry, signs), then the ranges. */
@@ -521,6 +536,7 @@ static void validate_ranges(pstate *p) {
     RANGE(c->journal[0], "journal", "path", "[journal] path is empty");
 #undef RANGE
     if (c->key_file[0]) load_key(p);
+    if (c->key_dir[0] && !p->failed) load_key_dir(p);
 }
 
 static int run(config *out, pstate *p, char *err, size_t errcap) {

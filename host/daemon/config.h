@@ -2,7 +2,7 @@
  *
  * Every key, its unit and default is listed in docs/DAEMON.md; the sections are
  *   [rig]     link, rig_id or rig_ids (several rigs on the one link), nx, nu, x0, horizon (steps),
- *             key_file
+ *             key_file, or key_dir (one key file per rig id: DIR/rig<ID>.key)
  *   [task]    Q (nx x nx), R (nu x nu), lqr_cost (J of the nominal LQR on the true plant, for eta)
  *   [sysid]   log, record, record_episodes, record_steps, input_std, model_samples, state_window
  *   [tuner]   method, beta, gamma, evaluations, seed, penalty, penalty_floor, k_abs_max,
@@ -47,6 +47,9 @@ typedef struct config {
     char key_file[CONFIG_STR_MAX];    /* the rig's key (hex); "" = no authentication */
     uint8_t key[64];                  /* read from key_file at load (mode must be 0600 or less) */
     size_t key_len;                   /* 1..64 with a key file, else 0 */
+    char key_dir[CONFIG_STR_MAX];     /* [rig] key_dir: DIR/rig<ID>.key for every rig id ("" = none) */
+    uint8_t rig_keys[GT_MAX_PENDING][64]; /* by rig_ids index, read at load; key = rig_keys[0] */
+    size_t rig_key_lens[GT_MAX_PENDING];
     /* [task] */
     double Q[GT_MAX_NX * GT_MAX_NX];  /* nx x nx, row-major, symmetric PSD (checked by dlqr) */
     double R[GT_MAX_NU * GT_MAX_NU];  /* nu x nu, row-major, symmetric PD */

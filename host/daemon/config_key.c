@@ -2,6 +2,7 @@
 #include "config_key.h"
 
 #include <errno.h>
+#include <inttypes.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -40,4 +41,38 @@ int config_key_read(const char *path, uint8_t key[64], size_t *key_len, char *wh
     }
     memset(text, 0, sizeof text);
     return rc;
+}
+
+int config_key_dir_read(const char *dir, const uint32_t *ids, int n, uint8_t keys[][64],
+                        size_t *key_lens, char *why, size_t cap) {
+    struct stat st;
+    if (stat(dir, &st) != 0) {
+        snprintf(why, cap, "%s: %s", dir, strerror(errno));
+        return -1;
+    }
+    if (!S_ISDIR(st.st_mode)) {
+        snprintf(why, cap, "%s is not a directory", dir);
+        return -1;
+    }
+    if (st.st_mode & 022) {
+        snprintf(why, cap, "%s is writable by group or others (mode %04o): anyone there could "
+                 "replace a rig's key; refusing it; chmod 700 %s", dir,
+                 (unsigned)(st.st_mode & 07777), dir);
+        return -1;
+    }
+    for (int i = 0; i < n; ++i) {
+        char path[4096];
+        int k = snprintf(path, sizeof path, "%s/rig%" PRIu32 ".key", dir, ids[i]);
+        if (k < 0 || (size_t)k >= sizeof path) {
+            snprintf(why, cap, "%s: path too long", dir);
+            return -1;
+        }
+        if (config_key_read(path, keys[i], &key_lens[i], why, cap)) {
+            size_t used = strlen(why);
+            snprintf(why + used, cap - used, " (the key of rig %" PRIu32 ")", ids[i]);
+            for (int m = 0; m <= i; ++m) memset(keys[m], 0, 64);
+            return -1;
+        }
+    }
+    return 0;
 }

@@ -1,6 +1,8 @@
 /* [rig] key_file: the rig's pre-shared key for signed sessions (firmware_iface/fwi_auth.h).
  * The file must be a regular file that neither group nor others may read or write, holding
- * 1..64 bytes as hex digits (ASCII whitespace ignored). */
+ * 1..64 bytes as hex digits (ASCII whitespace ignored).
+ * [rig] key_dir: several rigs, one key each: DIR/rig<ID>.key for every rig id, each checked as
+ * a key_file; DIR itself must not be writable by group or others. */
 #ifndef GT_HOST_CONFIG_KEY_H
 #define GT_HOST_CONFIG_KEY_H
 
@@ -14,6 +16,11 @@ extern "C" {
 /* 0 with key/key_len filled, or -1 with `why` (starting with the path) saying what is wrong:
  * missing, not a regular file, accessible by group/others (with its mode), malformed. */
 int config_key_read(const char *path, uint8_t key[64], size_t *key_len, char *why, size_t cap);
+
+/* Reads DIR/rig<ids[i]>.key into keys[i], key_lens[i] for i < n. 0, or -1 with `why` naming
+ * the directory or the file (and the rig id) and what is wrong; no key is left filled. */
+int config_key_dir_read(const char *dir, const uint32_t *ids, int n, uint8_t keys[][64],
+                        size_t *key_lens, char *why, size_t cap);
 
 #ifdef __cplusplus
 }

@@ -4,8 +4,10 @@
  * evaluation re-queued to the next idle rig) and rejoins when it is heard again. Heartbeats,
  * sequences, acks, reports and re-sends work per rig as for one rig (daemon_rig.c); resume
  * replays the journal's asks and tells in their order (daemon_replay.c's checks) and re-queues
- * every evaluation that was in flight. Reports are acknowledged per rig (heartbeat report_ack_seq);
- * signed sessions ([rig] key_file) are for one rig and refused here. */
+ * every evaluation that was in flight. Reports are acknowledged per rig (heartbeat report_ack_seq).
+ * Signed sessions: [rig] key_dir gives every rig its key, and every rig its own daemon_wire
+ * (session nonces, signing, verification, rejected-input counters); one key_file for several
+ * rigs is refused. */
 #include <inttypes.h>
 #include <math.h>
 #include <string.h>
@@ -27,6 +29,7 @@ typedef struct mrig {
     int have_ack, ack_accepted; /* the ack of the sequence in flight (a different one: two rigs) */
     int64_t ack_tick;
     int64_t report_ack_seq;     /* highest report seq heard from it: the rig stops repeating it */
+    daemon_wire w;              /* its signed session (with a key) and rejected-input counters */
 } mrig;
 
 static struct {
@@ -46,10 +49,11 @@ static int silent_ms(const sess *s) {
 
 /* ---- wire ------------------------------------------------------------------------------------ */
 
-static int send_to(sess *s, int type, const void *m) {
+static int send_to(sess *s, mrig *r, int type, const void *m) {
     static uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(type, m, buf, sizeof buf);
     if (n < 0) return fail(s, "encode %s: %s", fwi_type_name(type), fwi_strerror(n));
+    if (daemon_wire_outgoing(&r->w, type, buf, (size_t)n, now_ms())) return 0; /* held: no session yet */
     if (link_send(s->lk, type, buf, (size_t)n) != GT_OK) return fail(s, "%s", link_last_error(s->lk));
     return 0;
 }
@@ -63,7 +67,7 @@ static int heartbeat(sess *s, mrig *r) {
     clock_gettime(CLOCK_REALTIME, &ts);
     hb.host_time_us = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
     hb.report_ack_seq = r->report_ack_seq;
-    return send_to(s, FWI_MSG_HOST_HEARTBEAT, &hb);
+    return send_to(s, r, FWI_MSG_HOST_HEARTBEAT, &hb);
 }
 
 static int send_gains_to(sess *s, mrig *r) {
@@ -80,7 +84,7 @@ static int send_gains_to(sess *s, mrig *r) {
     for (int k = 0; k < c->nx; ++k) g.x0[k] = c->x0[k];
     g.horizon = c->horizon;
     r->sends++;
-    return send_to(s, FWI_MSG_GAINS, &g);
+    return send_to(s, r, FWI_MSG_GAINS, &g);
 }
 
 /* ---- evaluations --------------------------------------------------------------------------- */
@@ -325,6 +329,7 @@ static int on_report(sess *s) {
         clean_reason(r->e.reason, sizeof r->e.reason, rep.abort_reason == FWI_REASON_NONE
                      ? "cost-not-positive-finite" : fwi_reason_str(rep.abort_reason));
     }
+    daemon_wire_report_first(&r->w, &rep);
     r->done_seq = r->seq;
     r->done_cost = rep.cost;
     r->state = R_IDLE;
@@ -357,6 +362,19 @@ static int timers(sess *s) {
     return 0;
 }
 
+/* The rig id of a status, ack or report (-1 for anything else or undecodable). */
+static int32_t rig_id_of(const link_msg *m) {
+    union { gtmsg_rig_status_t st; gtmsg_ack_t a; gtmsg_report_t r; } u;
+    if (m->type != FWI_MSG_RIG_STATUS && m->type != FWI_MSG_ACK && m->type != FWI_MSG_REPORT) return -1;
+    if (fwi_msg_decode(m->type, m->payload, m->len, &u) != FWI_OK) return -1;
+    switch (m->type) {
+    case FWI_MSG_RIG_STATUS: return u.st.rig_id;
+    case FWI_MSG_ACK: return u.a.rig_id;
+    case FWI_MSG_REPORT: return u.r.rig_id;
+    default: return -1;
+    }
+}
+
 /* Heartbeats for every rig not taken out, then one receive. 0, 1 (crash point) or -1. */
 static int pump(sess *s, int wait_ms) {
     int64_t t = now_ms();
@@ -368,6 +386,14 @@ static int pump(sess *s, int wait_ms) {
     int r = link_recv(s->lk, &s->msg, wait_ms);
     if (r < 0) return fail(s, "%s", link_last_error(s->lk));
     if (r == 0) return 0;
+    mrig *from = rig_of(rig_id_of(&s->msg));
+    if (!from) return 0;
+    int take = daemon_wire_incoming(&from->w, s->msg.type, s->msg.payload, s->msg.len, now_ms());
+    if (from->w.heartbeat_now) { /* its signed session was just established: confirm it */
+        from->w.heartbeat_now = 0;
+        if (!from->out && heartbeat(s, from)) return -1;
+    }
+    if (!take) return 0; /* unsigned, forged, replayed, another session's, the hello answer */
     switch (s->msg.type) {
     case FWI_MSG_RIG_STATUS: return on_status(s);
     case FWI_MSG_ACK: return M.stopping ? 0 : on_ack(s);     /* stopping: nothing is told any more, */
@@ -387,9 +413,11 @@ static void all_safe(sess *s) {
         if (!left || now_ms() >= until || !s->lk) break;
         if (pump(s, 50) < 0) break;
     }
-    for (int i = 0; i < M.n; ++i)
+    for (int i = 0; i < M.n; ++i) {
         fprintf(s->diag, "rig %u: heartbeats stopped; SAFE mode %s\n", M.r[i].id,
                 M.r[i].mode == FWI_MODE_SAFE ? "confirmed by its status" : "not confirmed");
+        daemon_wire_summary(&M.r[i].w, s->diag);
+    }
 }
 
 /* ---- the session ----------------------------------------------------------------------------- */
@@ -415,17 +443,30 @@ static void resume_rigs(sess *s) {
     fflush(s->out);
 }
 
+/* The rigs of rig_ids, each with its wire: its key from [rig] key_dir, or none. 0 or -1. */
+static int init_rigs(sess *s) {
+    const config *c = s->c;
+    if (c->key_len > 0 && !c->key_dir[0])
+        return fail(s, "%s: [rig] key_file with several rig_ids: each rig has its own key; set "
+                    "[rig] key_dir to a directory holding rig<ID>.key for every rig id instead",
+                    c->path);
+    M.n = c->n_rigs;
+    for (int i = 0; i < M.n; ++i) {
+        mrig *r = &M.r[i];
+        r->id = c->rig_ids[i];
+        char name[CONFIG_STR_MAX + 32], e[DAEMON_ERR_MAX];
+        snprintf(name, sizeof name, "%s/rig%u.key", c->key_dir, r->id);
+        size_t len = c->key_dir[0] ? c->rig_key_lens[i] : 0;
+        if (daemon_wire_init_key(&r->w, r->id, c->rig_keys[i], len, name, s->diag, e, sizeof e))
+            return fail(s, "%s: %s", c->path, e);
+    }
+    return 0;
+}
+
 daemon_result multi_session(sess *s) {
     const config *c = s->c;
-    if (c->key_len > 0) {
-        fail(s, "%s: [rig] key_file with several rig_ids: signed sessions run with one rig per "
-             "session only (the key and its session nonce are per rig); drop key_file or use one "
-             "rig_id", c->path);
-        return DAEMON_FAILED;
-    }
     memset(&M, 0, sizeof M);
-    M.n = c->n_rigs;
-    for (int i = 0; i < M.n; ++i) M.r[i].id = c->rig_ids[i];
+    if (init_rigs(s)) return DAEMON_FAILED;
     if (replay_open_journal(s)) return DAEMON_FAILED;
     /* every evaluation in flight when the journal stopped is run again, in ask order */
     static gt_tuner_query pend[GT_MAX_PENDING];
@@ -458,7 +499,10 @@ daemon_result multi_session(sess *s) {
             int64_t last = 0;
             for (int i = 0; i < M.n; ++i) if (M.r[i].last_heard_ms > last) last = M.r[i].last_heard_ms;
             if (now_ms() - (last ? last : t0) > c->report_timeout_ms) {
-                fail(s, "no rig of %d answers on %s (none heard within %d ms)", M.n, c->link, c->report_timeout_ms);
+                char hint[160] = "";
+                for (int i = 0; i < M.n && !hint[0]; ++i) daemon_wire_hint(&M.r[i].w, hint, sizeof hint);
+                fail(s, "no rig of %d answers on %s (none heard within %d ms)%s", M.n, c->link,
+                     c->report_timeout_ms, hint);
                 all_safe(s);
                 return DAEMON_FAILED;
             }

@@ -22,17 +22,23 @@ static int fresh_nonce(uint8_t nh[FWI_NONCE_LEN])
 
 int daemon_wire_init(daemon_wire *w, const config *c, FILE *diag, char *err, size_t errcap)
 {
+    return daemon_wire_init_key(w, c->rig_id, c->key, c->key_len, c->key_file, diag, err, errcap);
+}
+
+int daemon_wire_init_key(daemon_wire *w, uint32_t rig_id, const uint8_t *key, size_t key_len,
+                         const char *key_name, FILE *diag, char *err, size_t errcap)
+{
     memset(w, 0, sizeof *w);
-    w->rig_id = (int32_t)c->rig_id;
+    w->rig_id = (int32_t)rig_id;
     w->diag = diag;
-    if (!c->key_len) return 0;
+    if (!key_len) return 0;
     uint8_t nh[FWI_NONCE_LEN];
     if (fresh_nonce(nh) != 0) {
         snprintf(err, errcap, "getrandom: no random host nonce for the signed session");
         return -1;
     }
-    if (fwi_auth_host_init(&w->h, w->rig_id, c->key, c->key_len, nh) != FWI_OK) {
-        snprintf(err, errcap, "%s: [rig] key_file %s: unusable key", c->path, c->key_file);
+    if (fwi_auth_host_init(&w->h, w->rig_id, key, key_len, nh) != FWI_OK) {
+        snprintf(err, errcap, "[rig] key %s: unusable key", key_name);
         return -1;
     }
     w->auth = 1;

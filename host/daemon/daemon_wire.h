@@ -52,6 +52,10 @@ typedef struct daemon_wire {
 /* With c->key_len > 0 starts the session state (host nonce from getrandom). -1 with err on a
  * failed random source. */
 int daemon_wire_init(daemon_wire *w, const config *c, FILE *diag, char *err, size_t errcap);
+/* The same for rig `rig_id` with its own key (key_len 0: no authentication); key_name names
+ * the key in errors. */
+int daemon_wire_init_key(daemon_wire *w, uint32_t rig_id, const uint8_t *key, size_t key_len,
+                         const char *key_name, FILE *diag, char *err, size_t errcap);
 /* An outgoing encoded message: signs heartbeats and gains with a key. Returns 0 = send it,
  * 1 = hold it (gains while no session is established: the ack timeout re-sends it later). */
 int daemon_wire_outgoing(daemon_wire *w, int type, uint8_t *buf, size_t n, int64_t now_ms);
