@@ -112,7 +112,7 @@ static void record_of(const sess *s, const gt_tuner_query *q, uint32_t rig, jour
     replay_journal_verdict(q, e);
 }
 
-/* Tell, journal, report: one finished evaluation (run or rejected). */
+/* Tell, journal, report: one finished evaluation (run or rejected). 0, 1 (crash point) or -1. */
 static int finish(sess *s, const gt_tuner_query *q, journal_eval *e) {
     gt_status st = replay_tell(s, q, e, &e->cost);
     if (st == GT_E_DATA && q->index == 0)
@@ -125,6 +125,7 @@ static int finish(sess *s, const gt_tuner_query *q, journal_eval *e) {
     if (e->status != JOURNAL_OK) s->n_rejected++;
     char je[JOURNAL_ERR_MAX];
     if (journal_append_eval(&s->j, e, je, sizeof je)) return fail(s, "%s", je);
+    if (crash_here(s, DAEMON_CRASH_AFTER_EVAL, e->eval)) return 1;
     if (q->index == 0) M.first_untold = 0;
     int none = 0;
     if (replay_journal_events(s, 0, &none)) return -1;
@@ -172,7 +173,8 @@ static int start(sess *s, mrig *r, const gt_tuner_query *q) {
     r->have_ack = 0;
     r->state = R_ACK;
     r->deadline_ms = now_ms() + s->c->ack_timeout_ms;
-    return send_gains_to(s, r);
+    if (send_gains_to(s, r)) return -1;
+    return crash_here(s, DAEMON_CRASH_AFTER_SEND, (uint32_t)q->index + 1) ? 1 : 0;
 }
 
 /* Every idle rig gets work. 0, 1 (crash point), or -1. */
@@ -186,7 +188,8 @@ static int dispatch(sess *s) {
             if (q.verdict != GT_TUNER_RUN) {  /* never sent: told now */
                 journal_eval e;
                 record_of(s, &q, 0, &e);
-                if (finish(s, &q, &e)) return -1;
+                int rc = finish(s, &q, &e);
+                if (rc) return rc;
                 continue;
             }
             int rc = start(s, r, &q);
@@ -459,6 +462,7 @@ static int init_rigs(sess *s) {
         size_t len = c->key_dir[0] ? c->rig_key_lens[i] : 0;
         if (daemon_wire_init_key(&r->w, r->id, c->rig_keys[i], len, name, s->diag, e, sizeof e))
             return fail(s, "%s: %s", c->path, e);
+        r->w.shared_link = 1;
     }
     return 0;
 }

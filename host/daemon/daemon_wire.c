@@ -106,6 +106,7 @@ static void take_counts(daemon_wire *w, const uint8_t *p, size_t n)
                                            st.n_bad_fingerprint, st.n_foreign_rig,
                                            st.n_auth_failures, st.n_stale_seq};
     memcpy(w->rig_counts, c, sizeof c);
+    if (w->shared_link) w->rig_counts[4] = 0; /* foreign-rig: the other rigs' heartbeats */
     if (!w->have_counts) { /* counts from before this session are history, not a rise */
         memcpy(w->logged_counts, c, sizeof c);
         w->have_counts = 1;

@@ -42,6 +42,8 @@ typedef struct daemon_wire {
     uint64_t n_reports_first, n_reports_repeat;
     int said_needs_key;
     int heartbeat_now;              /* a session was just established: confirm it at once */
+    int shared_link;                /* several rigs on the link: each hears the others' heartbeats,
+                                       so its foreign-rig count is not logged */
     /* rising-counter log */
     int32_t rig_counts[DAEMON_WIRE_CAUSES], logged_counts[DAEMON_WIRE_CAUSES];
     uint64_t logged_host;

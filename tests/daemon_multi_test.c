@@ -1,0 +1,464 @@
+/* daemon with several rigs, in process: three rigs (fwi_ctrl + a linear plant, one thread each)
+ * on one LCM loopback URL and gaintuned with rig_ids = 1,2,3. The rigs' reports pass a gate
+ * that fixes the completion order: a report goes out only when every evaluation in flight has
+ * finished its episode, and then the one with the highest number first — so completions come
+ * out of ask order, and the order depends on the set of evaluations in flight only, not on
+ * which rig ran what or on timing. That makes sessions comparable: every evaluation exactly
+ * once, its journaled sequence one its rig received, and a session crashed (at each crash
+ * point, with evaluations in flight on the other rigs) then resumed gives the uninterrupted
+ * session's evaluations, z and cost, in the same completion order. Without the gate: a rig
+ * silent mid-episode is journaled out, its evaluation re-queued and run elsewhere, and it
+ * rejoins. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <lcm/eventlog.h>
+#include <math.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "daemon/config.h"
+#include "daemon/daemon.h"
+#include "fwi_ctrl.h"
+#include "gaintune/gt_rng.h"
+#include "io/journal.h"
+#include "link/link.h"
+
+#define NX 2
+#define NU 1
+static const double PA[NX * NX] = {1.02, 0.01, 0.05, 0.99};
+static const double PB[NX * NU] = {0.0, 0.01};
+static const double TQ[NX * NX] = {1, 0, 0, 0.1};
+static const double TR[NU * NU] = {0.1};
+#define HORIZON 60
+#define NRIGS 3
+#define EVALS 10
+
+static char dir[128], cfg_path[256], log_path[256], journal_path[256], url[64];
+
+/* ---- the completion gate ------------------------------------------------------------------- */
+
+static struct {
+    pthread_mutex_t mu;
+    int held[NRIGS];               /* evaluation whose report the rig holds (0 = none) */
+    int64_t cur_seq[NRIGS];        /* the rig's gains sequence of this daemon run (-1: none) */
+    int cur_eval[NRIGS];
+    unsigned char released[EVALS + 1];
+    int n_released;
+    int open;                      /* 1: every report goes out at once (no gate) */
+} G = {PTHREAD_MUTEX_INITIALIZER, {0}, {0}, {0}, {0}, 0, 0};
+
+/* A new daemon run: what was held is history; evaluations already journaled stay released. */
+static void gate_reset(const journal *j) {
+    pthread_mutex_lock(&G.mu);
+    memset(G.held, 0, sizeof G.held);
+    memset(G.released, 0, sizeof G.released);
+    for (int i = 0; i < NRIGS; ++i) G.cur_seq[i] = -1;
+    G.n_released = 0;
+    for (int i = 0; j && i < j->n_evals; ++i) {
+        G.released[j->evals[i].eval] = 1;
+        G.n_released++;
+    }
+    pthread_mutex_unlock(&G.mu);
+}
+
+static void gate_gains(int rig, const gtmsg_gains_t *g) {
+    pthread_mutex_lock(&G.mu);
+    if (g->seq != G.cur_seq[rig]) {
+        G.cur_seq[rig] = g->seq;
+        G.cur_eval[rig] = (int)g->episode_id;
+        G.held[rig] = 0;
+    }
+    pthread_mutex_unlock(&G.mu);
+}
+
+/* 1: send this report now. Evaluation 1 runs alone, then NRIGS at a time until the end. */
+static int gate_report(int rig, const gtmsg_report_t *r) {
+    pthread_mutex_lock(&G.mu);
+    int go = G.open;
+    if (!go && r->seq == G.cur_seq[rig]) {
+        int e = G.cur_eval[rig];
+        if (G.released[e]) {
+            go = 1; /* a repeat of a released report */
+        } else {
+            G.held[rig] = e;
+            int left = EVALS - G.n_released, want = G.n_released == 0 ? 1 : left < NRIGS ? left : NRIGS;
+            int n = 0, top = 0;
+            for (int i = 0; i < NRIGS; ++i)
+                if (G.held[i] && !G.released[G.held[i]]) { n++; if (G.held[i] > top) top = G.held[i]; }
+            if (n == want && top == e) {
+                G.released[e] = 1;
+                G.n_released++;
+                go = 1;
+            }
+        }
+    }
+    pthread_mutex_unlock(&G.mu);
+    return go;
+}
+
+/* ---- the rigs ------------------------------------------------------------------------------ */
+
+typedef struct rig {
+    int index;
+    pthread_t th;
+    volatile int quit;
+    link_t *lk;
+    fwi_ctrl ctrl;
+    double x[NX];
+    volatile int freeze_on_gains;  /* on its next new gains: silent (no receive, no step) ... */
+    volatile uint64_t frozen_until_us; /* ... until then */
+    int n_seqs;
+    int64_t seqs[512];             /* gains sequences received (each once) */
+    link_msg m;
+    uint8_t buf[LINK_PAYLOAD_MAX + 1];
+} rig;
+
+static rig R[NRIGS];
+static volatile long step_ns = 500000; /* a running rig's sleep per control step */
+
+static uint64_t mono_us(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
+}
+
+static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
+    rig *r = user;
+    if (type == FWI_MSG_REPORT) {
+        gtmsg_report_t rep;
+        if (fwi_msg_decode(type, p, n, &rep) != FWI_OK || !gate_report(r->index, &rep)) return 0;
+    }
+    return link_send(r->lk, type, p, n) == GT_OK ? 0 : 1;
+}
+
+static int rig_reset(void *user, const double *x0, int n) {
+    rig *r = user;
+    memcpy(r->x, x0, sizeof(double) * (size_t)n);
+    return 0;
+}
+
+static void rig_on_gains(rig *r, const link_msg *m) {
+    gtmsg_gains_t g;
+    if (fwi_msg_decode(FWI_MSG_GAINS, m->payload, m->len, &g) != FWI_OK || g.rig_id != r->index + 1) return;
+    gate_gains(r->index, &g);
+    int seen = 0;
+    for (int i = 0; i < r->n_seqs; ++i) seen |= r->seqs[i] == g.seq;
+    if (!seen && r->n_seqs < 512) r->seqs[r->n_seqs++] = g.seq;
+    if (!seen && r->freeze_on_gains) {
+        r->freeze_on_gains = 0;
+        r->frozen_until_us = mono_us() + 1500000; /* over the daemon's 1 s silence limit */
+    }
+}
+
+static void *rig_main(void *arg) {
+    rig *r = arg;
+    while (!r->quit) {
+        if (mono_us() < r->frozen_until_us) {
+            struct timespec ts = {0, 5000000};
+            nanosleep(&ts, NULL);
+            continue;
+        }
+        int got;
+        while ((got = link_recv(r->lk, &r->m, 0)) == 1) {
+            if (r->m.type == FWI_MSG_GAINS) rig_on_gains(r, &r->m);
+            r->buf[0] = (uint8_t)r->m.type;
+            memcpy(r->buf + 1, r->m.payload, r->m.len);
+            (void)fwi_ctrl_on_message(&r->ctrl, r->buf, r->m.len + 1, mono_us());
+        }
+        if (got < 0) break;
+        double u[NU], xn[NX];
+        int mode = fwi_ctrl_step(&r->ctrl, r->x, mono_us(), u);
+        for (int i = 0; i < NX; ++i) {
+            xn[i] = 0;
+            for (int k = 0; k < NX; ++k) xn[i] += PA[i * NX + k] * r->x[k];
+            for (int k = 0; k < NU; ++k) xn[i] += PB[i * NU + k] * u[k];
+        }
+        if (mode == FWI_MODE_RUNNING) memcpy(r->x, xn, sizeof xn);
+        struct timespec ts = {0, mode == FWI_MODE_RUNNING ? step_ns : 200000};
+        nanosleep(&ts, NULL);
+    }
+    return NULL;
+}
+
+static void rigs_start(void) {
+    for (int k = 0; k < NRIGS; ++k) {
+        rig *r = &R[k];
+        memset(r, 0, sizeof *r);
+        r->index = k;
+        link_error le;
+        r->lk = link_open(url, LINK_ROLE_RIG, &le);
+        if (!r->lk) fail_msg("rig link: %s", le.text);
+        fwi_ctrl_config c;
+        fwi_ctrl_config_default(&c);
+        c.rig_id = k + 1;
+        c.n_x = NX;
+        c.n_u = NU;
+        memcpy(c.Q, TQ, sizeof TQ);
+        memcpy(c.R, TR, sizeof TR);
+        c.u_min[0] = -50;
+        c.u_max[0] = 50;
+        for (int i = 0; i < NX; ++i) { c.x_min[i] = -20; c.x_max[i] = 20; }
+        c.heartbeat_timeout_us = 2000000; /* a resume (model identification) takes a while */
+        c.state_decimation = 0;
+        c.status_period_us = 20000;
+        fwi_ctrl_io io = {rig_send, rig_reset, r};
+        assert_int_equal(fwi_ctrl_init(&r->ctrl, &c, &io, mono_us()), FWI_OK);
+        assert_int_equal(pthread_create(&r->th, NULL, rig_main, r), 0);
+    }
+}
+
+static void rigs_stop(void) {
+    for (int k = 0; k < NRIGS; ++k) {
+        R[k].quit = 1;
+        pthread_join(R[k].th, NULL);
+        link_close(R[k].lk);
+    }
+}
+
+/* ---- fixtures ------------------------------------------------------------------------------ */
+
+static void write_sysid_log(void) {
+    lcm_eventlog_t *log = lcm_eventlog_create(log_path, "w");
+    assert_non_null(log);
+    gt_rng rng;
+    gt_rng_seed(&rng, 7);
+    int64_t tick = 0;
+    for (int ep = 0; ep < 4; ++ep, tick += 5) {
+        double x[NX] = {0.1 * ep, 0};
+        for (int t = 0; t < 120; ++t, ++tick) {
+            gtmsg_rig_state_t m;
+            memset(&m, 0, sizeof m);
+            m.rig_id = 1;
+            m.tick = tick;
+            m.n_x = NX;
+            m.n_u = NU;
+            double u = 3.0 * gt_rng_normal(&rng);
+            memcpy(m.x, x, sizeof x);
+            m.u[0] = u;
+            uint8_t b[512];
+            int n = fwi_msg_encode(FWI_MSG_RIG_STATE, &m, b, sizeof b);
+            assert_true(n > 0);
+            lcm_eventlog_event_t ev = {0, 1, (int32_t)strlen("GT_RIG_STATE"), n,
+                                       (char *)"GT_RIG_STATE", b};
+            assert_int_equal(lcm_eventlog_write_event(log, &ev), 0);
+            double xn[NX];
+            for (int i = 0; i < NX; ++i) {
+                xn[i] = PB[i] * u + 1e-4 * gt_rng_normal(&rng);
+                for (int k = 0; k < NX; ++k) xn[i] += PA[i * NX + k] * x[k];
+            }
+            memcpy(x, xn, sizeof x);
+        }
+    }
+    lcm_eventlog_destroy(log);
+}
+
+/* The pre-check never rejects (threshold 1): every evaluation takes a rig. Report timeout long:
+ * the gate holds reports while the other rigs finish. */
+static void write_config(int evaluations) {
+    FILE *f = fopen(cfg_path, "w");
+    assert_non_null(f);
+    fprintf(f,
+            "[rig]\nlink = %s\nrig_ids = 1, 2, 3\nnx = 2\nnu = 1\nx0 = [1.0, 0]\nhorizon = %d\n"
+            "[task]\nQ = [1, 0] [0, 0.1]\nR = [[0.1]]\n"
+            "[sysid]\nlog = %s\nmodel_samples = 200\n"
+            "[tuner]\nevaluations = %d\nseed = 3\nbeta = 0.5\n"
+            "[precheck]\nthreshold = 1\n"
+            "[safety]\nack_timeout_ms = 300\nreport_timeout_ms = 20000\nretries = 2\n"
+            "[journal]\npath = %s\n"
+            "[output]\nbest_k = %s/best.csv\n",
+            url, HORIZON, log_path, evaluations, journal_path, dir);
+    fclose(f);
+}
+
+static int setup(void **s) {
+    (void)s;
+    snprintf(dir, sizeof dir, "/tmp/gt_daemon_multi_test_%d", (int)getpid());
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf %s && mkdir -p %s", dir, dir);
+    assert_int_equal(system(cmd), 0);
+    snprintf(cfg_path, sizeof cfg_path, "%s/t.ini", dir);
+    snprintf(log_path, sizeof log_path, "%s/sysid.lcm", dir);
+    snprintf(journal_path, sizeof journal_path, "%s/t.journal", dir);
+    snprintf(url, sizeof url, "lcm://udpm://239.255.76.67:%d?ttl=0", 20000 + (int)((getpid() + 7) % 20000));
+    write_sysid_log();
+    write_config(EVALS);
+    return 0;
+}
+
+static int teardown(void **s) {
+    (void)s;
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
+static config cfg;
+static volatile sig_atomic_t stop_flag;
+static journal jr;
+
+static void read_journal(void) {
+    char e[JOURNAL_ERR_MAX];
+    if (journal_read(&jr, journal_path, e, sizeof e)) fail_msg("%s", e);
+}
+
+static daemon_result run(daemon_crash_point cp, int crash_eval, char *err) {
+    char e[CONFIG_ERR_MAX];
+    if (config_load(&cfg, cfg_path, e, sizeof e)) fail_msg("%s", e);
+    if (access(journal_path, F_OK) == 0) { read_journal(); gate_reset(&jr); }
+    else gate_reset(NULL);
+    daemon_opts o;
+    memset(&o, 0, sizeof o);
+    o.cfg = &cfg;
+    o.stop = &stop_flag;
+    static FILE *devnull;
+    if (!devnull) devnull = fopen("/dev/null", "w");
+    o.out = getenv("GT_TEST_VERBOSE") ? stdout : devnull;
+    o.diag = o.out;
+    o.crash_point = cp;
+    o.crash_eval = crash_eval;
+    stop_flag = 0;
+    return daemon_run(&o, err, DAEMON_ERR_MAX);
+}
+
+/* ---- tests --------------------------------------------------------------------------------- */
+
+/* Every evaluation once; each E's sequence is one its rig received; completions out of order. */
+static void check_session(void) {
+    read_journal();
+    assert_int_equal(jr.n_evals, EVALS);
+    assert_int_equal(jr.ended, 1);
+    unsigned char seen[EVALS + 1] = {0};
+    int out_of_order = 0, rigs_used = 0, used[NRIGS + 1] = {0};
+    for (int i = 0; i < EVALS; ++i) {
+        const journal_eval *e = &jr.evals[i];
+        assert_true(e->eval >= 1 && e->eval <= EVALS && !seen[e->eval]);
+        seen[e->eval] = 1;
+        out_of_order += i > 0 && e->eval < jr.evals[i - 1].eval;
+        assert_true(e->rig >= 1 && e->rig <= NRIGS);
+        const rig *r = &R[e->rig - 1];
+        int got = 0;
+        for (int k = 0; k < r->n_seqs; ++k) got |= r->seqs[k] == (int64_t)e->seq;
+        if (!got) fail_msg("evaluation %u: seq %u was never received by rig %u", e->eval, e->seq, e->rig);
+        if (!used[e->rig]++) rigs_used++;
+    }
+    assert_true(out_of_order > 0);
+    assert_int_equal(rigs_used, NRIGS);
+    assert_int_equal(jr.evals[0].eval, 1);
+}
+
+static journal ref;
+
+static void test_three_rigs_every_evaluation_once_completions_out_of_order(void **s) {
+    (void)s;
+    char err[DAEMON_ERR_MAX] = "";
+    rigs_start();
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    if (res != DAEMON_DONE) { rigs_stop(); fail_msg("result %d: %s", res, err); }
+    check_session();
+    rigs_stop();
+    /* the gate releases the newest evaluation in flight: 1, 4, 5, ..., 10, 3, 2 */
+    assert_int_equal(jr.evals[1].eval, 4);
+    assert_int_equal(jr.evals[2].eval, 5);
+    assert_int_equal(jr.evals[EVALS - 1].eval, 2);
+    ref = jr;
+}
+
+/* Crashed at each point with evaluations in flight on the other rigs, then resumed: the same
+ * evaluations in the same completion order with the same z and cost as the uninterrupted run. */
+static void test_crash_with_evaluations_in_flight_then_resume_equals_the_uninterrupted(void **s) {
+    (void)s;
+    char err[DAEMON_ERR_MAX] = "";
+    if (ref.n_evals != EVALS) {
+        rigs_start();
+        assert_int_equal(run(DAEMON_CRASH_NONE, 0, err), DAEMON_DONE);
+        rigs_stop();
+        read_journal();
+        ref = jr;
+    }
+    const struct { daemon_crash_point p; int eval; } crashes[] = {
+        {DAEMON_CRASH_AFTER_INTENT, 3}, {DAEMON_CRASH_AFTER_REPORT, 4},
+        {DAEMON_CRASH_AFTER_SEND, 6}, {DAEMON_CRASH_AFTER_EVAL, 7},
+    };
+    unlink(journal_path);
+    rigs_start();
+    for (size_t c = 0; c < sizeof crashes / sizeof crashes[0]; ++c) {
+        daemon_result res = run(crashes[c].p, crashes[c].eval, err);
+        if (res != DAEMON_STOPPED) { rigs_stop(); fail_msg("crash %zu: result %d: %s", c, res, err); }
+        read_journal();
+        if (crashes[c].p != DAEMON_CRASH_AFTER_EVAL && jr.n_open < 2) {
+            rigs_stop();
+            fail_msg("crash %zu: only %d evaluations in flight", c, jr.n_open);
+        }
+    }
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    if (res != DAEMON_DONE) { rigs_stop(); fail_msg("resume: result %d: %s", res, err); }
+    check_session();
+    rigs_stop();
+    for (int i = 0; i < EVALS; ++i) {
+        const journal_eval *a = &ref.evals[i], *b = &jr.evals[i];
+        if (a->eval != b->eval) fail_msg("completion %d: evaluation %u, uninterrupted %u", i + 1, b->eval, a->eval);
+        assert_memory_equal(a->z, b->z, sizeof(double) * (size_t)a->dim);
+        assert_true(a->cost == b->cost && a->status == b->status);
+    }
+}
+
+/* Rig 2 goes silent mid-episode for 1.5 s: it is taken out (R out), its evaluation re-queued
+ * (Q, before the evaluation's next intent) and run on another rig; heard again it rejoins (R in)
+ * and runs later evaluations. Every evaluation once. */
+static void test_silent_rig_is_journaled_out_requeued_and_rejoins(void **s) {
+    (void)s;
+    char err[DAEMON_ERR_MAX] = "";
+    rigs_start();
+    enum { N = 16 };
+    write_config(N);
+    G.open = 1;
+    step_ns = 8000000; /* ~0.5 s episodes: the session outlasts the silence */
+    R[1].freeze_on_gains = 1;
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    G.open = 0;
+    step_ns = 500000;
+    rigs_stop();
+    if (res != DAEMON_DONE) fail_msg("result %d: %s", res, err);
+    read_journal();
+    assert_int_equal(jr.n_evals, N);
+    unsigned char seen[N + 1] = {0};
+    for (int i = 0; i < N; ++i) {
+        assert_false(seen[jr.evals[i].eval]);
+        seen[jr.evals[i].eval] = 1;
+    }
+    int out = -1, q = -1, in = -1;
+    for (int i = 0; i < jr.n_rig_events; ++i) {
+        const journal_rig_event *ev = &jr.rig_events[i];
+        if (ev->kind == JOURNAL_RIG_OUT && ev->rig == 2 && out < 0) out = i;
+        if (ev->kind == JOURNAL_REQUEUE && ev->rig == 2 && q < 0) q = i;
+        if (ev->kind == JOURNAL_RIG_IN && ev->rig == 2 && in < 0) in = i;
+    }
+    if (out < 0 || q < 0 || in < 0) fail_msg("rig records: out %d, re-queue %d, in %d", out, q, in);
+    assert_true(out < q && q < in);
+    assert_string_equal(jr.rig_events[out].reason, "silent");
+    uint32_t k = jr.rig_events[q].eval;
+    int later_on_2 = 0;
+    for (int i = 0; i < N; ++i) {
+        if (jr.evals[i].eval == k) assert_int_not_equal(jr.evals[i].rig, 2);
+        later_on_2 |= jr.evals[i].rig == 2 && jr.evals[i].eval > k;
+    }
+    assert_true(later_on_2);
+    assert_false(journal_rig_is_out(&jr, 2));
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_three_rigs_every_evaluation_once_completions_out_of_order, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_crash_with_evaluations_in_flight_then_resume_equals_the_uninterrupted, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_silent_rig_is_journaled_out_requeued_and_rejoins, setup, teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
