@@ -20,7 +20,8 @@
 #   5. signed sessions with a key per rig ([rig] key_dir, gaintune-sim --key-file each): the
 #      session completes on all three; a rig holding another rig's key runs nothing; a group-
 #      writable key directory, a readable key and one key_file for several rigs are refused;
-#   6. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
+#   6. rigs on two links ([rig] rig_links): rig 1 on LCM, rig 2 on a pty serial link;
+#   7. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
 #      the project's default URL (skipped where unshare -n is not permitted).
 set -u
 BIN=${BIN:-build/bin}
@@ -236,7 +237,23 @@ check "signed: one key_file for several rig_ids is refused, pointing at key_dir 
   '[ "$rc" -ne 0 ] && [[ "$msg" == *"key_file with several rig_ids"*"key_dir"* ]]'
 sed -i "/^key_file = /d" "$CFG"
 
-# 6. the 3-rig session in a private network namespace, rigs and daemon as separate processes
+# 6. rigs on different links: rig 1 on LCM, rig 2 on a pty serial link ([rig] rig_links)
+"$BIN/gaintune-sim" --system furuta --link "lcm://$URL" --realtime --rig-id 1 >> "$OUT/sim1.out" 2>&1 &
+SIMS[1]=$!
+"$BIN/gaintune-sim" --system furuta --link "pty://$OUT/rig2.pty" --realtime --rig-id 2 >> "$OUT/sim2.out" 2>&1 &
+SIMS[2]=$!
+sleep 0.3 # the rig creates the pty first
+sed -i -e "s#^rig_ids = .*#rig_ids = 1,2\nrig_links = lcm://$URL serial://$OUT/rig2.pty?baud=115200#" "$CFG"
+rm -f "$JOURNAL"
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d6.out" 2> "$OUT/d6.err"; rc=$?
+check "two links (LCM + pty serial): the session completes (exit $rc), every evaluation once" \
+  '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d6.out")" =~ evaluations=$EVALS$ ]] && evals_once'
+check "two links: evaluations ran on both rigs" \
+  '[ "$(grep "^GTJ1 E " "$JOURNAL" | sed -n "s/.* rig=\([0-9]*\) .*/\1/p" | sort -u | tr "\n" " ")" = "1 2 " ]'
+stop_rigs
+sed -i -e "/^rig_links = /d" -e "s#^rig_ids = .*#rig_ids = $ids#" "$CFG"
+
+# 7. the 3-rig session in a private network namespace, rigs and daemon as separate processes
 if unshare -n true 2>/dev/null; then
   ns=$(unshare -n bash -c "ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
     GT_RIGS_INNER=1 BIN='$BIN' bash '$0'" 2>&1); rc=$?

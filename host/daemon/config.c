@@ -74,6 +74,7 @@ static const key keys[] = {
     {"rig", "link", K_STR, F(link)},
     {"rig", "rig_id", K_U32, F(rig_id)},
     {"rig", "rig_ids", K_IDS, F(rig_ids)},
+    {"rig", "rig_links", K_STR, F(rig_links)},
     {"rig", "key_file", K_STR, F(key_file)},
     {"rig", "key_dir", K_STR, F(key_dir)},
     {"rig", "nx", K_INT, F(nx)},

@@ -1,7 +1,8 @@
 /* gaintuned's configuration: one INI file (parsed by Debian's libinih), checked as a whole.
  *
  * Every key, its unit and default is listed in docs/DAEMON.md; the sections are
- *   [rig]     link, rig_id or rig_ids (several rigs on the one link), nx, nu, x0, horizon (steps),
+ *   [rig]     link, rig_id or rig_ids (several rigs on the one link, or each on its link of
+ *             rig_links), nx, nu, x0, horizon (steps),
  *             key_file, or key_dir (one key file per rig id: DIR/rig<ID>.key)
  *   [task]    Q (nx x nx), R (nu x nu), lqr_cost (J of the nominal LQR on the true plant, for eta)
  *   [sysid]   log, record, record_episodes, record_steps, input_std, model_samples, state_window
@@ -41,6 +42,7 @@ typedef struct config {
     uint32_t rig_id;                  /* the rig (with rig_ids: its first entry) */
     int n_rigs;                       /* rigs of the session, 1..GT_MAX_PENDING */
     uint32_t rig_ids[GT_MAX_PENDING]; /* [rig] rig_ids = 1, 2, 3 (default: rig_id alone) */
+    char rig_links[CONFIG_STR_MAX];   /* [rig] rig_links: one link URL per rig id ("" = all on link) */
     int nx, nu;                       /* plant states and inputs, 1..GT_MAX_NX, 1..GT_MAX_NU */
     double x0[GT_MAX_NX];             /* initial state of every episode (nx) */
     int horizon;                      /* episode length in controller steps, > 0 */

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "daemon_internal.h"
+#include "daemon_links.h"
 
 enum { R_DOWN = 0, R_IDLE, R_ACK, R_REPORT }; /* DOWN: never heard, or taken out */
 
@@ -30,6 +31,7 @@ typedef struct mrig {
     int64_t ack_tick;
     int64_t report_ack_seq;     /* highest report seq heard from it: the rig stops repeating it */
     daemon_wire w;              /* its signed session (with a key) and rejected-input counters */
+    int li;                     /* its link (daemon_links.h) */
 } mrig;
 
 static struct {
@@ -54,7 +56,8 @@ static int send_to(sess *s, mrig *r, int type, const void *m) {
     int n = fwi_msg_encode(type, m, buf, sizeof buf);
     if (n < 0) return fail(s, "encode %s: %s", fwi_type_name(type), fwi_strerror(n));
     if (daemon_wire_outgoing(&r->w, type, buf, (size_t)n, now_ms())) return 0; /* held: no session yet */
-    if (link_send(s->lk, type, buf, (size_t)n) != GT_OK) return fail(s, "%s", link_last_error(s->lk));
+    link_t *lk = links_get(r->li);
+    if (link_send(lk, type, buf, (size_t)n) != GT_OK) return fail(s, "%s", link_last_error(lk));
     return 0;
 }
 
@@ -238,7 +241,7 @@ static mrig *rig_of(int32_t id) {
 
 static int two_rigs(sess *s, const mrig *r, const char *what) {
     return fail(s, "two rigs answer as rig %u on %s (%s): rig ids must be unique on a link; "
-                "refusing to go on", r->id, s->c->link, what);
+                "refusing to go on", r->id, link_url(links_get(r->li)), what);
 }
 
 static int on_status(sess *s) {
@@ -386,11 +389,12 @@ static int pump(sess *s, int wait_ms) {
             if (!M.r[i].out && heartbeat(s, &M.r[i])) return -1;
         M.next_hb_ms = t + DAEMON_HEARTBEAT_MS;
     }
-    int r = link_recv(s->lk, &s->msg, wait_ms);
-    if (r < 0) return fail(s, "%s", link_last_error(s->lk));
+    int li = 0;
+    int r = links_recv(&s->msg, wait_ms, &li, s->err, sizeof s->err);
+    if (r < 0) return -1;
     if (r == 0) return 0;
     mrig *from = rig_of(rig_id_of(&s->msg));
-    if (!from) return 0;
+    if (!from || from->li != li) return 0; /* not ours, or one of our ids on another link */
     int take = daemon_wire_incoming(&from->w, s->msg.type, s->msg.payload, s->msg.len, now_ms());
     if (from->w.heartbeat_now) { /* its signed session was just established: confirm it */
         from->w.heartbeat_now = 0;
@@ -467,7 +471,7 @@ static int init_rigs(sess *s) {
     return 0;
 }
 
-daemon_result multi_session(sess *s) {
+static daemon_result run_session(sess *s) {
     const config *c = s->c;
     memset(&M, 0, sizeof M);
     if (init_rigs(s)) return DAEMON_FAILED;
@@ -481,12 +485,10 @@ daemon_result multi_session(sess *s) {
     resume_rigs(s);
     fflush(s->out);
     if (s->j.n_evals >= c->evaluations) return report_finish(s);
-    link_settings ls;
-    link_settings_default(&ls);
-    ls.role = LINK_ROLE_HOST;
-    link_error le;
-    s->lk = link_open_with(c->link, &ls, &le);
-    if (!s->lk) { fail(s, "%s", le.text); return DAEMON_FAILED; }
+    int rig_link[GT_MAX_PENDING];
+    if (links_open(c, rig_link, s->err, sizeof s->err)) return DAEMON_FAILED;
+    for (int i = 0; i < M.n; ++i) M.r[i].li = rig_link[i];
+    s->lk = links_get(0); /* daemon.c closes it; the others are closed by multi_session */
     int64_t t0 = now_ms();
     for (int i = 0; i < M.n; ++i) { s->status_rig = M.r[i].id; report_status(s, ST_OPT); }
     s->status_rig = 0;
@@ -505,8 +507,9 @@ daemon_result multi_session(sess *s) {
             if (now_ms() - (last ? last : t0) > c->report_timeout_ms) {
                 char hint[160] = "";
                 for (int i = 0; i < M.n && !hint[0]; ++i) daemon_wire_hint(&M.r[i].w, hint, sizeof hint);
-                fail(s, "no rig of %d answers on %s (none heard within %d ms)%s", M.n, c->link,
-                     c->report_timeout_ms, hint);
+                char where[CONFIG_STR_MAX + 64];
+                fail(s, "no rig of %d answers on %s (none heard within %d ms)%s", M.n,
+                     links_describe(where, sizeof where), c->report_timeout_ms, hint);
                 all_safe(s);
                 return DAEMON_FAILED;
             }
@@ -514,5 +517,11 @@ daemon_result multi_session(sess *s) {
     }
     daemon_result res = report_finish(s);
     all_safe(s);
+    return res;
+}
+
+daemon_result multi_session(sess *s) {
+    daemon_result res = run_session(s);
+    links_release(); /* link 0 is s->lk: daemon.c closes it */
     return res;
 }
