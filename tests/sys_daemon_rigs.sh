@@ -20,7 +20,9 @@
 #   5. signed sessions with a key per rig ([rig] key_dir, gaintune-sim --key-file each): the
 #      session completes on all three; a rig holding another rig's key runs nothing; a group-
 #      writable key directory, a readable key and one key_file for several rigs are refused;
-#   6. rigs on two links ([rig] rig_links): rig 1 on LCM, rig 2 on a pty serial link;
+#   6. rigs on two links ([rig] rig_links): rig 1 on LCM, rig 2 on a pty serial link; the
+#      serial rig killed -9 and started again: the session goes on on LCM, the serial link is
+#      re-opened and rig 2 rejoins;
 #   7. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
 #      the project's default URL (skipped where unshare -n is not permitted).
 set -u
@@ -250,6 +252,22 @@ check "two links (LCM + pty serial): the session completes (exit $rc), every eva
   '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d6.out")" =~ evaluations=$EVALS$ ]] && evals_once'
 check "two links: evaluations ran on both rigs" \
   '[ "$(grep "^GTJ1 E " "$JOURNAL" | sed -n "s/.* rig=\([0-9]*\) .*/\1/p" | sort -u | tr "\n" " ")" = "1 2 " ]'
+# the serial rig killed -9 mid-episode and started again (a new pty at the same path)
+rm -f "$JOURNAL"
+sed -i "s#^evaluations = .*#evaluations = 24#" "$CFG"
+timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d6b.out" 2> "$OUT/d6b.err" &
+dp=$!
+sleep 2.5
+kill -9 "${SIMS[2]}"; wait "${SIMS[2]}" 2>/dev/null
+sleep 2
+"$BIN/gaintune-sim" --system furuta --link "pty://$OUT/rig2.pty" --realtime --rig-id 2 >> "$OUT/sim2.out" 2>&1 &
+SIMS[2]=$!
+wait "$dp"; rc=$?
+check "two links, the serial rig killed -9: the session completes on LCM (exit $rc), every evaluation once" \
+  '[ "$rc" -eq 0 ] && [ "$(grep -c "^GTJ1 E " "$JOURNAL")" -eq 24 ] && grep -q "^GTJ1 R rig=2 state=out" "$JOURNAL"'
+check "two links: the serial link re-opened, rig 2 rejoins and runs later evaluations" \
+  'grep -q "^GTJ1 R rig=2 state=in" "$JOURNAL" && grep "^GTJ1 E " "$JOURNAL" | tail -8 | grep -q " rig=2 "'
+sed -i "s#^evaluations = .*#evaluations = $EVALS#" "$CFG"
 stop_rigs
 sed -i -e "/^rig_links = /d" -e "s#^rig_ids = .*#rig_ids = $ids#" "$CFG"
 

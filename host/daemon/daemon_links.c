@@ -7,6 +7,8 @@
 
 static struct {
     link_t *lk[GT_MAX_PENDING];
+    char url[GT_MAX_PENDING][CONFIG_STR_MAX];
+    int dead[GT_MAX_PENDING];       /* failed for good: not polled until reopened */
     int n;
     int next;                       /* the link to look at first (round robin: none starves) */
 } L;
@@ -29,7 +31,7 @@ static int word(const char *s, int i, char *out, size_t cap) {
 
 static int open_url(const char *url, char *err, size_t errcap) {
     for (int i = 0; i < L.n; ++i)
-        if (!strcmp(link_url(L.lk[i]), url)) return i;
+        if (!strcmp(L.url[i], url)) return i;
     link_settings ls;
     link_settings_default(&ls);
     ls.role = LINK_ROLE_HOST;
@@ -37,6 +39,7 @@ static int open_url(const char *url, char *err, size_t errcap) {
     link_t *lk = link_open_with(url, &ls, &le);
     if (!lk) { snprintf(err, errcap, "%s", le.text); return -1; }
     L.lk[L.n] = lk;
+    snprintf(L.url[L.n], sizeof L.url[L.n], "%s", url);
     return L.n++;
 }
 
@@ -67,15 +70,21 @@ link_t *links_get(int i) { return i >= 0 && i < L.n ? L.lk[i] : NULL; }
 static int recv_now(link_msg *m, int *from, char *err, size_t errcap) {
     for (int k = 0; k < L.n; ++k) {
         int i = (L.next + k) % L.n;
+        if (L.dead[i]) continue;
         int r = link_recv(L.lk[i], m, 0);
-        if (r < 0) { snprintf(err, errcap, "%s", link_last_error(L.lk[i])); return -1; }
+        if (r < 0) {
+            snprintf(err, errcap, "%s", link_last_error(L.lk[i]));
+            L.dead[i] = 1;
+            *from = i;
+            return 2;
+        }
         if (r == 1) { *from = i; L.next = (i + 1) % L.n; return 1; }
     }
     return 0;
 }
 
 int links_recv(link_msg *m, int wait_ms, int *from, char *err, size_t errcap) {
-    if (L.n == 1) {
+    if (L.n == 1) { /* one link: its failure ends the session */
         int r = link_recv(L.lk[0], m, wait_ms);
         if (r < 0) snprintf(err, errcap, "%s", link_last_error(L.lk[0]));
         *from = 0;
@@ -86,7 +95,7 @@ int links_recv(link_msg *m, int wait_ms, int *from, char *err, size_t errcap) {
     struct pollfd p[GT_MAX_PENDING];
     int np = 0;
     for (int i = 0; i < L.n; ++i)
-        if (link_fd(L.lk[i]) >= 0) p[np++] = (struct pollfd){link_fd(L.lk[i]), POLLIN, 0};
+        if (!L.dead[i] && link_fd(L.lk[i]) >= 0) p[np++] = (struct pollfd){link_fd(L.lk[i]), POLLIN, 0};
     (void)poll(p, (nfds_t)np, wait_ms); /* EINTR or timeout: look once more either way */
     return recv_now(m, from, err, errcap);
 }
@@ -98,6 +107,26 @@ const char *links_describe(char *buf, size_t cap) {
         n += (size_t)snprintf(buf + n, cap - n, "%s%s", i ? ", " : "", link_url(L.lk[i]));
     if (n < cap) snprintf(buf + n, cap - n, ")");
     return buf;
+}
+
+int links_dead(int i) { return i >= 0 && i < L.n && L.dead[i]; }
+
+void links_mark_dead(int i) {
+    if (i >= 0 && i < L.n) L.dead[i] = 1;
+}
+
+int links_reopen(int i, char *err, size_t errcap) {
+    if (!links_dead(i)) return 0;
+    link_settings ls;
+    link_settings_default(&ls);
+    ls.role = LINK_ROLE_HOST;
+    link_error le;
+    link_t *lk = link_open_with(L.url[i], &ls, &le);
+    if (!lk) { snprintf(err, errcap, "%s", le.text); return -1; }
+    link_close(L.lk[i]);
+    L.lk[i] = lk;
+    L.dead[i] = 0;
+    return 0;
 }
 
 void links_close(void) {

@@ -51,13 +51,20 @@ static int silent_ms(const sess *s) {
 
 /* ---- wire ------------------------------------------------------------------------------------ */
 
+static int link_down(sess *s, int li, const char *why);
+
 static int send_to(sess *s, mrig *r, int type, const void *m) {
     static uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(type, m, buf, sizeof buf);
     if (n < 0) return fail(s, "encode %s: %s", fwi_type_name(type), fwi_strerror(n));
     if (daemon_wire_outgoing(&r->w, type, buf, (size_t)n, now_ms())) return 0; /* held: no session yet */
     link_t *lk = links_get(r->li);
-    if (link_send(lk, type, buf, (size_t)n) != GT_OK) return fail(s, "%s", link_last_error(lk));
+    if (links_dead(r->li)) return 0; /* its rigs are out; the link is re-opened by timers() */
+    if (link_send(lk, type, buf, (size_t)n) != GT_OK) {
+        if (links_count() == 1 || !link_failed(lk)) return fail(s, "%s", link_last_error(lk));
+        links_mark_dead(r->li);
+        return link_down(s, r->li, link_last_error(lk));
+    }
     return 0;
 }
 
@@ -342,9 +349,34 @@ static int on_report(sess *s) {
     return finish(s, &r->q, &r->e);
 }
 
-/* Re-sends on silence, take-outs. 0 or -1. */
+/* One of several links failed: its rigs are taken out (journaled); timers() re-opens it. */
+static int link_down(sess *s, int li, const char *why) {
+    fprintf(s->diag, "link %s failed (%s): its rigs are taken out; re-opening it every second\n",
+            link_url(links_get(li)), why);
+    s->err[0] = 0;
+    for (int i = 0; i < M.n; ++i)
+        if (M.r[i].li == li && !M.r[i].out && take_out(s, &M.r[i], "its link failed", "link-failed"))
+            return -1;
+    return 0;
+}
+
+static void reopen_links(sess *s) {
+    static int64_t next_ms;
+    int64_t t = now_ms();
+    if (t < next_ms) return;
+    next_ms = t + 1000;
+    for (int i = 0; i < links_count(); ++i) {
+        char e[DAEMON_ERR_MAX];
+        if (!links_dead(i) || links_reopen(i, e, sizeof e)) continue;
+        fprintf(s->diag, "link %s re-opened: its rigs rejoin when they are heard\n", link_url(links_get(i)));
+        if (i == 0) s->lk = links_get(0);
+    }
+}
+
+/* Re-sends on silence, take-outs, dead links re-opened. 0 or -1. */
 static int timers(sess *s) {
     int64_t t = now_ms();
+    reopen_links(s);
     for (int i = 0; i < M.n; ++i) {
         mrig *r = &M.r[i];
         if (r->state != R_DOWN && r->heard && t - r->last_heard_ms > silent_ms(s)) {
@@ -392,6 +424,7 @@ static int pump(sess *s, int wait_ms) {
     int li = 0;
     int r = links_recv(&s->msg, wait_ms, &li, s->err, sizeof s->err);
     if (r < 0) return -1;
+    if (r == 2) return link_down(s, li, s->err);
     if (r == 0) return 0;
     mrig *from = rig_of(rig_id_of(&s->msg));
     if (!from || from->li != li) return 0; /* not ours, or one of our ids on another link */
