@@ -1,13 +1,15 @@
-/* gaintuned with several rigs on one link ([rig] rig_ids; daemon_internal.h): every idle rig is
- * given the next evaluation (gt_tuner_ask_more: the BO fantasises the ones in flight), outcomes
- * are told and journaled in the order they arrive, a rig that stops answering is taken out (its
- * evaluation re-queued to the next idle rig) and rejoins when it is heard again. Heartbeats,
- * sequences, acks, reports and re-sends work per rig as for one rig (daemon_rig.c); resume
- * replays the journal's asks and tells in their order (daemon_replay.c's checks) and re-queues
- * every evaluation that was in flight. Reports are acknowledged per rig (heartbeat report_ack_seq).
- * Signed sessions: [rig] key_dir gives every rig its key, and every rig its own daemon_wire
- * (session nonces, signing, verification, rejected-input counters); one key_file for several
- * rigs is refused. */
+/* gaintuned with several rigs ([rig] rig_ids; daemon_internal.h), on one link or each on its
+ * own ([rig] rig_links; daemon_links.h): every idle rig is given the next evaluation
+ * (gt_tuner_ask_more: the BO fantasises the ones in flight), outcomes are told and journaled in
+ * the order they arrive. A rig that stops answering, or whose link fails, is taken out (journal
+ * R state=out) and its evaluation re-queued (Q, on disk before it is asked of another rig); it
+ * rejoins when it is heard again (R state=in). Heartbeats, sequences, acks, reports and re-sends
+ * work per rig as for one rig (daemon_rig.c); resume replays the journal's asks and tells in
+ * their order (daemon_replay.c's checks), re-queues every evaluation that was in flight and
+ * keeps the rigs the journal left out without heartbeats until they are heard. Reports are
+ * acknowledged per rig (heartbeat report_ack_seq). Signed sessions: [rig] key_dir gives every
+ * rig its key, and every rig its own daemon_wire (session nonces, signing, verification,
+ * rejected-input counters); one key_file for several rigs is refused. */
 #include <inttypes.h>
 #include <math.h>
 #include <string.h>
