@@ -115,6 +115,7 @@ typedef struct rig {
     double x[NX];
     volatile int freeze_on_gains;  /* on its next new gains: silent (no receive, no step) ... */
     volatile uint64_t frozen_until_us; /* ... until then */
+    volatile uint64_t freeze_us;   /* how long (0: 1.5 s) */
     int n_seqs;
     int64_t seqs[512];             /* gains sequences received (each once) */
     link_msg m;
@@ -154,7 +155,7 @@ static void rig_on_gains(rig *r, const link_msg *m) {
     if (!seen && r->n_seqs < 512) r->seqs[r->n_seqs++] = g.seq;
     if (!seen && r->freeze_on_gains) {
         r->freeze_on_gains = 0;
-        r->frozen_until_us = mono_us() + 1500000; /* over the daemon's 1 s silence limit */
+        r->frozen_until_us = mono_us() + (r->freeze_us ? r->freeze_us : 1500000); /* > the 1 s silence limit */
     }
 }
 
@@ -454,11 +455,71 @@ static void test_silent_rig_is_journaled_out_requeued_and_rejoins(void **s) {
     assert_false(journal_rig_is_out(&jr, 2));
 }
 
+/* Sets the stop flag once the journal holds a Q record (a watcher thread). */
+static volatile int watch_quit;
+static void *stop_on_requeue(void *arg) {
+    (void)arg;
+    static char buf[1 << 16];
+    while (!watch_quit) {
+        FILE *f = fopen(journal_path, "r");
+        size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+        if (f) fclose(f);
+        buf[n] = 0;
+        if (strstr(buf, "\nGTJ1 Q ")) { stop_flag = 1; break; }
+        struct timespec ts = {0, 20000000};
+        nanosleep(&ts, NULL);
+    }
+    return NULL;
+}
+
+/* Stopped while rig 2 is out: the resumed session keeps it out (no heartbeats) until it is
+ * heard, then journals it back (R in) and gives it work; every evaluation once. */
+static void test_resume_keeps_a_rig_out_until_it_is_heard(void **s) {
+    (void)s;
+    enum { N = 14 };
+    char err[DAEMON_ERR_MAX] = "";
+    write_config(N);
+    rigs_start();
+    G.open = 1;
+    step_ns = 8000000;
+    R[1].freeze_us = 60000000; /* silent until the test lets it go */
+    R[1].freeze_on_gains = 1;
+    pthread_t w;
+    watch_quit = 0;
+    assert_int_equal(pthread_create(&w, NULL, stop_on_requeue, NULL), 0);
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    watch_quit = 1;
+    pthread_join(w, NULL);
+    read_journal();
+    int stopped_out = res == DAEMON_STOPPED && journal_rig_is_out(&jr, 2) && jr.n_evals < N;
+    int in_before = 0;
+    for (int i = 0; i < jr.n_rig_events; ++i) in_before += jr.rig_events[i].kind == JOURNAL_RIG_IN;
+    R[1].frozen_until_us = 0; /* rig 2 answers again (its watchdog has it in SAFE) */
+    res = run(DAEMON_CRASH_NONE, 0, err);
+    G.open = 0;
+    step_ns = 500000;
+    rigs_stop();
+    if (!stopped_out) fail_msg("the first run did not stop with rig 2 out");
+    if (res != DAEMON_DONE) fail_msg("resume: result %d: %s", res, err);
+    read_journal();
+    assert_int_equal(jr.n_evals, N);
+    int in_after = 0, last_in = -1;
+    for (int i = 0; i < jr.n_rig_events; ++i)
+        if (jr.rig_events[i].kind == JOURNAL_RIG_IN && jr.rig_events[i].rig == 2) { in_after++; last_in = i; }
+    assert_int_equal(in_before, 0);
+    assert_int_equal(in_after, 1);
+    assert_false(journal_rig_is_out(&jr, 2));
+    int on_2 = 0;
+    for (int i = jr.rig_events[last_in].after_evals; i < N; ++i) on_2 |= jr.evals[i].rig == 2;
+    assert_true(on_2);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_three_rigs_every_evaluation_once_completions_out_of_order, setup, teardown),
         cmocka_unit_test_setup_teardown(test_crash_with_evaluations_in_flight_then_resume_equals_the_uninterrupted, setup, teardown),
         cmocka_unit_test_setup_teardown(test_silent_rig_is_journaled_out_requeued_and_rejoins, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_resume_keeps_a_rig_out_until_it_is_heard, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
