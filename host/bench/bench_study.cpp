@@ -5,9 +5,13 @@
 //   1. task = sim_task_get(plant); plant with the sim's nominal process noise;
 //      K_LQR = the nominal LQR on the true linearisation; J_LQR = its cost on the evaluation
 //      noise seed e_r;
-//   2. a fresh random-input experiment (sim_record, seed x_r) written as an LCM log and read back
-//      with rig_log_read as gaintuned does (the same log for every method of run r, so methods
-//      are compared on the same data), system ID (gt_sysid, MNIW), posterior;
+//   2. a fresh system-ID experiment (sim_record, seed x_r) written as an LCM log and read back
+//      as gaintuned reads its log (bench_run_experiment; the same log for every method of run r,
+//      so methods are compared on the same data), system ID (gt_sysid, MNIW), posterior. Disk
+//      and Furuta: the rig's excitation experiment through the simulated Qube (sensors and
+//      estimator of the rig; white dither around the task's nominal LQR — the gain a rig ships
+//      with — 5.7 s in all for the Furuta, sim_record.h); cart-pole and quadcopter: their
+//      random-input experiments;
 //   3. tuner (seed t_r) for method m: domain selection, the MAP LQR first, then BO;
 //   4. each evaluation the tuner lets through is one episode with its own noise seed (r, i);
 //      rejected ones cost the penalty and use no episode;
@@ -20,7 +24,9 @@
 //      MAP LQR aborts, the penalty derived from it never undercuts the nominal design.
 // Diagnostics: --verbose prints each run's MAP model, K_MAP against the nominal K and how K_MAP
 // does on the task; --no-quantize records the system-ID log without the Qube encoders (a
-// diagnostic only: the studies keep the rig's sensors).
+// diagnostic only: the studies keep the rig's sensors); --experiment random|rig and --amplitude
+// choose the experiment; --identify measures the identification alone (bench_study.h);
+// --set filter_hz=F puts the rig's velocity filter into the pre-check's loop.
 // Rows `method,run,iter,value`. --stats FILE adds one row per (method, run): rollouts,
 // rejections, aborts, DDA events, dimension, wall time. Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
@@ -44,6 +50,7 @@
 #include "sim_plant.h"
 #include "sim_record.h"
 #include "sim_task.h"
+#include "bench_study.h"
 #include "study_pipeline.h"
 #include "gaintune/gt_tuner.h"
 
@@ -61,15 +68,11 @@ struct Opts {
     long runs = 10, iters = 30, seed = 1, jobs = 0;
     const char *out = nullptr, *stats = nullptr;
     std::vector<Method> methods;
-    bool quiet = false, verbose = false;
-    int quantize = 1;
+    bool quiet = false, verbose = false, identify = false;
+    bench_experiment x;
 };
 
-uint64_t mix(uint64_t seed, uint64_t a, uint64_t b) {
-    gt_rng r;
-    gt_rng_seed_stream(&r, seed, (a << 20) ^ b);
-    return gt_rng_u64(&r);
-}
+uint64_t mix(uint64_t seed, uint64_t a, uint64_t b) { return bench_mix(seed, a, b); }
 
 bool parse_long(const char *s, long lo, long hi, long *out) {
     char *end;
@@ -129,6 +132,7 @@ bool apply_set(gt_tuner_settings *s, const std::string &kv, std::string *err) {
     else if (k == "refit_full_every") s->refit_full_every = (int)x;
     else if (k == "precheck") s->precheck = (int)x;
     else if (k == "threshold") s->precheck_threshold = x;
+    else if (k == "filter_hz") s->precheck_filter_hz = x;
     else if (k == "samples") s->model_samples = (int)x;
     else if (k == "ab_beta") s->ab_beta = x;
     else if (k == "qr_decades") s->qr_decades = x;
@@ -143,38 +147,6 @@ const char *default_methods(const std::string &plant) {
     if (plant == "cartpole") return "k-indep,k-pca,k-pca-dda,qr,ab";
     if (plant == "furuta") return "k-pca-dda,qr,ab,k-indep";
     return "k-indep,k-pca,k-indep-dda,k-pca-dda,rembo10,rembo20";
-}
-
-// The random-input experiment of the plant (sim_record: the paper's, values in sim/README.md)
-// written as an LCM log, then identified as gaintuned identifies its system-ID log
-// (study_identify_log → rig_log_identify): encoder logs with velocities rebuilt offline (the
-// plants without encoders log true states: face value);
-// --no-quantize logs true states and identifies them at face value (the diagnostic).
-int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, std::string *err) {
-    char path[] = "/tmp/gaintune-study-log-XXXXXX";
-    int fd = mkstemp(path);
-    if (fd < 0) { *err = std::string("experiment: mkstemp: ") + std::strerror(errno); return 1; }
-    close(fd);
-    sim_record_settings rs;
-    sim_record_settings_default(&rs);
-    rs.seed = seed;
-    rs.quantize = quantize;
-    char detail[256] = "";
-    gt_status st = sim_record(task.name, path, &rs, nullptr, detail);
-    int rc = 0;
-    if (st != GT_OK) {
-        *err = std::string("experiment: sim_record: ") + detail;
-        rc = 1;
-    } else {
-        char e2[RIG_LOG_ERR_MAX + 64];
-        if (study_identify_log(path, task.nx, quantize ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE, id, e2,
-                               sizeof e2)) {
-            *err = std::string("experiment: ") + e2;
-            rc = 1;
-        }
-    }
-    unlink(path);
-    return rc;
 }
 
 double rollout_cost(const sim_task &task, sim_plant *p, const double *K, uint64_t seed, bool *aborted) {
@@ -299,7 +271,7 @@ int prepare_run(Run &r, const char *pl, gt_sysid_post *post, double *Knom, std::
     r.J_lqr = rollout_cost(r.task, r.p, Knom, r.eval_seed, &ab);
     if (ab || !(r.J_lqr > 0)) { *err = "the nominal LQR does not complete the task"; return 1; }
     if ((st = gt_sysid_init(&id, r.task.nx, r.task.nu, nullptr)) != GT_OK) { *err = "sysid init"; return 1; }
-    if (experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->quantize, &id, err)) return 1;
+    if (bench_run_experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->x, &id, nullptr, err)) return 1;
     if ((st = gt_sysid_posterior(&id, post)) != GT_OK) { *err = std::string("sysid: ") + post->message; return 1; }
     return 0;
 }
@@ -358,6 +330,7 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
     o.runs = (o.plant == "disk") ? 10 : 30;
     o.iters = (o.plant == "quadcopter") ? 50 : 30;
     o.jobs = sysconf(_SC_NPROCESSORS_ONLN);
+    o.x.kind = (o.plant == "disk" || o.plant == "furuta") ? SIM_RECORD_RIG_EXCITE : SIM_RECORD_RANDOM_INPUT;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         bool has = i + 1 < argc;
@@ -371,9 +344,17 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
         else if (!std::strcmp(a, "--set") && has) sets.push_back(argv[++i]);
         else if (!std::strcmp(a, "--quiet")) o.quiet = true;
         else if (!std::strcmp(a, "--verbose")) o.verbose = true;
-        else if (!std::strcmp(a, "--no-quantize")) o.quantize = 0;
-        else {
-            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--quiet] [--verbose] [--no-quantize])\n", argv[0], a);
+        else if (!std::strcmp(a, "--no-quantize")) o.x.quantize = 0;
+        else if (!std::strcmp(a, "--identify")) o.identify = true;
+        else if (!std::strcmp(a, "--experiment") && has) {
+            const char *v = argv[++i];
+            if (!std::strcmp(v, "rig")) o.x.kind = SIM_RECORD_RIG_EXCITE;
+            else if (!std::strcmp(v, "random")) o.x.kind = SIM_RECORD_RANDOM_INPUT;
+            else goto bad;
+        } else if (!std::strcmp(a, "--amplitude") && has) {
+            if (!parse_double(argv[++i], &o.x.amplitude) || o.x.amplitude <= 0) goto bad;
+        } else {
+            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--identify])\n", argv[0], a);
             return 2;
         }
         continue;
@@ -400,6 +381,8 @@ std::vector<std::string> split_list(const std::string &list) {
 // Methods: "name" or "label:name" (a label lets the choices study run one method twice), then
 // every --set applied to each, then validated. 0, or the exit code (message printed).
 int build_methods(Opts &o, const std::string &methods, const std::vector<std::string> &sets, const char *cmd) {
+    sim_task task;
+    if (sim_task_get(o.plant.c_str(), &task) != GT_OK) return 2;
     for (const std::string &tok : split_list(methods)) {
         Method m;
         gt_tuner_settings_default(&m.s);
@@ -414,6 +397,7 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
         // disk: vanilla BO on a large hand-set box, K_MAP ± [40 V/rad, 2 V·s/rad] (the nominal
         // gain is about [10, 0.4]: the box spans far more than the useful region).
         if (o.plant == "disk" && m.s.method == GT_TUNER_VANILLA) m.s.vanilla_half[0] = 40, m.s.vanilla_half[1] = 2;
+        m.s.precheck_dt = task.dt;  // the rig's tick, for --set filter_hz
         o.methods.push_back(m);
     }
     if (o.methods.empty()) { std::fprintf(stderr, "bench %s: no method\n", cmd); return 2; }
@@ -576,6 +560,7 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     std::string methods;
     std::vector<std::string> sets;
     int rc = parse_args(argc, argv, o, methods, sets);
+    if (rc == 0 && o.identify) return bench_identify(o.plant.c_str(), o.runs, o.seed, o.x, o.out);
     if (rc == 0) rc = build_methods(o, methods, sets, argv[0]);
     if (rc) return rc;
     const long ntask = (long)o.methods.size() * o.runs;

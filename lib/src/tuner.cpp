@@ -206,6 +206,10 @@ gt_tuner *gt_tuner_create(const gt_tuner_settings *s, const gt_sysid_post *post,
         std::snprintf(buf, sizeof buf, "posterior sizes nx=%d nu=%d out of range", nx, nu);
         return fail(GT_E_DIMENSION);
     }
+    if (s->precheck_filter_hz > 0 && nx % 2) {
+        std::snprintf(buf, sizeof buf, "precheck_filter_hz needs the [positions; velocities] layout (nx even), not nx=%d", nx);
+        return fail(GT_E_INVALID_ARG);
+    }
     if (!(t = tuner_new(s, Q, R, nx, nu))) {
         std::snprintf(buf, sizeof buf, "out of memory");
         return fail(GT_E_CAPACITY);
@@ -247,9 +251,17 @@ void gt_tuner_destroy(gt_tuner *t) {
 
 double gt_tuner_unstable_fraction(const gt_tuner *t, const double *K) {
     if (!t || !K || t->npre == 0) return NAN;
+    // With precheck_filter_hz the loop is the rig's: K on estimated states, every velocity
+    // x_{i+nx/2} the low-passed difference of x_i (create checks that nx is even).
+    const bool filt = t->s.precheck_filter_hz > 0;
+    int vel[GT_MAX_NX];
+    for (int i = 0; i < t->nx; ++i) vel[i] = i >= t->nx / 2 ? i - t->nx / 2 : -1;
+    const double pole = filt ? std::exp(-2 * M_PI * t->s.precheck_filter_hz * t->s.precheck_dt) : 0;
     int bad = 0;
     for (int i = 0; i < t->npre; ++i) {
-        double rho = gt_closed_loop_radius(t->nx, t->nu, t->preA[i], t->preB[i], K);
+        double rho = filt ? gt_sysid_filtered_radius(t->nx, t->nu, t->preA[i], t->preB[i], K, vel,
+                                                     pole, t->s.precheck_dt)
+                          : gt_closed_loop_radius(t->nx, t->nu, t->preA[i], t->preB[i], K);
         if (!(rho < 1)) ++bad;  // NaN counts as unstable
     }
     return (double)bad / t->npre;

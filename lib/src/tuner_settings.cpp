@@ -55,6 +55,8 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->precheck = GT_TUNER_DEFAULT_PRECHECK;
     s->precheck_threshold = GT_TUNER_DEFAULT_PRECHECK_THRESHOLD;
     s->precheck_samples = GT_TUNER_DEFAULT_PRECHECK_SAMPLES;
+    s->precheck_filter_hz = GT_TUNER_DEFAULT_PRECHECK_FILTER_HZ;
+    s->precheck_dt = 0;
     s->penalty = 0;
     s->abort_cost = GT_TUNER_DEFAULT_ABORT_COST;
     s->penalty_floor = GT_TUNER_DEFAULT_PENALTY_FLOOR;
@@ -70,7 +72,8 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
         if (!std::isfinite(s->beta) || !std::isfinite(s->dda_gamma) || !std::isfinite(s->dda_cap) ||
             !std::isfinite(s->ucb_beta) || !std::isfinite(s->precheck_threshold) ||
             !std::isfinite(s->vanilla_rel) || std::isnan(s->k_abs_max) || !std::isfinite(s->penalty) ||
-            !std::isfinite(s->ab_beta) || !std::isfinite(s->qr_decades) || !std::isfinite(s->penalty_floor)) {
+            !std::isfinite(s->ab_beta) || !std::isfinite(s->qr_decades) || !std::isfinite(s->penalty_floor) ||
+            !std::isfinite(s->precheck_filter_hz) || !std::isfinite(s->precheck_dt)) {
             w = "a real-valued setting is NaN or infinite";
             st = GT_E_NOT_FINITE;
         }
@@ -95,6 +98,8 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
         BAD(s->precheck != 0 && s->precheck != 1, "precheck must be 0 or 1");
         BAD(!(s->precheck_threshold >= 0 && s->precheck_threshold <= 1), "precheck_threshold must be in [0, 1]");
         BAD(s->precheck_samples < 1 || s->precheck_samples > GT_TUNER_MAX_PRECHECK_SAMPLES, "precheck_samples must be in 1..GT_TUNER_MAX_PRECHECK_SAMPLES");
+        BAD(s->precheck_filter_hz < 0, "precheck_filter_hz must be >= 0");
+        BAD(s->precheck_filter_hz > 0 && !(s->precheck_dt > 0), "precheck_dt must be > 0 when precheck_filter_hz > 0");
     }
 #undef BAD
     if (why) *why = w;

@@ -14,6 +14,19 @@
  *               errors rotated into the yaw frame (Rz(−ψ)), since K_LQR is designed at ψ = 0.
  * Each at the task's control period dt, with the plant's process noise and sensors.
  *
+ * The rig's experiment (experiment = SIM_RECORD_RIG_EXCITE; disk and furuta only): the
+ * excitation episodes (excite_t) a rig runs when the host asks for a system-ID log, through the
+ * simulated rig (sim_rig_excite: fwi_ctrl, the Qube's SPI frame and fwi_est), from x0 = 0,
+ * white input dithering around the task's nominal LQR, u = sat(−K_nom x̂ + e) — the gain a rig
+ * ships with, since a balancing pendulum cannot be excited for long without one — with the
+ * rig's state limits:
+ *   furuta      5 runs × 285 ticks (1.14 s each, 5.7 s in all: the paper's data budget),
+ *               e white, std 2 V;
+ *   disk        1 run × 500 ticks (5 s), e white, std 4 V.
+ * amplitude (> 0) replaces the std. The log then holds every message the rig sent (rig_state
+ * every tick with experiment_id = the run, 1, 2, …, and each run's ack and report), as gaintuned
+ * records it from a rig; timestamps are the rig's simulated clock.
+ *
  * Log format (one event per control tick, nothing else in the file):
  *   channel   "GT_RIG_STATE" (fwi_channel(FWI_MSG_RIG_STATE));
  *   data      the LCM encoding of gtmsg_rig_state_t (fingerprint first) with
@@ -44,7 +57,14 @@
 extern "C" {
 #endif
 
+typedef enum sim_record_experiment {
+    SIM_RECORD_RANDOM_INPUT = 0, /* the paper's random-input experiments (default) */
+    SIM_RECORD_RIG_EXCITE = 1    /* the rig's excitation episodes (disk, furuta) */
+} sim_record_experiment;
+
 typedef struct sim_record_settings {
+    sim_record_experiment experiment; /* default SIM_RECORD_RANDOM_INPUT */
+    double amplitude;     /* SIM_RECORD_RIG_EXCITE: excitation std; 0 (default) = the plant's */
     uint64_t seed;        /* inputs, waypoints and process noise; default 0 */
     double noise_scale;   /* plant process noise scale; default 1 */
     int quantize;         /* Qube encoders; default 1 */
@@ -58,14 +78,15 @@ typedef struct sim_record_settings {
 
 typedef struct sim_record_info {
     int runs;             /* runs written */
-    int64_t events;       /* events (ticks) written */
+    int64_t events;       /* events (ticks) written; the rig's experiment: rig_state events */
     double seconds;       /* simulated seconds recorded */
 } sim_record_info;
 
 void sim_record_settings_default(sim_record_settings *s);
 
 /* Runs the system's experiment and writes the log to path (created/truncated).
- * GT_E_INVALID_ARG for an unknown system or bad settings, GT_E_IO if the file cannot be written
+ * GT_E_INVALID_ARG for an unknown system or bad settings (the rig's experiment for a plant
+ * that has none, or a run the rig refused), GT_E_IO if the file cannot be written
  * (detail, ≥ 160 chars, names the path). info may be NULL. */
 GT_NODISCARD gt_status sim_record(const char *system, const char *path,
                                   const sim_record_settings *s, sim_record_info *info,

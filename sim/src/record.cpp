@@ -1,4 +1,4 @@
-// sim_record: random-input experiments → LCM event log of rig_state_t (see sim_record.h).
+// sim_record: the system-ID experiments → LCM event log of rig_state_t (see sim_record.h).
 #include "sim_record.h"
 
 #include <lcm/eventlog.h>
@@ -10,6 +10,8 @@
 
 #include "fwi_proto.h"
 #include "gaintune/gt_rng.h"
+#include "fwi_excite.h"
+#include "sim_rig.h"
 #include "sim_sensor.h"
 #include "sim_task.h"
 
@@ -72,11 +74,157 @@ struct writer {
 };
 
 double clampd(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+// The rig's experiment: every message the rig sends goes into the log on its channel (as
+// gaintuned records a rig), rig_state ticks also into the CSV.
+struct rig_writer {
+    lcm_eventlog_t *log = nullptr;
+    FILE *csv = nullptr;
+    const sim_rig *rig = nullptr;
+    int64_t eventnum = 0, states = 0, last_exp = -1;
+    bool ok = true;
+};
+
+int rig_send(void *user, const uint8_t *msg, size_t len) {
+    rig_writer *w = static_cast<rig_writer *>(user);
+    const char *ch = len >= 1 ? fwi_channel(msg[0]) : nullptr;
+    if (!ch) {
+        w->ok = false;
+        return -1;
+    }
+    lcm_eventlog_event_t ev;
+    ev.eventnum = w->eventnum++;
+    ev.timestamp = (int64_t)sim_rig_now_us(w->rig);
+    ev.channellen = (int32_t)std::strlen(ch);
+    ev.datalen = (int32_t)(len - 1);
+    ev.channel = const_cast<char *>(ch);
+    ev.data = const_cast<uint8_t *>(msg + 1);
+    if (lcm_eventlog_write_event(w->log, &ev) != 0) w->ok = false;
+    if (msg[0] != FWI_MSG_RIG_STATE) return 0;
+    gtmsg_rig_state_t st;
+    if (fwi_msg_decode(FWI_MSG_RIG_STATE, msg + 1, len - 1, &st) < 0) {
+        w->ok = false;
+        return -1;
+    }
+    ++w->states;
+    if (w->csv) {
+        if (w->last_exp >= 0 && st.experiment_id != w->last_exp) std::fputc('\n', w->csv);
+        for (int i = 0; i < st.n_x; ++i) std::fprintf(w->csv, "%.17g,", st.x[i]);
+        for (int i = 0; i < st.n_u; ++i)
+            std::fprintf(w->csv, "%.17g%s", st.u[i], i + 1 < st.n_u ? "," : "\n");
+    }
+    w->last_exp = st.experiment_id;
+    return 0;
+}
+
+// The rig's experiment of a plant (sim_record.h); false when it has none.
+struct rig_plan {
+    int runs;
+    int32_t ticks;
+    double amplitude;
+};
+bool rig_plan_of(const char *name, rig_plan *p) {
+    if (!std::strcmp(name, "furuta")) *p = {5, 285, 2.0};
+    else if (!std::strcmp(name, "disk")) *p = {1, 500, 4.0};
+    else return false;
+    return true;
+}
+
+rig_plan plan_for(const rig_plan &p, const sim_record_settings *s) {
+    rig_plan q = p;
+    if (s->amplitude > 0) q.amplitude = s->amplitude;
+    return q;
+}
+
+// The runs of the plan through the rig r; the plant noise and the signal seeds of run k are
+// drawn from the stream (seed, 1). GT_OK, or the rig's refusal in detail.
+gt_status excite_runs(sim_rig *r, const rig_plan &plan, uint64_t seed, sim_record_info *inf,
+                      char *detail) {
+    const sim_task *t = sim_rig_task(r);
+    gt_rng in;
+    gt_rng_seed_stream(&in, seed, 1);
+    for (int run = 1; run <= plan.runs; ++run) {
+        gtmsg_excite_t e;
+        sim_rig_excite_fill(r, &e);
+        e.experiment_id = run;
+        e.signal = FWI_EXCITE_WHITE;
+        for (int i = 0; i < t->nu; ++i) e.amplitude[i] = plan.amplitude;
+        e.seed = (int64_t)(gt_rng_u64(&in) >> 1);
+        e.hold_ticks = 1;
+        e.duration = plan.ticks;
+        e.has_gain = 1;
+        for (int i = 0; i < t->nu; ++i)
+            for (int j = 0; j < t->nx; ++j) e.K[i][j] = sim_rig_nominal_K(r)[i * t->nx + j];
+        const uint64_t noise = gt_rng_u64(&in);
+        gtmsg_report_t rep;
+        char d2[SIM_RIG_DETAIL_CAP] = "";
+        gt_status st = sim_rig_excite(r, &e, noise, &rep, d2);
+        if (st != GT_OK) {
+            if (detail) std::snprintf(detail, 160, "record: run %d: %.120s", run, d2);
+            return st;
+        }
+        inf->runs++;
+        inf->seconds += (double)rep.steps * t->dt;
+    }
+    return GT_OK;
+}
+
+gt_status record_rig(const sim_task &t, const char *path, const sim_record_settings *s,
+                     sim_record_info *info, char *detail) {
+    rig_plan plan;
+    if (!rig_plan_of(t.name, &plan)) {
+        if (detail) std::snprintf(detail, 160, "record: %s has no rig experiment (disk and furuta have)", t.name);
+        return GT_E_INVALID_ARG;
+    }
+    plan = plan_for(plan, s);
+    sim_rig_settings rs;
+    sim_rig_settings_default(&rs);
+    rs.rig_id = s->rig_id;
+    rs.seed = s->seed;
+    rs.noise_scale = s->noise_scale;
+    rs.quantize = s->quantize;
+    rs.velocity_filter_hz = s->velocity_filter_hz;
+    rs.arm_tach = s->arm_tach;
+    rs.status_period_us = 0;
+    rs.state_decimation = 0;  // an experiment streams every one of its ticks regardless
+    rig_writer w;
+    if (!(w.log = lcm_eventlog_create(path, "w"))) {
+        if (detail) std::snprintf(detail, 160, "record: cannot write %.100s: %s", path, std::strerror(errno));
+        return GT_E_IO;
+    }
+    gt_status st = GT_OK;
+    if (s->csv_path && !(w.csv = std::fopen(s->csv_path, "w"))) {
+        if (detail) std::snprintf(detail, 160, "record: cannot write %.100s: %s", s->csv_path, std::strerror(errno));
+        st = GT_E_IO;
+    }
+    sim_rig_transport tr = {rig_send, nullptr, &w};
+    sim_rig *r = nullptr;
+    char d2[SIM_RIG_DETAIL_CAP] = "";
+    if (st == GT_OK && (st = sim_rig_create(t.name, &rs, &tr, &r, d2)) != GT_OK && detail)
+        std::snprintf(detail, 160, "record: %.140s", d2);
+    sim_record_info inf = {0, 0, 0.0};
+    if (st == GT_OK) {
+        w.rig = r;
+        st = excite_runs(r, plan, s->seed, &inf, detail);
+    }
+    sim_rig_destroy(r);
+    lcm_eventlog_destroy(w.log);
+    if (w.csv && (std::ferror(w.csv) | std::fclose(w.csv))) w.ok = false;
+    if (st == GT_OK && !w.ok) {
+        if (detail) std::snprintf(detail, 160, "record: writing %.100s failed", path);
+        st = GT_E_IO;
+    }
+    inf.events = w.states;
+    if (st == GT_OK && info) *info = inf;
+    return st;
+}
 }  // namespace
 
 extern "C" {
 
 void sim_record_settings_default(sim_record_settings *s) {
+    s->experiment = SIM_RECORD_RANDOM_INPUT;
+    s->amplitude = 0;
     s->seed = 0;
     s->noise_scale = 1.0;
     s->quantize = 1;
@@ -94,8 +242,9 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     if (!path) return GT_E_INVALID_ARG;
     if (!std::isfinite(s->noise_scale) || s->noise_scale < 0 || (s->quantize != 0 && s->quantize != 1) ||
         !std::isfinite(s->velocity_filter_hz) || s->velocity_filter_hz < 0 ||
-        (s->arm_tach != 0 && s->arm_tach != 1)) {
-        if (detail) std::snprintf(detail, 160, "record: invalid noise_scale, quantize, velocity_filter_hz or arm_tach");
+        (s->arm_tach != 0 && s->arm_tach != 1) || !std::isfinite(s->amplitude) || s->amplitude < 0 ||
+        (s->experiment != SIM_RECORD_RANDOM_INPUT && s->experiment != SIM_RECORD_RIG_EXCITE)) {
+        if (detail) std::snprintf(detail, 160, "record: invalid noise_scale, quantize, velocity_filter_hz, arm_tach, amplitude or experiment");
         return GT_E_INVALID_ARG;
     }
     sim_task t;
@@ -104,6 +253,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
         if (detail) std::snprintf(detail, 160, "record: unknown system '%.40s'", system ? system : "");
         return st;
     }
+    if (s->experiment == SIM_RECORD_RIG_EXCITE) return record_rig(t, path, s, info, detail);
     sim_plant_settings ps;
     sim_plant_settings_default(&ps);
     ps.noise_scale = s->noise_scale;

@@ -80,6 +80,7 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_PRECHECK 1
 #define GT_TUNER_DEFAULT_PRECHECK_THRESHOLD 0.8
 #define GT_TUNER_DEFAULT_PRECHECK_SAMPLES 100
+#define GT_TUNER_DEFAULT_PRECHECK_FILTER_HZ 0.0 /* off: the pre-check's loop sees true states */
 #define GT_TUNER_DEFAULT_K_ABS_MAX 1000.0    /* bound on every |K_ij| before a gain is run */
 #define GT_TUNER_MAX_PRECHECK_SAMPLES GT_MAX_K_SAMPLES /* gaintuned allows [precheck] samples up to it */
 #define GT_TUNER_DEFAULT_VANILLA_REL 1.0      /* vanilla box K_MAP ± 1.0·|K_MAP| when not hand-set */
@@ -107,8 +108,14 @@ typedef struct gt_tuner_settings {
     int refit_full_every;        /* gt_bo: full multi-start refit every k-th observation */
     double k_abs_max;            /* reject any |K_ij| above; +inf = no bound */
     int precheck;                /* 1: pre-check on */
-    double precheck_threshold;   /* reject when P[ρ(A − BK) ≥ 1] > threshold, in [0, 1] */
+    double precheck_threshold;   /* reject when P[ρ ≥ 1] > threshold, in [0, 1] */
     int precheck_samples;        /* 1..GT_TUNER_MAX_PRECHECK_SAMPLES */
+    double precheck_filter_hz;   /* > 0: the pre-check's loop is the rig's, K applied to estimated
+                                    states whose velocities (x_{i+nx/2} = dx_i/dt, nx even) are
+                                    the first-order low-pass at this corner [Hz] of the
+                                    differenced positions (gt_sysid_filtered_radius); 0 = off,
+                                    ρ(A − BK) */
+    double precheck_dt;          /* that filter's tick [s]; > 0 when precheck_filter_hz > 0 */
     double penalty;              /* > 0: fixed penalty; ≤ 0: the initial policy's cost */
     gt_tuner_abort_cost abort_cost; /* what an aborted episode tells the GP */
     double penalty_floor;        /* ≥ 0: lower bound of the penalty derived from an aborted

@@ -1,0 +1,42 @@
+/* The studies' shared pieces (host/bench/bench_study.cpp, bench_identify.cpp): the system-ID
+ * experiment of a run as gaintuned would get it from a rig, and `gaintune bench PLANT
+ * --identify`, the identification measurement on its own.
+ * Errors: nonzero with *err naming the step.
+ */
+#ifndef GT_HOST_BENCH_STUDY_H
+#define GT_HOST_BENCH_STUDY_H
+
+#include <stdint.h>
+
+#include <string>
+
+#include "gaintune/gt_sysid.h"
+#include "sim_record.h"
+#include "sim_task.h"
+
+/* Which experiment a run records, and through which sensors. */
+struct bench_experiment {
+    int quantize = 1;                                   /* 0: true states (the diagnostic) */
+    sim_record_experiment kind = SIM_RECORD_RANDOM_INPUT; /* bench sets the plant's default */
+    double amplitude = 0;                               /* rig experiment std; 0 = the plant's */
+};
+
+/* The first u64 of the stream (a << 20) ^ b of seed: every seed of run a. */
+uint64_t bench_mix(uint64_t seed, uint64_t a, uint64_t b);
+
+/* The plant's experiment (sim_record, seed) written as an LCM log, read back into id as gaintuned
+ * reads its system-ID log (study_identify_log: encoder logs with velocities rebuilt, true-state
+ * logs at face value). id initialised and empty; *seconds (may be NULL) the data recorded.
+ * 0, or 1 with *err. */
+int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experiment &x,
+                         gt_sysid *id, double *seconds, std::string *err);
+
+/* `gaintune bench PLANT --identify`: per run r of seed S, the experiment of the study's run r,
+ * the MAP model against the plant's linearisation (sim_task_linearize, = `gaintune-sim
+ * --linearize --dt DT`) and whether the MAP LQR completes the task on the run's evaluation
+ * seed. Prints the summary; out (may be NULL) gets one row per run. 0, 1 on a failed run or
+ * write, 2 on bad arguments. */
+int bench_identify(const char *plant, long runs, long seed, const bench_experiment &x,
+                   const char *out);
+
+#endif
