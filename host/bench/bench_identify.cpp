@@ -35,6 +35,8 @@ int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experi
     rs.quantize = x.quantize;
     rs.experiment = x.kind;
     rs.amplitude = x.amplitude;
+    rs.signal = x.signal;
+    rs.hold_ticks = x.hold;
     char detail[256] = "";
     sim_record_info info;
     gt_status st = sim_record(task.name, path, &rs, &info, detail);

@@ -51,6 +51,7 @@
 #include "sim_record.h"
 #include "sim_task.h"
 #include "bench_study.h"
+#include "fwi_excite.h"
 #include "study_pipeline.h"
 #include "gaintune/gt_tuner.h"
 
@@ -353,8 +354,17 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
             else goto bad;
         } else if (!std::strcmp(a, "--amplitude") && has) {
             if (!parse_double(argv[++i], &o.x.amplitude) || o.x.amplitude <= 0) goto bad;
+        } else if (!std::strcmp(a, "--signal") && has) {
+            const char *v = argv[++i];
+            if (!std::strcmp(v, "white")) o.x.signal = FWI_EXCITE_WHITE;
+            else if (!std::strcmp(v, "prbs")) o.x.signal = FWI_EXCITE_PRBS;
+            else goto bad;
+        } else if (!std::strcmp(a, "--hold") && has) {
+            long h;
+            if (!parse_long(argv[++i], 1, 1000, &h)) goto bad;
+            o.x.hold = (int)h;
         } else {
-            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--identify])\n", argv[0], a);
+            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--identify])\n", argv[0], a);
             return 2;
         }
         continue;

@@ -19,6 +19,7 @@ struct bench_experiment {
     int quantize = 1;                                   /* 0: true states (the diagnostic) */
     sim_record_experiment kind = SIM_RECORD_RANDOM_INPUT; /* bench sets the plant's default */
     double amplitude = 0;                               /* rig experiment std; 0 = the plant's */
+    int signal = 0, hold = 0;                           /* rig experiment; 0 = the plant's */
 };
 
 /* The first u64 of the stream (a << 20) ^ b of seed: every seed of run a. */

@@ -23,7 +23,7 @@
  *   furuta      5 runs × 285 ticks (1.14 s each, 5.7 s in all: the paper's data budget),
  *               e white, std 2 V;
  *   disk        1 run × 500 ticks (5 s), e white, std 4 V.
- * amplitude (> 0) replaces the std. The log then holds every message the rig sent (rig_state
+ * amplitude, signal and hold_ticks (> 0) replace the plan's. The log then holds every message the rig sent (rig_state
  * every tick with experiment_id = the run, 1, 2, …, and each run's ack and report), as gaintuned
  * records it from a rig; timestamps are the rig's simulated clock.
  *
@@ -64,7 +64,12 @@ typedef enum sim_record_experiment {
 
 typedef struct sim_record_settings {
     sim_record_experiment experiment; /* default SIM_RECORD_RANDOM_INPUT */
-    double amplitude;     /* SIM_RECORD_RIG_EXCITE: excitation std; 0 (default) = the plant's */
+    double amplitude;     /* SIM_RECORD_RIG_EXCITE: white std / PRBS level; 0 (default) = the
+                             plant's */
+    int signal;           /* SIM_RECORD_RIG_EXCITE: FWI_EXCITE_WHITE or _PRBS; 0 (default) = the
+                             plant's */
+    int hold_ticks;       /* SIM_RECORD_RIG_EXCITE: ticks per excitation value; 0 (default) = the
+                             plant's */
     uint64_t seed;        /* inputs, waypoints and process noise; default 0 */
     double noise_scale;   /* plant process noise scale; default 1 */
     int quantize;         /* Qube encoders; default 1 */

@@ -122,10 +122,12 @@ struct rig_plan {
     int runs;
     int32_t ticks;
     double amplitude;
+    int signal;
+    int32_t hold;
 };
 bool rig_plan_of(const char *name, rig_plan *p) {
-    if (!std::strcmp(name, "furuta")) *p = {5, 285, 2.0};
-    else if (!std::strcmp(name, "disk")) *p = {1, 500, 4.0};
+    if (!std::strcmp(name, "furuta")) *p = {5, 285, 3.0, FWI_EXCITE_WHITE, 5};
+    else if (!std::strcmp(name, "disk")) *p = {1, 500, 4.0, FWI_EXCITE_WHITE, 1};
     else return false;
     return true;
 }
@@ -133,6 +135,8 @@ bool rig_plan_of(const char *name, rig_plan *p) {
 rig_plan plan_for(const rig_plan &p, const sim_record_settings *s) {
     rig_plan q = p;
     if (s->amplitude > 0) q.amplitude = s->amplitude;
+    if (s->signal > 0) q.signal = s->signal;
+    if (s->hold_ticks > 0) q.hold = s->hold_ticks;
     return q;
 }
 
@@ -147,10 +151,10 @@ gt_status excite_runs(sim_rig *r, const rig_plan &plan, uint64_t seed, sim_recor
         gtmsg_excite_t e;
         sim_rig_excite_fill(r, &e);
         e.experiment_id = run;
-        e.signal = FWI_EXCITE_WHITE;
+        e.signal = plan.signal;
         for (int i = 0; i < t->nu; ++i) e.amplitude[i] = plan.amplitude;
         e.seed = (int64_t)(gt_rng_u64(&in) >> 1);
-        e.hold_ticks = 1;
+        e.hold_ticks = plan.hold;
         e.duration = plan.ticks;
         e.has_gain = 1;
         for (int i = 0; i < t->nu; ++i)
@@ -225,6 +229,8 @@ extern "C" {
 void sim_record_settings_default(sim_record_settings *s) {
     s->experiment = SIM_RECORD_RANDOM_INPUT;
     s->amplitude = 0;
+    s->signal = 0;
+    s->hold_ticks = 0;
     s->seed = 0;
     s->noise_scale = 1.0;
     s->quantize = 1;
@@ -243,8 +249,9 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     if (!std::isfinite(s->noise_scale) || s->noise_scale < 0 || (s->quantize != 0 && s->quantize != 1) ||
         !std::isfinite(s->velocity_filter_hz) || s->velocity_filter_hz < 0 ||
         (s->arm_tach != 0 && s->arm_tach != 1) || !std::isfinite(s->amplitude) || s->amplitude < 0 ||
-        (s->experiment != SIM_RECORD_RANDOM_INPUT && s->experiment != SIM_RECORD_RIG_EXCITE)) {
-        if (detail) std::snprintf(detail, 160, "record: invalid noise_scale, quantize, velocity_filter_hz, arm_tach, amplitude or experiment");
+        (s->experiment != SIM_RECORD_RANDOM_INPUT && s->experiment != SIM_RECORD_RIG_EXCITE) ||
+        (s->signal != 0 && s->signal != FWI_EXCITE_WHITE && s->signal != FWI_EXCITE_PRBS) || s->hold_ticks < 0) {
+        if (detail) std::snprintf(detail, 160, "record: invalid noise_scale, quantize, velocity_filter_hz, arm_tach, amplitude, signal, hold_ticks or experiment");
         return GT_E_INVALID_ARG;
     }
     sim_task t;
