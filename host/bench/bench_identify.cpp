@@ -47,7 +47,7 @@ int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experi
     } else {
         if (seconds) *seconds = info.seconds;
         char e2[RIG_LOG_ERR_MAX + 64];
-        if (study_identify_log(path, task.nx, x.quantize ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE, id, e2,
+        if (study_identify_log(path, task.nx, x.quantize && !x.face_value ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE, id, e2,
                                sizeof e2)) {
             *err = std::string("experiment: ") + e2;
             rc = 1;
@@ -161,7 +161,7 @@ int bench_identify(const char *plant, long runs, long seed, const bench_experime
     }
     std::printf("%s --identify over %ld runs (seed %ld, %s experiment, %s): data <= %.3f s per run\n",
                 plant, runs, seed, x.kind == SIM_RECORD_RIG_EXCITE ? "the rig's" : "the random-input",
-                x.quantize ? "rig sensors" : "true states", smax);
+                !x.quantize ? "true states" : x.face_value ? "rig sensors at face value" : "rig sensors", smax);
     std::printf("  MAP LQR completes the task: %d / %ld; its median eta when it does: %+.4f\n", done, runs, median(etas));
     std::printf("  median relative error of A, B (entries > 1 %% of the largest): %.2f %%\n", 100 * median(errs));
     return failed;

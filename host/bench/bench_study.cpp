@@ -25,8 +25,10 @@
 // Diagnostics: --verbose prints each run's MAP model, K_MAP against the nominal K and how K_MAP
 // does on the task; --no-quantize records the system-ID log without the Qube encoders (a
 // diagnostic only: the studies keep the rig's sensors); --experiment random|rig and --amplitude
-// choose the experiment; --identify measures the identification alone (bench_study.h);
-// --set filter_hz=F puts the rig's velocity filter into the pre-check's loop.
+// choose the experiment; --face-value identifies the log as logged (no velocities rebuilt: the
+// old path); --identify measures the identification alone (bench_study.h).
+// Disk and Furuta pre-check the loop the rig runs (precheck_filter_hz = the rig's 20 Hz velocity
+// filter; --set filter_hz=0 for the plain ρ(A − BK)).
 // Rows `method,run,iter,value`. --stats FILE adds one row per (method, run): rollouts,
 // rejections, aborts, DDA events, dimension, wall time. Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
@@ -347,6 +349,7 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
         else if (!std::strcmp(a, "--verbose")) o.verbose = true;
         else if (!std::strcmp(a, "--no-quantize")) o.x.quantize = 0;
         else if (!std::strcmp(a, "--identify")) o.identify = true;
+        else if (!std::strcmp(a, "--face-value")) o.x.face_value = 1;
         else if (!std::strcmp(a, "--experiment") && has) {
             const char *v = argv[++i];
             if (!std::strcmp(v, "rig")) o.x.kind = SIM_RECORD_RIG_EXCITE;
@@ -364,7 +367,7 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
             if (!parse_long(argv[++i], 1, 1000, &h)) goto bad;
             o.x.hold = (int)h;
         } else {
-            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--identify])\n", argv[0], a);
+            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify])\n", argv[0], a);
             return 2;
         }
         continue;
@@ -407,7 +410,11 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
         // disk: vanilla BO on a large hand-set box, K_MAP ± [40 V/rad, 2 V·s/rad] (the nominal
         // gain is about [10, 0.4]: the box spans far more than the useful region).
         if (o.plant == "disk" && m.s.method == GT_TUNER_VANILLA) m.s.vanilla_half[0] = 40, m.s.vanilla_half[1] = 2;
-        m.s.precheck_dt = task.dt;  // the rig's tick, for --set filter_hz
+        // The Qube plants' pre-check judges the loop their rig runs: K on the estimator's states,
+        // velocities low-passed at the rig's filter (measured: same η, fewer aborted episodes,
+        // docs/RESULTS.md); --set filter_hz=0 turns it off.
+        m.s.precheck_dt = task.dt;
+        if (o.plant == "disk" || o.plant == "furuta") m.s.precheck_filter_hz = SIM_DEFAULT_VELOCITY_FILTER_HZ;
         o.methods.push_back(m);
     }
     if (o.methods.empty()) { std::fprintf(stderr, "bench %s: no method\n", cmd); return 2; }

@@ -20,6 +20,8 @@ struct bench_experiment {
     sim_record_experiment kind = SIM_RECORD_RANDOM_INPUT; /* bench sets the plant's default */
     double amplitude = 0;                               /* rig experiment std; 0 = the plant's */
     int signal = 0, hold = 0;                           /* rig experiment; 0 = the plant's */
+    int face_value = 0;                                 /* 1: the log's states as logged, never
+                                                           rebuilt (the old path, a diagnostic) */
 };
 
 /* The first u64 of the stream (a << 20) ^ b of seed: every seed of run a. */
