@@ -60,7 +60,7 @@ int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experi
 namespace {
 
 struct id_row {
-    double seconds = NAN, err = NAN, eta = NAN;
+    double seconds = NAN, err = NAN, err_max = NAN, eta = NAN;
     long transitions = 0;
     int completes = 0;
 };
@@ -72,9 +72,10 @@ double median(std::vector<double> v) {
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// Median over the entries of [A B] whose truth exceeds 1 % of its largest |entry| of
-// |estimate − truth| / |truth|.
-double rel_error(int nx, int nu, const double *A, const double *B, const double *At, const double *Bt) {
+// Median (and *worst) over the entries of [A B] whose truth exceeds 1 % of its largest |entry|
+// of |estimate − truth| / |truth|.
+double rel_error(int nx, int nu, const double *A, const double *B, const double *At, const double *Bt,
+                 double *worst) {
     std::vector<double> est, tru;
     for (int i = 0; i < nx; ++i) {
         for (int j = 0; j < nx; ++j) est.push_back(A[i * nx + j]), tru.push_back(At[i * nx + j]);
@@ -85,6 +86,7 @@ double rel_error(int nx, int nu, const double *A, const double *B, const double 
     std::vector<double> e;
     for (size_t k = 0; k < tru.size(); ++k)
         if (std::fabs(tru[k]) > 0.01 * big) e.push_back(std::fabs(est[k] - tru[k]) / std::fabs(tru[k]));
+    *worst = e.empty() ? NAN : *std::max_element(e.begin(), e.end());
     return median(e);
 }
 
@@ -114,7 +116,7 @@ int identify_run(const sim_task &task, uint64_t S, long r, const bench_experimen
         double A[SIM_MAX_NX * SIM_MAX_NX], B[SIM_MAX_NX * SIM_MAX_NU], Km[SIM_MAX_NX * SIM_MAX_NU];
         gt_sysid_map(&post, A, B);
         row->transitions = post.transitions;
-        row->err = rel_error(task.nx, task.nu, A, B, At, Bt);
+        row->err = rel_error(task.nx, task.nu, A, B, At, Bt, &row->err_max);
         if (gt_dlqr(task.nx, task.nu, A, B, task.Q, task.R, Km, nullptr, nullptr) == GT_OK &&
             sim_task_rollout(&task, p, Km, eval_seed, &res) == GT_OK && res.steps >= task.horizon) {
             row->completes = 1;
@@ -143,18 +145,18 @@ int bench_identify(const char *plant, long runs, long seed, const bench_experime
     if (out) {
         FILE *f = std::fopen(out, "w");
         if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", plant, out, std::strerror(errno)); return 1; }
-        std::fprintf(f, "run,seconds,transitions,map_lqr_completes,median_rel_error,map_lqr_eta\n");
+        std::fprintf(f, "run,seconds,transitions,map_lqr_completes,median_rel_error,map_lqr_eta,max_rel_error\n");
         for (long r = 0; r < runs; ++r) {
             const id_row &w = rows[(size_t)r];
-            std::fprintf(f, "%ld,%.4f,%ld,%d,%.6g,%.6g\n", r, w.seconds, w.transitions, w.completes, w.err, w.eta);
+            std::fprintf(f, "%ld,%.4f,%ld,%d,%.6g,%.6g,%.6g\n", r, w.seconds, w.transitions, w.completes, w.err, w.eta, w.err_max);
         }
         if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", plant, out); return 1; }
     }
-    std::vector<double> errs, etas;
+    std::vector<double> errs, worst, etas;
     int done = 0;
     double smax = 0;
     for (const id_row &w : rows) {
-        if (std::isfinite(w.err)) errs.push_back(w.err);
+        if (std::isfinite(w.err)) errs.push_back(w.err), worst.push_back(w.err_max);
         if (w.completes) etas.push_back(w.eta);
         done += w.completes;
         if (std::isfinite(w.seconds)) smax = std::fmax(smax, w.seconds);
@@ -163,6 +165,7 @@ int bench_identify(const char *plant, long runs, long seed, const bench_experime
                 plant, runs, seed, x.kind == SIM_RECORD_RIG_EXCITE ? "the rig's" : "the random-input",
                 !x.quantize ? "true states" : x.face_value ? "rig sensors at face value" : "rig sensors", smax);
     std::printf("  MAP LQR completes the task: %d / %ld; its median eta when it does: %+.4f\n", done, runs, median(etas));
-    std::printf("  median relative error of A, B (entries > 1 %% of the largest): %.2f %%\n", 100 * median(errs));
+    std::printf("  median relative error of A, B (entries > 1 %% of the largest): %.2f %%; its worst entry: %.1f %% (median over runs)\n",
+                100 * median(errs), 100 * median(worst));
     return failed;
 }
