@@ -11,11 +11,41 @@
 #include <vector>
 
 #include "bench_study.h"
+#include "fwi_excite.h"
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_rng.h"
 #include "io/rig_log.h"
 #include "sim_plant.h"
 #include "study_pipeline.h"
+
+int bench_experiment_option(const char *a, const char *v, bench_experiment *x) {
+    if (!std::strcmp(a, "--no-quantize")) return x->quantize = 0, 1;
+    if (!std::strcmp(a, "--face-value")) return x->face_value = 1, 1;
+    const bool valued = !std::strcmp(a, "--experiment") || !std::strcmp(a, "--amplitude") ||
+                        !std::strcmp(a, "--signal") || !std::strcmp(a, "--hold");
+    if (!valued) return 0;
+    if (!v) return -1;
+    char *end = nullptr;
+    errno = 0;
+    if (!std::strcmp(a, "--experiment")) {
+        if (!std::strcmp(v, "rig")) x->kind = SIM_RECORD_RIG_EXCITE;
+        else if (!std::strcmp(v, "random")) x->kind = SIM_RECORD_RANDOM_INPUT;
+        else return -1;
+    } else if (!std::strcmp(a, "--signal")) {
+        if (!std::strcmp(v, "white")) x->signal = FWI_EXCITE_WHITE;
+        else if (!std::strcmp(v, "prbs")) x->signal = FWI_EXCITE_PRBS;
+        else return -1;
+    } else if (!std::strcmp(a, "--amplitude")) {
+        const double d = std::strtod(v, &end);
+        if (errno || end == v || *end || !(d > 0) || !std::isfinite(d)) return -1;
+        x->amplitude = d;
+    } else {
+        const long h = std::strtol(v, &end, 10);
+        if (errno || end == v || *end || h < 1 || h > 1000) return -1;
+        x->hold = (int)h;
+    }
+    return 2;
+}
 
 uint64_t bench_mix(uint64_t seed, uint64_t a, uint64_t b) {
     gt_rng r;

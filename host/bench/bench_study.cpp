@@ -53,7 +53,6 @@
 #include "sim_record.h"
 #include "sim_task.h"
 #include "bench_study.h"
-#include "fwi_excite.h"
 #include "study_pipeline.h"
 #include "gaintune/gt_tuner.h"
 
@@ -347,26 +346,13 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
         else if (!std::strcmp(a, "--set") && has) sets.push_back(argv[++i]);
         else if (!std::strcmp(a, "--quiet")) o.quiet = true;
         else if (!std::strcmp(a, "--verbose")) o.verbose = true;
-        else if (!std::strcmp(a, "--no-quantize")) o.x.quantize = 0;
         else if (!std::strcmp(a, "--identify")) o.identify = true;
-        else if (!std::strcmp(a, "--face-value")) o.x.face_value = 1;
-        else if (!std::strcmp(a, "--experiment") && has) {
-            const char *v = argv[++i];
-            if (!std::strcmp(v, "rig")) o.x.kind = SIM_RECORD_RIG_EXCITE;
-            else if (!std::strcmp(v, "random")) o.x.kind = SIM_RECORD_RANDOM_INPUT;
-            else goto bad;
-        } else if (!std::strcmp(a, "--amplitude") && has) {
-            if (!parse_double(argv[++i], &o.x.amplitude) || o.x.amplitude <= 0) goto bad;
-        } else if (!std::strcmp(a, "--signal") && has) {
-            const char *v = argv[++i];
-            if (!std::strcmp(v, "white")) o.x.signal = FWI_EXCITE_WHITE;
-            else if (!std::strcmp(v, "prbs")) o.x.signal = FWI_EXCITE_PRBS;
-            else goto bad;
-        } else if (!std::strcmp(a, "--hold") && has) {
-            long h;
-            if (!parse_long(argv[++i], 1, 1000, &h)) goto bad;
-            o.x.hold = (int)h;
+        else if (int used = bench_experiment_option(a, has ? argv[i + 1] : nullptr, &o.x)) {
+            if (used < 0 && has) { ++i; goto bad; }
+            if (used < 0) goto incomplete;
+            i += used - 1;
         } else {
+        incomplete:
             std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify])\n", argv[0], a);
             return 2;
         }

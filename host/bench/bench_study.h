@@ -24,6 +24,12 @@ struct bench_experiment {
                                                            rebuilt (the old path, a diagnostic) */
 };
 
+/* The experiment options of the bench (--no-quantize, --face-value, --experiment rig|random,
+ * --amplitude A, --signal white|prbs, --hold N): a is the option, v the next argument (NULL if
+ * none). Returns 0 when a is not one of them, the arguments used (1 or 2), or −1 for a bad or
+ * missing value. */
+int bench_experiment_option(const char *a, const char *v, bench_experiment *x);
+
 /* The first u64 of the stream (a << 20) ^ b of seed: every seed of run a. */
 uint64_t bench_mix(uint64_t seed, uint64_t a, uint64_t b);
 
