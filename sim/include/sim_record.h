@@ -21,13 +21,15 @@
  * ships with, since a balancing pendulum cannot be excited for long without one — with the
  * rig's state limits:
  *   furuta      5 runs × 285 ticks (1.14 s each, 5.7 s in all: the paper's data budget),
- *               e white, std 2 V;
- *   disk        1 run × 500 ticks (5 s), e white, std 4 V.
- * amplitude, signal and hold_ticks (> 0) replace the plan's. The log then holds every message the rig sent (rig_state
- * every tick with experiment_id = the run, 1, 2, …, and each run's ack and report), as gaintuned
- * records it from a rig; timestamps are the rig's simulated clock.
+ *               e white, std 3 V, each value held 5 ticks (20 ms);
+ *   disk        1 run × 500 ticks (5 s), e white, std 4 V, a new value every tick.
+ * (Values measured in sim/README.md "The rig's experiment".) amplitude, signal and hold_ticks
+ * (> 0) replace these. The log then holds every message the rig sent — rig_state every tick
+ * with experiment_id = the run, 1, 2, …, and each run's ack and report — as gaintuned records
+ * it from a rig; timestamps are the rig's simulated clock.
  *
- * Log format (one event per control tick, nothing else in the file):
+ * Log format of the random-input experiments (one event per control tick, nothing else in the
+ * file):
  *   channel   "GT_RIG_STATE" (fwi_channel(FWI_MSG_RIG_STATE));
  *   data      the LCM encoding of gtmsg_rig_state_t (fingerprint first) with
  *               rig_id      settings.rig_id,
