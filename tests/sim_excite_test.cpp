@@ -66,6 +66,7 @@ sim_rig *make_rig(const char *name, host *h) {
     sim_rig_settings_default(&s);
     s.state_decimation = 0;  // only the experiment streams: what it sends is what it must
     s.status_period_us = 0;
+    s.report_repeat_us = 0;  // this host never acknowledges reports: count each one once
     sim_rig_transport tr = {h_send, h_poll, h};
     sim_rig *r = nullptr;
     char detail[SIM_RIG_DETAIL_CAP] = "";

@@ -54,7 +54,8 @@ uint64_t bench_mix(uint64_t seed, uint64_t a, uint64_t b) {
 }
 
 int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experiment &x,
-                         gt_sysid *id, double *seconds, std::string *err) {
+                         gt_sysid *id, gt_calib *cal, int *calibratable, double *seconds,
+                         std::string *err) {
     char path[] = "/tmp/gaintune-study-log-XXXXXX";
     int fd = mkstemp(path);
     if (fd < 0) { *err = std::string("experiment: mkstemp: ") + std::strerror(errno); return 1; }
@@ -77,11 +78,13 @@ int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experi
     } else {
         if (seconds) *seconds = info.seconds;
         char e2[RIG_LOG_ERR_MAX + 64];
-        if (study_identify_log(path, task.nx, x.quantize && !x.face_value ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE, id, e2,
-                               sizeof e2)) {
+        int calib = 0;
+        if (study_identify_log_calib(path, task.nx, x.quantize && !x.face_value ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE,
+                                     id, cal, &calib, e2, sizeof e2)) {
             *err = std::string("experiment: ") + e2;
             rc = 1;
         }
+        if (calibratable) *calibratable = calib;
     }
     unlink(path);
     return rc;
@@ -140,7 +143,7 @@ int identify_run(const sim_task &task, uint64_t S, long r, const bench_experimen
     else if (sim_task_rollout(&task, p, Knom, eval_seed, &nom) != GT_OK || nom.steps < task.horizon)
         *err = "the nominal LQR does not complete the task";
     else if (gt_sysid_init(&id, task.nx, task.nu, nullptr) != GT_OK) *err = "sysid init";
-    else if (bench_run_experiment(task, bench_mix(S, (uint64_t)r, 2), x, &id, &row->seconds, err)) {
+    else if (bench_run_experiment(task, bench_mix(S, (uint64_t)r, 2), x, &id, nullptr, nullptr, &row->seconds, err)) {
     } else if (gt_sysid_posterior(&id, &post) != GT_OK) *err = std::string("sysid: ") + post.message;
     else {
         double A[SIM_MAX_NX * SIM_MAX_NX], B[SIM_MAX_NX * SIM_MAX_NU], Km[SIM_MAX_NX * SIM_MAX_NU];

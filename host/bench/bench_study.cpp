@@ -12,7 +12,9 @@
 //      estimator of the rig; white dither around the task's nominal LQR — the gain a rig ships
 //      with — 5.7 s in all for the Furuta, sim_record.h); cart-pole and quadcopter: their
 //      random-input experiments;
-//   3. tuner (seed t_r) for method m: domain selection, the MAP LQR first, then BO;
+//   3. tuner (seed t_r) for method m: domain selection (the posterior calibrated on the same
+//      log when it was identified at face value, gt_calib.h), the MAP LQR first, then BO;
+//      "NAME-paper" runs NAME with the paper's domain rule (gt_tuner_settings_paper);
 //   4. each evaluation the tuner lets through is one episode with its own noise seed (r, i);
 //      rejected ones cost the penalty and use no episode;
 //   5. value at iteration i (1-based: evaluations so far, MAP LQR included) =
@@ -24,13 +26,15 @@
 //      MAP LQR aborts, the penalty derived from it never undercuts the nominal design.
 // Diagnostics: --verbose prints each run's MAP model, K_MAP against the nominal K and how K_MAP
 // does on the task; --no-quantize records the system-ID log without the Qube encoders (a
-// diagnostic only: the studies keep the rig's sensors); --experiment random|rig and --amplitude
-// choose the experiment; --face-value identifies the log as logged (no velocities rebuilt: the
-// old path); --identify measures the identification alone (bench_study.h).
-// Disk and Furuta pre-check the loop the rig runs (precheck_filter_hz = the rig's 20 Hz velocity
-// filter; --set filter_hz=0 for the plain ρ(A − BK)).
+// diagnostic only: the studies keep the rig's sensors); --experiment random|rig, --amplitude,
+// --signal and --hold choose the experiment; --face-value identifies the log as logged (no
+// velocities rebuilt: the old path); --identify measures the identification alone
+// (bench_study.h). Disk and Furuta pre-check the loop the rig runs (precheck_filter_hz = the
+// rig's 20 Hz velocity filter; --set filter_hz=0 for the plain ρ(A − BK)).
 // Rows `method,run,iter,value`. --stats FILE adds one row per (method, run): rollouts,
-// rejections, aborts, DDA events, dimension, wall time. Tasks (method × run) run in forked
+// rejections, aborts, DDA events, dimension, wall time, the posterior scale c, growth events,
+// and how many pre-check rejections would have completed (each rejected gain's episode is run
+// on the same noise seed for this count only; the tuner is told the penalty). Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
 #include <sys/wait.h>
 #include <unistd.h>
@@ -52,17 +56,23 @@
 #include "sim_plant.h"
 #include "sim_record.h"
 #include "sim_task.h"
+#include "gaintune/gt_calib.h"
+#include "bench_settings.h"
 #include "bench_study.h"
 #include "study_pipeline.h"
 #include "gaintune/gt_tuner.h"
 
 namespace {
 
-constexpr int NSTAT = 10;  // rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted
+// rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted posterior_scale
+// grow_events precheck_would_complete
+constexpr int NSTAT = 13;
+constexpr long CALIB_MAX_TRANSITIONS = 20000;  // the longest experiment (quadcopter) has 5000
 
 struct Method {
     std::string label;
     gt_tuner_settings s;
+    bool paper = false;  // "NAME-paper": the paper's domain rule, applied after --set
 };
 
 struct Opts {
@@ -82,65 +92,6 @@ bool parse_long(const char *s, long lo, long hi, long *out) {
     long v = std::strtol(s, &end, 10);
     if (errno || end == s || *end || v < lo || v > hi) return false;
     *out = v;
-    return true;
-}
-
-bool parse_double(const char *s, double *out) {
-    char *end;
-    errno = 0;
-    double v = std::strtod(s, &end);
-    if (errno || end == s || *end || !std::isfinite(v)) return false;
-    *out = v;
-    return true;
-}
-
-// `--set key=value[,key=value]`: the settings the choices study varies. Applies to every method.
-bool apply_set(gt_tuner_settings *s, const std::string &kv, std::string *err) {
-    size_t eq = kv.find('=');
-    if (eq == std::string::npos) { *err = "expected key=value in '" + kv + "'"; return false; }
-    std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
-    double x;
-    if (k == "scale") {
-        if (v == "std") s->scale = GT_KDOMAIN_SCALE_STD;
-        else if (v == "eigenvalue") s->scale = GT_KDOMAIN_SCALE_EIGENVALUE;
-        else { *err = "scale must be std or eigenvalue"; return false; }
-        return true;
-    }
-    if (k == "ucb") {
-        if (v == "constant") s->ucb_schedule = GT_BO_UCB_CONSTANT;
-        else if (v == "srinivas") s->ucb_schedule = GT_BO_UCB_SRINIVAS;
-        else { *err = "ucb must be constant or srinivas"; return false; }
-        return true;
-    }
-    if (k == "base") {
-        if (v == "pca") s->base_domain = GT_KDOMAIN_PCA;
-        else if (v == "indep") s->base_domain = GT_KDOMAIN_INDEP;
-        else { *err = "base must be pca or indep"; return false; }
-        return true;
-    }
-    if (k == "abort") {
-        if (v == "penalty") s->abort_cost = GT_TUNER_ABORT_PENALTY;
-        else if (v == "extrapolate") s->abort_cost = GT_TUNER_ABORT_EXTRAPOLATE;
-        else if (v == "until-completed") s->abort_cost = GT_TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED;
-        else { *err = "abort must be penalty, extrapolate or until-completed"; return false; }
-        return true;
-    }
-    if (!parse_double(v.c_str(), &x)) { *err = "bad number in '" + kv + "'"; return false; }
-    if (k == "beta") s->beta = x;
-    else if (k == "gamma") s->dda_gamma = x;
-    else if (k == "cap") s->dda_cap = x;
-    else if (k == "ucb_beta") s->ucb_beta = x;
-    else if (k == "refit_every") s->refit_every = (int)x;
-    else if (k == "refit_full_every") s->refit_full_every = (int)x;
-    else if (k == "precheck") s->precheck = (int)x;
-    else if (k == "threshold") s->precheck_threshold = x;
-    else if (k == "filter_hz") s->precheck_filter_hz = x;
-    else if (k == "samples") s->model_samples = (int)x;
-    else if (k == "ab_beta") s->ab_beta = x;
-    else if (k == "qr_decades") s->qr_decades = x;
-    else if (k == "vanilla_rel") s->vanilla_rel = x;
-    else if (k == "vd_every") s->vd_every = (int)x;
-    else { *err = "unknown setting '" + k + "'"; return false; }
     return true;
 }
 
@@ -169,8 +120,8 @@ struct Run {
     sim_task task;
     sim_plant *p = nullptr;
     double J_lqr = NAN, J_best_eval = NAN;
-    int best_seen = -1;
-    double Kbest[SIM_MAX_NX * SIM_MAX_NU];
+    int best_seen = -1, would_complete = 0;
+    double Kbest[SIM_MAX_NX * SIM_MAX_NU], Knom[SIM_MAX_NX * SIM_MAX_NU];
     double *val, *stat;
 };
 
@@ -202,6 +153,29 @@ double rerun_best(const Run &r, const double *K) {
     return std::fmax(res.cost + (double)(task.horizon - res.steps) * l, 2 * r.J_lqr);
 }
 
+// --verbose: the posterior scale c and where the nominal K lies in the PCA box: the RMS and the
+// largest |z_i| of (K_nom − K_MAP) in units of c·σ_i (about 1 and 2–3 when c is right).
+void print_domain(const Run &r, const gt_tuner *tu, const gt_tuner_info &inf) {
+    std::fprintf(stderr, "run %d posterior scale %.3g (%s; fold %.3g, coverage %.3f -> %.3f, horizon %d of %d, %d folds, %d predictions%s)\n",
+                 r.run, inf.posterior_scale, inf.calibrated ? "calibrated" : "set or not calibrated", inf.calib.fold_factor,
+                 inf.calib.coverage_raw, inf.calib.coverage, inf.calib.worst_horizon, inf.calib.horizon,
+                 inf.calib.folds, inf.calib.predictions, inf.calib.capped ? ", capped" : "");
+    const gt_kdomain *kd = gt_tuner_kdomain(tu);
+    if (!kd) return;
+    const gt_kdomain_box *bx = &kd->pca;
+    double zn[GT_KDOMAIN_MAX_D], zm[GT_KDOMAIN_MAX_D], Km[GT_KDOMAIN_MAX_D], ss = 0, mx = 0;
+    gt_tuner_k_map(tu, Km);
+    gt_kdomain_box_project(bx, r.Knom, zn);
+    gt_kdomain_box_project(bx, Km, zm);
+    for (int k = 0; k < bx->d; ++k) {
+        const double z = (zn[k] - zm[k]) / (inf.posterior_scale * std::sqrt(kd->eigval[k]));
+        ss += z * z;
+        mx = std::fmax(mx, std::fabs(z));
+    }
+    std::fprintf(stderr, "run %d K_nom - K_MAP in calibrated posterior std (PCA axes): RMS %.3g, max %.3g over %d axes\n",
+                 r.run, bx->d ? std::sqrt(ss / bx->d) : 0.0, mx, bx->d);
+}
+
 // After each tell: the value η_i of the best-so-far policy, and at the end the run's stats.
 int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study_outcome *out, double) {
     Run *r = static_cast<Run *>(user);
@@ -211,8 +185,16 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         r->J_best_eval = rerun_best(*r, r->Kbest);
         r->best_seen = bi;
     }
+    if (q->verdict == GT_TUNER_REJECT_PRECHECK) {
+        // Diagnostic only (not told): would the rejected gain's episode have completed?
+        sim_episode_result res;
+        if (sim_task_rollout(&r->task, r->p, q->K, mix(r->S, (uint64_t)r->run, 100 + (uint64_t)q->index), &res) == GT_OK &&
+            res.steps == r->task.horizon)
+            ++r->would_complete;
+    }
     gt_tuner_info inf;
     gt_tuner_get_info(tu, &inf);
+    if (r->o->verbose && q->index == 0) print_domain(*r, tu, inf);
     if (r->o->verbose)
         std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d\n", r->run, q->index + 1,
                      gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events);
@@ -229,6 +211,9 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         stat[6] = inf.d;
         stat[7] = inf.evaluations;
         stat[9] = inf.kd_accepted;
+        stat[10] = inf.posterior_scale;
+        stat[11] = inf.grow_events;
+        stat[12] = r->would_complete;
     }
     return 0;
 }
@@ -259,7 +244,7 @@ void print_model(const Run &r, const gt_sysid_post &post, const double *Knom) {
 }
 
 // The plant, the nominal LQR's cost J_LQR, the experiment and the posterior of run r.
-int prepare_run(Run &r, const char *pl, gt_sysid_post *post, double *Knom, std::string *err) {
+int prepare_run(Run &r, const char *pl, gt_sysid_post *post, gt_calib *cal, double *Knom, std::string *err) {
     char detail[256] = "";
     gt_status st;
     gt_sysid id;
@@ -273,7 +258,9 @@ int prepare_run(Run &r, const char *pl, gt_sysid_post *post, double *Knom, std::
     r.J_lqr = rollout_cost(r.task, r.p, Knom, r.eval_seed, &ab);
     if (ab || !(r.J_lqr > 0)) { *err = "the nominal LQR does not complete the task"; return 1; }
     if ((st = gt_sysid_init(&id, r.task.nx, r.task.nu, nullptr)) != GT_OK) { *err = "sysid init"; return 1; }
-    if (bench_run_experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->x, &id, nullptr, err)) return 1;
+    int calibratable = 0;
+    if (bench_run_experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->x, &id, cal, &calibratable, nullptr, err)) return 1;
+    if (!calibratable) gt_calib_reset(cal);  // rebuilt velocities: the tuner gets no data (c = 1)
     if ((st = gt_sysid_posterior(&id, post)) != GT_OK) { *err = std::string("sysid: ") + post->message; return 1; }
     return 0;
 }
@@ -290,8 +277,16 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     r.stat = stat;
     std::string err;
     gt_sysid_post post;
-    double Knom[SIM_MAX_NX * SIM_MAX_NU];
-    int rc = prepare_run(r, o.plant.c_str(), &post, Knom, &err);
+    double *Knom = r.Knom;
+    gt_status cst;
+    gt_calib *cal = nullptr;
+    int rc = 0;
+    if (sim_task_get(o.plant.c_str(), &r.task) == GT_OK &&
+        !(cal = gt_calib_create(r.task.nx, r.task.nu, CALIB_MAX_TRANSITIONS, nullptr, &cst))) {
+        err = "calibration store: " + std::string(gt_strerror(cst));
+        rc = 1;
+    }
+    if (rc == 0) rc = prepare_run(r, o.plant.c_str(), &post, cal, Knom, &err);
     if (rc == 0) {
         gt_tuner_settings ts = m.s;
         ts.seed = mix(r.S, (uint64_t)run, 4);
@@ -300,11 +295,13 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         if (ts.penalty_floor <= 0) ts.penalty_floor = 2 * r.J_lqr;
         if (o.verbose) print_model(r, post, Knom);
         char e2[GT_TUNER_MESSAGE_CAP + 64];
-        rc = study_tune(&ts, &post, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, sim_episode, observe, &r, e2, sizeof e2) ? 1 : 0;
+        gt_calib *data = cal && gt_calib_transitions(cal) > 0 ? cal : nullptr;
+        rc = study_tune_calibrated(&ts, &post, data, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, sim_episode, observe, &r, e2, sizeof e2) ? 1 : 0;
         if (rc) err = e2;
     }
     if (rc) std::fprintf(stderr, "bench %s: %s run %d: %s\n", o.plant.c_str(), m.label.c_str(), run, err.c_str());
     if (r.p) sim_plant_destroy(r.p);
+    gt_calib_destroy(cal);
     stat[8] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rc;
 }
@@ -389,6 +386,11 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
         size_t colon = tok.find(':');
         m.label = tok;
         if (colon != std::string::npos) { m.label = tok.substr(0, colon); name = tok.substr(colon + 1); }
+        const std::string paper_sfx = "-paper";  // "NAME-paper": NAME with the paper's domain rule
+        if (name.size() > paper_sfx.size() && name.compare(name.size() - paper_sfx.size(), paper_sfx.size(), paper_sfx) == 0) {
+            name.resize(name.size() - paper_sfx.size());
+            m.paper = true;
+        }
         if (gt_tuner_method_parse(name.c_str(), &m.s.method, &m.s.rembo_dim)) {
             std::fprintf(stderr, "bench %s: unknown method '%s'\n", cmd, name.c_str());
             return 2;
@@ -408,8 +410,10 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
         for (const std::string &kv : split_list(set)) {
             std::string err;
             for (Method &m : o.methods)
-                if (!apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", cmd, err.c_str()); return 2; }
+                if (!bench_apply_set(&m.s, kv, &err)) { std::fprintf(stderr, "bench %s: --set: %s\n", cmd, err.c_str()); return 2; }
         }
+    for (Method &m : o.methods)
+        if (m.paper) gt_tuner_settings_paper(&m.s);
     for (const Method &m : o.methods) {
         const char *why;
         if (gt_tuner_settings_validate(&m.s, &why) != GT_OK) {
@@ -508,13 +512,13 @@ int write_stats(const Opts &o, const std::vector<double> &res, const std::vector
     const size_t rowlen = (size_t)T + NSTAT;
     FILE *f = std::fopen(o.stats, "w");
     if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.stats, std::strerror(errno)); return 1; }
-    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds\n");
+    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds,posterior_scale,grow_events,precheck_would_complete\n");
     for (long mi = 0; mi < nm; ++mi)
         for (long r = 0; r < o.runs; ++r) {
             size_t t = (size_t)(mi * o.runs + r);
             const double *s = &res[t * rowlen + (size_t)T];
-            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
-                         s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8]);
+            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f,%.4g,%g,%g\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
+                         s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8], s[10], s[11], s[12]);
         }
     std::fclose(f);
     return 0;

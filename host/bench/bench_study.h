@@ -10,6 +10,7 @@
 
 #include <string>
 
+#include "gaintune/gt_calib.h"
 #include "gaintune/gt_sysid.h"
 #include "sim_record.h"
 #include "sim_task.h"
@@ -34,11 +35,13 @@ int bench_experiment_option(const char *a, const char *v, bench_experiment *x);
 uint64_t bench_mix(uint64_t seed, uint64_t a, uint64_t b);
 
 /* The plant's experiment (sim_record, seed) written as an LCM log, read back into id as gaintuned
- * reads its system-ID log (study_identify_log: encoder logs with velocities rebuilt, true-state
- * logs at face value). id initialised and empty; *seconds (may be NULL) the data recorded.
- * 0, or 1 with *err. */
+ * reads its system-ID log (study_identify_log_calib: encoder logs with velocities rebuilt,
+ * true-state logs at face value). id initialised and empty. A log identified at face value also
+ * fills cal (may be NULL: the calibration's data) and sets *calibratable (may be NULL) to 1;
+ * *seconds (may be NULL) gets the data recorded. 0, or 1 with *err. */
 int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experiment &x,
-                         gt_sysid *id, double *seconds, std::string *err);
+                         gt_sysid *id, gt_calib *cal, int *calibratable, double *seconds,
+                         std::string *err);
 
 /* `gaintune bench PLANT --identify`: per run r of seed S, the experiment of the study's run r,
  * the MAP model against the plant's linearisation (sim_task_linearize, = `gaintune-sim

@@ -13,6 +13,7 @@
 #include <time.h>
 
 #include "daemon.h"
+#include "daemon_wire.h"
 #include "fwi_proto.h"
 #include "gaintune/gt_sysid.h"
 #include "gaintune/gt_tuner.h"
@@ -64,6 +65,7 @@ typedef struct sess {
     int64_t last_regress_ms;
     int regressions;
     link_msg msg;
+    daemon_wire wire;          /* signed session, report acks, rejected-input counters */
     char err[DAEMON_ERR_MAX];
 } sess;
 

@@ -15,6 +15,7 @@ static int send_msg(sess *s, int type, const void *m) {
     static uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(type, m, buf, sizeof buf);
     if (n < 0) return fail(s, "encode %s: %s", fwi_type_name(type), fwi_strerror(n));
+    if (daemon_wire_outgoing(&s->wire, type, buf, (size_t)n, now_ms())) return 0; /* held */
     if (link_send(s->lk, type, buf, (size_t)n) != GT_OK)
         return fail(s, "%s", link_last_error(s->lk));
     return 0;
@@ -28,6 +29,7 @@ static int send_heartbeat(sess *s) {
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);
     hb.host_time_us = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+    hb.report_ack_seq = s->wire.report_ack_seq;
     return send_msg(s, FWI_MSG_HOST_HEARTBEAT, &hb);
 }
 
@@ -116,6 +118,7 @@ static int on_report(sess *s, int want) {
     }
     if (s->have_report && (rep.tick_end != s->report.tick_end || rep.cost != s->report.cost))
         return two_rigs(s, "reports", rep.seq);
+    if (!s->have_report) daemon_wire_report_first(&s->wire, &rep);
     s->report = rep;
     s->have_report = 1;
     return (want == W_REPORT || want == W_ACK) ? P_GOT : KEEP_WAITING;
@@ -138,6 +141,13 @@ int rig_pump(sess *s, int want, int timeout_ms) {
         int r = link_recv(s->lk, &s->msg, wait);
         if (r < 0) { fail(s, "%s", link_last_error(s->lk)); return P_LINK; }
         if (r == 0) continue;
+        const int take =
+            daemon_wire_incoming(&s->wire, s->msg.type, s->msg.payload, s->msg.len, now_ms());
+        if (s->wire.heartbeat_now) { /* a signed session was just established */
+            s->wire.heartbeat_now = 0;
+            s->next_hb_ms = 0;
+        }
+        if (!take) continue; /* unsigned, forged, replayed, another session's, the hello answer */
         int type = s->msg.type;
         r = type == FWI_MSG_RIG_STATUS ? on_status(s, want)
             : type == FWI_MSG_ACK      ? on_ack(s, want)

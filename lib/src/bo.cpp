@@ -9,38 +9,12 @@
 #include "gaintune/gt_opt.h"
 #include "gaintune/gt_rng.h"
 
-namespace {
+#include "bo_internal.hpp"
 
-constexpr int DM = GT_MAX_DIM;
-constexpr int NM = GT_MAX_OBS;
-constexpr int NSTART = GT_MAX_STARTS;
-constexpr uint64_t REMBO_STREAM = ~(uint64_t)0;
-static_assert(GT_MAX_DIM <= 64, "gt_bo_event face masks are 64-bit");
-
-}  // namespace
-
-struct gt_bo {
-    gt_bo_settings s;
-    int d, D, n;
-    gt_gp *gp;
-    double lo[DM], hi[DM];          // current box
-    double Z[NM][DM];               // observations (search coordinates)
-    double J[NM];
-    int best;
-    double tstar[DM];               // θ* after the last observe (on the box before growth)
-    int have_tstar;
-    double A[DM * DM];              // REMBO embedding, D×d_e
-    double rd[DM];                  // R_d quasi-random increments
-    gt_bo_event ev[GT_BO_EVENT_QUEUE];
-    int ev_head, ev_count;
-    unsigned ev_dropped;
-    // scratch (suggest/optimum/observe)
-    double top[NSTART][DM], topv[NSTART];
-    double xs[DM], xb[DM], tmp[DM];
-    gt_acq_params acq;
-    gt_opt_work ow;
-    char msg[160];
-};
+using gt_bo_detail::DM;
+using gt_bo_detail::NM;
+using gt_bo_detail::NSTART;
+using gt_bo_detail::REMBO_STREAM;
 
 namespace {
 
@@ -165,34 +139,6 @@ void find_optimum(gt_bo *bo, double *out) {
     multistart(bo, Obj::Mean, &rng, ncand, 2, bo->s.acq_evals, forced, nf, out, &f);
 }
 
-void push_event(gt_bo *bo, gt_bo_event_kind kind, const double *lo_old, const double *hi_old,
-                uint64_t ml, uint64_t mh) {
-    if (bo->ev_count == GT_BO_EVENT_QUEUE) {  // drop the oldest
-        bo->ev_head = (bo->ev_head + 1) % GT_BO_EVENT_QUEUE;
-        --bo->ev_count;
-        ++bo->ev_dropped;
-    }
-    gt_bo_event &e = bo->ev[(bo->ev_head + bo->ev_count) % GT_BO_EVENT_QUEUE];
-    ++bo->ev_count;
-    std::memset(&e, 0, sizeof e);
-    e.kind = kind;
-    e.iteration = bo->n;
-    e.dim = bo->d;
-    e.moved_lo = ml;
-    e.moved_hi = mh;
-    std::memcpy(e.lo_old, lo_old, sizeof(double) * bo->d);
-    std::memcpy(e.hi_old, hi_old, sizeof(double) * bo->d);
-    std::memcpy(e.lo_new, bo->lo, sizeof(double) * bo->d);
-    std::memcpy(e.hi_new, bo->hi, sizeof(double) * bo->d);
-}
-
-// The GP's unit cube follows the box. If refactorising fails the GP keeps its old
-// normalisation, which is still a valid model of the same data.
-void renormalise(gt_bo *bo) {
-    gt_status st = gt_gp_set_box(bo->gp, bo->lo, bo->hi);
-    (void)st;
-}
-
 // Enum fields may hold any int a C caller stored; read them as int (loading an out-of-range
 // value as the enum type is undefined behaviour).
 template <class E> int enum_int(const E &e) {
@@ -246,6 +192,17 @@ void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     s->dda_gamma = GT_BO_DEFAULT_DDA_GAMMA;
     s->dda_cap = GT_BO_DEFAULT_DDA_CAP;
     s->dda_tol = GT_BO_DEFAULT_DDA_TOL;
+    s->dda_min = GT_BO_DEFAULT_DDA_MIN;
+    s->gp_lengthscale = GT_GP_DEFAULT_LENGTHSCALE;
+    s->gp_ls_sqrt_dim = 0;
+    s->grow_successes = GT_BO_DEFAULT_GROW_SUCCESSES;
+    s->grow_frac = GT_BO_DEFAULT_GROW_FRAC;
+    s->grow_tol = GT_BO_DEFAULT_GROW_TOL;
+    s->grow_rel = GT_BO_DEFAULT_GROW_REL;
+    s->grow_agree = 1;
+    s->flat_rel = GT_BO_DEFAULT_FLAT_REL;
+    s->flat_window = GT_BO_DEFAULT_FLAT_WINDOW;
+    s->flat_frac = GT_BO_DEFAULT_FLAT_FRAC;
     s->vd_period = 0;
     s->ubq_box_factor = GT_BO_DEFAULT_UBQ_BOX_FACTOR;
     s->param_dim = 0;
@@ -280,6 +237,17 @@ gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why) {
     BAD(!(s->dda_gamma > 0) || !std::isfinite(s->dda_gamma), "dda_gamma must be positive and finite");
     BAD(!(s->dda_cap > 0) || !std::isfinite(s->dda_cap), "dda_cap must be positive and finite");
     BAD(!(s->dda_tol >= 0 && s->dda_tol < 0.5), "dda_tol must lie in [0, 0.5)");
+    BAD(!(s->dda_min >= 0) || !std::isfinite(s->dda_min), "dda_min must be >= 0 and finite");
+    BAD(s->grow_successes < 0, "grow_successes must be >= 0");
+    BAD(!(s->gp_lengthscale > 0) || !std::isfinite(s->gp_lengthscale), "gp_lengthscale must be positive and finite");
+    BAD(s->gp_ls_sqrt_dim != 0 && s->gp_ls_sqrt_dim != 1, "gp_ls_sqrt_dim must be 0 or 1");
+    BAD(!(s->grow_frac > 0) || !std::isfinite(s->grow_frac), "grow_frac must be positive and finite");
+    BAD(!(s->grow_tol >= 0 && s->grow_tol < 0.5), "grow_tol must lie in [0, 0.5)");
+    BAD(!(s->grow_rel >= 0) || !std::isfinite(s->grow_rel), "grow_rel must be >= 0 and finite");
+    BAD(s->grow_agree != 0 && s->grow_agree != 1, "grow_agree must be 0 or 1");
+    BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
+    BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
+    BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be positive and finite");
     BAD(s->vd_period < 0, "vd_period must be >= 0");
     BAD(!(s->ubq_box_factor >= 1) || !std::isfinite(s->ubq_box_factor), "ubq_box_factor must be >= 1 and finite");
     BAD(enum_int(s->map) != GT_BO_MAP_IDENTITY && enum_int(s->map) != GT_BO_MAP_AFFINE, "map is not a gt_bo_map");
@@ -331,6 +299,8 @@ gt_bo *gt_bo_create(const gt_bo_settings *s, gt_status *st) {
     gs.noise_sd = s->noise_sd;
     gs.noise_sd_min = s->noise_sd_min;
     gs.noise_sd_max = s->noise_sd_max;
+    gs.lengthscale = s->gp_lengthscale * (s->gp_ls_sqrt_dim ? std::sqrt((double)d) : 1.0);
+    if (gs.lengthscale > gs.ls_max) gs.lengthscale = gs.ls_max;
     for (int k = 0; k < d; ++k) {
         double lo = s->lo[k], hi = s->hi[k];
         if (s->domain == GT_BO_REMBO) {
@@ -424,6 +394,8 @@ gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
     const int i = bo->n;
     std::memcpy(bo->Z[i], z, sizeof(double) * d);
     bo->J[i] = J;
+    if (i > 0 && J < bo->J[bo->best] - bo->s.grow_rel * std::fabs(bo->J[bo->best])) ++bo->succ;
+    else if (i > 0) bo->succ = 0;
     if (i == 0 || J < bo->J[bo->best]) bo->best = i;
     bo->n = i + 1;
     const int n = bo->n;
@@ -452,33 +424,7 @@ gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
     find_optimum(bo, bo->tmp);
     std::memcpy(bo->tstar, bo->tmp, sizeof(double) * d);
     bo->have_tstar = 1;
-    double lo_old[DM], hi_old[DM];
-    std::memcpy(lo_old, bo->lo, sizeof lo_old);
-    std::memcpy(hi_old, bo->hi, sizeof hi_old);
-    if (s.domain == GT_BO_VD) {
-        int period = s.vd_period ? s.vd_period : 3 * d;
-        if (n % period == 0 && gt_domain_vd(d, bo->lo, bo->hi, s.clamp_lo, s.clamp_hi) > 0) {
-            uint64_t ml = 0, mh = 0;
-            for (int k = 0; k < d; ++k) {
-                if (bo->lo[k] < lo_old[k]) ml |= (uint64_t)1 << k;
-                if (bo->hi[k] > hi_old[k]) mh |= (uint64_t)1 << k;
-            }
-            push_event(bo, GT_BO_EVENT_VD, lo_old, hi_old, ml, mh);
-            renormalise(bo);
-        }
-    } else if (s.domain == GT_BO_DDA) {
-        double mu, dmu[DM], ls[DM];
-        if (gt_gp_predict(bo->gp, bo->tstar, &mu, nullptr, dmu, nullptr) == GT_OK) {
-            for (int k = 0; k < d; ++k) dmu[k] *= bo->hi[k] - bo->lo[k];  // ∂μ/∂u
-            gt_gp_lengthscales(bo->gp, ls);
-            gt_dda_params p{s.dda_gamma, s.dda_cap, s.dda_tol};
-            uint64_t ml, mh;
-            if (gt_domain_dda(d, bo->lo, bo->hi, bo->tstar, dmu, ls, &p, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
-                push_event(bo, GT_BO_EVENT_DDA, lo_old, hi_old, ml, mh);
-                renormalise(bo);
-            }
-        }
-    }
+    gt_bo_detail::grow_box(bo);
     bo->msg[0] = 0;
     return GT_OK;
 }

@@ -43,7 +43,10 @@ struct gt_tuner {
     bool pending;
     gt_tuner_query q;               // the pending query
     double init_lo[GT_MAX_DIM], init_hi[GT_MAX_DIM];  // the search box at create
-    int evals, rollouts, aborted, rej_pre, rej_inf, rej_inv, dda_events, vd_events;
+    int evals, rollouts, aborted, rej_pre, rej_inf, rej_inv, dda_events, vd_events, grow_events;
+    double post_scale;              // c of the K domain (1 = the posterior as identified)
+    bool calibrated;                // c came from gt_calib
+    gt_calib_result calib;
     double J0, penalty, best_J;
     int best_index;
     double best_K[gt_tuner_detail::MAXK];
