@@ -1,5 +1,5 @@
 // The studies' system-ID experiment and `gaintune bench PLANT --identify` (contract in
-// bench_study.h).
+// bench_experiment.h).
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,7 +10,7 @@
 #include <cstring>
 #include <vector>
 
-#include "bench_study.h"
+#include "bench_experiment.h"
 #include "fwi_excite.h"
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_rng.h"

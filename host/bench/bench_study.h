@@ -1,54 +1,52 @@
-/* The studies' shared pieces (host/bench/bench_study.cpp, bench_identify.cpp): the system-ID
- * experiment of a run as gaintuned would get it from a rig, and `gaintune bench PLANT
- * --identify`, the identification measurement on its own.
- * Errors: nonzero with *err naming the step.
- */
+// `gaintune bench PLANT`: what the study's runner (bench_study.cpp) and its reports
+// (bench_study_report.cpp) share — the options, the methods, and the row layout of a result:
+// iters values η_1..η_T (by completion), then NSTAT stats.
 #ifndef GT_HOST_BENCH_STUDY_H
 #define GT_HOST_BENCH_STUDY_H
 
-#include <stdint.h>
-
 #include <string>
+#include <vector>
 
-#include "gaintune/gt_calib.h"
-#include "gaintune/gt_sysid.h"
-#include "sim_record.h"
-#include "sim_task.h"
+#include "bench_experiment.h"
+#include "gaintune/gt_tuner.h"
 
-/* Which experiment a run records, and through which sensors. */
-struct bench_experiment {
-    int quantize = 1;                                   /* 0: true states (the diagnostic) */
-    sim_record_experiment kind = SIM_RECORD_RANDOM_INPUT; /* bench sets the plant's default */
-    double amplitude = 0;                               /* rig experiment std; 0 = the plant's */
-    int signal = 0, hold = 0;                           /* rig experiment; 0 = the plant's */
-    int face_value = 0;                                 /* 1: the log's states as logged, never
-                                                           rebuilt (the old path, a diagnostic) */
+namespace study {
+
+// rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted posterior_scale
+// grow_events precheck_would_complete, then the simulated wall-clock at 20, 40, all evaluations
+constexpr int NSTAT = 16;
+constexpr int STAT_WALL20 = 13, STAT_WALL40 = 14, STAT_WALL_LAST = 15;
+constexpr long CALIB_MAX_TRANSITIONS = 20000;  // the longest experiment (quadcopter) has 5000
+
+struct Method {
+    std::string label;
+    gt_tuner_settings s;
+    bool paper = false;  // "NAME-paper": the paper's domain rule, applied after --set
+    int rigs = 1;        // evaluations in flight
 };
 
-/* The experiment options of the bench (--no-quantize, --face-value, --experiment rig|random,
- * --amplitude A, --signal white|prbs, --hold N): a is the option, v the next argument (NULL if
- * none). Returns 0 when a is not one of them, the arguments used (1 or 2), or −1 for a bad or
- * missing value. */
-int bench_experiment_option(const char *a, const char *v, bench_experiment *x);
+struct Opts {
+    std::string plant;
+    long runs = 10, iters = 30, seed = 1, jobs = 0;
+    const char *out = nullptr, *stats = nullptr;
+    std::vector<Method> methods;
+    bool quiet = false, verbose = false, identify = false;
+    bench_experiment x;     // the system-ID experiment (bench_experiment.h)
+    long batch = 0;         // --batch Q: every method also on Q rigs
+    double overhead = 0;    // --episode-overhead: seconds per episode beyond its ticks
+};
 
-/* The first u64 of the stream (a << 20) ^ b of seed: every seed of run a. */
-uint64_t bench_mix(uint64_t seed, uint64_t a, uint64_t b);
+// The q-quantile of v (linear interpolation); NaN when empty.
+double quantile(std::vector<double> v, double q);
+// Rows method,run,iter,value of the completed runs into o.out; 0 or 1 (message printed).
+int write_values(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
+// One row per (method, run) into o.stats; 0 or 1.
+int write_stats(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
+// The median η [25 %, 75 %] table, and rollouts / rejections per run.
+void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
+// --batch: the batched twins against the sequential methods (η at 20 and 40, wall-clock).
+void print_batch_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
 
-/* The plant's experiment (sim_record, seed) written as an LCM log, read back into id as gaintuned
- * reads its system-ID log (study_identify_log_calib: encoder logs with velocities rebuilt,
- * true-state logs at face value). id initialised and empty. A log identified at face value also
- * fills cal (may be NULL: the calibration's data) and sets *calibratable (may be NULL) to 1;
- * *seconds (may be NULL) gets the data recorded. 0, or 1 with *err. */
-int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experiment &x,
-                         gt_sysid *id, gt_calib *cal, int *calibratable, double *seconds,
-                         std::string *err);
-
-/* `gaintune bench PLANT --identify`: per run r of seed S, the experiment of the study's run r,
- * the MAP model against the plant's linearisation (sim_task_linearize, = `gaintune-sim
- * --linearize --dt DT`) and whether the MAP LQR completes the task on the run's evaluation
- * seed. Prints the summary; out (may be NULL) gets one row per run. 0, 1 on a failed run or
- * write, 2 on bad arguments. */
-int bench_identify(const char *plant, long runs, long seed, const bench_experiment &x,
-                   const char *out);
+}  // namespace study
 
 #endif

@@ -209,6 +209,7 @@ static daemon_result session(sess *s) {
     if (identify(s)) return DAEMON_FAILED;
     report_status(s, ST_DOMAIN);
     if (setup_tuner(s)) return DAEMON_FAILED;
+    if (c->n_rigs > 1) return multi_session(s);
     if (replay_open_journal(s)) return DAEMON_FAILED;
     if (s->j.n_evals >= c->evaluations) return report_finish(s);
     int r = connect_rig(s);
@@ -250,7 +251,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
         report_status(&s, ST_FAILED);
         snprintf(err, errcap, "%s", s.err);
     }
-    if (s.lk) daemon_wire_summary(&s.wire, s.diag);
+    if (s.lk && s.c->n_rigs <= 1) daemon_wire_summary(&s.wire, s.diag); /* one rig's counters */
     journal_close(&s.j);
     if (s.lk) link_close(s.lk);
     gt_tuner_destroy(s.tu);

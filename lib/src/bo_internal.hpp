@@ -7,6 +7,7 @@
 
 #include "gaintune/gt_bo.h"
 #include "gaintune/gt_opt.h"
+#include "bo_batch.hpp"
 
 namespace gt_bo_detail {
 
@@ -40,6 +41,7 @@ struct gt_bo {
     double xs[gt_bo_detail::DM], xb[gt_bo_detail::DM], tmp[gt_bo_detail::DM];
     gt_acq_params acq;
     gt_opt_work ow;
+    gt::BoBatch *batch;             // screening cache of batch suggestions (bo_batch.cpp)
     char msg[160];
 };
 
