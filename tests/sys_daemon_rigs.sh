@@ -122,12 +122,16 @@ check "3 rigs: evaluations ran on all three rigs" \
 
 # 2. gaintuned killed -9 at 10 points with evaluations in flight, restarted after each
 rm -f "$JOURNAL"
-kills=0; inflight=0; opens=""
+kills=0; inflight=0; opens=""; resumes=0
+# A start resumes (and says "replayed in completion order") when the journal already holds a
+# completed evaluation; a kill during the first episode (the MAP LQR) leaves none.
+journaled() { [ -f "$JOURNAL" ] && grep -q "^GTJ1 E " "$JOURNAL"; }
 SEED=${GT_SEED:-$$}
 RANDOM=$SEED
 echo "# kill points: seed $SEED (GT_SEED=$SEED repeats them)"
 for k in $(seq 10); do
   delay=$(awk -v r=$RANDOM 'BEGIN{printf "%.2f", 0.6 + 1.2 * r / 32767}')  # 0.6-1.8 s into each run
+  journaled && resumes=$((resumes + 1))
   "$BIN/gaintuned" --config "$CFG" >> "$OUT/d2.out" 2>> "$OUT/d2.err" &
   dp=$!
   sleep "$delay"
@@ -136,13 +140,15 @@ for k in $(seq 10); do
   o=$(open_intents); opens="$opens $o"
   [ "$o" -ge 3 ] && inflight=$((inflight + 1))
 done
+journaled && resumes=$((resumes + 1))
 timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d2f.out" 2>> "$OUT/d2.err"; rc=$?
 check "kill -9 x10: $kills kills, $inflight of them with evaluations in flight on all 3 rigs (in flight at each kill:$opens)" \
   '[ "$kills" -eq 10 ] && [ "$inflight" -ge 5 ]'
 check "kill -9 x10: the resumed session completes (exit $rc)" '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d2f.out")" =~ evaluations=$EVALS$ ]]'
 check "kill -9 x10: every evaluation exactly once in the final journal" evals_once
-check "kill -9 x10: every resume replayed in completion order" \
-  '[ "$(grep -c "replayed in completion order" "$OUT/d2.out" "$OUT/d2f.out" | awk -F: "{s+=\$2} END {print s}")" -ge 9 ]'
+replayed=$(cat "$OUT/d2.out" "$OUT/d2f.out" | grep -c "replayed in completion order")
+check "kill -9 x10: every resume replayed in completion order ($replayed of $resumes starts on a journal with evaluations)" \
+  '[ "$resumes" -ge 5 ] && [ "$replayed" -eq "$resumes" ]'
 
 # 3. one rig killed -9 mid-episode, started again 3 s later (a 24-evaluation session)
 rm -f "$JOURNAL"
