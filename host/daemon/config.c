@@ -1,5 +1,4 @@
 #include "config.h"
-#include "gaintune/gt_hash.h"
 
 #include <ini.h>
 #include <errno.h>
@@ -12,9 +11,12 @@
 
 #define DEF_LINK "lcm://udpm://239.255.76.67:7667?ttl=0"
 #define DEF_HORIZON 2500
-#define DEF_RECORD_EPISODES 5
-#define DEF_RECORD_STEPS 400
-#define DEF_INPUT_STD 1.0
+#define DEF_EXPERIMENTS 5
+#define DEF_EXCITE_TICKS 400
+#define DEF_AMPLITUDE 1.0
+#define DEF_EXCITE_SINES 8
+#define DEF_F_MIN_HZ 0.2
+#define DEF_F_MAX_HZ 10.0
 /* The tuning keys take gt_tuner_settings_default's values: one set of defaults for gaintuned and
  * the studies. */
 #define DEF_EVALUATIONS 20
@@ -30,10 +32,17 @@ void config_default(config *c) {
     c->rig_id = 1;
     c->horizon = DEF_HORIZON;
     c->lqr_cost = NAN;
-    c->record_episodes = DEF_RECORD_EPISODES;
-    c->record_steps = DEF_RECORD_STEPS;
-    c->input_std = DEF_INPUT_STD;
-    for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = INFINITY;
+    snprintf(c->excite_signal_name, sizeof c->excite_signal_name, "white");
+    c->excite_signal = 1; /* excite_t.signal: white */
+    for (int i = 0; i < GT_MAX_NU; ++i) c->excite_amplitude[i] = DEF_AMPLITUDE;
+    c->excite_seed = 1;
+    c->experiments = DEF_EXPERIMENTS;
+    c->excite_ticks = DEF_EXCITE_TICKS;
+    c->excite_hold = 1;
+    c->excite_sines = DEF_EXCITE_SINES;
+    c->excite_f_min_hz = DEF_F_MIN_HZ;
+    c->excite_f_max_hz = DEF_F_MAX_HZ;
+    for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = c->excite_limit[i] = INFINITY;
     c->evaluations = DEF_EVALUATIONS;
     gt_tuner_settings ts;
     gt_tuner_settings_default(&ts);
@@ -81,9 +90,19 @@ static const key keys[] = {
     {"task", "lqr_cost", K_DBL, F(lqr_cost)},
     {"sysid", "log", K_STR, F(sysid_log)},
     {"sysid", "record", K_BOOL, F(record)},
-    {"sysid", "record_episodes", K_INT, F(record_episodes)},
-    {"sysid", "record_steps", K_INT, F(record_steps)},
-    {"sysid", "input_std", K_DBL, F(input_std)},
+    {"sysid", "signal", K_STR, F(excite_signal_name)},
+    {"sysid", "amplitude", K_MAT, F(excite_amplitude)},
+    {"sysid", "seed", K_U64, F(excite_seed)},
+    {"sysid", "experiments", K_INT, F(experiments)},
+    {"sysid", "ticks", K_INT, F(excite_ticks)},
+    {"sysid", "hold_ticks", K_INT, F(excite_hold)},
+    {"sysid", "sines", K_INT, F(excite_sines)},
+    {"sysid", "f_min_hz", K_DBL, F(excite_f_min_hz)},
+    {"sysid", "f_max_hz", K_DBL, F(excite_f_max_hz)},
+    {"sysid", "x0", K_MAT, F(excite_x0)},
+    {"sysid", "x_limit", K_MAT, F(excite_limit)},
+    {"sysid", "gain", K_STR, F(excite_gain_file)},
+    {"sysid", "dt", K_DBL, F(sysid_dt)},
     {"sysid", "model_samples", K_INT, F(model_samples)},
     {"sysid", "state_window", K_MAT, F(state_window)},
     {"tuner", "method", K_METHOD, F(method)},
@@ -125,7 +144,7 @@ typedef struct pstate {
     int line;           /* current line (the reader counts) */
     int key_line[NKEYS];
     int last_key;       /* index of the key of the previous handler call, for continuation */
-    mat m[4];           /* x0, Q, R, state_window */
+    mat m[7];           /* x0, Q, R, state_window, [sysid] amplitude, x0, x_limit */
     int too_long_line;
     int rembo_dim_of_method; /* N of "method = remboN"; 0 = not given that way */
     char err[CONFIG_ERR_MAX];
@@ -147,6 +166,8 @@ static void fail(pstate *p, int line, const char *fmt, ...) {
 }
 
 static int mat_index(const key *k) {
+    if (!strcmp(k->section, "sysid") && strcmp(k->name, "state_window"))
+        return !strcmp(k->name, "amplitude") ? 4 : !strcmp(k->name, "x0") ? 5 : 6;
     if (!strcmp(k->name, "x0")) return 0;
     if (!strcmp(k->name, "Q")) return 1;
     if (!strcmp(k->name, "state_window")) return 3;
@@ -397,6 +418,21 @@ static int key_idx(const char *section, const char *name) {
 
 static void validate_ranges(pstate *p);
 
+/* [sysid] amplitude (one entry for every input, or nu), x0 and x_limit (nx). */
+static int check_excite_mats(pstate *p) {
+    config *c = &p->c;
+    const mat *a = &p->m[4];
+    if (KL("sysid", "amplitude") && a->rows == 1 && a->cols == 1) {
+        for (int i = 0; i < c->nu; ++i) c->excite_amplitude[i] = a->v[0];
+    } else if (check_mat(p, key_idx("sysid", "amplitude"), a, 1, c->nu, c->excite_amplitude,
+                         "[sysid] amplitude")) {
+        return -1;
+    }
+    return check_mat(p, key_idx("sysid", "x0"), &p->m[5], 1, c->nx, c->excite_x0, "[sysid] x0") ||
+           check_mat(p, key_idx("sysid", "x_limit"), &p->m[6], 1, c->nx, c->excite_limit,
+                     "[sysid] x_limit");
+}
+
 /* Sizes, matrices (shape, symmetry, signs), then the ranges. */
 static void validate(pstate *p) {
     config *c = &p->c;
@@ -419,6 +455,7 @@ static void validate(pstate *p) {
     if (check_mat(p, key_idx("sysid", "state_window"), &p->m[3], 1, c->nx, c->state_window,
                   "[sysid] state_window"))
         return;
+    if (check_excite_mats(p)) return;
     for (int i = 0; i < c->nx; ++i)
         if (!(c->state_window[i] > 0)) {
             fail(p, KL("sysid", "state_window"), "[sysid] state_window entries must be > 0");
@@ -459,9 +496,10 @@ static void validate_ranges(pstate *p) {
           "rig", "link", "[rig] link '%s' is not a URL (lcm://, serial://, can://, loop://, ...)", c->link);
     RANGE(!KL("task", "lqr_cost") || c->lqr_cost > 0, "task", "lqr_cost",
           "[task] lqr_cost must be > 0");
-    RANGE(c->record_episodes >= 1, "sysid", "record_episodes", "[sysid] record_episodes must be >= 1");
-    RANGE(c->record_steps >= 2, "sysid", "record_steps", "[sysid] record_steps must be >= 2");
-    RANGE(c->input_std > 0, "sysid", "input_std", "[sysid] input_std must be > 0");
+    char why[CONFIG_ERR_MAX - 64];
+    RANGE(c->sysid_dt >= 0, "sysid", "dt", "[sysid] dt must be >= 0 (0 = from the log's clock)");
+    const char *bad = config_excite_check(c, why, sizeof why);
+    if (bad) { fail(p, KL("sysid", bad), "%s", why); return; }
     RANGE(c->model_samples >= 10 && c->model_samples <= GT_MAX_K_SAMPLES, "sysid", "model_samples",
           "[sysid] model_samples must be in 10..%d", GT_MAX_K_SAMPLES);
     if (!c->sysid_log[0]) { fail(p, 0, "missing key [sysid] log"); return; }
@@ -536,53 +574,4 @@ int config_load_string(config *c, const char *text, const char *name, char *err,
     snprintf(p.c.path, sizeof p.c.path, "%s", name);
     p.s = text;
     return run(c, &p, err, errcap);
-}
-
-/* ---- fingerprint -------------------------------------------------------------------------- */
-
-typedef struct canon_buf { char *s; size_t cap, len; } canon_buf;
-
-static void cat(canon_buf *b, uint64_t *h, const char *fmt, ...) {
-    char tmp[512];
-    va_list ap;
-    va_start(ap, fmt);
-    int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
-    va_end(ap);
-    if (n < 0) return;
-    if ((size_t)n >= sizeof tmp) n = (int)sizeof tmp - 1;
-    *h = gt_fnv1a64(*h, tmp, (size_t)n);
-    if (b->s && b->len + (size_t)n + 1 < b->cap) {
-        memcpy(b->s + b->len, tmp, (size_t)n);
-        b->len += (size_t)n;
-        b->s[b->len] = 0;
-    }
-}
-
-static void cat_vec(canon_buf *b, uint64_t *h, const char *name, const double *v, int n) {
-    cat(b, h, "%s=", name);
-    for (int i = 0; i < n; ++i) cat(b, h, "%s%.17g", i ? "," : "", v[i]);
-    cat(b, h, ";");
-}
-
-uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
-    uint64_t h = GT_FNV1A64_BASIS;
-    canon_buf b = {canon, canoncap, 0};
-    if (canon && canoncap) canon[0] = 0;
-    cat(&b, &h, "rig_id=%u;nx=%d;nu=%d;horizon=%d;", c->rig_id, c->nx, c->nu, c->horizon);
-    cat_vec(&b, &h, "x0", c->x0, c->nx);
-    cat_vec(&b, &h, "Q", c->Q, c->nx * c->nx);
-    cat_vec(&b, &h, "R", c->R, c->nu * c->nu);
-    cat_vec(&b, &h, "window", c->state_window, c->nx);
-    cat(&b, &h, "log=%s;model_samples=%d;method=%s;beta=%.17g;gamma=%.17g;seed=%llu;",
-        c->sysid_log, c->model_samples, gt_tuner_method_name(c->method), c->beta, c->gamma,
-        (unsigned long long)c->seed);
-    if (isnan(c->penalty)) cat(&b, &h, "penalty=initial;");
-    else cat(&b, &h, "penalty=%.17g;", c->penalty);
-    /* only when set, so the fingerprints of configs without it stay what they were */
-    if (c->penalty_floor > 0) cat(&b, &h, "penalty_floor=%.17g;", c->penalty_floor);
-    cat(&b, &h, "k_abs_max=%.17g;scale=%d;vd_every=%d;rembo_dim=%d;", c->k_abs_max,
-        c->domain_scale_literal, c->vd_every, c->rembo_dim);
-    cat(&b, &h, "precheck=%d;threshold=%.17g;psamples=%d;", c->precheck, c->precheck_threshold,
-        c->precheck_samples);
-    return h;
 }

@@ -3,7 +3,10 @@
  * Every key, its unit and default is listed in docs/DAEMON.md; the sections are
  *   [rig]     link, rig_id, nx, nu, x0, horizon (steps)
  *   [task]    Q (nx x nx), R (nu x nu), lqr_cost (J of the nominal LQR on the true plant, for eta)
- *   [sysid]   log, record, record_episodes, record_steps, input_std, model_samples, state_window
+ *   [sysid]   log, model_samples, state_window; the excitation experiment gaintuned runs on the
+ *             rig when record = true and the log does not exist: record, signal, amplitude,
+ *             seed, experiments, ticks, hold_ticks, sines, f_min_hz, f_max_hz, x0, x_limit, gain;
+ *             dt (the control period for rebuilding velocities)
  *   [tuner]   method, beta, gamma, evaluations, seed, penalty, penalty_floor, k_abs_max,
  *             domain_scale, vd_every, rembo_dim
  *   [precheck] enabled, threshold, samples
@@ -47,10 +50,23 @@ typedef struct config {
     double lqr_cost;                  /* J_LQR for eta = (J - J_LQR)/J_LQR; NAN = unknown */
     /* [sysid] */
     char sysid_log[CONFIG_STR_MAX];   /* LCM log of rig-state messages */
-    int record;                       /* 1: ask the rig for the random-input experiment when the
-                                         log file does not exist yet, and write it there */
-    int record_episodes, record_steps;
-    double input_std;                 /* std of the random input during recording */
+    int record;                       /* 1: run the excitation on the rig through the link when
+                                         the log does not exist yet, recording it there */
+    char excite_signal_name[CONFIG_STR_MAX]; /* white | prbs | multisine */
+    int excite_signal;                /* its excite_t.signal (1, 2, 3) */
+    double excite_amplitude[GT_MAX_NU]; /* per input: white std, PRBS level, multisine bound */
+    uint64_t excite_seed;             /* experiment k (1-based) has signal seed seed + k - 1 */
+    int experiments, excite_ticks;    /* experiments, excitation ticks of each */
+    int excite_hold;                  /* white/PRBS: ticks each value is held */
+    int excite_sines;                 /* multisine: sinusoids per input, 1..16 */
+    double excite_f_min_hz, excite_f_max_hz; /* multisine band */
+    double excite_x0[GT_MAX_NX];      /* where each experiment starts (homing), default 0 */
+    double excite_limit[GT_MAX_NX];   /* stop when |x_i| > limit_i; +inf = the rig's limits */
+    char excite_gain_file[CONFIG_STR_MAX]; /* CSV of the dither gain (nu rows); "" = none */
+    int excite_has_gain;              /* 1: u = -K x + e (closed loop), else u = e */
+    double excite_K[GT_MAX_NX * GT_MAX_NU]; /* nu x nx, read from the file at load */
+    double sysid_dt;                  /* control period [s] for rebuilding velocities; 0 = from
+                                         the log's controller clock (rig_state_t t_us) */
     int model_samples;                /* posterior samples for domain selection and pre-check */
     double state_window[GT_MAX_NX];   /* use a transition only if |x_i| <= w_i at both ends;
                                          +inf (default) = every transition */
@@ -90,6 +106,11 @@ int config_load(config *c, const char *file, char *err, size_t errcap);
 
 /* Same, from a string; `name` stands for the file name in messages. */
 int config_load_string(config *c, const char *text, const char *name, char *err, size_t errcap);
+
+/* The [sysid] experiment keys (config_excite.c), checked after nx, nu and the matrices: reads
+ * the gain file into c. Returns NULL, or the name of the offending [sysid] key with why filled
+ * (a gain file's own errors name FILE:LINE). */
+const char *config_excite_check(config *c, char *why, size_t cap);
 
 /* 64-bit FNV-1a over a canonical text of every key that changes what a journaled (theta, J)
  * means: rig_id, nx, nu, x0, horizon, Q, R, sysid log path, model_samples, state_window, method, beta, gamma,

@@ -15,23 +15,25 @@
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_sysid.h"
 
-#define NEXT_EVALUATION (-1) /* evaluate(): go on with the next evaluation */
+#define NEXT_EVALUATION SESS_GO_ON /* evaluate(): go on with the next evaluation */
 
 /* ---- model, domain, optimiser ---------------------------------------------------------------- */
 
 static int identify(sess *s) {
     const config *c = s->c;
     if (access(c->sysid_log, R_OK) != 0)
-        return fail(s, "%s: no system-ID log (%s); record one first: `gaintune-sim --system "
-                    "furuta --record %s` for the simulated rig, or `gaintune record --link URL "
-                    "--out %s` while a rig runs its random-input experiment", c->sysid_log,
-                    strerror(errno), c->sysid_log, c->sysid_log);
+        return fail(s, "%s: no system-ID log (%s); set [sysid] record = true to run the "
+                    "excitation experiment on the rig through the link and record it there, or "
+                    "record one first (`gaintune-sim --system furuta --excite white --log %s "
+                    "--closed-loop ...` for the simulated rig)", c->sysid_log, strerror(errno),
+                    c->sysid_log);
     if (gt_sysid_init(&s->sid, c->nx, c->nu, NULL) != GT_OK)
         return fail(s, "sysid init: %s", s->sid.message);
     char e[RIG_LOG_ERR_MAX];
     rig_log_sysid_opts lo;
     rig_log_sysid_opts_default(&lo, c->nx);
     lo.rig_id = (int)c->rig_id;
+    lo.dt = c->sysid_dt;
     memcpy(lo.window, c->state_window, sizeof(double) * (size_t)c->nx);
     int rr = rig_log_identify(c->sysid_log, &lo, &s->sid, &s->log_stats, NULL, NULL, e, sizeof e);
     s->outside_window = s->sid.outside_window;
@@ -108,7 +110,7 @@ static int setup_tuner(sess *s) {
 /* ---- the session ----------------------------------------------------------------------------- */
 
 /* Opens the link and waits for the rig's first status: NEXT_EVALUATION when it is alive. */
-static int connect_rig(sess *s) {
+int daemon_connect_rig(sess *s) {
     const config *c = s->c;
     link_settings ls;
     link_settings_default(&ls);
@@ -205,13 +207,18 @@ static daemon_result session(sess *s) {
     const config *c = s->c;
     s->fingerprint = config_fingerprint(c, NULL, 0);
     report_status(s, ST_SYSID);
-    if (identify(s)) return DAEMON_FAILED;
+    int r = excite_before_sysid(s);
+    if (r != SESS_GO_ON) return (daemon_result)r;
+    if (identify(s)) return s->lk ? failed(s) : DAEMON_FAILED;
     report_status(s, ST_DOMAIN);
-    if (setup_tuner(s)) return DAEMON_FAILED;
-    if (replay_open_journal(s)) return DAEMON_FAILED;
-    if (s->j.n_evals >= c->evaluations) return report_finish(s);
-    int r = connect_rig(s);
-    if (r != NEXT_EVALUATION) return (daemon_result)r;
+    if (setup_tuner(s)) return s->lk ? failed(s) : DAEMON_FAILED;
+    if (replay_open_journal(s) || excite_journal(s)) return s->lk ? failed(s) : DAEMON_FAILED;
+    if (s->j.n_evals >= c->evaluations) {
+        daemon_result res = report_finish(s);
+        if (s->lk) rig_go_safe(s);
+        return res;
+    }
+    if (!s->lk && (r = daemon_connect_rig(s)) != NEXT_EVALUATION) return (daemon_result)r;
     report_status(s, ST_OPT);
     while (s->j.n_evals < c->evaluations) {
         if (stop_requested(s)) { rig_go_safe(s); return DAEMON_STOPPED; }

@@ -1,5 +1,6 @@
 /* gaintuned's session internals, shared by daemon.c (model, tuner, the evaluation loop),
- * daemon_rig.c (the rig session: heartbeats, gains, ack, report, retries), daemon_replay.c
+ * daemon_rig.c (the rig session: heartbeats, gains, ack, report, retries), daemon_excite.c
+ * (the excitation experiment recorded into the system-ID log), daemon_replay.c
  * (journal open, replay and resume) and daemon_report.c (status messages, progress lines,
  * summary, best K, plot). One sess per process (static storage: it holds the journal).
  * Functions returning int give 0 or -1 with s->err filled by fail().
@@ -11,6 +12,8 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <time.h>
+
+#include <lcm/eventlog.h>
 
 #include "daemon.h"
 #include "fwi_proto.h"
@@ -24,9 +27,23 @@
 enum { ST_IDLE = 0, ST_SYSID = 1, ST_DOMAIN = 2, ST_OPT = 3, ST_DONE = 4, ST_FAILED = 5 };
 /* rig_pump results and what it waits for */
 enum { P_GOT = 0, P_TIMEOUT, P_STOP, P_LINK };
-enum { W_STATUS, W_ACK, W_REPORT, W_SAFE };
+enum { W_STATUS, W_ACK, W_REPORT, W_SAFE, W_STATE_END };
 /* rig_run_episode results */
 enum { EP_DONE = 0, EP_REJECTED, EP_STOP, EP_FAIL, EP_CRASH };
+
+/* The excitation being recorded (daemon_excite.c). */
+typedef struct sess_rec {
+    lcm_eventlog_t *log;       /* the log's .part file while recording, else NULL */
+    int64_t seq, id;           /* the experiment in flight: sequence, experiment id */
+    int64_t end_tick;          /* its report's tick_end (-1 until the report) */
+    int seen_end;              /* the rig_state of the ending tick arrived */
+    long samples, total;       /* rig_state_t recorded: this experiment, all of them */
+    int64_t first_tick, last_tick; /* ticks of this experiment's first and last sample */
+    int write_failed;
+    int experiments;           /* experiments recorded */
+    int64_t seq_first, seq_last;
+    int recorded;              /* 1: this process recorded the log */
+} sess_rec;
 
 typedef struct sess {
     const config *c;
@@ -64,6 +81,7 @@ typedef struct sess {
     int64_t last_regress_ms;
     int regressions;
     link_msg msg;
+    sess_rec rec;
     char err[DAEMON_ERR_MAX];
 } sess;
 
@@ -106,6 +124,29 @@ int rig_pump(sess *s, int want, int timeout_ms);
 int rig_run_episode(sess *s, uint32_t eval, const double *z, const double *K, journal_eval *e);
 /* Heartbeats off (the rig's watchdog then goes SAFE); waits for SAFE in its status. */
 void rig_go_safe(sess *s);
+/* Encodes and sends one message (0, or -1 with s->err). */
+int rig_send_msg(sess *s, int type, const void *m);
+/* seq is now the one acks and reports count for (the previous one's answers are kept to spot
+ * a second rig answering for it). */
+void rig_begin_seq(sess *s, int64_t seq);
+/* After a transient refusal: waits up to 2 s for the rig to be IDLE. EP_DONE, EP_STOP, EP_FAIL. */
+int rig_wait_idle(sess *s);
+
+/* daemon.c */
+/* Opens the link and waits for the rig's first status: SESS_GO_ON, or how the session ends. */
+int daemon_connect_rig(sess *s);
+#define SESS_GO_ON (-1)
+
+/* daemon_excite.c */
+/* Before identification: checks a journaled log against the file, and when the log is missing
+ * and [sysid] record is on, runs the experiments on the rig (connecting it) and records the
+ * log. SESS_GO_ON, or how the session ends. */
+int excite_before_sysid(sess *s);
+/* After the journal is open: the S record of the log (once per journal). 0 or -1. */
+int excite_journal(sess *s);
+/* rig_pump's rig_state_t handler: records the experiment's ticks; 1 when want is W_STATE_END
+ * and the ending tick has arrived. */
+int excite_on_state(sess *s, int want);
 
 /* daemon_replay.c */
 /* Open (or resume) the journal and replay it, in order, through the fresh tuner. */

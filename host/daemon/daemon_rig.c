@@ -20,6 +20,8 @@ static int send_msg(sess *s, int type, const void *m) {
     return 0;
 }
 
+int rig_send_msg(sess *s, int type, const void *m) { return send_msg(s, type, m); }
+
 static int send_heartbeat(sess *s) {
     gtmsg_host_heartbeat_t hb;
     memset(&hb, 0, sizeof hb);
@@ -142,6 +144,7 @@ int rig_pump(sess *s, int want, int timeout_ms) {
         r = type == FWI_MSG_RIG_STATUS ? on_status(s, want)
             : type == FWI_MSG_ACK      ? on_ack(s, want)
             : type == FWI_MSG_REPORT   ? on_report(s, want)
+            : type == FWI_MSG_RIG_STATE ? (excite_on_state(s, want) ? P_GOT : KEEP_WAITING)
                                        : KEEP_WAITING;
         if (r != KEEP_WAITING) return r;
     }
@@ -159,6 +162,11 @@ static int new_sequence(sess *s, uint32_t eval, const double *z, int64_t *seq) {
         return EP_FAIL;
     }
     if (crash_here(s, DAEMON_CRASH_AFTER_INTENT, eval)) return EP_CRASH;
+    rig_begin_seq(s, *seq);
+    return EP_DONE;
+}
+
+void rig_begin_seq(sess *s, int64_t seq) {
     if (s->cur_seq) { /* remember the last answers: a different late one means two rigs */
         s->done_seq = s->cur_seq;
         s->done_have_ack = s->have_ack;
@@ -166,9 +174,8 @@ static int new_sequence(sess *s, uint32_t eval, const double *z, int64_t *seq) {
         s->done_have_report = s->have_report;
         s->done_report = s->report;
     }
-    s->cur_seq = *seq;
+    s->cur_seq = seq;
     s->have_ack = s->have_report = 0;
-    return EP_DONE;
 }
 
 /* Sends the gains until the rig acknowledges them (the same sequence each time). */
@@ -202,6 +209,8 @@ static int wait_idle(sess *s) {
     }
     return EP_DONE;
 }
+
+int rig_wait_idle(sess *s) { return wait_idle(s); }
 
 /* Waits for the report, re-sending the same sequence on silence. */
 static int wait_report(sess *s, uint32_t eval, int64_t seq, const double *K) {

@@ -164,6 +164,20 @@ int journal_append_end(journal *j, const char *reason, char *err, size_t errcap)
     return 0;
 }
 
+int journal_append_sysid(journal *j, const journal_sysid *r, char *err, size_t errcap) {
+    static lbuf b;
+    if (j->sysid.present) { seterr(err, errcap, "%s: the system-ID log is journaled already", j->path); return -1; }
+    b.n = 0; b.overflow = 0;
+    put(&b, MAGIC "S recorded=%d experiments=%d seq_first=%" PRIu32 " seq_last=%" PRIu32
+        " samples=%ld bytes=%ld fnv=%016" PRIx64, r->recorded ? 1 : 0, r->experiments,
+        r->seq_first, r->seq_last, r->samples, r->bytes, r->checksum);
+    if (emit(j, &b, err, errcap)) return -1;
+    j->sysid = *r;
+    j->sysid.present = 1;
+    if (r->seq_last > j->last_seq) j->last_seq = r->seq_last;
+    return 0;
+}
+
 /* ---- reading ------------------------------------------------------------------------------ */
 
 /* Field lookup in a record's body: " key=value" up to the next blank. */
@@ -321,6 +335,28 @@ static int parse_domain(reader *r, const char *body) {
     return 0;
 }
 
+static int parse_sysid(reader *r, const char *body) {
+    journal *j = r->j;
+    journal_sysid *y = &j->sysid;
+    uint64_t rec, ex, a, b, n, by;
+    char fnv[32];
+    if (y->present || get_u(body, "recorded", &rec) || get_u(body, "experiments", &ex) ||
+        get_u(body, "seq_first", &a) || get_u(body, "seq_last", &b) ||
+        get_u(body, "samples", &n) || get_u(body, "bytes", &by) ||
+        get_str(body, "fnv", fnv, sizeof fnv) || rec > 1 || a > UINT32_MAX || b > UINT32_MAX)
+        return MALFORMED;
+    y->present = 1;
+    y->recorded = (int)rec;
+    y->experiments = (int)ex;
+    y->seq_first = (uint32_t)a;
+    y->seq_last = (uint32_t)b;
+    y->samples = (long)n;
+    y->bytes = (long)by;
+    y->checksum = strtoull(fnv, NULL, 16);
+    if (y->seq_last > j->last_seq) j->last_seq = y->seq_last;
+    return 0;
+}
+
 static int parse_record(reader *r, const char *body, long off, int first) {
     journal *j = r->j;
     if (strncmp(body, MAGIC, 5) || !body[5] || body[6] != ' ') {
@@ -339,6 +375,7 @@ static int parse_record(reader *r, const char *body, long off, int first) {
     case 'I': rc = parse_intent(r, body, off); break;
     case 'E': rc = parse_eval(r, body, off); break;
     case 'D': rc = parse_domain(r, body); break;
+    case 'S': rc = parse_sysid(r, body); break;
     case 'X':
         if (get_str(body, "reason", j->end_reason, sizeof j->end_reason)) break;
         j->ended = 1;

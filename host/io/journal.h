@@ -1,5 +1,6 @@
 /* gaintuned's journal: the append-only, crash-safe record of one tuning session — header (H),
- * intent before a gains message is sent (I), evaluation (E), domain event (D), end (X); one
+ * the system-ID log it identified from (S), intent before a gains message is sent (I),
+ * evaluation (E), domain event (D), end (X); one
  * checksummed text line each (CRC-32/ISO-HDLC), vectors as %.17g. The format and the recovery
  * rules are in docs/DAEMON.md ("Journal format").
  * Durability: each append is one write() + fsync(); it returns once the record is on disk.
@@ -59,6 +60,17 @@ typedef struct journal_domain {
     double lo[GT_MAX_DIM], hi[GT_MAX_DIM]; /* the box in z after the event */
 } journal_domain;
 
+/* The system-ID log of the session (one S record, after the header). */
+typedef struct journal_sysid {
+    int present;                      /* an S record was read or written */
+    int recorded;                     /* 1: gaintuned ran the excitation and wrote the log */
+    int experiments;                  /* experiments recorded (0 when given) */
+    uint32_t seq_first, seq_last;     /* their sequence numbers (0 when given) */
+    long samples;                     /* rig_state_t recorded (0 when given) */
+    long bytes;                       /* the log's size */
+    uint64_t checksum;                /* FNV-1a 64 of the log's bytes */
+} journal_sysid;
+
 typedef struct journal_header {
     uint64_t fingerprint;             /* config_fingerprint() */
     int nx, nu, dim;
@@ -80,6 +92,7 @@ typedef struct journal {
     int ended;                        /* an X record was read or written */
     char end_reason[JOURNAL_REASON_MAX];
     long dropped_bytes;               /* bytes of a torn last record dropped at open */
+    journal_sysid sysid;              /* the S record, if any */
 } journal;
 
 /* Open PATH for appending: create it with header `h` if it does not exist (or is empty), or read
@@ -100,6 +113,8 @@ int journal_append_intent(journal *j, uint32_t seq, const double *z, int dim, ch
 int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t errcap);
 int journal_append_domain(journal *j, const journal_domain *d, char *err, size_t errcap);
 int journal_append_end(journal *j, const char *reason, char *err, size_t errcap);
+/* At most one S record per journal (a second is refused); its seq_last counts in last_seq. */
+int journal_append_sysid(journal *j, const journal_sysid *r, char *err, size_t errcap);
 
 void journal_close(journal *j);
 

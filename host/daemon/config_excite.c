@@ -1,0 +1,83 @@
+/* config_excite_check (config.h): the [sysid] keys of the excitation experiment gaintuned runs
+ * on the rig. The rig checks the message again against its own limits (input range, dt for the
+ * multisine band, state limits) and refuses it with a reason; these are the checks a config can
+ * fail without knowing the rig. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "config.h"
+#include "fwi_excite.h"
+#include "io/csv.h"
+
+static const char *gain_file(config *c, char *why, size_t cap) {
+    const char *f = c->excite_gain_file;
+    c->excite_has_gain = 0;
+    memset(c->excite_K, 0, sizeof c->excite_K);
+    if (!f[0] || !strcmp(f, "none")) return NULL;
+    /* only a session that records reads it: a config that identifies from a given log does
+     * not need the file to exist */
+    if (!c->record) return NULL;
+    int rows = 0, cols = 0;
+    char e[GT_CSV_ERR_CAP];
+    if (gt_csv_read_matrix(f, c->excite_K, GT_MAX_NU, GT_MAX_NX, &rows, &cols, e, sizeof e)) {
+        snprintf(why, cap, "[sysid] gain: %s", e);
+        return "gain";
+    }
+    if (rows != c->nu || cols != c->nx) {
+        snprintf(why, cap, "[sysid] gain: %s is %d x %d, expected nu x nx = %d x %d (u = -K x)",
+                 f, rows, cols, c->nu, c->nx);
+        return "gain";
+    }
+    for (int i = 0; i < rows * cols; ++i)
+        if (c->k_abs_max > 0 && fabs(c->excite_K[i]) > c->k_abs_max) {
+            snprintf(why, cap, "[sysid] gain: %s: |K| = %g at row %d, column %d exceeds [tuner] "
+                     "k_abs_max = %g", f, fabs(c->excite_K[i]), i / cols + 1, i % cols + 1,
+                     c->k_abs_max);
+            return "gain";
+        }
+    c->excite_has_gain = 1;
+    return NULL;
+}
+
+const char *config_excite_check(config *c, char *why, size_t cap) {
+    const char *sig = c->excite_signal_name;
+    if (!strcmp(sig, "white")) c->excite_signal = FWI_EXCITE_WHITE;
+    else if (!strcmp(sig, "prbs")) c->excite_signal = FWI_EXCITE_PRBS;
+    else if (!strcmp(sig, "multisine")) c->excite_signal = FWI_EXCITE_MULTISINE;
+    else {
+        snprintf(why, cap, "[sysid] signal = '%s' is not white, prbs or multisine", sig);
+        return "signal";
+    }
+    int any = 0;
+    for (int i = 0; i < c->nu; ++i) {
+        if (!(c->excite_amplitude[i] >= 0)) {
+            snprintf(why, cap, "[sysid] amplitude of input %d is %g: must be >= 0", i + 1,
+                     c->excite_amplitude[i]);
+            return "amplitude";
+        }
+        any |= c->excite_amplitude[i] > 0;
+    }
+    if (!any) {
+        snprintf(why, cap, "[sysid] amplitude is 0 for every input: nothing would excite the plant");
+        return "amplitude";
+    }
+#define NEED(cond, key, ...) do { if (!(cond)) { snprintf(why, cap, __VA_ARGS__); return key; } } while (0)
+    NEED(c->experiments >= 1 && c->experiments <= 1000, "experiments",
+         "[sysid] experiments must be in 1..1000");
+    NEED(c->excite_ticks >= 2, "ticks", "[sysid] ticks must be >= 2 (excitation ticks per experiment)");
+    NEED(c->excite_hold >= 1, "hold_ticks", "[sysid] hold_ticks must be >= 1");
+    NEED(c->excite_sines >= 1 && c->excite_sines <= FWI_EXCITE_MAX_SINES, "sines",
+         "[sysid] sines must be in 1..%d", FWI_EXCITE_MAX_SINES);
+    NEED(c->excite_f_min_hz > 0, "f_min_hz", "[sysid] f_min_hz must be > 0");
+    NEED(c->excite_f_max_hz >= c->excite_f_min_hz, "f_max_hz",
+         "[sysid] f_max_hz = %g is below f_min_hz = %g", c->excite_f_max_hz, c->excite_f_min_hz);
+    for (int i = 0; i < c->nx; ++i) {
+        NEED(c->excite_limit[i] > 0, "x_limit", "[sysid] x_limit entries must be > 0 (state %d is "
+             "%g)", i + 1, c->excite_limit[i]);
+        NEED(fabs(c->excite_x0[i]) <= c->excite_limit[i], "x0", "[sysid] x0: state %d = %g is "
+             "outside x_limit %g", i + 1, c->excite_x0[i], c->excite_limit[i]);
+    }
+#undef NEED
+    return gain_file(c, why, cap);
+}

@@ -1,0 +1,59 @@
+/* config_fingerprint (config.h): the canonical text of the keys that change what a journaled
+ * (theta, J) means, hashed with FNV-1a 64. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "config.h"
+#include "gaintune/gt_hash.h"
+
+/* ---- fingerprint -------------------------------------------------------------------------- */
+
+typedef struct canon_buf { char *s; size_t cap, len; } canon_buf;
+
+static void cat(canon_buf *b, uint64_t *h, const char *fmt, ...) {
+    char tmp[512];
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
+    va_end(ap);
+    if (n < 0) return;
+    if ((size_t)n >= sizeof tmp) n = (int)sizeof tmp - 1;
+    *h = gt_fnv1a64(*h, tmp, (size_t)n);
+    if (b->s && b->len + (size_t)n + 1 < b->cap) {
+        memcpy(b->s + b->len, tmp, (size_t)n);
+        b->len += (size_t)n;
+        b->s[b->len] = 0;
+    }
+}
+
+static void cat_vec(canon_buf *b, uint64_t *h, const char *name, const double *v, int n) {
+    cat(b, h, "%s=", name);
+    for (int i = 0; i < n; ++i) cat(b, h, "%s%.17g", i ? "," : "", v[i]);
+    cat(b, h, ";");
+}
+
+uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
+    uint64_t h = GT_FNV1A64_BASIS;
+    canon_buf b = {canon, canoncap, 0};
+    if (canon && canoncap) canon[0] = 0;
+    cat(&b, &h, "rig_id=%u;nx=%d;nu=%d;horizon=%d;", c->rig_id, c->nx, c->nu, c->horizon);
+    cat_vec(&b, &h, "x0", c->x0, c->nx);
+    cat_vec(&b, &h, "Q", c->Q, c->nx * c->nx);
+    cat_vec(&b, &h, "R", c->R, c->nu * c->nu);
+    cat_vec(&b, &h, "window", c->state_window, c->nx);
+    cat(&b, &h, "log=%s;model_samples=%d;method=%s;beta=%.17g;gamma=%.17g;seed=%llu;",
+        c->sysid_log, c->model_samples, gt_tuner_method_name(c->method), c->beta, c->gamma,
+        (unsigned long long)c->seed);
+    if (isnan(c->penalty)) cat(&b, &h, "penalty=initial;");
+    else cat(&b, &h, "penalty=%.17g;", c->penalty);
+    /* only when set, so the fingerprints of configs without it stay what they were */
+    if (c->penalty_floor > 0) cat(&b, &h, "penalty_floor=%.17g;", c->penalty_floor);
+    if (c->sysid_dt > 0) cat(&b, &h, "sysid_dt=%.17g;", c->sysid_dt);
+    cat(&b, &h, "k_abs_max=%.17g;scale=%d;vd_every=%d;rembo_dim=%d;", c->k_abs_max,
+        c->domain_scale_literal, c->vd_every, c->rembo_dim);
+    cat(&b, &h, "precheck=%d;threshold=%.17g;psamples=%d;", c->precheck, c->precheck_threshold,
+        c->precheck_samples);
+    return h;
+}
