@@ -1,16 +1,20 @@
 #!/usr/bin/env bash
-# Sim-in-the-loop: a whole tuning session over real LCM on loopback — gaintune-sim (Qube Furuta)
-# is the rig, gaintuned the tuner. Also `make run` (with --run): the full 20-evaluation session
-# of configs/furuta_lcm.ini on the project's default URL, outputs left in build/run/.
+# Sim-in-the-loop: a whole tuning session over real LCM on loopback — gaintune-sim (Qube Furuta,
+# encoders and the firmware's estimator) is the rig, gaintuned the tuner: it runs the
+# closed-loop excitation on the rig through the link ([sysid] record = true), records the
+# rig_state_t stream into the system-ID log, identifies from it and tunes. Also `make run`
+# (with --run): the full 20-evaluation session of configs/furuta_lcm.ini on the project's
+# default URL, outputs left in build/run/.
 #
 # Test mode: a private port (no other run on this machine hears it), 6 evaluations, a temp dir;
-# checks the final line, the journal (every evaluation once, increasing sequences), the best-K
-# CSV and the PNG, and that both processes stop cleanly (SIGTERM to the sim, daemon exit 0).
+# checks the recording (every experiment, the log replays through lcm-logplayer), the final
+# line, the journal (every evaluation once, increasing sequences above the experiments'), the
+# best-K CSV and the PNG, and that both processes stop cleanly (SIGTERM to the sim, exit 0).
 set -u
 BIN=${BIN:-build/bin}
-# System ID from true states (sim/README.md: encoder-derived velocities over the short falls of
-# the Furuta experiment give a useless model); the rig itself keeps the Qube encoders.
-REC_FLAGS=${GT_REC_FLAGS:---no-quantize}
+# Diagnostic only: GT_REC_FLAGS=--no-quantize records the log beforehand from true states
+# (`gaintune-sim --record`), which no real rig can give; by default gaintuned records it.
+REC_FLAGS=${GT_REC_FLAGS:-}
 SIM_FLAGS=${GT_SIM_FLAGS:-}
 MODE=test
 [ "${1:-}" = "--run" ] && MODE=run
@@ -26,6 +30,7 @@ if [ "$MODE" = run ]; then
   JOURNAL=$OUT/furuta.journal
   PNG=$OUT/furuta_convergence.png
   BESTK=$OUT/furuta_best_K.csv
+  KNOM=$OUT/furuta_K_nominal.csv
   EVALS=20
   # a fresh session every time: an old journal would be resumed (or refused after a change)
   rm -f "$JOURNAL" "$PNG" "$BESTK" "$LOG"
@@ -38,13 +43,14 @@ else
   JOURNAL=$OUT/j.journal
   PNG=$OUT/conv.png
   BESTK=$OUT/best.csv
+  KNOM=$OUT/K_nominal.csv
   EVALS=${GT_SYS_EVALS:-6}
   CFG=$OUT/furuta.ini
   sed -e "s#^link = .*#link = lcm://$URL#" \
       -e "s#^log = .*#log = $LOG#" \
       -e "s#^path = .*#path = $JOURNAL#" \
       -e "s#^plot = .*#plot = $PNG#" \
-      -e "s#^best_k = .*#best_k = $BESTK#" \
+      -e "s#^best_k = .*#best_k = $BESTK#" -e "s#^gain = .*#gain = $KNOM#" \
       -e "s#^status_url = .*#status_url = $URL#" \
       -e "s#^evaluations = .*#evaluations = $EVALS#" -e "s#^horizon = .*#horizon = ${GT_SYS_HORIZON:-250}#" \
       configs/furuta_lcm.ini > "$CFG"
@@ -59,16 +65,17 @@ for b in gaintune-sim gaintuned gaintune; do
   [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
 done
 
-# 1. the random-input experiment (the rig's own program; see docs/DAEMON.md "Tools")
-if [ ! -s "$LOG" ]; then
-  echo "# recording the random-input experiment into $LOG"
+# 1. the dither gain of the closed-loop excitation: the rig's balance controller (the nominal
+# LQR of the true linearisation; on a Qube, the balance gain it already runs)
+"$BIN/gaintune-sim" --system furuta $SIM_FLAGS --lqr > "$KNOM"
+if [ -n "$REC_FLAGS" ] && [ ! -s "$LOG" ]; then
+  echo "# diagnostic: recording the system-ID log beforehand with gaintune-sim --record $REC_FLAGS"
   "$BIN/gaintune-sim" --system furuta $REC_FLAGS --record "$LOG" > "$OUT/record.out" 2>&1
   check "gaintune-sim --record wrote an LCM log" '[ -s "$LOG" ]'
 fi
 
-# J_LQR for eta: the nominal LQR (true linearisation) run once through the firmware controller
-"$BIN/gaintune-sim" --system furuta $SIM_FLAGS --lqr > "$OUT/K_lqr.csv" &&
-  JLQR=$("$BIN/gaintune-sim" --system furuta $SIM_FLAGS --episode --gains "$OUT/K_lqr.csv" | sed -n 's/^cost=\([^ ]*\) .*/\1/p')
+# J_LQR for eta: the nominal LQR run once through the firmware controller (encoders, estimator)
+JLQR=$("$BIN/gaintune-sim" --system furuta $SIM_FLAGS --episode --gains "$KNOM" | sed -n 's/^cost=\([^ ]*\) .*/\1/p')
 if [ "$MODE" = run ] && [ -n "${JLQR:-}" ]; then  # same horizon as the task only in run mode
   sed -i "s/^R = \(.*\)$/R = \1\nlqr_cost = $JLQR/" "$CFG"
   echo "# J_LQR (nominal LQR on the simulated plant) = $JLQR"
@@ -114,6 +121,30 @@ wait "$SIM"; sim_rc=$?
 [ -n "$MON" ] && { kill -TERM "$MON" 2>/dev/null; wait "$MON" 2>/dev/null; }
 
 check "gaintuned exit status 0 (got $rc)" '[ "$rc" -eq 0 ]'
+if [ -z "$REC_FLAGS" ]; then
+  NEXP=$(sed -n 's/^experiments = //p' "$CFG")
+  check "gaintuned ran all $NEXP experiments on the rig through the link and recorded them" \
+    '[ "$(grep -c "^excite [0-9]*/$NEXP seq=" "$OUT/gaintuned.out")" -eq "$NEXP" ] && [ -s "$LOG" ] && [ ! -e "$LOG.part" ]'
+  check "the journal names the recorded log (S record, recorded=1)" \
+    'grep -q "^GTJ1 S recorded=1 experiments=$NEXP " "$JOURNAL"'
+  SLAST=$(sed -n 's/^GTJ1 S .* seq_last=\([0-9]*\) .*/\1/p' "$JOURNAL")
+  check "gains sequences continue above the experiments' (last excite seq ${SLAST:-?})" \
+    '[ -n "$SLAST" ] && [ "$(grep "^GTJ1 E " "$JOURNAL" | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | head -1)" -gt "$SLAST" ]'
+  if [ "$MODE" = test ] && command -v lcm-logplayer > /dev/null && [ -x "$BIN/gaintune-linkcat" ]; then
+    # the recorded log is an lcm-logger log: lcm-logplayer replays it, a monitor decodes it
+    RURL="udpm://239.255.76.67:$((PORT + 1))?ttl=0"
+    "$BIN/gaintune-linkcat" --url "lcm://$RURL" --role monitor --recv --print > "$OUT/replay.out" 2>&1 &
+    RMON=$!
+    sleep 0.3
+    timeout 30 lcm-logplayer -s 4 -l "$RURL" "$LOG"
+    sleep 0.3
+    kill -TERM "$RMON" 2>/dev/null; wait "$RMON" 2>/dev/null
+    NREC=$(sed -n 's/^sysid: \([0-9]*\) rig_state_t of .*/\1/p' "$OUT/gaintuned.out")
+    NPLAY=$(grep -c "^GT_RIG_STATE" "$OUT/replay.out")
+    check "lcm-logplayer replays the recorded log: $NPLAY of $NREC rig_state_t decoded by a monitor" \
+      '[ -n "$NREC" ] && [ "$NPLAY" -ge $((NREC * 95 / 100)) ] && grep -q "^GT_EXCITE" "$OUT/replay.out"'
+  fi
+fi
 check "gaintune-sim stopped cleanly on SIGTERM (status $sim_rc)" '[ "$sim_rc" -eq 0 ]'
 [ -n "$RELAY" ] && check "gaintune-relay stopped cleanly on SIGTERM (status $relay_rc)" '[ "$relay_rc" -eq 0 ]'
 last=$(tail -n 1 "$OUT/gaintuned.out")

@@ -428,6 +428,7 @@ static int check_excite_mats(pstate *p) {
                          "[sysid] amplitude")) {
         return -1;
     }
+    if (!KL("sysid", "x0")) memcpy(c->excite_x0, c->x0, sizeof c->excite_x0); /* the task's */
     return check_mat(p, key_idx("sysid", "x0"), &p->m[5], 1, c->nx, c->excite_x0, "[sysid] x0") ||
            check_mat(p, key_idx("sysid", "x_limit"), &p->m[6], 1, c->nx, c->excite_limit,
                      "[sysid] x_limit");

@@ -60,7 +60,7 @@ typedef struct config {
     int excite_hold;                  /* white/PRBS: ticks each value is held */
     int excite_sines;                 /* multisine: sinusoids per input, 1..16 */
     double excite_f_min_hz, excite_f_max_hz; /* multisine band */
-    double excite_x0[GT_MAX_NX];      /* where each experiment starts (homing), default 0 */
+    double excite_x0[GT_MAX_NX];      /* where each experiment starts (homing); default [rig] x0 */
     double excite_limit[GT_MAX_NX];   /* stop when |x_i| > limit_i; +inf = the rig's limits */
     char excite_gain_file[CONFIG_STR_MAX]; /* CSV of the dither gain (nu rows); "" = none */
     int excite_has_gain;              /* 1: u = -K x + e (closed loop), else u = e */
