@@ -6,9 +6,9 @@
 # otherwise that case is reported as skipped.
 set -u
 BIN=${BIN:-build/bin}
-# System ID from true states (sim/README.md: encoder-derived velocities over the short falls of
-# the Furuta experiment give a useless model); the rig itself keeps the Qube encoders.
-REC_FLAGS=${GT_REC_FLAGS:---no-quantize}
+# The first session records the system-ID log through its link (tests/daemon_session.sh);
+# GT_REC_FLAGS=--no-quantize (a diagnostic) records true states beforehand instead.
+REC_FLAGS=${GT_REC_FLAGS:-}
 SIM_FLAGS=${GT_SIM_FLAGS:-}
 OUT=$(mktemp -d /tmp/gt_sys_daemon_can.XXXXXX)
 trap 'rm -rf "$OUT"' EXIT

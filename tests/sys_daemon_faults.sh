@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
 # Link faults: gaintuned ↔ gaintune-relay ↔ gaintune-sim over serial (pty pairs). The relay
 # drops, duplicates, corrupts (one flipped bit) and delays serial frames in both directions.
-# Checks: the session completes; every evaluation is journaled exactly once (duplicated and late
-# reports are never counted twice); sent sequences increase; and no corrupted gain was applied:
-# the simulator runs noise-free, so an episode's cost is a function of K alone, and every
-# journaled cost equals an offline rerun of the journaled K through the same firmware controller
-# (`gaintune-sim --episode`), to the last bit.
+# gaintuned first runs the closed-loop excitation through it and records the system-ID log
+# (lost rig_state_t frames split the experiments into shorter episodes; the log still
+# identifies), then tunes. Checks: the session completes; the rig ran every experiment and
+# every sent evaluation exactly once (re-sent excite and gains messages are duplicates);
+# every evaluation is journaled exactly once (duplicated and late reports are never counted
+# twice); sent sequences increase; and no corrupted gain was applied: the simulator runs
+# noise-free (encoders and estimator on, deterministic), so an episode's cost is a function of K
+# alone, and every journaled cost equals an offline rerun of the journaled K through the same
+# firmware controller (`gaintune-sim --episode`), to the last bit.
 set -u
 BIN=${BIN:-build/bin}
 OUT=$(mktemp -d /tmp/gt_sys_daemon_faults.XXXXXX)
@@ -16,7 +20,7 @@ cleanup() {
   wait 2>/dev/null; [ -n "${GT_KEEP:-}" ] || rm -rf "$OUT"
 }
 trap cleanup EXIT
-SIM_FLAGS="--no-quantize --noise 0"
+SIM_FLAGS="--noise 0"
 EVALS=${GT_SYS_EVALS:-4}
 n=0; failed=0
 ok()  { n=$((n + 1)); echo "ok $n - $1"; }
@@ -26,12 +30,13 @@ for b in gaintune-sim gaintuned gaintune-relay; do
   [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
 done
 
-"$BIN/gaintune-sim" --system furuta --no-quantize --record "$OUT/sysid.lcm" > /dev/null 2>&1
+"$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
 CFG=$OUT/faults.ini
 # the task's own horizon (5 s), so the offline rerun below is the same episode
 sed -e "s#^link = .*#link = serial://$OUT/host.pty?baud=115200#" -e "s#^log = .*#log = $OUT/sysid.lcm#" \
     -e "s#^path = .*#path = $OUT/j.journal#" -e "/^plot = /d" -e "/^status_url = /d" \
     -e "s#^best_k = .*#best_k = $OUT/best.csv#" -e "s#^evaluations = .*#evaluations = $EVALS#" \
+    -e "s#^gain = .*#gain = $OUT/K_nominal.csv#" \
     -e "s#^ack_timeout_ms = .*#ack_timeout_ms = 400#" -e "s#^report_timeout_ms = .*#report_timeout_ms = 8000#" \
     -e "s#^retries = .*#retries = 6#" configs/furuta_lcm.ini > "$CFG"
 
@@ -49,6 +54,12 @@ kill -TERM "$RELAY"; wait "$RELAY"; RELAY=""
 kill -TERM "$SIM"; wait "$SIM"; SIM=""
 J=$OUT/j.journal
 check "the session completes through the faults (exit $rc)" '[ "$rc" -eq 0 ]'
+NEXP=$(sed -n 's/^experiments = //p' "$CFG")
+check "gaintuned recorded the $NEXP experiments through the faults ($(sed -n 's/^sysid: \([0-9]*\) trans.*episodes.*/\1 transitions/p' "$OUT/d.out"))" \
+  '[ "$(grep -c "^excite [0-9]*/$NEXP seq=" "$OUT/d.out")" -eq "$NEXP" ] && grep -q "^GTJ1 S recorded=1 experiments=$NEXP " "$OUT/j.journal"'
+accepted=$(sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p' "$OUT/sim.out")
+check "the rig ran each experiment and each sent evaluation once ($accepted accepted)" \
+  '[ "$accepted" = "$((NEXP + $(grep "^GTJ1 E " "$OUT/j.journal" | grep -vc " seq=0 ")))" ]'
 for dir in to_rig to_host; do
   line=$(grep "^relay $dir " "$OUT/relay.out")
   check "relay $dir injected drops, duplicates and corruptions ($line)" \

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# A whole tuning session over serial on a real pseudo-terminal pair: gaintune-sim owns the pty
+# A whole tuning session over serial on a real pseudo-terminal pair, the excitation recorded
+# through it first (tests/daemon_session.sh): gaintune-sim owns the pty
 # (link pty://PATH: posix_openpt, raw mode, slave exposed at PATH) and gaintuned opens the slave
 # as serial://PATH?baud=115200 (termios raw). Frames are COBS + CRC-32 (firmware_iface).
 set -u
 BIN=${BIN:-build/bin}
-# System ID from true states (sim/README.md: encoder-derived velocities over the short falls of
-# the Furuta experiment give a useless model); the rig itself keeps the Qube encoders.
-REC_FLAGS=${GT_REC_FLAGS:---no-quantize}
+# The first session records the system-ID log through its link (tests/daemon_session.sh);
+# GT_REC_FLAGS=--no-quantize (a diagnostic) records true states beforehand instead.
+REC_FLAGS=${GT_REC_FLAGS:-}
 SIM_FLAGS=${GT_SIM_FLAGS:-}
 OUT=$(mktemp -d /tmp/gt_sys_daemon_serial.XXXXXX)
 trap 'rm -rf "$OUT"' EXIT
