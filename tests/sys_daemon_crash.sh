@@ -6,11 +6,14 @@
 # message per tick, so its receive backlog grows over a long session: see the report.) The final journal must hold every
 # evaluation exactly once, with strictly increasing sequence numbers, and the session completes.
 # A kill while a record is half-written leaves a torn last line: the next start drops it.
+# First the recording: gaintuned runs the closed-loop excitation through the link; a kill -9
+# and a SIGTERM in the middle of it leave no log (only LOG.part), the rig goes SAFE, and the
+# next start records again with new sequences; the kills then land in the tuning session.
 set -u
 BIN=${BIN:-build/bin}
-# System ID from true states (sim/README.md: encoder-derived velocities over the short falls of
-# the Furuta experiment give a useless model); the rig itself keeps the Qube encoders.
-REC_FLAGS=${GT_REC_FLAGS:---no-quantize}
+# Diagnostic only: GT_REC_FLAGS=--no-quantize records true states beforehand (gaintune-sim
+# --record) and skips the recording phase.
+REC_FLAGS=${GT_REC_FLAGS:-}
 SIM_FLAGS=${GT_SIM_FLAGS:-}
 OUT=$(mktemp -d /tmp/gt_sys_daemon_crash.XXXXXX)
 SIM=""; RELAY=""
@@ -26,6 +29,7 @@ CFG=$OUT/furuta.ini
 sed -e "s#^link = .*#link = serial://$OUT/host.pty?baud=115200#" -e "s#^log = .*#log = $OUT/sysid.lcm#" \
     -e "s#^path = .*#path = $OUT/j.journal#" -e "/^plot = /d" \
     -e "s#^best_k = .*#best_k = $OUT/best.csv#" -e "s#^status_url = .*#status_url = $URL#" \
+    -e "s#^gain = .*#gain = $OUT/K_nominal.csv#" \
     -e "s#^evaluations = .*#evaluations = $EVALS#" -e "s#^horizon = .*#horizon = ${GT_SYS_HORIZON:-250}#" \
     configs/furuta_lcm.ini > "$CFG"
 
@@ -34,14 +38,46 @@ ok()  { n=$((n + 1)); echo "ok $n - $1"; }
 bad() { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
 check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 
-"$BIN/gaintune-sim" --system furuta $REC_FLAGS --record "$OUT/sysid.lcm" > "$OUT/record.out" 2>&1
-check "random-input experiment recorded" '[ -s "$OUT/sysid.lcm" ]'
+"$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
+if [ -n "$REC_FLAGS" ]; then
+  "$BIN/gaintune-sim" --system furuta $REC_FLAGS --record "$OUT/sysid.lcm" > "$OUT/record.out" 2>&1
+  check "diagnostic: system-ID log recorded beforehand ($REC_FLAGS)" '[ -s "$OUT/sysid.lcm" ]'
+fi
 "$BIN/gaintune-sim" --system furuta $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
 SIM=$!
 for _ in $(seq 50); do [ -e "$OUT/rig.pty" ] && break; sleep 0.1; done
 "$BIN/gaintune-relay" --from "pty://$OUT/host.pty" --to "serial://$OUT/rig.pty?baud=115200" > "$OUT/relay.out" 2>&1 &
 RELAY=$!
 for _ in $(seq 50); do [ -e "$OUT/host.pty" ] && break; sleep 0.1; done
+
+LOG=$OUT/sysid.lcm
+if [ -z "$REC_FLAGS" ]; then
+  # kill -9 mid-recording (5 experiments of 1.14 s at real time take > 5.7 s)
+  "$BIN/gaintuned" --config "$CFG" > "$OUT/rk.out" 2> "$OUT/rk.err" &
+  D=$!
+  sleep 2.5
+  kill -9 "$D"; wait "$D" 2>/dev/null
+  check "kill -9 mid-recording leaves no log, only the partial $LOG.part ($(grep -c "^excite " "$OUT/rk.out") experiments done)" \
+    '[ ! -e "$LOG" ] && [ -s "$LOG.part" ] && [ ! -e "$OUT/j.journal" ]'
+  # SIGTERM mid-recording: heartbeats stop (the rig's watchdog ends the experiment), SAFE, exit 0
+  "$BIN/gaintuned" --config "$CFG" > "$OUT/rt.out" 2> "$OUT/rt.err" &
+  D=$!
+  sleep 2.5
+  kill -TERM "$D"; wait "$D"; trc=$?
+  check "SIGTERM mid-recording: exit 0, rig SAFE confirmed, no log (exit $trc: $(tail -n 1 "$OUT/rt.err"))" \
+    '[ "$trc" -eq 0 ] && grep -q "stopped by SIGTERM" "$OUT/rt.err" && grep -q "SAFE mode confirmed" "$OUT/rt.err" && [ ! -e "$LOG" ]'
+  # the next start records all of it; stop it once the journal names the log
+  "$BIN/gaintuned" --config "$CFG" > "$OUT/rec.out" 2> "$OUT/rec.err" &
+  D=$!
+  for _ in $(seq 200); do grep -qs "^GTJ1 S " "$OUT/j.journal" && break; sleep 0.1; done
+  kill -TERM "$D"; wait "$D"
+  check "a restart records the whole experiment again ($(grep -c "^excite " "$OUT/rec.out") experiments; seqs $(sed -n 's/^excite [0-9]*\/[0-9]* seq=\([0-9]*\) .*/\1/p' "$OUT/rec.out" | tr "\n" " "))" \
+    '[ -s "$LOG" ] && [ "$(grep -c "^excite " "$OUT/rec.out")" -eq "$(sed -n "s/^experiments = //p" "$CFG")" ]'
+  first_rec_seq=$(sed -n 's/^excite 1\/[0-9]* seq=\([0-9]*\) .*/\1/p' "$OUT/rec.out")
+  last_killed_seq=$(cat "$OUT/rk.out" "$OUT/rt.out" | sed -n 's/^excite [0-9]*\/[0-9]* seq=\([0-9]*\) .*/\1/p' | sort -n | tail -1)
+  check "its sequences are above the interrupted recordings' (first $first_rec_seq > ${last_killed_seq:-none})" \
+    '[ -n "$first_rec_seq" ] && [ "$first_rec_seq" -gt "${last_killed_seq:-0}" ]'
+fi
 
 # SIGTERM mid-session: the current write finishes, heartbeats stop, the rig enters SAFE, exit 0
 "$BIN/gaintuned" --config "$CFG" --quiet > "$OUT/term.out" 2> "$OUT/term.err" &
@@ -79,6 +115,8 @@ check "sent evaluations have distinct, increasing sequences (no report counted t
 check "intents without an evaluation were re-requested with new sequences" \
   '[ "$(grep -c "^GTJ1 I " "$J")" -ge "$(grep "^GTJ1 E " "$J" | grep -vc " seq=0 ")" ]'
 check "the journal ends with the session's end record" 'tail -n 1 "$J" | grep -q "^GTJ1 X "'
+check "one S record names the log, kept through every restart" \
+  '[ "$(grep -c "^GTJ1 S " "$J")" -eq 1 ] && { [ -n "$REC_FLAGS" ] || grep -q "^GTJ1 S recorded=1 " "$J"; }'
 check "every line of the journal carries a valid record (no torn line left)" \
   '"$BIN/gaintune" plot "$J" --out "$OUT/p.png" > /dev/null 2>&1 || ! command -v gnuplot > /dev/null'
 [ $failed -eq 0 ] || { echo "# final stderr:"; sed 's/^/# /' "$OUT/final.err"; }
