@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Bad configs and logs reach gaintuned: each gets one error line naming the file and the line
 # (configs) or the byte offset (logs), exit status 2 (config) or 1 (log), and no journal is
-# created or changed.
+# created or changed. Bad excitation settings are refused before anything is sent, and a
+# recording without a rig stops with no log written.
 set -u
 BIN=${BIN:-build/bin}
 OUT=$(mktemp -d /tmp/gt_sys_daemon_bad.XXXXXX)
@@ -14,7 +15,7 @@ bad() { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
 
 base() {  # a valid config using log $1
   sed -e "s#^log = .*#log = $1#" -e "s#^path = .*#path = $OUT/j.journal#" \
-      -e "/^plot = /d" -e "/^best_k = /d" -e "/^status_url = /d" \
+      -e "/^plot = /d" -e "/^best_k = /d" -e "/^status_url = /d" -e "s/^record = true/record = false/" \
       -e "s#^link = .*#link = lcm://udpm://239.255.76.67:$((20000 + $$ % 20000))?ttl=0#" \
       configs/furuta_lcm.ini
 }
@@ -46,6 +47,27 @@ expect "wrong dimensions" "$C" 2 "^gaintuned: $C:$ln: \[task\] R is 2 x 2, expec
 
 base "$LOG" | sed '/^x0 = /d' > "$C"
 expect "missing key" "$C" 2 "^gaintuned: $C: missing key \[rig\] x0$"
+
+# the excitation experiment's keys
+base "$LOG" | sed 's/^signal = .*/signal = chirp/' > "$C"
+ln=$(grep -n '^signal =' "$C" | cut -d: -f1)
+expect "unknown excitation signal" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] signal = 'chirp' is not white, prbs or multisine$"
+base "$LOG" | sed 's/^amplitude = .*/amplitude = [2, 1]/' > "$C"
+ln=$(grep -n '^amplitude =' "$C" | cut -d: -f1)
+expect "amplitude per input" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] amplitude is 1 x 2, expected 1 x 1"
+base "$LOG" | sed 's/^x_limit = .*/x_limit = [3, 0, 100, 100]/' > "$C"
+ln=$(grep -n '^x_limit =' "$C" | cut -d: -f1)
+expect "experiment state limit" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] x_limit entries must be > 0 \(state 2 is 0\)$"
+printf '1,2,3\n' > "$OUT/k3.csv"
+base "$LOG" | sed -e 's/^record = false/record = true/' -e "s#^gain = .*#gain = $OUT/k3.csv#" > "$C"
+ln=$(grep -n '^gain =' "$C" | cut -d: -f1)
+expect "dither gain of the wrong shape" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] gain: $OUT/k3.csv is 1 x 3, expected nu x nx = 1 x 4"
+base "$LOG" | sed -e 's/^record = false/record = true/' -e "s#^gain = .*#gain = $OUT/absent.csv#" > "$C"
+expect "missing dither gain file" "$C" 2 "^gaintuned: $C:[0-9]+: \[sysid\] gain: $OUT/absent.csv: cannot open"
+base "$OUT/rec.lcm" | sed -e 's/^record = false/record = true/' -e 's/^gain = .*/gain = none/' \
+  -e 's/^report_timeout_ms = .*/report_timeout_ms = 800/' > "$C"
+expect "recording with no rig on the link" "$C" 1 "^gaintuned: rig 1 silent: no rig_status on lcm://"
+if [ -e "$OUT/rec.lcm" ] || [ -e "$OUT/rec.lcm.part" ]; then bad "no rig: a log was written"; else ok "no rig: no log or .part written"; fi
 
 # logs: a truncated LCM log, a text file, a log of another message type
 be32() { printf "$(printf '\\x%02x\\x%02x\\x%02x\\x%02x' $(( ($1 >> 24) & 255 )) $(( ($1 >> 16) & 255 )) $(( ($1 >> 8) & 255 )) $(( $1 & 255 )))"; }
