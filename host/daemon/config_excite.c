@@ -75,8 +75,9 @@ const char *config_excite_check(config *c, char *why, size_t cap) {
     for (int i = 0; i < c->nx; ++i) {
         NEED(c->excite_limit[i] > 0, "x_limit", "[sysid] x_limit entries must be > 0 (state %d is "
              "%g)", i + 1, c->excite_limit[i]);
-        NEED(fabs(c->excite_x0[i]) <= c->excite_limit[i], "x0", "[sysid] x0: state %d = %g is "
-             "outside x_limit %g", i + 1, c->excite_x0[i], c->excite_limit[i]);
+        NEED(fabs(c->excite_x0[i]) <= c->excite_limit[i], "x_limit", "[sysid] x0 (default: [rig] "
+             "x0): state %d = %g is outside x_limit %g", i + 1, c->excite_x0[i],
+             c->excite_limit[i]);
     }
 #undef NEED
     return gain_file(c, why, cap);
