@@ -327,13 +327,22 @@ static void test_excitation_over_lcm_records_every_tick_then_tunes_and_resumes(v
     static rig r;
     rig_start(&r);
     write_config("amplitude = 3\nexperiments = 3\nticks = 200\ngain = GAIN");
-    char cmd[600], err[DAEMON_ERR_MAX] = "";
-    snprintf(cmd, sizeof cmd, "sed -i 's/^evaluations = 3/evaluations = 4/' %s", cfg_path);
+    char cmd[1200], err[DAEMON_ERR_MAX] = "";
+    /* ... and its convergence plot draws the nominal LQR's cost ([task] lqr_cost) */
+    snprintf(cmd, sizeof cmd, "sed -i -e 's/^evaluations = 3/evaluations = 4/' -e "
+             "'s/^R = .*/&\\nlqr_cost = 12.5/' %s && printf '[output]\\nplot = %s/c.png\\n' >> %s",
+             cfg_path, dir, cfg_path);
     assert_int_equal(system(cmd), 0);
+    snprintf(cmd, sizeof cmd, "cat > %s/plot.gp && printf png > %s/c.png", dir, dir);
+    setenv("GAINTUNE_GNUPLOT", cmd, 1);
     daemon_result res = run(err);
+    unsetenv("GAINTUNE_GNUPLOT");
     rig_stop(&r);
     if (res != DAEMON_DONE) fail_msg("resume: %s", err);
     assert_int_equal(r.n_excite_msgs, 0);
+    snprintf(cmd, sizeof cmd, "grep -q \"12.5 with lines .* title 'nominal LQR (J = 12.5)'\" "
+             "%s/plot.gp", dir);
+    assert_int_equal(system(cmd), 0);
     /* a re-recorded (here: changed) log is caught before anything else */
     FILE *f = fopen(log_path, "a");
     fputc('x', f);

@@ -88,7 +88,8 @@ daemon_result report_finish(sess *s) {
     if (write_best_k(s, be)) return DAEMON_FAILED;
     if (s->c->plot[0]) {
         char pe[600];
-        if (plot_journal(s->c->journal, s->c->plot, "gaintuned", pe, sizeof pe))
+        /* the nominal LQR's cost as the reference line when [task] lqr_cost gives it */
+        if (plot_journal_ref(s->c->journal, s->c->plot, "gaintuned", s->c->lqr_cost, pe, sizeof pe))
             fprintf(s->diag, "warning: %s (the session itself is complete)\n", pe);
     }
     int rejected = 0, aborted = 0;

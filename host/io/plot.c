@@ -58,6 +58,11 @@ static void q(char *dst, size_t cap, const char *s) {
 
 int plot_journal(const char *journal_path, const char *png, const char *title, char *err,
                  size_t cap) {
+    return plot_journal_ref(journal_path, png, title, NAN, err, cap);
+}
+
+int plot_journal_ref(const char *journal_path, const char *png, const char *title,
+                     double nominal_cost, char *err, size_t cap) {
     static journal j;
     char jerr[JOURNAL_ERR_MAX];
     if (journal_read(&j, journal_path, jerr, sizeof jerr)) {
@@ -80,6 +85,9 @@ int plot_journal(const char *journal_path, const char *png, const char *title, c
         if (j.evals[i].cost < lo) lo = j.evals[i].cost;
         if (j.evals[i].cost > hi) hi = j.evals[i].cost;
     }
+    int has_ref = isfinite(nominal_cost) && nominal_cost > 0;
+    if (has_ref && nominal_cost < lo) lo = nominal_cost;
+    if (has_ref && nominal_cost > hi) hi = nominal_cost;
     /* a log axis only pays off over a decade or more (gnuplot labels only its decades) */
     int logy = lo > 0 && hi / lo >= 10;
     for (int i = 0; i < j.n_evals; ++i) {
@@ -110,9 +118,14 @@ int plot_journal(const char *journal_path, const char *png, const char *title, c
     char qo[600], qd[600], qdom[600], qt[600];
     q(qo, sizeof qo, png);
     q(qd, sizeof qd, data);
-    char t[300];
-    snprintf(t, sizeof t, "%s (%s, %d evaluations, best %.6g)", title && *title ? title : journal_path,
-             j.h.method, j.n_evals, best);
+    char t[300], ref[200] = "", eta[40] = "";
+    if (has_ref) {
+        snprintf(eta, sizeof eta, ", eta %+.4f", (best - nominal_cost) / nominal_cost);
+        snprintf(ref, sizeof ref, ", %.17g with lines dt 2 lw 1.5 lc rgb '#555555' title "
+                 "'nominal LQR (J = %.6g)'", nominal_cost, nominal_cost);
+    }
+    snprintf(t, sizeof t, "%s (%s, %d evaluations, best %.6g%s)", title && *title ? title : journal_path,
+             j.h.method, j.n_evals, best, eta);
     q(qt, sizeof qt, t);
     int n = snprintf(script, sizeof script,
         "set terminal pngcairo noenhanced size %d,560 font 'sans,10'\n"
@@ -121,13 +134,13 @@ int plot_journal(const char *journal_path, const char *png, const char *title, c
         "set title %s\n"
         "set xlabel 'evaluation'\nset ylabel 'cost J'\n%sset grid\n"
         "set autoscale yfix\nset offsets 0, 0, graph 0.05, graph 0.05\n"
-        "set key top right\nset xrange [0:%d]\n"
+        "set key top right opaque\nset xrange [0:%d]\n"
         "plot %s using 1:($4==0?$2:1/0) with points pt 7 ps 1 lc rgb '#1f77b4' title 'evaluated', "
         "'' using 1:($4==1?$2:1/0) with points pt 2 ps 1.5 lc rgb '#d62728' title 'aborted (penalty)', "
         "'' using 1:($4==2?$2:1/0) with points pt 8 ps 1.5 lc rgb '#ff7f0e' title 'rejected (penalty)', "
-        "'' using 1:3 with steps lw 2 lc rgb '#2ca02c' title 'best so far'\n",
+        "'' using 1:3 with steps lw 2 lc rgb '#2ca02c' title 'best so far'%s\n",
         two_d ? 1200 : 800, qo, two_d ? "set multiplot layout 1,2\n" : "", qt,
-        logy ? "set logscale y\n" : "", j.n_evals + 1, qd);
+        logy ? "set logscale y\n" : "", j.n_evals + 1, qd, ref);
     if (two_d) {
         q(qdom, sizeof qdom, dom);
         n += snprintf(script + n, sizeof script - (size_t)n,
