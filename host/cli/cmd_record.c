@@ -3,14 +3,12 @@
  * Records the rig-state stream of a rig, over any link, into an LCM event log that
  * `gaintuned` ([sysid] log) and `gaintune sysid` read.
  *
- * Why it records but does not start the experiment: the wire protocol (firmware_iface/msg)
- * has no request for a random-input experiment — gains_t only ever commands u = -K x, and a
- * controller that accepted arbitrary open-loop input sequences from the host would defeat its
- * own validation (gain bound, state limits, watchdog). So the excitation is the rig's own
- * program: `gaintune-sim --system furuta --record LOG.lcm` runs it for the simulated rig (and
- * writes the log itself); on a real rig start its excitation mode and run this command to
- * capture the rig_state_t stream from any link (serial and CAN included). Host heartbeats are
- * sent meanwhile so the controller's watchdog stays fed.
+ * It only listens (and sends host heartbeats so the controller's watchdog stays fed): it
+ * starts nothing. The excitation experiment itself is an episode the host commands (excite_t,
+ * firmware_iface/PROTOCOL.md 6.6): gaintuned runs it through its link and records it when
+ * [sysid] record = true, and `gaintune-sim --excite` runs it on the simulated rig in process.
+ * This tool is for a stream something else drives (a rig's own program, another host), from
+ * any link (serial and CAN included).
  *
  * The log is written to LOG.lcm.part and renamed on success, so a log that exists is complete.
  * Stops after --samples rig_state_t messages (default 2000) or when none arrived for
@@ -46,9 +44,9 @@ int gt_cmd_record(int argc, char **argv) {
     }
     if (!url || !out || samples < 2 || timeout_ms < 1) {
         fprintf(stderr, "usage: gaintune record --link URL --out LOG.lcm [--rig N] [--samples N] "
-                        "[--timeout-ms T]\n  (records the rig_state_t stream while the rig runs its "
-                        "own random-input experiment;\n   for the simulated rig use gaintune-sim "
-                        "--record LOG.lcm)\n");
+                        "[--timeout-ms T]\n  (records the rig_state_t stream of a rig; to run "
+                        "the excitation experiment\n   on a rig and record it, use gaintuned with "
+                        "[sysid] record = true)\n");
         return 2;
     }
     char part[1024];
@@ -104,7 +102,7 @@ int gt_cmd_record(int argc, char **argv) {
     link_close(lk);
     if (!rc && got == 0) {
         fprintf(stderr, "record: no rig_state_t from rig %ld on %s within %ld ms (is the rig "
-                        "running its random-input experiment?)\n", rig, url, timeout_ms);
+                        "streaming on that link?)\n", rig, url, timeout_ms);
         rc = 1;
     }
     if (rc) { unlink(part); return rc; }
