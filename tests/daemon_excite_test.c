@@ -478,9 +478,6 @@ static void test_bad_experiment_keys_are_refused_naming_the_line(void **s) {
                                "outside x_limit 0.4"},
         {"amplitude = -1", "t.ini:16: [sysid] amplitude of input 1 is -1: must be >= 0"},
         {"experiments = 0", "t.ini:16: [sysid] experiments must be in 1..1000"},
-        {"gain = GAIN\n[tuner]\nk_abs_max = 20", "t.ini:16: [sysid] gain: " /* + path */},
-        {"gain = GAIN\n[tuner]\nk_abs_max = 20", "|K| = 60 at row 1, column 1 exceeds [tuner] "
-                                                  "k_abs_max = 20"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         write_config(cases[i].sysid);
@@ -489,6 +486,14 @@ static void test_bad_experiment_keys_are_refused_naming_the_line(void **s) {
         assert_int_equal(config_load(&c, cfg_path, e, sizeof e), -1);
         if (!strstr(e, cases[i].want)) fail_msg("'%s': got '%s', want '%s'", cases[i].sysid, e, cases[i].want);
     }
+    /* the gain file is read when the session records, before the rig is contacted */
+    write_config("gain = GAIN\n[tuner]\nk_abs_max = 20");
+    char err[DAEMON_ERR_MAX] = "";
+    assert_int_equal(run(err), DAEMON_FAILED);
+    if (!strstr(err, "t.ini:16: [sysid] gain: ") ||
+        !strstr(err, "|K| = 60 at row 1, column 1 exceeds [tuner] k_abs_max = 20"))
+        fail_msg("message: %s", err);
+    assert_int_not_equal(access(log_path, F_OK), 0);
 }
 
 int main(void) {

@@ -61,9 +61,9 @@ expect "experiment state limit" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] x_limit en
 printf '1,2,3\n' > "$OUT/k3.csv"
 base "$LOG" | sed -e 's/^record = false/record = true/' -e "s#^gain = .*#gain = $OUT/k3.csv#" > "$C"
 ln=$(grep -n '^gain =' "$C" | cut -d: -f1)
-expect "dither gain of the wrong shape" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] gain: $OUT/k3.csv is 1 x 3, expected nu x nx = 1 x 4"
+expect "dither gain of the wrong shape (read before anything is sent)" "$C" 1 "^gaintuned: $C:$ln: \[sysid\] gain: $OUT/k3.csv is 1 x 3, expected nu x nx = 1 x 4"
 base "$LOG" | sed -e 's/^record = false/record = true/' -e "s#^gain = .*#gain = $OUT/absent.csv#" > "$C"
-expect "missing dither gain file" "$C" 2 "^gaintuned: $C:[0-9]+: \[sysid\] gain: $OUT/absent.csv: cannot open"
+expect "missing dither gain file" "$C" 1 "^gaintuned: $C:[0-9]+: \[sysid\] gain: $OUT/absent.csv: cannot open"
 base "$OUT/rec.lcm" | sed -e 's/^record = false/record = true/' -e 's/^gain = .*/gain = none/' \
   -e 's/^report_timeout_ms = .*/report_timeout_ms = 800/' > "$C"
 expect "recording with no rig on the link" "$C" 1 "^gaintuned: rig 1 silent: no rig_status on lcm://"

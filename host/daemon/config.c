@@ -499,6 +499,7 @@ static void validate_ranges(pstate *p) {
           "[task] lqr_cost must be > 0");
     char why[CONFIG_ERR_MAX - 64];
     RANGE(c->sysid_dt >= 0, "sysid", "dt", "[sysid] dt must be >= 0 (0 = from the log's clock)");
+    c->excite_gain_line = KL("sysid", "gain");
     const char *bad = config_excite_check(c, why, sizeof why);
     if (bad) { fail(p, KL("sysid", bad), "%s", why); return; }
     RANGE(c->model_samples >= 10 && c->model_samples <= GT_MAX_K_SAMPLES, "sysid", "model_samples",

@@ -64,7 +64,7 @@ typedef struct config {
     double excite_limit[GT_MAX_NX];   /* stop when |x_i| > limit_i; +inf = the rig's limits */
     char excite_gain_file[CONFIG_STR_MAX]; /* CSV of the dither gain (nu rows); "" = none */
     int excite_has_gain;              /* 1: u = -K x + e (closed loop), else u = e */
-    double excite_K[GT_MAX_NX * GT_MAX_NU]; /* nu x nx, read from the file at load */
+    int excite_gain_line;             /* its line in the file (for the reader's messages) */
     double sysid_dt;                  /* control period [s] for rebuilding velocities; 0 = from
                                          the log's controller clock (rig_state_t t_us) */
     int model_samples;                /* posterior samples for domain selection and pre-check */
@@ -107,10 +107,13 @@ int config_load(config *c, const char *file, char *err, size_t errcap);
 /* Same, from a string; `name` stands for the file name in messages. */
 int config_load_string(config *c, const char *text, const char *name, char *err, size_t errcap);
 
-/* The [sysid] experiment keys (config_excite.c), checked after nx, nu and the matrices: reads
- * the gain file into c. Returns NULL, or the name of the offending [sysid] key with why filled
- * (a gain file's own errors name FILE:LINE). */
+/* The [sysid] experiment keys (config_excite.c), checked after nx, nu and the matrices.
+ * Returns NULL, or the name of the offending [sysid] key with why filled. */
 const char *config_excite_check(config *c, char *why, size_t cap);
+/* Reads the [sysid] gain file into K (nu x nx, row-major; zeros without a gain): the shape
+ * nu x nx and every |K_ij| <= k_abs_max. 0, or -1 with err naming the config's file:line and
+ * the CSV's own FILE:LINE:COL. */
+int config_excite_read_gain(const config *c, double *K, char *err, size_t cap);
 
 /* 64-bit FNV-1a over a canonical text of every key that changes what a journaled (theta, J)
  * means: rig_id, nx, nu, x0, horizon, Q, R, sysid log path, model_samples, state_window, method, beta, gamma,

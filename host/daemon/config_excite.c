@@ -10,34 +10,31 @@
 #include "fwi_excite.h"
 #include "io/csv.h"
 
-static const char *gain_file(config *c, char *why, size_t cap) {
+int config_excite_read_gain(const config *c, double *K, char *err, size_t cap) {
     const char *f = c->excite_gain_file;
-    c->excite_has_gain = 0;
-    memset(c->excite_K, 0, sizeof c->excite_K);
-    if (!f[0] || !strcmp(f, "none")) return NULL;
-    /* only a session that records reads it: a config that identifies from a given log does
-     * not need the file to exist */
-    if (!c->record) return NULL;
+    memset(K, 0, sizeof(double) * GT_MAX_NX * GT_MAX_NU);
+    if (!c->excite_has_gain) return 0;
+    char at[CONFIG_STR_MAX + 16];
+    snprintf(at, sizeof at, "%s:%d", c->path, c->excite_gain_line);
     int rows = 0, cols = 0;
     char e[GT_CSV_ERR_CAP];
-    if (gt_csv_read_matrix(f, c->excite_K, GT_MAX_NU, GT_MAX_NX, &rows, &cols, e, sizeof e)) {
-        snprintf(why, cap, "[sysid] gain: %s", e);
-        return "gain";
+    if (gt_csv_read_matrix(f, K, GT_MAX_NU, GT_MAX_NX, &rows, &cols, e, sizeof e)) {
+        snprintf(err, cap, "%s: [sysid] gain: %s", at, e);
+        return -1;
     }
     if (rows != c->nu || cols != c->nx) {
-        snprintf(why, cap, "[sysid] gain: %s is %d x %d, expected nu x nx = %d x %d (u = -K x)",
-                 f, rows, cols, c->nu, c->nx);
-        return "gain";
+        snprintf(err, cap, "%s: [sysid] gain: %s is %d x %d, expected nu x nx = %d x %d (u = -K x)",
+                 at, f, rows, cols, c->nu, c->nx);
+        return -1;
     }
     for (int i = 0; i < rows * cols; ++i)
-        if (c->k_abs_max > 0 && fabs(c->excite_K[i]) > c->k_abs_max) {
-            snprintf(why, cap, "[sysid] gain: %s: |K| = %g at row %d, column %d exceeds [tuner] "
-                     "k_abs_max = %g", f, fabs(c->excite_K[i]), i / cols + 1, i % cols + 1,
+        if (fabs(K[i]) > c->k_abs_max) {
+            snprintf(err, cap, "%s: [sysid] gain: %s: |K| = %g at row %d, column %d exceeds "
+                     "[tuner] k_abs_max = %g", at, f, fabs(K[i]), i / cols + 1, i % cols + 1,
                      c->k_abs_max);
-            return "gain";
+            return -1;
         }
-    c->excite_has_gain = 1;
-    return NULL;
+    return 0;
 }
 
 const char *config_excite_check(config *c, char *why, size_t cap) {
@@ -80,5 +77,8 @@ const char *config_excite_check(config *c, char *why, size_t cap) {
              c->excite_limit[i]);
     }
 #undef NEED
-    return gain_file(c, why, cap);
+    /* the gain file is read when the session records (config_excite_read_gain): a config that
+     * identifies from a given log does not need it to exist */
+    c->excite_has_gain = c->excite_gain_file[0] && strcmp(c->excite_gain_file, "none");
+    return NULL;
 }

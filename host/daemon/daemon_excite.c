@@ -95,7 +95,7 @@ static void fill_excite(const sess *s, int k, gtmsg_excite_t *e) {
     e->has_gain = c->excite_has_gain;
     if (e->has_gain)
         for (int i = 0; i < c->nu; ++i)
-            for (int j = 0; j < c->nx; ++j) e->K[i][j] = c->excite_K[i * c->nx + j];
+            for (int j = 0; j < c->nx; ++j) e->K[i][j] = s->rec.K[i * c->nx + j];
 }
 
 /* What a refusal asks the user to change. */
@@ -153,7 +153,7 @@ static int start_experiment(sess *s, int k, gtmsg_excite_t *e) {
         if (r != EP_DONE) return r;
         if (!rc->seq_first) rc->seq_first = seq;
         rc->seq_last = seq;
-        log_msg(s, FWI_MSG_ACK, &s->ack);
+        if (s->have_ack) log_msg(s, FWI_MSG_ACK, &s->ack);
         if (s->have_report || s->ack.accepted) return EP_DONE;
         int why = s->ack.reason;
         if ((why == FWI_REASON_BUSY || why == FWI_REASON_NO_HEARTBEAT ||
@@ -204,7 +204,7 @@ static void print_experiment(sess *s, int k, const gtmsg_excite_t *e) {
                                                     : "completed");
     fprintf(s->out, "excite %d/%d seq=%" PRId64 " %s ticks=%d recorded=%ld end=%s%s\n", k,
             s->c->experiments, e->seq, s->c->excite_signal_name, rep->steps, s->rec.samples, why,
-            rep->abort_reason ? " (u = 0 from that tick; the data up to it is kept)" : "");
+            rep->abort_reason ? " (stopped by the rig; the data up to the stop is kept)" : "");
     fflush(s->out);
 }
 
@@ -320,6 +320,11 @@ int excite_before_sysid(sess *s) {
         return SESS_GO_ON;
     }
     if (!c->record) return SESS_GO_ON; /* identify() names the missing log */
+    char e[CONFIG_ERR_MAX];
+    if (config_excite_read_gain(c, s->rec.K, e, sizeof e)) { /* before anything is sent */
+        fail(s, "%s", e);
+        return DAEMON_FAILED;
+    }
     int r = daemon_connect_rig(s);
     if (r != SESS_GO_ON) return r;
     return record_log(s);

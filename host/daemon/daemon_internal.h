@@ -43,6 +43,7 @@ typedef struct sess_rec {
     int experiments;           /* experiments recorded */
     int64_t seq_first, seq_last;
     int recorded;              /* 1: this process recorded the log */
+    double K[GT_MAX_NX * GT_MAX_NU]; /* the dither gain ([sysid] gain), nu x nx */
 } sess_rec;
 
 typedef struct sess {
