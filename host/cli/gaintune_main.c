@@ -66,7 +66,7 @@ int main(int argc, char **argv) {
         {"lqr", gt_cmd_lqr, "discrete LQR gain from A, B, Q, R (CSV)"},
         {"sysid", gt_cmd_sysid, "Bayesian linear regression of a logged system"},
         {"domain", gt_cmd_domain, "independence or PCA domain from a model posterior"},
-        {"record", gt_cmd_record, "record a random-input experiment from a rig"},
+        {"record", gt_cmd_record, "record the rig_state_t stream of a rig (gaintuned runs the excitation)"},
         {"plot", gt_cmd_plot, "plot a journal or a bench CSV to PNG"},
         {"bench", cmd_bench, "benchmarks and paper studies"},
     };
