@@ -123,7 +123,8 @@ static void test_rig_on_a_link_acks_runs_and_reports(void **) {
     link_error err;
     link_t *l = link_open(c.url.c_str(), LINK_ROLE_HOST, &err);
     assert_non_null(l);
-    gtmsg_host_heartbeat_t hb = {1, 0, 0};
+    gtmsg_host_heartbeat_t hb{};
+    hb.rig_id = 1;
     const gtmsg_gains_t g = nominal_gains(5);
     bool got_ack = false, got_report = false, got_state = false;
     gtmsg_report_t rep;

@@ -38,6 +38,7 @@ void fwi_ctrl_config_default(fwi_ctrl_config *c)
     c->key_len = 0;
     c->state_decimation = 1;
     c->status_period_us = FWI_CTRL_DEFAULT_STATUS_PERIOD_US;
+    c->report_repeat_us = FWI_CTRL_DEFAULT_REPORT_REPEAT_US;
     c->seq_floor = 0;
 }
 
@@ -77,14 +78,17 @@ int fwi_ctrl_config_validate(const fwi_ctrl_config *c, const char **what)
     return FWI_OK;
 }
 
+/* An unused entry must be +0.0 bit for bit: -0.0 and NaN are not zero (PROTOCOL.md §2). */
+static int plus_zero(double v) { return v == 0.0 && !signbit(v); }
+
 int fwi_gains_check(const fwi_ctrl_config *cfg, const gtmsg_gains_t *g)
 {
     const int nx = cfg->n_x, nu = cfg->n_u;
     if (g->n_x != nx || g->n_u != nu) return FWI_REASON_DIMENSION;
     for (int i = 0; i < FWI_MAX_NU; i++)
         for (int j = 0; j < FWI_MAX_NX; j++)
-            if ((i >= nu || j >= nx) && g->K[i][j] != 0.0) return FWI_REASON_DIMENSION;
-    for (int j = nx; j < FWI_MAX_NX; j++) if (g->x0[j] != 0.0) return FWI_REASON_DIMENSION;
+            if ((i >= nu || j >= nx) && !plus_zero(g->K[i][j])) return FWI_REASON_DIMENSION;
+    for (int j = nx; j < FWI_MAX_NX; j++) if (!plus_zero(g->x0[j])) return FWI_REASON_DIMENSION;
     for (int i = 0; i < nu; i++) if (!all_finite(g->K[i], nx)) return FWI_REASON_NOT_FINITE;
     if (!all_finite(g->x0, nx)) return FWI_REASON_NOT_FINITE;
     for (int i = 0; i < nu; i++)
@@ -99,7 +103,7 @@ int fwi_gains_check(const fwi_ctrl_config *cfg, const gtmsg_gains_t *g)
 
 static int any_nonzero(const double *v, int from, int to)
 {
-    for (int i = from; i < to; i++) if (v[i] != 0.0) return 1;
+    for (int i = from; i < to; i++) if (!plus_zero(v[i])) return 1;
     return 0;
 }
 

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include "config_key.h"
 
 #define DEF_LINK "lcm://udpm://239.255.76.67:7667?ttl=0"
 #define DEF_HORIZON 2500
@@ -81,6 +82,7 @@ typedef struct key {
 static const key keys[] = {
     {"rig", "link", K_STR, F(link)},
     {"rig", "rig_id", K_U32, F(rig_id)},
+    {"rig", "key_file", K_STR, F(key_file)},
     {"rig", "nx", K_INT, F(nx)},
     {"rig", "nu", K_INT, F(nu)},
     {"rig", "x0", K_MAT, F(x0)},
@@ -416,6 +418,13 @@ static int key_idx(const char *section, const char *name) {
 
 #define KL(s, n) p->key_line[key_idx(s, n)]
 
+/* [rig] key_file, read at load (config_key.h). */
+static void load_key(pstate *p) {
+    char why[CONFIG_ERR_MAX - 64];
+    if (config_key_read(p->c.key_file, p->c.key, &p->c.key_len, why, sizeof why))
+        fail(p, KL("rig", "key_file"), "[rig] key_file %s", why);
+}
+
 static void validate_ranges(pstate *p);
 
 /* [sysid] amplitude (one entry for every input, or nu), x0 and x_limit (nx). */
@@ -533,6 +542,7 @@ static void validate_ranges(pstate *p) {
           "[safety] retries must be in 0..100");
     RANGE(c->journal[0], "journal", "path", "[journal] path is empty");
 #undef RANGE
+    if (c->key_file[0]) load_key(p);
 }
 
 static int run(config *out, pstate *p, char *err, size_t errcap) {

@@ -16,6 +16,7 @@
 #include <lcm/eventlog.h>
 
 #include "daemon.h"
+#include "daemon_wire.h"
 #include "fwi_proto.h"
 #include "gaintune/gt_sysid.h"
 #include "gaintune/gt_tuner.h"
@@ -83,6 +84,7 @@ typedef struct sess {
     int regressions;
     link_msg msg;
     sess_rec rec;
+    daemon_wire wire;          /* signed session, report acks, rejected-input counters */
     char err[DAEMON_ERR_MAX];
 } sess;
 
