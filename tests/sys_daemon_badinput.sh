@@ -66,7 +66,7 @@ base "$LOG" | sed -e 's/^record = false/record = true/' -e "s#^gain = .*#gain = 
 expect "missing dither gain file" "$C" 1 "^gaintuned: $C:[0-9]+: \[sysid\] gain: $OUT/absent.csv: cannot open"
 base "$OUT/rec.lcm" | sed -e 's/^record = false/record = true/' -e 's/^gain = .*/gain = none/' \
   -e 's/^report_timeout_ms = .*/report_timeout_ms = 800/' > "$C"
-expect "recording with no rig on the link" "$C" 1 "^gaintuned: rig 1 silent: no rig_status on lcm://"
+expect "recording with no rig on the link" "$C" 1 "gaintuned: rig 1 silent: no rig_status on lcm://[^ ]* within 800 ms$"
 if [ -e "$OUT/rec.lcm" ] || [ -e "$OUT/rec.lcm.part" ]; then bad "no rig: a log was written"; else ok "no rig: no log or .part written"; fi
 
 # logs: a truncated LCM log, a text file, a log of another message type
