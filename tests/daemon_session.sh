@@ -5,21 +5,22 @@
 # later sessions identify from that log. GT_REC_FLAGS (a diagnostic, e.g. --no-quantize)
 # records it beforehand with gaintune-sim --record instead.
 #   session NAME RIG_URL DAEMON_URL EVALS [extra sed expressions for the config]
-# Needs: BIN, OUT (a scratch dir), ok/bad/check defined by the caller.
+# Needs: BIN, OUT (a scratch dir), ok/bad/check defined by the caller. SESSION_LOG: the log
+# (default $OUT/sysid.lcm); SIM_FLAGS: extra gaintune-sim flags for the rig.
 session() {
   local name=$1 rig_url=$2 daemon_url=$3 evals=$4; shift 4
-  local cfg=$OUT/$name.ini j=$OUT/$name.journal
-  sed -e "s#^link = .*#link = $daemon_url#" -e "s#^log = .*#log = $OUT/sysid.lcm#" \
+  local cfg=$OUT/$name.ini j=$OUT/$name.journal log=${SESSION_LOG:-$OUT/sysid.lcm}
+  sed -e "s#^link = .*#link = $daemon_url#" -e "s#^log = .*#log = $log#" \
       -e "s#^path = .*#path = $j#" -e "s#^plot = .*#plot = $OUT/$name.png#" \
       -e "s#^best_k = .*#best_k = $OUT/$name.csv#" -e "s#^gain = .*#gain = $OUT/K_nominal.csv#" -e "s#^status_url = .*#status_url = ${STATUS_URL:-udpm://239.255.76.67:$((20000 + ($$ + 313) % 20000))?ttl=0}#" \
       -e "s#^evaluations = .*#evaluations = $evals#" -e "s#^horizon = .*#horizon = ${GT_SYS_HORIZON:-250}#" \
       "$@" configs/furuta_lcm.ini > "$cfg"
   [ -s "$OUT/K_nominal.csv" ] || "$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
-  if [ -n "${REC_FLAGS:-}" ] && [ ! -s "$OUT/sysid.lcm" ]; then
-    "$BIN/gaintune-sim" --system furuta $REC_FLAGS --record "$OUT/sysid.lcm" > "$OUT/record.out" 2>&1
+  if [ -n "${REC_FLAGS:-}" ] && [ ! -s "$log" ]; then
+    "$BIN/gaintune-sim" --system furuta $REC_FLAGS --record "$log" > "$OUT/record.out" 2>&1
   fi
   local records=0
-  [ -s "$OUT/sysid.lcm" ] || records=1
+  [ -s "$log" ] || records=1
   "$BIN/gaintune-sim" --system furuta $SIM_FLAGS --link "$rig_url" --realtime > "$OUT/$name.sim.out" 2>&1 &
   local sim=$!
   sleep 0.3  # the rig creates the pty / listening socket first
@@ -34,7 +35,7 @@ session() {
     nexp=$(sed -n 's/^experiments = //p' "$cfg")
     accepted=$(sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p' "$OUT/$name.sim.out")
     check "$name: gaintuned ran the $nexp experiments on the rig through $daemon_url and recorded them" \
-      '[ "$(grep -c "^excite [0-9]*/$nexp seq=" "$OUT/$name.out")" -eq "$nexp" ] && [ -s "$OUT/sysid.lcm" ] && grep -q "^GTJ1 S recorded=1 experiments=$nexp " "$j"'
+      '[ "$(grep -c "^excite [0-9]*/$nexp seq=" "$OUT/$name.out")" -eq "$nexp" ] && [ -s "$log" ] && grep -q "^GTJ1 S recorded=1 experiments=$nexp " "$j"'
     check "$name: the rig accepted each experiment and each sent evaluation once ($accepted accepted)" \
       '[ "$accepted" = "$((nexp + $(grep "^GTJ1 E " "$j" | grep -vc " seq=0 ")))" ]'
   fi

@@ -17,4 +17,15 @@ bad() { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
 check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 . tests/daemon_session.sh
 session serial "pty://$OUT/rig.pty" "serial://$OUT/rig.pty?baud=115200" "${GT_SYS_EVALS:-5}"
+# a signed session (both sides hold the key): the excitation's excite_t are signed like gains
+if command -v xxd > /dev/null; then
+  (umask 077; head -c 32 /dev/urandom | xxd -p -c 64 > "$OUT/rig.key")
+  SESSION_LOG=$OUT/signed.lcm SIM_FLAGS="${SIM_FLAGS:-} --key-file $OUT/rig.key" \
+    session serial-signed "pty://$OUT/rig2.pty" "serial://$OUT/rig2.pty?baud=115200" 3 \
+    -e "s#^rig_id = 1#rig_id = 1\nkey_file = $OUT/rig.key#"
+  check "serial-signed: the rig refused nothing ($(sed -n 's/.*refused: //p' "$OUT/serial-signed.sim.out"))" \
+    'grep -q "refused: 0 crc, 0 framing, 0 oversize, 0 fingerprint, 0 foreign, 0 auth, 0 stale" "$OUT/serial-signed.sim.out"'
+else
+  n=$((n + 1)); echo "ok $n - # SKIP signed session: no xxd to make a key"
+fi
 exit $failed
