@@ -34,6 +34,10 @@ static void log_msg(sess *s, int type, const void *m) {
     if (n > 0) log_event(s, type, buf, (size_t)n);
 }
 
+void excite_log_sent(sess *s, const uint8_t *payload, size_t len) {
+    log_event(s, FWI_MSG_EXCITE, payload, len);
+}
+
 int excite_on_state(sess *s, int want) {
     sess_rec *r = &s->rec;
     if (!r->log || !r->seq) return 0;
@@ -118,7 +122,6 @@ static const char *refusal_hint(int reason) {
 static int send_until_acked(sess *s, int k, const gtmsg_excite_t *e) {
     for (int sends = 1;; ++sends) {
         if (rig_send_msg(s, FWI_MSG_EXCITE, e)) return EP_FAIL;
-        log_msg(s, FWI_MSG_EXCITE, e);
         int r = rig_pump(s, W_ACK, s->c->ack_timeout_ms);
         if (r == P_STOP) return EP_STOP;
         if (r == P_LINK) return EP_FAIL;

@@ -147,6 +147,8 @@ int daemon_connect_rig(sess *s);
 int excite_before_sysid(sess *s);
 /* After the journal is open: the S record of the log (once per journal). 0 or -1. */
 int excite_journal(sess *s);
+/* Records an excite_t payload as it went out (while recording). */
+void excite_log_sent(sess *s, const uint8_t *payload, size_t len);
 /* rig_pump's rig_state_t handler: records the experiment's ticks; 1 when want is W_STATE_END
  * and the ending tick has arrived. */
 int excite_on_state(sess *s, int want);

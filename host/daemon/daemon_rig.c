@@ -18,6 +18,7 @@ static int send_msg(sess *s, int type, const void *m) {
     if (daemon_wire_outgoing(&s->wire, type, buf, (size_t)n, now_ms())) return 0; /* held */
     if (link_send(s->lk, type, buf, (size_t)n) != GT_OK)
         return fail(s, "%s", link_last_error(s->lk));
+    if (type == FWI_MSG_EXCITE) excite_log_sent(s, buf, (size_t)n); /* as sent, tag included */
     return 0;
 }
 
