@@ -6,25 +6,66 @@
 
 #include "io/rig_log.h"
 
+namespace {
+
+struct CalibFeed {
+    gt_calib *cal;
+    long episode;
+};
+
+int feed_calib(void *user, long episode, const double *x, const double *u, const double *x_next) {
+    CalibFeed *f = static_cast<CalibFeed *>(user);
+    if (episode != f->episode) {
+        gt_calib_end_episode(f->cal);
+        f->episode = episode;
+    }
+    return gt_calib_add_transition(f->cal, x, u, x_next) == GT_OK ? 0 : 1;
+}
+
+}  // namespace
+
 extern "C" int study_identify_log(const char *path, int nx, int reconstruct, gt_sysid *id,
                                   char *err, size_t cap) {
+    return study_identify_log_calib(path, nx, reconstruct, id, nullptr, nullptr, err, cap);
+}
+
+extern "C" int study_identify_log_calib(const char *path, int nx, int reconstruct, gt_sysid *id,
+                                        gt_calib *cal, int *calibratable, char *err, size_t cap) {
     rig_log_sysid_opts lo;
     rig_log_sysid_opts_default(&lo, nx);
     lo.reconstruct = reconstruct;
     char e2[RIG_LOG_ERR_MAX];
-    if (rig_log_identify(path, &lo, id, nullptr, nullptr, nullptr, e2, sizeof e2)) {
+    double dt_used = 0;
+    if (calibratable) *calibratable = 0;
+    if (rig_log_identify(path, &lo, id, nullptr, &dt_used, nullptr, e2, sizeof e2)) {
         std::snprintf(err, cap, "%s", e2);
         return -1;
     }
+    if (!cal || dt_used != 0) return 0;  // rebuilt velocities: not calibrated (header)
+    gt_calib_reset(cal);
+    CalibFeed f{cal, -1};
+    if (rig_log_read(path, lo.rig_id, nx, gt_calib_nu(cal), feed_calib, &f, nullptr, e2, sizeof e2)) {
+        std::snprintf(err, cap, "calibration data: %s", e2);
+        return -1;
+    }
+    gt_calib_end_episode(cal);
+    if (calibratable) *calibratable = 1;
     return 0;
 }
 
 extern "C" int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,
                           const double *R, int iters, int horizon, study_episode_fn episode,
                           study_observe_fn observe, void *user, char *err, size_t cap) {
+    return study_tune_calibrated(s, post, nullptr, Q, R, iters, horizon, episode, observe, user, err, cap);
+}
+
+extern "C" int study_tune_calibrated(const gt_tuner_settings *s, const gt_sysid_post *post,
+                                     gt_calib *cal, const double *Q, const double *R, int iters,
+                                     int horizon, study_episode_fn episode,
+                                     study_observe_fn observe, void *user, char *err, size_t cap) {
     gt_status st;
     char e2[GT_TUNER_MESSAGE_CAP + 64];
-    gt_tuner *tu = gt_tuner_create(s, post, Q, R, &st, e2, sizeof e2);
+    gt_tuner *tu = gt_tuner_create_calibrated(s, post, cal, Q, R, &st, e2, sizeof e2);
     if (!tu) {
         std::snprintf(err, cap, "%s", e2);
         return -1;

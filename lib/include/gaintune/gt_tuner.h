@@ -12,6 +12,10 @@
  * tell allocate nothing. Not thread-safe; one tuner per session; the caller owns it.
  * Errors: gt_status (0 = OK); on failure the object is unchanged and gt_tuner_message() (or err
  * of gt_tuner_create) names what failed.
+ * K domain scale: the box is β standard deviations of the posterior's gain spread times c, the
+ * posterior scale: calibrated on the system-ID data when they are given (posterior_scale 0,
+ * gt_tuner_create_calibrated; gt_calib.h), set (posterior_scale > 0; 1 = the paper's rule),
+ * and 1 when no data were given. info.posterior_scale reports the c used.
  */
 #ifndef GT_TUNER_H
 #define GT_TUNER_H
@@ -20,6 +24,7 @@
 #include <stdint.h>
 
 #include "gaintune/gt_bo.h"
+#include "gaintune/gt_calib.h"
 #include "gaintune/gt_capacity.h"
 #include "gaintune/gt_kdomain.h"
 #include "gaintune/gt_lqr.h"
@@ -71,7 +76,18 @@ typedef enum gt_tuner_abort_cost {
 } gt_tuner_abort_cost;
 
 /* Defaults (docs/RESULTS.md, "choices study", measures these values). */
-#define GT_TUNER_DEFAULT_BETA 0.75            /* K-domain half-width, in posterior std */
+#define GT_TUNER_DEFAULT_BETA 2.0             /* K-domain half-width, in calibrated posterior std */
+#define GT_TUNER_PAPER_BETA 0.75              /* the paper's rule: in posterior std, c = 1 */
+#define GT_TUNER_DEFAULT_POSTERIOR_SCALE 0.0  /* 0: calibrate on the system-ID data */
+#define GT_TUNER_DEFAULT_CALIB_INFLATE 0
+#define GT_TUNER_DEFAULT_PRECHECK_CALIBRATED 0
+#define GT_TUNER_DEFAULT_DDA_MIN 0.0          /* DDA's step ∝ the gradient only (the paper's) */
+#define GT_TUNER_DEFAULT_GROW_SUCCESSES 0     /* growth on success off */
+#define GT_TUNER_DEFAULT_GROW_FRAC GT_BO_DEFAULT_GROW_FRAC
+#define GT_TUNER_DEFAULT_LS_SQRT_DIM 1        /* GP lengthscale prior × √d */
+#define GT_TUNER_DEFAULT_FLAT_REL 0.002       /* growth when flat: costs within 0.2 % */
+#define GT_TUNER_DEFAULT_FLAT_WINDOW 3
+#define GT_TUNER_DEFAULT_FLAT_FRAC 1.0        /* each face out by one width: width × 3 */
 #define GT_TUNER_DEFAULT_MODEL_SAMPLES 500
 #define GT_TUNER_DEFAULT_DDA_GAMMA 1.0
 #define GT_TUNER_DEFAULT_DDA_CAP 1.0
@@ -114,6 +130,21 @@ typedef struct gt_tuner_settings {
     double penalty_floor;        /* ≥ 0: lower bound of the penalty derived from an aborted
                                     initial episode (e.g. a multiple of the nominal design's
                                     cost), so a failure never looks cheaper than a good gain */
+    double posterior_scale;      /* c applied to the posterior's spread for the K domain:
+                                    0 = calibrated on the system-ID data (gt_calib.h; 1 when
+                                    none are given), > 0 = that c (1 = the paper's rule) */
+    int calib_inflate;           /* 1: K samples from the inflated posterior M + c·(draw − M);
+                                    0: K samples from the posterior, half-widths × c */
+    int precheck_calibrated;     /* 1: pre-check models from the inflated posterior */
+    gt_calib_settings calib;     /* the held-out prediction (folds, horizon, coverage, ...) */
+    double dda_min;              /* gt_bo dda_min: smallest DDA step, in box widths */
+    int grow_successes;          /* gt_bo grow_successes: growth on success (0: off) */
+    double grow_frac;            /* gt_bo grow_frac */
+    int grow_agree;              /* gt_bo grow_agree */
+    double flat_rel;             /* gt_bo flat_rel: growth when flat (0: off) */
+    int flat_window;             /* gt_bo flat_window */
+    double flat_frac;            /* gt_bo flat_frac */
+    int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
     uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
 } gt_tuner_settings;
 
@@ -148,9 +179,17 @@ typedef struct gt_tuner_info {
     int best_index;                  /* its evaluation number (−1 if none) */
     int kd_accepted, kd_drawn;       /* domain selection: accepted / drawn model samples */
     double log10_volume;             /* current search box, own coordinates (REMBO: its base box) */
+    int grow_events;                 /* growth-on-success events */
+    double posterior_scale;          /* c the K domain used (1 = the posterior as identified) */
+    int calibrated;                  /* 1: c came from gt_calib on the system-ID data */
+    gt_calib_result calib;           /* the calibration (zero unless calibrated) */
 } gt_tuner_info;
 
 void gt_tuner_settings_default(gt_tuner_settings *s);
+/* The paper's domain rule over the current settings: posterior as identified (c = 1),
+ * β = GT_TUNER_PAPER_BETA, DDA's step ∝ the gradient only, no growth on success or when flat, the GP's
+ * lengthscale prior not scaled with √d (the studies' "k-…-paper" methods). */
+void gt_tuner_settings_paper(gt_tuner_settings *s);
 /* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string). */
 GT_NODISCARD gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why);
 
@@ -176,6 +215,14 @@ typedef struct gt_tuner gt_tuner;
  * accepted samples, method dimension above GT_MAX_DIM, ...). */
 gt_tuner *gt_tuner_create(const gt_tuner_settings *s, const gt_sysid_post *post,
                           const double *Q, const double *R, gt_status *st, char *err, size_t cap);
+/* The same with the system-ID transitions (data may be NULL: no calibration). When
+ * settings.posterior_scale is 0 the posterior is calibrated on them with settings.calib
+ * (gt_calib_set_settings + gt_calib_run: data's settings and scratch are used, its
+ * transitions are not changed; data must have been created for at least those draws and
+ * starts). A calibration failure fails the create (GT_E_DATA, err says why). */
+gt_tuner *gt_tuner_create_calibrated(const gt_tuner_settings *s, const gt_sysid_post *post,
+                                     gt_calib *data, const double *Q, const double *R,
+                                     gt_status *st, char *err, size_t cap);
 void gt_tuner_destroy(gt_tuner *t);
 
 /* The next evaluation. Index 0 is the MAP LQR (GT_E_STATE if it is not runnable, unless
@@ -200,7 +247,7 @@ void gt_tuner_box(const gt_tuner *t, double *lo, double *hi);
 const gt_kdomain *gt_tuner_kdomain(const gt_tuner *t);
 /* MAP LQR K_MAP (nu × nx). */
 void gt_tuner_k_map(const gt_tuner *t, double *K);
-/* Pops the oldest DDA/VD event (1) or returns 0. */
+/* Pops the oldest DDA/VD/growth event (1) or returns 0. */
 int gt_tuner_next_event(gt_tuner *t, gt_bo_event *ev);
 /* P[ρ(A − BK) ≥ 1] over the pre-check models, for any K (nu × nx). */
 double gt_tuner_unstable_fraction(const gt_tuner *t, const double *K);
