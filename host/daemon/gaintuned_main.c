@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "config.h"
 #include "daemon.h"
@@ -57,9 +58,16 @@ int main(int argc, char **argv) {
         fprintf(stderr, "gaintuned: %s\n", err);
         return 1;
     }
-    if (r == DAEMON_STOPPED)
-        fprintf(stderr, "gaintuned: stopped by %s; the journal %s resumes the session\n",
-                stop_signal == SIGINT ? "SIGINT" : stop_signal == SIGTERM ? "SIGTERM" : "request",
-                cfg.journal);
+    if (r == DAEMON_STOPPED) {
+        const char *by = stop_signal == SIGINT    ? "SIGINT"
+                         : stop_signal == SIGTERM ? "SIGTERM"
+                                                  : "request";
+        if (access(cfg.journal, F_OK) == 0)
+            fprintf(stderr, "gaintuned: stopped by %s; the journal %s resumes the session\n", by,
+                    cfg.journal);
+        else /* stopped while recording the system-ID log: nothing to resume yet */
+            fprintf(stderr, "gaintuned: stopped by %s before the session began; run again to "
+                    "record %s and start\n", by, cfg.sysid_log);
+    }
     return 0;
 }
