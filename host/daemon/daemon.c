@@ -213,6 +213,15 @@ static daemon_result session(sess *s) {
     if (identify(s)) return s->lk ? failed(s) : DAEMON_FAILED;
     report_status(s, ST_DOMAIN);
     if (setup_tuner(s)) return s->lk ? failed(s) : DAEMON_FAILED;
+    if (c->n_rigs > 1) {
+        /* the experiments ran on the first rig; the rigs' session opens the link again */
+        if (s->lk) {
+            rig_go_safe(s);
+            link_close(s->lk);
+            s->lk = NULL;
+        }
+        return multi_session(s);
+    }
     if (replay_open_journal(s) || excite_journal(s)) return s->lk ? failed(s) : DAEMON_FAILED;
     if (s->j.n_evals >= c->evaluations) {
         daemon_result res = report_finish(s);
@@ -257,7 +266,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
         report_status(&s, ST_FAILED);
         snprintf(err, errcap, "%s", s.err);
     }
-    if (s.lk) daemon_wire_summary(&s.wire, s.diag);
+    if (s.lk && s.c->n_rigs <= 1) daemon_wire_summary(&s.wire, s.diag); /* one rig's counters */
     journal_close(&s.j);
     if (s.lk) link_close(s.lk);
     gt_tuner_destroy(s.tu);
