@@ -12,12 +12,6 @@
 
 #define DEF_LINK "lcm://udpm://239.255.76.67:7667?ttl=0"
 #define DEF_HORIZON 2500
-#define DEF_EXPERIMENTS 5
-#define DEF_EXCITE_TICKS 400
-#define DEF_AMPLITUDE 1.0
-#define DEF_EXCITE_SINES 8
-#define DEF_F_MIN_HZ 0.2
-#define DEF_F_MAX_HZ 10.0
 /* The tuning keys take gt_tuner_settings_default's values: one set of defaults for gaintuned and
  * the studies. */
 #define DEF_EVALUATIONS 20
@@ -33,17 +27,8 @@ void config_default(config *c) {
     c->rig_id = 1;
     c->horizon = DEF_HORIZON;
     c->lqr_cost = NAN;
-    snprintf(c->excite_signal_name, sizeof c->excite_signal_name, "white");
-    c->excite_signal = 1; /* excite_t.signal: white */
-    for (int i = 0; i < GT_MAX_NU; ++i) c->excite_amplitude[i] = DEF_AMPLITUDE;
-    c->excite_seed = 1;
-    c->experiments = DEF_EXPERIMENTS;
-    c->excite_ticks = DEF_EXCITE_TICKS;
-    c->excite_hold = 1;
-    c->excite_sines = DEF_EXCITE_SINES;
-    c->excite_f_min_hz = DEF_F_MIN_HZ;
-    c->excite_f_max_hz = DEF_F_MAX_HZ;
-    for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = c->excite_limit[i] = INFINITY;
+    config_excite_default(c);
+    for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = INFINITY;
     c->evaluations = DEF_EVALUATIONS;
     gt_tuner_settings ts;
     gt_tuner_settings_default(&ts);

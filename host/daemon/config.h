@@ -113,6 +113,8 @@ int config_load(config *c, const char *file, char *err, size_t errcap);
 /* Same, from a string; `name` stands for the file name in messages. */
 int config_load_string(config *c, const char *text, const char *name, char *err, size_t errcap);
 
+/* The [sysid] experiment keys' defaults (config_excite.c; config_default calls it). */
+void config_excite_default(config *c);
 /* The [sysid] experiment keys (config_excite.c), checked after nx, nu and the matrices.
  * Returns NULL, or the name of the offending [sysid] key with why filled. */
 const char *config_excite_check(config *c, char *why, size_t cap);

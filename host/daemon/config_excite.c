@@ -37,6 +37,27 @@ int config_excite_read_gain(const config *c, double *K, char *err, size_t cap) {
     return 0;
 }
 
+#define DEF_EXPERIMENTS 5
+#define DEF_EXCITE_TICKS 400
+#define DEF_AMPLITUDE 1.0
+#define DEF_EXCITE_SINES 8
+#define DEF_F_MIN_HZ 0.2
+#define DEF_F_MAX_HZ 10.0
+
+void config_excite_default(config *c) {
+    snprintf(c->excite_signal_name, sizeof c->excite_signal_name, "white");
+    c->excite_signal = FWI_EXCITE_WHITE;
+    for (int i = 0; i < GT_MAX_NU; ++i) c->excite_amplitude[i] = DEF_AMPLITUDE;
+    c->excite_seed = 1;
+    c->experiments = DEF_EXPERIMENTS;
+    c->excite_ticks = DEF_EXCITE_TICKS;
+    c->excite_hold = 1;
+    c->excite_sines = DEF_EXCITE_SINES;
+    c->excite_f_min_hz = DEF_F_MIN_HZ;
+    c->excite_f_max_hz = DEF_F_MAX_HZ;
+    for (int i = 0; i < GT_MAX_NX; ++i) c->excite_limit[i] = INFINITY; /* x0: zero, then [rig] x0 */
+}
+
 const char *config_excite_check(config *c, char *why, size_t cap) {
     const char *sig = c->excite_signal_name;
     if (!strcmp(sig, "white")) c->excite_signal = FWI_EXCITE_WHITE;

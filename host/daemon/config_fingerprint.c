@@ -49,6 +49,7 @@ uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
     else cat(&b, &h, "penalty=%.17g;", c->penalty);
     /* only when set, so the fingerprints of configs without it stay what they were */
     if (c->penalty_floor > 0) cat(&b, &h, "penalty_floor=%.17g;", c->penalty_floor);
+    if (c->sysid_dt > 0) cat(&b, &h, "sysid_dt=%.17g;", c->sysid_dt);
     cat(&b, &h, "k_abs_max=%.17g;scale=%d;vd_every=%d;rembo_dim=%d;", c->k_abs_max,
         c->domain_scale_literal, c->vd_every, c->rembo_dim);
     cat(&b, &h, "precheck=%d;threshold=%.17g;psamples=%d;", c->precheck, c->precheck_threshold,

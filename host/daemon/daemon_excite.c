@@ -330,6 +330,11 @@ int excite_before_sysid(sess *s) {
     }
     int r = daemon_connect_rig(s);
     if (r != SESS_GO_ON) return r;
+    /* a rig that has not heard a heartbeat yet is SAFE: let it see them before asking */
+    if (s->rig_mode != FWI_MODE_IDLE && (r = rig_wait_idle(s)) != EP_DONE) {
+        rig_go_safe(s);
+        return r == EP_STOP ? DAEMON_STOPPED : DAEMON_FAILED;
+    }
     return record_log(s);
 }
 
