@@ -50,10 +50,19 @@ write_cfg() { # $1 = rig ids
       -e "s#^plot = .*#plot = $OUT/furuta_rigs_convergence.png#" \
       -e "s#^best_k = .*#best_k = $OUT/furuta_rigs_best_K.csv#" \
       -e "s#^status_url = .*#status_url = $URL#" -e "s#^evaluations = .*#evaluations = $EVALS#" \
+      -e "s#^gain = .*#gain = $OUT/K_nominal.csv#" \
       -e "s#^horizon = .*#horizon = $HORIZON#" configs/furuta_lcm.ini > "$CFG"
 }
 write_cfg "$ids"
-[ -s "$LOG" ] || "$BIN/gaintune-sim" --system furuta --no-quantize --record "$LOG" > "$OUT/record.out" 2>&1
+"$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
+# The system-ID log from the rig's sensors: in run mode gaintuned records the closed-loop
+# excitation on rig 1 through the link ([sysid] record = true); the test's kills would land in
+# that recording, so test mode records the same excitation (from upright: gaintune-sim --excite
+# starts at x0 = 0) beforehand in process.
+if [ "$MODE" = test ] && [ ! -s "$LOG" ]; then
+  "$BIN/gaintune-sim" --system furuta --excite white --amplitude 2 --ticks 285 --runs 5 \
+    --closed-loop --limit 1=0.5236 --log "$LOG" > "$OUT/record.out" 2>&1
+fi
 
 SIMS=()
 start_rig() { # $1 = rig id; the pid goes to SIM_PID

@@ -383,7 +383,7 @@ daemon_result multi_session(sess *s) {
     memset(&M, 0, sizeof M);
     M.n = c->n_rigs;
     for (int i = 0; i < M.n; ++i) M.r[i].id = c->rig_ids[i];
-    if (replay_open_journal(s)) return DAEMON_FAILED;
+    if (replay_open_journal(s) || excite_journal(s)) return DAEMON_FAILED;
     /* every evaluation in flight when the journal stopped is run again, in ask order */
     static gt_tuner_query pend[GT_MAX_PENDING];
     int np = gt_tuner_pending(s->tu, pend, GT_MAX_PENDING);
