@@ -58,10 +58,19 @@ write_cfg() { # $1 = rig ids
       -e "s#^plot = .*#plot = $OUT/furuta_rigs_convergence.png#" \
       -e "s#^best_k = .*#best_k = $OUT/furuta_rigs_best_K.csv#" \
       -e "s#^status_url = .*#status_url = $URL#" -e "s#^evaluations = .*#evaluations = $EVALS#" \
+      -e "s#^gain = .*#gain = $OUT/K_nominal.csv#" \
       -e "s#^horizon = .*#horizon = $HORIZON#" configs/furuta_lcm.ini > "$CFG"
 }
 write_cfg "$ids"
-[ -s "$LOG" ] || "$BIN/gaintune-sim" --system furuta --no-quantize --record "$LOG" > "$OUT/record.out" 2>&1
+"$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
+# The system-ID log from the rig's sensors: in run mode gaintuned records the closed-loop
+# excitation on rig 1 through the link ([sysid] record = true); the test's kills would land in
+# that recording, so test mode records the same excitation (from upright: gaintune-sim --excite
+# starts at x0 = 0) beforehand in process.
+if [ "$MODE" = test ] && [ ! -s "$LOG" ]; then
+  "$BIN/gaintune-sim" --system furuta --excite white --amplitude 2 --ticks 285 --runs 5 \
+    --closed-loop --limit 1=0.5236 --log "$LOG" > "$OUT/record.out" 2>&1
+fi
 
 SIMS=()
 start_rig() { # $1 = rig id; the pid goes to SIM_PID (a rig still running as SIMS[$1] is stopped first)
@@ -131,12 +140,16 @@ check "3 rigs: evaluations ran on all three rigs" \
 
 # 2. gaintuned killed -9 at 10 points with evaluations in flight, restarted after each
 rm -f "$JOURNAL"
-kills=0; inflight=0; opens=""
+kills=0; inflight=0; opens=""; resumes=0
+# A start resumes (and says "replayed in completion order") when the journal already holds a
+# completed evaluation; a kill during the first episode (the MAP LQR) leaves none.
+journaled() { [ -f "$JOURNAL" ] && grep -q "^GTJ1 E " "$JOURNAL"; }
 SEED=${GT_SEED:-$$}
 RANDOM=$SEED
 echo "# kill points: seed $SEED (GT_SEED=$SEED repeats them)"
 for k in $(seq 10); do
   delay=$(awk -v r=$RANDOM 'BEGIN{printf "%.2f", 0.6 + 1.2 * r / 32767}')  # 0.6-1.8 s into each run
+  journaled && resumes=$((resumes + 1))
   "$BIN/gaintuned" --config "$CFG" >> "$OUT/d2.out" 2>> "$OUT/d2.err" &
   dp=$!
   sleep "$delay"
@@ -145,13 +158,15 @@ for k in $(seq 10); do
   o=$(open_intents); opens="$opens $o"
   [ "$o" -ge 3 ] && inflight=$((inflight + 1))
 done
+journaled && resumes=$((resumes + 1))
 timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d2f.out" 2>> "$OUT/d2.err"; rc=$?
 check "kill -9 x10: $kills kills, $inflight of them with evaluations in flight on all 3 rigs (in flight at each kill:$opens)" \
   '[ "$kills" -eq 10 ] && [ "$inflight" -ge 5 ]'
 check "kill -9 x10: the resumed session completes (exit $rc)" '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d2f.out")" =~ evaluations=$EVALS$ ]]'
 check "kill -9 x10: every evaluation exactly once in the final journal" evals_once
-check "kill -9 x10: every resume replayed in completion order" \
-  '[ "$(grep -c "replayed in completion order" "$OUT/d2.out" "$OUT/d2f.out" | awk -F: "{s+=\$2} END {print s}")" -ge 9 ]'
+replayed=$(cat "$OUT/d2.out" "$OUT/d2f.out" | grep -c "replayed in completion order")
+check "kill -9 x10: every resume replayed in completion order ($replayed of $resumes starts on a journal with evaluations)" \
+  '[ "$resumes" -ge 5 ] && [ "$replayed" -eq "$resumes" ]'
 
 # 3. one rig killed -9 mid-episode, started again 3 s later (a 24-evaluation session)
 rm -f "$JOURNAL"

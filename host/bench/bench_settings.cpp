@@ -59,6 +59,7 @@ bool bench_apply_set(gt_tuner_settings *s, const std::string &kv, std::string *e
     else if (k == "refit_full_every") s->refit_full_every = (int)x;
     else if (k == "precheck") s->precheck = (int)x;
     else if (k == "threshold") s->precheck_threshold = x;
+    else if (k == "filter_hz") s->precheck_filter_hz = x;
     else if (k == "samples") s->model_samples = (int)x;
     else if (k == "ab_beta") s->ab_beta = x;
     else if (k == "qr_decades") s->qr_decades = x;

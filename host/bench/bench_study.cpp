@@ -5,9 +5,13 @@
 //   1. task = sim_task_get(plant); plant with the sim's nominal process noise;
 //      K_LQR = the nominal LQR on the true linearisation; J_LQR = its cost on the evaluation
 //      noise seed e_r;
-//   2. a fresh random-input experiment (sim_record, seed x_r) written as an LCM log and read back
-//      with rig_log_read as gaintuned does (the same log for every method of run r, so methods
-//      are compared on the same data), system ID (gt_sysid, MNIW), posterior;
+//   2. a fresh system-ID experiment (sim_record, seed x_r) written as an LCM log and read back
+//      as gaintuned reads its log (bench_run_experiment; the same log for every method of run r,
+//      so methods are compared on the same data), system ID (gt_sysid, MNIW), posterior. Disk
+//      and Furuta: the rig's excitation experiment through the simulated Qube (sensors and
+//      estimator of the rig; white dither around the task's nominal LQR — the gain a rig ships
+//      with — 5.7 s in all for the Furuta, sim_record.h); cart-pole and quadcopter: their
+//      random-input experiments;
 //   3. tuner (seed t_r) for method m: domain selection (the posterior calibrated on the same
 //      log when it was identified at face value, gt_calib.h), the MAP LQR first, then BO;
 //      "NAME-paper" runs NAME with the paper's domain rule (gt_tuner_settings_paper);
@@ -22,7 +26,11 @@
 //      MAP LQR aborts, the penalty derived from it never undercuts the nominal design.
 // Diagnostics: --verbose prints each run's MAP model, K_MAP against the nominal K and how K_MAP
 // does on the task; --no-quantize records the system-ID log without the Qube encoders (a
-// diagnostic only: the studies keep the rig's sensors).
+// diagnostic only: the studies keep the rig's sensors); --experiment random|rig, --amplitude,
+// --signal and --hold choose the experiment; --face-value identifies the log as logged (no
+// velocities rebuilt: the old path); --identify measures the identification alone
+// (bench_experiment.h). Disk and Furuta pre-check the loop the rig runs (precheck_filter_hz =
+// the rig's 20 Hz velocity filter; --set filter_hz=0 for the plain ρ(A − BK)).
 // Rows `method,run,iter,value`. --stats FILE adds one row per (method, run): rollouts,
 // rejections, aborts, DDA events, dimension, wall time, the posterior scale c, growth events,
 // and how many pre-check rejections would have completed (each rejected gain's episode is run
@@ -64,11 +72,7 @@
 namespace {
 using namespace study;
 
-uint64_t mix(uint64_t seed, uint64_t a, uint64_t b) {
-    gt_rng r;
-    gt_rng_seed_stream(&r, seed, (a << 20) ^ b);
-    return gt_rng_u64(&r);
-}
+uint64_t mix(uint64_t seed, uint64_t a, uint64_t b) { return bench_mix(seed, a, b); }
 
 bool parse_long(const char *s, long lo, long hi, long *out) {
     char *end;
@@ -84,40 +88,6 @@ const char *default_methods(const std::string &plant) {
     if (plant == "cartpole") return "k-indep,k-pca,k-pca-dda,qr,ab";
     if (plant == "furuta") return "k-pca-dda,qr,ab,k-indep";
     return "k-indep,k-pca,k-indep-dda,k-pca-dda,rembo10,rembo20";
-}
-
-// The random-input experiment of the plant (sim_record: the paper's, values in sim/README.md)
-// written as an LCM log, then identified as gaintuned identifies its system-ID log
-// (study_identify_log → rig_log_identify): encoder logs with velocities rebuilt offline (the
-// plants without encoders log true states: face value);
-// --no-quantize logs true states and identifies them at face value (the diagnostic).
-// Face-value logs also fill cal (the calibration's data); rebuilt ones leave *calibratable 0.
-int experiment(const sim_task &task, uint64_t seed, int quantize, gt_sysid *id, gt_calib *cal,
-               int *calibratable, std::string *err) {
-    char path[] = "/tmp/gaintune-study-log-XXXXXX";
-    int fd = mkstemp(path);
-    if (fd < 0) { *err = std::string("experiment: mkstemp: ") + std::strerror(errno); return 1; }
-    close(fd);
-    sim_record_settings rs;
-    sim_record_settings_default(&rs);
-    rs.seed = seed;
-    rs.quantize = quantize;
-    char detail[256] = "";
-    gt_status st = sim_record(task.name, path, &rs, nullptr, detail);
-    int rc = 0;
-    if (st != GT_OK) {
-        *err = std::string("experiment: sim_record: ") + detail;
-        rc = 1;
-    } else {
-        char e2[RIG_LOG_ERR_MAX + 64];
-        if (study_identify_log_calib(path, task.nx, quantize ? RIG_LOG_AUTO : RIG_LOG_FACE_VALUE, id,
-                                     cal, calibratable, e2, sizeof e2)) {
-            *err = std::string("experiment: ") + e2;
-            rc = 1;
-        }
-    }
-    unlink(path);
-    return rc;
 }
 
 double rollout_cost(const sim_task &task, sim_plant *p, const double *K, uint64_t seed, bool *aborted) {
@@ -289,7 +259,7 @@ int prepare_run(Run &r, const char *pl, gt_sysid_post *post, gt_calib *cal, doub
     if (ab || !(r.J_lqr > 0)) { *err = "the nominal LQR does not complete the task"; return 1; }
     if ((st = gt_sysid_init(&id, r.task.nx, r.task.nu, nullptr)) != GT_OK) { *err = "sysid init"; return 1; }
     int calibratable = 0;
-    if (experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->quantize, &id, cal, &calibratable, err)) return 1;
+    if (bench_run_experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->x, &id, cal, &calibratable, nullptr, err)) return 1;
     if (!calibratable) gt_calib_reset(cal);  // rebuilt velocities: the tuner gets no data (c = 1)
     if ((st = gt_sysid_posterior(&id, post)) != GT_OK) { *err = std::string("sysid: ") + post->message; return 1; }
     return 0;
@@ -352,6 +322,7 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
     o.runs = (o.plant == "disk") ? 10 : 30;
     o.iters = (o.plant == "quadcopter") ? 50 : 30;
     o.jobs = sysconf(_SC_NPROCESSORS_ONLN);
+    o.x.kind = (o.plant == "disk" || o.plant == "furuta") ? SIM_RECORD_RIG_EXCITE : SIM_RECORD_RANDOM_INPUT;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         bool has = i + 1 < argc;
@@ -371,9 +342,14 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
         }
         else if (!std::strcmp(a, "--quiet")) o.quiet = true;
         else if (!std::strcmp(a, "--verbose")) o.verbose = true;
-        else if (!std::strcmp(a, "--no-quantize")) o.quantize = 0;
-        else {
-            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--batch Q [--episode-overhead S]] [--quiet] [--verbose] [--no-quantize])\n", argv[0], a);
+        else if (!std::strcmp(a, "--identify")) o.identify = true;
+        else if (int used = bench_experiment_option(a, has ? argv[i + 1] : nullptr, &o.x)) {
+            if (used < 0 && has) { ++i; goto bad; }
+            if (used < 0) goto incomplete;
+            i += used - 1;
+        } else {
+        incomplete:
+            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--batch Q [--episode-overhead S]] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify])\n", argv[0], a);
             return 2;
         }
         continue;
@@ -400,6 +376,8 @@ std::vector<std::string> split_list(const std::string &list) {
 // Methods: "name" or "label:name" (a label lets the choices study run one method twice), then
 // every --set applied to each, then validated. 0, or the exit code (message printed).
 int build_methods(Opts &o, const std::string &methods, const std::vector<std::string> &sets, const char *cmd) {
+    sim_task task;
+    if (sim_task_get(o.plant.c_str(), &task) != GT_OK) return 2;
     for (const std::string &tok : split_list(methods)) {
         Method m;
         gt_tuner_settings_default(&m.s);
@@ -419,6 +397,11 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
         // disk: vanilla BO on a large hand-set box, K_MAP ± [40 V/rad, 2 V·s/rad] (the nominal
         // gain is about [10, 0.4]: the box spans far more than the useful region).
         if (o.plant == "disk" && m.s.method == GT_TUNER_VANILLA) m.s.vanilla_half[0] = 40, m.s.vanilla_half[1] = 2;
+        // The Qube plants' pre-check judges the loop their rig runs: K on the estimator's states,
+        // velocities low-passed at the rig's filter (measured: same η, fewer aborted episodes,
+        // docs/RESULTS.md); --set filter_hz=0 turns it off.
+        m.s.precheck_dt = task.dt;
+        if (o.plant == "disk" || o.plant == "furuta") m.s.precheck_filter_hz = SIM_DEFAULT_VELOCITY_FILTER_HZ;
         o.methods.push_back(m);
     }
     if (o.methods.empty()) { std::fprintf(stderr, "bench %s: no method\n", cmd); return 2; }
@@ -520,6 +503,7 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     std::string methods;
     std::vector<std::string> sets;
     int rc = parse_args(argc, argv, o, methods, sets);
+    if (rc == 0 && o.identify) return bench_identify(o.plant.c_str(), o.runs, o.seed, o.x, o.out);
     if (rc == 0) rc = build_methods(o, methods, sets, argv[0]);
     if (rc) return rc;
     const long ntask = (long)o.methods.size() * o.runs;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_experiment.h"
 #include "gaintune/gt_tuner.h"
 
 namespace study {
@@ -29,8 +30,8 @@ struct Opts {
     long runs = 10, iters = 30, seed = 1, jobs = 0;
     const char *out = nullptr, *stats = nullptr;
     std::vector<Method> methods;
-    bool quiet = false, verbose = false;
-    int quantize = 1;
+    bool quiet = false, verbose = false, identify = false;
+    bench_experiment x;     // the system-ID experiment (bench_experiment.h)
     long batch = 0;         // --batch Q: every method also on Q rigs
     double overhead = 0;    // --episode-overhead: seconds per episode beyond its ticks
 };

@@ -1,5 +1,4 @@
 #include "config.h"
-#include "gaintune/gt_hash.h"
 
 #include <ini.h>
 #include <errno.h>
@@ -10,12 +9,10 @@
 #include <string.h>
 #include <strings.h>
 #include "config_key.h"
+#include "config_rigs.h"
 
 #define DEF_LINK "lcm://udpm://239.255.76.67:7667?ttl=0"
 #define DEF_HORIZON 2500
-#define DEF_RECORD_EPISODES 5
-#define DEF_RECORD_STEPS 400
-#define DEF_INPUT_STD 1.0
 /* The tuning keys take gt_tuner_settings_default's values: one set of defaults for gaintuned and
  * the studies. */
 #define DEF_EVALUATIONS 20
@@ -31,9 +28,7 @@ void config_default(config *c) {
     c->rig_id = 1;
     c->horizon = DEF_HORIZON;
     c->lqr_cost = NAN;
-    c->record_episodes = DEF_RECORD_EPISODES;
-    c->record_steps = DEF_RECORD_STEPS;
-    c->input_std = DEF_INPUT_STD;
+    config_excite_default(c);
     for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = INFINITY;
     c->evaluations = DEF_EVALUATIONS;
     gt_tuner_settings ts;
@@ -86,9 +81,19 @@ static const key keys[] = {
     {"task", "lqr_cost", K_DBL, F(lqr_cost)},
     {"sysid", "log", K_STR, F(sysid_log)},
     {"sysid", "record", K_BOOL, F(record)},
-    {"sysid", "record_episodes", K_INT, F(record_episodes)},
-    {"sysid", "record_steps", K_INT, F(record_steps)},
-    {"sysid", "input_std", K_DBL, F(input_std)},
+    {"sysid", "signal", K_STR, F(excite_signal_name)},
+    {"sysid", "amplitude", K_MAT, F(excite_amplitude)},
+    {"sysid", "seed", K_U64, F(excite_seed)},
+    {"sysid", "experiments", K_INT, F(experiments)},
+    {"sysid", "ticks", K_INT, F(excite_ticks)},
+    {"sysid", "hold_ticks", K_INT, F(excite_hold)},
+    {"sysid", "sines", K_INT, F(excite_sines)},
+    {"sysid", "f_min_hz", K_DBL, F(excite_f_min_hz)},
+    {"sysid", "f_max_hz", K_DBL, F(excite_f_max_hz)},
+    {"sysid", "x0", K_MAT, F(excite_x0)},
+    {"sysid", "x_limit", K_MAT, F(excite_limit)},
+    {"sysid", "gain", K_STR, F(excite_gain_file)},
+    {"sysid", "dt", K_DBL, F(sysid_dt)},
     {"sysid", "model_samples", K_INT, F(model_samples)},
     {"sysid", "state_window", K_MAT, F(state_window)},
     {"tuner", "method", K_METHOD, F(method)},
@@ -130,7 +135,7 @@ typedef struct pstate {
     int line;           /* current line (the reader counts) */
     int key_line[NKEYS];
     int last_key;       /* index of the key of the previous handler call, for continuation */
-    mat m[4];           /* x0, Q, R, state_window */
+    mat m[7];           /* x0, Q, R, state_window, [sysid] amplitude, x0, x_limit */
     int too_long_line;
     int rembo_dim_of_method; /* N of "method = remboN"; 0 = not given that way */
     char err[CONFIG_ERR_MAX];
@@ -152,6 +157,8 @@ static void fail(pstate *p, int line, const char *fmt, ...) {
 }
 
 static int mat_index(const key *k) {
+    if (!strcmp(k->section, "sysid") && strcmp(k->name, "state_window"))
+        return !strcmp(k->name, "amplitude") ? 4 : !strcmp(k->name, "x0") ? 5 : 6;
     if (!strcmp(k->name, "x0")) return 0;
     if (!strcmp(k->name, "Q")) return 1;
     if (!strcmp(k->name, "state_window")) return 3;
@@ -421,21 +428,23 @@ static void load_key(pstate *p) {
         fail(p, KL("rig", "key_file"), "[rig] key_file %s", why);
 }
 
-/* [rig] key_dir: one key per rig id (config_key.h); the first is also key/key_len. */
-static void load_key_dir(pstate *p) {
-    char why[CONFIG_ERR_MAX - 64];
-    config *c = &p->c;
-    if (c->key_file[0]) { fail(p, KL("rig", "key_dir"), "[rig] key_dir and key_file: set one of them"); return; }
-    if (config_key_dir_read(c->key_dir, c->rig_ids, c->n_rigs, c->rig_keys, c->rig_key_lens, why, sizeof why))
-        { fail(p, KL("rig", "key_dir"), "[rig] key_dir %s", why); return; }
-    memcpy(c->key, c->rig_keys[0], sizeof c->key);
-    c->key_len = c->rig_key_lens[0];
-    if (snprintf(c->key_file, sizeof c->key_file, "%s/rig%u.key", c->key_dir, c->rig_ids[0]) >=
-        (int)sizeof c->key_file)
-        snprintf(c->key_file, sizeof c->key_file, "[rig] key_dir");
-}
-
 static void validate_ranges(pstate *p);
+
+/* [sysid] amplitude (one entry for every input, or nu), x0 and x_limit (nx). */
+static int check_excite_mats(pstate *p) {
+    config *c = &p->c;
+    const mat *a = &p->m[4];
+    if (KL("sysid", "amplitude") && a->rows == 1 && a->cols == 1) {
+        for (int i = 0; i < c->nu; ++i) c->excite_amplitude[i] = a->v[0];
+    } else if (check_mat(p, key_idx("sysid", "amplitude"), a, 1, c->nu, c->excite_amplitude,
+                         "[sysid] amplitude")) {
+        return -1;
+    }
+    if (!KL("sysid", "x0")) memcpy(c->excite_x0, c->x0, sizeof c->excite_x0); /* the task's */
+    return check_mat(p, key_idx("sysid", "x0"), &p->m[5], 1, c->nx, c->excite_x0, "[sysid] x0") ||
+           check_mat(p, key_idx("sysid", "x_limit"), &p->m[6], 1, c->nx, c->excite_limit,
+                     "[sysid] x_limit");
+}
 
 /* Sizes, matrices (shape, symmetry, signs), then the ranges. */
 static void validate(pstate *p) {
@@ -459,6 +468,7 @@ static void validate(pstate *p) {
     if (check_mat(p, key_idx("sysid", "state_window"), &p->m[3], 1, c->nx, c->state_window,
                   "[sysid] state_window"))
         return;
+    if (check_excite_mats(p)) return;
     for (int i = 0; i < c->nx; ++i)
         if (!(c->state_window[i] > 0)) {
             fail(p, KL("sysid", "state_window"), "[sysid] state_window entries must be > 0");
@@ -498,13 +508,16 @@ static void validate_ranges(pstate *p) {
     RANGE(!KL("rig", "rig_ids") || c->n_rigs >= 1, "rig", "rig_ids", "[rig] rig_ids is empty");
     if (c->n_rigs == 0) c->rig_ids[c->n_rigs++] = c->rig_id;
     c->rig_id = c->rig_ids[0];
+    config_rig_links_first(c); /* with rig_links, [rig] link is its first URL (config_rigs.h) */
     RANGE(strstr(c->link, "://") != NULL,
           "rig", "link", "[rig] link '%s' is not a URL (lcm://, serial://, can://, loop://, ...)", c->link);
     RANGE(!KL("task", "lqr_cost") || c->lqr_cost > 0, "task", "lqr_cost",
           "[task] lqr_cost must be > 0");
-    RANGE(c->record_episodes >= 1, "sysid", "record_episodes", "[sysid] record_episodes must be >= 1");
-    RANGE(c->record_steps >= 2, "sysid", "record_steps", "[sysid] record_steps must be >= 2");
-    RANGE(c->input_std > 0, "sysid", "input_std", "[sysid] input_std must be > 0");
+    char why[CONFIG_ERR_MAX - 64];
+    RANGE(c->sysid_dt >= 0, "sysid", "dt", "[sysid] dt must be >= 0 (0 = from the log's clock)");
+    c->excite_gain_line = KL("sysid", "gain");
+    const char *bad = config_excite_check(c, why, sizeof why);
+    if (bad) { fail(p, KL("sysid", bad), "%s", why); return; }
     RANGE(c->model_samples >= 10 && c->model_samples <= GT_MAX_K_SAMPLES, "sysid", "model_samples",
           "[sysid] model_samples must be in 10..%d", GT_MAX_K_SAMPLES);
     if (!c->sysid_log[0]) { fail(p, 0, "missing key [sysid] log"); return; }
@@ -537,7 +550,9 @@ static void validate_ranges(pstate *p) {
     RANGE(c->journal[0], "journal", "path", "[journal] path is empty");
 #undef RANGE
     if (c->key_file[0]) load_key(p);
-    if (c->key_dir[0] && !p->failed) load_key_dir(p);
+    char kwhy[CONFIG_ERR_MAX - 64]; /* [rig] key_dir: a key per rig id (config_rigs.h) */
+    if (c->key_dir[0] && !p->failed && config_key_dir_load(c, kwhy, sizeof kwhy))
+        fail(p, KL("rig", "key_dir"), "[rig] key_dir %s", kwhy);
 }
 
 static int run(config *out, pstate *p, char *err, size_t errcap) {
