@@ -32,8 +32,10 @@ done
 
 "$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
 CFG=$OUT/faults.ini
-# the task's own horizon (5 s), so the offline rerun below is the same episode
-sed -e "s#^link = .*#link = serial://$OUT/host.pty?baud=115200#" -e "s#^log = .*#log = $OUT/sysid.lcm#" \
+# the task's own horizon (5 s), so the offline rerun below is the same episode. The system-ID log
+# is recorded through the same faults (a sixth of its ticks lost), and now and then its MAP LQR
+# aborts: a fixed penalty keeps the session going then, since what is under test is the link.
+sed -e "s#^penalty = .*#penalty = 400#" -e "s#^link = .*#link = serial://$OUT/host.pty?baud=115200#" -e "s#^log = .*#log = $OUT/sysid.lcm#" \
     -e "s#^path = .*#path = $OUT/j.journal#" -e "/^plot = /d" -e "/^status_url = /d" \
     -e "s#^best_k = .*#best_k = $OUT/best.csv#" -e "s#^evaluations = .*#evaluations = $EVALS#" \
     -e "s#^gain = .*#gain = $OUT/K_nominal.csv#" \
