@@ -240,6 +240,15 @@ void sim_record_settings_default(sim_record_settings *s) {
     s->csv_path = nullptr;
 }
 
+// The experiment field may hold any int a C caller stored: read it as an int (loading an
+// out-of-range value as the enum type is undefined behaviour in C++).
+static int experiment_int(const sim_record_settings *s) {
+    static_assert(sizeof s->experiment == sizeof(int), "enum is int-sized");
+    int v;
+    std::memcpy(&v, &s->experiment, sizeof v);
+    return v;
+}
+
 gt_status sim_record(const char *system, const char *path, const sim_record_settings *s,
                      sim_record_info *info, char *detail) {
     sim_record_settings d;
@@ -249,7 +258,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
     if (!std::isfinite(s->noise_scale) || s->noise_scale < 0 || (s->quantize != 0 && s->quantize != 1) ||
         !std::isfinite(s->velocity_filter_hz) || s->velocity_filter_hz < 0 ||
         (s->arm_tach != 0 && s->arm_tach != 1) || !std::isfinite(s->amplitude) || s->amplitude < 0 ||
-        (s->experiment != SIM_RECORD_RANDOM_INPUT && s->experiment != SIM_RECORD_RIG_EXCITE) ||
+        (experiment_int(s) != SIM_RECORD_RANDOM_INPUT && experiment_int(s) != SIM_RECORD_RIG_EXCITE) ||
         (s->signal != 0 && s->signal != FWI_EXCITE_WHITE && s->signal != FWI_EXCITE_PRBS) || s->hold_ticks < 0) {
         if (detail) std::snprintf(detail, 160, "record: invalid noise_scale, quantize, velocity_filter_hz, arm_tach, amplitude, signal, hold_ticks or experiment");
         return GT_E_INVALID_ARG;
