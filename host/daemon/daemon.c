@@ -135,7 +135,7 @@ int daemon_connect_rig(sess *s) {
 }
 
 /* The journal record of a query before its outcome is known. */
-static void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journal_eval *e) {
+void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journal_eval *e) {
     memset(e, 0, sizeof *e);
     e->eval = eval;
     e->dim = q->d;

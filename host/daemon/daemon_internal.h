@@ -174,4 +174,7 @@ void report_progress(sess *s, const journal_eval *e); /* one line per evaluation
 void report_setup(sess *s);                        /* sysid and domain lines after setup */
 daemon_result report_finish(sess *s);              /* end record, best K, plot, summary */
 
+/* The journal record of query q as evaluation eval, before its outcome is known (daemon.c). */
+void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journal_eval *e);
+
 #endif

@@ -107,21 +107,10 @@ static void queue_front(gt_tuner_query *q) {
     M.nq++;
 }
 
-/* The journal record of a query before its outcome (as daemon.c's eval_of_query). */
+/* The journal record of a query before its outcome, sent to rig (0: none). */
 static void record_of(const sess *s, const gt_tuner_query *q, uint32_t rig, journal_eval *e) {
-    memset(e, 0, sizeof *e);
-    e->eval = (uint32_t)q->index + 1;
+    eval_of_query(s, q, (uint32_t)q->index + 1, e);
     e->rig = rig;
-    e->dim = q->d;
-    memcpy(e->z, q->z, sizeof(double) * (size_t)q->d);
-    e->ntheta = q->param_dim;
-    memcpy(e->theta, q->theta, sizeof(double) * (size_t)q->param_dim);
-    e->nx = s->c->nx;
-    e->nu = s->c->nu;
-    memcpy(e->K, q->K, sizeof(double) * (size_t)(s->c->nx * s->c->nu));
-    e->J = NAN;
-    e->p_unstable = q->unstable_fraction;
-    replay_journal_verdict(q, e);
 }
 
 /* Tell, journal, report: one finished evaluation (run or rejected). 0, 1 (crash point) or -1. */
