@@ -1,5 +1,5 @@
 // sim_plant: each ODE plant against RK4 of its closed-form equations, energy conservation,
-// linearisation against FACTS.md, encoders, noise reproducibility and bad input.
+// linearisation against the published one (sim/README.md), encoders, noise reproducibility and bad input.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -133,7 +133,7 @@ static void test_undamped_furuta_equations_conserve_energy(void **) {
     assert_true(std::fabs(energy(x) - e0) < 1e-9 * std::fabs(e0) + 1e-12);
 }
 
-// Linearisation at upright against FACTS.md's continuous A rows 3–4 and B: A_c, B_c recovered from
+// Linearisation at upright against the published continuous A rows 3–4 and B: A_c, B_c recovered from
 // the discrete FD model by the matrix logarithm of [[A_d, B_d], [0, I]] over a 1 ms period with a
 // 1e-4 s ODE step (ODE's first-order step then adds ~0.1 % at most).
 static void test_furuta_linearisation_matches_facts(void **) {
@@ -153,13 +153,13 @@ static void test_furuta_linearisation_matches_facts(void **) {
     for (int r = 0; r < 2; ++r) {
         for (int j = 1; j < 4; ++j) {
             const double e = std::fabs(Mc(2 + r, j) - facts_A[r][j]) / std::fabs(facts_A[r][j]);
-            std::printf("# A[%d][%d] = %.3f (FACTS %.2f, %.2f %%)\n", 3 + r, j + 1, Mc(2 + r, j),
+            std::printf("# A[%d][%d] = %.3f (published %.2f, %.2f %%)\n", 3 + r, j + 1, Mc(2 + r, j),
                         facts_A[r][j], 100 * e);
             worst = std::fmax(worst, e);
         }
         assert_true(std::fabs(Mc(2 + r, 0)) < 1e-3);
         const double e = std::fabs(Mc(2 + r, 4) - facts_B[r]) / facts_B[r];
-        std::printf("# B[%d] = %.3f (FACTS %.2f, %.2f %%)\n", 3 + r, Mc(2 + r, 4), facts_B[r], 100 * e);
+        std::printf("# B[%d] = %.3f (published %.2f, %.2f %%)\n", 3 + r, Mc(2 + r, 4), facts_B[r], 100 * e);
         worst = std::fmax(worst, e);
     }
     // Rows 1–2 are the kinematics θ̇, α̇.

@@ -1,5 +1,5 @@
-/* gaintune sim — quadcopter constants shared by the plant, the task and the tests (FACTS.md's
- * common set). Rotor i sits on the arm that makes the torque formulas of FACTS.md hold:
+/* gaintune sim — quadcopter constants shared by the plant, the task and the tests (the common
+ * parameter set of sim/README.md). Rotor i sits on the arm that makes the torque formulas hold:
  * rotor 1 at +y, 2 at −x, 3 at −y, 4 at +x (all at distance L), thrust T_i = k ω_i² along body z,
  * τ_φ = L k (ω1² − ω3²), τ_θ = L k (ω2² − ω4²), τ_ψ = b (ω1² − ω2² + ω3² − ω4²).
  * Input δω_i = ω_i − ω_hover, ω_i saturated to [0, SIM_QUAD_OMEGA_MAX].

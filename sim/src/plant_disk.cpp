@@ -4,7 +4,7 @@
 
 namespace {
 using namespace sim::qube;
-// Hub and disk as uniform disks about their axis, plus the rotor (FACTS.md: Jeq ≈ 2.09e-5).
+// Hub and disk as uniform disks about their axis, plus the rotor (Jeq ≈ 2.09e-5 kg·m², the datasheet's).
 constexpr double Jeq = Jm + 0.5 * mh * rh * rh + 0.5 * md * rd * rd;
 
 const sim_param kParams[] = {

@@ -1,9 +1,9 @@
 // "furuta": the Qube Servo 2 rotary pendulum. Arm: a body on a vertical hinge; pendulum: a rod
-// body on a hinge along the arm at its tip. Inertias as in Quanser's parameter files (FACTS.md):
+// body on a hinge along the arm at its tip. Inertias as in Quanser's parameter files:
 // the arm's inertia about the vertical axis is Jr = mr Lr²/12 (its centre of mass on the axis), the
 // pendulum is a uniform rod pivoted at its end (COM at Lp/2, Jp = mp Lp²/12 about the COM). The
 // rotor and hub (4.7e-6 kg·m², 2 % of the arm axis inertia) are left out to stay on Quanser's
-// model, which FACTS.md's linearisation follows.
+// model, which the published linearisation (sim/README.md) follows.
 #include <cmath>
 
 #include "plant_impl.h"

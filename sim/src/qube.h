@@ -1,4 +1,4 @@
-// Internal: Quanser Qube Servo 2 datasheet values (FACTS.md) shared by the disk and Furuta plants.
+// Internal: Quanser Qube Servo 2 datasheet values shared by the disk and Furuta plants.
 #ifndef SIM_QUBE_H
 #define SIM_QUBE_H
 namespace sim { namespace qube {
@@ -18,7 +18,7 @@ constexpr double Lp = 0.129;    // pendulum length [m]
 constexpr double Dp = 0.0005;   // pendulum viscous damping [N·m·s/rad]
 constexpr double rp = 0.0045;   // pendulum rod radius [m] (our choice; only its axial inertia)
 constexpr double g = 9.81;      // [m/s²]
-constexpr double v_max = 10.0;  // our voltage limit [V] (FACTS: ±10 V is a safe choice)
+constexpr double v_max = 10.0;  // our voltage limit [V] (±10 V: safe, the amplifier allows more)
 // Motor torque at voltage v and shaft rate w.
 inline double motor_torque(double v, double w) { return kt * (v - km * w) / Rm; }
 }}  // namespace sim::qube

@@ -1,4 +1,4 @@
-/* gaintune — automatic domain selection for K-learning (Froehlich et al. 2019, FACTS.md).
+/* gaintune — automatic domain selection for K-learning (Froehlich et al. 2019).
  *
  * Draw n_s models (A, B) from a sampler (normally the sysid posterior), compute
  * K = dlqr(A, B, Q, R) for each, reject and count failures by gt_lqr_reason, and moment-match
@@ -41,7 +41,7 @@ extern "C" {
 #define GT_KDOMAIN_MESSAGE_CAP 240
 
 #define GT_KDOMAIN_DEFAULT_SAMPLES 500
-#define GT_KDOMAIN_DEFAULT_BETA 0.5      /* FACTS.md: start small, let DDA grow */
+#define GT_KDOMAIN_DEFAULT_BETA 0.5      /* start small, let DDA grow */
 #define GT_KDOMAIN_DEFAULT_COLLAPSE_REL 1e-10
 #define GT_KDOMAIN_DEFAULT_SEED 1
 
