@@ -85,9 +85,11 @@ NS
   check "LCM: the daemon refused nothing and did not restart ($(grep 'signed session' "$OUT/lcm.err"))" \
     'grep -q "signed session: 0 restarts, refused 0 unsigned, 0 bad tag, 0 other session, 0 stale" "$OUT/lcm.err"'
   check "LCM: the session was recorded ($(stat -c %s "$OUT/session.lcm" 2>/dev/null) bytes)" '[ -s "$OUT/session.lcm" ]'
+  # every replayed gains message is refused on its tag (replayed heartbeats add to the count when
+  # the player gets to them before the rig is stopped)
   acc=$(field "$OUT/replay.sim" accepted); auth=$(field "$OUT/replay.sim" auth)
   check "replay onto a fresh rig: 0 gains accepted ($acc), the replayed messages counted as auth failures ($auth)" \
-    '[ "$acc" = 0 ] && [ "${auth:-0}" -gt "$EVALS" ]'
+    '[ "$acc" = 0 ] && [ "${auth:-0}" -ge "$EVALS" ]'
   rc=$(cat "$OUT/live.rc" 2>/dev/null || echo x)
   check "replay + forgeries during a live session: it completes $EVALS evaluations (exit $rc)" \
     '[ "$rc" = 0 ] && final_ok "$OUT/live.out"'

@@ -147,7 +147,10 @@ int daemon_wire_incoming(daemon_wire *w, int type, const uint8_t *p, size_t n, i
     case FWI_E_STALE: w->n_stale++; log_rising(w, now_ms); return 0;
     default:
         if (n >= FWI_AUTH_OFF_FLAG && p[n - FWI_AUTH_OFF_FLAG] == 1) w->n_bad_tag++;
-        else w->n_unsigned++;
+        else if (type == FWI_MSG_RIG_STATUS && !w->h.established) {
+            w->n_unsigned_early++;  /* a keyed rig's periodic status before it has our hello */
+            return 0;
+        } else w->n_unsigned++;
         log_rising(w, now_ms);
         return 0;
     }
@@ -174,9 +177,9 @@ void daemon_wire_report_first(daemon_wire *w, const gtmsg_report_t *r)
 const char *daemon_wire_hint(const daemon_wire *w, char *buf, size_t cap)
 {
     buf[0] = 0;
-    if (w->auth && w->n_unsigned)
+    if (w->auth && (w->n_unsigned || (!w->h.established && w->n_unsigned_early)))
         snprintf(buf, cap, " (%" PRIu64 " unsigned messages refused: the rig runs without a key)",
-                 w->n_unsigned);
+                 w->n_unsigned + w->n_unsigned_early);
     else if (w->auth && w->n_bad_tag)
         snprintf(buf, cap, " (%" PRIu64 " messages with a tag that does not verify: the rig has "
                  "another key than [rig] key_file)", w->n_bad_tag);

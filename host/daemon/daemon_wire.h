@@ -37,6 +37,7 @@ typedef struct daemon_wire {
     int64_t report_ack_seq;         /* highest report seq received */
     /* refused here, by cause */
     uint64_t n_unsigned, n_bad_tag, n_other_session, n_stale, n_other_rig, n_held;
+    uint64_t n_unsigned_early;  /* unsigned statuses before the session: the rig has none yet */
     uint64_t n_restarts;
     /* reports: the first copy received was the first transmission / a repeat */
     uint64_t n_reports_first, n_reports_repeat;
