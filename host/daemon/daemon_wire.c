@@ -174,12 +174,19 @@ void daemon_wire_report_first(daemon_wire *w, const gtmsg_report_t *r)
     else w->n_reports_first++;
 }
 
+/* Unsigned messages refused: before the session is established a keyed rig's statuses are
+ * unsigned by design, so they count only while it never is (no key, or another key). */
+static uint64_t refused_unsigned(const daemon_wire *w)
+{
+    return w->n_unsigned + (w->h.established ? 0 : w->n_unsigned_early);
+}
+
 const char *daemon_wire_hint(const daemon_wire *w, char *buf, size_t cap)
 {
     buf[0] = 0;
-    if (w->auth && (w->n_unsigned || (!w->h.established && w->n_unsigned_early)))
+    if (w->auth && refused_unsigned(w))
         snprintf(buf, cap, " (%" PRIu64 " unsigned messages refused: the rig runs without a key)",
-                 w->n_unsigned + w->n_unsigned_early);
+                 refused_unsigned(w));
     else if (w->auth && w->n_bad_tag)
         snprintf(buf, cap, " (%" PRIu64 " messages with a tag that does not verify: the rig has "
                  "another key than [rig] key_file)", w->n_bad_tag);
@@ -193,6 +200,6 @@ void daemon_wire_summary(const daemon_wire *w, FILE *f)
     if (w->auth)
         fprintf(f, "; signed session: %" PRIu64 " restarts, refused %" PRIu64 " unsigned, %"
                 PRIu64 " bad tag, %" PRIu64 " other session, %" PRIu64 " stale", w->n_restarts,
-                w->n_unsigned, w->n_bad_tag, w->n_other_session, w->n_stale);
+                refused_unsigned(w), w->n_bad_tag, w->n_other_session, w->n_stale);
     fputc('\n', f);
 }
