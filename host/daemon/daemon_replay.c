@@ -46,6 +46,22 @@ int replay_journal_events(sess *s, int replaying, int *skip) {
     return 0;
 }
 
+/* Tells the tuner a journaled outcome on replay and checks it tells the journaled cost. 0, or -1
+ * with the message. */
+static int tell_journaled(sess *s, const gt_tuner_query *q, const journal_eval *ev) {
+    double told;
+    gt_status r = replay_tell(s, q, ev, &told);
+    if (r != GT_OK)
+        return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
+                    gt_strerror(r), gt_tuner_message(s->tu));
+    if (told != ev->cost)
+        return fail(s, "%s: evaluation %u: the tuner tells cost %.17g on replay, the journal "
+                    "says %.17g: the journal was written by another pipeline", s->c->journal,
+                    ev->eval, told, ev->cost);
+    if (ev->status != JOURNAL_OK) s->n_rejected++;
+    return 0;
+}
+
 /* The verdict a journaled status implies (for the replay check). */
 static int status_matches(gt_tuner_verdict v, journal_status st) {
     if (v == GT_TUNER_RUN) return st == JOURNAL_OK || st == JOURNAL_ABORTED || st == JOURNAL_REJECTED_RIG;
@@ -92,16 +108,7 @@ static int replay_in_order(sess *s, int *journaled_events) {
         if (k == np || !status_matches(pend[k].verdict, ev->status))
             return fail(s, "%s: evaluation %u does not match what the tuner asked on replay "
                         "(verdict differs, or it was never asked)", s->c->journal, ev->eval);
-        double told;
-        gt_status r = replay_tell(s, &pend[k], ev, &told);
-        if (r != GT_OK)
-            return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
-                        gt_strerror(r), gt_tuner_message(s->tu));
-        if (told != ev->cost)
-            return fail(s, "%s: evaluation %u: the tuner tells cost %.17g on replay, the journal "
-                        "says %.17g: the journal was written by another pipeline", s->c->journal,
-                        ev->eval, told, ev->cost);
-        if (ev->status != JOURNAL_OK) s->n_rejected++;
+        if (tell_journaled(s, &pend[k], ev)) return -1;
         if (replay_journal_events(s, 1, journaled_events)) return -1;
     }
     if (s->j.n_evals) {
@@ -156,15 +163,7 @@ int replay_open_journal(sess *s) {
                         "verdict %s differs): the journal was written by another pipeline; move "
                         "it away to start afresh", s->c->journal, ev->eval,
                         gt_tuner_verdict_name(q->verdict));
-        double told;
-        if ((r = replay_tell(s, q, ev, &told)) != GT_OK)
-            return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
-                        gt_strerror(r), gt_tuner_message(s->tu));
-        if (told != ev->cost)
-            return fail(s, "%s: evaluation %u: the tuner tells cost %.17g on replay, the journal "
-                        "says %.17g: the journal was written by another pipeline", s->c->journal,
-                        ev->eval, told, ev->cost);
-        if (ev->status != JOURNAL_OK) s->n_rejected++;
+        if (tell_journaled(s, q, ev)) return -1;
         if (replay_journal_events(s, 1, &journaled_events)) return -1;
     }
     if (s->j.n_evals) {
