@@ -5,24 +5,7 @@
 #include <cstring>
 
 #include "io/rig_log.h"
-
-namespace {
-
-struct CalibFeed {
-    gt_calib *cal;
-    long episode;
-};
-
-int feed_calib(void *user, long episode, const double *x, const double *u, const double *x_next) {
-    CalibFeed *f = static_cast<CalibFeed *>(user);
-    if (episode != f->episode) {
-        gt_calib_end_episode(f->cal);
-        f->episode = episode;
-    }
-    return gt_calib_add_transition(f->cal, x, u, x_next) == GT_OK ? 0 : 1;
-}
-
-}  // namespace
+#include "io/rig_log_calib.h"
 
 extern "C" int study_identify_log(const char *path, int nx, int reconstruct, gt_sysid *id,
                                   char *err, size_t cap) {
@@ -41,16 +24,8 @@ extern "C" int study_identify_log_calib(const char *path, int nx, int reconstruc
         std::snprintf(err, cap, "%s", e2);
         return -1;
     }
-    if (!cal || dt_used != 0) return 0;  // rebuilt velocities: not calibrated (header)
-    gt_calib_reset(cal);
-    CalibFeed f{cal, -1};
-    if (rig_log_read(path, lo.rig_id, nx, gt_calib_nu(cal), feed_calib, &f, nullptr, e2, sizeof e2)) {
-        std::snprintf(err, cap, "calibration data: %s", e2);
-        return -1;
-    }
-    gt_calib_end_episode(cal);
-    if (calibratable) *calibratable = 1;
-    return 0;
+    if (!cal) return 0;
+    return rig_log_calib_fill(path, &lo, dt_used, cal, calibratable, err, cap);
 }
 
 extern "C" int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,
