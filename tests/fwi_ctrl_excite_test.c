@@ -10,6 +10,7 @@
 #include <cmocka.h>
 
 #include "fwi_ctrl.h"
+#include "fwi_ctrl_rig.h"
 
 #define MAX_STATES 64
 
@@ -49,24 +50,12 @@ static int sink_reset(void *user, const double *x0, int n_x)
     return 0;
 }
 
-/* 2 states, 1 input, |u| <= 1, |x_i| <= 5, watchdog 100 ms, no periodic rig_state. */
+/* The shared rig with a watchdog of 100 ms, dt 10 ms, no periodic rig_state. */
 static void config(fwi_ctrl_config *c)
 {
-    fwi_ctrl_config_default(c);
-    c->rig_id = 7;
+    rig_config(c, 100000);
     c->dt = 0.01;
-    c->n_x = 2;
-    c->n_u = 1;
-    memset(c->Q, 0, sizeof c->Q);
-    c->Q[0] = 2.0; c->Q[3] = 3.0;
-    c->R[0] = 0.5;
-    c->u_min[0] = -1.0; c->u_max[0] = 1.0;
-    c->x_min[0] = c->x_min[1] = -5.0;
-    c->x_max[0] = c->x_max[1] = 5.0;
-    c->heartbeat_timeout_us = 100000;
-    c->status_period_us = 0;
     c->state_decimation = 0; /* an experiment must stream anyway */
-    c->k_abs_max = 50.0;
 }
 
 static void start(fwi_ctrl *c, const fwi_ctrl_config *cfg, sink *s)
@@ -74,23 +63,6 @@ static void start(fwi_ctrl *c, const fwi_ctrl_config *cfg, sink *s)
     memset(s, 0, sizeof *s);
     fwi_ctrl_io io = {sink_send, sink_reset, s};
     assert_int_equal(fwi_ctrl_init(c, cfg, &io, 0), FWI_OK);
-}
-
-static int deliver(fwi_ctrl *c, int type, const void *msg, uint64_t now)
-{
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = (uint8_t)type;
-    int n = fwi_msg_encode(type, msg, buf + 1, sizeof buf - 1);
-    assert_true(n > 0);
-    return fwi_ctrl_on_message(c, buf, (size_t)n + 1, now);
-}
-
-static void heartbeat(fwi_ctrl *c, uint64_t now)
-{
-    gtmsg_host_heartbeat_t hb;
-    memset(&hb, 0, sizeof hb);
-    hb.rig_id = 7; hb.seq = 1; hb.host_time_us = (int64_t)now;
-    assert_int_equal(deliver(c, FWI_MSG_HOST_HEARTBEAT, &hb, now), 0);
 }
 
 /* A signed heartbeat under (nh, nr) (fwi_auth.h); returns what the controller says. */
@@ -149,7 +121,7 @@ static double run(fwi_ctrl *c, const double *x, int ticks, uint64_t *now)
     double u[FWI_MAX_NU] = {0};
     for (int k = 0; k < ticks; k++) {
         *now += 10000;
-        if (k % 5 == 0) heartbeat(c, *now);
+        if (k % 5 == 0) rig_heartbeat(c, *now);
         assert_true(fwi_ctrl_step_raw(c, x, &raw, *now, u) >= 0);
     }
     return u[0];
@@ -164,10 +136,10 @@ static void test_excitation_streams_every_tick_with_raw_counts_and_reports_at_du
     sink s;
     start(&c, &cfg, &s);
     uint64_t now = 1000;
-    heartbeat(&c, now);
+    rig_heartbeat(&c, now);
     gtmsg_excite_t e;
     excite(&e, &cfg, 3, 10);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
     assert_int_equal(s.n_acks, 1);
     assert_true(s.acks[0].accepted);
     assert_int_equal(s.acks[0].seq, 3);
@@ -231,14 +203,14 @@ static void test_excitation_stops_at_its_state_limit_with_zero_output(void **st)
     sink s;
     start(&c, &cfg, &s);
     uint64_t now = 1000;
-    heartbeat(&c, now);
+    rig_heartbeat(&c, now);
     gtmsg_excite_t e;
     excite(&e, &cfg, 1, 1000);
     e.has_gain = 0;
     memset(e.K, 0, sizeof e.K);
     e.signal = FWI_EXCITE_PRBS;
     e.x_limit[1] = 0.3; /* the pendulum's 30 degrees, say */
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
     double x[2] = {0.0, 0.0};
     const double path[5] = {0.0, 0.1, 0.2, 0.3, 0.4}; /* the last one is out */
     for (int k = 0; k < 5; k++) {
@@ -258,7 +230,7 @@ static void test_excitation_stops_at_its_state_limit_with_zero_output(void **st)
     assert_true(end->u[0] == 0.0 && end->x[1] == 0.4);
     /* the rig's own limits stop it too */
     excite(&e, &cfg, 2, 1000);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
     x[1] = 0.0;
     run(&c, x, 3, &now);
     x[0] = 5.5;
@@ -276,10 +248,10 @@ static void test_watchdog_during_excitation_goes_safe_and_reports(void **st)
     sink s;
     start(&c, &cfg, &s);
     uint64_t now = 1000;
-    heartbeat(&c, now);
+    rig_heartbeat(&c, now);
     gtmsg_excite_t e;
     excite(&e, &cfg, 4, 1000);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
     const double x[2] = {0.0, 0.0};
     run(&c, x, 5, &now);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_EXCITING);
@@ -296,7 +268,7 @@ static void test_watchdog_during_excitation_goes_safe_and_reports(void **st)
     assert_int_equal(s.states[s.n_states - 1].experiment_id, 504);
     /* in SAFE a new experiment is refused */
     excite(&e, &cfg, 5, 10);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), FWI_REASON_NO_HEARTBEAT);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), FWI_REASON_NO_HEARTBEAT);
 }
 
 static void test_duplicate_excite_is_reacked_never_rerun_and_shares_the_gains_seq_space(void **st)
@@ -308,16 +280,16 @@ static void test_duplicate_excite_is_reacked_never_rerun_and_shares_the_gains_se
     sink s;
     start(&c, &cfg, &s);
     uint64_t now = 1000;
-    heartbeat(&c, now);
+    rig_heartbeat(&c, now);
     gtmsg_excite_t e;
     excite(&e, &cfg, 9, 3);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
     const double x[2] = {0.0, 0.0};
     run(&c, x, 4, &now);
     assert_int_equal(s.n_reports, 1);
     const int states = s.n_states;
     /* the same message again: the stored ack and report, no second run */
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
     assert_int_equal(s.n_acks, 2);
     assert_memory_equal(&s.acks[0], &s.acks[1], sizeof s.acks[0]);
     assert_int_equal(s.n_reports, 2);
@@ -330,18 +302,18 @@ static void test_duplicate_excite_is_reacked_never_rerun_and_shares_the_gains_se
     gtmsg_gains_t g;
     memset(&g, 0, sizeof g);
     g.rig_id = 7; g.seq = 8; g.n_x = 2; g.n_u = 1; g.horizon = 5;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, now), FWI_REASON_STALE_SEQ);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, now), FWI_REASON_STALE_SEQ);
     g.seq = 9;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, now), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, now), 0);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
     /* a gains episode after an experiment runs as before (mode RUNNING, no experiment id) */
     g.seq = 10;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, now), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, now), 0);
     run(&c, x, 2, &now);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_RUNNING);
     /* ...and an experiment while it runs is BUSY */
     excite(&e, &cfg, 11, 3);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), FWI_REASON_BUSY);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), FWI_REASON_BUSY);
 }
 
 /* A real rig (no reset hook) homes with its safe controller, then excites from there. */
@@ -359,11 +331,11 @@ static void test_without_a_reset_hook_the_rig_homes_first_then_excites(void **st
     fwi_ctrl_io io = {sink_send, NULL, &s};
     assert_int_equal(fwi_ctrl_init(&c, &cfg, &io, 0), FWI_OK);
     uint64_t now = 1000;
-    heartbeat(&c, now);
+    rig_heartbeat(&c, now);
     gtmsg_excite_t e;
     excite(&e, &cfg, 1, 4);
     e.x0[0] = 1.0;
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), 0);
     double x[2] = {2.0, 0.0};
     double u = run(&c, x, 1, &now);
     assert_true(u == -0.5);  /* sat(-K_safe (x - x0)) */
@@ -386,9 +358,9 @@ static void expect_reason(const fwi_ctrl_config *cfg, const gtmsg_excite_t *e, i
     fwi_ctrl c;
     sink s;
     start(&c, cfg, &s);
-    heartbeat(&c, 10);
+    rig_heartbeat(&c, 10);
     assert_int_equal(fwi_excite_check(cfg, e), reason);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, e, 20), reason);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, e, 20), reason);
     assert_int_equal(s.n_acks, 1);
     assert_false(s.acks[0].accepted);
     assert_int_equal(s.acks[0].reason, reason);
@@ -464,14 +436,14 @@ static void test_authenticated_rig_takes_signed_experiments_only(void **st)
     assert_int_equal(signed_heartbeat(&c, key, sizeof key, nh, nr, 2, 10), 0);
     gtmsg_excite_t e;
     excite(&e, &cfg, 2, 10);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, 20), FWI_REASON_AUTH_MISSING);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, 20), FWI_REASON_AUTH_MISSING);
     assert_int_equal(fwi_auth_sign_excite(&e, key, sizeof key, nh, zero), FWI_OK);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, 20), FWI_REASON_AUTH_BAD); /* no session */
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, 20), FWI_REASON_AUTH_BAD); /* no session */
     assert_int_equal(fwi_auth_sign_excite(&e, key, sizeof key, nh, nr), FWI_OK);
     gtmsg_excite_t forged = e;
     forged.amplitude[0] = 0.9; /* tampered after signing */
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &forged, 20), FWI_REASON_AUTH_BAD);
-    assert_int_equal(deliver(&c, FWI_MSG_EXCITE, &e, 20), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &forged, 20), FWI_REASON_AUTH_BAD);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, 20), 0);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_HOMING);
     /* the tag covers the fingerprint and every field but itself */
     uint8_t buf[FWI_RIG_PAYLOAD_MAX];

@@ -9,6 +9,7 @@
 #include <cmocka.h>
 
 #include "fwi_ctrl.h"
+#include "fwi_ctrl_rig.h"
 
 /* What the controller sent, decoded (one sink per test: no global fixture). */
 typedef struct sink {
@@ -54,56 +55,11 @@ static int sink_reset(void *user, const double *x0, int n_x)
     return s->reset_rc;
 }
 
-/* 2 states, 1 input, Q = diag(2, 3), R = 0.5, |u| <= 1, |x_i| <= 5, watchdog 100 ms. */
-static void small_config(fwi_ctrl_config *c)
-{
-    fwi_ctrl_config_default(c);
-    c->rig_id = 7;
-    c->n_x = 2;
-    c->n_u = 1;
-    memset(c->Q, 0, sizeof c->Q);
-    c->Q[0] = 2.0; c->Q[3] = 3.0;
-    c->R[0] = 0.5;
-    c->u_min[0] = -1.0; c->u_max[0] = 1.0;
-    c->x_min[0] = c->x_min[1] = -5.0;
-    c->x_max[0] = c->x_max[1] = 5.0;
-    c->heartbeat_timeout_us = 100000;
-    c->status_period_us = 0;
-    c->k_abs_max = 50.0;
-}
-
 static void start(fwi_ctrl *c, const fwi_ctrl_config *cfg, sink *s, int with_reset)
 {
     memset(s, 0, sizeof *s);
     fwi_ctrl_io io = {sink_send, with_reset ? sink_reset : NULL, s};
     assert_int_equal(fwi_ctrl_init(c, cfg, &io, 0), FWI_OK);
-}
-
-static int deliver(fwi_ctrl *c, int type, const void *msg, uint64_t now)
-{
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = (uint8_t)type;
-    int n = fwi_msg_encode(type, msg, buf + 1, sizeof buf - 1);
-    assert_true(n > 0);
-    return fwi_ctrl_on_message(c, buf, (size_t)n + 1, now);
-}
-
-static void heartbeat(fwi_ctrl *c, uint64_t now)
-{
-    gtmsg_host_heartbeat_t hb;
-    memset(&hb, 0, sizeof hb);
-    hb.rig_id = 7; hb.seq = 1; hb.host_time_us = (int64_t)now;
-    assert_int_equal(deliver(c, FWI_MSG_HOST_HEARTBEAT, &hb, now), 0);
-}
-
-static void gains(gtmsg_gains_t *g, int64_t seq, double k0, double k1, int32_t horizon)
-{
-    memset(g, 0, sizeof *g);
-    g->rig_id = 7; g->seq = seq; g->episode_id = 100 + seq;
-    g->n_x = 2; g->n_u = 1;
-    g->K[0][0] = k0; g->K[0][1] = k1;
-    g->x0[0] = 1.0; g->x0[1] = -0.5;
-    g->horizon = horizon;
 }
 
 static void test_config_defaults_validate_and_bad_fields_are_named(void **st)
@@ -147,7 +103,7 @@ static void test_config_defaults_validate_and_bad_fields_are_named(void **st)
 static void test_boots_safe_until_a_heartbeat_and_refuses_gains_meanwhile(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg);
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000);
     cfg.has_safe = 1; cfg.K_safe[0] = 0.5; cfg.K_safe[1] = 0.25;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 0);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_SAFE);
@@ -155,12 +111,12 @@ static void test_boots_safe_until_a_heartbeat_and_refuses_gains_meanwhile(void *
     double u[1] = {99};
     assert_int_equal(fwi_ctrl_step(&c, x, 1000, u), FWI_MODE_SAFE);
     assert_true(fabs(u[0] - -(0.5 * 0.4 + 0.25 * -0.8)) < 1e-15); /* safe controller holds */
-    gtmsg_gains_t g; gains(&g, 1, 1.0, 0.5, 10);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 2000), FWI_REASON_NO_HEARTBEAT);
+    gtmsg_gains_t g; rig_gains(&g, 1, 1.0, 0.5, 10);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 2000), FWI_REASON_NO_HEARTBEAT);
     assert_int_equal(s.n_acks, 1);
     assert_false(s.acks[0].accepted);
     assert_int_equal(s.acks[0].reason, FWI_REASON_NO_HEARTBEAT);
-    heartbeat(&c, 3000);
+    rig_heartbeat(&c, 3000);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
     assert_int_equal(fwi_ctrl_step(&c, x, 4000, u), FWI_MODE_IDLE);
     assert_true(u[0] == 0.0); /* idle outputs zero */
@@ -173,11 +129,11 @@ static void test_boots_safe_until_a_heartbeat_and_refuses_gains_meanwhile(void *
 static void test_full_episode_with_reset_hook_costs_and_reports_exactly(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg);
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000);
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    heartbeat(&c, 0);
-    gtmsg_gains_t g; gains(&g, 5, 0.8, -0.4, 3);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 10), 0);
+    rig_heartbeat(&c, 0);
+    gtmsg_gains_t g; rig_gains(&g, 5, 0.8, -0.4, 3);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 10), 0);
     assert_int_equal(s.n_acks, 1);
     assert_true(s.acks[0].accepted);
     assert_true(s.acks[0].seq == 5 && s.acks[0].episode_id == 105);
@@ -234,14 +190,14 @@ static void test_full_episode_with_reset_hook_costs_and_reports_exactly(void **s
 static void test_homing_with_safe_controller_settles_then_runs(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg);
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000);
     cfg.has_safe = 1; cfg.K_safe[0] = 2.0; cfg.K_safe[1] = 0.0;
     cfg.homing_tol[0] = 0.01; cfg.homing_tol[1] = 10.0; /* x1 is free in this 1-input test */
     cfg.homing_settle_ticks = 3;
     cfg.heartbeat_timeout_us = 0;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 0);
-    gtmsg_gains_t g; gains(&g, 1, 0.0, 0.0, 2); /* zero gain: running outputs 0 */
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    gtmsg_gains_t g; rig_gains(&g, 1, 0.0, 0.0, 2); /* zero gain: running outputs 0 */
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     double x[2] = {0.0, 0.0}, u[1];
     int homing = 0, running_at = -1;
     for (int k = 0; k < 200 && running_at < 0; k++) {
@@ -269,12 +225,12 @@ static void test_homing_with_safe_controller_settles_then_runs(void **st)
 static void test_homing_times_out_without_safe_controller(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg);
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000);
     cfg.heartbeat_timeout_us = 0;
     cfg.homing_timeout_us = 10000;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 0);
-    gtmsg_gains_t g; gains(&g, 1, 1.0, 1.0, 5);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    gtmsg_gains_t g; rig_gains(&g, 1, 1.0, 1.0, 5);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     const double x[2] = {-2.0, 2.0};
     double u[1];
     uint64_t t = 0;
@@ -294,11 +250,11 @@ static void test_homing_times_out_without_safe_controller(void **st)
 static void test_reset_hook_failure_aborts_with_homing_failed(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
     s.reset_rc = -1;
-    gtmsg_gains_t g; gains(&g, 1, 1.0, 1.0, 5);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    gtmsg_gains_t g; rig_gains(&g, 1, 1.0, 1.0, 5);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     const double x[2] = {0, 0};
     double u[1] = {5};
     assert_int_equal(fwi_ctrl_step(&c, x, 10, u), FWI_MODE_IDLE);
@@ -310,16 +266,16 @@ static void test_reset_hook_failure_aborts_with_homing_failed(void **st)
 static void test_watchdog_expiry_mid_episode_aborts_to_safe_controller(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg);
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000);
     cfg.has_safe = 1; cfg.K_safe[0] = 0.5; cfg.K_safe[1] = 0.1;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    heartbeat(&c, 0);
-    gtmsg_gains_t g; gains(&g, 3, 0.2, 0.2, 1000);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    rig_heartbeat(&c, 0);
+    gtmsg_gains_t g; rig_gains(&g, 3, 0.2, 0.2, 1000);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     double x[2] = {0.5, 0.5}, u[1];
     uint64_t t = 0;
     for (int k = 0; k < 10; k++, t += 2000) {
-        if (k % 4 == 0) heartbeat(&c, t);
+        if (k % 4 == 0) rig_heartbeat(&c, t);
         assert_int_equal(fwi_ctrl_step(&c, x, t, u), FWI_MODE_RUNNING);
     }
     /* last heartbeat at t = 16 ms; silence until > 116 ms */
@@ -336,16 +292,16 @@ static void test_watchdog_expiry_mid_episode_aborts_to_safe_controller(void **st
     assert_true(s.reports[0].seq == 3);
     assert_true(s.reports[0].steps > 10 && s.reports[0].steps < 1000);
     /* gains refused while safe; a heartbeat brings the rig back to idle */
-    gtmsg_gains_t g2; gains(&g2, 4, 0.2, 0.2, 10);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g2, t), FWI_REASON_NO_HEARTBEAT);
-    heartbeat(&c, t + 1);
+    gtmsg_gains_t g2; rig_gains(&g2, 4, 0.2, 0.2, 10);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g2, t), FWI_REASON_NO_HEARTBEAT);
+    rig_heartbeat(&c, t + 1);
     assert_int_equal(fwi_ctrl_step(&c, x, t + 2000, u), FWI_MODE_IDLE);
     assert_true(u[0] == 0.0);
     /* without a safe controller the watchdog output is zero */
     cfg.has_safe = 0;
     start(&c, &cfg, &s, 1);
-    heartbeat(&c, 0);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    rig_heartbeat(&c, 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     assert_int_equal(fwi_ctrl_step(&c, x, 1000, u), FWI_MODE_RUNNING);
     assert_true(u[0] != 0.0);
     assert_int_equal(fwi_ctrl_step(&c, x, 200000, u), FWI_MODE_SAFE);
@@ -356,21 +312,21 @@ static void test_watchdog_expiry_mid_episode_aborts_to_safe_controller(void **st
 static void test_watchdog_in_idle_and_during_homing_and_limits_while_homing(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg);
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000);
     cfg.has_safe = 1; cfg.K_safe[0] = 1.0; cfg.K_safe[1] = 0.0;
     cfg.homing_tol[0] = cfg.homing_tol[1] = 0.001;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 0);
     double x[2] = {0.2, 0.0}, u[1];
     /* IDLE -> SAFE when heartbeats stop with no episode: no report */
-    heartbeat(&c, 0);
+    rig_heartbeat(&c, 0);
     assert_int_equal(fwi_ctrl_step(&c, x, 50000, u), FWI_MODE_IDLE);
     assert_int_equal(fwi_ctrl_step(&c, x, 100001, u), FWI_MODE_SAFE);
     assert_true(u[0] == -0.2);
     assert_int_equal(s.n_reports, 0);
     /* HOMING -> SAFE on watchdog: report WATCHDOG with 0 steps */
-    heartbeat(&c, 200000);
-    gtmsg_gains_t g; gains(&g, 1, 0.5, 0.5, 10);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 200000), 0);
+    rig_heartbeat(&c, 200000);
+    gtmsg_gains_t g; rig_gains(&g, 1, 0.5, 0.5, 10);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 200000), 0);
     assert_int_equal(fwi_ctrl_step(&c, x, 202000, u), FWI_MODE_HOMING);
     assert_true(fabs(u[0] - 0.8) < 1e-15); /* -K_safe (x - x0) = -(0.2 - 1.0) */
     assert_int_equal(s.last_state.mode, FWI_MODE_HOMING);
@@ -381,9 +337,9 @@ static void test_watchdog_in_idle_and_during_homing_and_limits_while_homing(void
     assert_int_equal(s.reports[0].steps, 0);
     assert_int_equal(s.reports[0].homing_ticks, 1);
     /* HOMING -> IDLE on a state limit */
-    heartbeat(&c, 400000);
-    gains(&g, 2, 0.5, 0.5, 10);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 400000), 0);
+    rig_heartbeat(&c, 400000);
+    rig_gains(&g, 2, 0.5, 0.5, 10);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 400000), 0);
     x[1] = 6.0;
     assert_int_equal(fwi_ctrl_step(&c, x, 402000, u), FWI_MODE_IDLE);
     assert_true(u[0] == 0.0);
@@ -395,10 +351,10 @@ static void test_watchdog_in_idle_and_during_homing_and_limits_while_homing(void
 static void test_state_limit_aborts_with_reason_and_zero_output(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    gtmsg_gains_t g; gains(&g, 2, 1.0, 0.0, 100);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    gtmsg_gains_t g; rig_gains(&g, 2, 1.0, 0.0, 100);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     double x[2] = {1.0, -0.5}, u[1];
     assert_int_equal(fwi_ctrl_step(&c, x, 0, u), FWI_MODE_RUNNING);
     x[0] = 4.9;
@@ -418,10 +374,10 @@ static void test_state_limit_aborts_with_reason_and_zero_output(void **st)
 static void test_non_finite_measurement_aborts_the_episode(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    gtmsg_gains_t g; gains(&g, 2, 1.0, 0.0, 100);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    gtmsg_gains_t g; rig_gains(&g, 2, 1.0, 0.0, 100);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     double x[2] = {1.0, -0.5}, u[1];
     assert_int_equal(fwi_ctrl_step(&c, x, 0, u), FWI_MODE_RUNNING);
     x[0] = NAN;
@@ -434,7 +390,7 @@ static void test_non_finite_measurement_aborts_the_episode(void **st)
 static void expect_reject(fwi_ctrl *c, sink *s, gtmsg_gains_t *g, int reason)
 {
     int n = s->n_acks;
-    assert_int_equal(deliver(c, FWI_MSG_GAINS, g, 0), reason);
+    assert_int_equal(rig_deliver(c, FWI_MSG_GAINS, g, 0), reason);
     assert_int_equal(s->n_acks, n + 1);
     assert_false(s->acks[n].accepted);
     assert_int_equal(s->acks[n].reason, reason);
@@ -445,27 +401,27 @@ static void expect_reject(fwi_ctrl *c, sink *s, gtmsg_gains_t *g, int reason)
 static void test_invalid_gains_are_rejected_with_the_right_reason(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
     gtmsg_gains_t g;
     int64_t seq = 1;
-    gains(&g, seq++, NAN, 0.0, 10); expect_reject(&c, &s, &g, FWI_REASON_NOT_FINITE);
-    gains(&g, seq++, 1.0, INFINITY, 10); expect_reject(&c, &s, &g, FWI_REASON_NOT_FINITE);
-    gains(&g, seq++, 1.0, 0.0, 10); g.x0[1] = NAN; expect_reject(&c, &s, &g, FWI_REASON_NOT_FINITE);
-    gains(&g, seq++, 50.5, 0.0, 10); expect_reject(&c, &s, &g, FWI_REASON_GAIN_BOUND);
-    gains(&g, seq++, 1.0, -51.0, 10); expect_reject(&c, &s, &g, FWI_REASON_GAIN_BOUND);
-    gains(&g, seq++, 1.0, 0.0, 10); g.n_x = 3; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.0, 10); g.n_u = 2; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.0, 10); g.n_x = 13; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.0, 10); g.K[0][2] = 0.1; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.0, 10); g.K[1][0] = 0.1; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.0, 10); g.x0[5] = 1.0; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.0, 10); g.x0[0] = 5.5; expect_reject(&c, &s, &g, FWI_REASON_X0_LIMIT);
-    gains(&g, seq++, 1.0, 0.0, 0); expect_reject(&c, &s, &g, FWI_REASON_HORIZON);
-    gains(&g, seq++, 1.0, 0.0, cfg.horizon_max + 1); expect_reject(&c, &s, &g, FWI_REASON_HORIZON);
+    rig_gains(&g, seq++, NAN, 0.0, 10); expect_reject(&c, &s, &g, FWI_REASON_NOT_FINITE);
+    rig_gains(&g, seq++, 1.0, INFINITY, 10); expect_reject(&c, &s, &g, FWI_REASON_NOT_FINITE);
+    rig_gains(&g, seq++, 1.0, 0.0, 10); g.x0[1] = NAN; expect_reject(&c, &s, &g, FWI_REASON_NOT_FINITE);
+    rig_gains(&g, seq++, 50.5, 0.0, 10); expect_reject(&c, &s, &g, FWI_REASON_GAIN_BOUND);
+    rig_gains(&g, seq++, 1.0, -51.0, 10); expect_reject(&c, &s, &g, FWI_REASON_GAIN_BOUND);
+    rig_gains(&g, seq++, 1.0, 0.0, 10); g.n_x = 3; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
+    rig_gains(&g, seq++, 1.0, 0.0, 10); g.n_u = 2; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
+    rig_gains(&g, seq++, 1.0, 0.0, 10); g.n_x = 13; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
+    rig_gains(&g, seq++, 1.0, 0.0, 10); g.K[0][2] = 0.1; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
+    rig_gains(&g, seq++, 1.0, 0.0, 10); g.K[1][0] = 0.1; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
+    rig_gains(&g, seq++, 1.0, 0.0, 10); g.x0[5] = 1.0; expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
+    rig_gains(&g, seq++, 1.0, 0.0, 10); g.x0[0] = 5.5; expect_reject(&c, &s, &g, FWI_REASON_X0_LIMIT);
+    rig_gains(&g, seq++, 1.0, 0.0, 0); expect_reject(&c, &s, &g, FWI_REASON_HORIZON);
+    rig_gains(&g, seq++, 1.0, 0.0, cfg.horizon_max + 1); expect_reject(&c, &s, &g, FWI_REASON_HORIZON);
     assert_int_equal(fwi_ctrl_get_stats(&c)->n_rejected, 14);
     /* the host-side pre-check gives the same answers */
-    gains(&g, 99, 1.0, 0.0, 10); assert_int_equal(fwi_gains_check(&cfg, &g), FWI_REASON_NONE);
+    rig_gains(&g, 99, 1.0, 0.0, 10); assert_int_equal(fwi_gains_check(&cfg, &g), FWI_REASON_NONE);
     g.K[0][1] = NAN; assert_int_equal(fwi_gains_check(&cfg, &g), FWI_REASON_NOT_FINITE);
     g.K[0][1] = -50.5; assert_int_equal(fwi_gains_check(&cfg, &g), FWI_REASON_GAIN_BOUND);
     g.K[0][1] = 0.0; g.K[2][3] = 1.0; assert_int_equal(fwi_gains_check(&cfg, &g), FWI_REASON_DIMENSION);
@@ -473,11 +429,11 @@ static void test_invalid_gains_are_rejected_with_the_right_reason(void **st)
     g.x0[1] = 0.0; g.horizon = -1; assert_int_equal(fwi_gains_check(&cfg, &g), FWI_REASON_HORIZON);
     assert_int_equal(fwi_ctrl_get_stats(&c)->n_accepted, 0);
     /* a good one after all that is accepted; another during the episode is BUSY */
-    gains(&g, seq++, 1.0, 0.0, 10);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
-    gtmsg_gains_t g2; gains(&g2, seq++, 1.0, 0.0, 10);
+    rig_gains(&g, seq++, 1.0, 0.0, 10);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    gtmsg_gains_t g2; rig_gains(&g2, seq++, 1.0, 0.0, 10);
     int n = s.n_acks;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g2, 0), FWI_REASON_BUSY);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g2, 0), FWI_REASON_BUSY);
     assert_int_equal(s.acks[n].reason, FWI_REASON_BUSY);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_HOMING);
     assert_true(fwi_ctrl_active_seq(&c) == g.seq);
@@ -486,14 +442,14 @@ static void test_invalid_gains_are_rejected_with_the_right_reason(void **st)
 static void test_duplicate_sequence_is_reacked_never_rerun_and_report_resent(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    gtmsg_gains_t g; gains(&g, 10, 0.5, 0.5, 2);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    gtmsg_gains_t g; rig_gains(&g, 10, 0.5, 0.5, 2);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     double x[2] = {0.1, 0.1}, u[1];
     fwi_ctrl_step(&c, x, 0, u);
     /* duplicate mid-episode: the same ack again, the episode is not restarted */
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 1), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 1), 0);
     assert_int_equal(s.n_acks, 2);
     assert_true(s.acks[1].accepted && s.acks[1].seq == 10 && s.acks[1].tick == s.acks[0].tick);
     assert_int_equal(s.n_reports, 0);
@@ -502,7 +458,7 @@ static void test_duplicate_sequence_is_reacked_never_rerun_and_report_resent(voi
     assert_int_equal(s.n_reports, 1);
     assert_int_equal(s.reports[0].steps, 2);
     /* duplicate after the report: ack + the same report again, still no episode */
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 5000), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 5000), 0);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
     assert_int_equal(s.n_reports, 2);
     assert_memory_equal(&s.reports[0], &s.reports[1], sizeof s.reports[0]);
@@ -511,32 +467,32 @@ static void test_duplicate_sequence_is_reacked_never_rerun_and_report_resent(voi
     assert_int_equal(fwi_ctrl_get_stats(&c)->n_accepted, 1);
     assert_int_equal(fwi_ctrl_get_stats(&c)->n_duplicates, 2);
     /* a rejected seq re-sent gets the same rejection */
-    gtmsg_gains_t bad; gains(&bad, 11, NAN, 0.0, 2);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &bad, 7000), FWI_REASON_NOT_FINITE);
+    gtmsg_gains_t bad; rig_gains(&bad, 11, NAN, 0.0, 2);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &bad, 7000), FWI_REASON_NOT_FINITE);
     bad.K[0][0] = 0.5; /* even if fixed: that seq is answered for good */
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &bad, 7001), FWI_REASON_NOT_FINITE);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &bad, 7001), FWI_REASON_NOT_FINITE);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
 }
 
 static void test_old_sequence_and_floor_are_rejected_as_stale(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0; cfg.seq_floor = 20;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0; cfg.seq_floor = 20;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
     gtmsg_gains_t g;
-    gains(&g, 20, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
-    gains(&g, 0, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
-    gains(&g, -3, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
-    gains(&g, 30, 0.5, 0.5, 1);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    rig_gains(&g, 20, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
+    rig_gains(&g, 0, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
+    rig_gains(&g, -3, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
+    rig_gains(&g, 30, 0.5, 0.5, 1);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     double x[2] = {0, 0}, u[1];
     fwi_ctrl_step(&c, x, 0, u);
     fwi_ctrl_step(&c, x, 1, u);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
-    gains(&g, 25, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
+    rig_gains(&g, 25, 0.5, 0.5, 1); expect_reject(&c, &s, &g, FWI_REASON_STALE_SEQ);
     /* a stale reject does not move the sequence state: 30 is still "the last" */
-    gains(&g, 30, 0.5, 0.5, 1);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    rig_gains(&g, 30, 0.5, 0.5, 1);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     assert_int_equal(fwi_ctrl_get_stats(&c)->n_duplicates, 1);
     gtmsg_rig_status_t rs; fwi_ctrl_fill_status(&c, 0, &rs);
     assert_true(rs.last_seq == 30 && rs.last_report_seq == 30);
@@ -545,19 +501,19 @@ static void test_old_sequence_and_floor_are_rejected_as_stale(void **st)
 static void test_foreign_and_malformed_messages_are_ignored_without_ack(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    gtmsg_gains_t g; gains(&g, 1, 0.5, 0.5, 1);
+    gtmsg_gains_t g; rig_gains(&g, 1, 0.5, 0.5, 1);
     g.rig_id = 8;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_E_NOT_MINE);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_E_NOT_MINE);
     gtmsg_host_heartbeat_t hb;
     memset(&hb, 0, sizeof hb);
     hb.rig_id = 8; hb.seq = 1;
-    assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, 0), FWI_E_NOT_MINE);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, 0), FWI_E_NOT_MINE);
     hb.rig_id = -1;
-    assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, 0), 0); /* broadcast */
+    assert_int_equal(rig_deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, 0), 0); /* broadcast */
     gtmsg_ack_t a = {0};
-    assert_int_equal(deliver(&c, FWI_MSG_ACK, &a, 0), FWI_E_NOT_MINE);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_ACK, &a, 0), FWI_E_NOT_MINE);
     uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
     g.rig_id = 7;
     buf[0] = FWI_MSG_GAINS;
@@ -581,7 +537,7 @@ static void test_foreign_and_malformed_messages_are_ignored_without_ack(void **s
 static void test_state_decimation_and_status_period_are_honoured(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
     cfg.state_decimation = 5; cfg.status_period_us = 10000;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
     double x[2] = {0.25, 0.5}, u[1];
@@ -602,18 +558,18 @@ static void test_state_decimation_and_status_period_are_honoured(void **st)
 static void test_send_failures_are_counted_and_the_loop_goes_on(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg); cfg.heartbeat_timeout_us = 0;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
     s.fail_sends = -1;
-    gtmsg_gains_t g; gains(&g, 1, 0.5, 0.5, 2);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    gtmsg_gains_t g; rig_gains(&g, 1, 0.5, 0.5, 2);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     double x[2] = {0, 0}, u[1];
     for (int k = 0; k < 3; k++) fwi_ctrl_step(&c, x, (uint64_t)k, u);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
     assert_int_equal(fwi_ctrl_get_stats(&c)->n_send_errors, 1 + 3 + 1); /* ack, states, report */
     /* the host retransmits; the report comes again */
     s.fail_sends = 0;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 10), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 10), 0);
     assert_int_equal(s.n_reports, 2);
 }
 

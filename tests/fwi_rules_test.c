@@ -11,6 +11,7 @@
 #include <cmocka.h>
 
 #include "fwi_ctrl.h"
+#include "fwi_ctrl_rig.h"
 
 typedef struct sink {
     gtmsg_ack_t acks[64];
@@ -38,24 +39,6 @@ static int sink_reset(void *user, const double *x0, int n_x)
     return 0;
 }
 
-/* rig 7, 2 states, 1 input, |u| <= 1, |x_i| <= 5, |K| <= 50, no watchdog, no status. */
-static void small_config(fwi_ctrl_config *c)
-{
-    fwi_ctrl_config_default(c);
-    c->rig_id = 7;
-    c->n_x = 2;
-    c->n_u = 1;
-    memset(c->Q, 0, sizeof c->Q);
-    c->Q[0] = 2.0; c->Q[3] = 3.0;
-    c->R[0] = 0.5;
-    c->u_min[0] = -1.0; c->u_max[0] = 1.0;
-    c->x_min[0] = c->x_min[1] = -5.0;
-    c->x_max[0] = c->x_max[1] = 5.0;
-    c->heartbeat_timeout_us = 0;
-    c->status_period_us = 0;
-    c->k_abs_max = 50.0;
-}
-
 static void start(fwi_ctrl *c, const fwi_ctrl_config *cfg, sink *s, int with_reset)
 {
     memset(s, 0, sizeof *s);
@@ -63,29 +46,10 @@ static void start(fwi_ctrl *c, const fwi_ctrl_config *cfg, sink *s, int with_res
     assert_int_equal(fwi_ctrl_init(c, cfg, &io, 0), FWI_OK);
 }
 
-static int deliver(fwi_ctrl *c, int type, const void *msg, uint64_t now)
-{
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = (uint8_t)type;
-    int n = fwi_msg_encode(type, msg, buf + 1, sizeof buf - 1);
-    assert_true(n > 0);
-    return fwi_ctrl_on_message(c, buf, (size_t)n + 1, now);
-}
-
-static void gains(gtmsg_gains_t *g, int64_t seq, double k0, double k1, int32_t horizon)
-{
-    memset(g, 0, sizeof *g);
-    g->rig_id = 7; g->seq = seq; g->episode_id = 100 + seq;
-    g->n_x = 2; g->n_u = 1;
-    g->K[0][0] = k0; g->K[0][1] = k1;
-    g->x0[0] = 1.0; g->x0[1] = -0.5;
-    g->horizon = horizon;
-}
-
 static void expect_reject(fwi_ctrl *c, sink *s, gtmsg_gains_t *g, int reason)
 {
     int n = s->n_acks;
-    assert_int_equal(deliver(c, FWI_MSG_GAINS, g, 0), reason);
+    assert_int_equal(rig_deliver(c, FWI_MSG_GAINS, g, 0), reason);
     assert_int_equal(s->n_acks, n + 1);
     assert_false(s->acks[n].accepted);
     assert_int_equal(s->acks[n].reason, reason);
@@ -97,37 +61,37 @@ static void expect_reject(fwi_ctrl *c, sink *s, gtmsg_gains_t *g, int reason)
 static void test_validation_order_and_unused_entries_follow_the_documented_rules(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg);
+    fwi_ctrl_config cfg; rig_config(&cfg, 0);
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
     gtmsg_gains_t g;
     int64_t seq = 1;
-    gains(&g, seq++, 1.0, 0.5, 10); g.K[0][5] = -0.0;
+    rig_gains(&g, seq++, 1.0, 0.5, 10); g.K[0][5] = -0.0;
     expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.5, 10); g.x0[11] = -0.0;
+    rig_gains(&g, seq++, 1.0, 0.5, 10); g.x0[11] = -0.0;
     expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, 1.0, 0.5, 10); g.K[3][0] = NAN; /* NaN unused: DIMENSION, not NOT_FINITE */
+    rig_gains(&g, seq++, 1.0, 0.5, 10); g.K[3][0] = NAN; /* NaN unused: DIMENSION, not NOT_FINITE */
     expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, NAN, 0.5, 10); g.K[1][0] = 1.0; /* both faults: the lower code wins */
+    rig_gains(&g, seq++, NAN, 0.5, 10); g.K[1][0] = 1.0; /* both faults: the lower code wins */
     expect_reject(&c, &s, &g, FWI_REASON_DIMENSION);
-    gains(&g, seq++, NAN, 2000.0, 0); /* NOT_FINITE before GAIN_BOUND before HORIZON */
+    rig_gains(&g, seq++, NAN, 2000.0, 0); /* NOT_FINITE before GAIN_BOUND before HORIZON */
     expect_reject(&c, &s, &g, FWI_REASON_NOT_FINITE);
-    gains(&g, seq++, 1.0, 2000.0, 0);
+    rig_gains(&g, seq++, 1.0, 2000.0, 0);
     expect_reject(&c, &s, &g, FWI_REASON_GAIN_BOUND);
-    gains(&g, seq++, 1.0, 0.5, 0); g.x0[0] = 99.0;
+    rig_gains(&g, seq++, 1.0, 0.5, 0); g.x0[0] = 99.0;
     expect_reject(&c, &s, &g, FWI_REASON_X0_LIMIT);
-    gains(&g, seq++, 1.0, 0.5, 0);
+    rig_gains(&g, seq++, 1.0, 0.5, 0);
     expect_reject(&c, &s, &g, FWI_REASON_HORIZON);
     /* +0.0 in every unused entry is fine */
-    gains(&g, seq++, 1.0, 0.5, 3);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    rig_gains(&g, seq++, 1.0, 0.5, 3);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     /* BUSY comes before every content check */
-    gains(&g, seq++, NAN, 0.5, 0); g.n_x = 3;
+    rig_gains(&g, seq++, NAN, 0.5, 0); g.n_x = 3;
     int n = s.n_acks;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_REASON_BUSY);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_REASON_BUSY);
     assert_int_equal(s.acks[n].reason, FWI_REASON_BUSY);
     /* a boolean byte other than 0/1 is undecodable: no ack, counted as bad fingerprint */
     uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    gains(&g, seq++, 1.0, 0.5, 3);
+    rig_gains(&g, seq++, 1.0, 0.5, 3);
     buf[0] = FWI_MSG_GAINS;
     int len = fwi_msg_encode(FWI_MSG_GAINS, &g, buf + 1, sizeof buf - 1);
     buf[1 + 520] = 0x02; /* auth */
@@ -140,19 +104,19 @@ static void test_validation_order_and_unused_entries_follow_the_documented_rules
 static void test_link_errors_and_rejections_are_counted_by_cause_in_the_status(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg);
+    fwi_ctrl_config cfg; rig_config(&cfg, 0);
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
     const int link[] = {FWI_E_CRC, FWI_E_CRC, FWI_E_FRAMING, FWI_E_TRUNCATED, FWI_E_SEQUENCE,
                         FWI_E_TIMEOUT, FWI_E_STATE, FWI_E_OVERSIZE};
     for (size_t i = 0; i < sizeof link / sizeof link[0]; i++)
         assert_int_equal(fwi_ctrl_link_error(&c, link[i]), FWI_OK);
     assert_int_equal(fwi_ctrl_link_error(&c, FWI_E_ARG), FWI_E_ARG);
-    gtmsg_gains_t g; gains(&g, 5, 1.0, 0.5, 3);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
-    gains(&g, 4, 1.0, 0.5, 3);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_REASON_STALE_SEQ);
+    gtmsg_gains_t g; rig_gains(&g, 5, 1.0, 0.5, 3);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    rig_gains(&g, 4, 1.0, 0.5, 3);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_REASON_STALE_SEQ);
     g.rig_id = 9;
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_E_NOT_MINE);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_E_NOT_MINE);
     gtmsg_rig_status_t rs;
     fwi_ctrl_fill_status(&c, 0, &rs);
     assert_int_equal(rs.n_crc_errors, 2);
@@ -169,11 +133,11 @@ static void test_link_errors_and_rejections_are_counted_by_cause_in_the_status(v
 static void test_report_repeats_until_a_heartbeat_acknowledges_it(void **st)
 {
     (void)st;
-    fwi_ctrl_config cfg; small_config(&cfg);
+    fwi_ctrl_config cfg; rig_config(&cfg, 0);
     cfg.report_repeat_us = 10000;
     fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
-    gtmsg_gains_t g; gains(&g, 3, 0.5, 0.5, 2);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    gtmsg_gains_t g; rig_gains(&g, 3, 0.5, 0.5, 2);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
     double x[2] = {0, 0}, u[1];
     uint64_t t = 0;
     for (int k = 0; k < 3; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
@@ -187,21 +151,21 @@ static void test_report_repeats_until_a_heartbeat_acknowledges_it(void **st)
     gtmsg_host_heartbeat_t hb;
     memset(&hb, 0, sizeof hb);
     hb.rig_id = 7; hb.seq = 1; hb.report_ack_seq = 2;
-    assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, t), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, t), 0);
     for (int k = 0; k < 10; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
     assert_int_equal(s.n_reports, 5);
     hb.seq = 2; hb.report_ack_seq = 3;
-    assert_int_equal(deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, t), 0);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, t), 0);
     for (int k = 0; k < 50; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
     assert_int_equal(s.n_reports, 5);
     assert_int_equal(fwi_ctrl_get_stats(&c)->n_report_repeats, 4);
     /* newer gains acknowledge the previous report implicitly */
-    gains(&g, 4, 0.5, 0.5, 2);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, t), 0);
+    rig_gains(&g, 4, 0.5, 0.5, 2);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, t), 0);
     for (int k = 0; k < 3; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
     assert_int_equal(s.n_reports, 6);
-    gains(&g, 5, 0.5, 0.5, 2);
-    assert_int_equal(deliver(&c, FWI_MSG_GAINS, &g, t), 0);
+    rig_gains(&g, 5, 0.5, 0.5, 2);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, t), 0);
     for (int k = 0; k < 2; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
     for (int k = 0; k < 30; k++, t += 1000) fwi_ctrl_step(&c, x, t, u);
     assert_true(s.reports[s.n_reports - 1].seq == 5); /* seq 4's report was not repeated */
