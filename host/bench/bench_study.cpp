@@ -13,7 +13,7 @@
 //      with — 5.7 s in all for the Furuta, sim_record.h); cart-pole and quadcopter: their
 //      random-input experiments;
 //   3. tuner (seed t_r) for method m: domain selection (the posterior calibrated on the same
-//      log when it was identified at face value, gt_calib.h), the MAP LQR first, then BO;
+//      log, gt_calib.h), the MAP LQR first, then BO;
 //      "NAME-paper" runs NAME with the paper's domain rule (gt_tuner_settings_paper);
 //   4. each evaluation the tuner lets through is one episode with its own noise seed (r, i);
 //      rejected ones cost the penalty and use no episode;
@@ -152,8 +152,9 @@ double rerun_best(const Run &r, const double *K) {
 // --verbose: the posterior scale c and where the nominal K lies in the PCA box: the RMS and the
 // largest |z_i| of (K_nom − K_MAP) in units of c·σ_i (about 1 and 2–3 when c is right).
 void print_domain(const Run &r, const gt_tuner *tu, const gt_tuner_info &inf) {
-    std::fprintf(stderr, "run %d posterior scale %.3g (%s; fold %.3g, coverage %.3f -> %.3f, horizon %d of %d, %d folds, %d predictions%s)\n",
+    std::fprintf(stderr, "run %d posterior scale %.3g (%s; fold %.3g, unclamped %.3g, coverage %.3f -> %.3f, horizon %d of %d, %d folds, %d predictions%s)\n",
                  r.run, inf.posterior_scale, inf.calibrated ? "calibrated" : "set or not calibrated", inf.calib.fold_factor,
+                 inf.calib.factor_unclamped,
                  inf.calib.coverage_raw, inf.calib.coverage, inf.calib.worst_horizon, inf.calib.horizon,
                  inf.calib.folds, inf.calib.predictions, inf.calib.capped ? ", capped" : "");
     const gt_kdomain *kd = gt_tuner_kdomain(tu);
@@ -260,7 +261,7 @@ int prepare_run(Run &r, const char *pl, gt_sysid_post *post, gt_calib *cal, doub
     if ((st = gt_sysid_init(&id, r.task.nx, r.task.nu, nullptr)) != GT_OK) { *err = "sysid init"; return 1; }
     int calibratable = 0;
     if (bench_run_experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->x, &id, cal, &calibratable, nullptr, err)) return 1;
-    if (!calibratable) gt_calib_reset(cal);  // rebuilt velocities: the tuner gets no data (c = 1)
+    if (!calibratable) gt_calib_reset(cal);  // no calibration data: the tuner uses c = 1
     if ((st = gt_sysid_posterior(&id, post)) != GT_OK) { *err = std::string("sysid: ") + post->message; return 1; }
     return 0;
 }

@@ -40,10 +40,9 @@ typedef int (*study_observe_fn)(void *user, const gt_tuner *t, const gt_tuner_qu
  * must be initialised (nx, nu) and empty. 0, or -1 with err. */
 int study_identify_log(const char *path, int nx, int reconstruct, gt_sysid *id, char *err,
                        size_t cap);
-/* The same, and when the log was identified at face value the same transitions into cal (may
- * be NULL) for the posterior's calibration (gt_calib.h); *calibratable = 1 then. A log whose
- * velocities were rebuilt leaves cal empty and *calibratable = 0: the calibration predicts
- * the states as the model defines them, which the rebuilt (prefiltered) regressors are not. */
+/* The same, and the same log into cal (may be NULL) for the posterior's calibration
+ * (gt_calib.h, io/rig_log_calib.h: transitions at face value; raw samples and the
+ * reconstruction when the velocities were rebuilt); *calibratable = 1 then. */
 int study_identify_log_calib(const char *path, int nx, int reconstruct, gt_sysid *id,
                              gt_calib *cal, int *calibratable, char *err, size_t cap);
 

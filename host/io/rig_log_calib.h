@@ -4,9 +4,12 @@
  *
  * rig_log_calib_fill(path, o, dt_used, cal, ...) resets cal and fills it from the log.
  * dt_used is what rig_log_identify reported (0 = the log was identified at face value). A face
- * value log gives its transitions; a log whose velocities were rebuilt gives nothing yet
- * (*calibratable = 0, cal empty: the tuner then uses c = 1). Returns 0, or -1 with err naming
- * the log and the reader's error (cal left empty). */
+ * value log gives its transitions (reconstruction off); a log whose velocities were rebuilt
+ * gives its raw samples, episode by episode, and the reconstruction rig_log_identify used
+ * (o->recon with dt = dt_used and κ from the same log when o->kappa_from_data), so the fold
+ * fits are the full fit's estimator (gt_calib_add_sample, gt_calib_set_recon). Either way
+ * *calibratable = 1. Returns 0, or -1 with err naming the log and the reader's or the store's
+ * error (cal left empty; *calibratable = 0). */
 #ifndef GT_HOST_RIG_LOG_CALIB_H
 #define GT_HOST_RIG_LOG_CALIB_H
 

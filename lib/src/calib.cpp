@@ -6,42 +6,12 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "calib_internal.hpp"
 #include "control_eigen.hpp"
 
 using namespace gtc;
 
-namespace {
-
-constexpr int MAXH = 8;  // horizons checked: 1, 2, 4, ..., and the longest
-
-struct Fold {
-    int ok;                 // 1: fitted
-    long train;             // transitions fitted
-    double M[GT_SYSID_MAX_THETA];
-};
-
-}  // namespace
-
-struct gt_calib {
-    gt_calib_settings s;
-    int draws_cap, starts_cap;  // what create allocated for
-    int nx, nu, d;
-    long cap, n;
-    long episode;        // current episode number
-    int ep_open;         // the current episode has a transition
-    double *x, *u, *xn;  // n × nx, n × nu, n × nx
-    long *ep;            // episode of each transition
-    int *fold;           // fold of each transition (run)
-    long *starts;        // chosen start transitions (run)
-    int *start_fold;
-    Fold *folds;         // GT_CALIB_MAX_FOLDS
-    double *delta;       // folds × draws × nx·d: draw − M
-    double *pnoise;      // folds × MAXH × nx²: process-noise covariance at each checked horizon
-    double *traj;        // draws × MAXH × nx scratch
-    int hs[MAXH], nh;    // the checked horizons
-    int nstarts, nfolds;
-    char msg[GT_CALIB_MESSAGE_CAP];
-};
+using namespace gtc_calib;
 
 namespace {
 
@@ -90,28 +60,66 @@ void set_horizons(gt_calib *c) {
     c->hs[c->nh++] = c->s.horizon;
 }
 
+}  // namespace
+
 // Folds: episode e → e mod F when there are enough episodes, else contiguous blocks.
-int assign_folds(gt_calib *c) {
-    long neps = c->n ? c->ep[c->n - 1] + 1 : 0;
+int gtc_calib_assign_folds(const gt_calib *c, const long *ep, int *fold, long n) {
+    long neps = n ? ep[n - 1] + 1 : 0;
     int F = c->s.folds;
     if (neps >= F) {
-        for (long i = 0; i < c->n; ++i) c->fold[i] = (int)(c->ep[i] % F);
+        for (long i = 0; i < n; ++i) fold[i] = (int)(ep[i] % F);
         return F;
     }
     int b = (int)((F + neps - 1) / neps);
     while (neps * b > GT_CALIB_MAX_FOLDS) --b;
     long i = 0;
-    while (i < c->n) {
+    while (i < n) {
         long j = i;
-        while (j < c->n && c->ep[j] == c->ep[i]) ++j;
+        while (j < n && ep[j] == ep[i]) ++j;
         const long L = j - i;
         for (long k = i; k < j; ++k) {
             long blk = (k - i) * b / L;
-            c->fold[k] = (int)(c->ep[i] * b + (blk < b ? blk : b - 1));
+            fold[k] = (int)(ep[i] * b + (blk < b ? blk : b - 1));
         }
         i = j;
     }
     return (int)(neps * b);
+}
+
+namespace {
+
+// The noise part of the h-step prediction error Σ_{i<h} A^i ε_{t+h−1−i} with the fold's MAP A:
+// P_h = Σ_{a,b<h} A^a R(a − b) A^bᵀ, R(k) = E[ε_t ε_{t+k}ᵀ] (R(−k) = R(k)ᵀ), by
+// P_{h+1} = A P_h Aᵀ + R(0) + S_h + S_hᵀ, S_h = Σ_{k=1}^{min(h,K)} A^k R(k). White residuals
+// (K = 0, R(0) = E[Σ]) unless the fold was fitted on rebuilt velocities, whose prefiltered
+// residuals are a moving average over L + 2 samples: then R(0..L+1) of that moving average.
+void propagate_noise(gt_calib *c, int f, const gt_sysid *sid, const gt_sysid_post *post) {
+    const int nx = c->nx, d = c->d;
+    const double *M = c->folds[f].M;
+    MatXX Am, P, R0, S;
+    Am.resize(nx, nx);
+    for (int r = 0; r < nx; ++r)
+        for (int k = 0; k < nx; ++k) Am(r, k) = M[r * d + k];
+    int K = 0;
+    if (c->mode == SAMPLES && c->recon_on) K = gtc_calib_noise_lags(c, sid, M, post->Sigma_mean);
+    if (K < 0) K = 0;
+    if (K == 0) load(R0, post->Sigma_mean, nx, nx);
+    else load(R0, c->lag, nx, nx);
+    MatXX Ak = MatXX::Identity(nx, nx), AR[MAXLAG + 1];  // AR[k] = A^k R(k)
+    for (int k = 1; k <= K; ++k) {
+        MatXX Rk;
+        load(Rk, c->lag + (long)k * nx * nx, nx, nx);
+        Ak = Am * Ak;
+        AR[k] = Ak * Rk;
+    }
+    P = R0;
+    int hi = 0;
+    for (int h = 1; h <= c->s.horizon && hi < c->nh; ++h) {
+        if (h == c->hs[hi]) store(P, c->pnoise + ((long)f * MAXH + hi++) * nx * nx);
+        S = MatXX::Zero(nx, nx);
+        for (int k = 1; k <= K && k <= h; ++k) S += AR[k];
+        P = Am * P * Am.transpose() + R0 + S + S.transpose();
+    }
 }
 
 // Fits fold f on the other folds; draws and noise propagation.
@@ -119,13 +127,17 @@ gt_status fit_fold(gt_calib *c, int f, gt_sysid *sid, gt_sysid_post *post, gt_rn
     Fold &fo = c->folds[f];
     fo.ok = 0;
     if (gt_sysid_init(sid, c->nx, c->nu, &c->s.sysid) != GT_OK) return GT_E_INVALID_ARG;
-    long prev = -2;
-    for (long i = 0; i < c->n; ++i) {
-        if (c->fold[i] == f) continue;
-        if (prev >= 0 && (i != prev + 1 || c->ep[i] != c->ep[prev])) gt_sysid_end_episode(sid);
-        if (gt_sysid_add_transition(sid, c->x + i * c->nx, c->u + i * c->nu, c->xn + i * c->nx) != GT_OK)
-            return GT_E_DATA;
-        prev = i;
+    if (c->mode == SAMPLES) {
+        if (gtc_calib_feed_samples(c, f, sid) != GT_OK) return GT_E_DATA;
+    } else {
+        long prev = -2;
+        for (long i = 0; i < c->n; ++i) {
+            if (c->fold[i] == f) continue;
+            if (prev >= 0 && (i != prev + 1 || c->ep[i] != c->ep[prev])) gt_sysid_end_episode(sid);
+            if (gt_sysid_add_transition(sid, c->x + i * c->nx, c->u + i * c->nu, c->xn + i * c->nx) != GT_OK)
+                return GT_E_DATA;
+            prev = i;
+        }
     }
     if (gt_sysid_posterior(sid, post) != GT_OK) return GT_E_DATA;
     const int nx = c->nx, d = c->d, nth = nx * d;
@@ -140,18 +152,7 @@ gt_status fit_fold(gt_calib *c, int f, gt_sysid *sid, gt_sysid_post *post, gt_rn
             for (int k = 0; k < c->nu; ++k) dl[r * d + nx + k] = B[r * c->nu + k] - fo.M[r * d + nx + k];
         }
     }
-    // P_h = Σ_{i<h} A^i E[Σ] A^iᵀ with the fold's MAP A.
-    MatXX Am, S, P;
-    Am.resize(nx, nx);
-    for (int r = 0; r < nx; ++r)
-        for (int k = 0; k < nx; ++k) Am(r, k) = fo.M[r * d + k];
-    load(S, post->Sigma_mean, nx, nx);
-    P = S;
-    int hi = 0;
-    for (int h = 1; h <= c->s.horizon && hi < c->nh; ++h) {
-        if (h == c->hs[hi]) store(P, c->pnoise + ((long)f * MAXH + hi++) * nx * nx);
-        P = Am * P * Am.transpose() + S;
-    }
+    propagate_noise(c, f, sid, post);
     fo.ok = 1;
     return GT_OK;
 }
@@ -257,6 +258,22 @@ double coverage(gt_calib *c, double cf, double chi2, int *worst_h, double *worst
     return worst;
 }
 
+// The smallest factor in [GT_CALIB_MIN_FACTOR, 1] that still covers (coverage at 1 does), by the
+// same bisection in log c.
+double shrink(gt_calib *c, double chi2) {
+    double lo = GT_CALIB_MIN_FACTOR, hi = 1;
+    if (coverage(c, lo, chi2, nullptr, nullptr) >= 0) return lo;
+    for (int it = 0; it < 40 && hi / lo > 1.01; ++it) {
+        const double mid = std::sqrt(lo * hi);
+        if (coverage(c, mid, chi2, nullptr, nullptr) >= 0) hi = mid;
+        else lo = mid;
+    }
+    return hi;
+}
+
+// Transitions the full-data fit regresses on.
+long train_total(const gt_calib *c) { return c->mode == SAMPLES ? gt_calib_transitions(c) : c->n; }
+
 }  // namespace
 
 extern "C" {
@@ -315,9 +332,15 @@ gt_calib *gt_calib_create(int nx, int nu, long max_transitions, const gt_calib_s
         c->delta = static_cast<double *>(std::malloc(sizeof(double) * GT_CALIB_MAX_FOLDS * s.draws * nth));
         c->pnoise = static_cast<double *>(std::malloc(sizeof(double) * GT_CALIB_MAX_FOLDS * MAXH * nx * nx));
         c->traj = static_cast<double *>(std::malloc(sizeof(double) * s.draws * MAXH * nx));
+        c->lag = static_cast<double *>(std::malloc(sizeof(double) * (MAXLAG + 1) * nx * nx));
+        c->sx = static_cast<double *>(std::malloc(sizeof(double) * max_transitions * nx));
+        c->su = static_cast<double *>(std::malloc(sizeof(double) * max_transitions * nu));
+        c->sep = static_cast<long *>(std::malloc(sizeof(long) * max_transitions));
+        c->sfold = static_cast<int *>(std::malloc(sizeof(int) * max_transitions));
     }
     if (!c || !c->x || !c->xn || !c->u || !c->ep || !c->fold || !c->starts || !c->start_fold ||
-        !c->folds || !c->delta || !c->pnoise || !c->traj) {
+        !c->folds || !c->delta || !c->pnoise || !c->traj || !c->lag || !c->sx || !c->su ||
+        !c->sep || !c->sfold) {
         gt_calib_destroy(c);
         if (st) *st = GT_E_CAPACITY;
         return nullptr;
@@ -365,11 +388,18 @@ void gt_calib_destroy(gt_calib *c) {
     std::free(c->delta);
     std::free(c->pnoise);
     std::free(c->traj);
+    std::free(c->lag);
+    std::free(c->sx);
+    std::free(c->su);
+    std::free(c->sep);
+    std::free(c->sfold);
     std::free(c);
 }
 
 void gt_calib_reset(gt_calib *c) {
     c->n = 0;
+    c->ns = 0;
+    c->mode = EMPTY;
     c->episode = 0;
     c->ep_open = 0;
     c->msg[0] = 0;
@@ -377,6 +407,10 @@ void gt_calib_reset(gt_calib *c) {
 
 gt_status gt_calib_add_transition(gt_calib *c, const double *x, const double *u, const double *x_next) {
     if (!c || !x || !u || !x_next) return GT_E_INVALID_ARG;
+    if (c->mode == SAMPLES) {
+        say(c, "calib: the store holds raw samples; a transition cannot join them (reset first)");
+        return GT_E_STATE;
+    }
     if (c->n >= c->cap) {
         say(c, "calib: all %ld transitions of the store are used", c->cap);
         return GT_E_CAPACITY;
@@ -390,6 +424,7 @@ gt_status gt_calib_add_transition(gt_calib *c, const double *x, const double *u,
     std::memcpy(c->xn + c->n * c->nx, x_next, sizeof(double) * c->nx);
     c->ep[c->n++] = c->episode;
     c->ep_open = 1;
+    c->mode = TRANSITIONS;
     return GT_OK;
 }
 
@@ -400,18 +435,18 @@ void gt_calib_end_episode(gt_calib *c) {
     }
 }
 
-long gt_calib_transitions(const gt_calib *c) { return c ? c->n : 0; }
 int gt_calib_nx(const gt_calib *c) { return c ? c->nx : 0; }
 int gt_calib_nu(const gt_calib *c) { return c ? c->nu : 0; }
 
 gt_status gt_calib_run(gt_calib *c, gt_calib_result *out) {
     if (!c || !out) return GT_E_INVALID_ARG;
     std::memset(out, 0, sizeof *out);
+    if (c->mode == SAMPLES) c->nfolds = gtc_calib_build_heldout(c);
     if (c->n < 2) {
-        say(c, "calib: %ld transitions; need data to hold out", c->n);
+        say(c, "calib: %ld transitions; need data to hold out", c->mode == SAMPLES ? gt_calib_transitions(c) : c->n);
         return GT_E_DATA;
     }
-    c->nfolds = assign_folds(c);
+    if (c->mode != SAMPLES) c->nfolds = gtc_calib_assign_folds(c, c->ep, c->fold, c->n);
     // Short held-out segments: predict as far as the longest one reaches (>= 2 steps).
     const int horizon = c->s.horizon;
     long longest = 0;
@@ -471,9 +506,10 @@ gt_status gt_calib_run(gt_calib *c, gt_calib_result *out) {
         }
     }
     // Full-data posterior: spread² ∝ 1/T, the bias part of c² does not shrink.
-    const double r = (double)c->n / (train / fitted);
+    const double r = (double)train_total(c) / (train / fitted);
     out->fold_factor = f;
     out->factor = std::sqrt(1 + (f * f - 1) * r);
+    out->factor_unclamped = m_lo < 0 ? out->factor : shrink(c, chi2);
     out->coverage = cov;
     out->worst_horizon = wh;
     out->folds = fitted;

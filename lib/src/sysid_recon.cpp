@@ -30,25 +30,31 @@ bool is_position(const gt_sysid_recon *r, int nx, int j) {
     return false;
 }
 
-// The filtered state from ring samples first..first+L, into out (nx); filtered input into fu.
-void rebuild(const gt_sysid *s, int first, double *out, double *fu) {
-    const gt_sysid_recon &r = s->recon;
-    const int nx = s->nx, nu = s->nu, L = r.smooth_len;
-    double p[GT_SYSID_RING_CAP], c[GT_SYSID_RING_CAP];
-    prefilter(L, r.dt, r.kappa, p, c);
+// The filtered state out of the L + 1 raw samples x (rows, nx each), into out (nx); the
+// filtered input out of u into fu (may be NULL). p, c: the prefilter's weights.
+void filter_window(const gt_sysid_recon &r, int nx, int nu, const double *p, const double *c,
+                   const double *x, const double *u, double *out, double *fu) {
+    const int L = r.smooth_len;
     for (int i = 0; i < nx; ++i) {
         const int j = r.velocity_of[i];
         double v = 0;
-        for (int k = 0; k <= L; ++k)
-            v += j >= 0 ? c[k] * s->ring_x[(first + k) * nx + j] : p[k] * s->ring_x[(first + k) * nx + i];
+        for (int k = 0; k <= L; ++k) v += j >= 0 ? c[k] * x[k * nx + j] : p[k] * x[k * nx + i];
         out[i] = v;
     }
     if (fu)
         for (int q = 0; q < nu; ++q) {
             double v = 0;
-            for (int k = 0; k <= L; ++k) v += p[k] * s->ring_u[(first + k) * nu + q];
+            for (int k = 0; k <= L; ++k) v += p[k] * u[k * nu + q];
             fu[q] = v;
         }
+}
+
+// The filtered state from ring samples first..first+L, into out (nx); filtered input into fu.
+void rebuild(const gt_sysid *s, int first, double *out, double *fu) {
+    const gt_sysid_recon &r = s->recon;
+    double p[GT_SYSID_RING_CAP], c[GT_SYSID_RING_CAP];
+    prefilter(r.smooth_len, r.dt, r.kappa, p, c);
+    filter_window(r, s->nx, s->nu, p, c, s->ring_x + first * s->nx, s->ring_u + first * s->nu, out, fu);
 }
 
 }  // namespace
@@ -210,6 +216,19 @@ gt_status gt_sysid_add_sample(gt_sysid *s, const double *x, const double *u) {
         }
     }
     return GT_OK;
+}
+
+long gt_sysid_prefilter(const gt_sysid_recon *r, int nx, int nu, const double *x,
+                       const double *u, long T, double *fx, double *fu) {
+    if (!r || !x || !u || !fx || nx < 1 || nx > GT_MAX_NX || nu < 1 || nu > GT_MAX_NU || T < 0 ||
+        r->smooth_len < 1 || r->smooth_len > GT_SYSID_MAX_SMOOTH_LEN || !(r->dt > 0))
+        return -1;
+    const int L = r->smooth_len;
+    double p[GT_SYSID_RING_CAP], c[GT_SYSID_RING_CAP];
+    prefilter(L, r->dt, r->kappa, p, c);
+    for (long t = 0; t + L < T; ++t)
+        filter_window(*r, nx, nu, p, c, x + t * nx, u + t * nu, fx + t * nx, fu ? fu + t * nu : nullptr);
+    return T > L ? T - L : 0;
 }
 
 double gt_sysid_filtered_radius(int nx, int nu, const double *A, const double *B, const double *K,

@@ -22,10 +22,29 @@
  * Folds: with ≥ `folds` episodes, episode e is in fold e mod folds (leave one experiment out);
  * with fewer, each episode is cut into ⌈folds / episodes⌉ contiguous blocks.
  * Units: c is dimensionless (1 = the posterior as identified). Factor = 1 when the posterior
- * already covers; max_factor when even that does not (result.capped = 1).
+ * already covers; max_factor when even that does not (result.capped = 1). As a diagnostic,
+ * factor_unclamped runs the same search below 1 (down to GT_CALIB_MIN_FACTOR): < 1 says the
+ * posterior over-covers, i.e. it is wider than the held-out errors need.
  *
- * Storage: gt_calib_create allocates once (the transitions, up to max_transitions, and the
- * fold draws: ≈ (2nx + nu)·8 bytes per transition + 1.6 MB); nothing allocates after that.
+ * Encoder logs (velocities rebuilt, gt_sysid_set_recon): give the raw samples
+ * (gt_calib_add_sample, episode by episode) and the same reconstruction (gt_calib_set_recon).
+ * Folds are cut on the samples; each fold is fitted by gt_sysid with that reconstruction on
+ * the raw samples outside it (each contiguous piece an episode), the estimator of the full
+ * fit. The held-out states are the prefiltered ones the model is about, ξ_t = F x_t with
+ * rebuilt velocities (gt_sysid_prefilter of each held-out piece; F commutes with the LTI
+ * model, so [A B] maps (ξ_t, F u_t) to ξ_{t+1}), predicted open loop with F u. The prefiltered
+ * residuals are a moving average over L + 2 samples, not white: the noise term is
+ * Σ_{a,b<h} A^a R(a − b) A^bᵀ with R(k) = E[ε_t ε_{t+k}ᵀ], k ≤ L + 1, as the model class gives
+ * it — white innovations through F plus each position's quantisation (variance Δ²/12, white)
+ * through the rebuild and the fold's MAP — with the innovation covariance that makes
+ * R(0) = E[Σ]. (Measured on the residuals instead, R(k) absorbs a slow bias; taken white, the
+ * quantisation's negative and the innovations' positive correlation pass for bias or hide it.)
+ * Face-value data (transitions, or samples without reconstruction) keep white noise,
+ * R(0) = E[Σ].
+ *
+ * Storage: gt_calib_create allocates once (the transitions or samples, up to max_transitions,
+ * and the fold draws: ≈ (3nx + 2nu + 3)·8 bytes per transition + 1.6 MB); nothing allocates
+ * after that.
  * Errors: gt_status; the detail is in gt_calib_message(). Not thread-safe.
  */
 #ifndef GT_CALIB_H
@@ -53,6 +72,7 @@ extern "C" {
 #define GT_CALIB_DEFAULT_DRAWS 48
 #define GT_CALIB_DEFAULT_COVERAGE 0.9
 #define GT_CALIB_DEFAULT_MAX_FACTOR 1000.0
+#define GT_CALIB_MIN_FACTOR 0.1 /* floor of factor_unclamped's search */
 
 typedef struct gt_calib_settings {
     int folds;          /* 2..GT_CALIB_MAX_FOLDS */
@@ -77,6 +97,9 @@ typedef struct gt_calib_result {
                               held-out segment when that is shorter (>= 2 steps) */
     int folds, predictions;/* folds used; start states predicted */
     int capped;            /* 1: max_factor did not reach the coverage */
+    double factor_unclamped; /* diagnostic: = factor when that is > 1; else the smallest fold
+                                factor in [GT_CALIB_MIN_FACTOR, 1] that still covers (a width
+                                ratio; GT_CALIB_MIN_FACTOR = at least that much too wide) */
 } gt_calib_result;
 
 typedef struct gt_calib gt_calib;
@@ -93,16 +116,25 @@ void gt_calib_destroy(gt_calib *c);
 /* Replace the settings (e.g. a tuner's): GT_E_INVALID_ARG if invalid or if draws or
  * max_starts exceed what create allocated for. */
 GT_NODISCARD gt_status gt_calib_set_settings(gt_calib *c, const gt_calib_settings *settings);
-/* Forget the data. */
+/* Forget the data (keeps the settings and the reconstruction). */
 void gt_calib_reset(gt_calib *c);
 
 /* One transition (x nx, u nu) → x_next nx of the current episode. GT_E_NOT_FINITE,
- * GT_E_CAPACITY (full). */
+ * GT_E_CAPACITY (full), GT_E_STATE (the store holds samples). */
 GT_NODISCARD gt_status gt_calib_add_transition(gt_calib *c, const double *x, const double *u,
                                                const double *x_next);
-/* The next transition starts a new episode (no-op when the current one is empty). */
+/* One raw logged sample (x nx, u nu: the input applied from it to the next) of the current
+ * episode, as given to gt_sysid_add_sample. GT_E_NOT_FINITE, GT_E_CAPACITY (max_transitions
+ * samples), GT_E_STATE (the store holds transitions). */
+GT_NODISCARD gt_status gt_calib_add_sample(gt_calib *c, const double *x, const double *u);
+/* The reconstruction of the samples (r as for gt_sysid_set_recon, whose checks and message it
+ * uses), or NULL: samples at face value. Any time before gt_calib_run; kept by reset. */
+GT_NODISCARD gt_status gt_calib_set_recon(gt_calib *c, const gt_sysid_recon *r);
+/* The next transition or sample starts a new episode (no-op when the current one is empty). */
 void gt_calib_end_episode(gt_calib *c);
+/* Transitions the data give the regression (samples: T − L − 1 per episode). */
 long gt_calib_transitions(const gt_calib *c);
+long gt_calib_samples(const gt_calib *c);
 int gt_calib_nx(const gt_calib *c);
 int gt_calib_nu(const gt_calib *c);
 

@@ -162,6 +162,15 @@ GT_NODISCARD gt_status gt_sysid_set_recon(gt_sysid *s, const gt_sysid_recon *r);
  * closes the episode. GT_E_NOT_FINITE names the entry and adds nothing. */
 GT_NODISCARD gt_status gt_sysid_add_sample(gt_sysid *s, const double *x, const double *u);
 
+/* The reconstruction's prefilter on T consecutive raw samples of one episode (x T × nx, u
+ * T × nu, as given to gt_sysid_add_sample): the T − L filtered samples ξ_t = F x_t (rebuilt
+ * velocities as in the regression) into fx ((T − L) × nx) and F u_t into fu ((T − L) × nu; may
+ * be NULL). The regression's transitions are exactly (ξ_t, F u_t) → ξ_{t+1}, t < T − L − 1.
+ * r as accepted by gt_sysid_set_recon. Returns T − L (0 when T ≤ L), −1 for bad arguments.
+ * No allocation. */
+long gt_sysid_prefilter(const gt_sysid_recon *r, int nx, int nu, const double *x,
+                        const double *u, long T, double *fx, double *fu);
+
 /* Add one episode: x (T × nx) and u (T × nu), row t the sample at step t; adds the T − 1
  * transitions (x_t, u_t) → x_{t+1}; u's last row is not used. T ≥ 1 (T = 1 adds nothing).
  * GT_E_NOT_FINITE names the first NaN/inf (array, row, column) and adds nothing. */
