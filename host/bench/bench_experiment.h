@@ -36,8 +36,8 @@ uint64_t bench_mix(uint64_t seed, uint64_t a, uint64_t b);
 
 /* The plant's experiment (sim_record, seed) written as an LCM log, read back into id as gaintuned
  * reads its system-ID log (study_identify_log_calib: encoder logs with velocities rebuilt,
- * true-state logs at face value). id initialised and empty. A log identified at face value also
- * fills cal (may be NULL: the calibration's data) and sets *calibratable (may be NULL) to 1;
+ * true-state logs at face value). id initialised and empty. The log also fills cal (may be
+ * NULL: the calibration's data, io/rig_log_calib.h) and sets *calibratable (may be NULL) to 1;
  * *seconds (may be NULL) gets the data recorded. 0, or 1 with *err. */
 int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experiment &x,
                          gt_sysid *id, gt_calib *cal, int *calibratable, double *seconds,
