@@ -23,6 +23,7 @@
 enum { NX = 2, NU = 1, EPISODES = 5, STEPS = 400 };
 static const double W2 = 100.0, C = 2.0, BU = 50.0, DT = 0.01, NOISE = 0.05;
 static const double STEP = 2.0 * M_PI / 2048.0;
+static double logx[EPISODES * 2000 * NX], logu[EPISODES * 2000 * NU]; /* the last record() */
 
 static void deriv(const double *x, double u, double *dx) {
     dx[0] = x[1];
@@ -57,6 +58,7 @@ static void record(gt_calib *c, gt_sysid *sid, int episodes, int steps, double l
             if (t > 0) v += a * ((q - qprev) / DT - v);
             qprev = q;
             const double xl[2] = {q, v}, u[1] = {gt_rng_normal(&r)};
+            logx[(e * steps + t) * NX] = q, logx[(e * steps + t) * NX + 1] = v, logu[e * steps + t] = u[0];
             if (c) assert_int_equal(gt_calib_add_sample(c, xl, u), GT_OK);
             if (sid) assert_int_equal(gt_sysid_add_sample(sid, xl, u), GT_OK);
             ueff = lag > 0 ? ueff + lag * (u[0] - ueff) : u[0];
@@ -181,6 +183,31 @@ static void test_one_long_rebuilt_episode_is_cut_into_blocks(void **state) {
     gt_calib_destroy(c);
 }
 
+/* Samples without a reconstruction are the transitions between them: the same calibration. */
+static void test_samples_at_face_value_calibrate_as_their_transitions(void **state) {
+    (void)state;
+    gt_status st;
+    gt_calib *cs = gt_calib_create(NX, NU, 5000, NULL, &st), *ct = gt_calib_create(NX, NU, 5000, NULL, &st);
+    assert_non_null(cs);
+    assert_non_null(ct);
+    record(cs, NULL, EPISODES, 300, 0.05, 6);
+    assert_int_equal(gt_calib_transitions(cs), EPISODES * 299);
+    for (int e = 0; e < EPISODES; ++e) {
+        for (int t = 0; t + 1 < 300; ++t) {
+            const double *x = logx + (e * 300 + t) * NX;
+            assert_int_equal(gt_calib_add_transition(ct, x, logu + e * 300 + t, x + NX), GT_OK);
+        }
+        gt_calib_end_episode(ct);
+    }
+    gt_calib_result a, b;
+    assert_int_equal(gt_calib_run(cs, &a), GT_OK);
+    assert_int_equal(gt_calib_run(ct, &b), GT_OK);
+    assert_true(a.factor > 1.0);
+    assert_true(a.factor == b.factor && a.coverage_raw == b.coverage_raw && a.predictions == b.predictions);
+    gt_calib_destroy(ct);
+    gt_calib_destroy(cs);
+}
+
 static void test_run_on_samples_is_deterministic_and_does_not_allocate(void **state) {
     (void)state;
     gt_calib *c = make(5000);
@@ -242,6 +269,7 @@ int main(void) {
         cmocka_unit_test(test_a_rebuilt_log_of_the_models_own_class_calibrates_to_about_one),
         cmocka_unit_test(test_a_rebuilt_log_with_an_unmodelled_actuator_lag_gets_a_factor_well_above_one),
         cmocka_unit_test(test_one_long_rebuilt_episode_is_cut_into_blocks),
+        cmocka_unit_test(test_samples_at_face_value_calibrate_as_their_transitions),
         cmocka_unit_test(test_run_on_samples_is_deterministic_and_does_not_allocate),
         cmocka_unit_test(test_bad_samples_and_mixed_data_are_refused),
     };
