@@ -80,6 +80,7 @@ bool bench_apply_set(gt_tuner_settings *s, const std::string &kv, std::string *e
     else if (k == "flat") s->flat_rel = x;
     else if (k == "flat_window") s->flat_window = (int)x;
     else if (k == "flat_frac") s->flat_frac = x;
+    else if (k == "learn") s->learn = (int)x;
     else { *err = "unknown setting '" + k + "'"; return false; }
     return true;
 }

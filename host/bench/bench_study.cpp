@@ -52,6 +52,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -113,15 +114,27 @@ struct Run {
     double *val, *stat;
     int told = 0;          // evaluations told so far
     double clock = 0;      // simulated seconds at the last tell
+    bool learn = false;    // episodes' samples go to the tuner (settings.learn)
+    std::map<int, std::vector<double>> trace;  // ask index → [x rows; u rows] until its tell
 };
 
 // Evaluation i's episode on the plant with its own noise seed (r, i).
 int sim_episode(void *user, const gt_tuner_query *q, study_outcome *out) {
     Run *r = static_cast<Run *>(user);
     sim_episode_result res;
-    if (sim_task_rollout(&r->task, r->p, q->K, mix(r->S, (uint64_t)r->run, 100 + (uint64_t)q->index), &res) != GT_OK) {
+    const int nx = r->task.nx, nu = r->task.nu, cap = r->task.horizon + 1;
+    sim_episode_trace tr{nullptr, nullptr, cap, 0};
+    if (r->learn) {
+        std::vector<double> &buf = r->trace[q->index];
+        buf.assign((size_t)cap * (nx + nu), 0.0);
+        tr.x = buf.data();
+        tr.u = buf.data() + (size_t)cap * nx;
+    }
+    if (sim_task_rollout_traced(&r->task, r->p, q->K, mix(r->S, (uint64_t)r->run, 100 + (uint64_t)q->index), nullptr, &res,
+                                r->learn ? &tr : nullptr) != GT_OK) {
         out->J = 1, out->steps = 0;  // a diverging simulation is an aborted episode
     } else {
+        out->traj_x = tr.x, out->traj_u = tr.u, out->traj_n = tr.n;
         out->J = res.cost, out->steps = res.steps;
         std::memcpy(out->x_final, res.x_final, sizeof(double) * (size_t)r->task.nx);
     }
@@ -176,6 +189,7 @@ void print_domain(const Run &r, const gt_tuner *tu, const gt_tuner_info &inf) {
 int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study_outcome *out, double) {
     Run *r = static_cast<Run *>(user);
     const int k = r->told++;  // completion number (the ask index differs on several rigs)
+    r->trace.erase(q->index);  // learned at the tell
     double Jb;
     int bi;
     if (gt_tuner_best(tu, r->Kbest, &Jb, &bi) == GT_OK && bi != r->best_seen) {
@@ -214,6 +228,9 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         stat[10] = inf.posterior_scale;
         stat[11] = inf.grow_events;
         stat[12] = r->would_complete;
+        if (r->o->verbose && r->learn)
+            std::fprintf(stderr, "run %d learned %d episodes (%ld transitions), refused %d: %s\n", r->run, inf.learned_episodes,
+                         inf.learned_transitions, inf.learn_refused, gt_tuner_message(tu));
     }
     return 0;
 }
@@ -244,10 +261,9 @@ void print_model(const Run &r, const gt_sysid_post &post, const double *Knom) {
 }
 
 // The plant, the nominal LQR's cost J_LQR, the experiment and the posterior of run r.
-int prepare_run(Run &r, const char *pl, gt_sysid_post *post, gt_calib *cal, double *Knom, std::string *err) {
+int prepare_run(Run &r, const char *pl, gt_sysid &id, gt_sysid_post *post, gt_calib *cal, double *Knom, std::string *err) {
     char detail[256] = "";
     gt_status st;
-    gt_sysid id;
     bool ab;
     if ((st = sim_task_get(pl, &r.task)) != GT_OK) { *err = "unknown plant"; return 1; }
     sim_plant_settings ps;
@@ -277,6 +293,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     r.stat = stat;
     stat[STAT_WALL20] = stat[STAT_WALL40] = stat[STAT_WALL_LAST] = NAN;  // NaN unless reached
     std::string err;
+    gt_sysid id;
     gt_sysid_post post;
     double *Knom = r.Knom;
     gt_status cst;
@@ -287,7 +304,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         err = "calibration store: " + std::string(gt_strerror(cst));
         rc = 1;
     }
-    if (rc == 0) rc = prepare_run(r, o.plant.c_str(), &post, cal, Knom, &err);
+    if (rc == 0) rc = prepare_run(r, o.plant.c_str(), id, &post, cal, Knom, &err);
     if (rc == 0) {
         gt_tuner_settings ts = m.s;
         ts.seed = mix(r.S, (uint64_t)run, 4);
@@ -297,7 +314,8 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         if (o.verbose) print_model(r, post, Knom);
         char e2[GT_TUNER_MESSAGE_CAP + 64];
         gt_calib *data = cal && gt_calib_transitions(cal) > 0 ? cal : nullptr;
-        rc = study_tune_async(&ts, &post, data, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, m.rigs, sim_episode,
+        r.learn = ts.learn != 0;
+        rc = study_tune_async_sysid(&ts, &post, r.learn ? &id : nullptr, data, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, m.rigs, sim_episode,
                               episode_seconds, observe, &r, &r.clock, e2, sizeof e2) ? 1 : 0;
         if (rc) err = e2;
     }

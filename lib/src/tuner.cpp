@@ -12,15 +12,14 @@
 
 using namespace gt_tuner_detail;
 
-namespace {
-
-void setmsg(gt_tuner *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-void setmsg(gt_tuner *t, const char *fmt, ...) {
+void gt_tuner_detail::setmsg(gt_tuner *t, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
     std::vsnprintf(t->msg, sizeof t->msg, fmt, ap);
     va_end(ap);
 }
+
+namespace {
 
 // K (nu×nx) of a K method from its search point z.
 gt_status k_of_z(gt_tuner *t, const double *z, double *theta, double *K) {
@@ -477,6 +476,9 @@ void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *i) {
     i->posterior_scale = t->post_scale;
     i->calibrated = t->calibrated;
     i->calib = t->calib;
+    i->learned_episodes = t->learned_eps;
+    i->learned_transitions = t->learned_tr;
+    i->learn_refused = t->learn_refused;
     double lo[GT_MAX_DIM], hi[GT_MAX_DIM];
     gt_bo_box(t->bo, lo, hi);
     if (t->s.method == GT_TUNER_REMBO) {

@@ -54,6 +54,13 @@ struct gt_tuner {
     double best_K[gt_tuner_detail::MAXK];
     gt_bo_event evq[gt_tuner_detail::EVQ];
     int ev_head, ev_n;
+    // Episode learning (tuner_learn.cpp): the identifier's statistics, and the trial copy an
+    // episode is added to before it is kept.
+    bool has_sid;
+    gt_sysid sid, sid_try;
+    gt_sysid_post post_try;
+    int learned_eps, learn_refused;
+    long learned_tr;
     char msg[GT_TUNER_MESSAGE_CAP];
 };
 
@@ -72,6 +79,7 @@ gt_status bo_of_policy(gt_tuner *t, const gt_sysid_post *post, const double *A, 
                        const double *Q, const double *R, gt_bo_settings *b, Msg &buf);
 void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b);
 void draw_precheck_models(gt_tuner *t, const gt_sysid_post *post);
+void setmsg(gt_tuner *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 }  // namespace gt_tuner_detail
 

@@ -72,6 +72,7 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->flat_rel = GT_TUNER_DEFAULT_FLAT_REL;
     s->flat_window = GT_TUNER_DEFAULT_FLAT_WINDOW;
     s->flat_frac = GT_TUNER_DEFAULT_FLAT_FRAC;
+    s->learn = GT_TUNER_DEFAULT_LEARN;
     s->seed = 1;
 }
 
@@ -82,6 +83,7 @@ void gt_tuner_settings_paper(gt_tuner_settings *s) {
     s->grow_successes = 0;
     s->flat_rel = 0;
     s->ls_sqrt_dim = 0;
+    s->learn = 0;
 }
 
 gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why) {
@@ -132,6 +134,7 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
         BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
         BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
         BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be > 0 and finite");
+        BAD(s->learn != 0 && s->learn != 1, "learn must be 0 or 1");
         const char *cw = nullptr;
         BAD(gt_calib_settings_validate(&s->calib, &cw) != GT_OK, "calib settings are invalid (gt_calib_settings_validate)");
     }

@@ -48,6 +48,16 @@ typedef struct sim_episode_result {
     double x_final[SIM_MAX_NX];
 } sim_episode_result;
 
+/* An episode's samples as the controller saw them (sim_task_rollout_traced): row k of x
+ * (cap × nx) the measured state y_k of tick k and row k of u (cap × nu) the input applied after
+ * it, for every tick that added cost, then the last measurement seen (x_final; its u row is 0)
+ * when it is finite; n = the rows written (≤ steps + 1, ≤ cap). The caller owns x and u. */
+typedef struct sim_episode_trace {
+    double *x, *u;
+    int cap;
+    int n;
+} sim_episode_trace;
+
 /* Names accepted by sim_task_get (the plant names), NULL-terminated. */
 const char *const *sim_task_names(void);
 /* Fills *out with the task of that plant; GT_E_INVALID_ARG for an unknown name. */
@@ -70,6 +80,11 @@ GT_NODISCARD gt_status sim_task_rollout(const sim_task *t, sim_plant *p, const d
 GT_NODISCARD gt_status sim_task_rollout_sensed(const sim_task *t, sim_plant *p, const double *K,
                                                uint64_t seed, const sim_sensor_settings *ss,
                                                sim_episode_result *out);
+/* The same, and the episode's samples into tr (NULL = none; the episode is the same either
+ * way). GT_E_INVALID_ARG for a trace without storage. */
+GT_NODISCARD gt_status sim_task_rollout_traced(const sim_task *t, sim_plant *p, const double *K,
+                                               uint64_t seed, const sim_sensor_settings *ss,
+                                               sim_episode_result *out, sim_episode_trace *tr);
 
 #ifdef __cplusplus
 }

@@ -144,9 +144,16 @@ gt_status sim_task_rollout(const sim_task *t, sim_plant *p, const double *K, uin
 
 gt_status sim_task_rollout_sensed(const sim_task *t, sim_plant *p, const double *K, uint64_t seed,
                                   const sim_sensor_settings *ss, sim_episode_result *out) {
+    return sim_task_rollout_traced(t, p, K, seed, ss, out, nullptr);
+}
+
+gt_status sim_task_rollout_traced(const sim_task *t, sim_plant *p, const double *K, uint64_t seed,
+                                  const sim_sensor_settings *ss, sim_episode_result *out,
+                                  sim_episode_trace *tr) {
     gt_status st = check_pair(t, p);
     if (st != GT_OK) return st;
-    if (!K || !out) return GT_E_INVALID_ARG;
+    if (!K || !out || (tr && (!tr->x || !tr->u || tr->cap < 0))) return GT_E_INVALID_ARG;
+    if (tr) tr->n = 0;
     const int nx = t->nx, nu = t->nu;
     for (int i = 0; i < nx * nu; ++i)
         if (!std::isfinite(K[i])) return GT_E_NOT_FINITE;
@@ -194,6 +201,11 @@ gt_status sim_task_rollout_sensed(const sim_task *t, sim_plant *p, const double 
         }
         r.cost += c;
         r.steps++;
+        if (tr && tr->n < tr->cap) {
+            std::memcpy(tr->x + (size_t)tr->n * nx, y, sizeof(double) * nx);
+            std::memcpy(tr->u + (size_t)tr->n * nu, u, sizeof(double) * nu);
+            tr->n++;
+        }
         // A diverged step leaves a non-finite observation: the next tick aborts on it.
         if (sim_plant_step(p, u, t->dt) != GT_OK) {
         }
@@ -201,6 +213,13 @@ gt_status sim_task_rollout_sensed(const sim_task *t, sim_plant *p, const double 
     // Completed: the report carries the measurement of tick H; aborted: that of the abort tick.
     if (r.abort_reason == 0) (void)sim_sensor_read(&sens, p, y);
     for (int i = 0; i < nx; ++i) r.x_final[i] = y[i];
+    bool finite = true;
+    for (int i = 0; i < nx; ++i) finite &= std::isfinite(y[i]) != 0;
+    if (tr && finite && tr->n < tr->cap) {
+        std::memcpy(tr->x + (size_t)tr->n * nx, y, sizeof(double) * nx);
+        for (int i = 0; i < nu; ++i) tr->u[(size_t)tr->n * nu + i] = 0;
+        tr->n++;
+    }
     *out = r;
     return GT_OK;
 }

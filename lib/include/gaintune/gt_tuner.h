@@ -106,6 +106,7 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_REMBO_DIM 10
 #define GT_TUNER_DEFAULT_ABORT_COST GT_TUNER_ABORT_PENALTY
 #define GT_TUNER_DEFAULT_PENALTY_FLOOR 0.0
+#define GT_TUNER_DEFAULT_LEARN 0              /* episodes do not update the pre-check models */
 #define GT_TUNER_MESSAGE_CAP 256
 
 typedef struct gt_tuner_settings {
@@ -155,6 +156,9 @@ typedef struct gt_tuner_settings {
     int flat_window;             /* gt_bo flat_window */
     double flat_frac;            /* gt_bo flat_frac */
     int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
+    int learn;                   /* 1: gt_tuner_learn_episode adds an episode to the system-ID
+                                    statistics and redraws the pre-check models from the updated
+                                    posterior (gt_tuner_create_sysid); 0: off */
     uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
 } gt_tuner_settings;
 
@@ -194,12 +198,16 @@ typedef struct gt_tuner_info {
     double posterior_scale;          /* c the K domain used (1 = the posterior as identified) */
     int calibrated;                  /* 1: c came from gt_calib on the system-ID data */
     gt_calib_result calib;           /* the calibration (zero unless calibrated) */
+    int learned_episodes;            /* episodes gt_tuner_learn_episode added */
+    long learned_transitions;        /* their transitions */
+    int learn_refused;               /* episodes it refused (nothing added) */
 } gt_tuner_info;
 
 void gt_tuner_settings_default(gt_tuner_settings *s);
 /* The paper's domain rule over the current settings: posterior as identified (c = 1),
  * β = GT_TUNER_PAPER_BETA, DDA's step ∝ the gradient only, no growth on success or when flat, the GP's
- * lengthscale prior not scaled with √d (the studies' "k-…-paper" methods). */
+ * lengthscale prior not scaled with √d, no learning from episodes (the studies' "k-…-paper"
+ * methods). */
 void gt_tuner_settings_paper(gt_tuner_settings *s);
 /* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string). */
 GT_NODISCARD gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why);
@@ -234,6 +242,12 @@ gt_tuner *gt_tuner_create(const gt_tuner_settings *s, const gt_sysid_post *post,
 gt_tuner *gt_tuner_create_calibrated(const gt_tuner_settings *s, const gt_sysid_post *post,
                                      gt_calib *data, const double *Q, const double *R,
                                      gt_status *st, char *err, size_t cap);
+/* The same from the identifier itself (settings.learn): the posterior is gt_sysid_posterior(id)
+ * (GT_E_DATA and its message when it has none), and the tuner keeps a copy of id (statistics,
+ * settings, window, velocity reconstruction) for gt_tuner_learn_episode. */
+gt_tuner *gt_tuner_create_sysid(const gt_tuner_settings *s, const gt_sysid *id, gt_calib *data,
+                                const double *Q, const double *R, gt_status *st, char *err,
+                                size_t cap);
 void gt_tuner_destroy(gt_tuner *t);
 
 /* The next evaluation. Index 0 is the MAP LQR (GT_E_STATE if it is not runnable, unless
@@ -258,6 +272,21 @@ int gt_tuner_pending(const gt_tuner *t, gt_tuner_query *q, int cap);
  * GT_E_DATA when the initial policy aborts with no cost to derive a penalty from. */
 GT_NODISCARD gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int steps,
                                      int horizon, const double *x_final, double *told);
+/* Adds one episode's samples to the tuner's system-ID statistics (settings.learn, a tuner of
+ * gt_tuner_create_sysid) and redraws the pre-check models from the updated posterior (same rng
+ * stream as at create: the same draws of the new posterior); the K domain is not changed.
+ * x (T × nx): the states the rig's controller used (the streamed estimates; with the
+ * identifier's velocity reconstruction on they are rebuilt from the positions, as in the
+ * identification); u (T × nu): the inputs applied, u's last row unused (gt_sysid_add_episode).
+ * Closed-loop data (u = −K x) alone cannot separate A from B; added to the identification's
+ * statistics they sharpen the posterior along A − BK. Nothing is allocated. On failure nothing
+ * is added and the models are unchanged: GT_E_STATE (learn off, or no identifier),
+ * GT_E_INVALID_ARG (NULL, T < 2), GT_E_NOT_FINITE (a NaN/inf sample, named in the message),
+ * GT_E_DATA (no transition formed — shorter than the reconstruction's window, or outside the
+ * identifier's state window — or the updated statistics give no posterior, e.g. a singular
+ * Gram; the message says which; counted in info.learn_refused). */
+GT_NODISCARD gt_status gt_tuner_learn_episode(gt_tuner *t, const double *x, const double *u,
+                                              long T);
 /* Best completed episode so far: K (nu × nx) and J. GT_E_STATE if none. */
 GT_NODISCARD gt_status gt_tuner_best(const gt_tuner *t, double *K, double *J, int *index);
 void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *info);
