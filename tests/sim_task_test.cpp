@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <vector>
 #include <Eigen/Dense>
 
 extern "C" {
@@ -155,6 +156,40 @@ static void test_cartpole_lqr_balances_but_is_clearly_not_optimal(void **) {
     assert_true(best < 0.9 * J0);
 }
 
+// The trace is what the controller saw: its rows are y_t and sat(−K y_t) of every tick, then the
+// final measurement; tracing does not change the episode (completed and aborted ones).
+static void test_a_traced_episode_is_the_same_episode_and_logs_each_tick(void **) {
+    for (const char *name : {"furuta", "cartpole"}) {
+        fixture f(name);
+        const int nx = f.t.nx, nu = f.t.nu, cap = f.t.horizon + 1;
+        double K[48];
+        for (int flip = 0; flip < 2; ++flip) {
+            for (int i = 0; i < nx * nu; ++i) K[i] = flip ? -f.K[i] : f.K[i];  // flip: aborts
+            std::vector<double> x((size_t)cap * nx), u((size_t)cap * nu);
+            sim_episode_trace tr{x.data(), u.data(), cap, -1};
+            sim_episode_result a, b;
+            assert_int_equal(sim_task_rollout(&f.t, f.p, K, 5, &a), GT_OK);
+            assert_int_equal(sim_task_rollout_traced(&f.t, f.p, K, 5, nullptr, &b, &tr), GT_OK);
+            assert_true(a.cost == b.cost && a.steps == b.steps && a.abort_reason == b.abort_reason);
+            assert_memory_equal(a.x_final, b.x_final, sizeof a.x_final);
+            assert_int_equal(tr.n, b.steps + 1);
+            assert_memory_equal(x.data(), f.t.x0, sizeof(double) * nx);  // tick 0 runs from x0
+            assert_memory_equal(&x[(size_t)b.steps * nx], b.x_final, sizeof(double) * nx);
+            for (int k = 0; k < b.steps; ++k)
+                for (int j = 0; j < nu; ++j) {
+                    double v = 0;
+                    for (int i = 0; i < nx; ++i) v -= K[j * nx + i] * x[(size_t)k * nx + i];
+                    v = std::fmin(f.t.u_max[j], std::fmax(f.t.u_min[j], v));
+                    assert_true(std::fabs(u[(size_t)k * nu + j] - v) <= 1e-12 * (1 + std::fabs(v)));
+                }
+            if (flip) assert_true(b.steps < f.t.horizon);
+        }
+        sim_episode_trace none{nullptr, nullptr, 4, 0};
+        sim_episode_result r;
+        assert_int_equal(sim_task_rollout_traced(&f.t, f.p, f.K, 5, nullptr, &r, &none), GT_E_INVALID_ARG);
+    }
+}
+
 static void test_bad_episode_input_is_rejected(void **) {
     fixture f("disk");
     double K[2] = {NAN, 0};
@@ -173,6 +208,7 @@ int main(void) {
         cmocka_unit_test(test_a_seeded_episode_repeats_exactly),
         cmocka_unit_test(test_unstable_gains_are_aborted_by_the_state_limits),
         cmocka_unit_test(test_cartpole_lqr_balances_but_is_clearly_not_optimal),
+        cmocka_unit_test(test_a_traced_episode_is_the_same_episode_and_logs_each_tick),
         cmocka_unit_test(test_bad_episode_input_is_rejected),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
