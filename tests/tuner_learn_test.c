@@ -108,7 +108,7 @@ static void test_learning_narrows_the_posterior_along_the_closed_loop(void **sta
     (void)state;
     gt_sysid id;
     identify(&id, A2, 40, 1);
-    gt_tuner *t = make(&id, GT_TUNER_LEARN_ALL);
+    gt_tuner *t = make(&id, 1);
     const double s0 = closed_loop_spread(gt_tuner_sysid(t), KEP);
     const double e0 = closed_loop_map_error(gt_tuner_sysid(t), KEP);
     gt_rng r;
@@ -141,7 +141,7 @@ static void test_a_refreshed_precheck_follows_the_plant_the_episodes_ran_on(void
         const double *A_id = dir ? A2 : A_BAD, *A_ep = dir ? A_BAD : A2;
         gt_sysid id;
         identify_amp(&id, A_id, 40, 0.3, 3);
-        gt_tuner *t = make(&id, GT_TUNER_LEARN_ALL);
+        gt_tuner *t = make(&id, 1);
         const double f0 = gt_tuner_unstable_fraction(t, KEP);
         gt_rng r;
         gt_rng_seed(&r, 4);
@@ -165,7 +165,7 @@ static void test_bad_episodes_are_refused_with_a_code_and_change_nothing(void **
     (void)state;
     gt_sysid id;
     identify(&id, A2, 40, 1);
-    gt_tuner *t = make(&id, GT_TUNER_LEARN_ALL);
+    gt_tuner *t = make(&id, 1);
     const double f0 = gt_tuner_unstable_fraction(t, KEP);
     const long n0 = gt_tuner_sysid(t)->transitions;
     gt_rng r;
@@ -198,21 +198,21 @@ static void test_bad_episodes_are_refused_with_a_code_and_change_nothing(void **
     gt_tuner_destroy(t);
     /* Learning off, or a tuner without its identifier: GT_E_STATE. */
     episode(&r, x, u);
-    t = make(&id, GT_TUNER_LEARN_OFF);
+    t = make(&id, 0);
     assert_int_equal(gt_tuner_learn_episode(t, x, u, H), GT_E_STATE);
     gt_tuner_destroy(t);
     gt_sysid_post post;
     assert_int_equal(gt_sysid_posterior(&id, &post), GT_OK);
     gt_tuner_settings s;
     gt_tuner_settings_default(&s);
-    s.learn = GT_TUNER_LEARN_ALL;
+    s.learn = 1;
     gt_status st;
     t = gt_tuner_create(&s, &post, Q2, R2, &st, NULL, 0);
     assert_non_null(t);
     assert_null(gt_tuner_sysid(t));
     assert_int_equal(gt_tuner_learn_episode(t, x, u, H), GT_E_STATE);
     gt_tuner_destroy(t);
-    s.learn = 3;
+    s.learn = 2;
     const char *why = NULL;
     assert_int_equal(gt_tuner_settings_validate(&s, &why), GT_E_INVALID_ARG);
     assert_non_null(strstr(why, "learn"));
@@ -233,7 +233,7 @@ static void test_an_encoder_identifier_rebuilds_the_episode_and_refuses_a_short_
     double x[2 * 400], u[400], x0[2] = {0, 0};
     simulate(A2, NULL, 1.0, 0.001, x0, 400, &r, x, u);
     assert_int_equal(gt_sysid_add_episode(&id, x, u, 400), GT_OK);
-    gt_tuner *t = make(&id, GT_TUNER_LEARN_ALL);
+    gt_tuner *t = make(&id, 1);
     episode(&r, x, u);
     assert_int_equal(gt_tuner_learn_episode(t, x, u, H), GT_OK);
     gt_tuner_info inf;
@@ -244,30 +244,11 @@ static void test_an_encoder_identifier_rebuilds_the_episode_and_refuses_a_short_
     gt_tuner_destroy(t);
 }
 
-/* In range: only the transitions inside the identification's state range are learned. */
-static void test_in_range_learning_keeps_the_identified_region(void **state) {
-    (void)state;
-    gt_sysid id;
-    identify(&id, A2, 40, 1);
-    const double pmax = fmax(fabs(id.xmin[0]), fabs(id.xmax[0]));
-    gt_tuner *t = make(&id, GT_TUNER_LEARN_IN_RANGE);
-    gt_rng r;
-    gt_rng_seed(&r, 2);
-    double x[2 * H], u[H];
-    const double x0[2] = {3 * pmax, 0.0};  // starts outside, decays into the range
-    simulate(A2, KEP, 0.05, 0.01, x0, H, &r, x, u);
-    assert_int_equal(gt_tuner_learn_episode(t, x, u, H), GT_OK);
-    gt_tuner_info inf;
-    gt_tuner_get_info(t, &inf);
-    assert_true(inf.learned_transitions > 0 && inf.learned_transitions < H - 1);
-    gt_tuner_destroy(t);
-}
-
 static void test_learning_allocates_nothing(void **state) {
     (void)state;
     gt_sysid id;
     identify(&id, A2, 40, 1);
-    gt_tuner *t = make(&id, GT_TUNER_LEARN_ALL);
+    gt_tuner *t = make(&id, 1);
     gt_rng r;
     gt_rng_seed(&r, 2);
     double x[2 * H], u[H];
@@ -295,7 +276,6 @@ int main(void) {
         cmocka_unit_test(test_a_refreshed_precheck_follows_the_plant_the_episodes_ran_on),
         cmocka_unit_test(test_bad_episodes_are_refused_with_a_code_and_change_nothing),
         cmocka_unit_test(test_an_encoder_identifier_rebuilds_the_episode_and_refuses_a_short_one),
-        cmocka_unit_test(test_in_range_learning_keeps_the_identified_region),
         cmocka_unit_test(test_learning_allocates_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

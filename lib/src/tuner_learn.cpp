@@ -1,6 +1,5 @@
 // Episode learning: the tuner keeps the identifier its posterior came from, adds each episode
 // to it and redraws the pre-check models from the updated posterior (contract in gt_tuner.h).
-#include <cmath>
 #include <cstdio>
 
 #include "tuner_internal.hpp"
@@ -23,13 +22,6 @@ gt_tuner *gt_tuner_create_sysid(const gt_tuner_settings *s, const gt_sysid *id, 
     if (!t) return nullptr;
     t->sid = *id;
     t->has_sid = true;
-    if (s->learn == GT_TUNER_LEARN_IN_RANGE) {  // a linear model holds where it was identified
-        double w[GT_MAX_NX];
-        for (int i = 0; i < id->nx; ++i) w[i] = std::fmax(std::fabs(id->xmin[i]), std::fabs(id->xmax[i]));
-        for (int i = 0; i < id->nx; ++i) w[i] = std::isfinite(w[i]) && w[i] > 0 ? w[i] : INFINITY;
-        gt_status ws = gt_sysid_set_window(&t->sid, w);  // every w_i > 0: cannot fail
-        (void)ws;
-    }
     return t;
 }
 

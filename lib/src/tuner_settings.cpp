@@ -134,7 +134,7 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
         BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
         BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
         BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be > 0 and finite");
-        BAD(s->learn < GT_TUNER_LEARN_OFF || s->learn > GT_TUNER_LEARN_IN_RANGE, "learn is not a gt_tuner_learn");
+        BAD(s->learn != 0 && s->learn != 1, "learn must be 0 or 1");
         const char *cw = nullptr;
         BAD(gt_calib_settings_validate(&s->calib, &cw) != GT_OK, "calib settings are invalid (gt_calib_settings_validate)");
     }

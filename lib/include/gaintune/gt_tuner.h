@@ -71,14 +71,6 @@ typedef enum gt_tuner_reason {
     GT_TUNER_REASON_COUNT
 } gt_tuner_reason;
 
-/* settings.learn: what gt_tuner_learn_episode adds to the system-ID statistics. */
-typedef enum gt_tuner_learn {
-    GT_TUNER_LEARN_OFF = 0,      /* episodes are not learned */
-    GT_TUNER_LEARN_ALL = 1,      /* every transition of an episode */
-    GT_TUNER_LEARN_IN_RANGE = 2  /* only transitions with every |x_i| within the largest |x_i| of
-                                    the identification data (the linear model's region) */
-} gt_tuner_learn;
-
 typedef enum gt_tuner_abort_cost {
     GT_TUNER_ABORT_PENALTY = 0,     /* the paper's rule: every aborted episode costs the penalty */
     GT_TUNER_ABORT_EXTRAPOLATE = 1, /* max(penalty, J + (H − s)·x_sᵀQx_s) */
@@ -114,7 +106,7 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_REMBO_DIM 10
 #define GT_TUNER_DEFAULT_ABORT_COST GT_TUNER_ABORT_PENALTY
 #define GT_TUNER_DEFAULT_PENALTY_FLOOR 0.0
-#define GT_TUNER_DEFAULT_LEARN GT_TUNER_LEARN_OFF
+#define GT_TUNER_DEFAULT_LEARN 0              /* episodes are not learned */
 #define GT_TUNER_MESSAGE_CAP 256
 
 typedef struct gt_tuner_settings {
@@ -164,9 +156,9 @@ typedef struct gt_tuner_settings {
     int flat_window;             /* gt_bo flat_window */
     double flat_frac;            /* gt_bo flat_frac */
     int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
-    int learn;                   /* gt_tuner_learn: gt_tuner_learn_episode adds an episode to
-                                    the system-ID statistics and redraws the pre-check models
-                                    from the updated posterior (gt_tuner_create_sysid); 0: off */
+    int learn;                   /* 1: gt_tuner_learn_episode adds an episode to the system-ID
+                                    statistics and redraws the pre-check models from the updated
+                                    posterior (gt_tuner_create_sysid); 0: off */
     uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
 } gt_tuner_settings;
 
