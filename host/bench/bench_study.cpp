@@ -37,6 +37,9 @@
 // on the same noise seed for this count only; the tuner is told the penalty), the simulated
 // wall-clock at 20, 40 and all evaluations. Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
+// --set learn=1: every episode's samples (the states the controller saw, up to an abort) are
+// learned by the tuner after its tell (gt_tuner_learn_episode: the pre-check models follow the
+// updated posterior); off, every result is as without it.
 // --batch Q runs every method a second time (label "m/qQ") with Q simulated rigs in parallel
 // (study_batch.h: evaluations told in completion order, the same seeds, episode i's noise seed
 // by its ask index) and adds a table: median η at 20 and 40 evaluations of both, and the
