@@ -11,8 +11,8 @@
  * Parallel evaluations (several rigs): gt_tuner_ask_more asks while others are pending (up to
  * GT_MAX_PENDING; the BO fantasises the pending points, gt_bo_suggest_pending); tell them in
  * the order they complete. DDA and the penalty act on told evaluations only.
- * Memory: gt_tuner_create allocates once (≈ 3 MB incl. gt_bo and the pre-check models); ask and
- * tell allocate nothing. Not thread-safe; one tuner per session; the caller owns it.
+ * Memory: gt_tuner_create allocates once (≈ 3 MB incl. gt_bo and the pre-check models); ask,
+ * tell and learn_episode allocate nothing. Not thread-safe; one tuner per session; the caller owns it.
  * Errors: gt_status (0 = OK); on failure the object is unchanged and gt_tuner_message() (or err
  * of gt_tuner_create) names what failed.
  * K domain scale: the box is β standard deviations of the posterior's gain spread times c, the
