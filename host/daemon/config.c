@@ -36,6 +36,7 @@ void config_default(config *c) {
     c->model_samples = ts.model_samples;
     c->method = ts.method;
     c->beta = ts.beta;
+    c->posterior_scale = ts.posterior_scale;
     c->gamma = ts.dda_gamma;
     c->seed = ts.seed;
     c->penalty = ts.penalty > 0 ? ts.penalty : NAN;
@@ -98,6 +99,7 @@ static const key keys[] = {
     {"sysid", "state_window", K_MAT, F(state_window)},
     {"tuner", "method", K_METHOD, F(method)},
     {"tuner", "beta", K_DBL, F(beta)},
+    {"tuner", "posterior_scale", K_DBL, F(posterior_scale)},
     {"tuner", "gamma", K_DBL, F(gamma)},
     {"tuner", "evaluations", K_INT, F(evaluations)},
     {"tuner", "seed", K_U64, F(seed)},
@@ -208,15 +210,9 @@ static int parse_rows(pstate *p, mat *m, const char *v, const char *what) {
         char *end;
         errno = 0;
         double x = strtod(s, &end);
-        if (end == s) {
-            fail(p, p->line, "%s: '%.20s' is not a number", what, s);
-            return -1;
-        }
+        if (end == s) { fail(p, p->line, "%s: '%.20s' is not a number", what, s); return -1; }
         if (!isfinite(x)) { fail(p, p->line, "%s: %.*s is not finite", what, (int)(end - s), s); return -1; }
-        if (m->n >= MAT_CAP) {
-            fail(p, p->line, "%s: more than %d entries", what, MAT_CAP);
-            return -1;
-        }
+        if (m->n >= MAT_CAP) { fail(p, p->line, "%s: more than %d entries", what, MAT_CAP); return -1; }
         m->v[m->n++] = x;
         ++in_row;
         s = end;
@@ -522,6 +518,7 @@ static void validate_ranges(pstate *p) {
           "[sysid] model_samples must be in 10..%d", GT_MAX_K_SAMPLES);
     if (!c->sysid_log[0]) { fail(p, 0, "missing key [sysid] log"); return; }
     RANGE(c->beta > 0, "tuner", "beta", "[tuner] beta must be > 0");
+    RANGE(c->posterior_scale >= 0, "tuner", "posterior_scale", "[tuner] posterior_scale must be >= 0");
     RANGE(c->gamma >= 0, "tuner", "gamma", "[tuner] gamma must be >= 0");
     RANGE(c->evaluations >= 1 && c->evaluations <= GT_MAX_OBS, "tuner", "evaluations",
           "[tuner] evaluations must be in 1..%d", GT_MAX_OBS);

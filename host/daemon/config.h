@@ -9,7 +9,7 @@
  *             rig when record = true and the log does not exist: record, signal, amplitude,
  *             seed, experiments, ticks, hold_ticks, sines, f_min_hz, f_max_hz, x0, x_limit, gain;
  *             dt (the control period for rebuilding velocities)
- *   [tuner]   method, beta, gamma, evaluations, seed, penalty, penalty_floor, k_abs_max,
+ *   [tuner]   method, beta, posterior_scale, gamma, evaluations, seed, penalty, penalty_floor, k_abs_max,
  *             domain_scale, vd_every, rembo_dim
  *   [precheck] enabled, threshold, samples
  *   [safety]  ack_timeout_ms, report_timeout_ms, retries
@@ -84,6 +84,8 @@ typedef struct config {
     /* [tuner] */
     gt_tuner_method method;           /* gt_tuner_method_parse spellings */
     double beta, gamma;               /* domain half-width in std; DDA step constant */
+    double posterior_scale;           /* c on the posterior's spread; 0 = calibrated on the
+                                         system-ID log (gt_tuner_settings.posterior_scale) */
     int evaluations;                  /* rollouts of the session, MAP-LQR one included */
     uint64_t seed;
     double penalty;                   /* cost given to rejected/aborted K; NAN = initial cost */
@@ -129,11 +131,11 @@ const char *config_excite_check(config *c, char *why, size_t cap);
 int config_excite_read_gain(const config *c, double *K, char *err, size_t cap);
 
 /* 64-bit FNV-1a over a canonical text of every key that changes what a journaled (theta, J)
- * means: rig_id, nx, nu, x0, horizon, Q, R, sysid log path, model_samples, state_window, method, beta, gamma,
- * seed, penalty, penalty_floor (when > 0), k_abs_max, domain_scale, vd_every, rembo_dim, precheck
- * settings. Not covered
- * (they may change between a crash and a resume): link, timeouts, retries, evaluations, output
- * paths, lqr_cost. `canon` (may be NULL) receives the canonical text. */
+ * means: rig_id, nx, nu, x0, horizon, Q, R, sysid log path, model_samples, state_window, method,
+ * beta, gamma, seed, penalty, penalty_floor (when > 0), k_abs_max, domain_scale, vd_every,
+ * rembo_dim, precheck settings. Not covered (they may change between a crash and a resume): link,
+ * timeouts, retries, evaluations, output paths, lqr_cost, and posterior_scale, whose c the
+ * journal's C record binds instead (a resume must find the journaled c, however it is reached). `canon` (may be NULL) receives the canonical text. */
 uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap);
 
 #ifdef __cplusplus

@@ -14,10 +14,30 @@
 #include "daemon_internal.h"
 #include "gaintune/gt_lqr.h"
 #include "gaintune/gt_sysid.h"
+#include "io/rig_log_calib.h"
 
 #define NEXT_EVALUATION SESS_GO_ON /* evaluate(): go on with the next evaluation */
 
 /* ---- model, domain, optimiser ---------------------------------------------------------------- */
+
+/* The held-out data the tuner calibrates the posterior on: the same log, read with the same
+ * options (none when [tuner] posterior_scale fixes c). Sized for the log at start-up. */
+static int calibration_data(sess *s, const rig_log_sysid_opts *lo) {
+    const config *c = s->c;
+    if (c->posterior_scale > 0) return 0;
+    gt_tuner_settings ts;
+    daemon_tuner_settings(c, &ts);
+    gt_status st;
+    s->cal = gt_calib_create(c->nx, c->nu, s->log_stats.transitions + 1, &ts.calib, &st);
+    if (!s->cal)
+        return fail(s, "%s: calibration store for %ld transitions: %s", c->sysid_log,
+                    s->log_stats.transitions, gt_strerror(st));
+    int calibratable = 0;
+    char e[RIG_LOG_ERR_MAX + 64];
+    if (rig_log_calib_fill(c->sysid_log, lo, s->dt_used, s->cal, &calibratable, e, sizeof e))
+        return fail(s, "%s", e);
+    return 0;
+}
 
 static int identify(sess *s) {
     const config *c = s->c;
@@ -35,14 +55,15 @@ static int identify(sess *s) {
     lo.rig_id = (int)c->rig_id;
     lo.dt = c->sysid_dt;
     memcpy(lo.window, c->state_window, sizeof(double) * (size_t)c->nx);
-    int rr = rig_log_identify(c->sysid_log, &lo, &s->sid, &s->log_stats, NULL, NULL, e, sizeof e);
+    int rr = rig_log_identify(c->sysid_log, &lo, &s->sid, &s->log_stats, &s->dt_used, NULL, e,
+                              sizeof e);
     s->outside_window = s->sid.outside_window;
     if (rr) return fail(s, "%s", e);
     gt_status r = gt_sysid_posterior(&s->sid, &s->post);
     if (r != GT_OK)
         return fail(s, "%s: identification failed: %s (%s)", c->sysid_log, gt_strerror(r),
                     s->post.message);
-    return 0;
+    return calibration_data(s, &lo);
 }
 
 void daemon_tuner_settings(const config *c, gt_tuner_settings *ts) {
@@ -52,6 +73,7 @@ void daemon_tuner_settings(const config *c, gt_tuner_settings *ts) {
     ts->scale = c->domain_scale_literal ? GT_KDOMAIN_SCALE_EIGENVALUE : GT_KDOMAIN_SCALE_STD;
     ts->model_samples = c->model_samples;
     if (c->gamma > 0) ts->dda_gamma = c->gamma;
+    ts->posterior_scale = c->posterior_scale;
     ts->vd_every = c->vd_every;
     ts->rembo_dim = c->rembo_dim;
     ts->k_abs_max = c->k_abs_max;
@@ -72,10 +94,21 @@ static int setup_tuner(sess *s) {
     daemon_tuner_settings(c, &ts);
     gt_status st;
     char e[GT_TUNER_MESSAGE_CAP + 64];
-    s->tu = gt_tuner_create(&ts, &s->post, c->Q, c->R, &st, e, sizeof e);
-    if (!s->tu) return fail(s, "%s: method %s: %s", c->path, gt_tuner_method_name(c->method), e);
+    gt_calib *data = s->cal && gt_calib_transitions(s->cal) > 0 ? s->cal : NULL;
+    s->tu = gt_tuner_create_calibrated(&ts, &s->post, data, c->Q, c->R, &st, e, sizeof e);
+    gt_calib_destroy(s->cal); /* the tuner keeps c, not the data */
+    s->cal = NULL;
+    if (!s->tu)
+        return fail(s, "%s: method %s: %s%s", c->path, gt_tuner_method_name(c->method), e,
+                    data && st == GT_E_DATA ? " (set [tuner] posterior_scale to fix c instead)" : "");
     gt_tuner_info ti;
     gt_tuner_get_info(s->tu, &ti);
+    s->scale.present = 1;
+    s->scale.c = ti.posterior_scale;
+    s->scale.source = c->posterior_scale > 0 ? JOURNAL_SCALE_FIXED
+                      : ti.calibrated        ? JOURNAL_SCALE_CALIBRATED
+                                             : JOURNAL_SCALE_NOT_CALIBRATABLE;
+    s->scale.coverage = ti.calibrated ? ti.calib.coverage : NAN;
     if (ti.param_dim > JOURNAL_THETA_MAX)
         return fail(s, "method %s needs %d parameters, more than the journal holds (%d)",
                     gt_tuner_method_name(c->method), ti.param_dim, JOURNAL_THETA_MAX);
@@ -95,6 +128,7 @@ static int setup_tuner(sess *s) {
         for (int i = 0; i < D; ++i)
             fprintf(s->out, "%s%.6g", i ? (i % c->nx ? ", " : "; ") : "", K0[i]);
         fprintf(s->out, "]\n");
+        report_scale(s, &ti);
         if (gt_tuner_kdomain(s->tu))
             fprintf(s->out, "domain: %s, %d search dimensions for %d gains, %d/%d model samples "
                     "accepted, log10 volume %.3f\n", gt_tuner_method_name(ti.method), ti.d, D,
@@ -222,7 +256,9 @@ static daemon_result session(sess *s) {
         }
         return multi_session(s);
     }
-    if (replay_open_journal(s) || excite_journal(s)) return s->lk ? failed(s) : DAEMON_FAILED;
+    if (replay_check_scale(s) || replay_open_journal(s) || excite_journal(s) ||
+        replay_journal_scale(s))
+        return s->lk ? failed(s) : DAEMON_FAILED;
     if (s->j.n_evals >= c->evaluations) {
         daemon_result res = report_finish(s);
         if (s->lk) rig_go_safe(s);
@@ -270,6 +306,7 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     journal_close(&s.j);
     if (s.lk) link_close(s.lk);
     gt_tuner_destroy(s.tu);
+    gt_calib_destroy(s.cal);
     link_close(s.status_lk);
     return r;
 }

@@ -57,6 +57,9 @@ typedef struct sess {
     gt_sysid sid;
     gt_sysid_post post;
     rig_log_stats log_stats;
+    double dt_used;            /* rig_log_identify's period (0 = the log at face value) */
+    gt_calib *cal;             /* the log's calibration data, until the tuner is created */
+    journal_scale scale;       /* the posterior scale c the tuner used (present = 1) */
     gt_tuner *tu;              /* the method pipeline, shared with the studies */
     gt_tuner_query q;          /* the pending evaluation */
     uint64_t fingerprint;
@@ -164,6 +167,12 @@ gt_status replay_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, d
 /* Journals the tuner's DDA/VD events (replaying: skip the first *skip already journaled). */
 int replay_journal_events(sess *s, int replaying, int *skip);
 
+/* Before the journal is opened: -1 (the message names the journal and both values) when the
+ * journal to resume holds another posterior scale c than this session's tuner uses. */
+int replay_check_scale(sess *s);
+/* After the journal is open: the C record of this session's c (once per journal). 0 or -1. */
+int replay_journal_scale(sess *s);
+
 /* daemon_multi.c: the session with [rig] rig_ids of more than one rig (after the model and
  * the tuner are set up): journal replay in completion order, then every idle rig gets work. */
 daemon_result multi_session(sess *s);
@@ -172,6 +181,7 @@ daemon_result multi_session(sess *s);
 void report_status(sess *s, int state);            /* tuner_status_t on the status link, if any */
 void report_progress(sess *s, const journal_eval *e); /* one line per evaluation */
 void report_setup(sess *s);                        /* sysid and domain lines after setup */
+void report_scale(sess *s, const gt_tuner_info *ti); /* the posterior scale line at start */
 daemon_result report_finish(sess *s);              /* end record, best K, plot, summary */
 
 /* The journal record of query q as evaluation eval, before its outcome is known (daemon.c). */

@@ -499,7 +499,9 @@ static daemon_result run_session(sess *s) {
     const config *c = s->c;
     memset(&M, 0, sizeof M);
     if (init_rigs(s)) return DAEMON_FAILED;
-    if (replay_open_journal(s) || excite_journal(s)) return DAEMON_FAILED;
+    if (replay_check_scale(s) || replay_open_journal(s) || excite_journal(s) ||
+        replay_journal_scale(s))
+        return DAEMON_FAILED;
     /* every evaluation in flight when the journal stopped is run again, in ask order */
     static gt_tuner_query pend[GT_MAX_PENDING];
     int np = gt_tuner_pending(s->tu, pend, GT_MAX_PENDING);

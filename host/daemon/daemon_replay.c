@@ -1,6 +1,7 @@
 /* gaintuned's journal side: verdicts as journal records, the tell both the live session and a
  * resume make, and the replay of a journal through a fresh tuner (daemon_internal.h). */
 #include <string.h>
+#include <unistd.h>
 
 #include "daemon_internal.h"
 
@@ -117,6 +118,28 @@ static int replay_in_order(sess *s, int *journaled_events) {
             fprintf(s->out, "journal: resumed %s: %d evaluations replayed in completion order\n",
                     s->c->journal, s->j.n_evals);
     }
+    return 0;
+}
+
+int replay_check_scale(sess *s) {
+    const config *c = s->c;
+    char e[JOURNAL_ERR_MAX];
+    /* unreadable journals are judged (and refused) by journal_open */
+    if (access(c->journal, F_OK) != 0 || journal_read(&s->j, c->journal, e, sizeof e) ||
+        !s->j.scale.present || s->j.scale.c == s->scale.c)
+        return 0;
+    const journal_scale *y = &s->j.scale;
+    return fail(s, "%s: the journal was tuned with posterior scale c=%.17g (%s), this session's "
+                "tuner has c=%.17g (%s) from %s: another search box; move the journal away to "
+                "start a new session, or set [tuner] posterior_scale = %.17g to resume it",
+                c->journal, y->c, journal_scale_source_name(y->source), s->scale.c,
+                journal_scale_source_name(s->scale.source), c->sysid_log, y->c);
+}
+
+int replay_journal_scale(sess *s) {
+    if (s->j.scale.present) return 0; /* replay_check_scale compared it */
+    char e[JOURNAL_ERR_MAX];
+    if (journal_append_scale(&s->j, &s->scale, e, sizeof e)) return fail(s, "%s", e);
     return 0;
 }
 

@@ -36,12 +36,32 @@ void report_status(sess *s, int state) {
     }
     ts.dda_events = s->dda_events;
     ts.n_rejected = s->n_rejected;
+    ts.posterior_scale = s->scale.present ? s->scale.c : NAN;
     static uint8_t buf[FWI_PAYLOAD_MAX];
     int n = fwi_msg_encode(FWI_MSG_TUNER_STATUS, &ts, buf, sizeof buf);
     if (n > 0) {  /* monitoring only: a status that does not go out never stops the session */
         gt_status sent = link_send(s->status_lk, FWI_MSG_TUNER_STATUS, buf, (size_t)n);
         (void)sent;
     }
+}
+
+void report_scale(sess *s, const gt_tuner_info *ti) {
+    const config *c = s->c;
+    gt_tuner_settings ts;
+    daemon_tuner_settings(c, &ts);
+    fprintf(s->out, "posterior scale c=%.6g (", s->scale.c);
+    if (s->scale.source == JOURNAL_SCALE_CALIBRATED)
+        fprintf(s->out, "calibrated), coverage %.3f at c, %.3f at c=1 (target %.2f; %d folds, %d "
+                "predictions, worst horizon %d of %d%s)", ti->calib.coverage,
+                ti->calib.coverage_raw, ts.calib.coverage, ti->calib.folds,
+                ti->calib.predictions, ti->calib.worst_horizon, ti->calib.horizon,
+                ti->calib.capped ? ", capped at max_factor" : "");
+    else if (s->scale.source == JOURNAL_SCALE_FIXED)
+        fprintf(s->out, "fixed by [tuner] posterior_scale), coverage not measured");
+    else
+        fprintf(s->out, "not calibratable: %s gave no calibration data), coverage not measured",
+                c->sysid_log);
+    fprintf(s->out, "; search box beta=%g x c x the posterior's spread\n", c->beta);
 }
 
 static double eta_ref(const sess *s) {
@@ -98,11 +118,11 @@ daemon_result report_finish(sess *s) {
         aborted += s->j.evals[i].status == JOURNAL_ABORTED;
     }
     fprintf(s->out, "summary: best evaluation %u (J=%.6g, status %s); %d rejected by the "
-            "pre-check, %d aborted; eta relative to %s%s%s%s\n", be->eval, be->cost,
-            journal_status_name(be->status), rejected, aborted,
+            "pre-check, %d aborted; posterior scale c=%.6g (%s); eta relative to %s%s%s\n",
+            be->eval, be->cost, journal_status_name(be->status), rejected, aborted, s->scale.c,
+            journal_scale_source_name(s->scale.source),
             isnan(s->c->lqr_cost) ? "the initial (MAP LQR) policy's cost" : "[task] lqr_cost",
-            s->c->best_k[0] ? "; best K in " : "", s->c->best_k,
-            s->c->plot[0] ? "" : "");
+            s->c->best_k[0] ? "; best K in " : "", s->c->best_k);
     fprintf(s->out, "best_cost=%.6g eta=%.4f evaluations=%d\n", be->cost, (be->cost - ref) / ref,
             s->j.n_evals);
     fflush(s->out);

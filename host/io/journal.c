@@ -424,6 +424,7 @@ static int parse_record(reader *r, const char *body, long off, int first) {
     case 'D': rc = parse_domain(r, body); break;
     case 'Q': case 'R': rc = journal_parse_rig_record(r, t, body, off); break;
     case 'S': rc = parse_sysid(r, body); break;
+    case 'C': rc = journal_parse_scale(r, body, off); break;
     case 'X':
         if (jn_get_str(body, "reason", j->end_reason, sizeof j->end_reason)) break;
         j->ended = 1;

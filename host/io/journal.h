@@ -1,7 +1,7 @@
 /* gaintuned's journal: the append-only, crash-safe record of one tuning session — header (H),
- * the system-ID log it identified from (S), intent before a gains message is sent (I),
- * evaluation (E), domain event (D), end (X), and with several rigs an evaluation re-queued off
- * a rig (Q) and a rig taken out or back (R); one
+ * the system-ID log it identified from (S), the posterior scale c of its search domain (C),
+ * intent before a gains message is sent (I), evaluation (E), domain event (D), end (X), and with
+ * several rigs an evaluation re-queued off a rig (Q) and a rig taken out or back (R); one
  * checksummed text line each (CRC-32/ISO-HDLC), vectors as %.17g. The format and the recovery
  * rules are in docs/DAEMON.md ("Journal format").
  * Durability: each append is one write() + fsync(); it returns once the record is on disk.
@@ -97,6 +97,25 @@ typedef struct journal_sysid {
     uint64_t checksum;                /* FNV-1a 64 of the log's bytes */
 } journal_sysid;
 
+/* The posterior scale c the tuner's K domain used (one C record, after the S record): a resume
+ * recomputes c from the same log and must find the journaled value. */
+typedef enum journal_scale_source {
+    JOURNAL_SCALE_NOT_CALIBRATABLE = 0, /* no calibration data in the log: c = 1 */
+    JOURNAL_SCALE_CALIBRATED,         /* c from gt_calib on the system-ID log */
+    JOURNAL_SCALE_FIXED,              /* c set by the config ([tuner] posterior_scale) */
+    JOURNAL_SCALE_SOURCE_COUNT
+} journal_scale_source;
+
+/* "not-calibratable", "calibrated", "fixed"; "unknown" out of range. */
+const char *journal_scale_source_name(journal_scale_source s);
+
+typedef struct journal_scale {
+    int present;                      /* a C record was read or written */
+    journal_scale_source source;
+    double c;                         /* > 0 */
+    double coverage;                  /* calibrated: held-out coverage at c; else NAN */
+} journal_scale;
+
 typedef struct journal_header {
     uint64_t fingerprint;             /* config_fingerprint() */
     int nx, nu, dim;
@@ -131,6 +150,7 @@ typedef struct journal {
     char end_reason[JOURNAL_REASON_MAX];
     long dropped_bytes;               /* bytes of a torn last record dropped at open */
     journal_sysid sysid;              /* the S record, if any */
+    journal_scale scale;              /* the C record, if any */
 } journal;
 
 /* Open PATH for appending: create it with header `h` if it does not exist (or is empty), or read
@@ -170,6 +190,9 @@ int journal_append_domain(journal *j, const journal_domain *d, char *err, size_t
 int journal_append_end(journal *j, const char *reason, char *err, size_t errcap);
 /* At most one S record per journal (a second is refused); its seq_last counts in last_seq. */
 int journal_append_sysid(journal *j, const journal_sysid *r, char *err, size_t errcap);
+
+/* At most one C record per journal (a second is refused); c must be finite and > 0. */
+int journal_append_scale(journal *j, const journal_scale *sc, char *err, size_t errcap);
 
 void journal_close(journal *j);
 

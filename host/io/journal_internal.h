@@ -32,4 +32,7 @@ int jn_reason_ok(const char *r);
 /* journal_rig.c: a Q or R record body (type t) read back: 0, MALFORMED, or -1 with r->err. */
 int journal_parse_rig_record(reader *r, char t, const char *body, long off);
 
+/* journal_scale.c: a C record body read back: 0, MALFORMED, or -1 with r->err. */
+int journal_parse_scale(reader *r, const char *body, long off);
+
 #endif
