@@ -353,6 +353,9 @@ static void check_session(void) {
     assert_true(out_of_order > 0);
     assert_int_equal(rigs_used, NRIGS);
     assert_int_equal(jr.evals[0].eval, 1);
+    /* the rigs' one tuner calibrated its posterior scale on the log, journaled once */
+    assert_true(jr.scale.present && jr.scale.c >= 1);
+    assert_int_equal(jr.scale.source, JOURNAL_SCALE_CALIBRATED);
 }
 
 static journal ref;
@@ -409,6 +412,7 @@ static void test_crash_with_evaluations_in_flight_then_resume_equals_the_uninter
         assert_memory_equal(a->z, b->z, sizeof(double) * (size_t)a->dim);
         assert_true(a->cost == b->cost && a->status == b->status);
     }
+    assert_true(jr.scale.c == ref.scale.c); /* the resumes recomputed the same c */
 }
 
 /* Rig 2 goes silent mid-episode for 1.5 s: it is taken out (R out), its evaluation re-queued

@@ -33,9 +33,9 @@ expect() {  # name, config file, exit status, regex of the message
 
 LOG=$OUT/none.lcm
 C=$OUT/c.ini
-base "$LOG" | sed 's/^beta = /betta = /' > "$C"
-ln=$(grep -n '^betta' "$C" | cut -d: -f1)
-expect "unknown key" "$C" 2 "^gaintuned: $C:$ln: unknown key \[tuner\] betta$"
+base "$LOG" | sed 's/^gamma = /gama = /' > "$C"
+ln=$(grep -n '^gama' "$C" | cut -d: -f1)
+expect "unknown key" "$C" 2 "^gaintuned: $C:$ln: unknown key \[tuner\] gama$"
 
 base "$LOG" | sed 's/^nu = 1/nu =/' > "$C"
 ln=$(grep -n '^nu =' "$C" | cut -d: -f1)

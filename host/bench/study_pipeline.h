@@ -2,7 +2,8 @@
  * a system-ID log into the identifier, then tune — create a gt_tuner, and for each evaluation
  * ask, run the episode when the verdict lets it (the caller's episode function), tell, and hand
  * the told query to the caller's observer. gaintuned runs the same gt_tuner with its journal
- * around it; tests/daemon_test.c checks that both give the same entries.
+ * around it (the posterior calibrated on the same log); tests/daemon_calib_test.c checks that
+ * both give the same entries.
  * Sizes: nx ≤ GT_MAX_NX. Errors: -1 with err (cap bytes) naming the step; 0 on success.
  */
 #ifndef GT_HOST_STUDY_PIPELINE_H
