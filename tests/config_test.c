@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "daemon/config.h"
+#include "daemon/daemon.h"
 
 static const char *const good =
     "[rig]\n"                                        /* 1 */
@@ -88,6 +89,26 @@ static void test_tuning_keys_default_to_the_tuners_settings(void **s) {
     assert_int_equal(c.precheck_samples, d.precheck_samples);
     assert_true(c.penalty_floor == d.penalty_floor);
     assert_true(isnan(c.penalty) && d.penalty == 0); /* both: the initial policy's cost */
+    assert_true(c.posterior_scale == d.posterior_scale && c.posterior_scale == 0); /* calibrate */
+}
+
+/* c fixed or calibrated: read, never negative, and outside the fingerprint (the journal's C
+ * record binds c). */
+static void test_posterior_scale_is_read_and_must_not_be_negative(void **s) {
+    (void)s;
+    config a, c;
+    char t[2048], err[CONFIG_ERR_MAX] = "";
+    assert_int_equal(config_load_string(&a, good, "t.ini", err, sizeof err), 0);
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nposterior_scale = 2.5");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_true(c.posterior_scale == 2.5);
+    gt_tuner_settings ts;
+    daemon_tuner_settings(&c, &ts);
+    assert_true(ts.posterior_scale == 2.5);
+    assert_true(config_fingerprint(&a, NULL, 0) == config_fingerprint(&c, NULL, 0));
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nposterior_scale = -1");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), -1);
+    assert_non_null(strstr(err, "[tuner] posterior_scale must be >= 0"));
 }
 
 static void test_penalty_floor_is_read_and_must_not_be_negative(void **s) {
@@ -290,6 +311,7 @@ int main(void) {
         cmocka_unit_test(test_good_config_reads_matrices_over_continuation_lines),
         cmocka_unit_test(test_tuning_keys_default_to_the_tuners_settings),
         cmocka_unit_test(test_penalty_floor_is_read_and_must_not_be_negative),
+        cmocka_unit_test(test_posterior_scale_is_read_and_must_not_be_negative),
         cmocka_unit_test(test_method_spellings_are_the_tuners_parser),
         cmocka_unit_test(test_unknown_key_names_file_and_line),
         cmocka_unit_test(test_missing_value_names_file_and_line),
