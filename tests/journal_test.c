@@ -225,6 +225,38 @@ static void test_requeue_and_rig_records_are_checked_and_read_back(void **s) {
     assert_non_null(strstr(err, "not in flight"));
 }
 
+static void test_scale_record_round_trips_once_and_a_second_is_refused(void **s) {
+    (void)s;
+    char err[JOURNAL_ERR_MAX];
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    assert_false(J.scale.present);
+    journal_scale bad = {0, JOURNAL_SCALE_CALIBRATED, 0.0, NAN};
+    assert_int_equal(journal_append_scale(&J, &bad, err, sizeof err), -1);
+    journal_scale sc = {0, JOURNAL_SCALE_CALIBRATED, 11.404512345678901, 0.79213};
+    assert_int_equal(journal_append_scale(&J, &sc, err, sizeof err), 0);
+    assert_int_equal(journal_append_scale(&J, &sc, err, sizeof err), -1);
+    assert_non_null(strstr(err, "journaled already"));
+    journal_close(&J);
+    assert_int_equal(journal_read(&J, path, err, sizeof err), 0);
+    assert_true(J.scale.present && J.scale.source == JOURNAL_SCALE_CALIBRATED);
+    assert_true(J.scale.c == sc.c && J.scale.coverage == sc.coverage); /* %.17g: exact */
+    /* not calibrated: coverage nan; a second C record, as a file would hold it, is refused */
+    unlink(path);
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    journal_scale nc = {0, JOURNAL_SCALE_NOT_CALIBRATABLE, 1.0, NAN};
+    assert_int_equal(journal_append_scale(&J, &nc, err, sizeof err), 0);
+    journal_close(&J);
+    assert_int_equal(journal_read(&J, path, err, sizeof err), 0);
+    assert_true(J.scale.c == 1.0 && isnan(J.scale.coverage));
+    assert_string_equal(journal_scale_source_name(J.scale.source), "not-calibratable");
+    FILE *f = fopen(path, "a");
+    const char *body = "GTJ1 C c=2 source=fixed coverage=nan";
+    fprintf(f, "%s *%08X\n", body, (unsigned)journal_crc32(body, strlen(body)));
+    fclose(f);
+    assert_int_equal(journal_read(&J, path, err, sizeof err), -1);
+    assert_non_null(strstr(err, "a second posterior scale record"));
+}
+
 static void test_torn_last_record_is_dropped_at_every_cut_point(void **s) {
     (void)s;
     char err[JOURNAL_ERR_MAX];
@@ -349,6 +381,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_intent_without_evaluation_is_pending_after_reopen, setup, teardown),
         cmocka_unit_test_setup_teardown(test_several_rigs_tell_out_of_order_and_reopen_keeps_the_order, setup, teardown),
         cmocka_unit_test_setup_teardown(test_requeue_and_rig_records_are_checked_and_read_back, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_scale_record_round_trips_once_and_a_second_is_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(test_torn_last_record_is_dropped_at_every_cut_point, setup, teardown),
         cmocka_unit_test_setup_teardown(test_corrupt_record_followed_by_good_ones_is_refused_with_offset, setup, teardown),
         cmocka_unit_test_setup_teardown(test_journal_of_another_config_is_refused_and_left_intact, setup, teardown),

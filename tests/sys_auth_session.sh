@@ -31,6 +31,7 @@ mkcfg() { # NAME LINK [extra sed]
       -e "s#^rig_id = 1#rig_id = 1\nkey_file = $OUT/rig.key#" "$@" configs/furuta_lcm.ini > "$OUT/$name.ini"
 }
 final_ok() { tail -n 1 "$1" | grep -Eq "^best_cost=[0-9.e+-]+ eta=[-0-9.e+]+ evaluations=$EVALS$"; }
+sent() { grep "^GTJ1 E " "$1" | grep -vc " seq=0 "; }  # evaluations sent (pre-check rejections are not)
 
 # --- the key file is refused when others can read it ---
 mkcfg perms "lcm://$URL"
@@ -80,8 +81,9 @@ NS
   unshare -n bash "$OUT/ns.sh"
   rc=$(cat "$OUT/lcm.rc" 2>/dev/null || echo x)
   check "LCM: a signed session completes $EVALS evaluations (exit $rc)" '[ "$rc" = 0 ] && final_ok "$OUT/lcm.out"'
-  check "LCM: the rig ran signed sessions and refused nothing ($(tail -1 "$OUT/lcm.sim" | sed 's/.*refused: //'))" \
-    'grep -q "signed sessions" "$OUT/lcm.sim" && tail -1 "$OUT/lcm.sim" | grep -q "0 auth, 0 stale" && [ "$(field "$OUT/lcm.sim" accepted)" = "$EVALS" ]'
+  nsent=$(sent "$OUT/lcm.journal")
+  check "LCM: the rig ran signed sessions, accepted the $nsent sent and refused nothing ($(tail -1 "$OUT/lcm.sim" | sed 's/.*refused: //'))" \
+    'grep -q "signed sessions" "$OUT/lcm.sim" && tail -1 "$OUT/lcm.sim" | grep -q "0 auth, 0 stale" && [ "$nsent" -ge 1 ] && [ "$(field "$OUT/lcm.sim" accepted)" = "$nsent" ]'
   check "LCM: the daemon refused nothing and did not restart ($(grep 'signed session' "$OUT/lcm.err"))" \
     'grep -q "signed session: 0 restarts, refused 0 unsigned, 0 bad tag, 0 other session, 0 stale" "$OUT/lcm.err"'
   check "LCM: the session was recorded ($(stat -c %s "$OUT/session.lcm" 2>/dev/null) bytes)" '[ -s "$OUT/session.lcm" ]'
@@ -89,13 +91,13 @@ NS
   # the player gets to them before the rig is stopped)
   acc=$(field "$OUT/replay.sim" accepted); auth=$(field "$OUT/replay.sim" auth)
   check "replay onto a fresh rig: 0 gains accepted ($acc), the replayed messages counted as auth failures ($auth)" \
-    '[ "$acc" = 0 ] && [ "${auth:-0}" -ge "$EVALS" ]'
+    '[ "$acc" = 0 ] && [ "${auth:-0}" -ge "$nsent" ]'
   rc=$(cat "$OUT/live.rc" 2>/dev/null || echo x)
   check "replay + forgeries during a live session: it completes $EVALS evaluations (exit $rc)" \
     '[ "$rc" = 0 ] && final_ok "$OUT/live.out"'
-  acc=$(field "$OUT/live.sim" accepted); auth=$(field "$OUT/live.sim" auth)
-  check "live rig: exactly the live session's $EVALS gains accepted ($acc), replayed and forged host messages counted ($auth auth failures)" \
-    '[ "$acc" = "$EVALS" ] && [ "${auth:-0}" -ge 10 ]'
+  acc=$(field "$OUT/live.sim" accepted); auth=$(field "$OUT/live.sim" auth); lsent=$(sent "$OUT/live.journal")
+  check "live rig: exactly the live session's $lsent sent gains accepted ($acc), replayed and forged host messages counted ($auth auth failures)" \
+    '[ "$lsent" -ge 1 ] && [ "$acc" = "$lsent" ] && [ "${auth:-0}" -ge 10 ]'
   line=$(grep "signed session" "$OUT/live.err")
   check "live daemon: replayed and forged rig messages refused and counted ($line)" \
     '[[ "$line" =~ refused\ [1-9][0-9]*\ unsigned ]] && [[ "$line" =~ ,\ [1-9][0-9]*\ other\ session ]]'
