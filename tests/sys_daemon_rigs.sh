@@ -62,6 +62,10 @@ write_cfg() { # $1 = rig ids
       -e "s#^horizon = .*#horizon = $HORIZON#" configs/furuta_lcm.ini > "$CFG"
 }
 write_cfg "$ids"
+# Test mode pins the search box the kill and rejoin timings below were set on (0.75 posterior std,
+# c fixed at 1): a wider box makes many evaluations pre-check rejections, which take no rig time,
+# and the sessions end before a restarted rig is heard again.
+[ "$MODE" = test ] && sed -i "s#^method = k-pca-dda#method = k-pca-dda\nbeta = 0.75\nposterior_scale = 1#" "$CFG"
 "$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
 # The system-ID log from the rig's sensors: in run mode gaintuned records the closed-loop
 # excitation on rig 1 through the link ([sysid] record = true); the test's kills would land in
