@@ -127,6 +127,10 @@ if [ -z "$REC_FLAGS" ]; then
     '[ "$(grep -c "^excite [0-9]*/$NEXP seq=" "$OUT/gaintuned.out")" -eq "$NEXP" ] && [ -s "$LOG" ] && [ ! -e "$LOG.part" ]'
   check "the journal names the recorded log (S record, recorded=1)" \
     'grep -q "^GTJ1 S recorded=1 experiments=$NEXP " "$JOURNAL"'
+  # the encoder log (velocities rebuilt) is calibrated: c printed and journaled, the same value
+  C=$(sed -n 's/^GTJ1 C c=\([^ ]*\) source=calibrated .*/\1/p' "$JOURNAL")
+  check "the posterior scale calibrated on the recorded log, printed and journaled (c=${C:-?})" \
+    '[ -n "$C" ] && grep -q "^posterior scale c=$(printf %.6g "$C") (calibrated), coverage " "$OUT/gaintuned.out"'
   SLAST=$(sed -n 's/^GTJ1 S .* seq_last=\([0-9]*\) .*/\1/p' "$JOURNAL")
   check "gains sequences continue above the experiments' (last excite seq ${SLAST:-?})" \
     '[ -n "$SLAST" ] && [ "$(grep "^GTJ1 E " "$JOURNAL" | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | head -1)" -gt "$SLAST" ]'

@@ -21,17 +21,21 @@
 /* ---- model, domain, optimiser ---------------------------------------------------------------- */
 
 /* The held-out data the tuner calibrates the posterior on: the same log, read with the same
- * options (none when [tuner] posterior_scale fixes c). Sized for the log at start-up. */
+ * options (none when [tuner] posterior_scale fixes c). Sized for the log at start-up: its
+ * rig_state_t samples bound both its transitions (face value) and the raw samples a rebuilt
+ * log gives. */
 static int calibration_data(sess *s, const rig_log_sysid_opts *lo) {
     const config *c = s->c;
     if (c->posterior_scale > 0) return 0;
     gt_tuner_settings ts;
     daemon_tuner_settings(c, &ts);
     gt_status st;
-    s->cal = gt_calib_create(c->nx, c->nu, s->log_stats.transitions + 1, &ts.calib, &st);
+    long cap = s->log_stats.used > s->log_stats.transitions ? s->log_stats.used
+                                                            : s->log_stats.transitions;
+    s->cal = gt_calib_create(c->nx, c->nu, cap + 1, &ts.calib, &st);
     if (!s->cal)
-        return fail(s, "%s: calibration store for %ld transitions: %s", c->sysid_log,
-                    s->log_stats.transitions, gt_strerror(st));
+        return fail(s, "%s: calibration store for %ld samples: %s", c->sysid_log, cap,
+                    gt_strerror(st));
     int calibratable = 0;
     char e[RIG_LOG_ERR_MAX + 64];
     if (rig_log_calib_fill(c->sysid_log, lo, s->dt_used, s->cal, &calibratable, e, sizeof e))
