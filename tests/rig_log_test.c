@@ -13,6 +13,7 @@
 
 #include "fwi_proto.h"
 #include "io/rig_log.h"
+#include "io/rig_log_calib.h"
 
 static char path[256];
 
@@ -226,6 +227,54 @@ static void test_feeder_refuses_an_uneven_clock_by_tick(void **s) {
     if (rig_log_identify(path, &o, &id, NULL, NULL, NULL, err, sizeof err)) fail_msg("%s", err);
 }
 
+/* The state window of the fit holds for the calibration data: transitions with a state outside
+ * it are not stored, and each run of transitions inside it is a segment of its own. */
+static long expected_in_window(int grid, double w0, long *samples) {
+    const double step = 2 * 3.141592653589793 / 2048, dt = 0.004;
+    long n = 0, run = 0;
+    *samples = 0;
+    for (int64_t t = 0; t < 399; ++t) {
+        int in = 1;
+        for (int64_t k = t; k <= t + 1; ++k) {
+            const double q = 0.5 * sin(3.0 * k * dt) + 0.05 * sin(41.0 * k * dt);
+            if (fabs(grid ? nearbyint(q / step) * step : q) > w0) in = 0;
+        }
+        if (in) { ++n; ++run; }
+        if ((!in || t == 398) && run) { *samples += run + 1; run = 0; }
+    }
+    return n;
+}
+
+static void test_calibration_data_keep_the_state_window(void **s) {
+    (void)s;
+    rig_log_sysid_opts o;
+    rig_log_sysid_opts_default(&o, 2);
+    char err[RIG_LOG_ERR_MAX] = "";
+    gt_status st;
+    gt_calib *cal = gt_calib_create(2, 1, 1000, NULL, &st);
+    assert_non_null(cal);
+    int ok = 0;
+    long samples = 0;
+    write_angle_log(0, -1); /* face value: transitions */
+    if (rig_log_calib_fill(path, &o, 0.0, cal, &ok, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(ok, 1);
+    assert_int_equal(gt_calib_transitions(cal), 399);
+    o.window[0] = 0.3;
+    if (rig_log_calib_fill(path, &o, 0.0, cal, &ok, err, sizeof err)) fail_msg("%s", err);
+    const long in0 = expected_in_window(0, 0.3, &samples);
+    assert_true(in0 > 50 && in0 < 350);
+    assert_int_equal(gt_calib_transitions(cal), in0);
+    write_angle_log(1, -1); /* encoder log: raw samples, run by run */
+    if (rig_log_calib_fill(path, &o, 0.004, cal, &ok, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(ok, 1);
+    expected_in_window(1, 0.3, &samples);
+    assert_int_equal(gt_calib_samples(cal), samples);
+    o.window[0] = INFINITY;
+    if (rig_log_calib_fill(path, &o, 0.004, cal, &ok, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(gt_calib_samples(cal), 400);
+    gt_calib_destroy(cal);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_consecutive_ticks_make_episodes_and_other_events_are_skipped, setup, teardown),
@@ -234,6 +283,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_wrong_dimensions_name_the_event, setup, teardown),
         cmocka_unit_test_setup_teardown(test_feeder_rebuilds_encoder_logs_and_takes_true_states_at_face_value, setup, teardown),
         cmocka_unit_test_setup_teardown(test_feeder_refuses_an_uneven_clock_by_tick, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_calibration_data_keep_the_state_window, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

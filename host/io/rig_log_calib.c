@@ -1,6 +1,7 @@
 /* Calibration data from a rig_state log (contract in rig_log_calib.h). */
 #include "rig_log_calib.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -8,33 +9,54 @@ typedef struct calib_feed {
     gt_calib *cal;
     long episode;
     int rebuilt;              /* raw samples (and κ) instead of transitions */
+    int open;                 /* a segment of in-window samples is being stored */
+    const double *window;     /* |x_i| ≤ window[i] at both ends of a stored transition */
     gt_sysid_kappa_est *ke;   /* κ as rig_log_identify finds it (may be NULL) */
     double last_x[GT_MAX_NX]; /* the current episode's last sample (its x_next) */
     double last_u[GT_MAX_NU];
 } calib_feed;
 
-/* The last sample of the episode being read: the one only a transition's x_next carries. */
-static int close_episode(calib_feed *f) {
-    if (f->episode < 0) return 0;
-    if (f->ke) gt_sysid_kappa_add(f->ke, 0, f->last_x, f->last_u);
+static int in_window(const calib_feed *f, const double *x, const double *x_next) {
+    for (int i = 0; i < gt_calib_nx(f->cal); ++i)
+        if (fabs(x[i]) > f->window[i] || fabs(x_next[i]) > f->window[i]) return 0;
+    return 1;
+}
+
+/* The last sample of the stored segment: the one only a transition's x_next carries. */
+static int close_segment(calib_feed *f) {
+    if (!f->open) return 0;
+    f->open = 0;
     if (gt_calib_add_sample(f->cal, f->last_x, f->last_u) != GT_OK) return 1;
     gt_calib_end_episode(f->cal);
     return 0;
+}
+
+/* The end of the log's episode: κ sees its last sample, the stored segment closes. */
+static int close_episode(calib_feed *f) {
+    if (f->episode < 0) return 0;
+    if (f->ke) gt_sysid_kappa_add(f->ke, 0, f->last_x, f->last_u);
+    return close_segment(f);
 }
 
 static int feed_transition(void *user, long episode, const double *x, const double *u,
                            const double *x_next) {
     calib_feed *f = (calib_feed *)user;
     const int first = episode != f->episode;
+    const int keep = in_window(f, x, x_next);
     if (!f->rebuilt) {
-        if (first) gt_calib_end_episode(f->cal);
+        if (first || !keep) gt_calib_end_episode(f->cal);
         f->episode = episode;
-        return gt_calib_add_transition(f->cal, x, u, x_next) == GT_OK ? 0 : 1;
+        return !keep || gt_calib_add_transition(f->cal, x, u, x_next) == GT_OK ? 0 : 1;
     }
     if (first && close_episode(f)) return 1;
     f->episode = episode;
-    if (f->ke) gt_sysid_kappa_add(f->ke, first, x, u);
-    if (gt_calib_add_sample(f->cal, x, u) != GT_OK) return 1;
+    if (f->ke) gt_sysid_kappa_add(f->ke, first, x, u); /* κ as rig_log_identify: every sample */
+    if (!keep) {
+        if (close_segment(f)) return 1;
+    } else {
+        if (gt_calib_add_sample(f->cal, x, u) != GT_OK) return 1;
+        f->open = 1;
+    }
     memcpy(f->last_x, x_next, sizeof(double) * (size_t)gt_calib_nx(f->cal));
     memcpy(f->last_u, u, sizeof(double) * (size_t)gt_calib_nu(f->cal));
     return 0;
@@ -49,6 +71,7 @@ int rig_log_calib_fill(const char *path, const rig_log_sysid_opts *o, double dt_
     f.cal = cal;
     f.episode = -1;
     f.rebuilt = dt_used != 0;
+    f.window = o->window;
     gt_sysid_kappa_est ke;
     if (f.rebuilt && o->kappa_from_data) {
         if (gt_sysid_kappa_init(&ke, gt_calib_nx(cal), gt_calib_nu(cal), o->recon.velocity_of) != GT_OK) {

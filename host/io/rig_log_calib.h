@@ -8,7 +8,10 @@
  * gives its raw samples, episode by episode, and the reconstruction rig_log_identify used
  * (o->recon with dt = dt_used and κ from the same log when o->kappa_from_data), so the fold
  * fits are the full fit's estimator (gt_calib_add_sample, gt_calib_set_recon). Either way
- * *calibratable = 1. Returns 0, or -1 with err naming the log and the reader's or the store's
+ * *calibratable = 1. The state window o->window holds as in the fit: a transition with a state
+ * outside it at either end is not stored and cuts the data there (a new held-out segment
+ * starts at the next transition inside it); κ is found on every sample, as rig_log_identify
+ * finds it. Returns 0, or -1 with err naming the log and the reader's or the store's
  * error (cal left empty; *calibratable = 0). */
 #ifndef GT_HOST_RIG_LOG_CALIB_H
 #define GT_HOST_RIG_LOG_CALIB_H
