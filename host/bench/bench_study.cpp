@@ -193,8 +193,9 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
     gt_tuner_get_info(tu, &inf);
     if (r->o->verbose && q->index == 0) print_domain(*r, tu, inf);
     if (r->o->verbose)
-        std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d\n", r->run, q->index + 1,
-                     gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events);
+        std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d shrink=%d\n", r->run, q->index + 1,
+                     gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events,
+                     inf.shrink_events);
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
     r->val[k] = (Jv - r->J_lqr) / r->J_lqr;
     if (k + 1 == 20) r->stat[STAT_WALL20] = r->clock;
@@ -214,6 +215,7 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         stat[10] = inf.posterior_scale;
         stat[11] = inf.grow_events;
         stat[12] = r->would_complete;
+        stat[STAT_SHRINK] = inf.shrink_events;
     }
     return 0;
 }

@@ -13,9 +13,10 @@
 namespace study {
 
 // rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted posterior_scale
-// grow_events precheck_would_complete, then the simulated wall-clock at 20, 40, all evaluations
-constexpr int NSTAT = 16;
-constexpr int STAT_WALL20 = 13, STAT_WALL40 = 14, STAT_WALL_LAST = 15;
+// grow_events precheck_would_complete, then the simulated wall-clock at 20, 40, all evaluations,
+// then shrink_events
+constexpr int NSTAT = 17;
+constexpr int STAT_WALL20 = 13, STAT_WALL40 = 14, STAT_WALL_LAST = 15, STAT_SHRINK = 16;
 constexpr long CALIB_MAX_TRANSITIONS = 20000;  // the longest experiment (quadcopter) has 5000
 
 struct Method {

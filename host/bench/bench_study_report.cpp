@@ -43,14 +43,14 @@ int write_stats(const Opts &o, const std::vector<double> &res, const std::vector
     const size_t rowlen = (size_t)T + NSTAT;
     FILE *f = std::fopen(o.stats, "w");
     if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.stats, std::strerror(errno)); return 1; }
-    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds,posterior_scale,grow_events,precheck_would_complete,wall_s_20,wall_s_40,wall_s_last\n");
+    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds,posterior_scale,grow_events,precheck_would_complete,wall_s_20,wall_s_40,wall_s_last,shrink_events\n");
     for (long mi = 0; mi < nm; ++mi)
         for (long r = 0; r < o.runs; ++r) {
             size_t t = (size_t)(mi * o.runs + r);
             const double *s = &res[t * rowlen + (size_t)T];
-            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f,%.4g,%g,%g,%.4g,%.4g,%.4g\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
+            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f,%.4g,%g,%g,%.4g,%.4g,%.4g,%g\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
                          s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8], s[10], s[11], s[12],
-                         s[STAT_WALL20], s[STAT_WALL40], s[STAT_WALL_LAST]);
+                         s[STAT_WALL20], s[STAT_WALL40], s[STAT_WALL_LAST], s[STAT_SHRINK]);
         }
     std::fclose(f);
     return 0;

@@ -222,6 +222,11 @@ void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     s->flat_rel = GT_BO_DEFAULT_FLAT_REL;
     s->flat_window = GT_BO_DEFAULT_FLAT_WINDOW;
     s->flat_frac = GT_BO_DEFAULT_FLAT_FRAC;
+    s->flat_accel = GT_BO_DEFAULT_FLAT_ACCEL;
+    s->shrink_fails = GT_BO_DEFAULT_SHRINK_FAILS;
+    s->shrink_rel = GT_BO_DEFAULT_SHRINK_REL;
+    s->shrink_frac = GT_BO_DEFAULT_SHRINK_FRAC;
+    s->shrink_min = GT_BO_DEFAULT_SHRINK_MIN;
     s->vd_period = 0;
     s->ubq_box_factor = GT_BO_DEFAULT_UBQ_BOX_FACTOR;
     s->param_dim = 0;
@@ -267,6 +272,11 @@ gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why) {
     BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
     BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
     BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be positive and finite");
+    BAD(!(s->flat_accel >= 1) || !std::isfinite(s->flat_accel), "flat_accel must be >= 1 and finite");
+    BAD(s->shrink_fails < 0, "shrink_fails must be >= 0");
+    BAD(!(s->shrink_rel >= 0) || !std::isfinite(s->shrink_rel), "shrink_rel must be >= 0 and finite");
+    BAD(!(s->shrink_frac > 0 && s->shrink_frac < 1), "shrink_frac must lie in (0, 1)");
+    BAD(!(s->shrink_min > 0 && s->shrink_min <= 1), "shrink_min must lie in (0, 1]");
     BAD(s->vd_period < 0, "vd_period must be >= 0");
     BAD(!(s->ubq_box_factor >= 1) || !std::isfinite(s->ubq_box_factor), "ubq_box_factor must be >= 1 and finite");
     BAD(enum_int(s->map) != GT_BO_MAP_IDENTITY && enum_int(s->map) != GT_BO_MAP_AFFINE, "map is not a gt_bo_map");
@@ -391,8 +401,9 @@ gt_status gt_bo_suggest(gt_bo *bo, double *z_out) {
     return GT_OK;
 }
 
-gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
-    if (!bo) return GT_E_INVALID_ARG;
+namespace {
+
+gt_status observe(gt_bo *bo, const double *z, double J, bool failed) {
     if (!z) { say(bo, "observe: z is NULL"); return GT_E_INVALID_ARG; }
     const int d = bo->d;
     for (int k = 0; k < d; ++k)
@@ -407,8 +418,12 @@ gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
     const int i = bo->n;
     std::memcpy(bo->Z[i], z, sizeof(double) * d);
     bo->J[i] = J;
-    if (i > 0 && J < bo->J[bo->best] - bo->s.grow_rel * std::fabs(bo->J[bo->best])) ++bo->succ;
-    else if (i > 0) bo->succ = 0;
+    if (i > 0) {
+        const double jb = bo->J[bo->best], ab = std::fabs(jb);
+        bo->succ = J < jb - bo->s.grow_rel * ab ? bo->succ + 1 : 0;
+        bo->fails = failed || J > jb + bo->s.shrink_rel * ab ? bo->fails + 1 : 0;
+        if (J < jb - bo->s.flat_rel * ab) bo->flat_streak = 0;
+    }
     if (i == 0 || J < bo->J[bo->best]) bo->best = i;
     bo->n = i + 1;
     const int n = bo->n;
@@ -440,6 +455,18 @@ gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
     gt_bo_detail::grow_box(bo);
     bo->msg[0] = 0;
     return GT_OK;
+}
+
+}  // namespace
+
+gt_status gt_bo_observe(gt_bo *bo, const double *z, double J) {
+    if (!bo) return GT_E_INVALID_ARG;
+    return observe(bo, z, J, false);
+}
+
+gt_status gt_bo_observe_failed(gt_bo *bo, const double *z, double J) {
+    if (!bo) return GT_E_INVALID_ARG;
+    return observe(bo, z, J, true);
 }
 
 gt_status gt_bo_observe_n(gt_bo *bo, const double *z, int n, double J) {

@@ -1,4 +1,4 @@
-// gt_bo's box growth rules after each observation (contract in gt_bo.h and bo_internal.hpp).
+// gt_bo's box growth and shrink rules after each observation (contract in gt_bo.h and bo_internal.hpp).
 #include <cmath>
 #include <cstring>
 
@@ -39,7 +39,7 @@ namespace {
 
 // Growth when flat: the last flat_window observations, all made since the previous such growth,
 // have distinct costs within a factor 1 + flat_rel of each other: nothing in the box is worth
-// resolving, so every face moves out by flat_frac of its width (clamped).
+// resolving, so every face moves out by flat_frac·flat_accel^streak of its width (clamped).
 void grow_if_flat(gt_bo *bo) {
     const gt_bo_settings &s = bo->s;
     const int n = bo->n;
@@ -50,10 +50,33 @@ void grow_if_flat(gt_bo *bo) {
     std::memcpy(hi_old, bo->hi, sizeof hi_old);
     bo->flat_from = n;
     uint64_t ml, mh;
-    if (gt_domain_expand(bo->d, bo->lo, bo->hi, s.flat_frac, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
+    const double frac = s.flat_frac * std::pow(s.flat_accel, bo->flat_streak);
+    if (gt_domain_expand(bo->d, bo->lo, bo->hi, frac, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
         push_event(bo, GT_BO_EVENT_GROW, lo_old, hi_old, ml, mh);
         renormalise(bo);
+        ++bo->flat_streak;
     }
+}
+
+// Shrink on failures: after shrink_fails consecutive failures every side contracts about the
+// incumbent, never below shrink_min of its initial width. True when the box moved.
+bool shrink_if_failing(gt_bo *bo) {
+    const gt_bo_settings &s = bo->s;
+    if (s.shrink_fails <= 0 || bo->fails < s.shrink_fails) return false;
+    if (s.domain != GT_BO_DDA && s.domain != GT_BO_VANILLA) return false;
+    bo->fails = 0;
+    double lo_old[DM], hi_old[DM], wmin[DM];
+    std::memcpy(lo_old, bo->lo, sizeof lo_old);
+    std::memcpy(hi_old, bo->hi, sizeof hi_old);
+    for (int k = 0; k < bo->d; ++k) wmin[k] = s.shrink_min * (s.hi[k] - s.lo[k]);
+    uint64_t ml, mh;
+    if (gt_domain_contract(bo->d, bo->lo, bo->hi, bo->Z[bo->best], s.shrink_frac, wmin, &ml, &mh) == 0)
+        return false;
+    push_event(bo, GT_BO_EVENT_SHRINK, lo_old, hi_old, ml, mh);
+    renormalise(bo);
+    bo->flat_from = bo->n;
+    bo->flat_streak = 0;
+    return true;
 }
 
 }  // namespace
@@ -61,6 +84,7 @@ void grow_if_flat(gt_bo *bo) {
 void grow_box(gt_bo *bo) {
     const gt_bo_settings &s = bo->s;
     const int d = bo->d, n = bo->n;
+    if (shrink_if_failing(bo)) return;  // θ* was found on the box before the shrink
     double lo_old[DM], hi_old[DM];
     std::memcpy(lo_old, bo->lo, sizeof lo_old);
     std::memcpy(hi_old, bo->hi, sizeof hi_old);

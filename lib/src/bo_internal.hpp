@@ -1,5 +1,6 @@
 // gt_bo's state, shared by bo.cpp (create, suggest, observe) and bo_grow.cpp (the box growth
-// rules applied after each observation: VD, DDA, growth when flat, growth on success).
+// rules applied after each observation: shrink on failures, VD, DDA, growth when flat, growth on
+// success).
 #ifndef GT_BO_INTERNAL_HPP
 #define GT_BO_INTERNAL_HPP
 
@@ -28,7 +29,9 @@ struct gt_bo {
     double J[gt_bo_detail::NM];
     int best;
     int succ;                       // consecutive successes (growth on success)
-    int flat_from;                  // first observation after the last growth when flat
+    int flat_from;                  // first observation after the last growth when flat or shrink
+    int flat_streak;                // growths when flat in a row (no clear new best between)
+    int fails;                      // consecutive failures (shrink on failures)
     double tstar[gt_bo_detail::DM];               // θ* after the last observe (on the box before growth)
     int have_tstar;
     double A[gt_bo_detail::DM * gt_bo_detail::DM];              // REMBO embedding, D×d_e
@@ -53,8 +56,8 @@ void push_event(gt_bo *bo, gt_bo_event_kind kind, const double *lo_old, const do
                 uint64_t ml, uint64_t mh);
 // The GP's unit cube follows the box.
 void renormalise(gt_bo *bo);
-// After observation n (θ* found on the box before growth): VD / DDA, then growth when flat and
-// growth on success, as the settings ask; events queued.
+// After observation n (θ* found on the box before growth): shrink on failures, else VD / DDA,
+// then growth when flat and growth on success, as the settings ask; events queued.
 void grow_box(gt_bo *bo);
 
 }  // namespace gt_bo_detail

@@ -78,6 +78,24 @@ int gt_domain_costs_flat(const double *J, int n, double rel) {
     return n > 0 && jmax <= jmin + rel * std::fabs(jmin);
 }
 
+int gt_domain_contract(int d, double *lo, double *hi, const double *z, double frac,
+                       const double *min_w, uint64_t *moved_lo, uint64_t *moved_hi) {
+    uint64_t ml = 0, mh = 0;
+    int moved = 0;
+    for (int k = 0; k < d; ++k) {
+        const double w = hi[k] - lo[k];
+        if (!(w > min_w[k])) continue;
+        const double f = std::fmax(frac, min_w[k] / w);
+        const double c = std::fmin(std::fmax(z[k], lo[k]), hi[k]);
+        const double nl = c - f * (c - lo[k]), nh = c + f * (hi[k] - c);
+        if (nl > lo[k]) { lo[k] = nl; ml |= (uint64_t)1 << k; ++moved; }
+        if (nh < hi[k]) { hi[k] = nh; mh |= (uint64_t)1 << k; ++moved; }
+    }
+    if (moved_lo) *moved_lo = ml;
+    if (moved_hi) *moved_hi = mh;
+    return moved;
+}
+
 int gt_domain_expand(int d, double *lo, double *hi, double frac, const double *clamp_lo,
                      const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi) {
     uint64_t ml = 0, mh = 0;

@@ -168,6 +168,7 @@ void queue_events(gt_tuner *t) {
         if (ev.kind == GT_BO_EVENT_DDA) ++t->dda_events;
         else if (ev.kind == GT_BO_EVENT_VD) ++t->vd_events;
         else if (ev.kind == GT_BO_EVENT_GROW) ++t->grow_events;
+        else if (ev.kind == GT_BO_EVENT_SHRINK) ++t->shrink_events;
         int slot = (t->ev_head + t->ev_n) % EVQ;
         if (t->ev_n == EVQ) t->ev_head = (t->ev_head + 1) % EVQ;
         else ++t->ev_n;
@@ -427,7 +428,8 @@ gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int step
             if (std::isfinite(c)) y = std::fmax(pen, c);
         }
     }
-    gt_status st = gt_bo_observe(t->bo, t->q.z, y);
+    const bool failed = t->s.shrink_penalty && (!run || aborted);
+    gt_status st = failed ? gt_bo_observe_failed(t->bo, t->q.z, y) : gt_bo_observe(t->bo, t->q.z, y);
     if (st != GT_OK) {
         setmsg(t, "tuner: observe: %s", gt_bo_message(t->bo));
         return st;
@@ -474,6 +476,7 @@ void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *i) {
     i->kd_accepted = t->kd_built ? t->kd.n_accepted : 0;
     i->kd_drawn = t->kd_built ? t->kd.n_drawn : 0;
     i->grow_events = t->grow_events;
+    i->shrink_events = t->shrink_events;
     i->posterior_scale = t->post_scale;
     i->calibrated = t->calibrated;
     i->calib = t->calib;

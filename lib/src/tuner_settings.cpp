@@ -72,6 +72,12 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->flat_rel = GT_TUNER_DEFAULT_FLAT_REL;
     s->flat_window = GT_TUNER_DEFAULT_FLAT_WINDOW;
     s->flat_frac = GT_TUNER_DEFAULT_FLAT_FRAC;
+    s->flat_accel = GT_TUNER_DEFAULT_FLAT_ACCEL;
+    s->shrink_fails = GT_TUNER_DEFAULT_SHRINK_FAILS;
+    s->shrink_rel = GT_TUNER_DEFAULT_SHRINK_REL;
+    s->shrink_frac = GT_TUNER_DEFAULT_SHRINK_FRAC;
+    s->shrink_min = GT_TUNER_DEFAULT_SHRINK_MIN;
+    s->shrink_penalty = GT_TUNER_DEFAULT_SHRINK_PENALTY;
     s->seed = 1;
 }
 
@@ -81,6 +87,8 @@ void gt_tuner_settings_paper(gt_tuner_settings *s) {
     s->dda_min = 0;
     s->grow_successes = 0;
     s->flat_rel = 0;
+    s->flat_accel = 1;
+    s->shrink_fails = 0;
     s->ls_sqrt_dim = 0;
 }
 
@@ -132,6 +140,12 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
         BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
         BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
         BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be > 0 and finite");
+        BAD(!(s->flat_accel >= 1) || !std::isfinite(s->flat_accel), "flat_accel must be >= 1 and finite");
+        BAD(s->shrink_fails < 0, "shrink_fails must be >= 0");
+        BAD(!(s->shrink_rel >= 0) || !std::isfinite(s->shrink_rel), "shrink_rel must be >= 0 and finite");
+        BAD(!(s->shrink_frac > 0 && s->shrink_frac < 1), "shrink_frac must lie in (0, 1)");
+        BAD(!(s->shrink_min > 0 && s->shrink_min <= 1), "shrink_min must lie in (0, 1]");
+        BAD(s->shrink_penalty != 0 && s->shrink_penalty != 1, "shrink_penalty must be 0 or 1");
         const char *cw = nullptr;
         BAD(gt_calib_settings_validate(&s->calib, &cw) != GT_OK, "calib settings are invalid (gt_calib_settings_validate)");
     }

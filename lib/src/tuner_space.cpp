@@ -138,6 +138,11 @@ void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b) {
     b->flat_rel = s->flat_rel;
     b->flat_window = s->flat_window;
     b->flat_frac = s->flat_frac;
+    b->flat_accel = s->flat_accel;
+    b->shrink_fails = s->shrink_fails;
+    b->shrink_rel = s->shrink_rel;
+    b->shrink_frac = s->shrink_frac;
+    b->shrink_min = s->shrink_min;
     b->gp_ls_sqrt_dim = s->ls_sqrt_dim;
     b->seed = stream_seed(s->seed, STREAM_BO);
 }

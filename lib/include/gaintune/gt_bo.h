@@ -16,7 +16,16 @@
  *   (equal ones are a repeated penalty) within a factor 1 + flat_rel (max J ≤ min J +
  *   flat_rel·|min J|), every face moves out by flat_frac
  *   widths — the case DDA cannot handle, a cost that varies less inside the box than it is
- *   worth resolving, whatever the GP makes of it;
+ *   worth resolving, whatever the GP makes of it; the k-th growth when flat in a row (no
+ *   observation lowering the best J by more than flat_rel·|best J| since the previous one)
+ *   moves by flat_frac·flat_accel^(k−1) widths (flat_accel 1: always flat_frac);
+ *   shrink on failures (shrink_fails > 0, DDA and VANILLA boxes; TuRBO's contraction): after
+ *   shrink_fails consecutive failures — observations costing more than best J +
+ *   shrink_rel·|best J| (the best before them), or told with gt_bo_observe_failed — every
+ *   side contracts by shrink_frac about the incumbent (gt_domain_contract), never below
+ *   shrink_min times its initial width; that observation's DDA and growth steps are skipped
+ *   and the flatness window restarts. The GP keeps the observations outside the shrunk box;
+ *   only the acquisition and θ* are restricted to it;
  *   VD doubles the volume every vd_period observations;  UBQ: quadratic prior mean centred on
  *   [lo, hi] (c = centre, w = half-width) and a fixed safety box c ± ubq_box_factor·w;
  *   REMBO: fixed box [−√d_e, √d_e]^d_e (lo/hi ignored), A drawn from the seed at create.
@@ -74,6 +83,11 @@ typedef enum gt_bo_ucb_schedule { GT_BO_UCB_CONSTANT = 0, GT_BO_UCB_SRINIVAS = 1
 #define GT_BO_DEFAULT_FLAT_REL 0.0     /* growth when flat off */
 #define GT_BO_DEFAULT_FLAT_WINDOW 4
 #define GT_BO_DEFAULT_FLAT_FRAC 0.5
+#define GT_BO_DEFAULT_FLAT_ACCEL 1.0    /* every growth when flat the same step */
+#define GT_BO_DEFAULT_SHRINK_FAILS 0   /* shrink on failures off */
+#define GT_BO_DEFAULT_SHRINK_REL 0.1
+#define GT_BO_DEFAULT_SHRINK_FRAC 0.5   /* TuRBO's halving */
+#define GT_BO_DEFAULT_SHRINK_MIN 0.375  /* 0.75 / 2: β = 2 shrinks at most to β = 0.75 */
 #define GT_BO_DEFAULT_UBQ_BOX_FACTOR 10.0
 #define GT_BO_DEFAULT_REFIT_EVALS 20   /* warm-started local refit after every observation */
 #define GT_BO_DEFAULT_REFIT_FULL_EVERY 5 /* 10 cost 1.5 ms less at d=48, n=100; regret within noise */
@@ -120,6 +134,11 @@ typedef struct gt_bo_settings {
     double flat_rel;                /* >= 0: growth when flat (0: off), relative cost spread */
     int flat_window;                /* 2..GT_MAX_OBS: observations the flatness test looks at */
     double flat_frac;               /* > 0: face step of a growth when flat, in box widths */
+    double flat_accel;              /* >= 1: step factor of each further growth when flat in a row */
+    int shrink_fails;               /* >= 0: consecutive failures that shrink the box (0: off) */
+    double shrink_rel;              /* >= 0: a failure costs more than best J + rel·|best J| */
+    double shrink_frac;             /* in (0, 1): width factor of a shrink */
+    double shrink_min;              /* in (0, 1]: smallest width, a fraction of the initial one */
     int vd_period;                  /* VD: double every k observations; 0 = 3d */
     double ubq_box_factor;          /* UBQ safety box half-width / initial half-width, >= 1 */
     double clamp_lo[GT_MAX_DIM], clamp_hi[GT_MAX_DIM]; /* default ∓inf; clamp_lo<=lo<hi<=clamp_hi */
@@ -132,7 +151,9 @@ typedef struct gt_bo_settings {
 } gt_bo_settings;
 
 typedef enum gt_bo_event_kind {
-    GT_BO_EVENT_DDA = 1, GT_BO_EVENT_VD = 2, GT_BO_EVENT_GROW = 3 /* growth on success */
+    GT_BO_EVENT_DDA = 1, GT_BO_EVENT_VD = 2,
+    GT_BO_EVENT_GROW = 3,   /* growth on success or when flat */
+    GT_BO_EVENT_SHRINK = 4  /* shrink on failures */
 } gt_bo_event_kind;
 
 typedef struct gt_bo_event {
@@ -160,6 +181,9 @@ GT_NODISCARD gt_status gt_bo_suggest(gt_bo *bo, double *z_out);
 /* Record J(z) (z any finite point, J > 0 finite when log_cost, finite otherwise).
  * GT_E_NOT_FINITE / GT_E_NOT_POSITIVE / GT_E_CAPACITY (n = GT_MAX_OBS) / GT_E_NOT_PD. */
 GT_NODISCARD gt_status gt_bo_observe(gt_bo *bo, const double *z, double J);
+/* gt_bo_observe for an evaluation that failed (rejected or aborted; J is its penalty): it
+ * counts as a failure for the shrink rule whatever J is. */
+GT_NODISCARD gt_status gt_bo_observe_failed(gt_bo *bo, const double *z, double J);
 /* The same with the length of z checked: GT_E_DIMENSION unless n = d (e.g. a journal replay). */
 GT_NODISCARD gt_status gt_bo_observe_n(gt_bo *bo, const double *z, int n, double J);
 /* Lowest observed J and its z. GT_E_STATE with no observation. */

@@ -11,6 +11,10 @@
  * less than its noise inside the box, and a face θ* sits on then still moves.
  * Face growth on success (ours, after TuRBO's expansion on consecutive successes): every face
  * the incumbent z lies on (within tol·|Θ_i|) moves outward by frac·|Θ_i|; it needs no gradient.
+ * Shrink (ours, after TuRBO's contraction on consecutive failures, Eriksson et al. 2019): every
+ * side contracts about the incumbent z, lo' = z − f·(z − lo), hi' = z + f·(hi − z), so the box
+ * stays inside the old one and keeps z; f is raised per side so that no width falls below
+ * min_w_i (a side already at or below it does not move).
  * VD (Shahriari et al. 2016): each side × 2^(1/d) about the centre, so the volume doubles;
  * clamp bounds cut it (then the volume grows less, and the box is no longer centred).
  * REMBO (Wang et al. 2016): A ∈ R^{D×d_e}, entries N(0,1); y ∈ [−√d_e, √d_e]^{d_e};
@@ -61,6 +65,11 @@ int gt_domain_costs_flat(const double *J, int n, double rel);
 /* Every face out by frac·width (clamped). Returns faces moved. */
 int gt_domain_expand(int d, double *lo, double *hi, double frac, const double *clamp_lo,
                      const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi);
+
+/* Shrink in place about z (clamped into the box first): frac in (0, 1), min_w d entries > 0.
+ * moved_lo/moved_hi as for DDA (bit i: that face moved inward). Returns faces moved. */
+int gt_domain_contract(int d, double *lo, double *hi, const double *z, double frac,
+                       const double *min_w, uint64_t *moved_lo, uint64_t *moved_hi);
 
 /* Volume doubling in place; returns the number of faces that moved. */
 int gt_domain_vd(int d, double *lo, double *hi, const double *clamp_lo, const double *clamp_hi);

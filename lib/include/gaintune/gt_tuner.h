@@ -91,6 +91,12 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_FLAT_REL 0.002       /* growth when flat: costs within 0.2 % */
 #define GT_TUNER_DEFAULT_FLAT_WINDOW 3
 #define GT_TUNER_DEFAULT_FLAT_FRAC 1.0        /* each face out by one width: width × 3 */
+#define GT_TUNER_DEFAULT_FLAT_ACCEL GT_BO_DEFAULT_FLAT_ACCEL
+#define GT_TUNER_DEFAULT_SHRINK_FAILS 0       /* shrink on failures off */
+#define GT_TUNER_DEFAULT_SHRINK_REL GT_BO_DEFAULT_SHRINK_REL
+#define GT_TUNER_DEFAULT_SHRINK_FRAC GT_BO_DEFAULT_SHRINK_FRAC
+#define GT_TUNER_DEFAULT_SHRINK_MIN GT_BO_DEFAULT_SHRINK_MIN
+#define GT_TUNER_DEFAULT_SHRINK_PENALTY 1     /* a penalty (rejection, abort) is a failure */
 #define GT_TUNER_DEFAULT_MODEL_SAMPLES 500
 #define GT_TUNER_DEFAULT_DDA_GAMMA 1.0
 #define GT_TUNER_DEFAULT_DDA_CAP 1.0
@@ -154,6 +160,13 @@ typedef struct gt_tuner_settings {
     double flat_rel;             /* gt_bo flat_rel: growth when flat (0: off) */
     int flat_window;             /* gt_bo flat_window */
     double flat_frac;            /* gt_bo flat_frac */
+    double flat_accel;           /* gt_bo flat_accel */
+    int shrink_fails;            /* gt_bo shrink_fails: shrink on failures (0: off) */
+    double shrink_rel;           /* gt_bo shrink_rel */
+    double shrink_frac;          /* gt_bo shrink_frac */
+    double shrink_min;           /* gt_bo shrink_min */
+    int shrink_penalty;          /* 1: an evaluation told the penalty (rejected, aborted) counts
+                                    as a failure whatever its cost (gt_bo_observe_failed) */
     int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
     uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
 } gt_tuner_settings;
@@ -190,7 +203,8 @@ typedef struct gt_tuner_info {
     int best_index;                  /* its evaluation number (−1 if none) */
     int kd_accepted, kd_drawn;       /* domain selection: accepted / drawn model samples */
     double log10_volume;             /* current search box, own coordinates (REMBO: its base box) */
-    int grow_events;                 /* growth-on-success events */
+    int grow_events;                 /* growth events (on success and when flat) */
+    int shrink_events;               /* shrink-on-failures events */
     double posterior_scale;          /* c the K domain used (1 = the posterior as identified) */
     int calibrated;                  /* 1: c came from gt_calib on the system-ID data */
     gt_calib_result calib;           /* the calibration (zero unless calibrated) */
@@ -199,7 +213,8 @@ typedef struct gt_tuner_info {
 void gt_tuner_settings_default(gt_tuner_settings *s);
 /* The paper's domain rule over the current settings: posterior as identified (c = 1),
  * β = GT_TUNER_PAPER_BETA, DDA's step ∝ the gradient only, no growth on success or when flat, the GP's
- * lengthscale prior not scaled with √d (the studies' "k-…-paper" methods). */
+ * lengthscale prior not scaled with √d, no shrink on failures (the studies' "k-…-paper"
+ * methods). */
 void gt_tuner_settings_paper(gt_tuner_settings *s);
 /* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string). */
 GT_NODISCARD gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why);
