@@ -411,11 +411,53 @@ static void test_a_fixed_penalty_scores_an_unsendable_initial_policy_and_goes_on
     gt_tuner_destroy(t);
 }
 
+/* Shrink on failures counts the penalties: two aborted episodes in a row (each told the initial
+ * cost, which is no worse than the best by more than shrink_rel) shrink the box when
+ * shrink_penalty is 1, and leave it when 0. */
+static void test_penalties_count_as_failures_for_the_shrink_when_asked(void **state) {
+    (void)state;
+    gt_sysid_post post;
+    make_post(&post, 2, 1, A2, B2, 0.01, 400, 3);
+    for (int pen = 0; pen < 2; ++pen) {
+        gt_tuner_settings s;
+        gt_tuner_settings_default(&s);
+        s.model_samples = 200;
+        s.seed = 7;
+        s.flat_rel = 0;
+        s.shrink_fails = 2;
+        s.shrink_rel = 0.5;
+        s.shrink_penalty = pen;
+        gt_status st;
+        char err[300];
+        gt_tuner *t = gt_tuner_create(&s, &post, Q2, R2, &st, err, sizeof err);
+        assert_non_null(t);
+        gt_tuner_query q;
+        double lo0[GT_MAX_DIM], hi0[GT_MAX_DIM], lo[GT_MAX_DIM], hi[GT_MAX_DIM];
+        assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+        assert_int_equal(gt_tuner_tell(t, &q, 3.5, 200, 200, NULL, NULL), GT_OK);
+        gt_tuner_box(t, lo0, hi0);
+        for (int k = 0; k < 2; ++k) {
+            assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+            assert_int_equal(gt_tuner_tell(t, &q, 0.5, 10, 200, NULL, NULL), GT_OK); /* aborted */
+        }
+        gt_tuner_info inf;
+        gt_tuner_get_info(t, &inf);
+        assert_int_equal(inf.shrink_events, pen);
+        gt_tuner_box(t, lo, hi);
+        for (int k = 0; k < inf.d; ++k) {
+            if (pen) assert_true(hi[k] - lo[k] < hi0[k] - lo0[k]);
+            else assert_true(hi[k] - lo[k] >= hi0[k] - lo0[k]);
+        }
+        gt_tuner_destroy(t);
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_method_names_round_trip_and_remboN_sets_the_dimension),
         cmocka_unit_test(test_parser_takes_the_config_spellings_and_ignores_case),
         cmocka_unit_test(test_tell_returns_the_cost_the_gp_was_told),
+        cmocka_unit_test(test_penalties_count_as_failures_for_the_shrink_when_asked),
         cmocka_unit_test(test_fingerprint_follows_the_model_not_the_evaluations),
         cmocka_unit_test(test_settings_validate_names_the_bad_field),
         cmocka_unit_test(test_every_method_starts_from_the_map_lqr),
