@@ -666,6 +666,33 @@ static void test_growth_when_flat_accelerates_while_it_stays_flat(void **state) 
     gt_bo_destroy(bo);
 }
 
+/* flat_dim_norm: in 4-D a growth when flat with flat_frac 1 multiplies the volume by 9 (each side
+ * by 3^(1/2)), as one with flat_frac 1 does in 2-D; without it by 3^4. */
+static void test_dimension_normalised_growth_when_flat_keeps_the_volume_step(void **state) {
+    (void)state;
+    for (int norm = 0; norm < 2; ++norm) {
+        gt_bo_settings s;
+        gt_bo_settings_default(&s, 4);
+        s.flat_rel = 0.01;
+        s.flat_window = 2;
+        s.flat_frac = 1.0;
+        s.flat_dim_norm = norm;
+        s.dda_gamma = 1e-9; /* DDA's step ~0: only the growth moves the box */
+        gt_bo *bo = make(&s);
+        double z[4];
+        gt_bo_event ev;
+        for (int t = 0; t < 2; ++t) {
+            assert_int_equal(gt_bo_suggest(bo, z), GT_OK);
+            assert_int_equal(gt_bo_observe(bo, z, 1.0 + 0.001 * t), GT_OK);
+        }
+        assert_int_equal(drain(bo, GT_BO_EVENT_GROW, &ev), 1);
+        double v = 1;
+        for (int k = 0; k < 4; ++k) v *= (ev.hi_new[k] - ev.lo_new[k]) / (ev.hi_old[k] - ev.lo_old[k]);
+        assert_true(fabs(v - (norm ? 9.0 : 81.0)) < 1e-9);
+        gt_bo_destroy(bo);
+    }
+}
+
 /* The shrink and growth rules run inside observe: after create nothing allocates. */
 static void test_shrink_and_growth_allocate_nothing_after_create(void **state) {
     (void)state;
@@ -711,6 +738,7 @@ int main(void) {
         cmocka_unit_test(test_growth_when_flat_widens_every_face_and_only_when_flat),
         cmocka_unit_test(test_shrink_fires_on_consecutive_worse_costs_and_not_on_improvements),
         cmocka_unit_test(test_growth_when_flat_accelerates_while_it_stays_flat),
+        cmocka_unit_test(test_dimension_normalised_growth_when_flat_keeps_the_volume_step),
         cmocka_unit_test(test_shrink_and_growth_allocate_nothing_after_create),
         cmocka_unit_test(test_dda_never_grows_past_the_clamp),
         cmocka_unit_test(test_vd_doubles_the_volume_every_k_observations),

@@ -452,12 +452,48 @@ static void test_penalties_count_as_failures_for_the_shrink_when_asked(void **st
     }
 }
 
+/* risk_max cuts the initial box about its centre while a face centre is predicted unstable above
+ * it: with a wide box (β = 8) on a poorly identified model the faces are risky, the box shrinks
+ * by the factor info.box_cut (never below shrink_min), and with risk_max 0 nothing changes. */
+static void test_risky_faces_cut_the_initial_box_down_to_its_floor(void **state) {
+    (void)state;
+    gt_sysid_post post;
+    make_post(&post, 2, 1, A2, B2, 0.05, 40, 101);
+    double lo[2][GT_MAX_DIM], hi[2][GT_MAX_DIM];
+    gt_tuner_info inf[2];
+    for (int on = 0; on < 2; ++on) {
+        gt_tuner_settings s;
+        gt_tuner_settings_default(&s);
+        s.model_samples = 200;
+        s.seed = 7;
+        s.beta = 8;
+        s.risk_max = on ? 0.05 : 0;
+        gt_status st;
+        char err[300];
+        gt_tuner *t = gt_tuner_create(&s, &post, Q2, R2, &st, err, sizeof err);
+        assert_non_null(t);
+        gt_tuner_box(t, lo[on], hi[on]);
+        gt_tuner_get_info(t, &inf[on]);
+        gt_tuner_destroy(t);
+    }
+    assert_true(isnan(inf[0].risk_initial) && inf[0].box_cut == 1);
+    print_message("face-centre risk %.2f, cut %.3f\n", inf[1].risk_initial, inf[1].box_cut);
+    assert_true(inf[1].risk_initial > 0.05);
+    assert_true(inf[1].box_cut < 1 && inf[1].box_cut >= GT_TUNER_DEFAULT_SHRINK_MIN - 1e-12);
+    for (int k = 0; k < inf[0].d; ++k) {
+        const double c0 = 0.5 * (lo[0][k] + hi[0][k]), c1 = 0.5 * (lo[1][k] + hi[1][k]);
+        assert_true(fabs(c0 - c1) < 1e-9 * (hi[0][k] - lo[0][k]));
+        assert_true(fabs((hi[1][k] - lo[1][k]) - inf[1].box_cut * (hi[0][k] - lo[0][k])) < 1e-9 * (hi[0][k] - lo[0][k]));
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_method_names_round_trip_and_remboN_sets_the_dimension),
         cmocka_unit_test(test_parser_takes_the_config_spellings_and_ignores_case),
         cmocka_unit_test(test_tell_returns_the_cost_the_gp_was_told),
         cmocka_unit_test(test_penalties_count_as_failures_for_the_shrink_when_asked),
+        cmocka_unit_test(test_risky_faces_cut_the_initial_box_down_to_its_floor),
         cmocka_unit_test(test_fingerprint_follows_the_model_not_the_evaluations),
         cmocka_unit_test(test_settings_validate_names_the_bad_field),
         cmocka_unit_test(test_every_method_starts_from_the_map_lqr),

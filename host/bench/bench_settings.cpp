@@ -81,11 +81,13 @@ bool bench_apply_set(gt_tuner_settings *s, const std::string &kv, std::string *e
     else if (k == "flat_window") s->flat_window = (int)x;
     else if (k == "flat_frac") s->flat_frac = x;
     else if (k == "flat_accel") s->flat_accel = x;
+    else if (k == "flat_norm") s->flat_dim_norm = (int)x;
     else if (k == "shrink") s->shrink_fails = (int)x;
     else if (k == "shrink_rel") s->shrink_rel = x;
     else if (k == "shrink_frac") s->shrink_frac = x;
     else if (k == "shrink_min") s->shrink_min = x;
     else if (k == "shrink_penalty") s->shrink_penalty = (int)x;
+    else if (k == "risk") s->risk_max = x;
     else { *err = "unknown setting '" + k + "'"; return false; }
     return true;
 }

@@ -156,6 +156,8 @@ void print_domain(const Run &r, const gt_tuner *tu, const gt_tuner_info &inf) {
                  r.run, inf.posterior_scale, inf.calibrated ? "calibrated" : "set or not calibrated", inf.calib.fold_factor,
                  inf.calib.coverage_raw, inf.calib.coverage, inf.calib.worst_horizon, inf.calib.horizon,
                  inf.calib.folds, inf.calib.predictions, inf.calib.capped ? ", capped" : "");
+    if (std::isfinite(inf.risk_initial))
+        std::fprintf(stderr, "run %d face-centre risk %.2f, box cut to %.3g\n", r.run, inf.risk_initial, inf.box_cut);
     const gt_kdomain *kd = gt_tuner_kdomain(tu);
     if (!kd) return;
     const gt_kdomain_box *bx = &kd->pca;

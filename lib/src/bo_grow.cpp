@@ -50,7 +50,8 @@ void grow_if_flat(gt_bo *bo) {
     std::memcpy(hi_old, bo->hi, sizeof hi_old);
     bo->flat_from = n;
     uint64_t ml, mh;
-    const double frac = s.flat_frac * std::pow(s.flat_accel, bo->flat_streak);
+    double frac = s.flat_frac * std::pow(s.flat_accel, bo->flat_streak);
+    if (s.flat_dim_norm && bo->d > 2) frac = 0.5 * (std::pow(1 + 2 * frac, 2.0 / bo->d) - 1);
     if (gt_domain_expand(bo->d, bo->lo, bo->hi, frac, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
         push_event(bo, GT_BO_EVENT_GROW, lo_old, hi_old, ml, mh);
         renormalise(bo);

@@ -49,6 +49,8 @@ gt_tuner *tuner_new(const gt_tuner_settings *s, const double *Q, const double *R
     t->J0 = t->penalty = NAN;
     t->best_J = INFINITY;
     t->best_index = -1;
+    t->risk_initial = NAN;
+    t->box_cut = 1;
     return t;
 }
 
@@ -260,6 +262,8 @@ gt_tuner *gt_tuner_create_calibrated(const gt_tuner_settings *s, const gt_sysid_
                                  : bo_of_policy(t, post, A, B, Q, R, &b, buf);
     if (st != GT_OK) return fail(st);
     bo_apply_settings(s, &b);
+    draw_precheck_models(t, post);
+    cut_by_risk(t, &b);
     t->bo = gt_bo_create(&b, &st);
     if (!t->bo) {
         const char *w2 = nullptr;
@@ -268,7 +272,6 @@ gt_tuner *gt_tuner_create_calibrated(const gt_tuner_settings *s, const gt_sysid_
         return fail(st);
     }
     gt_bo_box(t->bo, t->init_lo, t->init_hi);
-    draw_precheck_models(t, post);
     if (stp) *stp = GT_OK;
     if (err && cap) err[0] = 0;
     return t;
@@ -477,6 +480,8 @@ void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *i) {
     i->kd_drawn = t->kd_built ? t->kd.n_drawn : 0;
     i->grow_events = t->grow_events;
     i->shrink_events = t->shrink_events;
+    i->risk_initial = t->risk_initial;
+    i->box_cut = t->box_cut;
     i->posterior_scale = t->post_scale;
     i->calibrated = t->calibrated;
     i->calib = t->calib;

@@ -45,6 +45,7 @@ struct gt_tuner {
     int asked;                      // queries asked so far: the next query's index
     gt_tuner_query q;               // the query being told
     double init_lo[GT_MAX_DIM], init_hi[GT_MAX_DIM];  // the search box at create
+    double risk_initial, box_cut;   // risk_max: face-centre risk before the cut, its factor
     int evals, rollouts, aborted, rej_pre, rej_inf, rej_inv, dda_events, vd_events, grow_events,
         shrink_events;
     double post_scale;              // c of the K domain (1 = the posterior as identified)
@@ -73,6 +74,9 @@ gt_status bo_of_policy(gt_tuner *t, const gt_sysid_post *post, const double *A, 
                        const double *Q, const double *R, gt_bo_settings *b, Msg &buf);
 void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b);
 void draw_precheck_models(gt_tuner *t, const gt_sysid_post *post);
+// risk_max: cuts the initial box of a K-box DDA or fixed-box method (b, affine map) about its
+// centre until no face centre is predicted unstable above risk_max (settings contract).
+void cut_by_risk(gt_tuner *t, gt_bo_settings *b);
 
 }  // namespace gt_tuner_detail
 

@@ -73,11 +73,13 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->flat_window = GT_TUNER_DEFAULT_FLAT_WINDOW;
     s->flat_frac = GT_TUNER_DEFAULT_FLAT_FRAC;
     s->flat_accel = GT_TUNER_DEFAULT_FLAT_ACCEL;
+    s->flat_dim_norm = 0;
     s->shrink_fails = GT_TUNER_DEFAULT_SHRINK_FAILS;
     s->shrink_rel = GT_TUNER_DEFAULT_SHRINK_REL;
     s->shrink_frac = GT_TUNER_DEFAULT_SHRINK_FRAC;
     s->shrink_min = GT_TUNER_DEFAULT_SHRINK_MIN;
     s->shrink_penalty = GT_TUNER_DEFAULT_SHRINK_PENALTY;
+    s->risk_max = GT_TUNER_DEFAULT_RISK_MAX;
     s->seed = 1;
 }
 
@@ -89,6 +91,7 @@ void gt_tuner_settings_paper(gt_tuner_settings *s) {
     s->flat_rel = 0;
     s->flat_accel = 1;
     s->shrink_fails = 0;
+    s->risk_max = 0;
     s->ls_sqrt_dim = 0;
 }
 
@@ -141,11 +144,13 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
         BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
         BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be > 0 and finite");
         BAD(!(s->flat_accel >= 1) || !std::isfinite(s->flat_accel), "flat_accel must be >= 1 and finite");
+        BAD(s->flat_dim_norm != 0 && s->flat_dim_norm != 1, "flat_dim_norm must be 0 or 1");
         BAD(s->shrink_fails < 0, "shrink_fails must be >= 0");
         BAD(!(s->shrink_rel >= 0) || !std::isfinite(s->shrink_rel), "shrink_rel must be >= 0 and finite");
         BAD(!(s->shrink_frac > 0 && s->shrink_frac < 1), "shrink_frac must lie in (0, 1)");
         BAD(!(s->shrink_min > 0 && s->shrink_min <= 1), "shrink_min must lie in (0, 1]");
         BAD(s->shrink_penalty != 0 && s->shrink_penalty != 1, "shrink_penalty must be 0 or 1");
+        BAD(!(s->risk_max >= 0 && s->risk_max < 1), "risk_max must lie in [0, 1)");
         const char *cw = nullptr;
         BAD(gt_calib_settings_validate(&s->calib, &cw) != GT_OK, "calib settings are invalid (gt_calib_settings_validate)");
     }

@@ -139,6 +139,7 @@ void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b) {
     b->flat_window = s->flat_window;
     b->flat_frac = s->flat_frac;
     b->flat_accel = s->flat_accel;
+    b->flat_dim_norm = s->flat_dim_norm;
     b->shrink_fails = s->shrink_fails;
     b->shrink_rel = s->shrink_rel;
     b->shrink_frac = s->shrink_frac;
@@ -157,6 +158,46 @@ void draw_precheck_models(gt_tuner *t, const gt_sysid_post *post) {
         if (t->s.precheck_calibrated) gt_calib_sample(post, t->post_scale, &r, t->preA[i], t->preB[i]);
         else gt_sysid_sample(post, &r, t->preA[i], t->preB[i], nullptr);
     }
+}
+
+namespace {
+
+// Largest pre-check P[ρ ≥ 1] over the face centres z = ±h_i e_i of the box [−h, h] (affine).
+double face_risk(const gt_tuner *t, const gt_bo_settings *b, const double *h) {
+    const int d = b->dim, D = b->param_dim;
+    double worst = 0, K[GT_MAX_DIM];
+    for (int i = 0; i < d; ++i)
+        for (int sg = -1; sg <= 1; sg += 2) {
+            for (int j = 0; j < D; ++j) K[j] = b->map_c[j] + b->map_T[j * d + i] * sg * h[i];
+            worst = std::fmax(worst, gt_tuner_unstable_fraction(t, K));
+        }
+    return worst;
+}
+
+}  // namespace
+
+void cut_by_risk(gt_tuner *t, gt_bo_settings *b) {
+    const gt_tuner_settings *s = &t->s;
+    if (!(s->risk_max > 0) || t->npre == 0 || b->map != GT_BO_MAP_AFFINE) return;
+    if (b->domain != GT_BO_DDA && b->domain != GT_BO_VANILLA) return;
+    const int d = b->dim;
+    double h[GT_MAX_DIM];
+    for (int i = 0; i < d; ++i) h[i] = 0.5 * (b->hi[i] - b->lo[i]);  // the box is [−h, h]
+    double f = 1, risk = face_risk(t, b, h);
+    t->risk_initial = risk;
+    while (risk > s->risk_max && f > s->shrink_min) {
+        f = std::fmax(0.8 * f, s->shrink_min);
+        for (int i = 0; i < d; ++i) h[i] = f * 0.5 * (b->hi[i] - b->lo[i]);
+        risk = face_risk(t, b, h);
+    }
+    if (f < 1)
+        for (int i = 0; i < d; ++i) {
+            const double c = 0.5 * (b->lo[i] + b->hi[i]);
+            b->lo[i] = c - h[i];
+            b->hi[i] = c + h[i];
+        }
+    t->box_cut = f;
+    b->shrink_min = std::fmin(1.0, s->shrink_min / f);  // the floor stays that of the uncut box
 }
 
 }  // namespace gt_tuner_detail

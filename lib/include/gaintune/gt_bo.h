@@ -18,7 +18,9 @@
  *   widths — the case DDA cannot handle, a cost that varies less inside the box than it is
  *   worth resolving, whatever the GP makes of it; the k-th growth when flat in a row (no
  *   observation lowering the best J by more than flat_rel·|best J| since the previous one)
- *   moves by flat_frac·flat_accel^(k−1) widths (flat_accel 1: always flat_frac);
+ *   moves by f = flat_frac·flat_accel^(k−1) widths (flat_accel 1: always flat_frac); with
+ *   flat_dim_norm 1 and d > 2 by ((1 + 2f)^(2/d) − 1)/2 widths instead, so that a growth
+ *   multiplies the volume by (1 + 2f)² whatever d (as f does in 2-D);
  *   shrink on failures (shrink_fails > 0, DDA and VANILLA boxes; TuRBO's contraction): after
  *   shrink_fails consecutive failures — observations costing more than best J +
  *   shrink_rel·|best J| (the best before them), or told with gt_bo_observe_failed — every
@@ -135,6 +137,7 @@ typedef struct gt_bo_settings {
     int flat_window;                /* 2..GT_MAX_OBS: observations the flatness test looks at */
     double flat_frac;               /* > 0: face step of a growth when flat, in box widths */
     double flat_accel;              /* >= 1: step factor of each further growth when flat in a row */
+    int flat_dim_norm;              /* 1: a growth when flat multiplies the volume by (1 + 2f)² */
     int shrink_fails;               /* >= 0: consecutive failures that shrink the box (0: off) */
     double shrink_rel;              /* >= 0: a failure costs more than best J + rel·|best J| */
     double shrink_frac;             /* in (0, 1): width factor of a shrink */

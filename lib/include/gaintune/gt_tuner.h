@@ -97,6 +97,7 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_SHRINK_FRAC GT_BO_DEFAULT_SHRINK_FRAC
 #define GT_TUNER_DEFAULT_SHRINK_MIN GT_BO_DEFAULT_SHRINK_MIN
 #define GT_TUNER_DEFAULT_SHRINK_PENALTY 1     /* a penalty (rejection, abort) is a failure */
+#define GT_TUNER_DEFAULT_RISK_MAX 0.0         /* initial box cut by predicted risk: off */
 #define GT_TUNER_DEFAULT_MODEL_SAMPLES 500
 #define GT_TUNER_DEFAULT_DDA_GAMMA 1.0
 #define GT_TUNER_DEFAULT_DDA_CAP 1.0
@@ -161,12 +162,17 @@ typedef struct gt_tuner_settings {
     int flat_window;             /* gt_bo flat_window */
     double flat_frac;            /* gt_bo flat_frac */
     double flat_accel;           /* gt_bo flat_accel */
+    int flat_dim_norm;           /* gt_bo flat_dim_norm */
     int shrink_fails;            /* gt_bo shrink_fails: shrink on failures (0: off) */
     double shrink_rel;           /* gt_bo shrink_rel */
     double shrink_frac;          /* gt_bo shrink_frac */
     double shrink_min;           /* gt_bo shrink_min */
     int shrink_penalty;          /* 1: an evaluation told the penalty (rejected, aborted) counts
                                     as a failure whatever its cost (gt_bo_observe_failed) */
+    double risk_max;             /* in [0, 1), 0 = off: K-box methods with the pre-check on cut
+                                    the initial box (every half-width × 0.8 per step, down to
+                                    shrink_min of it) until no face centre z = ±h_i e_i has a
+                                    pre-check P[ρ ≥ 1] above risk_max */
     int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
     uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
 } gt_tuner_settings;
@@ -205,6 +211,9 @@ typedef struct gt_tuner_info {
     double log10_volume;             /* current search box, own coordinates (REMBO: its base box) */
     int grow_events;                 /* growth events (on success and when flat) */
     int shrink_events;               /* shrink-on-failures events */
+    double risk_initial;             /* risk_max on: largest face-centre P[ρ ≥ 1] of the box before
+                                        the cut (NaN when off) */
+    double box_cut;                  /* half-width factor of that cut (1: none) */
     double posterior_scale;          /* c the K domain used (1 = the posterior as identified) */
     int calibrated;                  /* 1: c came from gt_calib on the system-ID data */
     gt_calib_result calib;           /* the calibration (zero unless calibrated) */
