@@ -454,7 +454,7 @@ static void test_penalties_count_as_failures_for_the_shrink_when_asked(void **st
 
 /* risk_max cuts the initial box about its centre while a face centre is predicted unstable above
  * it: with a wide box (β = 8) on a poorly identified model the faces are risky, the box shrinks
- * by the factor info.box_cut (never below shrink_min), and with risk_max 0 nothing changes. */
+ * by the factor info.box_cut (never below the paper's box), and with risk_max 0 nothing changes. */
 static void test_risky_faces_cut_the_initial_box_down_to_its_floor(void **state) {
     (void)state;
     gt_sysid_post post;
@@ -479,7 +479,8 @@ static void test_risky_faces_cut_the_initial_box_down_to_its_floor(void **state)
     assert_true(isnan(inf[0].risk_initial) && inf[0].box_cut == 1);
     print_message("face-centre risk %.2f, cut %.3f\n", inf[1].risk_initial, inf[1].box_cut);
     assert_true(inf[1].risk_initial > 0.05);
-    assert_true(inf[1].box_cut < 1 && inf[1].box_cut >= GT_TUNER_DEFAULT_SHRINK_MIN - 1e-12);
+    /* the floor: the paper's box, β 0.75 of 8 (below shrink_min of the β = 8 box) */
+    assert_true(inf[1].box_cut < 1 && inf[1].box_cut >= GT_TUNER_PAPER_BETA / 8 - 1e-12);
     for (int k = 0; k < inf[0].d; ++k) {
         const double c0 = 0.5 * (lo[0][k] + hi[0][k]), c1 = 0.5 * (lo[1][k] + hi[1][k]);
         assert_true(fabs(c0 - c1) < 1e-9 * (hi[0][k] - lo[0][k]));

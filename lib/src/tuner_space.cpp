@@ -183,10 +183,13 @@ void cut_by_risk(gt_tuner *t, gt_bo_settings *b) {
     const int d = b->dim;
     double h[GT_MAX_DIM];
     for (int i = 0; i < d; ++i) h[i] = 0.5 * (b->hi[i] - b->lo[i]);  // the box is [−h, h]
+    // Floor: shrink_min of the box, or the paper's box (β = GT_TUNER_PAPER_BETA, c = 1) when
+    // the calibrated box is wider than β / shrink_min of it.
+    const double floor = std::fmin(s->shrink_min, GT_TUNER_PAPER_BETA / (s->beta * t->post_scale));
     double f = 1, risk = face_risk(t, b, h);
     t->risk_initial = risk;
-    while (risk > s->risk_max && f > s->shrink_min) {
-        f = std::fmax(0.8 * f, s->shrink_min);
+    while (risk > s->risk_max && f > floor) {
+        f = std::fmax(0.8 * f, floor);
         for (int i = 0; i < d; ++i) h[i] = f * 0.5 * (b->hi[i] - b->lo[i]);
         risk = face_risk(t, b, h);
     }

@@ -170,9 +170,11 @@ typedef struct gt_tuner_settings {
     int shrink_penalty;          /* 1: an evaluation told the penalty (rejected, aborted) counts
                                     as a failure whatever its cost (gt_bo_observe_failed) */
     double risk_max;             /* in [0, 1), 0 = off: K-box methods with the pre-check on cut
-                                    the initial box (every half-width × 0.8 per step, down to
-                                    shrink_min of it) until no face centre z = ±h_i e_i has a
-                                    pre-check P[ρ ≥ 1] above risk_max */
+                                    the initial box (DDA and fixed boxes; every half-width × 0.8
+                                    per step, down to the smaller of shrink_min of it and the
+                                    paper's box, β = GT_TUNER_PAPER_BETA at c = 1) until no face
+                                    centre z = ±h_i e_i has a pre-check P[ρ ≥ 1] above risk_max;
+                                    the shrink floor stays shrink_min of the uncut box */
     int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
     uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
 } gt_tuner_settings;
