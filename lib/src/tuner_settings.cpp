@@ -73,7 +73,7 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->flat_window = GT_TUNER_DEFAULT_FLAT_WINDOW;
     s->flat_frac = GT_TUNER_DEFAULT_FLAT_FRAC;
     s->flat_accel = GT_TUNER_DEFAULT_FLAT_ACCEL;
-    s->flat_dim_norm = 0;
+    s->flat_dim_norm = GT_TUNER_DEFAULT_FLAT_DIM_NORM;
     s->shrink_fails = GT_TUNER_DEFAULT_SHRINK_FAILS;
     s->shrink_rel = GT_TUNER_DEFAULT_SHRINK_REL;
     s->shrink_frac = GT_TUNER_DEFAULT_SHRINK_FRAC;

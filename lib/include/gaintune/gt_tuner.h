@@ -78,7 +78,8 @@ typedef enum gt_tuner_abort_cost {
                                                    then PENALTY (escape a flat start only) */
 } gt_tuner_abort_cost;
 
-/* Defaults (docs/RESULTS.md, "choices study", measures these values). */
+/* Defaults (docs/RESULTS.md, "choices study" and "Domain selection that follows the model's
+ * error", measure these values). */
 #define GT_TUNER_DEFAULT_BETA 2.0             /* K-domain half-width, in calibrated posterior std */
 #define GT_TUNER_PAPER_BETA 0.75              /* the paper's rule: in posterior std, c = 1 */
 #define GT_TUNER_DEFAULT_POSTERIOR_SCALE 0.0  /* 0: calibrate on the system-ID data */
@@ -88,16 +89,17 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_GROW_SUCCESSES 0     /* growth on success off */
 #define GT_TUNER_DEFAULT_GROW_FRAC GT_BO_DEFAULT_GROW_FRAC
 #define GT_TUNER_DEFAULT_LS_SQRT_DIM 1        /* GP lengthscale prior × √d */
-#define GT_TUNER_DEFAULT_FLAT_REL 0.002       /* growth when flat: costs within 0.2 % */
+#define GT_TUNER_DEFAULT_FLAT_REL 0.005       /* growth when flat: costs within 0.5 % */
 #define GT_TUNER_DEFAULT_FLAT_WINDOW 3
 #define GT_TUNER_DEFAULT_FLAT_FRAC 1.0        /* each face out by one width: width × 3 */
 #define GT_TUNER_DEFAULT_FLAT_ACCEL GT_BO_DEFAULT_FLAT_ACCEL
-#define GT_TUNER_DEFAULT_SHRINK_FAILS 0       /* shrink on failures off */
+#define GT_TUNER_DEFAULT_FLAT_DIM_NORM 1      /* a growth when flat: volume × 9 whatever d */
+#define GT_TUNER_DEFAULT_SHRINK_FAILS 2       /* shrink on 2 failures in a row */
 #define GT_TUNER_DEFAULT_SHRINK_REL GT_BO_DEFAULT_SHRINK_REL
 #define GT_TUNER_DEFAULT_SHRINK_FRAC GT_BO_DEFAULT_SHRINK_FRAC
 #define GT_TUNER_DEFAULT_SHRINK_MIN GT_BO_DEFAULT_SHRINK_MIN
 #define GT_TUNER_DEFAULT_SHRINK_PENALTY 1     /* a penalty (rejection, abort) is a failure */
-#define GT_TUNER_DEFAULT_RISK_MAX 0.0         /* initial box cut by predicted risk: off */
+#define GT_TUNER_DEFAULT_RISK_MAX 0.1         /* initial box cut while a face centre's P[ρ ≥ 1] > 10 % */
 #define GT_TUNER_DEFAULT_MODEL_SAMPLES 500
 #define GT_TUNER_DEFAULT_DDA_GAMMA 1.0
 #define GT_TUNER_DEFAULT_DDA_CAP 1.0
