@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """The candidates table of docs/RESULTS.md from docs/data/domain/dev/PLANT_sSEED_LABEL.csv.
 
-Usage: candidates.py DIR   One row per setting (LABEL), per plant and seed: median η at
-iterations 5 and 30, and the first iteration where the 75th percentile is below 0.
+Usage: candidates.py DIR [--strict X]   One row per setting (LABEL), per plant and seed: median
+η at iterations 5 and 30, and the first iteration where the 75th percentile is below 0 (with
+--strict X, in parentheses: below −X).
 """
 import collections
 import csv
@@ -22,7 +23,13 @@ def quant(v, q):
 
 
 def main():
-    d = sys.argv[1]
+    args = sys.argv[1:]
+    strict = None
+    if "--strict" in args:
+        i = args.index("--strict")
+        strict = float(args[i + 1])
+        del args[i:i + 2]
+    d = args[0]
     cells = collections.defaultdict(dict)
     cols, rows = [], []
     for path in sorted(glob.glob(os.path.join(d, "*_s*_*.csv"))):
@@ -40,6 +47,9 @@ def main():
         if label not in rows:
             rows.append(label)
         cells[label][col] = "%+.3f / %+.3f / %s" % (quant(ser[5], .5), quant(ser[30], .5), f75 or "never")
+        if strict is not None:
+            fs = next((it for it in sorted(ser) if quant(ser[it], .75) < -strict), None)
+            cells[label][col] += " (%s)" % (fs or "never")
     print("| setting | " + " | ".join(cols) + " |")
     print("|---|" + "---|" * len(cols))
     order = ["default", "paper"] + [r for r in rows if r not in ("default", "paper")]
