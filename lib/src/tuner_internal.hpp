@@ -74,8 +74,8 @@ gt_status bo_of_policy(gt_tuner *t, const gt_sysid_post *post, const double *A, 
                        const double *Q, const double *R, gt_bo_settings *b, Msg &buf);
 void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b);
 void draw_precheck_models(gt_tuner *t, const gt_sysid_post *post);
-// risk_max: cuts the initial box of a K-box DDA or fixed-box method (b, affine map) about its
-// centre until no face centre is predicted unstable above risk_max (settings contract).
+// risk_max: cuts the initial box of a K-box DDA method (b, affine map) about its centre until
+// no face centre is predicted unstable above risk_max (settings contract).
 void cut_by_risk(gt_tuner *t, gt_bo_settings *b);
 
 }  // namespace gt_tuner_detail

@@ -140,7 +140,7 @@ void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b) {
     b->flat_frac = s->flat_frac;
     b->flat_accel = s->flat_accel;
     b->flat_dim_norm = s->flat_dim_norm;
-    b->shrink_fails = s->shrink_fails;
+    b->shrink_fails = b->domain == GT_BO_DDA ? s->shrink_fails : 0;  // fixed boxes stay fixed
     b->shrink_rel = s->shrink_rel;
     b->shrink_frac = s->shrink_frac;
     b->shrink_min = s->shrink_min;
@@ -178,8 +178,7 @@ double face_risk(const gt_tuner *t, const gt_bo_settings *b, const double *h) {
 
 void cut_by_risk(gt_tuner *t, gt_bo_settings *b) {
     const gt_tuner_settings *s = &t->s;
-    if (!(s->risk_max > 0) || t->npre == 0 || b->map != GT_BO_MAP_AFFINE) return;
-    if (b->domain != GT_BO_DDA && b->domain != GT_BO_VANILLA) return;
+    if (!(s->risk_max > 0) || t->npre == 0 || b->map != GT_BO_MAP_AFFINE || b->domain != GT_BO_DDA) return;
     const int d = b->dim;
     double h[GT_MAX_DIM];
     for (int i = 0; i < d; ++i) h[i] = 0.5 * (b->hi[i] - b->lo[i]);  // the box is [−h, h]

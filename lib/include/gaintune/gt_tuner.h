@@ -165,14 +165,15 @@ typedef struct gt_tuner_settings {
     double flat_frac;            /* gt_bo flat_frac */
     double flat_accel;           /* gt_bo flat_accel */
     int flat_dim_norm;           /* gt_bo flat_dim_norm */
-    int shrink_fails;            /* gt_bo shrink_fails: shrink on failures (0: off) */
+    int shrink_fails;            /* gt_bo shrink_fails: shrink on failures (0: off); DDA methods
+                                    only (k-pca-dda, k-indep-dda): fixed boxes stay fixed */
     double shrink_rel;           /* gt_bo shrink_rel */
     double shrink_frac;          /* gt_bo shrink_frac */
     double shrink_min;           /* gt_bo shrink_min */
     int shrink_penalty;          /* 1: an evaluation told the penalty (rejected, aborted) counts
                                     as a failure whatever its cost (gt_bo_observe_failed) */
-    double risk_max;             /* in [0, 1), 0 = off: K-box methods with the pre-check on cut
-                                    the initial box (DDA and fixed boxes; every half-width × 0.8
+    double risk_max;             /* in [0, 1), 0 = off: the K-box DDA methods with the pre-check
+                                    on cut the initial box (every half-width × 0.8
                                     per step, down to the smaller of shrink_min of it and the
                                     paper's box, β = GT_TUNER_PAPER_BETA at c = 1) until no face
                                     centre z = ±h_i e_i has a pre-check P[ρ ≥ 1] above risk_max;
