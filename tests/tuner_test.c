@@ -411,11 +411,90 @@ static void test_a_fixed_penalty_scores_an_unsendable_initial_policy_and_goes_on
     gt_tuner_destroy(t);
 }
 
+/* Shrink on failures counts the penalties: two aborted episodes in a row (each told the initial
+ * cost, which is no worse than the best by more than shrink_rel) shrink the box when
+ * shrink_penalty is 1, and leave it when 0. */
+static void test_penalties_count_as_failures_for_the_shrink_when_asked(void **state) {
+    (void)state;
+    gt_sysid_post post;
+    make_post(&post, 2, 1, A2, B2, 0.01, 400, 3);
+    for (int pen = 0; pen < 2; ++pen) {
+        gt_tuner_settings s;
+        gt_tuner_settings_default(&s);
+        s.model_samples = 200;
+        s.seed = 7;
+        s.flat_rel = 0;
+        s.shrink_fails = 2;
+        s.shrink_rel = 0.5;
+        s.shrink_penalty = pen;
+        gt_status st;
+        char err[300];
+        gt_tuner *t = gt_tuner_create(&s, &post, Q2, R2, &st, err, sizeof err);
+        assert_non_null(t);
+        gt_tuner_query q;
+        double lo0[GT_MAX_DIM], hi0[GT_MAX_DIM], lo[GT_MAX_DIM], hi[GT_MAX_DIM];
+        assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+        assert_int_equal(gt_tuner_tell(t, &q, 3.5, 200, 200, NULL, NULL), GT_OK);
+        gt_tuner_box(t, lo0, hi0);
+        for (int k = 0; k < 2; ++k) {
+            assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+            assert_int_equal(gt_tuner_tell(t, &q, 0.5, 10, 200, NULL, NULL), GT_OK); /* aborted */
+        }
+        gt_tuner_info inf;
+        gt_tuner_get_info(t, &inf);
+        assert_int_equal(inf.shrink_events, pen);
+        gt_tuner_box(t, lo, hi);
+        for (int k = 0; k < inf.d; ++k) {
+            if (pen) assert_true(hi[k] - lo[k] < hi0[k] - lo0[k]);
+            else assert_true(hi[k] - lo[k] >= hi0[k] - lo0[k]);
+        }
+        gt_tuner_destroy(t);
+    }
+}
+
+/* risk_max cuts the initial box about its centre while a face centre is predicted unstable above
+ * it: with a wide box (β = 8) on a poorly identified model the faces are risky, the box shrinks
+ * by the factor info.box_cut (never below the paper's box), and with risk_max 0 nothing changes. */
+static void test_risky_faces_cut_the_initial_box_down_to_its_floor(void **state) {
+    (void)state;
+    gt_sysid_post post;
+    make_post(&post, 2, 1, A2, B2, 0.05, 40, 101);
+    double lo[2][GT_MAX_DIM], hi[2][GT_MAX_DIM];
+    gt_tuner_info inf[2];
+    for (int on = 0; on < 2; ++on) {
+        gt_tuner_settings s;
+        gt_tuner_settings_default(&s);
+        s.model_samples = 200;
+        s.seed = 7;
+        s.beta = 8;
+        s.risk_max = on ? 0.05 : 0;
+        gt_status st;
+        char err[300];
+        gt_tuner *t = gt_tuner_create(&s, &post, Q2, R2, &st, err, sizeof err);
+        assert_non_null(t);
+        gt_tuner_box(t, lo[on], hi[on]);
+        gt_tuner_get_info(t, &inf[on]);
+        gt_tuner_destroy(t);
+    }
+    assert_true(isnan(inf[0].risk_initial) && inf[0].box_cut == 1);
+    print_message("face-centre risk %.2f, cut %.3f\n", inf[1].risk_initial, inf[1].box_cut);
+    assert_true(inf[1].risk_initial > 0.05);
+    /* the floor: the paper's box, β 0.75 of 8 (below shrink_min of the β = 8 box) */
+    assert_true(inf[1].box_cut < 1 && inf[1].box_cut >= GT_TUNER_PAPER_BETA / 8 - 1e-12);
+    for (int k = 0; k < inf[0].d; ++k) {
+        const double c0 = 0.5 * (lo[0][k] + hi[0][k]), c1 = 0.5 * (lo[1][k] + hi[1][k]);
+        assert_true(fabs(c0 - c1) < 1e-9 * (hi[0][k] - lo[0][k]));
+        assert_true(fabs((hi[1][k] - lo[1][k]) - inf[1].box_cut * (hi[0][k] - lo[0][k])) < 1e-9 * (hi[0][k] - lo[0][k]));
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_method_names_round_trip_and_remboN_sets_the_dimension),
         cmocka_unit_test(test_parser_takes_the_config_spellings_and_ignores_case),
         cmocka_unit_test(test_tell_returns_the_cost_the_gp_was_told),
+        cmocka_unit_test(test_penalties_count_as_failures_for_the_shrink_when_asked),
+        cmocka_unit_test(test_risky_faces_cut_the_initial_box_down_to_its_floor),
         cmocka_unit_test(test_fingerprint_follows_the_model_not_the_evaluations),
         cmocka_unit_test(test_settings_validate_names_the_bad_field),
         cmocka_unit_test(test_every_method_starts_from_the_map_lqr),

@@ -173,6 +173,8 @@ void print_domain(const Run &r, const gt_tuner *tu, const gt_tuner_info &inf) {
                  inf.calib.factor_unclamped,
                  inf.calib.coverage_raw, inf.calib.coverage, inf.calib.worst_horizon, inf.calib.horizon,
                  inf.calib.folds, inf.calib.predictions, inf.calib.capped ? ", capped" : "");
+    if (std::isfinite(inf.risk_initial))
+        std::fprintf(stderr, "run %d face-centre risk %.2f, box cut to %.3g\n", r.run, inf.risk_initial, inf.box_cut);
     const gt_kdomain *kd = gt_tuner_kdomain(tu);
     if (!kd) return;
     const gt_kdomain_box *bx = &kd->pca;
@@ -211,8 +213,9 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
     gt_tuner_get_info(tu, &inf);
     if (r->o->verbose && q->index == 0) print_domain(*r, tu, inf);
     if (r->o->verbose)
-        std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d\n", r->run, q->index + 1,
-                     gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events);
+        std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d shrink=%d\n", r->run, q->index + 1,
+                     gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events,
+                     inf.shrink_events);
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
     r->val[k] = (Jv - r->J_lqr) / r->J_lqr;
     if (k + 1 == 20) r->stat[STAT_WALL20] = r->clock;
@@ -235,6 +238,7 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         if (r->o->verbose && r->learn)
             std::fprintf(stderr, "run %d learned %d episodes (%ld transitions), refused %d: %s\n", r->run, inf.learned_episodes,
                          inf.learned_transitions, inf.learn_refused, gt_tuner_message(tu));
+        stat[STAT_SHRINK] = inf.shrink_events;
     }
     return 0;
 }

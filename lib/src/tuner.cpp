@@ -48,6 +48,8 @@ gt_tuner *tuner_new(const gt_tuner_settings *s, const double *Q, const double *R
     t->J0 = t->penalty = NAN;
     t->best_J = INFINITY;
     t->best_index = -1;
+    t->risk_initial = NAN;
+    t->box_cut = 1;
     return t;
 }
 
@@ -167,6 +169,7 @@ void queue_events(gt_tuner *t) {
         if (ev.kind == GT_BO_EVENT_DDA) ++t->dda_events;
         else if (ev.kind == GT_BO_EVENT_VD) ++t->vd_events;
         else if (ev.kind == GT_BO_EVENT_GROW) ++t->grow_events;
+        else if (ev.kind == GT_BO_EVENT_SHRINK) ++t->shrink_events;
         int slot = (t->ev_head + t->ev_n) % EVQ;
         if (t->ev_n == EVQ) t->ev_head = (t->ev_head + 1) % EVQ;
         else ++t->ev_n;
@@ -258,6 +261,8 @@ gt_tuner *gt_tuner_create_calibrated(const gt_tuner_settings *s, const gt_sysid_
                                  : bo_of_policy(t, post, A, B, Q, R, &b, buf);
     if (st != GT_OK) return fail(st);
     bo_apply_settings(s, &b);
+    draw_precheck_models(t, post);
+    cut_by_risk(t, &b);
     t->bo = gt_bo_create(&b, &st);
     if (!t->bo) {
         const char *w2 = nullptr;
@@ -266,7 +271,6 @@ gt_tuner *gt_tuner_create_calibrated(const gt_tuner_settings *s, const gt_sysid_
         return fail(st);
     }
     gt_bo_box(t->bo, t->init_lo, t->init_hi);
-    draw_precheck_models(t, post);
     if (stp) *stp = GT_OK;
     if (err && cap) err[0] = 0;
     return t;
@@ -426,7 +430,8 @@ gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int step
             if (std::isfinite(c)) y = std::fmax(pen, c);
         }
     }
-    gt_status st = gt_bo_observe(t->bo, t->q.z, y);
+    const bool failed = t->s.shrink_penalty && (!run || aborted);
+    gt_status st = failed ? gt_bo_observe_failed(t->bo, t->q.z, y) : gt_bo_observe(t->bo, t->q.z, y);
     if (st != GT_OK) {
         setmsg(t, "tuner: observe: %s", gt_bo_message(t->bo));
         return st;
@@ -473,6 +478,9 @@ void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *i) {
     i->kd_accepted = t->kd_built ? t->kd.n_accepted : 0;
     i->kd_drawn = t->kd_built ? t->kd.n_drawn : 0;
     i->grow_events = t->grow_events;
+    i->shrink_events = t->shrink_events;
+    i->risk_initial = t->risk_initial;
+    i->box_cut = t->box_cut;
     i->posterior_scale = t->post_scale;
     i->calibrated = t->calibrated;
     i->calib = t->calib;

@@ -78,7 +78,8 @@ typedef enum gt_tuner_abort_cost {
                                                    then PENALTY (escape a flat start only) */
 } gt_tuner_abort_cost;
 
-/* Defaults (docs/RESULTS.md, "choices study", measures these values). */
+/* Defaults (docs/RESULTS.md, "choices study" and "Domain selection that follows the model's
+ * error", measure these values). */
 #define GT_TUNER_DEFAULT_BETA 2.0             /* K-domain half-width, in calibrated posterior std */
 #define GT_TUNER_PAPER_BETA 0.75              /* the paper's rule: in posterior std, c = 1 */
 #define GT_TUNER_DEFAULT_POSTERIOR_SCALE 0.0  /* 0: calibrate on the system-ID data */
@@ -88,9 +89,17 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_GROW_SUCCESSES 0     /* growth on success off */
 #define GT_TUNER_DEFAULT_GROW_FRAC GT_BO_DEFAULT_GROW_FRAC
 #define GT_TUNER_DEFAULT_LS_SQRT_DIM 1        /* GP lengthscale prior × √d */
-#define GT_TUNER_DEFAULT_FLAT_REL 0.002       /* growth when flat: costs within 0.2 % */
+#define GT_TUNER_DEFAULT_FLAT_REL 0.005       /* growth when flat: costs within 0.5 % */
 #define GT_TUNER_DEFAULT_FLAT_WINDOW 3
 #define GT_TUNER_DEFAULT_FLAT_FRAC 1.0        /* each face out by one width: width × 3 */
+#define GT_TUNER_DEFAULT_FLAT_ACCEL GT_BO_DEFAULT_FLAT_ACCEL
+#define GT_TUNER_DEFAULT_FLAT_DIM_NORM 1      /* a growth when flat: volume × 9 whatever d */
+#define GT_TUNER_DEFAULT_SHRINK_FAILS 2       /* shrink on 2 failures in a row */
+#define GT_TUNER_DEFAULT_SHRINK_REL GT_BO_DEFAULT_SHRINK_REL
+#define GT_TUNER_DEFAULT_SHRINK_FRAC GT_BO_DEFAULT_SHRINK_FRAC
+#define GT_TUNER_DEFAULT_SHRINK_MIN GT_BO_DEFAULT_SHRINK_MIN
+#define GT_TUNER_DEFAULT_SHRINK_PENALTY 1     /* a penalty (rejection, abort) is a failure */
+#define GT_TUNER_DEFAULT_RISK_MAX 0.1         /* initial box cut while a face centre's P[ρ ≥ 1] > 10 % */
 #define GT_TUNER_DEFAULT_MODEL_SAMPLES 500
 #define GT_TUNER_DEFAULT_DDA_GAMMA 1.0
 #define GT_TUNER_DEFAULT_DDA_CAP 1.0
@@ -155,6 +164,21 @@ typedef struct gt_tuner_settings {
     double flat_rel;             /* gt_bo flat_rel: growth when flat (0: off) */
     int flat_window;             /* gt_bo flat_window */
     double flat_frac;            /* gt_bo flat_frac */
+    double flat_accel;           /* gt_bo flat_accel */
+    int flat_dim_norm;           /* gt_bo flat_dim_norm */
+    int shrink_fails;            /* gt_bo shrink_fails: shrink on failures (0: off); DDA methods
+                                    only (k-pca-dda, k-indep-dda): fixed boxes stay fixed */
+    double shrink_rel;           /* gt_bo shrink_rel */
+    double shrink_frac;          /* gt_bo shrink_frac */
+    double shrink_min;           /* gt_bo shrink_min */
+    int shrink_penalty;          /* 1: an evaluation told the penalty (rejected, aborted) counts
+                                    as a failure whatever its cost (gt_bo_observe_failed) */
+    double risk_max;             /* in [0, 1), 0 = off: the K-box DDA methods with the pre-check
+                                    on cut the initial box (every half-width × 0.8
+                                    per step, down to the smaller of shrink_min of it and the
+                                    paper's box, β = GT_TUNER_PAPER_BETA at c = 1) until no face
+                                    centre z = ±h_i e_i has a pre-check P[ρ ≥ 1] above risk_max;
+                                    the shrink floor stays shrink_min of the uncut box */
     int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
     int learn;                   /* 1: gt_tuner_learn_episode adds an episode to the system-ID
                                     statistics and redraws the pre-check models from the updated
@@ -194,7 +218,11 @@ typedef struct gt_tuner_info {
     int best_index;                  /* its evaluation number (−1 if none) */
     int kd_accepted, kd_drawn;       /* domain selection: accepted / drawn model samples */
     double log10_volume;             /* current search box, own coordinates (REMBO: its base box) */
-    int grow_events;                 /* growth-on-success events */
+    int grow_events;                 /* growth events (on success and when flat) */
+    int shrink_events;               /* shrink-on-failures events */
+    double risk_initial;             /* risk_max on: largest face-centre P[ρ ≥ 1] of the box before
+                                        the cut (NaN when off) */
+    double box_cut;                  /* half-width factor of that cut (1: none) */
     double posterior_scale;          /* c the K domain used (1 = the posterior as identified) */
     int calibrated;                  /* 1: c came from gt_calib on the system-ID data */
     gt_calib_result calib;           /* the calibration (zero unless calibrated) */
@@ -206,8 +234,8 @@ typedef struct gt_tuner_info {
 void gt_tuner_settings_default(gt_tuner_settings *s);
 /* The paper's domain rule over the current settings: posterior as identified (c = 1),
  * β = GT_TUNER_PAPER_BETA, DDA's step ∝ the gradient only, no growth on success or when flat, the GP's
- * lengthscale prior not scaled with √d, no learning from episodes (the studies' "k-…-paper"
- * methods). */
+ * lengthscale prior not scaled with √d, no shrink on failures, no risk cut of the initial box,
+ * no learning from episodes (the studies' "k-…-paper" methods). */
 void gt_tuner_settings_paper(gt_tuner_settings *s);
 /* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string). */
 GT_NODISCARD gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why);
