@@ -1,5 +1,5 @@
 /* gt_bo's box rules beyond DDA (bo_grow.cpp): shrink on failures, accelerated and
- * dimension-normalised growth when flat, and no allocation after create. */
+ * dimension-normalised growth when flat, the GP flatness test, and no allocation after create. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -147,6 +147,47 @@ static void test_dimension_normalised_growth_when_flat_keeps_the_volume_step(voi
     }
 }
 
+/* flat_gp: in 2-D, with a window the cost test never fills, nearly equal costs (0.01 % apart)
+ * make the GP flat over the box and grow it by flat_gp_frac (width × 2) from the second
+ * observation on; costs of a bowl spanning far more than flat_rel never do; flat_gp 0 never. */
+static void test_gp_flatness_grows_on_a_flat_gp_and_not_on_a_sloped_one(void **state) {
+    (void)state;
+    const double m[2] = {0.9, 0.2};
+    for (int c = 0; c < 3; ++c) { /* 0: flat costs, 1: sloped costs, 2: flat costs, flat_gp 0 */
+        gt_bo_settings s;
+        gt_bo_settings_default(&s, 2);
+        s.flat_rel = 0.01;
+        s.flat_window = 50;
+        s.flat_gp = c != 2;
+        s.flat_gp_kappa = 1.0;
+        s.flat_gp_frac = 0.5;
+        s.dda_gamma = 1e-9; /* DDA's step ~0: only the growth moves the box */
+        gt_bo *bo = make(&s);
+        double z[2];
+        gt_bo_event ev;
+        int grows = 0, first = 0;
+        for (int t = 0; t < 6; ++t) {
+            assert_int_equal(gt_bo_suggest(bo, z), GT_OK);
+            const double J = c == 1 ? 10 * cost(z, 2, m) : 1.0 + 1e-4 * (t % 2);
+            assert_int_equal(gt_bo_observe(bo, z, J), GT_OK);
+            const int g = drain(bo, GT_BO_EVENT_GROW, &ev);
+            if (g && !grows) {
+                first = t + 1;
+                for (int k = 0; k < 2; ++k)
+                    assert_true(fabs((ev.hi_new[k] - ev.lo_new[k]) / (ev.hi_old[k] - ev.lo_old[k]) - 2.0) < 1e-9);
+            }
+            grows += g;
+        }
+        if (c == 0) {
+            assert_int_equal(first, 2);
+            assert_true(grows >= 1);
+        } else {
+            assert_int_equal(grows, 0);
+        }
+        gt_bo_destroy(bo);
+    }
+}
+
 /* The shrink and growth rules run inside observe: after create nothing allocates. */
 static void test_shrink_and_growth_allocate_nothing_after_create(void **state) {
     (void)state;
@@ -156,6 +197,7 @@ static void test_shrink_and_growth_allocate_nothing_after_create(void **state) {
     s.flat_window = 2;
     s.flat_accel = 2;
     s.shrink_fails = 1;
+    s.flat_gp = 1;
     gt_bo *bo = make(&s);
     const double m[3] = {0.5, 0.5, 0.5};
     double z[3];
@@ -184,6 +226,7 @@ int main(void) {
         cmocka_unit_test(test_shrink_fires_on_consecutive_worse_costs_and_not_on_improvements),
         cmocka_unit_test(test_growth_when_flat_accelerates_while_it_stays_flat),
         cmocka_unit_test(test_dimension_normalised_growth_when_flat_keeps_the_volume_step),
+        cmocka_unit_test(test_gp_flatness_grows_on_a_flat_gp_and_not_on_a_sloped_one),
         cmocka_unit_test(test_shrink_and_growth_allocate_nothing_after_create),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -83,6 +83,9 @@ bool bench_apply_set(gt_tuner_settings *s, const std::string &kv, std::string *e
     else if (k == "learn") s->learn = (int)x;
     else if (k == "flat_accel") s->flat_accel = x;
     else if (k == "flat_norm") s->flat_dim_norm = (int)x;
+    else if (k == "flat_gp") s->flat_gp = (int)x;
+    else if (k == "flat_gp_kappa") s->flat_gp_kappa = x;
+    else if (k == "flat_gp_frac") s->flat_gp_frac = x;
     else if (k == "shrink") s->shrink_fails = (int)x;
     else if (k == "shrink_rel") s->shrink_rel = x;
     else if (k == "shrink_frac") s->shrink_frac = x;

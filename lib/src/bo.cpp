@@ -223,6 +223,9 @@ void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     s->flat_window = GT_BO_DEFAULT_FLAT_WINDOW;
     s->flat_frac = GT_BO_DEFAULT_FLAT_FRAC;
     s->flat_accel = GT_BO_DEFAULT_FLAT_ACCEL;
+    s->flat_gp = GT_BO_DEFAULT_FLAT_GP;
+    s->flat_gp_kappa = GT_BO_DEFAULT_FLAT_GP_KAPPA;
+    s->flat_gp_frac = GT_BO_DEFAULT_FLAT_GP_FRAC;
     s->flat_dim_norm = 0;
     s->shrink_fails = GT_BO_DEFAULT_SHRINK_FAILS;
     s->shrink_rel = GT_BO_DEFAULT_SHRINK_REL;
@@ -274,6 +277,9 @@ gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why) {
     BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
     BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be positive and finite");
     BAD(!(s->flat_accel >= 1) || !std::isfinite(s->flat_accel), "flat_accel must be >= 1 and finite");
+    BAD(s->flat_gp != 0 && s->flat_gp != 1, "flat_gp must be 0 or 1");
+    BAD(!(s->flat_gp_kappa >= 0) || !std::isfinite(s->flat_gp_kappa), "flat_gp_kappa must be >= 0 and finite");
+    BAD(!(s->flat_gp_frac > 0) || !std::isfinite(s->flat_gp_frac), "flat_gp_frac must be > 0 and finite");
     BAD(s->flat_dim_norm != 0 && s->flat_dim_norm != 1, "flat_dim_norm must be 0 or 1");
     BAD(s->shrink_fails < 0, "shrink_fails must be >= 0");
     BAD(!(s->shrink_rel >= 0) || !std::isfinite(s->shrink_rel), "shrink_rel must be >= 0 and finite");

@@ -37,20 +37,56 @@ void renormalise(gt_bo *bo) {
 
 namespace {
 
+// The GP test of growth when flat: on the R_d points of the box (acq_candidates of them, a fixed
+// shift), the corners (d <= 10) and θ*, the band μ ± κσ of the modelled cost spans less than
+// flat_rel: max(μ + κσ) − min(μ − κσ) < log(1 + flat_rel) on log J, < flat_rel·|best J| on J.
+bool gp_flat(gt_bo *bo) {
+    const gt_bo_settings &s = bo->s;
+    const int d = bo->d;
+    double ym, ys;
+    gt_gp_standardisation(bo->gp, &ym, &ys);  // μ, σ are standardised: tol in those units
+    const double tol = ( s.log_cost ? std::log1p(s.flat_rel) : s.flat_rel * std::fabs(bo->J[bo->best])) / ys;
+    double top = -INFINITY, bot = INFINITY;
+    const int ncorner = d <= 10 ? 1 << d : 0;
+    const int total = s.acq_candidates + ncorner + 1;
+    for (int c = 0; c < total; ++c) {
+        for (int k = 0; k < d; ++k) {
+            double u;
+            if (c < s.acq_candidates) {
+                u = 0.5 + (c + 1) * bo->rd[k];
+                u -= std::floor(u);
+            } else if (c < s.acq_candidates + ncorner) {
+                u = ((c - s.acq_candidates) >> k) & 1;
+            } else {
+                u = -1;
+            }
+            bo->xs[k] = u < 0 ? bo->tstar[k] : bo->lo[k] + u * (bo->hi[k] - bo->lo[k]);
+        }
+        double mu, var;
+        if (gt_gp_predict(bo->gp, bo->xs, &mu, &var, nullptr, nullptr) != GT_OK) return false;
+        const double w = s.flat_gp_kappa * std::sqrt(var > 0 ? var : 0);
+        if (mu + w > top) top = mu + w;
+        if (mu - w < bot) bot = mu - w;
+    }
+    return top - bot < tol;
+}
+
 // Growth when flat: the last flat_window observations, all made since the previous such growth,
-// have distinct costs within a factor 1 + flat_rel of each other: nothing in the box is worth
+// have distinct costs within a factor 1 + flat_rel of each other (or, flat_gp, the GP is flat
+// over the box after at least one observation since that growth): nothing in the box is worth
 // resolving, so every face moves out by flat_frac·flat_accel^streak of its width (clamped).
 void grow_if_flat(gt_bo *bo) {
     const gt_bo_settings &s = bo->s;
     const int n = bo->n;
-    if (n - bo->flat_from < s.flat_window) return;
-    if (!gt_domain_costs_flat(bo->J + (n - s.flat_window), s.flat_window, s.flat_rel)) return;
+    const bool by_costs = n - bo->flat_from >= s.flat_window &&
+                          gt_domain_costs_flat(bo->J + (n - s.flat_window), s.flat_window, s.flat_rel);
+    if (!by_costs && !(s.flat_gp && n > bo->flat_from && n >= 2 && gp_flat(bo))) return;
     double lo_old[DM], hi_old[DM];
     std::memcpy(lo_old, bo->lo, sizeof lo_old);
     std::memcpy(hi_old, bo->hi, sizeof hi_old);
     bo->flat_from = n;
     uint64_t ml, mh;
-    double frac = s.flat_frac * std::pow(s.flat_accel, bo->flat_streak);
+    double frac = (by_costs ? s.flat_frac : s.flat_gp_frac) * std::pow(s.flat_accel, bo->flat_streak);
     if (s.flat_dim_norm && bo->d > 2) frac = 0.5 * (std::pow(1 + 2 * frac, 2.0 / bo->d) - 1);
     if (gt_domain_expand(bo->d, bo->lo, bo->hi, frac, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
         push_event(bo, GT_BO_EVENT_GROW, lo_old, hi_old, ml, mh);

@@ -75,6 +75,9 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->learn = GT_TUNER_DEFAULT_LEARN;
     s->flat_accel = GT_TUNER_DEFAULT_FLAT_ACCEL;
     s->flat_dim_norm = GT_TUNER_DEFAULT_FLAT_DIM_NORM;
+    s->flat_gp = GT_TUNER_DEFAULT_FLAT_GP;
+    s->flat_gp_kappa = GT_TUNER_DEFAULT_FLAT_GP_KAPPA;
+    s->flat_gp_frac = GT_TUNER_DEFAULT_FLAT_GP_FRAC;
     s->shrink_fails = GT_TUNER_DEFAULT_SHRINK_FAILS;
     s->shrink_rel = GT_TUNER_DEFAULT_SHRINK_REL;
     s->shrink_frac = GT_TUNER_DEFAULT_SHRINK_FRAC;
@@ -91,6 +94,7 @@ void gt_tuner_settings_paper(gt_tuner_settings *s) {
     s->grow_successes = 0;
     s->flat_rel = 0;
     s->flat_accel = 1;
+    s->flat_gp = 0;
     s->shrink_fails = 0;
     s->risk_max = 0;
     s->ls_sqrt_dim = 0;
@@ -148,6 +152,9 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
         BAD(s->learn != 0 && s->learn != 1, "learn must be 0 or 1");
         BAD(!(s->flat_accel >= 1) || !std::isfinite(s->flat_accel), "flat_accel must be >= 1 and finite");
         BAD(s->flat_dim_norm != 0 && s->flat_dim_norm != 1, "flat_dim_norm must be 0 or 1");
+        BAD(s->flat_gp != 0 && s->flat_gp != 1, "flat_gp must be 0 or 1");
+        BAD(!(s->flat_gp_kappa >= 0) || !std::isfinite(s->flat_gp_kappa), "flat_gp_kappa must be >= 0 and finite");
+        BAD(!(s->flat_gp_frac > 0) || !std::isfinite(s->flat_gp_frac), "flat_gp_frac must be > 0 and finite");
         BAD(s->shrink_fails < 0, "shrink_fails must be >= 0");
         BAD(!(s->shrink_rel >= 0) || !std::isfinite(s->shrink_rel), "shrink_rel must be >= 0 and finite");
         BAD(!(s->shrink_frac > 0 && s->shrink_frac < 1), "shrink_frac must lie in (0, 1)");

@@ -139,6 +139,9 @@ void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b) {
     b->flat_window = s->flat_window;
     b->flat_frac = s->flat_frac;
     b->flat_accel = s->flat_accel;
+    b->flat_gp = s->flat_gp;
+    b->flat_gp_kappa = s->flat_gp_kappa;
+    b->flat_gp_frac = s->flat_gp_frac;
     b->flat_dim_norm = s->flat_dim_norm;
     b->shrink_fails = b->domain == GT_BO_DDA ? s->shrink_fails : 0;  // fixed boxes stay fixed
     b->shrink_rel = s->shrink_rel;

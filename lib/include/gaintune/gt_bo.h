@@ -20,7 +20,13 @@
  *   observation lowering the best J by more than flat_rel·|best J| since the previous one)
  *   moves by f = flat_frac·flat_accel^(k−1) widths (flat_accel 1: always flat_frac); with
  *   flat_dim_norm 1 and d > 2 by ((1 + 2f)^(2/d) − 1)/2 widths instead, so that a growth
- *   multiplies the volume by (1 + 2f)² whatever d (as f does in 2-D);
+ *   multiplies the volume by (1 + 2f)² whatever d (as f does in 2-D); flat_gp 1 also grows
+ *   after any observation made since the previous such growth (n >= 2) when the GP's band
+ *   μ ± flat_gp_kappa·σ over the box (R_d points, corners for d <= 10, θ*) spans less than
+ *   flat_rel (log(1 + flat_rel) on log J, flat_rel·|best J| on J), by flat_gp_frac instead of
+ *   flat_frac (same acceleration and normalisation). The GP standardises its outputs, so on
+ *   nearly equal costs its σ is small too: the test says the data so far are flat, not that
+ *   unexplored parts of the box are;
  *   shrink on failures (shrink_fails > 0, DDA and VANILLA boxes; TuRBO's contraction): after
  *   shrink_fails consecutive failures — observations costing more than best J +
  *   shrink_rel·|best J| (the best before them), or told with gt_bo_observe_failed — every
@@ -86,6 +92,9 @@ typedef enum gt_bo_ucb_schedule { GT_BO_UCB_CONSTANT = 0, GT_BO_UCB_SRINIVAS = 1
 #define GT_BO_DEFAULT_FLAT_WINDOW 4
 #define GT_BO_DEFAULT_FLAT_FRAC 0.5
 #define GT_BO_DEFAULT_FLAT_ACCEL 1.0    /* every growth when flat the same step */
+#define GT_BO_DEFAULT_FLAT_GP 0         /* the GP flatness test off */
+#define GT_BO_DEFAULT_FLAT_GP_KAPPA 1.0
+#define GT_BO_DEFAULT_FLAT_GP_FRAC 0.5
 #define GT_BO_DEFAULT_SHRINK_FAILS 0   /* shrink on failures off */
 #define GT_BO_DEFAULT_SHRINK_REL 0.1
 #define GT_BO_DEFAULT_SHRINK_FRAC 0.5   /* TuRBO's halving */
@@ -138,6 +147,9 @@ typedef struct gt_bo_settings {
     double flat_frac;               /* > 0: face step of a growth when flat, in box widths */
     double flat_accel;              /* >= 1: step factor of each further growth when flat in a row */
     int flat_dim_norm;              /* 1: a growth when flat multiplies the volume by (1 + 2f)² */
+    int flat_gp;                    /* 1: growth when flat also when the GP is flat over the box */
+    double flat_gp_kappa;           /* >= 0: the GP test's band μ ± κσ (0: the mean only) */
+    double flat_gp_frac;            /* > 0: face step of a growth the GP test fires, in widths */
     int shrink_fails;               /* >= 0: consecutive failures that shrink the box (0: off) */
     double shrink_rel;              /* >= 0: a failure costs more than best J + rel·|best J| */
     double shrink_frac;             /* in (0, 1): width factor of a shrink */

@@ -94,6 +94,9 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_FLAT_FRAC 1.0        /* each face out by one width: width × 3 */
 #define GT_TUNER_DEFAULT_FLAT_ACCEL GT_BO_DEFAULT_FLAT_ACCEL
 #define GT_TUNER_DEFAULT_FLAT_DIM_NORM 1      /* a growth when flat: volume × 9 whatever d */
+#define GT_TUNER_DEFAULT_FLAT_GP GT_BO_DEFAULT_FLAT_GP
+#define GT_TUNER_DEFAULT_FLAT_GP_KAPPA GT_BO_DEFAULT_FLAT_GP_KAPPA
+#define GT_TUNER_DEFAULT_FLAT_GP_FRAC GT_BO_DEFAULT_FLAT_GP_FRAC
 #define GT_TUNER_DEFAULT_SHRINK_FAILS 2       /* shrink on 2 failures in a row */
 #define GT_TUNER_DEFAULT_SHRINK_REL GT_BO_DEFAULT_SHRINK_REL
 #define GT_TUNER_DEFAULT_SHRINK_FRAC GT_BO_DEFAULT_SHRINK_FRAC
@@ -166,6 +169,9 @@ typedef struct gt_tuner_settings {
     double flat_frac;            /* gt_bo flat_frac */
     double flat_accel;           /* gt_bo flat_accel */
     int flat_dim_norm;           /* gt_bo flat_dim_norm */
+    int flat_gp;                 /* gt_bo flat_gp */
+    double flat_gp_kappa;        /* gt_bo flat_gp_kappa */
+    double flat_gp_frac;         /* gt_bo flat_gp_frac */
     int shrink_fails;            /* gt_bo shrink_fails: shrink on failures (0: off); DDA methods
                                     only (k-pca-dda, k-indep-dda): fixed boxes stay fixed */
     double shrink_rel;           /* gt_bo shrink_rel */
