@@ -45,7 +45,7 @@ bool gp_flat(gt_bo *bo) {
     const int d = bo->d;
     double ym, ys;
     gt_gp_standardisation(bo->gp, &ym, &ys);  // μ, σ are standardised: tol in those units
-    const double tol = ( s.log_cost ? std::log1p(s.flat_rel) : s.flat_rel * std::fabs(bo->J[bo->best])) / ys;
+    const double tol = (s.log_cost ? std::log1p(s.flat_rel) : s.flat_rel * std::fabs(bo->J[bo->best])) / ys;
     double top = -INFINITY, bot = INFINITY;
     const int ncorner = d <= 10 ? 1 << d : 0;
     const int total = s.acq_candidates + ncorner + 1;
@@ -73,14 +73,14 @@ bool gp_flat(gt_bo *bo) {
 
 // Growth when flat: the last flat_window observations, all made since the previous such growth,
 // have distinct costs within a factor 1 + flat_rel of each other (or, flat_gp, the GP is flat
-// over the box after at least one observation since that growth): nothing in the box is worth
+// over the box after at least one observation since that growth, and n > d): nothing in the box is worth
 // resolving, so every face moves out by flat_frac·flat_accel^streak of its width (clamped).
 void grow_if_flat(gt_bo *bo) {
     const gt_bo_settings &s = bo->s;
     const int n = bo->n;
     const bool by_costs = n - bo->flat_from >= s.flat_window &&
                           gt_domain_costs_flat(bo->J + (n - s.flat_window), s.flat_window, s.flat_rel);
-    if (!by_costs && !(s.flat_gp && n > bo->flat_from && n >= 2 && gp_flat(bo))) return;
+    if (!by_costs && !(s.flat_gp && n > bo->flat_from && n > bo->d && gp_flat(bo))) return;
     double lo_old[DM], hi_old[DM];
     std::memcpy(lo_old, bo->lo, sizeof lo_old);
     std::memcpy(hi_old, bo->hi, sizeof hi_old);

@@ -21,7 +21,8 @@
  *   moves by f = flat_frac·flat_accel^(k−1) widths (flat_accel 1: always flat_frac); with
  *   flat_dim_norm 1 and d > 2 by ((1 + 2f)^(2/d) − 1)/2 widths instead, so that a growth
  *   multiplies the volume by (1 + 2f)² whatever d (as f does in 2-D); flat_gp 1 also grows
- *   after any observation made since the previous such growth (n >= 2) when the GP's band
+ *   after any observation made since the previous such growth (n > d: fewer points do not fix
+ *   a slope in every direction) when the GP's band
  *   μ ± flat_gp_kappa·σ over the box (R_d points, corners for d <= 10, θ*) spans less than
  *   flat_rel (log(1 + flat_rel) on log J, flat_rel·|best J| on J), by flat_gp_frac instead of
  *   flat_frac (same acceleration and normalisation). The GP standardises its outputs, so on
