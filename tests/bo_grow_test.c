@@ -149,7 +149,8 @@ static void test_dimension_normalised_growth_when_flat_keeps_the_volume_step(voi
 
 /* flat_gp: in 2-D, with a window the cost test never fills, nearly equal costs (0.01 % apart)
  * make the GP flat over the box and grow it by flat_gp_frac (width × 2) from observation
- * d + 1 = 3 on (fewer points do not fix a slope in every direction); costs of a bowl spanning far more than flat_rel never do; flat_gp 0 never. */
+ * d + 1 = 3 on (fewer points do not fix a slope in every direction); costs of a bowl spanning
+ * far more than flat_rel never do; flat_gp 0 never. */
 static void test_gp_flatness_grows_on_a_flat_gp_and_not_on_a_sloped_one(void **state) {
     (void)state;
     const double m[2] = {0.9, 0.2};

@@ -94,9 +94,9 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_FLAT_FRAC 1.0        /* each face out by one width: width × 3 */
 #define GT_TUNER_DEFAULT_FLAT_ACCEL GT_BO_DEFAULT_FLAT_ACCEL
 #define GT_TUNER_DEFAULT_FLAT_DIM_NORM 1      /* a growth when flat: volume × 9 whatever d */
-#define GT_TUNER_DEFAULT_FLAT_GP GT_BO_DEFAULT_FLAT_GP
-#define GT_TUNER_DEFAULT_FLAT_GP_KAPPA GT_BO_DEFAULT_FLAT_GP_KAPPA
-#define GT_TUNER_DEFAULT_FLAT_GP_FRAC GT_BO_DEFAULT_FLAT_GP_FRAC
+#define GT_TUNER_DEFAULT_FLAT_GP 1             /* growth when flat also when the GP is flat */
+#define GT_TUNER_DEFAULT_FLAT_GP_KAPPA 0.5     /* over μ ± 0.5σ */
+#define GT_TUNER_DEFAULT_FLAT_GP_FRAC 1.0      /* the same step as flat_frac */
 #define GT_TUNER_DEFAULT_SHRINK_FAILS 2       /* shrink on 2 failures in a row */
 #define GT_TUNER_DEFAULT_SHRINK_REL GT_BO_DEFAULT_SHRINK_REL
 #define GT_TUNER_DEFAULT_SHRINK_FRAC GT_BO_DEFAULT_SHRINK_FRAC
