@@ -428,6 +428,32 @@ static void test_can_unix_listener_takes_a_new_host_after_the_old_one_left(void 
         roundtrip_all(host, rig, round);
         link_close(host);
         link_msg m;
+        if (round == 0) {
+            /* the rig's send sees the host gone before its receive does: the message is lost,
+             * the rig waits for the next host */
+            sample s;
+            make_sample(FWI_MSG_RIG_STATUS, 0, &s);
+            link_stats before, after;
+            link_get_stats(rig, &before);
+            for (int k = 0; k < 3; ++k)
+                assert_int_equal(link_send(rig, FWI_MSG_RIG_STATUS, s.buf, s.len), GT_OK);
+            link_get_stats(rig, &after);
+            assert_false(link_failed(rig));
+            assert_true(after.tx_dropped > before.tx_dropped);
+        }
+        if (round == 0) {
+            /* the rig's send sees the host gone before its receive does: the message is lost,
+             * the rig waits for the next host */
+            sample s;
+            make_sample(FWI_MSG_RIG_STATUS, 0, &s);
+            link_stats before, after;
+            link_get_stats(rig, &before);
+            for (int k = 0; k < 3; ++k)
+                assert_int_equal(link_send(rig, FWI_MSG_RIG_STATUS, s.buf, s.len), GT_OK);
+            link_get_stats(rig, &after);
+            assert_false(link_failed(rig));
+            assert_true(after.tx_dropped > before.tx_dropped);
+        }
         assert_int_equal(link_recv(rig, &m, 50), 0);
         assert_int_equal(link_fd(rig), fd0);  /* stable for the caller's poll set */
     }

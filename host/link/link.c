@@ -76,6 +76,14 @@ int link_fail(link_t *l, const char *fmt, ...) {
     return -1;
 }
 
+int link_fail_closed(link_t *l, const char *what) {
+    link_fail(l, "%s", what);
+    l->peer_closed = true;
+    return -1;
+}
+
+int link_peer_closed(const link_t *l) { return l && l->failed && l->peer_closed; }
+
 int64_t link_now_us(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -125,7 +133,12 @@ gt_status link_write_all(link_t *l, int fd, const uint8_t *buf, size_t len, int 
             }
             continue;
         }
-        link_fail(l, "write: %s", w < 0 ? strerror(errno) : "wrote nothing");
+        if (w < 0 && (errno == EPIPE || errno == ECONNRESET)) {
+            char what[96];
+            snprintf(what, sizeof what, "write: %s (peer closed)", strerror(errno));
+            link_fail_closed(l, what);
+        } else
+            link_fail(l, "write: %s", w < 0 ? strerror(errno) : "wrote nothing");
         return GT_E_IO;
     }
     return GT_OK;

@@ -129,6 +129,9 @@ const char *link_last_error(const link_t *l);
  * A send that fails while this is 0 lost only that message (e.g. CAN flow control did not
  * arrive within N_Bs) and the link may be used again. */
 int link_failed(const link_t *l);
+/* 1 when that failure was the other end closing the link (end of file, EPIPE or ECONNRESET on a
+ * write, a pty's EIO once its other side has closed): the peer left, no fault of this end. */
+int link_peer_closed(const link_t *l);
 /* The URL the link was opened with. */
 const char *link_url(const link_t *l);
 void link_get_stats(const link_t *l, link_stats *out);

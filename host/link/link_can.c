@@ -43,21 +43,36 @@ typedef struct can_impl {
     uint8_t pkt[FWI_PACKET_MAX];
 } can_impl;
 
-static int write_frame(link_t *l, const fwi_can_frame *f) {
-    struct can_frame cf;
-    memset(&cf, 0, sizeof cf);
-    cf.can_id = f->id & CAN_SFF_MASK;
-    cf.can_dlc = f->dlc;
-    memcpy(cf.data, f->data, 8);
-    return link_write_all(l, l->fd, (const uint8_t *)&cf, sizeof cf, CAN_WRITE_TIMEOUT_MS) == GT_OK ? 0 : -1;
-}
-
 /* listen mode: the peer went away; wait for the next one on the same descriptor number. */
 static void to_waiting(link_t *l, can_impl *im) {
     dup2(im->listen_fd, l->fd);
     im->connected = false;
     im->rx.active = 0;
     fwi_isotp_tx_init(&im->tx);
+}
+
+static int write_raw(link_t *l, can_impl *im, const uint8_t *buf, size_t len) {
+    if (link_write_all(l, l->fd, buf, len, CAN_WRITE_TIMEOUT_MS) == GT_OK) {
+        l->stats.tx_bytes += len;
+        return 0;
+    }
+    if (!(im->listen_mode && !im->once && l->peer_closed)) return -1;
+    l->failed = l->peer_closed = false;
+    l->err[0] = '\0';
+    to_waiting(l, im);
+    l->stats.tx_dropped++;
+    return 1;
+}
+
+/* 0 written; 1 lost because the host of a listening rig has left (the write sees it as a
+ * read does: back to waiting, the frame dropped as on a bus with no other node); -1 failed. */
+static int write_frame(link_t *l, can_impl *im, const fwi_can_frame *f) {
+    struct can_frame cf;
+    memset(&cf, 0, sizeof cf);
+    cf.can_id = f->id & CAN_SFF_MASK;
+    cf.can_dlc = f->dlc;
+    memcpy(cf.data, f->data, 8);
+    return write_raw(l, im, (const uint8_t *)&cf, sizeof cf);
 }
 
 static int accept_peer(link_t *l, can_impl *im) {
@@ -84,7 +99,7 @@ static void on_frame(link_t *l, can_impl *im, const struct can_frame *cf) {
     }
     fwi_can_frame fc;
     fwi_isotp_rx_result r = fwi_isotp_rx_frame(&im->rx, &f, now, &fc);
-    if (r.send_fc) write_frame(l, &fc);
+    if (r.send_fc) write_frame(l, im, &fc);
     if (r.status == FWI_OK) {
         link_deliver(l, r.type, r.payload, r.len);  /* counts a type byte of no type as bad */
     } else if (r.status < 0) {
@@ -109,7 +124,7 @@ static int read_frames_q(link_t *l, can_impl *im, bool force) {
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return 0;
         if (n > 0) { l->stats.rx_bad++; continue; }  /* not a can_frame record */
         if (im->listen_mode && !im->once) { to_waiting(l, im); return 0; }
-        if (n == 0) return link_fail(l, "read: peer closed");
+        if (n == 0) return link_fail_closed(l, "read: peer closed");
         return link_fail(l, "read: %s", strerror(errno));
     }
     return 0;
@@ -150,8 +165,9 @@ static gt_status can_send(link_t *l, int type, const uint8_t *payload, size_t le
         int r = fwi_isotp_tx_next(&im->tx, (uint64_t)link_now_us(), &f);
         if (r == FWI_ISOTP_TX_DONE) return GT_OK;
         if (r == FWI_ISOTP_TX_FRAME) {
-            if (write_frame(l, &f) < 0) return GT_E_IO;
-            l->stats.tx_bytes += sizeof(struct can_frame);
+            const int w = write_frame(l, im, &f);
+            if (w < 0) return GT_E_IO;
+            if (w > 0) return GT_OK; /* the host left: the message is lost with it */
             continue;
         }
         if (r == FWI_ISOTP_TX_WAIT) {
@@ -194,7 +210,7 @@ static int can_raw_read(link_t *l, uint8_t *buf, size_t cap, int timeout_ms) {
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return 0;
         if (n > 0) { l->stats.rx_bad++; return 0; }
         if (im->listen_mode && !im->once) { to_waiting(l, im); return 0; }
-        if (n == 0) return link_fail(l, "read: peer closed");
+        if (n == 0) return link_fail_closed(l, "read: peer closed");
         return link_fail(l, "read: %s", strerror(errno));
     }
 }
@@ -204,9 +220,7 @@ static gt_status can_raw_write(link_t *l, const uint8_t *buf, size_t len) {
     if (l->failed) return GT_E_STATE;
     if (len != sizeof(struct can_frame)) { link_seterr(l, "raw write: %zu bytes is not one can_frame", len); return GT_E_INVALID_ARG; }
     if (im->listen_mode && !im->connected) { l->stats.tx_dropped++; return GT_OK; }
-    gt_status st = link_write_all(l, l->fd, buf, len, CAN_WRITE_TIMEOUT_MS);
-    if (st == GT_OK) l->stats.tx_bytes += len;
-    return st;
+    return write_raw(l, im, buf, len) < 0 ? GT_E_IO : GT_OK;
 }
 
 static const link_ops can_ops = {"can", 0, LINK_RAW_FRAMES, can_send, can_pump, can_close,

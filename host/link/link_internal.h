@@ -59,6 +59,7 @@ struct link {
     char url[LINK_URL_MAX];
     char err[LINK_ERROR_MAX];
     bool failed;
+    bool peer_closed;             /* the failure was the other end closing the link */
     int fd;                       /* pollable descriptor */
     void *impl;                   /* transport state, allocated at open */
     void *repub;                  /* the republisher (link_lcm.c), or NULL */
@@ -74,6 +75,8 @@ void link_err_to(link_error *e, const char *url, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 /* Marks the link failed with the message; returns -1. */
 int link_fail(link_t *l, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* The same, the failure being the other end closing the link (link_peer_closed). */
+int link_fail_closed(link_t *l, const char *what);
 
 /* Called by transports with one decoded message: checks the type, filters by role,
  * republishes, queues. */

@@ -38,7 +38,8 @@ static gt_status loop_send(link_t *l, int type, const uint8_t *payload, size_t l
         ssize_t w = send(l->fd, im->rec, 1 + len, MSG_NOSIGNAL);
         if (w >= 0) break;
         if (errno == EINTR) continue;
-        link_fail(l, "send: %s", errno == EPIPE ? "peer closed" : strerror(errno));
+        if (errno == EPIPE) link_fail_closed(l, "send: peer closed");
+        else link_fail(l, "send: %s", strerror(errno));
         return GT_E_IO;
     }
     l->stats.tx_bytes += 1 + len;
@@ -55,7 +56,7 @@ static int loop_pump(link_t *l, int timeout_ms) {
         if (n < 0 && errno == EINTR) continue;
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return 0;
         if (n < 0) return link_fail(l, "recv: %s", strerror(errno));
-        if (n == 0) return link_fail(l, "peer closed");
+        if (n == 0) return link_fail_closed(l, "peer closed");
         l->stats.rx_bytes += (uint64_t)n;
         link_deliver(l, im->rec[0], im->rec + 1, (size_t)n - 1);
     }

@@ -131,9 +131,10 @@ static int serial_read_some(link_t *l, serial_impl *im, uint8_t *buf, size_t cap
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return 0;
         /* A pty master reads EIO once the slave side has closed; a tty reads 0 (VMIN 1) or EIO
          * when the other end hung up. */
-        if (n == 0) return link_fail(l, "read: end of file (the other end hung up)");
-        if (errno == EIO) return link_fail(l, "read: EIO (the other end closed the %s)",
-                                           im->is_pty ? "pseudo-terminal" : "tty");
+        if (n == 0) return link_fail_closed(l, "read: end of file (the other end hung up)");
+        if (errno == EIO)
+            return link_fail_closed(l, im->is_pty ? "read: EIO (the other end closed the pseudo-terminal)"
+                                                  : "read: EIO (the other end closed the tty)");
         return link_fail(l, "read: %s", strerror(errno));
     }
 }

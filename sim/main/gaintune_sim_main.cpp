@@ -583,7 +583,9 @@ int main(int argc, char **argv) {
                  (unsigned long long)io.send_errors, cs->n_report_repeats, cs->n_crc, cs->n_framing,
                  cs->n_oversize, cs->n_fingerprint, cs->n_foreign, cs->n_auth, cs->n_stale);
     int rc = 0;
-    if (st == GT_E_IO) {
+    if (st == GT_E_IO && link_peer_closed(io.l)) {  // the host left: the session is over
+        std::fprintf(stderr, "gaintune-sim: the host closed link %s (%s): stopping\n", url, link_last_error(io.l));
+    } else if (st == GT_E_IO) {
         std::fprintf(stderr, "gaintune-sim: link %s failed: %s\n", url, link_last_error(io.l));
         rc = 1;
     }
