@@ -26,15 +26,9 @@
 #include "gaintune/gt_rng.h"
 #include "io/journal.h"
 #include "link/link.h"
+#include "daemon_plant.h"
 
-/* The plant: x+ = A x + B u (noise-free so a repeated K gives the same J). dt 0.01 s.
- * An unstable, lightly coupled second-order system: open loop diverges, the LQR holds it. */
-#define NX 2
-#define NU 1
-static const double PA[NX * NX] = {1.02, 0.01, 0.05, 0.99};
-static const double PB[NX * NU] = {0.0, 0.01};
-static const double TQ[NX * NX] = {1, 0, 0, 0.1};
-static const double TR[NU * NU] = {0.1};
+/* The plant (daemon_plant.h) runs noise-free on the rig, so a repeated K gives the same J. */
 #define HORIZON 150
 
 static char dir[128], cfg_path[256], log_path[256], journal_path[256];
@@ -59,17 +53,6 @@ typedef struct rig {
     link_msg m;                         /* receive buffer (one per rig thread) */
     uint8_t buf[LINK_PAYLOAD_MAX + 1];
 } rig;
-
-static void sleep_us(long us) {
-    struct timespec ts = {us / 1000000, (us % 1000000) * 1000};
-    nanosleep(&ts, NULL);
-}
-
-static uint64_t mono_us(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
-}
 
 static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
     rig *r = user;
@@ -156,42 +139,7 @@ static void rig_stop(rig *r) {
 /* The system-ID log: 4 episodes of the plant under white input. bias > 0 adds bias * x0^2 to
  * the second state's step, a nonlinearity the linear model class cannot fit (the calibration's
  * c then exceeds 1). */
-static void write_sysid_log(double bias) {
-    lcm_eventlog_t *log = lcm_eventlog_create(log_path, "w");
-    assert_non_null(log);
-    gt_rng rng;
-    gt_rng_seed(&rng, 7);
-    int64_t tick = 0;
-    for (int ep = 0; ep < 4; ++ep) {
-        double x[NX] = {0.1 * ep, 0};
-        for (int t = 0; t < 120; ++t, ++tick) {
-            gtmsg_rig_state_t m;
-            memset(&m, 0, sizeof m);
-            m.rig_id = 1;
-            m.tick = tick;
-            m.n_x = NX;
-            m.n_u = NU;
-            double u = 3.0 * gt_rng_normal(&rng);
-            memcpy(m.x, x, sizeof x);
-            m.u[0] = u;
-            uint8_t b[512];
-            int n = fwi_msg_encode(FWI_MSG_RIG_STATE, &m, b, sizeof b);
-            assert_true(n > 0);
-            lcm_eventlog_event_t ev = {0, 1, (int32_t)strlen("GT_RIG_STATE"), n,
-                                       (char *)"GT_RIG_STATE", b};
-            assert_int_equal(lcm_eventlog_write_event(log, &ev), 0);
-            double xn[NX];
-            for (int i = 0; i < NX; ++i) {
-                xn[i] = PB[i] * u + 1e-4 * gt_rng_normal(&rng);
-                for (int k = 0; k < NX; ++k) xn[i] += PA[i * NX + k] * x[k];
-            }
-            xn[1] += bias * x[0] * x[0];
-            memcpy(x, xn, sizeof x);
-        }
-        tick += 5; /* a gap: the next episode */
-    }
-    lcm_eventlog_destroy(log);
-}
+static void write_sysid_log(double bias) { write_plant_log(log_path, bias); }
 
 /* tuner: the [tuner] section's body (NULL = the default); extra: further sections. */
 static void write_config2(const char *tuner, const char *extra) {

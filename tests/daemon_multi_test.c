@@ -30,13 +30,8 @@
 #include "gaintune/gt_rng.h"
 #include "io/journal.h"
 #include "link/link.h"
+#include "daemon_plant.h"
 
-#define NX 2
-#define NU 1
-static const double PA[NX * NX] = {1.02, 0.01, 0.05, 0.99};
-static const double PB[NX * NU] = {0.0, 0.01};
-static const double TQ[NX * NX] = {1, 0, 0, 0.1};
-static const double TR[NU * NU] = {0.1};
 #define HORIZON 60
 #define NRIGS 3
 #define EVALS 10
@@ -124,12 +119,6 @@ typedef struct rig {
 
 static rig R[NRIGS];
 static volatile long step_ns = 500000; /* a running rig's sleep per control step */
-
-static uint64_t mono_us(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
-}
 
 static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
     rig *r = user;
@@ -226,40 +215,7 @@ static void rigs_stop(void) {
 
 /* ---- fixtures ------------------------------------------------------------------------------ */
 
-static void write_sysid_log(void) {
-    lcm_eventlog_t *log = lcm_eventlog_create(log_path, "w");
-    assert_non_null(log);
-    gt_rng rng;
-    gt_rng_seed(&rng, 7);
-    int64_t tick = 0;
-    for (int ep = 0; ep < 4; ++ep, tick += 5) {
-        double x[NX] = {0.1 * ep, 0};
-        for (int t = 0; t < 120; ++t, ++tick) {
-            gtmsg_rig_state_t m;
-            memset(&m, 0, sizeof m);
-            m.rig_id = 1;
-            m.tick = tick;
-            m.n_x = NX;
-            m.n_u = NU;
-            double u = 3.0 * gt_rng_normal(&rng);
-            memcpy(m.x, x, sizeof x);
-            m.u[0] = u;
-            uint8_t b[512];
-            int n = fwi_msg_encode(FWI_MSG_RIG_STATE, &m, b, sizeof b);
-            assert_true(n > 0);
-            lcm_eventlog_event_t ev = {0, 1, (int32_t)strlen("GT_RIG_STATE"), n,
-                                       (char *)"GT_RIG_STATE", b};
-            assert_int_equal(lcm_eventlog_write_event(log, &ev), 0);
-            double xn[NX];
-            for (int i = 0; i < NX; ++i) {
-                xn[i] = PB[i] * u + 1e-4 * gt_rng_normal(&rng);
-                for (int k = 0; k < NX; ++k) xn[i] += PA[i * NX + k] * x[k];
-            }
-            memcpy(x, xn, sizeof x);
-        }
-    }
-    lcm_eventlog_destroy(log);
-}
+static void write_sysid_log(void) { write_plant_log(log_path, 0.0); }
 
 /* The pre-check never rejects (threshold 1): every evaluation takes a rig. Report timeout long:
  * the gate holds reports while the other rigs finish. */
