@@ -245,6 +245,13 @@ static long expected_in_window(int grid, double w0, long *samples) {
     return n;
 }
 
+/* rig_log_identify of the log at path into id with o, as the callers of rig_log_calib_fill do. */
+static void identify_into(gt_sysid *id, const rig_log_sysid_opts *o) {
+    char err[RIG_LOG_ERR_MAX] = "";
+    assert_int_equal(gt_sysid_init(id, 2, 1, NULL), GT_OK);
+    if (rig_log_identify(path, o, id, NULL, NULL, NULL, err, sizeof err)) fail_msg("%s", err);
+}
+
 static void test_calibration_data_keep_the_state_window(void **s) {
     (void)s;
     rig_log_sysid_opts o;
@@ -255,22 +262,27 @@ static void test_calibration_data_keep_the_state_window(void **s) {
     assert_non_null(cal);
     int ok = 0;
     long samples = 0;
+    gt_sysid id;
     write_angle_log(0, -1); /* face value: transitions */
-    if (rig_log_calib_fill(path, &o, 0.0, cal, &ok, err, sizeof err)) fail_msg("%s", err);
+    identify_into(&id, &o);
+    if (rig_log_calib_fill(path, &o, &id, cal, &ok, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(ok, 1);
     assert_int_equal(gt_calib_transitions(cal), 399);
     o.window[0] = 0.3;
-    if (rig_log_calib_fill(path, &o, 0.0, cal, &ok, err, sizeof err)) fail_msg("%s", err);
+    identify_into(&id, &o);
+    if (rig_log_calib_fill(path, &o, &id, cal, &ok, err, sizeof err)) fail_msg("%s", err);
     const long in0 = expected_in_window(0, 0.3, &samples);
     assert_true(in0 > 50 && in0 < 350);
     assert_int_equal(gt_calib_transitions(cal), in0);
     write_angle_log(1, -1); /* encoder log: raw samples, run by run */
-    if (rig_log_calib_fill(path, &o, 0.004, cal, &ok, err, sizeof err)) fail_msg("%s", err);
+    identify_into(&id, &o);
+    if (rig_log_calib_fill(path, &o, &id, cal, &ok, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(ok, 1);
     expected_in_window(1, 0.3, &samples);
     assert_int_equal(gt_calib_samples(cal), samples);
     o.window[0] = INFINITY;
-    if (rig_log_calib_fill(path, &o, 0.004, cal, &ok, err, sizeof err)) fail_msg("%s", err);
+    identify_into(&id, &o);
+    if (rig_log_calib_fill(path, &o, &id, cal, &ok, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(gt_calib_samples(cal), 400);
     gt_calib_destroy(cal);
 }

@@ -18,14 +18,13 @@ extern "C" int study_identify_log_calib(const char *path, int nx, int reconstruc
     rig_log_sysid_opts_default(&lo, nx);
     lo.reconstruct = reconstruct;
     char e2[RIG_LOG_ERR_MAX];
-    double dt_used = 0;
     if (calibratable) *calibratable = 0;
-    if (rig_log_identify(path, &lo, id, nullptr, &dt_used, nullptr, e2, sizeof e2)) {
+    if (rig_log_identify(path, &lo, id, nullptr, nullptr, nullptr, e2, sizeof e2)) {
         std::snprintf(err, cap, "%s", e2);
         return -1;
     }
     if (!cal) return 0;
-    return rig_log_calib_fill(path, &lo, dt_used, cal, calibratable, err, cap);
+    return rig_log_calib_fill(path, &lo, id, cal, calibratable, err, cap);
 }
 
 extern "C" int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,

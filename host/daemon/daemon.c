@@ -38,7 +38,7 @@ static int calibration_data(sess *s, const rig_log_sysid_opts *lo) {
                     gt_strerror(st));
     int calibratable = 0;
     char e[RIG_LOG_ERR_MAX + 64];
-    if (rig_log_calib_fill(c->sysid_log, lo, s->dt_used, s->cal, &calibratable, e, sizeof e))
+    if (rig_log_calib_fill(c->sysid_log, lo, &s->sid, s->cal, &calibratable, e, sizeof e))
         return fail(s, "%s", e);
     return 0;
 }
@@ -59,7 +59,7 @@ static int identify(sess *s) {
     lo.rig_id = (int)c->rig_id;
     lo.dt = c->sysid_dt;
     memcpy(lo.window, c->state_window, sizeof(double) * (size_t)c->nx);
-    int rr = rig_log_identify(c->sysid_log, &lo, &s->sid, &s->log_stats, &s->dt_used, NULL, e,
+    int rr = rig_log_identify(c->sysid_log, &lo, &s->sid, &s->log_stats, NULL, NULL, e,
                               sizeof e);
     s->outside_window = s->sid.outside_window;
     if (rr) return fail(s, "%s", e);

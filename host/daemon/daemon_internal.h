@@ -57,7 +57,6 @@ typedef struct sess {
     gt_sysid sid;
     gt_sysid_post post;
     rig_log_stats log_stats;
-    double dt_used;            /* rig_log_identify's period (0 = the log at face value) */
     gt_calib *cal;             /* the log's calibration data, until the tuner is created */
     journal_scale scale;       /* the posterior scale c the tuner used (present = 1) */
     gt_tuner *tu;              /* the method pipeline, shared with the studies */

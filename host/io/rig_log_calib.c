@@ -8,10 +8,9 @@
 typedef struct calib_feed {
     gt_calib *cal;
     long episode;
-    int rebuilt;              /* raw samples (and κ) instead of transitions */
+    int rebuilt;              /* raw samples instead of transitions */
     int open;                 /* a segment of in-window samples is being stored */
     const double *window;     /* |x_i| ≤ window[i] at both ends of a stored transition */
-    gt_sysid_kappa_est *ke;   /* κ as rig_log_identify finds it (may be NULL) */
     double last_x[GT_MAX_NX]; /* the current episode's last sample (its x_next) */
     double last_u[GT_MAX_NU];
 } calib_feed;
@@ -31,13 +30,6 @@ static int close_segment(calib_feed *f) {
     return 0;
 }
 
-/* The end of the log's episode: κ sees its last sample, the stored segment closes. */
-static int close_episode(calib_feed *f) {
-    if (f->episode < 0) return 0;
-    if (f->ke) gt_sysid_kappa_add(f->ke, 0, f->last_x, f->last_u);
-    return close_segment(f);
-}
-
 static int feed_transition(void *user, long episode, const double *x, const double *u,
                            const double *x_next) {
     calib_feed *f = (calib_feed *)user;
@@ -48,9 +40,8 @@ static int feed_transition(void *user, long episode, const double *x, const doub
         f->episode = episode;
         return !keep || gt_calib_add_transition(f->cal, x, u, x_next) == GT_OK ? 0 : 1;
     }
-    if (first && close_episode(f)) return 1;
+    if (first && close_segment(f)) return 1;
     f->episode = episode;
-    if (f->ke) gt_sysid_kappa_add(f->ke, first, x, u); /* κ as rig_log_identify: every sample */
     if (!keep) {
         if (close_segment(f)) return 1;
     } else {
@@ -62,47 +53,28 @@ static int feed_transition(void *user, long episode, const double *x, const doub
     return 0;
 }
 
-int rig_log_calib_fill(const char *path, const rig_log_sysid_opts *o, double dt_used, gt_calib *cal,
-                       int *calibratable, char *err, size_t cap) {
+int rig_log_calib_fill(const char *path, const rig_log_sysid_opts *o, const gt_sysid *id,
+                       gt_calib *cal, int *calibratable, char *err, size_t cap) {
     if (calibratable) *calibratable = 0;
     gt_calib_reset(cal);
     calib_feed f;
     memset(&f, 0, sizeof f);
     f.cal = cal;
     f.episode = -1;
-    f.rebuilt = dt_used != 0;
+    f.rebuilt = id->recon_on;
     f.window = o->window;
-    gt_sysid_kappa_est ke;
-    if (f.rebuilt && o->kappa_from_data) {
-        if (gt_sysid_kappa_init(&ke, gt_calib_nx(cal), gt_calib_nu(cal), o->recon.velocity_of) != GT_OK) {
-            snprintf(err, cap, "calibration data of %s: bad velocity layout", path);
-            return -1;
-        }
-        f.ke = &ke;
-    }
     char e2[RIG_LOG_ERR_MAX];
     if (rig_log_read(path, o->rig_id, gt_calib_nx(cal), gt_calib_nu(cal), feed_transition, &f, NULL,
                      e2, sizeof e2) ||
-        (f.rebuilt && close_episode(&f))) {
-        if (gt_calib_message(cal)[0])
-            snprintf(err, cap, "calibration data of %s: %s", path, gt_calib_message(cal));
-        else
-            snprintf(err, cap, "calibration data of %s: %s", path, e2);
+        close_segment(&f)) {
+        snprintf(err, cap, "calibration data of %s: %s", path,
+                 gt_calib_message(cal)[0] ? gt_calib_message(cal) : e2);
         gt_calib_reset(cal);
         return -1;
     }
     gt_calib_end_episode(cal);
-    gt_sysid_recon r = o->recon; /* the reconstruction rig_log_identify used */
-    gt_status st = GT_OK;
-    if (f.rebuilt) {
-        r.dt = dt_used;
-        if (f.ke && (st = gt_sysid_kappa_result(f.ke, &r.kappa)) != GT_OK) {
-            snprintf(err, cap, "calibration data of %s: %s", path, f.ke->message);
-            gt_calib_reset(cal);
-            return -1;
-        }
-    }
-    if ((st = gt_calib_set_recon(cal, f.rebuilt ? &r : NULL)) != GT_OK) {
+    /* the fold fits rebuild the velocities exactly as the identification did */
+    if (gt_calib_set_recon(cal, id->recon_on ? &id->recon : NULL) != GT_OK) {
         snprintf(err, cap, "calibration data of %s: %s", path, gt_calib_message(cal));
         gt_calib_reset(cal);
         return -1;
