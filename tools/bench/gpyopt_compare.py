@@ -13,16 +13,21 @@ optimised with its default restarts; L-BFGS acquisition optimiser). Process CPU 
 not wall time, because the machine is shared.
 
 Usage: gpyopt_compare.py --gaintune build/bin/gaintune [--sizes 4x30,48x100] [--iters 5]
-Prints one line per size:  d=.. n=..  gpyopt_ms=..  gaintune_ms=..  ratio=..
+Prints gaintune's output, then one line per size:
+    d=.. n=.. gpyopt_ms=.. gaintune_ms=.. ratio=.. (speed-table row d=.. n=.., column ms_med: '...')
+gaintune_ms is the ms_med column of the speed table's row for (d, n) (speed_table.py), and the
+line quotes that row.
 """
 import argparse
 import os
-import re
 import subprocess
 import sys
 import time
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import speed_table  # noqa: E402
 
 
 def speed_fn(z, d):
@@ -63,7 +68,7 @@ def time_gpyopt(d, n, iters, seed):
     return float(np.median(ms))
 
 
-def gaintune_ms(exe, dims, maxn):
+def gaintune_speed_output(exe, dims, maxn):
     out = subprocess.run([exe, "bench", "speed", "--dims", ",".join(map(str, dims)), "--max-n", str(maxn)],
                          check=True, capture_output=True, text=True).stdout
     return out
@@ -78,18 +83,18 @@ def main():
     sizes = [tuple(int(v) for v in s.split("x")) for s in a.sizes.split(",")]
     dims = sorted({d for d, _ in sizes})
     maxn = max(n for _, n in sizes)
-    table = gaintune_ms(a.gaintune, dims, maxn)
+    table = gaintune_speed_output(a.gaintune, dims, maxn)
     sys.stdout.write(table)
+    try:
+        rows = speed_table.parse(table)
+    except speed_table.SpeedTableError as e:
+        sys.exit("gpyopt_compare: %s" % e)
     for d, n in sizes:
-        g = None
-        # `bench speed` table rows: d n ms_default ...; take the first number after d and n.
-        for line in table.splitlines():
-            m = re.match(r"\s*(\d+)\s+(\d+)\s+([0-9.eE+-]+)", line)
-            if m and int(m.group(1)) == d and int(m.group(2)) == n:
-                g = float(m.group(3))
+        g, used = speed_table.describe(d, n, rows)
         p = time_gpyopt(d, n, a.iters, 0)
         ratio = p / g if g else float("nan")
-        print("d=%d n=%d gpyopt_ms=%.1f gaintune_ms=%s ratio=%.1f" % (d, n, p, "%.3f" % g if g else "n/a", ratio))
+        print("d=%d n=%d gpyopt_ms=%.1f gaintune_ms=%s ratio=%.1f (%s)"
+              % (d, n, p, "%.3f" % g if g else "n/a", ratio, used))
         sys.stdout.flush()
 
 
