@@ -40,7 +40,7 @@ def ok(cond, what):
     print(("ok %d - " if cond else "not ok %d - ") % n + what)
     if not cond: bad = True
 bad = False
-ok(len(vecs) == 7, "7 vectors in the document (found %d)" % len(vecs))
+ok(len(vecs) == 9, "9 vectors in the document (found %d)" % len(vecs))
 H = lambda s: bytes.fromhex(s)
 SIGNED_NONCES = {0x05, 0x06}   # rig_status_t, host_heartbeat_t carry host_nonce | rig_nonce
 for v in vecs:

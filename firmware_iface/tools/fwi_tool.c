@@ -159,6 +159,25 @@ static int cmd_vectors(void)
            "x_final[0] = 0.25, tick_start 131, tick_end 2631, homing_ticks 11, repeat 0, "
            "all else 0",
            FWI_MSG_REPORT, &r, nh, nr);
+    gtmsg_excite_t x;
+    memset(&x, 0, sizeof x);
+    x.rig_id = 7; x.seq = 2; x.experiment_id = 43; x.n_x = 4; x.n_u = 1;
+    x.signal = FWI_EXCITE_WHITE; x.amplitude[0] = 2.0; x.seed = 12345; x.hold_ticks = 1;
+    x.duration = 285;
+    x.x_limit[0] = 3.0; x.x_limit[1] = 0.5; x.x_limit[2] = 100.0; x.x_limit[3] = 100.0;
+    x.has_gain = 1;
+    x.K[0][0] = -1.0; x.K[0][1] = 25.0; x.K[0][2] = -1.5; x.K[0][3] = 2.0;
+    vector("excite (excite_t)",
+           "rig_id 7, seq 2, experiment_id 43, n_x 4, n_u 1, signal 1 (white), amplitude[0] = 2, "
+           "seed 12345, hold_ticks 1, duration 285, x_limit[0..3] = 3, 0.5, 100, 100, "
+           "has_gain true, K[0][0..3] = -1, 25, -1.5, 2, all else 0",
+           FWI_MSG_EXCITE, &x, nh, nr);
+    rs.seq = 2; rs.tick = 50; rs.t_us = 105000; rs.mode = FWI_MODE_IDLE;
+    rs.heartbeat_age_us = 4000; rs.last_seq = 2;
+    vector("status in the session (rig_status_t)",
+           "rig_id 7, seq 2, tick 50, t_us 105000, mode 0, last_seq 2, heartbeat_age_us 4000, "
+           "all else 0",
+           FWI_MSG_RIG_STATUS, &rs, nh, nr);
     return 0;
 }
 
