@@ -190,6 +190,30 @@ static void test_lcm_one_zero_timeout_poll_drains_ignored_traffic_to_the_next_me
     link_close(r);
 }
 
+/* An LCM message larger than a link payload is counted as oversize (the rig passes rx_oversize
+ * on to its n_oversize), not dropped uncounted. */
+static void test_lcm_message_larger_than_a_payload_counts_as_oversize(void **st) {
+    (void)st;
+    SKIP_LCM_UNDER_MEMCHECK();
+    link_error e;
+    link_t *r = link_open(UDPM, LINK_ROLE_RIG, &e);
+    if (!r) fail_msg("%s", e.text);
+    lcm_t *pub = lcm_create(UDPM);
+    assert_non_null(pub);
+    static uint8_t big[LINK_PAYLOAD_MAX + 1];
+    assert_int_equal(lcm_publish(pub, "GT_GAINS", big, sizeof big), 0);
+    usleep(50 * 1000);
+    link_msg m;
+    assert_int_equal(link_recv(r, &m, 100), 0);
+    link_stats s;
+    link_get_stats(r, &s);
+    assert_int_equal(s.rx_oversize, 1);
+    assert_int_equal(s.rx_bad, 1);
+    assert_int_equal(s.rx_msgs, 0);
+    lcm_destroy(pub);
+    link_close(r);
+}
+
 static void test_lcm_memq_monitor_hears_tuner_status(void **st) {
     (void)st;
     SKIP_LCM_UNDER_MEMCHECK();
@@ -383,6 +407,7 @@ int main(void) {
         cmocka_unit_test(test_oversize_payload_is_refused_before_any_io),
         cmocka_unit_test(test_lcm_udpm_carries_every_type_between_two_lcm_instances),
         cmocka_unit_test(test_lcm_one_zero_timeout_poll_drains_ignored_traffic_to_the_next_message),
+        cmocka_unit_test(test_lcm_message_larger_than_a_payload_counts_as_oversize),
         cmocka_unit_test(test_lcm_memq_monitor_hears_tuner_status),
         cmocka_unit_test(test_publish_link_sends_under_the_configured_channel_and_receives_nothing),
         cmocka_unit_test(test_publish_role_needs_an_lcm_url_and_leaves_nothing_open),

@@ -207,7 +207,8 @@ void link_count_bad(link_t *l, int fwi_status) {
 }
 
 void link_deliver(link_t *l, int type, const uint8_t *payload, size_t len) {
-    if (!link_type_valid(type) || len > LINK_PAYLOAD_MAX) { l->stats.rx_bad++; return; }
+    if (len > LINK_PAYLOAD_MAX) { link_count_bad(l, FWI_E_OVERSIZE); return; }
+    if (!link_type_valid(type)) { l->stats.rx_bad++; return; }
     if (!role_receives(l->set.role, type)) { l->stats.rx_ignored++; return; }
     l->stats.rx_msgs++;
     link_republish(l, type, payload, len);
