@@ -88,7 +88,7 @@ static long allocs_in_loop(gt_bo_domain dom, gt_acq_kind acq, int d, int iters) 
     gt_bo_settings_default(&s, d);
     s.domain = dom;
     s.acq = acq;
-    if (dom == GT_BO_VD) s.vd_period = 2;
+    if (dom == GT_BO_VD) s.adapt.vd_period = 2;
     if (dom == GT_BO_REMBO) {
         s.param_dim = d + 3;
         for (int i = 0; i < s.param_dim; ++i) s.rembo_half[i] = 1;

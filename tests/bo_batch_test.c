@@ -9,6 +9,7 @@
 #include <math.h>
 #include <cmocka.h>
 #include "gaintune/gt_bo.h"
+#include "bo_plain.h"
 
 static double cost(const double *z, int d) {
     double s = 1.0;
@@ -18,7 +19,7 @@ static double cost(const double *z, int d) {
 
 static gt_bo *make(int d, gt_acq_kind acq) {
     gt_bo_settings s;
-    gt_bo_settings_default(&s, d);
+    bo_plain_settings(&s, d);
     s.acq = acq;
     s.seed = 5;
     gt_status st;

@@ -8,6 +8,7 @@
 #include <math.h>
 #include <cmocka.h>
 #include "gaintune/gt_bo.h"
+#include "bo_plain.h"
 #include "alloc_count.h"
 
 /* Smooth test cost > 0 with its minimum at m (per dimension). */
@@ -41,13 +42,13 @@ static int drain(gt_bo *bo, gt_bo_event_kind k, gt_bo_event *last) {
 static void test_shrink_fires_on_consecutive_worse_costs_and_not_on_improvements(void **state) {
     (void)state;
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     for (int k = 0; k < 2; ++k) s.lo[k] = 0, s.hi[k] = 4;
     s.domain = GT_BO_VANILLA; /* no DDA step between the observations */
-    s.shrink_fails = 2;
-    s.shrink_rel = 0.1;
-    s.shrink_frac = 0.5;
-    s.shrink_min = 0.3;
+    s.adapt.shrink_fails = 2;
+    s.adapt.shrink_rel = 0.1;
+    s.adapt.shrink_frac = 0.5;
+    s.adapt.shrink_min = 0.3;
     gt_bo *bo = make(&s);
     const double zb[2] = {1, 1}, z2[2] = {3, 3.5}, z3[2] = {0.5, 2.5};
     double lo[2], hi[2];
@@ -94,11 +95,11 @@ static void test_shrink_fires_on_consecutive_worse_costs_and_not_on_improvements
 static void test_growth_when_flat_accelerates_while_it_stays_flat(void **state) {
     (void)state;
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 1);
-    s.flat_rel = 0.01;
-    s.flat_window = 2;
-    s.flat_frac = 1.0;
-    s.flat_accel = 2.0;
+    bo_plain_settings(&s, 1);
+    s.adapt.flat_rel = 0.01;
+    s.adapt.flat_window = 2;
+    s.adapt.flat_frac = 1.0;
+    s.adapt.flat_accel = 2.0;
     gt_bo *bo = make(&s);
     double z;
     gt_bo_event ev;
@@ -126,12 +127,12 @@ static void test_dimension_normalised_growth_when_flat_keeps_the_volume_step(voi
     (void)state;
     for (int norm = 0; norm < 2; ++norm) {
         gt_bo_settings s;
-        gt_bo_settings_default(&s, 4);
-        s.flat_rel = 0.01;
-        s.flat_window = 2;
-        s.flat_frac = 1.0;
-        s.flat_dim_norm = norm;
-        s.dda_gamma = 1e-9; /* DDA's step ~0: only the growth moves the box */
+        bo_plain_settings(&s, 4);
+        s.adapt.flat_rel = 0.01;
+        s.adapt.flat_window = 2;
+        s.adapt.flat_frac = 1.0;
+        s.adapt.flat_dim_norm = norm;
+        s.adapt.dda_gamma = 1e-9; /* DDA's step ~0: only the growth moves the box */
         gt_bo *bo = make(&s);
         double z[4];
         gt_bo_event ev;
@@ -156,13 +157,13 @@ static void test_gp_flatness_grows_on_a_flat_gp_and_not_on_a_sloped_one(void **s
     const double m[2] = {0.9, 0.2};
     for (int c = 0; c < 3; ++c) { /* 0: flat costs, 1: sloped costs, 2: flat costs, flat_gp 0 */
         gt_bo_settings s;
-        gt_bo_settings_default(&s, 2);
-        s.flat_rel = 0.01;
-        s.flat_window = 50;
-        s.flat_gp = c != 2;
-        s.flat_gp_kappa = 1.0;
-        s.flat_gp_frac = 0.5;
-        s.dda_gamma = 1e-9; /* DDA's step ~0: only the growth moves the box */
+        bo_plain_settings(&s, 2);
+        s.adapt.flat_rel = 0.01;
+        s.adapt.flat_window = 50;
+        s.adapt.flat_gp = c != 2;
+        s.adapt.flat_gp_kappa = 1.0;
+        s.adapt.flat_gp_frac = 0.5;
+        s.adapt.dda_gamma = 1e-9; /* DDA's step ~0: only the growth moves the box */
         gt_bo *bo = make(&s);
         double z[2];
         gt_bo_event ev;
@@ -193,12 +194,12 @@ static void test_gp_flatness_grows_on_a_flat_gp_and_not_on_a_sloped_one(void **s
 static void test_shrink_and_growth_allocate_nothing_after_create(void **state) {
     (void)state;
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 3);
-    s.flat_rel = 0.01;
-    s.flat_window = 2;
-    s.flat_accel = 2;
-    s.shrink_fails = 1;
-    s.flat_gp = 1;
+    bo_plain_settings(&s, 3);
+    s.adapt.flat_rel = 0.01;
+    s.adapt.flat_window = 2;
+    s.adapt.flat_accel = 2;
+    s.adapt.shrink_fails = 1;
+    s.adapt.flat_gp = 1;
     gt_bo *bo = make(&s);
     const double m[3] = {0.5, 0.5, 0.5};
     double z[3];

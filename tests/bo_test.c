@@ -7,6 +7,7 @@
 #include <math.h>
 #include <cmocka.h>
 #include "gaintune/gt_bo.h"
+#include "bo_plain.h"
 #include "gaintune/gt_rng.h"
 
 /* Smooth test cost > 0 with its minimum at m (per dimension). */
@@ -36,7 +37,7 @@ static void run(gt_bo *bo, int iters, const double *m) {
 static void test_first_suggestion_is_the_initial_box_centre_and_observe_needs_no_suggest(void **state) {
     (void)state;
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     s.lo[0] = -1; s.hi[0] = 3; s.lo[1] = 2; s.hi[1] = 2.5;
     gt_bo *bo = make(&s);
     double z[2], J;
@@ -62,11 +63,11 @@ static void test_converges_on_a_quadratic_inside_the_box(void **state) {
     gt_acq_kind kinds[3] = {GT_ACQ_UCB, GT_ACQ_EI, GT_ACQ_PI};
     for (int k = 0; k < 3; ++k) {
         gt_bo_settings s;
-        gt_bo_settings_default(&s, 3);
+        bo_plain_settings(&s, 3);
         s.domain = GT_BO_VANILLA;
         s.acq = kinds[k];
         s.kernel = k == 1 ? GT_GP_SE_ARD : GT_GP_MATERN52_ARD;
-        s.ucb_schedule = k == 0 ? GT_BO_UCB_SRINIVAS : GT_BO_UCB_CONSTANT;
+        s.adapt.ucb_schedule = k == 0 ? GT_BO_UCB_SRINIVAS : GT_BO_UCB_CONSTANT;
         gt_bo *bo = make(&s);
         run(bo, 30, m);
         double z[3], J, opt[3];
@@ -83,7 +84,7 @@ static void test_same_seed_gives_the_same_run_and_another_seed_another(void **st
     (void)state;
     const double m[2] = {0.2, 0.9};
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     s.seed = 42;
     gt_bo *a = make(&s), *b = make(&s);
     s.seed = 43;
@@ -112,7 +113,7 @@ static void test_replaying_the_journal_resumes_bit_for_bit(void **state) {
     (void)state;
     const double m[2] = {2.5, -0.4}; /* outside the box: DDA grows it */
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     s.seed = 9;
     gt_bo *a = make(&s);
     double Z[20][2], J[20], z[2];
@@ -151,7 +152,7 @@ static void test_incremental_and_full_factorisation_give_the_same_run(void **sta
     (void)state;
     const double m[2] = {1.7, 0.2};
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     gt_bo *a = make(&s);
     s.incremental = 0;
     gt_bo *b = make(&s);
@@ -171,7 +172,7 @@ static void test_dda_grows_the_face_toward_the_optimum_and_reports_it(void **sta
     (void)state;
     const double m[2] = {3.0, 0.5}; /* beyond the upper face of dim 0, inside in dim 1 */
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     s.clamp_hi[0] = 10;
     gt_bo *bo = make(&s);
     double z[2], lo[2], hi[2];
@@ -196,8 +197,8 @@ static void test_dda_grows_the_face_toward_the_optimum_and_reports_it(void **sta
                 assert_int_equal((ev.moved_lo >> k) & 1u, ev.lo_new[k] < ev.lo_old[k]);
                 assert_int_equal((ev.moved_hi >> k) & 1u, ev.hi_new[k] > ev.hi_old[k]);
                 double w = hi0[k] - lo0[k];
-                assert_true(ev.lo_old[k] - ev.lo_new[k] <= s.dda_cap * w + 1e-12);
-                assert_true(ev.hi_new[k] - ev.hi_old[k] <= s.dda_cap * w + 1e-12);
+                assert_true(ev.lo_old[k] - ev.lo_new[k] <= s.adapt.dda_cap * w + 1e-12);
+                assert_true(ev.hi_new[k] - ev.hi_old[k] <= s.adapt.dda_cap * w + 1e-12);
             }
             grew0 += (ev.moved_hi & 1u) != 0;
         }
@@ -214,50 +215,16 @@ static void test_dda_grows_the_face_toward_the_optimum_and_reports_it(void **sta
     gt_bo_destroy(bo);
 }
 
-/* The cost falls toward an optimum at z0 = 4, beyond the upper face of dim 0, by about its
- * noise sd across the box (0.022 against 0.02): the GP's gradient at θ* is mostly noise.
- * Returns the final upper face of dim 0. */
-static double flat_run(uint64_t seed, int grow) {
-    gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
-    s.grow_successes = grow;
-    gt_bo *bo = make(&s);
-    gt_rng r;
-    gt_rng_seed(&r, seed);
-    double z[2], lo[2], hi[2];
-    for (int t = 0; t < 30; ++t) {
-        assert_int_equal(gt_bo_suggest(bo, z), GT_OK);
-        const double trend = 0.05 * (z[0] - 4.0) * (z[0] - 4.0) / 16;
-        assert_int_equal(gt_bo_observe(bo, z, 1.0 + trend + 0.02 * gt_rng_normal(&r)), GT_OK);
-    }
-    gt_bo_box(bo, lo, hi);
-    gt_bo_destroy(bo);
-    return hi[0];
-}
-
-static void test_growth_on_success_outgrows_dda_when_the_cost_is_within_its_noise(void **state) {
-    (void)state;
-    double paper = 0, grow = 0;
-    for (uint64_t seed = 1; seed <= 3; ++seed) {
-        const double p = flat_run(seed, 0), g = flat_run(seed, 1);
-        print_message("seed %d: upper face of dim 0 after 30: paper DDA %g, + growth on success %g\n",
-                      (int)seed, p, g);
-        assert_true(g > 3.5); /* toward the optimum at 4 on every seed */
-        paper += p, grow += g;
-    }
-    assert_true(grow > 1.3 * paper);
-}
-
 /* Cost nearly constant (within 0.2 %) inside and around the box: growth when flat triples the
  * box every flat_window observations; a cost that varies by more than flat_rel never grows it. */
 static void test_growth_when_flat_widens_every_face_and_only_when_flat(void **state) {
     (void)state;
     for (int flat = 0; flat < 2; ++flat) {
         gt_bo_settings s;
-        gt_bo_settings_default(&s, 2);
-        s.flat_rel = 0.01;
-        s.flat_window = 3;
-        s.flat_frac = 1.0;
+        bo_plain_settings(&s, 2);
+        s.adapt.flat_rel = 0.01;
+        s.adapt.flat_window = 3;
+        s.adapt.flat_frac = 1.0;
         gt_bo *bo = make(&s);
         const double m[2] = {0.5, 0.5};
         double z[2], lo[2], hi[2];
@@ -289,38 +256,11 @@ static void test_growth_when_flat_widens_every_face_and_only_when_flat(void **st
     }
 }
 
-static void test_growth_on_success_needs_consecutive_successes_on_a_face(void **state) {
-    (void)state;
-    gt_bo_settings s;
-    gt_bo_settings_default(&s, 1);
-    s.domain = GT_BO_VANILLA;
-    s.grow_successes = 2;
-    s.grow_frac = 0.5;
-    gt_bo *bo = make(&s);
-    double lo, hi, z;
-    z = 0.5; assert_int_equal(gt_bo_observe(bo, &z, 10.0), GT_OK);
-    z = 1.0; assert_int_equal(gt_bo_observe(bo, &z, 9.0), GT_OK);  /* success 1, on the face */
-    gt_bo_box(bo, &lo, &hi);
-    assert_true(hi == 1.0);
-    z = 0.2; assert_int_equal(gt_bo_observe(bo, &z, 9.5), GT_OK);  /* failure: count restarts */
-    z = 1.0; assert_int_equal(gt_bo_observe(bo, &z, 8.0), GT_OK);  /* success 1 */
-    gt_bo_box(bo, &lo, &hi);
-    assert_true(hi == 1.0);
-    z = 1.0; assert_int_equal(gt_bo_observe(bo, &z, 7.0), GT_OK);  /* success 2: grows if θ* agrees */
-    gt_bo_box(bo, &lo, &hi);
-    gt_bo_event ev;
-    int grew = 0;
-    while (gt_bo_next_event(bo, &ev)) grew += ev.kind == GT_BO_EVENT_GROW;
-    assert_int_equal(grew, 1);
-    assert_true(fabs(hi - 1.5) < 1e-12 && lo == 0.0);
-    gt_bo_destroy(bo);
-}
-
 static void test_dda_never_grows_past_the_clamp(void **state) {
     (void)state;
     const double m[1] = {5.0};
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 1);
+    bo_plain_settings(&s, 1);
     s.clamp_hi[0] = 1.6;
     gt_bo *bo = make(&s);
     run(bo, 20, m);
@@ -334,7 +274,7 @@ static void test_vd_doubles_the_volume_every_k_observations(void **state) {
     (void)state;
     const double m[2] = {0.5, 0.5};
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     s.domain = GT_BO_VD; /* k = 3d = 6 */
     gt_bo *bo = make(&s);
     double lo[2], hi[2];
@@ -357,7 +297,7 @@ static void test_vanilla_box_is_fixed_and_ubq_uses_its_safety_box(void **state) 
     (void)state;
     const double m[2] = {3.0, 3.0};
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     s.domain = GT_BO_VANILLA;
     gt_bo *bo = make(&s);
     run(bo, 12, m);
@@ -385,7 +325,7 @@ static void test_rembo_suggests_in_its_box_and_maps_into_the_parameter_box(void 
     (void)state;
     enum { D = 10, DE = 2 };
     gt_bo_settings s;
-    gt_bo_settings_default(&s, DE);
+    bo_plain_settings(&s, DE);
     s.domain = GT_BO_REMBO;
     s.param_dim = D;
     for (int i = 0; i < D; ++i) { s.map_c[i] = i; s.rembo_half[i] = 0.5; }
@@ -409,7 +349,7 @@ static void test_rembo_suggests_in_its_box_and_maps_into_the_parameter_box(void 
 static void test_affine_map_gives_c_plus_T_z(void **state) {
     (void)state;
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     s.map = GT_BO_MAP_AFFINE;
     s.param_dim = 3;
     double c[3] = {1, -1, 0.5}, T[6] = {1, 0, 0, 2, 0.5, -0.5};
@@ -428,7 +368,7 @@ static void test_bad_observations_get_their_error_and_change_nothing(void **stat
     (void)state;
     const double m[2] = {0.3, 0.3};
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     gt_bo *bo = make(&s);
     run(bo, 6, m);
     double z0[2], z1[2], lo0[2], hi0[2], lo1[2], hi1[2];
@@ -460,7 +400,7 @@ static void test_bad_observations_get_their_error_and_change_nothing(void **stat
 static void test_repeated_points_are_accepted(void **state) {
     (void)state;
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 3);
+    bo_plain_settings(&s, 3);
     gt_bo *bo = make(&s);
     double z0[3] = {0.5, 0.5, 0.5}, z[3];
     for (int t = 0; t < 40; ++t) {
@@ -481,7 +421,7 @@ static void test_optimum_sits_on_the_face_when_the_minimum_is_outside(void **sta
     (void)state;
     const double m[2] = {1.8, 0.4};
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    bo_plain_settings(&s, 2);
     s.domain = GT_BO_VANILLA;
     gt_bo *bo = make(&s);
     run(bo, 20, m);
@@ -495,10 +435,10 @@ static void test_optimum_sits_on_the_face_when_the_minimum_is_outside(void **sta
 static void test_capacity_full_is_an_error(void **state) {
     (void)state;
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 1);
+    bo_plain_settings(&s, 1);
     s.domain = GT_BO_VANILLA;
-    s.refit_every = 0;
-    s.refit_full_every = 0;
+    s.adapt.refit_every = 0;
+    s.adapt.refit_full_every = 0;
     s.acq_candidates = 8;
     gt_bo *bo = make(&s);
     for (int i = 0; i < GT_MAX_OBS; ++i) {
@@ -521,7 +461,7 @@ static void bad_edit(gt_bo_settings *s, int i, gt_status *st, const char **word)
     case 2: s->hi[1] = s->lo[1]; *word = "lo[i] < hi[i]"; break;
     case 3: s->lo[0] = NAN; *word = "lo[i] < hi[i]"; break;
     case 4: s->clamp_hi[0] = 0.5; *word = "clamp"; break;
-    case 5: s->ucb_beta = 0; *word = "ucb_beta"; break;
+    case 5: s->adapt.ucb_beta = 0; *word = "ucb_beta"; break;
     case 6: s->ucb_delta = 1; *word = "ucb_delta"; break;
     case 7: s->noise_sd = 2; *word = "noise_sd"; break;
     case 8: s->acq_starts = GT_MAX_STARTS + 1; *word = "acq_starts"; break;
@@ -537,7 +477,7 @@ static void test_invalid_settings_are_named(void **state) {
     (void)state;
     for (int i = 0; i < N_BAD; ++i) {
         gt_bo_settings s;
-        gt_bo_settings_default(&s, 2);
+        bo_plain_settings(&s, 2);
         const char *why, *word;
         gt_status want;
         assert_int_equal(gt_bo_settings_validate(&s, &why), GT_OK);
@@ -554,9 +494,9 @@ static void test_event_queue_keeps_the_newest_and_counts_the_dropped(void **stat
     (void)state;
     const double m[1] = {0.5};
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 1);
+    bo_plain_settings(&s, 1);
     s.domain = GT_BO_VD;
-    s.vd_period = 1;
+    s.adapt.vd_period = 1;
     gt_bo *bo = make(&s);
     run(bo, GT_BO_EVENT_QUEUE + 3, m);
     gt_bo_event ev;
@@ -578,8 +518,6 @@ int main(void) {
         cmocka_unit_test(test_replaying_the_journal_resumes_bit_for_bit),
         cmocka_unit_test(test_incremental_and_full_factorisation_give_the_same_run),
         cmocka_unit_test(test_dda_grows_the_face_toward_the_optimum_and_reports_it),
-        cmocka_unit_test(test_growth_on_success_outgrows_dda_when_the_cost_is_within_its_noise),
-        cmocka_unit_test(test_growth_on_success_needs_consecutive_successes_on_a_face),
         cmocka_unit_test(test_growth_when_flat_widens_every_face_and_only_when_flat),
         cmocka_unit_test(test_dda_never_grows_past_the_clamp),
         cmocka_unit_test(test_vd_doubles_the_volume_every_k_observations),

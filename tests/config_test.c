@@ -58,10 +58,10 @@ static void test_good_config_reads_matrices_over_continuation_lines(void **s) {
     assert_true(c.R[0] == 0.5);
     assert_true(c.x0[0] == 0.785);
     assert_string_equal(c.sysid_log, "rig.lcm");
-    assert_true(c.beta == 0.75);
-    assert_int_equal(c.method, GT_TUNER_K_PCA_DDA); /* the default */
-    assert_true(isnan(c.penalty));                       /* default: the initial policy's cost */
-    assert_int_equal(c.precheck, 1);
+    assert_true(c.tuner.beta == 0.75);
+    assert_int_equal(c.tuner.method, GT_TUNER_K_PCA_DDA); /* the default */
+    assert_true(c.tuner.penalty == 0);                    /* default: the initial policy's cost */
+    assert_int_equal(c.tuner.precheck, 1);
     assert_true(isinf(c.state_window[0]) && isinf(c.state_window[3])); /* default: no window */
     char t[2048];
     replace(t, sizeof t, good, "log = rig.lcm ; comment", "log = rig.lcm\nstate_window = [10, 0.26, 100, 100]");
@@ -69,27 +69,14 @@ static void test_good_config_reads_matrices_over_continuation_lines(void **s) {
     assert_true(c.state_window[1] == 0.26);
 }
 
-/* One set of defaults: the tuning keys start from gt_tuner_settings_default. */
+/* One set of defaults: the tuner's settings start from gt_tuner_settings_default. */
 static void test_tuning_keys_default_to_the_tuners_settings(void **s) {
     (void)s;
     config c;
     config_default(&c);
     gt_tuner_settings d;
     gt_tuner_settings_default(&d);
-    assert_int_equal(c.method, d.method);
-    assert_true(c.beta == d.beta && c.gamma == d.dda_gamma);
-    assert_int_equal(c.model_samples, d.model_samples);
-    assert_true(c.seed == d.seed);
-    assert_true(c.k_abs_max == d.k_abs_max);
-    assert_int_equal(c.domain_scale_literal, d.scale == GT_KDOMAIN_SCALE_EIGENVALUE);
-    assert_int_equal(c.vd_every, d.vd_every);
-    assert_int_equal(c.rembo_dim, d.rembo_dim);
-    assert_int_equal(c.precheck, d.precheck);
-    assert_true(c.precheck_threshold == d.precheck_threshold);
-    assert_int_equal(c.precheck_samples, d.precheck_samples);
-    assert_true(c.penalty_floor == d.penalty_floor);
-    assert_true(isnan(c.penalty) && d.penalty == 0); /* both: the initial policy's cost */
-    assert_true(c.posterior_scale == d.posterior_scale && c.posterior_scale == 0); /* calibrate */
+    assert_memory_equal(&c.tuner, &d, sizeof d);
 }
 
 /* c fixed or calibrated: read, never negative, and outside the fingerprint (the journal's C
@@ -101,7 +88,7 @@ static void test_posterior_scale_is_read_and_must_not_be_negative(void **s) {
     assert_int_equal(config_load_string(&a, good, "t.ini", err, sizeof err), 0);
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nposterior_scale = 2.5");
     assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
-    assert_true(c.posterior_scale == 2.5);
+    assert_true(c.tuner.posterior_scale == 2.5);
     gt_tuner_settings ts;
     daemon_tuner_settings(&c, &ts);
     assert_true(ts.posterior_scale == 2.5);
@@ -117,7 +104,7 @@ static void test_penalty_floor_is_read_and_must_not_be_negative(void **s) {
     char t[2048], err[CONFIG_ERR_MAX] = "";
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\npenalty_floor = 12.5");
     assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
-    assert_true(c.penalty_floor == 12.5);
+    assert_true(c.tuner.penalty_floor == 12.5);
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\npenalty_floor = -1");
     assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), -1);
     assert_non_null(strstr(err, "[tuner] penalty_floor must be >= 0"));
@@ -129,14 +116,14 @@ static void test_method_spellings_are_the_tuners_parser(void **s) {
     char t[2048], err[CONFIG_ERR_MAX] = "";
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nmethod = k-ind-dda");
     assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
-    assert_int_equal(c.method, GT_TUNER_K_INDEP_DDA);
+    assert_int_equal(c.tuner.method, GT_TUNER_K_INDEP_DDA);
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nmethod = K-Indep");
     assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
-    assert_int_equal(c.method, GT_TUNER_K_INDEP);
+    assert_int_equal(c.tuner.method, GT_TUNER_K_INDEP);
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nmethod = rembo7");
     assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
-    assert_int_equal(c.method, GT_TUNER_REMBO);
-    assert_int_equal(c.rembo_dim, 7);
+    assert_int_equal(c.tuner.method, GT_TUNER_REMBO);
+    assert_int_equal(c.tuner.rembo_dim, 7);
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nmethod = rembo7\nrembo_dim = 5");
     assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), -1);
     assert_non_null(strstr(err, "contradicts method = rembo7"));
@@ -182,7 +169,7 @@ static void test_bad_values_are_refused_with_their_line(void **s) {
     (void)s;
     char t[2048];
     replace(t, sizeof t, good, "beta = 0.75", "beta = fast");
-    expect_error(t, "t.ini:13: [tuner] beta = 'fast' is not a valid number");
+    expect_error(t, "t.ini:13: [tuner] beta must be > 0 and finite (got 'fast')");
     replace(t, sizeof t, good, "beta = 0.75", "method = bogus");
     expect_error(t, "t.ini:13: [tuner] method = 'bogus'");
     replace(t, sizeof t, good, "R = [[0.5]]", "R = [[nan]]");
@@ -229,6 +216,50 @@ static void test_fingerprint_covers_meaning_not_paths_or_timeouts(void **s) {
     char canon[1024];
     config_fingerprint(&a, canon, sizeof canon);
     assert_non_null(strstr(canon, "method=k-pca-dda"));
+}
+
+/* [tuner] takes every gt_tuner setting by its own name (gt_tuner_settings_set), checked on its
+ * line, and the earlier names the configs use; a setting given under two names is given twice. */
+static void test_tuner_keys_are_the_settings_names(void **s) {
+    (void)s;
+    config c;
+    char t[2048], err[CONFIG_ERR_MAX] = "";
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\ndda_gamma = 2\nflat_rel = 0.01\nshrink_fails = 0");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_true(c.tuner.adapt.dda_gamma == 2 && c.tuner.adapt.flat_rel == 0.01 && c.tuner.adapt.shrink_fails == 0);
+    char canon[1024];
+    config_fingerprint(&c, canon, sizeof canon);
+    assert_non_null(strstr(canon, ";gamma=2;"));
+    assert_non_null(strstr(canon, "flat_rel=0.01;shrink_fails=0;")); /* not at their defaults */
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\ngamma = 3\n[precheck]\nthreshold = 0.5\nenabled = false");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_true(c.tuner.adapt.dda_gamma == 3 && c.tuner.precheck_threshold == 0.5 && c.tuner.precheck == 0);
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\ngamma = 3\ndda_gamma = 3");
+    expect_error(t, "t.ini:15: [tuner] dda_gamma given twice (first on line 14)");
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nshrink_min = 2");
+    expect_error(t, "t.ini:14: [tuner] shrink_min must lie in (0, 1] (got '2')");
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\n[precheck]\nthreshold = 2");
+    expect_error(t, "t.ini:15: [precheck] threshold: precheck_threshold must be in [0, 1] (got '2')");
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nabort_cost = extrapolate");
+    expect_error(t, "t.ini:14: [tuner] abort_cost = 'extrapolate': gaintuned tells every aborted episode the penalty");
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nprecheck_filter_hz = 20");
+    expect_error(t, "t.ini: [tuner] precheck_dt must be > 0 when precheck_filter_hz > 0");
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nlearn = 1");
+    expect_error(t, "t.ini:14: unknown key [tuner] learn");
+}
+
+/* A config that sets only the keys the fingerprint always had keeps its canonical text: the
+ * named settings follow only when they leave their defaults. */
+static void test_fingerprint_text_of_a_plain_config_ends_with_the_precheck(void **s) {
+    (void)s;
+    config c;
+    char err[CONFIG_ERR_MAX] = "", canon[1024];
+    assert_int_equal(config_load_string(&c, good, "t.ini", err, sizeof err), 0);
+    config_fingerprint(&c, canon, sizeof canon);
+    const char *tail = strstr(canon, "precheck=1;threshold=0.80000000000000004;psamples=100;");
+    assert_non_null(tail);
+    assert_string_equal(tail, "precheck=1;threshold=0.80000000000000004;psamples=100;");
+    assert_non_null(strstr(canon, "method=k-pca-dda;beta=0.75;gamma=1;seed=1;penalty=initial;"));
 }
 
 static void test_shipped_example_configs_parse(void **s) {
@@ -320,6 +351,8 @@ int main(void) {
         cmocka_unit_test(test_bad_values_are_refused_with_their_line),
         cmocka_unit_test(test_overlong_line_is_an_error_not_a_silent_truncation),
         cmocka_unit_test(test_fingerprint_covers_meaning_not_paths_or_timeouts),
+        cmocka_unit_test(test_tuner_keys_are_the_settings_names),
+        cmocka_unit_test(test_fingerprint_text_of_a_plain_config_ends_with_the_precheck),
         cmocka_unit_test(test_shipped_example_configs_parse),
         cmocka_unit_test(test_rig_ids_list_the_rigs_of_one_link),
         cmocka_unit_test(test_key_file_is_read_and_refused_when_exposed_or_malformed),

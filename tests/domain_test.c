@@ -10,10 +10,10 @@
 static void test_dda_grows_only_the_face_where_the_optimum_sits(void **state) {
     (void)state;
     double lo[3] = {0, 0, 0}, hi[3] = {1, 2, 4};
-    double ts[3] = {1.0, 0.7, 0.0};    /* dim 0 on the upper face, dim 1 inside, dim 2 on the lower */
+    double ts[3] = {1.0, 0.7};    /* dim 0 on the upper face, dim 1 inside, dim 2 on the lower */
     double dmu[3] = {-0.8, 3.0, 0.5};  /* ∂μ/∂u: dim 1's large gradient must not matter */
     double ls[3] = {0.25, 0.5, 0.1};
-    gt_dda_params p = {2.0, 1.0, 0.01, 0.0};
+    gt_dda_params p = {2.0, 1.0, 0.01};
     uint64_t ml, mh;
     assert_int_equal(gt_domain_dda(3, lo, hi, ts, dmu, ls, &p, NULL, NULL, &ml, &mh), 2);
     /* Δ_0 = 2 · 0.8 · 0.25 · 1 = 0.4 upward; Δ_2 = 2 · 0.5 · 0.1 · 4 = 0.4 downward */
@@ -26,7 +26,7 @@ static void test_dda_grows_only_the_face_where_the_optimum_sits(void **state) {
 static void test_dda_face_tolerance_is_a_fraction_of_the_width(void **state) {
     (void)state;
     double lo[1] = {0}, hi[1] = {10}, dmu[1] = {1}, ls[1] = {0.1};
-    gt_dda_params p = {1.0, 1.0, 0.01, 0.0};
+    gt_dda_params p = {1.0, 1.0, 0.01};
     double in[1] = {9.85}, on[1] = {9.95};
     assert_int_equal(gt_domain_dda(1, lo, hi, in, dmu, ls, &p, NULL, NULL, NULL, NULL), 0);
     assert_true(hi[0] == 10);
@@ -38,7 +38,7 @@ static void test_dda_step_is_capped_and_clamped(void **state) {
     (void)state;
     double lo[2] = {0, 0}, hi[2] = {1, 1}, ts[2] = {1, 0}, dmu[2] = {100, 100}, ls[2] = {1, 1};
     double clo[2] = {-0.3, -0.3}, chi[2] = {10, 10};
-    gt_dda_params p = {1.0, 0.5, 0.01, 0.0};
+    gt_dda_params p = {1.0, 0.5, 0.01};
     assert_int_equal(gt_domain_dda(2, lo, hi, ts, dmu, ls, &p, clo, chi, NULL, NULL), 2);
     assert_true(fabs(hi[0] - 1.5) < 1e-15); /* capped at 0.5 · width */
     assert_true(lo[1] == -0.3);              /* clamped */
@@ -47,32 +47,6 @@ static void test_dda_step_is_capped_and_clamped(void **state) {
     uint64_t ml, mh;
     assert_int_equal(gt_domain_dda(2, lo, hi, ts2, dmu, ls, &p, clo, chi, &ml, &mh), 0);
     assert_true(ml == 0 && mh == 0 && lo[1] == -0.3);
-}
-
-static void test_dda_min_step_moves_a_face_whose_gradient_is_flat(void **state) {
-    (void)state;
-    double lo[2] = {0, 0}, hi[2] = {2, 1}, ts[2] = {2, 0.5}, dmu[2] = {0, 0}, ls[2] = {0.3, 0.3};
-    gt_dda_params paper = {1.0, 1.0, 0.01, 0.0};
-    assert_int_equal(gt_domain_dda(2, lo, hi, ts, dmu, ls, &paper, NULL, NULL, NULL, NULL), 0);
-    assert_true(hi[0] == 2); /* the paper's step is proportional to the (zero) gradient */
-    gt_dda_params floor = {1.0, 1.0, 0.01, 0.25};
-    uint64_t ml, mh;
-    assert_int_equal(gt_domain_dda(2, lo, hi, ts, dmu, ls, &floor, NULL, NULL, &ml, &mh), 1);
-    assert_true(fabs(hi[0] - 2.5) < 1e-15); /* 0.25 of the width */
-    assert_true(lo[1] == 0 && hi[1] == 1 && mh == 1u && ml == 0u); /* θ* inside in dim 1 */
-}
-
-static void test_grow_faces_moves_the_faces_the_point_sits_on(void **state) {
-    (void)state;
-    double lo[3] = {0, 0, 0}, hi[3] = {1, 2, 4}, z[3] = {0.99, 1.0, 0.1};
-    double chi[3] = {1.2, 10, 10};
-    uint64_t ml, mh;
-    /* tol 0.05: dim 0 on its upper face, dim 1 inside, dim 2 (0.1 of 4) within 0.2 of lo */
-    assert_int_equal(gt_domain_grow_faces(3, lo, hi, z, 0.5, 0.05, NULL, chi, &ml, &mh), 2);
-    assert_true(fabs(hi[0] - 1.2) < 1e-15); /* 0.5 of the width, clamped at 1.2 */
-    assert_true(lo[1] == 0 && hi[1] == 2);
-    assert_true(lo[2] == -2 && hi[2] == 4);
-    assert_true(ml == 4u && mh == 1u);
 }
 
 static void test_vd_doubles_the_volume_about_the_centre(void **state) {
@@ -130,8 +104,6 @@ int main(void) {
         cmocka_unit_test(test_dda_grows_only_the_face_where_the_optimum_sits),
         cmocka_unit_test(test_dda_face_tolerance_is_a_fraction_of_the_width),
         cmocka_unit_test(test_dda_step_is_capped_and_clamped),
-        cmocka_unit_test(test_dda_min_step_moves_a_face_whose_gradient_is_flat),
-        cmocka_unit_test(test_grow_faces_moves_the_faces_the_point_sits_on),
         cmocka_unit_test(test_vd_doubles_the_volume_about_the_centre),
         cmocka_unit_test(test_rembo_maps_into_the_parameter_box),
         cmocka_unit_test(test_affine_map_is_c_plus_T_z),

@@ -152,60 +152,11 @@ static void test_rig_count_out_of_range_is_refused(void **state) {
     assert_int_equal(study_tune_async(&s, &post, NULL, Q2, R2, ITERS, H, 0, episode, duration, observe, &a, &a.clk, err, sizeof err), -1);
 }
 
-/* Learning sessions: each episode logs its samples (per ask index: several are in flight). */
-static double g_tx[ITERS][H * 2], g_tu[ITERS][H];
-static int g_run_told, g_learned_ok;
-
-static int traced_episode(void *user, const gt_tuner_query *q, study_outcome *o) {
-    assert_int_equal(episode(user, q, o), 0);
-    double *x = g_tx[q->index], *u = g_tu[q->index];
-    x[0] = 1.0, x[1] = 0.0;
-    for (int t = 0; t < H; ++t) {  /* the same loop as episode, logged, with a small dither */
-        u[t] = -(q->K[0] * x[2 * t] + q->K[1] * x[2 * t + 1]) + 0.01 * sin(0.7 * t + q->index);
-        if (t + 1 == H) break;
-        x[2 * t + 2] = A2[0] * x[2 * t] + A2[1] * x[2 * t + 1] + B2[0] * u[t];
-        x[2 * t + 3] = A2[2] * x[2 * t] + A2[3] * x[2 * t + 1] + B2[1] * u[t];
-    }
-    o->traj_x = x, o->traj_u = u, o->traj_n = H;
-    return 0;
-}
-
-static int count_learned(void *user, const gt_tuner *t, const gt_tuner_query *q, const study_outcome *o, double told) {
-    (void)user, (void)o, (void)told;
-    g_run_told += q->verdict == GT_TUNER_RUN;
-    gt_tuner_info inf;
-    gt_tuner_get_info(t, &inf);
-    g_learned_ok &= inf.learned_episodes == (gt_tuner_sysid(t) ? g_run_told : 0);
-    return 0;
-}
-
-static void test_a_learning_session_learns_every_episode_after_its_tell(void **state) {
-    (void)state;
-    gt_sysid id;
-    gt_sysid_post post;
-    make_id(&id);
-    assert_int_equal(gt_sysid_posterior(&id, &post), GT_OK);
-    gt_tuner_settings s = settings();
-    static Log a;
-    char err[256];
-    for (int learn = 0; learn < 2; ++learn)
-        for (int rigs = 1; rigs <= 3; rigs += 2) {
-            s.learn = learn;
-            g_run_told = 0, g_learned_ok = 1;
-            memset(&a, 0, sizeof a);
-            assert_int_equal(study_tune_async_sysid(&s, &post, &id, NULL, Q2, R2, ITERS, H, rigs, traced_episode, duration,
-                                                    count_learned, &a, &a.clk, err, sizeof err), 0);
-            assert_true(g_learned_ok);
-            assert_true(g_run_told > 1);
-        }
-}
-
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_one_rig_is_the_sequential_pipeline_ask_for_ask),
         cmocka_unit_test(test_three_rigs_tell_every_evaluation_once_in_completion_order),
         cmocka_unit_test(test_rig_count_out_of_range_is_refused),
-        cmocka_unit_test(test_a_learning_session_learns_every_episode_after_its_tell),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -33,9 +33,9 @@ expect() {  # name, config file, exit status, regex of the message
 
 LOG=$OUT/none.lcm
 C=$OUT/c.ini
-base "$LOG" | sed 's/^gamma = /gama = /' > "$C"
-ln=$(grep -n '^gama' "$C" | cut -d: -f1)
-expect "unknown key" "$C" 2 "^gaintuned: $C:$ln: unknown key \[tuner\] gama$"
+base "$LOG" | sed 's/^dda_gamma = /dda_gama = /' > "$C"
+ln=$(grep -n '^dda_gama' "$C" | cut -d: -f1)
+expect "unknown key" "$C" 2 "^gaintuned: $C:$ln: unknown key \[tuner\] dda_gama$"
 
 base "$LOG" | sed 's/^nu = 1/nu =/' > "$C"
 ln=$(grep -n '^nu =' "$C" | cut -d: -f1)

@@ -92,7 +92,7 @@ static void test_no_data_or_the_paper_rule_keep_the_posterior_as_identified(void
     gt_tuner_settings_default(&s);
     gt_tuner *none = make(&s, &post, NULL);
     gt_tuner_settings_paper(&s);
-    assert_true(s.beta == GT_TUNER_PAPER_BETA && s.posterior_scale == 1 && s.ls_sqrt_dim == 0);
+    assert_true(s.beta == GT_TUNER_PAPER_BETA && s.posterior_scale == 1 && s.adapt.gp_ls_sqrt_dim == 0);
     gt_tuner *paper = make(&s, &post, c);
     gt_tuner_info a, b;
     gt_tuner_get_info(none, &a);

@@ -423,9 +423,9 @@ static void test_penalties_count_as_failures_for_the_shrink_when_asked(void **st
         gt_tuner_settings_default(&s);
         s.model_samples = 200;
         s.seed = 7;
-        s.flat_rel = 0;
-        s.shrink_fails = 2;
-        s.shrink_rel = 0.5;
+        s.adapt.flat_rel = 0;
+        s.adapt.shrink_fails = 2;
+        s.adapt.shrink_rel = 0.5;
         s.shrink_penalty = pen;
         gt_status st;
         char err[300];

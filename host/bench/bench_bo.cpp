@@ -57,16 +57,37 @@ bool parse_int(const char *s, long lo, long hi, long *out) {
 // from scratch (prior median + 2 random starts, up to 100 evaluations each, no warm start) and
 // refactorise K in O(n³). Same GP, acquisition and optimiser code otherwise.
 void naive_settings(gt_bo_settings *s) {
-    s->refit_every = 1;
-    s->refit_full_every = 1;
+    s->adapt.refit_every = 1;
+    s->adapt.refit_full_every = 1;
     s->refit_full_evals = 100;
     s->refit_starts = 2;
     s->refit_warm = 0;
     s->incremental = 0;
 }
 
+// The camel and speed benches measure gt_bo's DDA alone, with the settings they were chosen and
+// timed with: γ = 4 (chosen on bench camel, seeds 1 and 2; 1, 2 and 4 tried), a full refit every
+// 5th observation, no growth when flat, no shrink on failures, no √d lengthscale prior.
+const double CAMEL_DDA_GAMMA = 4.0;
+
+void dda_alone_settings(gt_bo_settings *s, int dim) {
+    gt_bo_settings_default(s, dim);
+    gt_bo_adapt *a = &s->adapt;
+    a->refit_full_every = 5;
+    a->dda_gamma = CAMEL_DDA_GAMMA;
+    a->flat_rel = 0;
+    a->flat_window = 4;
+    a->flat_frac = 0.5;
+    a->flat_dim_norm = 0;
+    a->flat_gp = 0;
+    a->flat_gp_kappa = 1.0;
+    a->flat_gp_frac = 0.5;
+    a->shrink_fails = 0;
+    a->gp_ls_sqrt_dim = 0;
+}
+
 // One camel run of one method; writes iters regret values.
-double g_dda_gamma = GT_BO_DEFAULT_DDA_GAMMA, g_dda_cap = GT_BO_DEFAULT_DDA_CAP;
+double g_dda_gamma = CAMEL_DDA_GAMMA, g_dda_cap = GT_BO_DEFAULT_DDA_CAP;
 
 int camel_run(int method, int run, int iters, uint64_t seed, bool naive, double *regret) {
     gt_rng r;
@@ -77,7 +98,7 @@ int camel_run(int method, int run, int iters, uint64_t seed, bool naive, double 
         lo[1] = -5 + 9.5 * gt_rng_uniform(&r);
     } while (lo[0] <= 0 && lo[0] + 0.5 >= 0 && lo[1] <= 0 && lo[1] + 0.5 >= 0);
     gt_bo_settings s;
-    gt_bo_settings_default(&s, 2);
+    dda_alone_settings(&s, 2);
     s.domain = DOMAINS[method];
     for (int k = 0; k < 2; ++k) {
         s.lo[k] = lo[k];
@@ -86,8 +107,8 @@ int camel_run(int method, int run, int iters, uint64_t seed, bool naive, double 
         s.clamp_hi[k] = 5;
     }
     s.seed = gt_rng_u64(&r);
-    s.dda_gamma = g_dda_gamma;
-    s.dda_cap = g_dda_cap;
+    s.adapt.dda_gamma = g_dda_gamma;
+    s.adapt.dda_cap = g_dda_cap;
     if (naive) naive_settings(&s);
     gt_status st;
     gt_bo *bo = gt_bo_create(&s, &st);
@@ -230,7 +251,7 @@ double cpu_ms() {
 // Median (and mean) ms per iteration in windows of w iterations ending at each n of ns.
 void time_bo(int d, bool naive, const int *ns, int nn, double *med, double *mean, double *bestJ, uint64_t seed = 0) {
     gt_bo_settings s;
-    gt_bo_settings_default(&s, d);
+    dda_alone_settings(&s, d);
     s.seed = 7 + seed;
     if (naive) naive_settings(&s);
     gt_status st;
@@ -270,7 +291,7 @@ void time_bo(int d, bool naive, const int *ns, int nn, double *med, double *mean
 // suggestions and one batch of q, each timed on the same state.
 void time_batch(int d, int n, int q, int reps, double *single, double *pending, double *batch, double *mind) {
     gt_bo_settings s;
-    gt_bo_settings_default(&s, d);
+    dda_alone_settings(&s, d);
     s.seed = 7;
     gt_status st;
     gt_bo *bo = gt_bo_create(&s, &st);

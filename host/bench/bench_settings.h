@@ -1,7 +1,7 @@
-// `gaintune bench --set key=value[,key=value]`: one setting of the tuner by name, applied to
-// every method of the study (host/bench/bench_settings.cpp lists the keys). False with *err
-// naming the key or value when it is unknown or malformed; nothing is validated here
-// (gt_tuner_settings_validate does that for the whole set).
+// `gaintune bench --set key=value[,key=value]`: one setting of the tuner by its name
+// (gt_tuner_settings_set: the names of gaintuned's [tuner] keys), applied to every method of the
+// study. False with *err naming the key and the rule when the name is unknown or the value
+// malformed or out of range; gt_tuner_settings_validate checks the whole set afterwards.
 #ifndef GT_HOST_BENCH_SETTINGS_H
 #define GT_HOST_BENCH_SETTINGS_H
 

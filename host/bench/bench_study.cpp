@@ -30,16 +30,13 @@
 // --signal and --hold choose the experiment; --face-value identifies the log as logged (no
 // velocities rebuilt: the old path); --identify measures the identification alone
 // (bench_experiment.h). Disk and Furuta pre-check the loop the rig runs (precheck_filter_hz =
-// the rig's 20 Hz velocity filter; --set filter_hz=0 for the plain ρ(A − BK)).
+// the rig's 20 Hz velocity filter; --set precheck_filter_hz=0 for the plain ρ(A − BK)).
 // Rows `method,run,iter,value`. --stats FILE adds one row per (method, run): rollouts,
 // rejections, aborts, DDA events, dimension, wall time, the posterior scale c, growth events,
 // and how many pre-check rejections would have completed (each rejected gain's episode is run
 // on the same noise seed for this count only; the tuner is told the penalty), the simulated
 // wall-clock at 20, 40 and all evaluations. Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
-// --set learn=1: every episode's samples (the states the controller saw, up to an abort) are
-// learned by the tuner after its tell (gt_tuner_learn_episode: the pre-check models follow the
-// updated posterior); off, every result is as without it.
 // --batch Q runs every method a second time (label "m/qQ") with Q simulated rigs in parallel
 // (study_batch.h: evaluations told in completion order, the same seeds, episode i's noise seed
 // by its ask index) and adds a table: median η at 20 and 40 evaluations of both, and the
@@ -55,7 +52,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -117,27 +113,16 @@ struct Run {
     double *val, *stat;
     int told = 0;          // evaluations told so far
     double clock = 0;      // simulated seconds at the last tell
-    bool learn = false;    // episodes' samples go to the tuner (settings.learn)
-    std::map<int, std::vector<double>> trace;  // ask index → [x rows; u rows] until its tell
 };
 
 // Evaluation i's episode on the plant with its own noise seed (r, i).
 int sim_episode(void *user, const gt_tuner_query *q, study_outcome *out) {
     Run *r = static_cast<Run *>(user);
     sim_episode_result res;
-    const int nx = r->task.nx, nu = r->task.nu, cap = r->task.horizon + 1;
-    sim_episode_trace tr{nullptr, nullptr, cap, 0};
-    if (r->learn) {
-        std::vector<double> &buf = r->trace[q->index];
-        buf.assign((size_t)cap * (nx + nu), 0.0);
-        tr.x = buf.data();
-        tr.u = buf.data() + (size_t)cap * nx;
-    }
     if (sim_task_rollout_traced(&r->task, r->p, q->K, mix(r->S, (uint64_t)r->run, 100 + (uint64_t)q->index), nullptr, &res,
-                                r->learn ? &tr : nullptr) != GT_OK) {
+                                nullptr) != GT_OK) {
         out->J = 1, out->steps = 0;  // a diverging simulation is an aborted episode
     } else {
-        out->traj_x = tr.x, out->traj_u = tr.u, out->traj_n = tr.n;
         out->J = res.cost, out->steps = res.steps;
         std::memcpy(out->x_final, res.x_final, sizeof(double) * (size_t)r->task.nx);
     }
@@ -195,7 +180,6 @@ void print_domain(const Run &r, const gt_tuner *tu, const gt_tuner_info &inf) {
 int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study_outcome *out, double) {
     Run *r = static_cast<Run *>(user);
     const int k = r->told++;  // completion number (the ask index differs on several rigs)
-    r->trace.erase(q->index);  // learned at the tell
     double Jb;
     int bi;
     if (gt_tuner_best(tu, r->Kbest, &Jb, &bi) == GT_OK && bi != r->best_seen) {
@@ -235,9 +219,6 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         stat[10] = inf.posterior_scale;
         stat[11] = inf.grow_events;
         stat[12] = r->would_complete;
-        if (r->o->verbose && r->learn)
-            std::fprintf(stderr, "run %d learned %d episodes (%ld transitions), refused %d: %s\n", r->run, inf.learned_episodes,
-                         inf.learned_transitions, inf.learn_refused, gt_tuner_message(tu));
         stat[STAT_SHRINK] = inf.shrink_events;
     }
     return 0;
@@ -322,8 +303,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         if (o.verbose) print_model(r, post, Knom);
         char e2[GT_TUNER_MESSAGE_CAP + 64];
         gt_calib *data = cal && gt_calib_transitions(cal) > 0 ? cal : nullptr;
-        r.learn = ts.learn != 0;
-        rc = study_tune_async_sysid(&ts, &post, r.learn ? &id : nullptr, data, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, m.rigs, sim_episode,
+        rc = study_tune_async(&ts, &post, data, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, m.rigs, sim_episode,
                               episode_seconds, observe, &r, &r.clock, e2, sizeof e2) ? 1 : 0;
         if (rc) err = e2;
     }

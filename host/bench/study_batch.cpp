@@ -9,7 +9,6 @@ namespace {
 
 struct Session {
     gt_tuner *tu;
-    bool learn;
     int horizon;
     study_episode_fn episode;
     study_duration_fn duration;
@@ -26,10 +25,6 @@ int tell(Session &S, const gt_tuner_query &q, const study_outcome &o) {
     if (gt_tuner_tell(S.tu, &q, o.J, o.steps, S.horizon, o.has_x_final ? o.x_final : nullptr, &told) != GT_OK) {
         std::snprintf(S.err, S.cap, "%s", gt_tuner_message(S.tu));
         return -1;
-    }
-    if (S.learn && q.verdict == GT_TUNER_RUN && o.traj_n > 0) {
-        gt_status ls = gt_tuner_learn_episode(S.tu, o.traj_x, o.traj_u, o.traj_n);
-        (void)ls;  // a refused episode only goes unlearned (info.learn_refused counts it)
     }
     if (S.observe && S.observe(S.user, S.tu, &q, &o, told)) {
         std::snprintf(S.err, S.cap, "evaluation %d: stopped by the observer", q.index);
@@ -62,30 +57,18 @@ extern "C" int study_tune_async(const gt_tuner_settings *s, const gt_sysid_post 
                                 study_episode_fn episode,
                                 study_duration_fn duration, study_observe_fn observe, void *user,
                                 double *clock, char *err, size_t cap) {
-    return study_tune_async_sysid(s, post, nullptr, cal, Q, R, iters, horizon, rigs, episode,
-                                  duration, observe, user, clock, err, cap);
-}
-
-extern "C" int study_tune_async_sysid(const gt_tuner_settings *s, const gt_sysid_post *post,
-                                      const gt_sysid *id, gt_calib *cal, const double *Q,
-                                      const double *R, int iters, int horizon, int rigs,
-                                      study_episode_fn episode, study_duration_fn duration,
-                                      study_observe_fn observe, void *user, double *clock,
-                                      char *err, size_t cap) {
     if (rigs < 1 || rigs > GT_MAX_PENDING || !clock) {
         std::snprintf(err, cap, "rigs must be in 1..%d and clock given", GT_MAX_PENDING);
         return -1;
     }
     gt_status st;
     char e2[GT_TUNER_MESSAGE_CAP + 64];
-    const bool learn = id && s && s->learn;
-    gt_tuner *tu = learn ? gt_tuner_create_sysid(s, id, cal, Q, R, &st, e2, sizeof e2)
-                         : gt_tuner_create_calibrated(s, post, cal, Q, R, &st, e2, sizeof e2);
+    gt_tuner *tu = gt_tuner_create_calibrated(s, post, cal, Q, R, &st, e2, sizeof e2);
     if (!tu) {
         std::snprintf(err, cap, "%s", e2);
         return -1;
     }
-    Session S{tu, learn, horizon, episode, duration, observe, user, clock, err, cap};
+    Session S{tu, horizon, episode, duration, observe, user, clock, err, cap};
     gt_tuner_query q[GT_MAX_PENDING];
     study_outcome o[GT_MAX_PENDING];
     double fin[GT_MAX_PENDING];

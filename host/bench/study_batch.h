@@ -28,16 +28,6 @@ int study_tune_async(const gt_tuner_settings *s, const gt_sysid_post *post, gt_c
                      study_episode_fn episode,
                      study_duration_fn duration, study_observe_fn observe, void *user,
                      double *clock, char *err, size_t cap);
-/* The same; when id is given and s->learn is 1 the tuner is created from the identifier
- * (gt_tuner_create_sysid; post is then unused) and every told episode with samples
- * (study_outcome.traj_n > 0) is learned after its tell. A refused episode is not an error of
- * the session (gt_tuner_info.learn_refused counts it). */
-int study_tune_async_sysid(const gt_tuner_settings *s, const gt_sysid_post *post,
-                           const gt_sysid *id, gt_calib *cal, const double *Q, const double *R,
-                           int iters, int horizon, int rigs, study_episode_fn episode,
-                           study_duration_fn duration, study_observe_fn observe, void *user,
-                           double *clock, char *err, size_t cap);
-
 #ifdef __cplusplus
 }
 #endif

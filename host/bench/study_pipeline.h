@@ -21,17 +21,12 @@ extern "C" {
 #endif
 
 /* What an episode gave: cost J after `steps` of the horizon (steps < horizon = aborted) and,
- * when has_x_final, the state at its end (gt_tuner_tell's abort rule uses it). traj_n > 0:
- * the episode's samples (traj_x traj_n × nx, traj_u traj_n × nu, owned by the episode
- * function until the tell), which a learning tuner is given after the tell
- * (gt_tuner_learn_episode, study_tune_async_sysid). */
+ * when has_x_final, the state at its end (gt_tuner_tell's abort rule uses it). */
 typedef struct study_outcome {
     double J;
     int steps;
     int has_x_final;
     double x_final[GT_MAX_NX];
-    const double *traj_x, *traj_u;
-    long traj_n;
 } study_outcome;
 
 /* Runs the episode of q (verdict GT_TUNER_RUN); 0, or nonzero to stop the run. */

@@ -9,12 +9,9 @@
 #include <string.h>
 #include <strings.h>
 #include "config_key.h"
-#include "config_rigs.h"
 
 #define DEF_LINK "lcm://udpm://239.255.76.67:7667?ttl=0"
 #define DEF_HORIZON 2500
-/* The tuning keys take gt_tuner_settings_default's values: one set of defaults for gaintuned and
- * the studies. */
 #define DEF_EVALUATIONS 20
 #define DEF_ACK_TIMEOUT_MS 500
 #define DEF_REPORT_TIMEOUT_MS 30000
@@ -31,23 +28,7 @@ void config_default(config *c) {
     config_excite_default(c);
     for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = INFINITY;
     c->evaluations = DEF_EVALUATIONS;
-    gt_tuner_settings ts;
-    gt_tuner_settings_default(&ts);
-    c->model_samples = ts.model_samples;
-    c->method = ts.method;
-    c->beta = ts.beta;
-    c->posterior_scale = ts.posterior_scale;
-    c->gamma = ts.dda_gamma;
-    c->seed = ts.seed;
-    c->penalty = ts.penalty > 0 ? ts.penalty : NAN;
-    c->penalty_floor = ts.penalty_floor;
-    c->k_abs_max = ts.k_abs_max;
-    c->domain_scale_literal = ts.scale == GT_KDOMAIN_SCALE_EIGENVALUE;
-    c->vd_every = ts.vd_every;
-    c->rembo_dim = ts.rembo_dim;
-    c->precheck = ts.precheck;
-    c->precheck_threshold = ts.precheck_threshold;
-    c->precheck_samples = ts.precheck_samples;
+    gt_tuner_settings_default(&c->tuner); /* one set of defaults for gaintuned and the studies */
     c->ack_timeout_ms = DEF_ACK_TIMEOUT_MS;
     c->report_timeout_ms = DEF_REPORT_TIMEOUT_MS;
     c->retries = DEF_RETRIES;
@@ -57,7 +38,7 @@ void config_default(config *c) {
 
 /* ---- parsing state ------------------------------------------------------------------------ */
 
-enum kind { K_STR, K_INT, K_U32, K_U64, K_DBL, K_DBL_NAN, K_BOOL, K_METHOD, K_SCALE, K_MAT, K_IDS };
+enum kind { K_STR, K_INT, K_U32, K_U64, K_DBL, K_BOOL, K_MAT, K_IDS };
 
 typedef struct key {
     const char *section, *name;
@@ -95,23 +76,8 @@ static const key keys[] = {
     {"sysid", "x_limit", K_MAT, F(excite_limit)},
     {"sysid", "gain", K_STR, F(excite_gain_file)},
     {"sysid", "dt", K_DBL, F(sysid_dt)},
-    {"sysid", "model_samples", K_INT, F(model_samples)},
     {"sysid", "state_window", K_MAT, F(state_window)},
-    {"tuner", "method", K_METHOD, F(method)},
-    {"tuner", "beta", K_DBL, F(beta)},
-    {"tuner", "posterior_scale", K_DBL, F(posterior_scale)},
-    {"tuner", "gamma", K_DBL, F(gamma)},
     {"tuner", "evaluations", K_INT, F(evaluations)},
-    {"tuner", "seed", K_U64, F(seed)},
-    {"tuner", "penalty", K_DBL_NAN, F(penalty)},
-    {"tuner", "penalty_floor", K_DBL, F(penalty_floor)},
-    {"tuner", "k_abs_max", K_DBL, F(k_abs_max)},
-    {"tuner", "domain_scale", K_SCALE, F(domain_scale_literal)},
-    {"tuner", "vd_every", K_INT, F(vd_every)},
-    {"tuner", "rembo_dim", K_INT, F(rembo_dim)},
-    {"precheck", "enabled", K_BOOL, F(precheck)},
-    {"precheck", "threshold", K_DBL, F(precheck_threshold)},
-    {"precheck", "samples", K_INT, F(precheck_samples)},
     {"safety", "ack_timeout_ms", K_INT, F(ack_timeout_ms)},
     {"safety", "report_timeout_ms", K_INT, F(report_timeout_ms)},
     {"safety", "retries", K_INT, F(retries)},
@@ -123,6 +89,26 @@ static const key keys[] = {
 };
 #undef F
 #define NKEYS (sizeof keys / sizeof keys[0])
+
+/* The tuner's settings: [tuner] NAME for every gt_tuner_settings_set name, and the earlier
+ * names the shipped configs and the tests use. */
+#define MAX_TUNER_KEYS 96
+typedef struct tuner_alias { const char *section, *name, *setting; } tuner_alias;
+static const tuner_alias aliases[] = {
+    {"tuner", "gamma", "dda_gamma"},
+    {"sysid", "model_samples", "model_samples"},
+    {"precheck", "enabled", "precheck"},
+    {"precheck", "threshold", "precheck_threshold"},
+    {"precheck", "samples", "precheck_samples"},
+};
+#define NALIASES (sizeof aliases / sizeof aliases[0])
+
+/* Index of the named tuner setting, or -1. */
+static int tuner_index(const char *name) {
+    for (int i = 0; gt_tuner_settings_name(i); ++i)
+        if (!strcmp(gt_tuner_settings_name(i), name)) return i;
+    return -1;
+}
 
 /* A matrix value as read: rows of numbers, checked against nx/nu after the whole file. */
 #define MAT_CAP (GT_MAX_NX * GT_MAX_NX)
@@ -140,6 +126,8 @@ typedef struct pstate {
     mat m[7];           /* x0, Q, R, state_window, [sysid] amplitude, x0, x_limit */
     int too_long_line;
     int rembo_dim_of_method; /* N of "method = remboN"; 0 = not given that way */
+    int rembo_dim_key;       /* the value of a [tuner] rembo_dim key */
+    int tuner_line[MAX_TUNER_KEYS]; /* line of each tuner setting, by gt_tuner_settings_name index */
     char err[CONFIG_ERR_MAX];
     int failed;
     /* reader source */
@@ -239,9 +227,58 @@ static int parse_bool(const char *v, int *out) {
 
 static int store_value(pstate *p, const key *k, const char *value);
 
+/* A tuner setting (ti: its gt_tuner_settings_name index) as [section] name = value. */
+static int store_tuner(pstate *p, int ti, const char *section, const char *name, const char *value) {
+    const char *setting = gt_tuner_settings_name(ti);
+    p->last_key = -1;
+    if (ti < 0 || ti >= MAX_TUNER_KEYS) {
+        fail(p, p->line, "[%s] %s: more tuner settings than config.c tracks", section, name);
+        return 0;
+    }
+    if (p->tuner_line[ti]) {
+        fail(p, p->line, "[%s] %s given twice (first on line %d%s%s)", section, name, p->tuner_line[ti],
+             strcmp(setting, name) ? " as " : "", strcmp(setting, name) ? setting : "");
+        return 0;
+    }
+    p->tuner_line[ti] = p->line;
+    if (!value[0]) {
+        fail(p, p->line, "missing value for [%s] %s", section, name);
+        return 0;
+    }
+    if (!strcmp(setting, "abort_cost") && strcmp(value, "penalty")) {
+        fail(p, p->line, "[tuner] abort_cost = '%s': gaintuned tells every aborted episode the penalty "
+             "(its journal keeps (J, cost), not the abort state)", value);
+        return 0;
+    }
+    const char *why = NULL;
+    if (gt_tuner_settings_set(&p->c.tuner, setting, value, &why) != GT_OK) {
+        if (!strcmp(setting, "method"))
+            fail(p, p->line, "[%s] %s = '%s' is not one of %s", section, name, value, gt_tuner_method_list());
+        else if (strcmp(setting, name))
+            fail(p, p->line, "[%s] %s: %s (got '%s')", section, name, why, value);
+        else
+            fail(p, p->line, "[%s] %s (got '%s')", section, why, value);
+        return 0;
+    }
+    if (!strcmp(setting, "method")) {
+        gt_tuner_method m;
+        int rd = 0;
+        if (!gt_tuner_method_parse(value, &m, &rd) && rd > 0) p->rembo_dim_of_method = rd;
+    }
+    if (!strcmp(setting, "rembo_dim")) p->rembo_dim_key = p->c.tuner.rembo_dim;
+    return 1;
+}
+
 static int handler(void *user, const char *section, const char *name, const char *value) {
     pstate *p = user;
     if (p->failed) return 1;
+    for (size_t a = 0; a < NALIASES; ++a)
+        if (!strcmp(aliases[a].section, section) && !strcmp(aliases[a].name, name))
+            return store_tuner(p, tuner_index(aliases[a].setting), section, name, value);
+    if (!strcmp(section, "tuner") && strcmp(name, "evaluations")) {
+        int ti = tuner_index(name);
+        if (ti >= 0) return store_tuner(p, ti, section, name, value);
+    }
     size_t i;
     for (i = 0; i < NKEYS; ++i)
         if (!strcmp(keys[i].section, section) && !strcmp(keys[i].name, name)) break;
@@ -314,8 +351,7 @@ static int store_value(pstate *p, const key *k, const char *value) {
         }
         break;
     }
-    case K_DBL: case K_DBL_NAN: {
-        if (k->kind == K_DBL_NAN && !strcmp(value, "initial")) { *(double *)dst = NAN; break; }
+    case K_DBL: {
         errno = 0;
         double x = strtod(value, &end);
         if (errno || *end || end == value || !isfinite(x)) goto bad_number;
@@ -325,20 +361,6 @@ static int store_value(pstate *p, const key *k, const char *value) {
     case K_BOOL:
         if (parse_bool(value, (int *)dst)) {
             fail(p, p->line, "[%s] %s = '%s' is not a boolean (true/false)", section, name, value);
-            return 0;
-        }
-        break;
-    case K_METHOD:
-        if (gt_tuner_method_parse(value, &p->c.method, &p->rembo_dim_of_method)) {
-            fail(p, p->line, "[tuner] method = '%s' is not one of %s", value, gt_tuner_method_list());
-            return 0;
-        }
-        break;
-    case K_SCALE:
-        if (!strcmp(value, "sqrt")) p->c.domain_scale_literal = 0;
-        else if (!strcmp(value, "literal")) p->c.domain_scale_literal = 1;
-        else {
-            fail(p, p->line, "[tuner] domain_scale = '%s' is not sqrt or literal", value);
             return 0;
         }
         break;
@@ -426,6 +448,31 @@ static void load_key(pstate *p) {
 
 static void validate_ranges(pstate *p);
 
+/* [rig] key_dir: refuses key_file beside it, reads DIR/rig<ID>.key for every rig id into
+ * rig_keys / rig_key_lens, and makes the first the session's key (key, key_len; key_file names
+ * its file). 0, or -1 with `why` saying what is wrong (without the "[rig] key_dir"). */
+static int key_dir_load(config *c, char *why, size_t cap) {
+    if (c->key_file[0]) {
+        snprintf(why, cap, "and key_file: set one of them");
+        return -1;
+    }
+    if (config_key_dir_read(c->key_dir, c->rig_ids, c->n_rigs, c->rig_keys, c->rig_key_lens, why, cap))
+        return -1;
+    memcpy(c->key, c->rig_keys[0], sizeof c->key);
+    c->key_len = c->rig_key_lens[0];
+    if (snprintf(c->key_file, sizeof c->key_file, "%s/rig%u.key", c->key_dir, c->rig_ids[0]) >=
+        (int)sizeof c->key_file)
+        snprintf(c->key_file, sizeof c->key_file, "[rig] key_dir");
+    return 0;
+}
+
+/* [rig] rig_links: one link URL per rig id; [rig] link becomes its first. */
+static void rig_links_first(config *c) {
+    if (!c->rig_links[0]) return;
+    const char *w = c->rig_links + strspn(c->rig_links, " \t,");
+    snprintf(c->link, sizeof c->link, "%.*s", (int)strcspn(w, " \t,"), w);
+}
+
 /* [sysid] amplitude (one entry for every input, or nu), x0 and x_limit (nx). */
 static int check_excite_mats(pstate *p) {
     config *c = &p->c;
@@ -504,7 +551,7 @@ static void validate_ranges(pstate *p) {
     RANGE(!KL("rig", "rig_ids") || c->n_rigs >= 1, "rig", "rig_ids", "[rig] rig_ids is empty");
     if (c->n_rigs == 0) c->rig_ids[c->n_rigs++] = c->rig_id;
     c->rig_id = c->rig_ids[0];
-    config_rig_links_first(c); /* with rig_links, [rig] link is its first URL (config_rigs.h) */
+    rig_links_first(c);
     RANGE(strstr(c->link, "://") != NULL,
           "rig", "link", "[rig] link '%s' is not a URL (lcm://, serial://, can://, loop://, ...)", c->link);
     RANGE(!KL("task", "lqr_cost") || c->lqr_cost > 0, "task", "lqr_cost",
@@ -514,31 +561,23 @@ static void validate_ranges(pstate *p) {
     c->excite_gain_line = KL("sysid", "gain");
     const char *bad = config_excite_check(c, why, sizeof why);
     if (bad) { fail(p, KL("sysid", bad), "%s", why); return; }
-    RANGE(c->model_samples >= 10 && c->model_samples <= GT_MAX_K_SAMPLES, "sysid", "model_samples",
-          "[sysid] model_samples must be in 10..%d", GT_MAX_K_SAMPLES);
     if (!c->sysid_log[0]) { fail(p, 0, "missing key [sysid] log"); return; }
-    RANGE(c->beta > 0, "tuner", "beta", "[tuner] beta must be > 0");
-    RANGE(c->posterior_scale >= 0, "tuner", "posterior_scale", "[tuner] posterior_scale must be >= 0");
-    RANGE(c->gamma >= 0, "tuner", "gamma", "[tuner] gamma must be >= 0");
     RANGE(c->evaluations >= 1 && c->evaluations <= GT_MAX_OBS, "tuner", "evaluations",
           "[tuner] evaluations must be in 1..%d", GT_MAX_OBS);
-    RANGE(isnan(c->penalty) || c->penalty > 0, "tuner", "penalty",
-          "[tuner] penalty must be > 0 (or 'initial')");
-    RANGE(c->penalty_floor >= 0, "tuner", "penalty_floor", "[tuner] penalty_floor must be >= 0");
-    RANGE(c->k_abs_max > 0, "tuner", "k_abs_max", "[tuner] k_abs_max must be > 0");
-    RANGE(c->vd_every >= 0, "tuner", "vd_every", "[tuner] vd_every must be >= 0");
+    const int rd = tuner_index("rembo_dim");
     if (p->rembo_dim_of_method) {
-        RANGE(!KL("tuner", "rembo_dim") || c->rembo_dim == p->rembo_dim_of_method, "tuner",
-              "rembo_dim", "[tuner] rembo_dim = %d contradicts method = rembo%d", c->rembo_dim,
-              p->rembo_dim_of_method);
-        c->rembo_dim = p->rembo_dim_of_method;
+        if (p->tuner_line[rd] && p->rembo_dim_key != p->rembo_dim_of_method) {
+            fail(p, p->tuner_line[rd], "[tuner] rembo_dim = %d contradicts method = rembo%d",
+                 p->rembo_dim_key, p->rembo_dim_of_method);
+            return;
+        }
+        c->tuner.rembo_dim = p->rembo_dim_of_method;
     }
-    RANGE(c->rembo_dim >= 1 && c->rembo_dim <= GT_MAX_DIM, "tuner", "rembo_dim",
-          "[tuner] rembo_dim must be in 1..%d", GT_MAX_DIM);
-    RANGE(c->precheck_threshold >= 0 && c->precheck_threshold <= 1, "precheck", "threshold",
-          "[precheck] threshold must be in [0, 1]");
-    RANGE(c->precheck_samples >= 1 && c->precheck_samples <= GT_MAX_K_SAMPLES, "precheck",
-          "samples", "[precheck] samples must be in 1..%d", GT_MAX_K_SAMPLES);
+    const char *twhy = NULL; /* the rules between settings (each key was checked when read) */
+    if (gt_tuner_settings_validate(&c->tuner, &twhy) != GT_OK) {
+        fail(p, 0, "[tuner] %s", twhy);
+        return;
+    }
     RANGE(c->ack_timeout_ms > 0, "safety", "ack_timeout_ms", "[safety] ack_timeout_ms must be > 0");
     RANGE(c->report_timeout_ms > 0, "safety", "report_timeout_ms",
           "[safety] report_timeout_ms must be > 0");
@@ -547,8 +586,8 @@ static void validate_ranges(pstate *p) {
     RANGE(c->journal[0], "journal", "path", "[journal] path is empty");
 #undef RANGE
     if (c->key_file[0]) load_key(p);
-    char kwhy[CONFIG_ERR_MAX - 64]; /* [rig] key_dir: a key per rig id (config_rigs.h) */
-    if (c->key_dir[0] && !p->failed && config_key_dir_load(c, kwhy, sizeof kwhy))
+    char kwhy[CONFIG_ERR_MAX - 64];
+    if (c->key_dir[0] && !p->failed && key_dir_load(c, kwhy, sizeof kwhy))
         fail(p, KL("rig", "key_dir"), "[rig] key_dir %s", kwhy);
 }
 

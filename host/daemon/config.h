@@ -5,13 +5,15 @@
  *             rig_links), nx, nu, x0, horizon (steps),
  *             key_file, or key_dir (one key file per rig id: DIR/rig<ID>.key)
  *   [task]    Q (nx x nx), R (nu x nu), lqr_cost (J of the nominal LQR on the true plant, for eta)
- *   [sysid]   log, model_samples, state_window; the excitation experiment gaintuned runs on the
+ *   [sysid]   log, state_window; the excitation experiment gaintuned runs on the
  *             rig when record = true and the log does not exist: record, signal, amplitude,
  *             seed, experiments, ticks, hold_ticks, sines, f_min_hz, f_max_hz, x0, x_limit, gain;
  *             dt (the control period for rebuilding velocities)
- *   [tuner]   method, beta, posterior_scale, gamma, evaluations, seed, penalty, penalty_floor, k_abs_max,
- *             domain_scale, vd_every, rembo_dim
- *   [precheck] enabled, threshold, samples
+ *   [tuner]   evaluations, and every gt_tuner setting by its name (gt_tuner_settings_set: method,
+ *             beta, posterior_scale, dda_gamma, seed, penalty, precheck_threshold, ...), but
+ *             abort_cost, which gaintuned keeps at penalty; also read under their earlier
+ *             names: [tuner] gamma (dda_gamma), [sysid] model_samples, [precheck] enabled,
+ *             threshold, samples (precheck, precheck_threshold, precheck_samples)
  *   [safety]  ack_timeout_ms, report_timeout_ms, retries
  *   [journal] path
  *   [output]  best_k, plot, status_channel
@@ -78,27 +80,11 @@ typedef struct config {
     int excite_gain_line;             /* its line in the file (for the reader's messages) */
     double sysid_dt;                  /* control period [s] for rebuilding velocities; 0 = from
                                          the log's controller clock (rig_state_t t_us) */
-    int model_samples;                /* posterior samples for domain selection and pre-check */
     double state_window[GT_MAX_NX];   /* use a transition only if |x_i| <= w_i at both ends;
                                          +inf (default) = every transition */
     /* [tuner] */
-    gt_tuner_method method;           /* gt_tuner_method_parse spellings */
-    double beta, gamma;               /* domain half-width in std; DDA step constant */
-    double posterior_scale;           /* c on the posterior's spread; 0 = calibrated on the
-                                         system-ID log (gt_tuner_settings.posterior_scale) */
     int evaluations;                  /* rollouts of the session, MAP-LQR one included */
-    uint64_t seed;
-    double penalty;                   /* cost given to rejected/aborted K; NAN = initial cost */
-    double penalty_floor;             /* >= 0: least penalty derived from an aborted initial
-                                         episode (gt_tuner_settings.penalty_floor) */
-    double k_abs_max;                 /* every |K_ij| must stay below this (absolute bound) */
-    int domain_scale_literal;         /* 0: PCA half-width beta*sqrt(lambda); 1: beta*lambda */
-    int vd_every;                     /* VD period in evaluations; 0 = 3 * dimension */
-    int rembo_dim;                    /* REMBO embedding dimension d_e */
-    /* [precheck] */
-    int precheck;                     /* 1 = on (default) */
-    double precheck_threshold;        /* reject when P[rho(A - BK) >= 1] > threshold */
-    int precheck_samples;             /* models drawn per check, <= GT_MAX_K_SAMPLES */
+    gt_tuner_settings tuner;          /* gt_tuner_settings_default, then the [tuner] keys */
     /* [safety] */
     int ack_timeout_ms, report_timeout_ms, retries;
     /* [journal] */
@@ -110,8 +96,8 @@ typedef struct config {
     char status_url[CONFIG_STR_MAX];  /* LCM URL the status is published on; "" = none */
 } config;
 
-/* Defaults: the tuning keys take gt_tuner_settings_default's values, the rest are named constants
- * in config.c; nx = nu = 0 so a config must state them. */
+/* Defaults: the tuner's are gt_tuner_settings_default's, the rest are named constants in
+ * config.c; nx = nu = 0 so a config must state them. */
 void config_default(config *c);
 
 /* Parse and validate FILE. Returns 0 on success, -1 with `err` (CONFIG_ERR_MAX) filled. */
@@ -131,9 +117,10 @@ const char *config_excite_check(config *c, char *why, size_t cap);
 int config_excite_read_gain(const config *c, double *K, char *err, size_t cap);
 
 /* 64-bit FNV-1a over a canonical text of every key that changes what a journaled (theta, J)
- * means: rig_id, nx, nu, x0, horizon, Q, R, sysid log path, model_samples, state_window, method,
- * beta, gamma, seed, penalty, penalty_floor (when > 0), k_abs_max, domain_scale, vd_every,
- * rembo_dim, precheck settings. Not covered (they may change between a crash and a resume): link,
+ * means: rig_id, nx, nu, x0, horizon, Q, R, sysid log path, state_window, and the tuner's
+ * settings — model_samples, method, beta, dda_gamma, seed, penalty, penalty_floor (when > 0),
+ * k_abs_max, scale, vd_period, rembo_dim, the pre-check's, then every other named setting that
+ * differs from its default. Not covered (they may change between a crash and a resume): link,
  * timeouts, retries, evaluations, output paths, lqr_cost, and posterior_scale, whose c the
  * journal's C record binds instead (a resume must find the journaled c, however it is reached). `canon` (may be NULL) receives the canonical text. */
 uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap);

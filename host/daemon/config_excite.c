@@ -28,10 +28,10 @@ int config_excite_read_gain(const config *c, double *K, char *err, size_t cap) {
         return -1;
     }
     for (int i = 0; i < rows * cols; ++i)
-        if (fabs(K[i]) > c->k_abs_max) {
+        if (fabs(K[i]) > c->tuner.k_abs_max) {
             snprintf(err, cap, "%s: [sysid] gain: %s: |K| = %g at row %d, column %d exceeds "
                      "[tuner] k_abs_max = %g", at, f, fabs(K[i]), i / cols + 1, i % cols + 1,
-                     c->k_abs_max);
+                     c->tuner.k_abs_max);
             return -1;
         }
     return 0;

@@ -42,17 +42,37 @@ uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
     cat_vec(&b, &h, "Q", c->Q, c->nx * c->nx);
     cat_vec(&b, &h, "R", c->R, c->nu * c->nu);
     cat_vec(&b, &h, "window", c->state_window, c->nx);
+    const gt_tuner_settings *ts = &c->tuner;
     cat(&b, &h, "log=%s;model_samples=%d;method=%s;beta=%.17g;gamma=%.17g;seed=%llu;",
-        c->sysid_log, c->model_samples, gt_tuner_method_name(c->method), c->beta, c->gamma,
-        (unsigned long long)c->seed);
-    if (isnan(c->penalty)) cat(&b, &h, "penalty=initial;");
-    else cat(&b, &h, "penalty=%.17g;", c->penalty);
+        c->sysid_log, ts->model_samples, gt_tuner_method_name(ts->method), ts->beta,
+        ts->adapt.dda_gamma, (unsigned long long)ts->seed);
+    if (!(ts->penalty > 0)) cat(&b, &h, "penalty=initial;");
+    else cat(&b, &h, "penalty=%.17g;", ts->penalty);
     /* only when set, so the fingerprints of configs without it stay what they were */
-    if (c->penalty_floor > 0) cat(&b, &h, "penalty_floor=%.17g;", c->penalty_floor);
+    if (ts->penalty_floor > 0) cat(&b, &h, "penalty_floor=%.17g;", ts->penalty_floor);
     if (c->sysid_dt > 0) cat(&b, &h, "sysid_dt=%.17g;", c->sysid_dt);
-    cat(&b, &h, "k_abs_max=%.17g;scale=%d;vd_every=%d;rembo_dim=%d;", c->k_abs_max,
-        c->domain_scale_literal, c->vd_every, c->rembo_dim);
-    cat(&b, &h, "precheck=%d;threshold=%.17g;psamples=%d;", c->precheck, c->precheck_threshold,
-        c->precheck_samples);
+    cat(&b, &h, "k_abs_max=%.17g;scale=%d;vd_every=%d;rembo_dim=%d;", ts->k_abs_max,
+        ts->scale == GT_KDOMAIN_SCALE_EIGENVALUE, ts->adapt.vd_period, ts->rembo_dim);
+    cat(&b, &h, "precheck=%d;threshold=%.17g;psamples=%d;", ts->precheck, ts->precheck_threshold,
+        ts->precheck_samples);
+    /* Every other named setting, when it differs from its default (so the text of a config that
+     * sets none of them stays what it was). posterior_scale: bound by the journal's C record. */
+    static const char *const above[] = {"model_samples", "method", "beta", "dda_gamma", "seed",
+                                        "penalty", "penalty_floor", "k_abs_max", "scale",
+                                        "vd_period", "rembo_dim", "precheck",
+                                        "precheck_threshold", "precheck_samples",
+                                        "posterior_scale"};
+    gt_tuner_settings def;
+    gt_tuner_settings_default(&def);
+    for (int i = 0; gt_tuner_settings_name(i); ++i) {
+        const char *name = gt_tuner_settings_name(i);
+        int listed = 0;
+        for (size_t k = 0; k < sizeof above / sizeof above[0]; ++k) listed |= !strcmp(above[k], name);
+        char v[64], d[64];
+        if (listed || gt_tuner_settings_get(ts, name, v, sizeof v) < 0 ||
+            gt_tuner_settings_get(&def, name, d, sizeof d) < 0 || !strcmp(v, d))
+            continue;
+        cat(&b, &h, "%s=%s;", name, v);
+    }
     return h;
 }

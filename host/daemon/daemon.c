@@ -26,7 +26,7 @@
  * log gives. */
 static int calibration_data(sess *s, const rig_log_sysid_opts *lo) {
     const config *c = s->c;
-    if (c->posterior_scale > 0) return 0;
+    if (c->tuner.posterior_scale > 0) return 0;
     gt_tuner_settings ts;
     daemon_tuner_settings(c, &ts);
     gt_status st;
@@ -71,25 +71,10 @@ static int identify(sess *s) {
 }
 
 void daemon_tuner_settings(const config *c, gt_tuner_settings *ts) {
-    gt_tuner_settings_default(ts);
-    ts->method = c->method;
-    ts->beta = c->beta;
-    ts->scale = c->domain_scale_literal ? GT_KDOMAIN_SCALE_EIGENVALUE : GT_KDOMAIN_SCALE_STD;
-    ts->model_samples = c->model_samples;
-    if (c->gamma > 0) ts->dda_gamma = c->gamma;
-    ts->posterior_scale = c->posterior_scale;
-    ts->vd_every = c->vd_every;
-    ts->rembo_dim = c->rembo_dim;
-    ts->k_abs_max = c->k_abs_max;
-    ts->precheck = c->precheck ? 1 : 0;
-    ts->precheck_threshold = c->precheck_threshold;
-    ts->precheck_samples = c->precheck_samples;
-    ts->penalty = isnan(c->penalty) ? 0 : c->penalty; /* 0 = the initial policy's cost */
-    ts->penalty_floor = c->penalty_floor;
+    *ts = c->tuner;
     /* Every aborted episode costs the penalty: the journal keeps (J, cost), not the abort state,
      * and resume must tell the tuner exactly what the live session told it. */
     ts->abort_cost = GT_TUNER_ABORT_PENALTY;
-    ts->seed = c->seed;
 }
 
 static int setup_tuner(sess *s) {
@@ -103,19 +88,19 @@ static int setup_tuner(sess *s) {
     gt_calib_destroy(s->cal); /* the tuner keeps c, not the data */
     s->cal = NULL;
     if (!s->tu)
-        return fail(s, "%s: method %s: %s%s", c->path, gt_tuner_method_name(c->method), e,
+        return fail(s, "%s: method %s: %s%s", c->path, gt_tuner_method_name(c->tuner.method), e,
                     data && st == GT_E_DATA ? " (set [tuner] posterior_scale to fix c instead)" : "");
     gt_tuner_info ti;
     gt_tuner_get_info(s->tu, &ti);
     s->scale.present = 1;
     s->scale.c = ti.posterior_scale;
-    s->scale.source = c->posterior_scale > 0 ? JOURNAL_SCALE_FIXED
+    s->scale.source = c->tuner.posterior_scale > 0 ? JOURNAL_SCALE_FIXED
                       : ti.calibrated        ? JOURNAL_SCALE_CALIBRATED
                                              : JOURNAL_SCALE_NOT_CALIBRATABLE;
     s->scale.coverage = ti.calibrated ? ti.calib.coverage : NAN;
     if (ti.param_dim > JOURNAL_THETA_MAX)
         return fail(s, "method %s needs %d parameters, more than the journal holds (%d)",
-                    gt_tuner_method_name(c->method), ti.param_dim, JOURNAL_THETA_MAX);
+                    gt_tuner_method_name(c->tuner.method), ti.param_dim, JOURNAL_THETA_MAX);
     int D = c->nx * c->nu;
     double K0[GT_MAX_NX * GT_MAX_NU], A[GT_MAX_NX * GT_MAX_NX], B[GT_MAX_NX * GT_MAX_NU];
     gt_tuner_k_map(s->tu, K0);

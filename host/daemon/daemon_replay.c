@@ -153,7 +153,7 @@ int replay_open_journal(sess *s) {
     gt_tuner_info ti;
     gt_tuner_get_info(s->tu, &ti);
     h.dim = ti.d;
-    snprintf(h.method, sizeof h.method, "%s", gt_tuner_method_name(s->c->method));
+    snprintf(h.method, sizeof h.method, "%s", gt_tuner_method_name(s->c->tuner.method));
     char e[JOURNAL_ERR_MAX];
     if (journal_open(&s->j, s->c->journal, &h, e, sizeof e)) return fail(s, "%s", e);
     if (s->j.dropped_bytes && !s->o->quiet)

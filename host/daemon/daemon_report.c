@@ -61,7 +61,7 @@ void report_scale(sess *s, const gt_tuner_info *ti) {
     else
         fprintf(s->out, "not calibratable: %s gave no calibration data), coverage not measured",
                 c->sysid_log);
-    fprintf(s->out, "; search box beta=%g x c x the posterior's spread\n", c->beta);
+    fprintf(s->out, "; search box beta=%g x c x the posterior's spread\n", c->tuner.beta);
 }
 
 static double eta_ref(const sess *s) {

@@ -161,7 +161,7 @@ void prepare_acq(gt_bo *bo) {
     const int n = bo->n, d = bo->d;
     gt_acq_params &p = bo->acq;
     p.kind = bo->s.acq;
-    p.beta = bo->s.ucb_schedule == GT_BO_UCB_SRINIVAS ? gt_acq_srinivas_beta(n > 0 ? n : 1, d, bo->s.ucb_delta) : bo->s.ucb_beta;
+    p.beta = bo->s.adapt.ucb_schedule == GT_BO_UCB_SRINIVAS ? gt_acq_srinivas_beta(n > 0 ? n : 1, d, bo->s.ucb_delta) : bo->s.adapt.ucb_beta;
     p.xi = bo->s.acq_xi;
     p.y_best = INFINITY;
     if (p.kind != GT_ACQ_UCB) {  // incumbent: lowest posterior mean at the observations
@@ -177,6 +177,29 @@ void prepare_acq(gt_bo *bo) {
 
 extern "C" {
 
+void gt_bo_adapt_default(gt_bo_adapt *a) {
+    a->ucb_schedule = GT_BO_UCB_CONSTANT;
+    a->ucb_beta = GT_BO_DEFAULT_UCB_BETA;
+    a->refit_every = 1;
+    a->refit_full_every = GT_BO_DEFAULT_REFIT_FULL_EVERY;
+    a->dda_gamma = GT_BO_DEFAULT_DDA_GAMMA;
+    a->dda_cap = GT_BO_DEFAULT_DDA_CAP;
+    a->vd_period = 0;
+    a->flat_rel = GT_BO_DEFAULT_FLAT_REL;
+    a->flat_window = GT_BO_DEFAULT_FLAT_WINDOW;
+    a->flat_frac = GT_BO_DEFAULT_FLAT_FRAC;
+    a->flat_accel = GT_BO_DEFAULT_FLAT_ACCEL;
+    a->flat_dim_norm = GT_BO_DEFAULT_FLAT_DIM_NORM;
+    a->flat_gp = GT_BO_DEFAULT_FLAT_GP;
+    a->flat_gp_kappa = GT_BO_DEFAULT_FLAT_GP_KAPPA;
+    a->flat_gp_frac = GT_BO_DEFAULT_FLAT_GP_FRAC;
+    a->shrink_fails = GT_BO_DEFAULT_SHRINK_FAILS;
+    a->shrink_rel = GT_BO_DEFAULT_SHRINK_REL;
+    a->shrink_frac = GT_BO_DEFAULT_SHRINK_FRAC;
+    a->shrink_min = GT_BO_DEFAULT_SHRINK_MIN;
+    a->gp_ls_sqrt_dim = GT_BO_DEFAULT_GP_LS_SQRT_DIM;
+}
+
 void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     std::memset(s, 0, sizeof *s);
     s->dim = dim;
@@ -190,17 +213,13 @@ void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     s->domain = GT_BO_DDA;
     s->kernel = GT_GP_MATERN52_ARD;
     s->acq = GT_ACQ_UCB;
-    s->ucb_schedule = GT_BO_UCB_CONSTANT;
-    s->ucb_beta = GT_BO_DEFAULT_UCB_BETA;
     s->ucb_delta = GT_BO_DEFAULT_UCB_DELTA;
     s->acq_xi = 0.01;
     s->noise_sd = GT_GP_DEFAULT_NOISE_SD;
     s->noise_sd_min = GT_GP_DEFAULT_NOISE_SD_MIN;
     s->noise_sd_max = GT_GP_DEFAULT_NOISE_SD_MAX;
     s->log_cost = 1;
-    s->refit_every = 1;
     s->refit_evals = GT_BO_DEFAULT_REFIT_EVALS;
-    s->refit_full_every = GT_BO_DEFAULT_REFIT_FULL_EVERY;
     s->refit_full_evals = GT_BO_DEFAULT_REFIT_FULL_EVALS;
     s->refit_starts = GT_BO_DEFAULT_REFIT_STARTS;
     s->refit_warm = 1;
@@ -208,30 +227,9 @@ void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     s->acq_starts = GT_BO_DEFAULT_ACQ_STARTS;
     s->acq_candidates = GT_BO_DEFAULT_ACQ_CANDIDATES;
     s->acq_evals = GT_BO_DEFAULT_ACQ_EVALS;
-    s->dda_gamma = GT_BO_DEFAULT_DDA_GAMMA;
-    s->dda_cap = GT_BO_DEFAULT_DDA_CAP;
     s->dda_tol = GT_BO_DEFAULT_DDA_TOL;
-    s->dda_min = GT_BO_DEFAULT_DDA_MIN;
     s->gp_lengthscale = GT_GP_DEFAULT_LENGTHSCALE;
-    s->gp_ls_sqrt_dim = 0;
-    s->grow_successes = GT_BO_DEFAULT_GROW_SUCCESSES;
-    s->grow_frac = GT_BO_DEFAULT_GROW_FRAC;
-    s->grow_tol = GT_BO_DEFAULT_GROW_TOL;
-    s->grow_rel = GT_BO_DEFAULT_GROW_REL;
-    s->grow_agree = 1;
-    s->flat_rel = GT_BO_DEFAULT_FLAT_REL;
-    s->flat_window = GT_BO_DEFAULT_FLAT_WINDOW;
-    s->flat_frac = GT_BO_DEFAULT_FLAT_FRAC;
-    s->flat_accel = GT_BO_DEFAULT_FLAT_ACCEL;
-    s->flat_gp = GT_BO_DEFAULT_FLAT_GP;
-    s->flat_gp_kappa = GT_BO_DEFAULT_FLAT_GP_KAPPA;
-    s->flat_gp_frac = GT_BO_DEFAULT_FLAT_GP_FRAC;
-    s->flat_dim_norm = 0;
-    s->shrink_fails = GT_BO_DEFAULT_SHRINK_FAILS;
-    s->shrink_rel = GT_BO_DEFAULT_SHRINK_REL;
-    s->shrink_frac = GT_BO_DEFAULT_SHRINK_FRAC;
-    s->shrink_min = GT_BO_DEFAULT_SHRINK_MIN;
-    s->vd_period = 0;
+    gt_bo_adapt_default(&s->adapt);
     s->ubq_box_factor = GT_BO_DEFAULT_UBQ_BOX_FACTOR;
     s->param_dim = 0;
     s->map = GT_BO_MAP_IDENTITY;
@@ -248,44 +246,38 @@ gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why) {
     BAD(enum_int(s->domain) < GT_BO_VANILLA || enum_int(s->domain) > GT_BO_REMBO, "domain is not a gt_bo_domain");
     BAD(enum_int(s->kernel) != GT_GP_SE_ARD && enum_int(s->kernel) != GT_GP_MATERN52_ARD, "kernel is not a gt_gp_kernel");
     BAD(enum_int(s->acq) < GT_ACQ_UCB || enum_int(s->acq) > GT_ACQ_PI, "acq is not a gt_acq_kind");
-    BAD(enum_int(s->ucb_schedule) != GT_BO_UCB_CONSTANT && enum_int(s->ucb_schedule) != GT_BO_UCB_SRINIVAS, "ucb_schedule is not a gt_bo_ucb_schedule");
-    BAD(!(s->ucb_beta > 0) || !std::isfinite(s->ucb_beta), "ucb_beta must be positive and finite");
+    BAD(enum_int(s->adapt.ucb_schedule) != GT_BO_UCB_CONSTANT && enum_int(s->adapt.ucb_schedule) != GT_BO_UCB_SRINIVAS, "ucb_schedule is not a gt_bo_ucb_schedule");
+    BAD(!(s->adapt.ucb_beta > 0) || !std::isfinite(s->adapt.ucb_beta), "ucb_beta must be positive and finite");
     BAD(!(s->ucb_delta > 0 && s->ucb_delta < 1), "ucb_delta must lie in (0, 1)");
     BAD(!(s->acq_xi >= 0) || !std::isfinite(s->acq_xi), "acq_xi must be >= 0 and finite");
     BAD(!(s->noise_sd_min > 0) || !(s->noise_sd_max >= s->noise_sd_min) || !std::isfinite(s->noise_sd_max), "need 0 < noise_sd_min <= noise_sd_max finite");
     BAD(!(s->noise_sd >= s->noise_sd_min && s->noise_sd <= s->noise_sd_max), "noise_sd must lie in [noise_sd_min, noise_sd_max]");
     BAD(s->log_cost != 0 && s->log_cost != 1, "log_cost must be 0 or 1");
-    BAD(s->refit_every < 0 || s->refit_full_every < 0, "refit_every and refit_full_every must be >= 0");
+    BAD(s->adapt.refit_every < 0 || s->adapt.refit_full_every < 0, "refit_every and refit_full_every must be >= 0");
     BAD(s->refit_evals < 1 || s->refit_full_evals < 1, "refit_evals and refit_full_evals must be >= 1");
     BAD(s->refit_starts < 0 || s->refit_starts > GT_MAX_STARTS, "refit_starts must be in 0..GT_MAX_STARTS");
     BAD((s->refit_warm != 0 && s->refit_warm != 1) || (s->incremental != 0 && s->incremental != 1), "refit_warm and incremental must be 0 or 1");
     BAD(s->acq_starts < 1 || s->acq_starts > GT_MAX_STARTS, "acq_starts must be in 1..GT_MAX_STARTS");
     BAD(s->acq_candidates < 1 || s->acq_candidates > GT_BO_MAX_CANDIDATES, "acq_candidates must be in 1..GT_BO_MAX_CANDIDATES");
     BAD(s->acq_evals < 1, "acq_evals must be >= 1");
-    BAD(!(s->dda_gamma > 0) || !std::isfinite(s->dda_gamma), "dda_gamma must be positive and finite");
-    BAD(!(s->dda_cap > 0) || !std::isfinite(s->dda_cap), "dda_cap must be positive and finite");
+    BAD(!(s->adapt.dda_gamma > 0) || !std::isfinite(s->adapt.dda_gamma), "dda_gamma must be positive and finite");
+    BAD(!(s->adapt.dda_cap > 0) || !std::isfinite(s->adapt.dda_cap), "dda_cap must be positive and finite");
     BAD(!(s->dda_tol >= 0 && s->dda_tol < 0.5), "dda_tol must lie in [0, 0.5)");
-    BAD(!(s->dda_min >= 0) || !std::isfinite(s->dda_min), "dda_min must be >= 0 and finite");
-    BAD(s->grow_successes < 0, "grow_successes must be >= 0");
     BAD(!(s->gp_lengthscale > 0) || !std::isfinite(s->gp_lengthscale), "gp_lengthscale must be positive and finite");
-    BAD(s->gp_ls_sqrt_dim != 0 && s->gp_ls_sqrt_dim != 1, "gp_ls_sqrt_dim must be 0 or 1");
-    BAD(!(s->grow_frac > 0) || !std::isfinite(s->grow_frac), "grow_frac must be positive and finite");
-    BAD(!(s->grow_tol >= 0 && s->grow_tol < 0.5), "grow_tol must lie in [0, 0.5)");
-    BAD(!(s->grow_rel >= 0) || !std::isfinite(s->grow_rel), "grow_rel must be >= 0 and finite");
-    BAD(s->grow_agree != 0 && s->grow_agree != 1, "grow_agree must be 0 or 1");
-    BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
-    BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
-    BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be positive and finite");
-    BAD(!(s->flat_accel >= 1) || !std::isfinite(s->flat_accel), "flat_accel must be >= 1 and finite");
-    BAD(s->flat_gp != 0 && s->flat_gp != 1, "flat_gp must be 0 or 1");
-    BAD(!(s->flat_gp_kappa >= 0) || !std::isfinite(s->flat_gp_kappa), "flat_gp_kappa must be >= 0 and finite");
-    BAD(!(s->flat_gp_frac > 0) || !std::isfinite(s->flat_gp_frac), "flat_gp_frac must be > 0 and finite");
-    BAD(s->flat_dim_norm != 0 && s->flat_dim_norm != 1, "flat_dim_norm must be 0 or 1");
-    BAD(s->shrink_fails < 0, "shrink_fails must be >= 0");
-    BAD(!(s->shrink_rel >= 0) || !std::isfinite(s->shrink_rel), "shrink_rel must be >= 0 and finite");
-    BAD(!(s->shrink_frac > 0 && s->shrink_frac < 1), "shrink_frac must lie in (0, 1)");
-    BAD(!(s->shrink_min > 0 && s->shrink_min <= 1), "shrink_min must lie in (0, 1]");
-    BAD(s->vd_period < 0, "vd_period must be >= 0");
+    BAD(s->adapt.gp_ls_sqrt_dim != 0 && s->adapt.gp_ls_sqrt_dim != 1, "gp_ls_sqrt_dim must be 0 or 1");
+    BAD(!(s->adapt.flat_rel >= 0) || !std::isfinite(s->adapt.flat_rel), "flat_rel must be >= 0 and finite");
+    BAD(s->adapt.flat_window < 2 || s->adapt.flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
+    BAD(!(s->adapt.flat_frac > 0) || !std::isfinite(s->adapt.flat_frac), "flat_frac must be positive and finite");
+    BAD(!(s->adapt.flat_accel >= 1) || !std::isfinite(s->adapt.flat_accel), "flat_accel must be >= 1 and finite");
+    BAD(s->adapt.flat_gp != 0 && s->adapt.flat_gp != 1, "flat_gp must be 0 or 1");
+    BAD(!(s->adapt.flat_gp_kappa >= 0) || !std::isfinite(s->adapt.flat_gp_kappa), "flat_gp_kappa must be >= 0 and finite");
+    BAD(!(s->adapt.flat_gp_frac > 0) || !std::isfinite(s->adapt.flat_gp_frac), "flat_gp_frac must be > 0 and finite");
+    BAD(s->adapt.flat_dim_norm != 0 && s->adapt.flat_dim_norm != 1, "flat_dim_norm must be 0 or 1");
+    BAD(s->adapt.shrink_fails < 0, "shrink_fails must be >= 0");
+    BAD(!(s->adapt.shrink_rel >= 0) || !std::isfinite(s->adapt.shrink_rel), "shrink_rel must be >= 0 and finite");
+    BAD(!(s->adapt.shrink_frac > 0 && s->adapt.shrink_frac < 1), "shrink_frac must lie in (0, 1)");
+    BAD(!(s->adapt.shrink_min > 0 && s->adapt.shrink_min <= 1), "shrink_min must lie in (0, 1]");
+    BAD(s->adapt.vd_period < 0, "vd_period must be >= 0");
     BAD(!(s->ubq_box_factor >= 1) || !std::isfinite(s->ubq_box_factor), "ubq_box_factor must be >= 1 and finite");
     BAD(enum_int(s->map) != GT_BO_MAP_IDENTITY && enum_int(s->map) != GT_BO_MAP_AFFINE, "map is not a gt_bo_map");
 #undef BAD
@@ -336,7 +328,7 @@ gt_bo *gt_bo_create(const gt_bo_settings *s, gt_status *st) {
     gs.noise_sd = s->noise_sd;
     gs.noise_sd_min = s->noise_sd_min;
     gs.noise_sd_max = s->noise_sd_max;
-    gs.lengthscale = s->gp_lengthscale * (s->gp_ls_sqrt_dim ? std::sqrt((double)d) : 1.0);
+    gs.lengthscale = s->gp_lengthscale * (s->adapt.gp_ls_sqrt_dim ? std::sqrt((double)d) : 1.0);
     if (gs.lengthscale > gs.ls_max) gs.lengthscale = gs.ls_max;
     for (int k = 0; k < d; ++k) {
         double lo = s->lo[k], hi = s->hi[k];
@@ -428,9 +420,8 @@ gt_status observe(gt_bo *bo, const double *z, double J, bool failed) {
     bo->J[i] = J;
     if (i > 0) {
         const double jb = bo->J[bo->best], ab = std::fabs(jb);
-        bo->succ = J < jb - bo->s.grow_rel * ab ? bo->succ + 1 : 0;
-        bo->fails = failed || J > jb + bo->s.shrink_rel * ab ? bo->fails + 1 : 0;
-        if (J < jb - bo->s.flat_rel * ab) bo->flat_streak = 0;
+        bo->fails = failed || J > jb + bo->s.adapt.shrink_rel * ab ? bo->fails + 1 : 0;
+        if (J < jb - bo->s.adapt.flat_rel * ab) bo->flat_streak = 0;
     }
     if (i == 0 || J < bo->J[bo->best]) bo->best = i;
     bo->n = i + 1;
@@ -443,11 +434,11 @@ gt_status observe(gt_bo *bo, const double *z, double J, bool failed) {
         gt_rng_seed_stream(&rng, s.seed, 3 * (uint64_t)n);
         fs.warm_start = s.refit_warm;
         bool go = false;
-        if (s.refit_full_every > 0 && n % s.refit_full_every == 0) {
+        if (s.adapt.refit_full_every > 0 && n % s.adapt.refit_full_every == 0) {
             fs.random_starts = s.refit_starts;
             fs.max_evals = s.refit_full_evals;
             go = true;
-        } else if (s.refit_every > 0 && n % s.refit_every == 0) {
+        } else if (s.adapt.refit_every > 0 && n % s.adapt.refit_every == 0) {
             fs.random_starts = 0;
             fs.max_evals = s.refit_evals;
             go = true;

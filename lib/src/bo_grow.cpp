@@ -45,7 +45,7 @@ bool gp_flat(gt_bo *bo) {
     const int d = bo->d;
     double ym, ys;
     gt_gp_standardisation(bo->gp, &ym, &ys);  // μ, σ are standardised: tol in those units
-    const double tol = (s.log_cost ? std::log1p(s.flat_rel) : s.flat_rel * std::fabs(bo->J[bo->best])) / ys;
+    const double tol = (s.log_cost ? std::log1p(s.adapt.flat_rel) : s.adapt.flat_rel * std::fabs(bo->J[bo->best])) / ys;
     double top = -INFINITY, bot = INFINITY;
     const int ncorner = d <= 10 ? 1 << d : 0;
     const int total = s.acq_candidates + ncorner + 1;
@@ -64,7 +64,7 @@ bool gp_flat(gt_bo *bo) {
         }
         double mu, var;
         if (gt_gp_predict(bo->gp, bo->xs, &mu, &var, nullptr, nullptr) != GT_OK) return false;
-        const double w = s.flat_gp_kappa * std::sqrt(var > 0 ? var : 0);
+        const double w = s.adapt.flat_gp_kappa * std::sqrt(var > 0 ? var : 0);
         if (mu + w > top) top = mu + w;
         if (mu - w < bot) bot = mu - w;
     }
@@ -78,16 +78,16 @@ bool gp_flat(gt_bo *bo) {
 void grow_if_flat(gt_bo *bo) {
     const gt_bo_settings &s = bo->s;
     const int n = bo->n;
-    const bool by_costs = n - bo->flat_from >= s.flat_window &&
-                          gt_domain_costs_flat(bo->J + (n - s.flat_window), s.flat_window, s.flat_rel);
-    if (!by_costs && !(s.flat_gp && n > bo->flat_from && n > bo->d && gp_flat(bo))) return;
+    const bool by_costs = n - bo->flat_from >= s.adapt.flat_window &&
+                          gt_domain_costs_flat(bo->J + (n - s.adapt.flat_window), s.adapt.flat_window, s.adapt.flat_rel);
+    if (!by_costs && !(s.adapt.flat_gp && n > bo->flat_from && n > bo->d && gp_flat(bo))) return;
     double lo_old[DM], hi_old[DM];
     std::memcpy(lo_old, bo->lo, sizeof lo_old);
     std::memcpy(hi_old, bo->hi, sizeof hi_old);
     bo->flat_from = n;
     uint64_t ml, mh;
-    double frac = (by_costs ? s.flat_frac : s.flat_gp_frac) * std::pow(s.flat_accel, bo->flat_streak);
-    if (s.flat_dim_norm && bo->d > 2) frac = 0.5 * (std::pow(1 + 2 * frac, 2.0 / bo->d) - 1);
+    double frac = (by_costs ? s.adapt.flat_frac : s.adapt.flat_gp_frac) * std::pow(s.adapt.flat_accel, bo->flat_streak);
+    if (s.adapt.flat_dim_norm && bo->d > 2) frac = 0.5 * (std::pow(1 + 2 * frac, 2.0 / bo->d) - 1);
     if (gt_domain_expand(bo->d, bo->lo, bo->hi, frac, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
         push_event(bo, GT_BO_EVENT_GROW, lo_old, hi_old, ml, mh);
         renormalise(bo);
@@ -99,15 +99,15 @@ void grow_if_flat(gt_bo *bo) {
 // incumbent, never below shrink_min of its initial width. True when the box moved.
 bool shrink_if_failing(gt_bo *bo) {
     const gt_bo_settings &s = bo->s;
-    if (s.shrink_fails <= 0 || bo->fails < s.shrink_fails) return false;
+    if (s.adapt.shrink_fails <= 0 || bo->fails < s.adapt.shrink_fails) return false;
     if (s.domain != GT_BO_DDA && s.domain != GT_BO_VANILLA) return false;
     bo->fails = 0;
     double lo_old[DM], hi_old[DM], wmin[DM];
     std::memcpy(lo_old, bo->lo, sizeof lo_old);
     std::memcpy(hi_old, bo->hi, sizeof hi_old);
-    for (int k = 0; k < bo->d; ++k) wmin[k] = s.shrink_min * (s.hi[k] - s.lo[k]);
+    for (int k = 0; k < bo->d; ++k) wmin[k] = s.adapt.shrink_min * (s.hi[k] - s.lo[k]);
     uint64_t ml, mh;
-    if (gt_domain_contract(bo->d, bo->lo, bo->hi, bo->Z[bo->best], s.shrink_frac, wmin, &ml, &mh) == 0)
+    if (gt_domain_contract(bo->d, bo->lo, bo->hi, bo->Z[bo->best], s.adapt.shrink_frac, wmin, &ml, &mh) == 0)
         return false;
     push_event(bo, GT_BO_EVENT_SHRINK, lo_old, hi_old, ml, mh);
     renormalise(bo);
@@ -126,7 +126,7 @@ void grow_box(gt_bo *bo) {
     std::memcpy(lo_old, bo->lo, sizeof lo_old);
     std::memcpy(hi_old, bo->hi, sizeof hi_old);
     if (s.domain == GT_BO_VD) {
-        int period = s.vd_period ? s.vd_period : 3 * d;
+        int period = s.adapt.vd_period ? s.adapt.vd_period : 3 * d;
         if (n % period == 0 && gt_domain_vd(d, bo->lo, bo->hi, s.clamp_lo, s.clamp_hi) > 0) {
             uint64_t ml = 0, mh = 0;
             for (int k = 0; k < d; ++k) {
@@ -141,7 +141,7 @@ void grow_box(gt_bo *bo) {
         if (gt_gp_predict(bo->gp, bo->tstar, &mu, nullptr, dmu, nullptr) == GT_OK) {
             for (int k = 0; k < d; ++k) dmu[k] *= bo->hi[k] - bo->lo[k];  // ∂μ/∂u
             gt_gp_lengthscales(bo->gp, ls);
-            gt_dda_params p{s.dda_gamma, s.dda_cap, s.dda_tol, s.dda_min};
+            gt_dda_params p{s.adapt.dda_gamma, s.adapt.dda_cap, s.dda_tol};
             uint64_t ml, mh;
             if (gt_domain_dda(d, bo->lo, bo->hi, bo->tstar, dmu, ls, &p, s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
                 push_event(bo, GT_BO_EVENT_DDA, lo_old, hi_old, ml, mh);
@@ -149,23 +149,7 @@ void grow_box(gt_bo *bo) {
             }
         }
     }
-    if (s.domain == GT_BO_DDA && s.flat_rel > 0) grow_if_flat(bo);
-    if ((s.domain == GT_BO_DDA || s.domain == GT_BO_VANILLA) && s.grow_successes > 0 &&
-        bo->succ >= s.grow_successes) {
-        double lo2[DM], hi2[DM];
-        std::memcpy(lo2, bo->lo, sizeof lo2);
-        std::memcpy(hi2, bo->hi, sizeof hi2);
-        // Tested on the box θ* was found on (before this observation's DDA step); a flat GP's
-        // θ* sits at the incumbent, so it agrees there too.
-        uint64_t ml, mh;
-        if (gt_domain_grow_agreeing(d, bo->lo, bo->hi, lo_old, hi_old, bo->Z[bo->best],
-                                    s.grow_agree ? bo->tstar : nullptr, s.grow_frac, s.grow_tol,
-                                    s.clamp_lo, s.clamp_hi, &ml, &mh) > 0) {
-            push_event(bo, GT_BO_EVENT_GROW, lo2, hi2, ml, mh);
-            renormalise(bo);
-            bo->succ = 0;
-        }
-    }
+    if (s.domain == GT_BO_DDA && s.adapt.flat_rel > 0) grow_if_flat(bo);
 }
 
 }  // namespace gt_bo_detail

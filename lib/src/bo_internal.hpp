@@ -1,6 +1,5 @@
 // gt_bo's state, shared by bo.cpp (create, suggest, observe) and bo_grow.cpp (the box growth
-// rules applied after each observation: shrink on failures, VD, DDA, growth when flat, growth on
-// success).
+// rules applied after each observation: shrink on failures, VD, DDA, growth when flat).
 #ifndef GT_BO_INTERNAL_HPP
 #define GT_BO_INTERNAL_HPP
 
@@ -28,7 +27,6 @@ struct gt_bo {
     double Z[gt_bo_detail::NM][gt_bo_detail::DM]; // observations (search coordinates)
     double J[gt_bo_detail::NM];
     int best;
-    int succ;                       // consecutive successes (growth on success)
     int flat_from;                  // first observation after the last growth when flat or shrink
     int flat_streak;                // growths when flat in a row (no clear new best between)
     int fails;                      // consecutive failures (shrink on failures)
@@ -57,7 +55,7 @@ void push_event(gt_bo *bo, gt_bo_event_kind kind, const double *lo_old, const do
 // The GP's unit cube follows the box.
 void renormalise(gt_bo *bo);
 // After observation n (θ* found on the box before growth): shrink on failures, else VD / DDA,
-// then growth when flat and growth on success, as the settings ask; events queued.
+// then growth when flat, as the settings ask; events queued.
 void grow_box(gt_bo *bo);
 
 }  // namespace gt_bo_detail

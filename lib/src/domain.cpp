@@ -12,7 +12,6 @@ int gt_domain_dda(int d, double *lo, double *hi, const double *theta_star, const
     for (int i = 0; i < d; ++i) {
         double w = hi[i] - lo[i];
         double step = p->gamma * std::fabs(dmu_du[i]) * ls[i] * w;
-        if (step < p->min_step * w) step = p->min_step * w;
         if (step > p->cap * w) step = p->cap * w;
         if (!(step > 0)) continue;
         if (theta_star[i] <= lo[i] + p->tol * w) {
@@ -28,43 +27,6 @@ int gt_domain_dda(int d, double *lo, double *hi, const double *theta_star, const
     if (moved_lo) *moved_lo = ml;
     if (moved_hi) *moved_hi = mh;
     return moved;
-}
-
-int gt_domain_grow_faces(int d, double *lo, double *hi, const double *z, double frac, double tol,
-                         const double *clamp_lo, const double *clamp_hi, uint64_t *moved_lo,
-                         uint64_t *moved_hi) {
-    uint64_t ml = 0, mh = 0;
-    int moved = 0;
-    for (int i = 0; i < d; ++i) {
-        const double w = hi[i] - lo[i], step = frac * w;
-        if (!(step > 0)) continue;
-        if (z[i] <= lo[i] + tol * w) {
-            double nl = lo[i] - step;
-            if (clamp_lo && nl < clamp_lo[i]) nl = clamp_lo[i];
-            if (nl < lo[i]) { lo[i] = nl; ml |= (uint64_t)1 << i; ++moved; }
-        } else if (z[i] >= hi[i] - tol * w) {
-            double nh = hi[i] + step;
-            if (clamp_hi && nh > clamp_hi[i]) nh = clamp_hi[i];
-            if (nh > hi[i]) { hi[i] = nh; mh |= (uint64_t)1 << i; ++moved; }
-        }
-    }
-    if (moved_lo) *moved_lo = ml;
-    if (moved_hi) *moved_hi = mh;
-    return moved;
-}
-
-int gt_domain_grow_agreeing(int d, double *lo, double *hi, const double *ref_lo,
-                            const double *ref_hi, const double *z, const double *theta_star,
-                            double frac, double tol, const double *clamp_lo,
-                            const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi) {
-    double zc[64];  // z where both agree, the centre elsewhere (d <= 64: the face masks)
-    for (int k = 0; k < d; ++k) {
-        const double tl = tol * (ref_hi[k] - ref_lo[k]);
-        const bool low = z[k] <= ref_lo[k] + tl && (!theta_star || theta_star[k] <= ref_lo[k] + tl);
-        const bool high = z[k] >= ref_hi[k] - tl && (!theta_star || theta_star[k] >= ref_hi[k] - tl);
-        zc[k] = low ? lo[k] : high ? hi[k] : 0.5 * (lo[k] + hi[k]);
-    }
-    return gt_domain_grow_faces(d, lo, hi, zc, frac, 0.0, clamp_lo, clamp_hi, moved_lo, moved_hi);
 }
 
 int gt_domain_costs_flat(const double *J, int n, double rel) {

@@ -423,9 +423,7 @@ gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int step
         y = (run && !aborted) ? J : pen;
     } else {
         y = (run && !aborted) ? J : pen;
-        const bool extrap = t->s.abort_cost == GT_TUNER_ABORT_EXTRAPOLATE ||
-                            (t->s.abort_cost == GT_TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED && t->best_index < 0);
-        if (run && aborted && extrap) {
+        if (run && aborted && t->s.abort_cost == GT_TUNER_ABORT_EXTRAPOLATE) {
             double c = complete();
             if (std::isfinite(c)) y = std::fmax(pen, c);
         }
@@ -484,9 +482,6 @@ void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *i) {
     i->posterior_scale = t->post_scale;
     i->calibrated = t->calibrated;
     i->calib = t->calib;
-    i->learned_episodes = t->learned_eps;
-    i->learned_transitions = t->learned_tr;
-    i->learn_refused = t->learn_refused;
     double lo[GT_MAX_DIM], hi[GT_MAX_DIM];
     gt_bo_box(t->bo, lo, hi);
     if (t->s.method == GT_TUNER_REMBO) {

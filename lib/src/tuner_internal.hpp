@@ -56,13 +56,6 @@ struct gt_tuner {
     double best_K[gt_tuner_detail::MAXK];
     gt_bo_event evq[gt_tuner_detail::EVQ];
     int ev_head, ev_n;
-    // Episode learning (tuner_learn.cpp): the identifier's statistics, and the trial copy an
-    // episode is added to before it is kept.
-    bool has_sid;
-    gt_sysid sid, sid_try;
-    gt_sysid_post post_try;
-    int learned_eps, learn_refused;
-    long learned_tr;
     char msg[GT_TUNER_MESSAGE_CAP];
 };
 

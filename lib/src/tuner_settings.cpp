@@ -1,5 +1,9 @@
-// gt_tuner's settings (defaults, validation) and names (contract in gt_tuner.h).
+// gt_tuner's settings (defaults, the named table, validation) and names (contract in gt_tuner.h).
 #include <cctype>
+#include <cerrno>
+#include <climits>
+#include <cstddef>
+#include <cstdio>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -29,6 +33,168 @@ bool same_name(const char *a, const char *b) {
     return *a == *b;
 }
 
+// The named settings: one entry per field (vanilla_half aside), its range and the sentence that
+// names it when a value is outside. gt_tuner_settings_set, _get and _validate all read it.
+enum Kind { REAL, INT, SWITCH, U64, ENUM, METHOD };
+struct EnumName {
+    const char *name;
+    int value;
+};
+const EnumName SCALES[] = {{"std", GT_KDOMAIN_SCALE_STD}, {"eigenvalue", GT_KDOMAIN_SCALE_EIGENVALUE}, {nullptr, 0}};
+const EnumName BASES[] = {{"pca", GT_KDOMAIN_PCA}, {"indep", GT_KDOMAIN_INDEP}, {nullptr, 0}};
+const EnumName ABORTS[] = {{"penalty", GT_TUNER_ABORT_PENALTY}, {"extrapolate", GT_TUNER_ABORT_EXTRAPOLATE}, {nullptr, 0}};
+const EnumName UCBS[] = {{"constant", GT_BO_UCB_CONSTANT}, {"srinivas", GT_BO_UCB_SRINIVAS}, {nullptr, 0}};
+
+constexpr double INF = HUGE_VAL;
+struct Entry {
+    const char *name;
+    Kind kind;
+    size_t off;
+    double lo, hi;          // REAL, INT: the range
+    bool lo_open, hi_open;  // REAL: lo < v (else lo <= v), v < hi (else v <= hi)
+    bool inf_ok;            // REAL: +inf is a value (k_abs_max: no bound)
+    const EnumName *names;  // ENUM
+    const char *rule;       // why, when the value breaks the rule
+};
+
+#define OFF(f) offsetof(gt_tuner_settings, f)
+const Entry TABLE[] = {
+    {"method", METHOD, OFF(method), 0, 0, false, false, false, nullptr, "method is not a gt_tuner_method"},
+    {"beta", REAL, OFF(beta), 0, INF, true, true, false, nullptr, "beta must be > 0 and finite"},
+    {"scale", ENUM, OFF(scale), 0, 0, false, false, false, SCALES, "scale must be std or eigenvalue"},
+    {"model_samples", INT, OFF(model_samples), 2, GT_MAX_K_SAMPLES, false, false, false, nullptr, "model_samples must be in 2..GT_MAX_K_SAMPLES"},
+    {"base_domain", ENUM, OFF(base_domain), 0, 0, false, false, false, BASES, "base_domain must be pca or indep"},
+    {"rembo_dim", INT, OFF(rembo_dim), 1, GT_MAX_DIM, false, false, false, nullptr, "rembo_dim must be in 1..GT_MAX_DIM"},
+    {"ab_beta", REAL, OFF(ab_beta), -INF, INF, true, true, false, nullptr, "ab_beta must be finite"},
+    {"qr_decades", REAL, OFF(qr_decades), -INF, INF, true, true, false, nullptr, "qr_decades must be finite"},
+    {"vanilla_rel", REAL, OFF(vanilla_rel), 0, INF, true, true, false, nullptr, "vanilla_rel must be > 0 and finite"},
+    {"k_abs_max", REAL, OFF(k_abs_max), 0, INF, true, false, true, nullptr, "k_abs_max must be > 0 (inf = no bound)"},
+    {"precheck", SWITCH, OFF(precheck), 0, 1, false, false, false, nullptr, "precheck must be 0 or 1"},
+    {"precheck_threshold", REAL, OFF(precheck_threshold), 0, 1, false, false, false, nullptr, "precheck_threshold must be in [0, 1]"},
+    {"precheck_samples", INT, OFF(precheck_samples), 1, GT_TUNER_MAX_PRECHECK_SAMPLES, false, false, false, nullptr, "precheck_samples must be in 1..GT_TUNER_MAX_PRECHECK_SAMPLES"},
+    {"precheck_filter_hz", REAL, OFF(precheck_filter_hz), 0, INF, false, true, false, nullptr, "precheck_filter_hz must be >= 0 and finite"},
+    {"precheck_dt", REAL, OFF(precheck_dt), 0, INF, false, true, false, nullptr, "precheck_dt must be >= 0 and finite"},
+    {"penalty", REAL, OFF(penalty), 0, INF, false, true, false, nullptr, "penalty must be > 0, or 0 (initial: the initial policy's cost)"},
+    {"abort_cost", ENUM, OFF(abort_cost), 0, 0, false, false, false, ABORTS, "abort_cost must be penalty or extrapolate"},
+    {"penalty_floor", REAL, OFF(penalty_floor), 0, INF, false, true, false, nullptr, "penalty_floor must be >= 0 and finite"},
+    {"posterior_scale", REAL, OFF(posterior_scale), 0, INF, false, true, false, nullptr, "posterior_scale must be >= 0 and finite (0: calibrate)"},
+    {"calib_folds", INT, OFF(calib.folds), 2, GT_CALIB_MAX_FOLDS, false, false, false, nullptr, "calib_folds must be in 2..GT_CALIB_MAX_FOLDS"},
+    {"calib_horizon", INT, OFF(calib.horizon), 1, GT_CALIB_MAX_HORIZON, false, false, false, nullptr, "calib_horizon must be in 1..GT_CALIB_MAX_HORIZON"},
+    {"calib_coverage", REAL, OFF(calib.coverage), 0, 1, true, true, false, nullptr, "calib_coverage must lie in (0, 1)"},
+    {"calib_marginal", SWITCH, OFF(calib.marginal), 0, 1, false, false, false, nullptr, "calib_marginal must be 0 or 1"},
+    {"shrink_penalty", SWITCH, OFF(shrink_penalty), 0, 1, false, false, false, nullptr, "shrink_penalty must be 0 or 1"},
+    {"risk_max", REAL, OFF(risk_max), 0, 1, false, true, false, nullptr, "risk_max must lie in [0, 1)"},
+    {"ucb_schedule", ENUM, OFF(adapt.ucb_schedule), 0, 0, false, false, false, UCBS, "ucb_schedule must be constant or srinivas"},
+    {"ucb_beta", REAL, OFF(adapt.ucb_beta), 0, INF, true, true, false, nullptr, "ucb_beta must be > 0 and finite"},
+    {"refit_every", INT, OFF(adapt.refit_every), 0, INT_MAX, false, false, false, nullptr, "refit_every must be >= 0"},
+    {"refit_full_every", INT, OFF(adapt.refit_full_every), 0, INT_MAX, false, false, false, nullptr, "refit_full_every must be >= 0"},
+    {"dda_gamma", REAL, OFF(adapt.dda_gamma), 0, INF, true, true, false, nullptr, "dda_gamma must be > 0 and finite"},
+    {"dda_cap", REAL, OFF(adapt.dda_cap), 0, INF, true, true, false, nullptr, "dda_cap must be > 0 and finite"},
+    {"vd_period", INT, OFF(adapt.vd_period), 0, INT_MAX, false, false, false, nullptr, "vd_period must be >= 0"},
+    {"flat_rel", REAL, OFF(adapt.flat_rel), 0, INF, false, true, false, nullptr, "flat_rel must be >= 0 and finite"},
+    {"flat_window", INT, OFF(adapt.flat_window), 2, GT_MAX_OBS, false, false, false, nullptr, "flat_window must be in 2..GT_MAX_OBS"},
+    {"flat_frac", REAL, OFF(adapt.flat_frac), 0, INF, true, true, false, nullptr, "flat_frac must be > 0 and finite"},
+    {"flat_accel", REAL, OFF(adapt.flat_accel), 1, INF, false, true, false, nullptr, "flat_accel must be >= 1 and finite"},
+    {"flat_dim_norm", SWITCH, OFF(adapt.flat_dim_norm), 0, 1, false, false, false, nullptr, "flat_dim_norm must be 0 or 1"},
+    {"flat_gp", SWITCH, OFF(adapt.flat_gp), 0, 1, false, false, false, nullptr, "flat_gp must be 0 or 1"},
+    {"flat_gp_kappa", REAL, OFF(adapt.flat_gp_kappa), 0, INF, false, true, false, nullptr, "flat_gp_kappa must be >= 0 and finite"},
+    {"flat_gp_frac", REAL, OFF(adapt.flat_gp_frac), 0, INF, true, true, false, nullptr, "flat_gp_frac must be > 0 and finite"},
+    {"shrink_fails", INT, OFF(adapt.shrink_fails), 0, INT_MAX, false, false, false, nullptr, "shrink_fails must be >= 0"},
+    {"shrink_rel", REAL, OFF(adapt.shrink_rel), 0, INF, false, true, false, nullptr, "shrink_rel must be >= 0 and finite"},
+    {"shrink_frac", REAL, OFF(adapt.shrink_frac), 0, 1, true, true, false, nullptr, "shrink_frac must lie in (0, 1)"},
+    {"shrink_min", REAL, OFF(adapt.shrink_min), 0, 1, true, false, false, nullptr, "shrink_min must lie in (0, 1]"},
+    {"gp_ls_sqrt_dim", SWITCH, OFF(adapt.gp_ls_sqrt_dim), 0, 1, false, false, false, nullptr, "gp_ls_sqrt_dim must be 0 or 1"},
+    {"seed", U64, OFF(seed), 0, 0, false, false, false, nullptr, "seed must be an unsigned 64-bit integer"},
+};
+#undef OFF
+constexpr int NTABLE = (int)(sizeof TABLE / sizeof TABLE[0]);
+
+const Entry *find(const char *name) {
+    if (!name) return nullptr;
+    for (const Entry &e : TABLE)
+        if (!std::strcmp(e.name, name)) return &e;
+    return nullptr;
+}
+
+double &real_at(gt_tuner_settings *s, const Entry &e) { return *reinterpret_cast<double *>(reinterpret_cast<char *>(s) + e.off); }
+int &int_at(gt_tuner_settings *s, const Entry &e) { return *reinterpret_cast<int *>(reinterpret_cast<char *>(s) + e.off); }
+uint64_t &u64_at(gt_tuner_settings *s, const Entry &e) { return *reinterpret_cast<uint64_t *>(reinterpret_cast<char *>(s) + e.off); }
+static_assert(sizeof(gt_tuner_method) == sizeof(int) && sizeof(gt_kdomain_scale) == sizeof(int) &&
+              sizeof(gt_kdomain_kind) == sizeof(int) && sizeof(gt_tuner_abort_cost) == sizeof(int) &&
+              sizeof(gt_bo_ucb_schedule) == sizeof(int), "enum settings are read as int");
+
+// GT_OK, GT_E_NOT_FINITE (a NaN or a forbidden infinity) or GT_E_INVALID_ARG (outside the rule).
+gt_status check(const gt_tuner_settings *cs, const Entry &e) {
+    gt_tuner_settings *s = const_cast<gt_tuner_settings *>(cs);
+    switch (e.kind) {
+    case REAL: {
+        const double v = real_at(s, e);
+        if (std::isnan(v) || (std::isinf(v) && !(e.inf_ok && v > 0))) return GT_E_NOT_FINITE;
+        const bool lo_ok = e.lo_open ? v > e.lo : v >= e.lo, hi_ok = std::isinf(v) || (e.hi_open ? v < e.hi : v <= e.hi);
+        return lo_ok && hi_ok ? GT_OK : GT_E_INVALID_ARG;
+    }
+    case INT: case SWITCH: {
+        const int v = int_at(s, e);
+        return v >= e.lo && v <= e.hi ? GT_OK : GT_E_INVALID_ARG;
+    }
+    case ENUM: {
+        const int v = int_at(s, e);
+        for (const EnumName *n = e.names; n->name; ++n)
+            if (n->value == v) return GT_OK;
+        return GT_E_INVALID_ARG;
+    }
+    case METHOD: {
+        const int v = int_at(s, e);
+        return v >= 0 && v < GT_TUNER_METHOD_COUNT ? GT_OK : GT_E_INVALID_ARG;
+    }
+    case U64: return GT_OK;
+    }
+    return GT_E_INVALID_ARG;
+}
+
+// Parses text into e's field of s; false when it is not a value of e's kind.
+bool parse(gt_tuner_settings *s, const Entry &e, const char *v) {
+    char *end;
+    errno = 0;
+    switch (e.kind) {
+    case REAL: {
+        if (e.off == offsetof(gt_tuner_settings, penalty) && !std::strcmp(v, "initial")) { real_at(s, e) = 0; return true; }
+        const double x = std::strtod(v, &end);
+        if (end == v || *end || (errno && std::isfinite(x))) return false;
+        real_at(s, e) = x;
+        return true;
+    }
+    case INT: {
+        const long x = std::strtol(v, &end, 10);
+        if (end == v || *end || errno || x < INT_MIN || x > INT_MAX) return false;
+        int_at(s, e) = (int)x;
+        return true;
+    }
+    case SWITCH: {
+        static const char *const yes[] = {"1", "true", "yes", "on"}, *const no[] = {"0", "false", "no", "off"};
+        for (int i = 0; i < 4; ++i) {
+            if (same_name(v, yes[i])) { int_at(s, e) = 1; return true; }
+            if (same_name(v, no[i])) { int_at(s, e) = 0; return true; }
+        }
+        return false;
+    }
+    case U64: {
+        if (*v == '-') return false;
+        const unsigned long long x = std::strtoull(v, &end, 0);
+        if (end == v || *end || errno) return false;
+        u64_at(s, e) = (uint64_t)x;
+        return true;
+    }
+    case ENUM:
+        for (const EnumName *n = e.names; n->name; ++n)
+            if (same_name(v, n->name)) { int_at(s, e) = n->value; return true; }
+        return false;
+    case METHOD:
+        return gt_tuner_method_parse(v, &s->method, &s->rembo_dim) == 0;
+    }
+    return false;
+}
+
 }  // namespace
 
 extern "C" {
@@ -40,134 +206,88 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->scale = GT_KDOMAIN_SCALE_STD;
     s->model_samples = GT_TUNER_DEFAULT_MODEL_SAMPLES;
     s->base_domain = GT_KDOMAIN_PCA;
-    s->dda_gamma = GT_TUNER_DEFAULT_DDA_GAMMA;
-    s->dda_cap = GT_TUNER_DEFAULT_DDA_CAP;
-    s->vd_every = 0;
     s->rembo_dim = GT_TUNER_DEFAULT_REMBO_DIM;
-    s->ab_beta = 0;
-    s->qr_decades = 0;
     s->vanilla_rel = GT_TUNER_DEFAULT_VANILLA_REL;
-    s->ucb_schedule = GT_BO_UCB_CONSTANT;
-    s->ucb_beta = GT_TUNER_DEFAULT_UCB_BETA;
-    s->refit_every = 1;
-    s->refit_full_every = GT_TUNER_DEFAULT_REFIT_FULL_EVERY;
     s->k_abs_max = GT_TUNER_DEFAULT_K_ABS_MAX;
-    s->precheck = GT_TUNER_DEFAULT_PRECHECK;
+    s->precheck = 1;
     s->precheck_threshold = GT_TUNER_DEFAULT_PRECHECK_THRESHOLD;
     s->precheck_samples = GT_TUNER_DEFAULT_PRECHECK_SAMPLES;
-    s->precheck_filter_hz = GT_TUNER_DEFAULT_PRECHECK_FILTER_HZ;
-    s->precheck_dt = 0;
-    s->penalty = 0;
-    s->abort_cost = GT_TUNER_DEFAULT_ABORT_COST;
-    s->penalty_floor = GT_TUNER_DEFAULT_PENALTY_FLOOR;
-    s->posterior_scale = GT_TUNER_DEFAULT_POSTERIOR_SCALE;
-    s->calib_inflate = GT_TUNER_DEFAULT_CALIB_INFLATE;
-    s->precheck_calibrated = GT_TUNER_DEFAULT_PRECHECK_CALIBRATED;
+    s->abort_cost = GT_TUNER_ABORT_PENALTY;
     gt_calib_settings_default(&s->calib);
-    s->dda_min = GT_TUNER_DEFAULT_DDA_MIN;
-    s->grow_successes = GT_TUNER_DEFAULT_GROW_SUCCESSES;
-    s->grow_frac = GT_TUNER_DEFAULT_GROW_FRAC;
-    s->grow_agree = 1;
-    s->ls_sqrt_dim = GT_TUNER_DEFAULT_LS_SQRT_DIM;
-    s->flat_rel = GT_TUNER_DEFAULT_FLAT_REL;
-    s->flat_window = GT_TUNER_DEFAULT_FLAT_WINDOW;
-    s->flat_frac = GT_TUNER_DEFAULT_FLAT_FRAC;
-    s->learn = GT_TUNER_DEFAULT_LEARN;
-    s->flat_accel = GT_TUNER_DEFAULT_FLAT_ACCEL;
-    s->flat_dim_norm = GT_TUNER_DEFAULT_FLAT_DIM_NORM;
-    s->flat_gp = GT_TUNER_DEFAULT_FLAT_GP;
-    s->flat_gp_kappa = GT_TUNER_DEFAULT_FLAT_GP_KAPPA;
-    s->flat_gp_frac = GT_TUNER_DEFAULT_FLAT_GP_FRAC;
-    s->shrink_fails = GT_TUNER_DEFAULT_SHRINK_FAILS;
-    s->shrink_rel = GT_TUNER_DEFAULT_SHRINK_REL;
-    s->shrink_frac = GT_TUNER_DEFAULT_SHRINK_FRAC;
-    s->shrink_min = GT_TUNER_DEFAULT_SHRINK_MIN;
-    s->shrink_penalty = GT_TUNER_DEFAULT_SHRINK_PENALTY;
+    s->shrink_penalty = 1;
     s->risk_max = GT_TUNER_DEFAULT_RISK_MAX;
+    gt_bo_adapt_default(&s->adapt);
     s->seed = 1;
 }
 
 void gt_tuner_settings_paper(gt_tuner_settings *s) {
     s->posterior_scale = 1;
     s->beta = GT_TUNER_PAPER_BETA;
-    s->dda_min = 0;
-    s->grow_successes = 0;
-    s->flat_rel = 0;
-    s->flat_accel = 1;
-    s->flat_gp = 0;
-    s->shrink_fails = 0;
+    s->adapt.flat_rel = 0;
+    s->adapt.flat_accel = 1;
+    s->adapt.flat_gp = 0;
+    s->adapt.shrink_fails = 0;
     s->risk_max = 0;
-    s->ls_sqrt_dim = 0;
-    s->learn = 0;
+    s->adapt.gp_ls_sqrt_dim = 0;
 }
 
 gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why) {
     const char *w = nullptr;
-    gt_status st = GT_E_INVALID_ARG;
-#define BAD(cond, text) do { if (!w && (cond)) w = text; } while (0)
-    BAD(!s, "settings is NULL");
-    if (!w) {
-        if (!std::isfinite(s->beta) || !std::isfinite(s->dda_gamma) || !std::isfinite(s->dda_cap) ||
-            !std::isfinite(s->ucb_beta) || !std::isfinite(s->precheck_threshold) ||
-            !std::isfinite(s->vanilla_rel) || std::isnan(s->k_abs_max) || !std::isfinite(s->penalty) ||
-            !std::isfinite(s->ab_beta) || !std::isfinite(s->qr_decades) || !std::isfinite(s->penalty_floor) ||
-            !std::isfinite(s->precheck_filter_hz) || !std::isfinite(s->precheck_dt)) {
-            w = "a real-valued setting is NaN or infinite";
-            st = GT_E_NOT_FINITE;
-        }
-        BAD(s->method < 0 || s->method >= GT_TUNER_METHOD_COUNT, "method is not a gt_tuner_method");
-        BAD(!(s->beta > 0), "beta must be > 0");
-        BAD(s->scale != GT_KDOMAIN_SCALE_STD && s->scale != GT_KDOMAIN_SCALE_EIGENVALUE, "scale is not a gt_kdomain_scale");
-        BAD(s->model_samples < 2 || s->model_samples > GT_MAX_K_SAMPLES, "model_samples must be in 2..GT_MAX_K_SAMPLES");
-        BAD(s->base_domain != GT_KDOMAIN_INDEP && s->base_domain != GT_KDOMAIN_PCA, "base_domain is not a gt_kdomain_kind");
-        BAD(!(s->dda_gamma > 0), "dda_gamma must be > 0");
-        BAD(!(s->dda_cap > 0), "dda_cap must be > 0");
-        BAD(s->vd_every < 0, "vd_every must be >= 0");
-        BAD(s->rembo_dim < 1 || s->rembo_dim > GT_MAX_DIM, "rembo_dim must be in 1..GT_MAX_DIM");
-        BAD(!(s->vanilla_rel > 0), "vanilla_rel must be > 0");
-        for (int i = 0; i < GT_KDOMAIN_MAX_D && !w; ++i)
-            BAD(!(s->vanilla_half[i] >= 0) || !std::isfinite(s->vanilla_half[i]), "vanilla_half entries must be finite and >= 0");
-        BAD(s->ucb_schedule != GT_BO_UCB_CONSTANT && s->ucb_schedule != GT_BO_UCB_SRINIVAS, "ucb_schedule is not a gt_bo_ucb_schedule");
-        BAD(!(s->ucb_beta > 0), "ucb_beta must be > 0");
-        BAD(s->refit_every < 0 || s->refit_full_every < 0, "refit_every and refit_full_every must be >= 0");
-        BAD(!(s->k_abs_max > 0), "k_abs_max must be > 0 (inf = no bound)");
-        BAD(s->penalty_floor < 0, "penalty_floor must be >= 0");
-        BAD(s->abort_cost < GT_TUNER_ABORT_PENALTY || s->abort_cost > GT_TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED, "abort_cost is not a gt_tuner_abort_cost");
-        BAD(s->precheck != 0 && s->precheck != 1, "precheck must be 0 or 1");
-        BAD(!(s->precheck_threshold >= 0 && s->precheck_threshold <= 1), "precheck_threshold must be in [0, 1]");
-        BAD(s->precheck_samples < 1 || s->precheck_samples > GT_TUNER_MAX_PRECHECK_SAMPLES, "precheck_samples must be in 1..GT_TUNER_MAX_PRECHECK_SAMPLES");
-        BAD(s->precheck_filter_hz < 0, "precheck_filter_hz must be >= 0");
-        BAD(s->precheck_filter_hz > 0 && !(s->precheck_dt > 0), "precheck_dt must be > 0 when precheck_filter_hz > 0");
-        BAD(!(s->posterior_scale >= 0) || !std::isfinite(s->posterior_scale), "posterior_scale must be 0 (calibrate) or > 0");
-        BAD(s->calib_inflate != 0 && s->calib_inflate != 1, "calib_inflate must be 0 or 1");
-        BAD(s->precheck_calibrated != 0 && s->precheck_calibrated != 1, "precheck_calibrated must be 0 or 1");
-        BAD(!(s->dda_min >= 0) || !std::isfinite(s->dda_min), "dda_min must be >= 0 and finite");
-        BAD(s->grow_successes < 0, "grow_successes must be >= 0");
-        BAD(!(s->grow_frac > 0) || !std::isfinite(s->grow_frac), "grow_frac must be > 0 and finite");
-        BAD(s->grow_agree != 0 && s->grow_agree != 1, "grow_agree must be 0 or 1");
-        BAD(s->ls_sqrt_dim != 0 && s->ls_sqrt_dim != 1, "ls_sqrt_dim must be 0 or 1");
-        BAD(!(s->flat_rel >= 0) || !std::isfinite(s->flat_rel), "flat_rel must be >= 0 and finite");
-        BAD(s->flat_window < 2 || s->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
-        BAD(!(s->flat_frac > 0) || !std::isfinite(s->flat_frac), "flat_frac must be > 0 and finite");
-        BAD(s->learn != 0 && s->learn != 1, "learn must be 0 or 1");
-        BAD(!(s->flat_accel >= 1) || !std::isfinite(s->flat_accel), "flat_accel must be >= 1 and finite");
-        BAD(s->flat_dim_norm != 0 && s->flat_dim_norm != 1, "flat_dim_norm must be 0 or 1");
-        BAD(s->flat_gp != 0 && s->flat_gp != 1, "flat_gp must be 0 or 1");
-        BAD(!(s->flat_gp_kappa >= 0) || !std::isfinite(s->flat_gp_kappa), "flat_gp_kappa must be >= 0 and finite");
-        BAD(!(s->flat_gp_frac > 0) || !std::isfinite(s->flat_gp_frac), "flat_gp_frac must be > 0 and finite");
-        BAD(s->shrink_fails < 0, "shrink_fails must be >= 0");
-        BAD(!(s->shrink_rel >= 0) || !std::isfinite(s->shrink_rel), "shrink_rel must be >= 0 and finite");
-        BAD(!(s->shrink_frac > 0 && s->shrink_frac < 1), "shrink_frac must lie in (0, 1)");
-        BAD(!(s->shrink_min > 0 && s->shrink_min <= 1), "shrink_min must lie in (0, 1]");
-        BAD(s->shrink_penalty != 0 && s->shrink_penalty != 1, "shrink_penalty must be 0 or 1");
-        BAD(!(s->risk_max >= 0 && s->risk_max < 1), "risk_max must lie in [0, 1)");
-        const char *cw = nullptr;
-        BAD(gt_calib_settings_validate(&s->calib, &cw) != GT_OK, "calib settings are invalid (gt_calib_settings_validate)");
-    }
-#undef BAD
+    gt_status st = GT_OK;
+    if (!s) w = "settings is NULL", st = GT_E_INVALID_ARG;
+    for (int i = 0; i < NTABLE && !w; ++i)
+        if ((st = check(s, TABLE[i])) != GT_OK) w = TABLE[i].rule;
+    for (int i = 0; i < GT_KDOMAIN_MAX_D && !w; ++i)
+        if (!(s->vanilla_half[i] >= 0) || !std::isfinite(s->vanilla_half[i]))
+            w = "vanilla_half entries must be finite and >= 0", st = GT_E_INVALID_ARG;
+    if (!w && s->precheck_filter_hz > 0 && !(s->precheck_dt > 0))
+        w = "precheck_dt must be > 0 when precheck_filter_hz > 0", st = GT_E_INVALID_ARG;
+    const char *cw = nullptr;
+    if (!w && gt_calib_settings_validate(&s->calib, &cw) != GT_OK)
+        w = "calib settings are invalid (gt_calib_settings_validate)", st = GT_E_INVALID_ARG;
     if (why) *why = w;
     return w ? st : GT_OK;
 }
+
+gt_status gt_tuner_settings_set(gt_tuner_settings *s, const char *name, const char *value,
+                                const char **why) {
+    const Entry *e = find(name);
+    const char *w = nullptr;
+    gt_tuner_settings t;
+    if (!s || !value) w = "settings or value is NULL";
+    else if (!e) w = "unknown setting";
+    else {
+        t = *s;
+        if (!parse(&t, *e, value) || check(&t, *e) != GT_OK) w = e->rule;
+    }
+    if (why) *why = w;
+    if (w) return GT_E_INVALID_ARG;
+    *s = t;
+    return GT_OK;
+}
+
+int gt_tuner_settings_get(const gt_tuner_settings *cs, const char *name, char *buf, size_t cap) {
+    const Entry *e = find(name);
+    if (!e || !cs) return -1;
+    gt_tuner_settings *s = const_cast<gt_tuner_settings *>(cs);
+    const char *text = nullptr;
+    char num[64];
+    switch (e->kind) {
+    case REAL: std::snprintf(num, sizeof num, "%.17g", real_at(s, *e)); break;
+    case INT: case SWITCH: std::snprintf(num, sizeof num, "%d", int_at(s, *e)); break;
+    case U64: std::snprintf(num, sizeof num, "%llu", (unsigned long long)u64_at(s, *e)); break;
+    case ENUM:
+        text = "unknown";
+        for (const EnumName *n = e->names; n->name; ++n)
+            if (n->value == int_at(s, *e)) text = n->name;
+        break;
+    case METHOD: text = gt_tuner_method_name(s->method); break;
+    }
+    return std::snprintf(buf, cap, "%s", text ? text : num);
+}
+
+const char *gt_tuner_settings_name(int i) { return i >= 0 && i < NTABLE ? TABLE[i].name : nullptr; }
+
 
 const char *gt_tuner_method_name(gt_tuner_method m) {
     return (m >= 0 && m < GT_TUNER_METHOD_COUNT) ? NAMES[m] : "unknown";

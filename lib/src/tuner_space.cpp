@@ -23,12 +23,10 @@ gt_status bo_of_kdomain(gt_tuner *t, const gt_sysid_post *post, const double *Q,
     gt_kdomain_settings ks;
     gt_kdomain_settings_default(&ks);
     ks.n_samples = s->model_samples;
-    ks.beta = s->calib_inflate ? s->beta : s->beta * t->post_scale;  // half-widths × c
+    ks.beta = s->beta * t->post_scale;  // half-widths × c
     ks.scale = s->scale;
     ks.seed = stream_seed(s->seed, STREAM_KDOMAIN);
-    gt_calib_sampler inflated{post, t->post_scale};
-    st = s->calib_inflate ? gt_kdomain_build(&t->kd, t->nx, t->nu, gt_calib_sampler_fn, &inflated, Q, R, &ks)
-                          : gt_kdomain_build_from_posterior(&t->kd, post, Q, R, &ks);
+    st = gt_kdomain_build_from_posterior(&t->kd, post, Q, R, &ks);
     if (st != GT_OK) {
         std::snprintf(buf, sizeof buf, "domain selection: %.200s", t->kd.message);
         return st;
@@ -122,32 +120,11 @@ gt_status bo_of_policy(gt_tuner *t, const gt_sysid_post *post, const double *A, 
     return GT_OK;
 }
 
-// The tuner's settings that gt_bo takes over unchanged, whatever the method.
+// The tuner's adaptation settings go to gt_bo whole, whatever the method (shrink on failures on
+// DDA boxes only: fixed boxes stay fixed).
 void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b) {
-    b->ucb_schedule = s->ucb_schedule;
-    b->ucb_beta = s->ucb_beta;
-    b->refit_every = s->refit_every;
-    b->refit_full_every = s->refit_full_every;
-    b->dda_gamma = s->dda_gamma;
-    b->dda_cap = s->dda_cap;
-    b->vd_period = s->vd_every;
-    b->dda_min = s->dda_min;
-    b->grow_successes = s->grow_successes;
-    b->grow_frac = s->grow_frac;
-    b->grow_agree = s->grow_agree;
-    b->flat_rel = s->flat_rel;
-    b->flat_window = s->flat_window;
-    b->flat_frac = s->flat_frac;
-    b->flat_accel = s->flat_accel;
-    b->flat_gp = s->flat_gp;
-    b->flat_gp_kappa = s->flat_gp_kappa;
-    b->flat_gp_frac = s->flat_gp_frac;
-    b->flat_dim_norm = s->flat_dim_norm;
-    b->shrink_fails = b->domain == GT_BO_DDA ? s->shrink_fails : 0;  // fixed boxes stay fixed
-    b->shrink_rel = s->shrink_rel;
-    b->shrink_frac = s->shrink_frac;
-    b->shrink_min = s->shrink_min;
-    b->gp_ls_sqrt_dim = s->ls_sqrt_dim;
+    b->adapt = s->adapt;
+    if (b->domain != GT_BO_DDA) b->adapt.shrink_fails = 0;
     b->seed = stream_seed(s->seed, STREAM_BO);
 }
 
@@ -157,10 +134,7 @@ void draw_precheck_models(gt_tuner *t, const gt_sysid_post *post) {
     if (!t->npre) return;
     gt_rng r;
     gt_rng_seed_stream(&r, t->s.seed, STREAM_PRECHECK);
-    for (int i = 0; i < t->npre; ++i) {
-        if (t->s.precheck_calibrated) gt_calib_sample(post, t->post_scale, &r, t->preA[i], t->preB[i]);
-        else gt_sysid_sample(post, &r, t->preA[i], t->preB[i], nullptr);
-    }
+    for (int i = 0; i < t->npre; ++i) gt_sysid_sample(post, &r, t->preA[i], t->preB[i], nullptr);
 }
 
 namespace {
@@ -187,7 +161,7 @@ void cut_by_risk(gt_tuner *t, gt_bo_settings *b) {
     for (int i = 0; i < d; ++i) h[i] = 0.5 * (b->hi[i] - b->lo[i]);  // the box is [−h, h]
     // Floor: shrink_min of the box, or the paper's box (β = GT_TUNER_PAPER_BETA, c = 1) when
     // the calibrated box is wider than β / shrink_min of it.
-    const double floor = std::fmin(s->shrink_min, GT_TUNER_PAPER_BETA / (s->beta * t->post_scale));
+    const double floor = std::fmin(s->adapt.shrink_min, GT_TUNER_PAPER_BETA / (s->beta * t->post_scale));
     double f = 1, risk = face_risk(t, b, h);
     t->risk_initial = risk;
     while (risk > s->risk_max && f > floor) {
@@ -202,7 +176,7 @@ void cut_by_risk(gt_tuner *t, gt_bo_settings *b) {
             b->hi[i] = c + h[i];
         }
     t->box_cut = f;
-    b->shrink_min = std::fmin(1.0, s->shrink_min / f);  // the floor stays that of the uncut box
+    b->adapt.shrink_min = std::fmin(1.0, s->adapt.shrink_min / f);  // the floor stays that of the uncut box
 }
 
 }  // namespace gt_tuner_detail

@@ -6,12 +6,8 @@
  *   affine   (e.g. the PCA domain):  θ = c + T z,   T is D×d row-major
  *   REMBO:   d = d_e, z = y ∈ [−√d_e, √d_e]^d_e,  θ = c + h ⊙ clip(A y, −1, 1)  (gt_domain.h)
  * Domain methods (the box is where the acquisition and θ* are optimised):
- *   VANILLA fixed box [lo, hi];  DDA grows the faces where θ* = argmin μ sits (gt_domain.h),
- *   each step at least dda_min box widths; growth on success (grow_successes > 0, DDA and
- *   VANILLA boxes): after grow_successes consecutive observations that each lower the best J
- *   by more than the relative grow_rel, every face within grow_tol of the new incumbent moves
- *   out by grow_frac widths (gt_domain_grow_faces), without the GP's gradient (grow_agree 1:
- *   only faces θ* sits on too); growth when flat (flat_rel > 0, DDA boxes): when the last
+ *   VANILLA fixed box [lo, hi];  DDA grows the faces where θ* = argmin μ sits (gt_domain.h);
+ *   growth when flat (flat_rel > 0, DDA boxes): when the last
  *   flat_window observations, all made since the previous such growth, have distinct costs
  *   (equal ones are a repeated penalty) within a factor 1 + flat_rel (max J ≤ min J +
  *   flat_rel·|min J|), every face moves out by flat_frac
@@ -79,30 +75,30 @@ typedef enum gt_bo_domain {
 typedef enum gt_bo_map { GT_BO_MAP_IDENTITY = 0, GT_BO_MAP_AFFINE = 1 } gt_bo_map;
 typedef enum gt_bo_ucb_schedule { GT_BO_UCB_CONSTANT = 0, GT_BO_UCB_SRINIVAS = 1 } gt_bo_ucb_schedule;
 
-#define GT_BO_DEFAULT_UCB_BETA 4.0     /* √β = 2 */
-#define GT_BO_DEFAULT_UCB_DELTA 0.1
-#define GT_BO_DEFAULT_DDA_GAMMA 4.0     /* chosen on bench camel, seeds 1 and 2 (1, 2, 4 tried) */
-#define GT_BO_DEFAULT_DDA_CAP 1.0      /* a face moves at most one box width per step */
-#define GT_BO_DEFAULT_DDA_TOL 0.01
-#define GT_BO_DEFAULT_DDA_MIN 0.0      /* the paper's DDA: step ∝ the gradient only */
-#define GT_BO_DEFAULT_GROW_SUCCESSES 0 /* growth on success off */
-#define GT_BO_DEFAULT_GROW_FRAC 0.5
-#define GT_BO_DEFAULT_GROW_TOL 0.05
-#define GT_BO_DEFAULT_GROW_REL 1e-3
-#define GT_BO_DEFAULT_FLAT_REL 0.0     /* growth when flat off */
-#define GT_BO_DEFAULT_FLAT_WINDOW 4
-#define GT_BO_DEFAULT_FLAT_FRAC 0.5
-#define GT_BO_DEFAULT_FLAT_ACCEL 1.0    /* every growth when flat the same step */
-#define GT_BO_DEFAULT_FLAT_GP 0         /* the GP flatness test off */
-#define GT_BO_DEFAULT_FLAT_GP_KAPPA 1.0
-#define GT_BO_DEFAULT_FLAT_GP_FRAC 0.5
-#define GT_BO_DEFAULT_SHRINK_FAILS 0   /* shrink on failures off */
+/* Defaults of the adaptation settings (gt_bo_adapt): the values gt_tuner runs, measured in
+ * docs/RESULTS.md ("choices study", "Domain selection that follows the model's error"). */
+#define GT_BO_DEFAULT_UCB_BETA 4.0       /* constant √β = 2 */
+#define GT_BO_DEFAULT_REFIT_FULL_EVERY 10 /* full multi-start refit every 10th observation */
+#define GT_BO_DEFAULT_DDA_GAMMA 1.0
+#define GT_BO_DEFAULT_DDA_CAP 1.0        /* a face moves at most one box width per step */
+#define GT_BO_DEFAULT_FLAT_REL 0.005     /* growth when flat: costs within 0.5 % */
+#define GT_BO_DEFAULT_FLAT_WINDOW 3
+#define GT_BO_DEFAULT_FLAT_FRAC 1.0      /* each face out by one width: width × 3 */
+#define GT_BO_DEFAULT_FLAT_ACCEL 1.0     /* every growth when flat the same step */
+#define GT_BO_DEFAULT_FLAT_DIM_NORM 1    /* a growth when flat: volume × 9 whatever d */
+#define GT_BO_DEFAULT_FLAT_GP 1          /* growth when flat also when the GP is flat */
+#define GT_BO_DEFAULT_FLAT_GP_KAPPA 0.5  /* over μ ± 0.5σ */
+#define GT_BO_DEFAULT_FLAT_GP_FRAC 1.0   /* the same step as flat_frac */
+#define GT_BO_DEFAULT_SHRINK_FAILS 2     /* shrink on 2 failures in a row */
 #define GT_BO_DEFAULT_SHRINK_REL 0.1
-#define GT_BO_DEFAULT_SHRINK_FRAC 0.5   /* TuRBO's halving */
-#define GT_BO_DEFAULT_SHRINK_MIN 0.375  /* 0.75 / 2: β = 2 shrinks at most to β = 0.75 */
+#define GT_BO_DEFAULT_SHRINK_FRAC 0.5    /* TuRBO's halving */
+#define GT_BO_DEFAULT_SHRINK_MIN 0.375   /* 0.75 / 2: β = 2 shrinks at most to β = 0.75 */
+#define GT_BO_DEFAULT_GP_LS_SQRT_DIM 1   /* GP lengthscale prior × √d */
+/* Defaults of the other settings. */
+#define GT_BO_DEFAULT_UCB_DELTA 0.1
+#define GT_BO_DEFAULT_DDA_TOL 0.01
 #define GT_BO_DEFAULT_UBQ_BOX_FACTOR 10.0
 #define GT_BO_DEFAULT_REFIT_EVALS 20   /* warm-started local refit after every observation */
-#define GT_BO_DEFAULT_REFIT_FULL_EVERY 5 /* 10 cost 1.5 ms less at d=48, n=100; regret within noise */
 #define GT_BO_DEFAULT_REFIT_FULL_EVALS 40
 #define GT_BO_DEFAULT_REFIT_STARTS 1   /* random starts of a full refit (plus the warm one) */
 #define GT_BO_DEFAULT_ACQ_STARTS 6
@@ -111,38 +107,16 @@ typedef enum gt_bo_ucb_schedule { GT_BO_UCB_CONSTANT = 0, GT_BO_UCB_SRINIVAS = 1
 #define GT_BO_EVENT_QUEUE 8
 #define GT_BO_MAX_CANDIDATES 4096
 
-typedef struct gt_bo_settings {
-    int dim;                        /* d: search coordinates, 1..GT_MAX_DIM (REMBO: d_e) */
-    double lo[GT_MAX_DIM], hi[GT_MAX_DIM]; /* initial box, lo < hi finite */
-    gt_bo_domain domain;
-    gt_gp_kernel kernel;            /* default GT_GP_MATERN52_ARD */
-    gt_acq_kind acq;                /* default GT_ACQ_UCB */
+/* How the search adapts: the acquisition's β, the hyperparameter refits, the box's DDA, VD,
+ * growth when flat and shrink on failures, the GP's lengthscale prior (the header's rules).
+ * gt_tuner takes it over whole (gt_tuner_settings.adapt). */
+typedef struct gt_bo_adapt {
     gt_bo_ucb_schedule ucb_schedule;
     double ucb_beta;                /* constant β > 0 */
-    double ucb_delta;               /* Srinivas δ in (0, 1) */
-    double acq_xi;                  /* EI/PI margin >= 0 (standardised units) */
-    double noise_sd;                /* initial σ_n (standardised log-cost units) */
-    double noise_sd_min, noise_sd_max; /* equal: noise fixed */
-    int log_cost;                   /* 1 (default): the GP models log J */
     int refit_every;                /* local refit every k-th observation (default 1; 0 never) */
-    int refit_evals;                /* evaluations of a local (warm) refit */
     int refit_full_every;           /* full multi-start refit every k-th obs (0 never) */
-    int refit_full_evals;           /* evaluations per start of a full refit */
-    int refit_starts;               /* random starts of a full refit, >= 0 */
-    int refit_warm;                 /* 1: refits start from the last fit; 0: from the prior */
-    int incremental;                /* 1: O(n²) Cholesky update on observe; 0: refactorise */
-    int acq_starts;                 /* 1..GT_MAX_STARTS local searches per suggestion */
-    int acq_candidates;             /* quasi-random points ranked to pick the starts, >= 1 */
-    int acq_evals;                  /* evaluations per local search */
-    double dda_gamma, dda_cap, dda_tol; /* gt_dda_params */
-    double dda_min;                 /* >= 0: smallest DDA step in box widths (0: the paper's) */
-    double gp_lengthscale;          /* > 0: the GP's initial λ and prior median (unit-cube units) */
-    int gp_ls_sqrt_dim;             /* 1: that λ times √d (distances in a d-cube grow like √d) */
-    int grow_successes;             /* >= 0: consecutive successes that grow the box (0: off) */
-    double grow_frac;               /* > 0: face step of a growth on success, in box widths */
-    double grow_tol;                /* in [0, 0.5): incumbent "on a face" tolerance (widths) */
-    double grow_rel;                /* >= 0: a success lowers the best J by more than rel·J */
-    int grow_agree;                 /* 1: a face grows only if θ* sits on it too (default) */
+    double dda_gamma, dda_cap;      /* DDA step constant (> 0) and per-step cap in widths (> 0) */
+    int vd_period;                  /* VD: double every k observations; 0 = 3d */
     double flat_rel;                /* >= 0: growth when flat (0: off), relative cost spread */
     int flat_window;                /* 2..GT_MAX_OBS: observations the flatness test looks at */
     double flat_frac;               /* > 0: face step of a growth when flat, in box widths */
@@ -155,7 +129,31 @@ typedef struct gt_bo_settings {
     double shrink_rel;              /* >= 0: a failure costs more than best J + rel·|best J| */
     double shrink_frac;             /* in (0, 1): width factor of a shrink */
     double shrink_min;              /* in (0, 1]: smallest width, a fraction of the initial one */
-    int vd_period;                  /* VD: double every k observations; 0 = 3d */
+    int gp_ls_sqrt_dim;             /* 1: the GP's λ times √d (distances in a d-cube grow like √d) */
+} gt_bo_adapt;
+
+typedef struct gt_bo_settings {
+    int dim;                        /* d: search coordinates, 1..GT_MAX_DIM (REMBO: d_e) */
+    double lo[GT_MAX_DIM], hi[GT_MAX_DIM]; /* initial box, lo < hi finite */
+    gt_bo_domain domain;
+    gt_bo_adapt adapt;              /* gt_bo_adapt_default's values by default */
+    gt_gp_kernel kernel;            /* default GT_GP_MATERN52_ARD */
+    gt_acq_kind acq;                /* default GT_ACQ_UCB */
+    double ucb_delta;               /* Srinivas δ in (0, 1) */
+    double acq_xi;                  /* EI/PI margin >= 0 (standardised units) */
+    double noise_sd;                /* initial σ_n (standardised log-cost units) */
+    double noise_sd_min, noise_sd_max; /* equal: noise fixed */
+    int log_cost;                   /* 1 (default): the GP models log J */
+    int refit_evals;                /* evaluations of a local (warm) refit */
+    int refit_full_evals;           /* evaluations per start of a full refit */
+    int refit_starts;               /* random starts of a full refit, >= 0 */
+    int refit_warm;                 /* 1: refits start from the last fit; 0: from the prior */
+    int incremental;                /* 1: O(n²) Cholesky update on observe; 0: refactorise */
+    int acq_starts;                 /* 1..GT_MAX_STARTS local searches per suggestion */
+    int acq_candidates;             /* quasi-random points ranked to pick the starts, >= 1 */
+    int acq_evals;                  /* evaluations per local search */
+    double dda_tol;                 /* in [0, 0.5): DDA's "on the face" tolerance (widths) */
+    double gp_lengthscale;          /* > 0: the GP's initial λ and prior median (unit-cube units) */
     double ubq_box_factor;          /* UBQ safety box half-width / initial half-width, >= 1 */
     double clamp_lo[GT_MAX_DIM], clamp_hi[GT_MAX_DIM]; /* default ∓inf; clamp_lo<=lo<hi<=clamp_hi */
     int param_dim;                  /* D; 0 = d (identity). Required for affine and REMBO. */
@@ -168,7 +166,7 @@ typedef struct gt_bo_settings {
 
 typedef enum gt_bo_event_kind {
     GT_BO_EVENT_DDA = 1, GT_BO_EVENT_VD = 2,
-    GT_BO_EVENT_GROW = 3,   /* growth on success or when flat */
+    GT_BO_EVENT_GROW = 3,   /* growth when flat */
     GT_BO_EVENT_SHRINK = 4  /* shrink on failures */
 } gt_bo_event_kind;
 
@@ -183,6 +181,7 @@ typedef struct gt_bo_event {
 
 typedef struct gt_bo gt_bo;
 
+void gt_bo_adapt_default(gt_bo_adapt *a); /* the GT_BO_DEFAULT_* values above */
 void gt_bo_settings_default(gt_bo_settings *s, int dim); /* box [0,1]^d, DDA, UCB, Matérn */
 /* *why (may be NULL) gets a static sentence naming the first offending field. */
 GT_NODISCARD gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why);

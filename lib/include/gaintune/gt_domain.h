@@ -6,11 +6,7 @@
  *     Δ_i = min(γ · |∂μ/∂u_i(θ*)| · λ_i · |Θ_i|,  cap · |Θ_i|)
  * with u the unit-cube coordinates of the box, μ in standardised output units (so γ is
  * unit-free), λ_i the ARD lengthscale in unit-cube units and |Θ_i| = hi_i − lo_i. Faces never
- * move past the clamp bounds. Other faces do not move. min_step > 0 (ours; 0 = the paper's rule)
- * raises every such step to at least min_step·|Θ_i|: the gradient is flat where the cost varies
- * less than its noise inside the box, and a face θ* sits on then still moves.
- * Face growth on success (ours, after TuRBO's expansion on consecutive successes): every face
- * the incumbent z lies on (within tol·|Θ_i|) moves outward by frac·|Θ_i|; it needs no gradient.
+ * move past the clamp bounds. Other faces do not move.
  * Shrink (ours, after TuRBO's contraction on consecutive failures, Eriksson et al. 2019): every
  * side contracts about the incumbent z, lo' = z − f·(z − lo), hi' = z + f·(hi − z), so the box
  * stays inside the old one and keeps z; f is raised per side so that no width falls below
@@ -36,7 +32,6 @@ typedef struct gt_dda_params {
     double gamma; /* γ > 0 */
     double cap;   /* > 0: largest step as a fraction of the width */
     double tol;   /* in [0, 0.5): "on the face" tolerance as a fraction of the width */
-    double min_step; /* >= 0: smallest step as a fraction of the width (0: the paper's rule) */
 } gt_dda_params;
 
 /* Applies DDA in place. dmu_du, ls: d entries. clamp_lo/hi may be NULL (no clamp).
@@ -44,20 +39,6 @@ typedef struct gt_dda_params {
 int gt_domain_dda(int d, double *lo, double *hi, const double *theta_star, const double *dmu_du,
                   const double *ls, const gt_dda_params *p, const double *clamp_lo,
                   const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi);
-
-/* Face growth in place: faces within tol·width of z move outward by frac·width (clamped).
- * moved_lo/moved_hi as for DDA. Returns faces moved. */
-int gt_domain_grow_faces(int d, double *lo, double *hi, const double *z, double frac, double tol,
-                         const double *clamp_lo, const double *clamp_hi, uint64_t *moved_lo,
-                         uint64_t *moved_hi);
-
-/* Growth on success: the faces of [lo, hi] where z (the incumbent) and, when theta_star is not
- * NULL, θ* both lie within tol·width of the same face of the reference box [ref_lo, ref_hi]
- * move outward by frac·width (the width of [lo, hi]; clamped). Returns faces moved. */
-int gt_domain_grow_agreeing(int d, double *lo, double *hi, const double *ref_lo,
-                            const double *ref_hi, const double *z, const double *theta_star,
-                            double frac, double tol, const double *clamp_lo,
-                            const double *clamp_hi, uint64_t *moved_lo, uint64_t *moved_hi);
 
 /* Growth when flat, the test: 1 when the n costs J are pairwise distinct (equal costs are a
  * repeated penalty) and max J ≤ min J + rel·|min J|; else 0. */

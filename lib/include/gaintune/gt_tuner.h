@@ -11,8 +11,8 @@
  * Parallel evaluations (several rigs): gt_tuner_ask_more asks while others are pending (up to
  * GT_MAX_PENDING; the BO fantasises the pending points, gt_bo_suggest_pending); tell them in
  * the order they complete. DDA and the penalty act on told evaluations only.
- * Memory: gt_tuner_create allocates once (≈ 3 MB incl. gt_bo and the pre-check models); ask,
- * tell and learn_episode allocate nothing. Not thread-safe; one tuner per session; the caller owns it.
+ * Memory: gt_tuner_create allocates once (≈ 3 MB incl. gt_bo and the pre-check models); ask
+ * and tell allocate nothing. Not thread-safe; one tuner per session; the caller owns it.
  * Errors: gt_status (0 = OK); on failure the object is unchanged and gt_tuner_message() (or err
  * of gt_tuner_create) names what failed.
  * K domain scale: the box is β standard deviations of the posterior's gain spread times c, the
@@ -73,123 +73,70 @@ typedef enum gt_tuner_reason {
 
 typedef enum gt_tuner_abort_cost {
     GT_TUNER_ABORT_PENALTY = 0,     /* the paper's rule: every aborted episode costs the penalty */
-    GT_TUNER_ABORT_EXTRAPOLATE = 1, /* max(penalty, J + (H − s)·x_sᵀQx_s) */
-    GT_TUNER_ABORT_EXTRAPOLATE_UNTIL_COMPLETED = 2 /* EXTRAPOLATE until one episode has completed,
-                                                   then PENALTY (escape a flat start only) */
+    GT_TUNER_ABORT_EXTRAPOLATE = 1  /* max(penalty, J + (H − s)·x_sᵀQx_s) */
 } gt_tuner_abort_cost;
 
 /* Defaults (docs/RESULTS.md, "choices study" and "Domain selection that follows the model's
- * error", measure these values). */
+ * error", measure these values; the adaptation's are gt_bo's, GT_BO_DEFAULT_*). */
 #define GT_TUNER_DEFAULT_BETA 2.0             /* K-domain half-width, in calibrated posterior std */
 #define GT_TUNER_PAPER_BETA 0.75              /* the paper's rule: in posterior std, c = 1 */
-#define GT_TUNER_DEFAULT_POSTERIOR_SCALE 0.0  /* 0: calibrate on the system-ID data */
-#define GT_TUNER_DEFAULT_CALIB_INFLATE 0
-#define GT_TUNER_DEFAULT_PRECHECK_CALIBRATED 0
-#define GT_TUNER_DEFAULT_DDA_MIN 0.0          /* DDA's step ∝ the gradient only (the paper's) */
-#define GT_TUNER_DEFAULT_GROW_SUCCESSES 0     /* growth on success off */
-#define GT_TUNER_DEFAULT_GROW_FRAC GT_BO_DEFAULT_GROW_FRAC
-#define GT_TUNER_DEFAULT_LS_SQRT_DIM 1        /* GP lengthscale prior × √d */
-#define GT_TUNER_DEFAULT_FLAT_REL 0.005       /* growth when flat: costs within 0.5 % */
-#define GT_TUNER_DEFAULT_FLAT_WINDOW 3
-#define GT_TUNER_DEFAULT_FLAT_FRAC 1.0        /* each face out by one width: width × 3 */
-#define GT_TUNER_DEFAULT_FLAT_ACCEL GT_BO_DEFAULT_FLAT_ACCEL
-#define GT_TUNER_DEFAULT_FLAT_DIM_NORM 1      /* a growth when flat: volume × 9 whatever d */
-#define GT_TUNER_DEFAULT_FLAT_GP 1             /* growth when flat also when the GP is flat */
-#define GT_TUNER_DEFAULT_FLAT_GP_KAPPA 0.5     /* over μ ± 0.5σ */
-#define GT_TUNER_DEFAULT_FLAT_GP_FRAC 1.0      /* the same step as flat_frac */
-#define GT_TUNER_DEFAULT_SHRINK_FAILS 2       /* shrink on 2 failures in a row */
-#define GT_TUNER_DEFAULT_SHRINK_REL GT_BO_DEFAULT_SHRINK_REL
-#define GT_TUNER_DEFAULT_SHRINK_FRAC GT_BO_DEFAULT_SHRINK_FRAC
-#define GT_TUNER_DEFAULT_SHRINK_MIN GT_BO_DEFAULT_SHRINK_MIN
-#define GT_TUNER_DEFAULT_SHRINK_PENALTY 1     /* a penalty (rejection, abort) is a failure */
-#define GT_TUNER_DEFAULT_RISK_MAX 0.1         /* initial box cut while a face centre's P[ρ ≥ 1] > 10 % */
 #define GT_TUNER_DEFAULT_MODEL_SAMPLES 500
-#define GT_TUNER_DEFAULT_DDA_GAMMA 1.0
-#define GT_TUNER_DEFAULT_DDA_CAP 1.0
-#define GT_TUNER_DEFAULT_UCB_BETA 4.0         /* constant √β = 2 */
-#define GT_TUNER_DEFAULT_REFIT_FULL_EVERY 10
-#define GT_TUNER_DEFAULT_PRECHECK 1
+#define GT_TUNER_DEFAULT_REMBO_DIM 10
+#define GT_TUNER_DEFAULT_VANILLA_REL 1.0      /* vanilla box K_MAP ± 1.0·|K_MAP| when not hand-set */
+#define GT_TUNER_DEFAULT_K_ABS_MAX 1000.0     /* bound on every |K_ij| before a gain is run */
 #define GT_TUNER_DEFAULT_PRECHECK_THRESHOLD 0.8
 #define GT_TUNER_DEFAULT_PRECHECK_SAMPLES 100
-#define GT_TUNER_DEFAULT_PRECHECK_FILTER_HZ 0.0 /* off: the pre-check's loop sees true states */
-#define GT_TUNER_DEFAULT_K_ABS_MAX 1000.0    /* bound on every |K_ij| before a gain is run */
-#define GT_TUNER_MAX_PRECHECK_SAMPLES GT_MAX_K_SAMPLES /* gaintuned allows [precheck] samples up to it */
-#define GT_TUNER_DEFAULT_VANILLA_REL 1.0      /* vanilla box K_MAP ± 1.0·|K_MAP| when not hand-set */
-#define GT_TUNER_DEFAULT_REMBO_DIM 10
-#define GT_TUNER_DEFAULT_ABORT_COST GT_TUNER_ABORT_PENALTY
-#define GT_TUNER_DEFAULT_PENALTY_FLOOR 0.0
-#define GT_TUNER_DEFAULT_LEARN 0              /* episodes are not learned */
+#define GT_TUNER_DEFAULT_RISK_MAX 0.1         /* initial box cut while a face centre's P[ρ ≥ 1] > 10 % */
+#define GT_TUNER_MAX_PRECHECK_SAMPLES GT_MAX_K_SAMPLES
 #define GT_TUNER_MESSAGE_CAP 256
 
+/* What a user sets. gt_tuner_settings_default gives every field its default (0 unless named
+ * above); each field but vanilla_half also has a name (gt_tuner_settings_set). */
 typedef struct gt_tuner_settings {
-    gt_tuner_method method;
+    gt_tuner_method method;      /* default k-pca-dda */
     double beta;                 /* K-domain half-width (std units), > 0 */
-    gt_kdomain_scale scale;      /* PCA half-width rule: √λ (STD, default) or λ (literal) */
+    gt_kdomain_scale scale;      /* PCA half-width rule: √λ ("std", default) or λ ("eigenvalue") */
     int model_samples;           /* posterior draws for domain selection, 2..GT_MAX_K_SAMPLES */
-    gt_kdomain_kind base_domain; /* box that vd, ubq and rembo start from (default PCA) */
-    double dda_gamma, dda_cap;   /* DDA step constant and per-step cap (box widths) */
-    int vd_every;                /* VD: double every k evaluations; 0 = 3·d */
+    gt_kdomain_kind base_domain; /* box that vd, ubq and rembo start from ("pca", default; "indep") */
     int rembo_dim;               /* REMBO d_e, 1..GT_MAX_DIM */
     double ab_beta;              /* AB box half-width in posterior std; ≤ 0 = gt_policy default */
     double qr_decades;           /* QR box half-width in decades; ≤ 0 = gt_policy default */
-    double vanilla_half[GT_KDOMAIN_MAX_D]; /* vanilla: absolute half-widths (row-major K) */
-    double vanilla_rel;          /* vanilla when vanilla_half is all 0: half = rel·|K_MAP_ij| */
-    gt_bo_ucb_schedule ucb_schedule;
-    double ucb_beta;             /* constant-schedule β (UCB = μ − √β σ) */
-    int refit_every;             /* gt_bo: local hyperparameter refit every k-th observation */
-    int refit_full_every;        /* gt_bo: full multi-start refit every k-th observation */
-    double k_abs_max;            /* reject any |K_ij| above; +inf = no bound */
-    int precheck;                /* 1: pre-check on */
+    double vanilla_half[GT_KDOMAIN_MAX_D]; /* vanilla: absolute half-widths (row-major K), ≥ 0 */
+    double vanilla_rel;          /* vanilla when vanilla_half is all 0: half = rel·|K_MAP_ij|, > 0 */
+    double k_abs_max;            /* reject any |K_ij| above, > 0; +inf = no bound */
+    int precheck;                /* 1 (default): reject a K predicted unstable on the posterior */
     double precheck_threshold;   /* reject when P[ρ ≥ 1] > threshold, in [0, 1] */
-    int precheck_samples;        /* 1..GT_TUNER_MAX_PRECHECK_SAMPLES */
+    int precheck_samples;        /* posterior models of the pre-check, 1..GT_TUNER_MAX_PRECHECK_SAMPLES */
     double precheck_filter_hz;   /* > 0: the pre-check's loop is the rig's, K applied to estimated
                                     states whose velocities (x_{i+nx/2} = dx_i/dt, nx even) are
                                     the first-order low-pass at this corner [Hz] of the
                                     differenced positions (gt_sysid_filtered_radius); 0 = off,
                                     ρ(A − BK) */
     double precheck_dt;          /* that filter's tick [s]; > 0 when precheck_filter_hz > 0 */
-    double penalty;              /* > 0: fixed penalty; ≤ 0: the initial policy's cost */
-    gt_tuner_abort_cost abort_cost; /* what an aborted episode tells the GP */
+    double penalty;              /* > 0: fixed penalty; 0 ("initial"): the initial policy's cost */
+    gt_tuner_abort_cost abort_cost; /* what an aborted episode tells the GP ("penalty", default;
+                                    "extrapolate") */
     double penalty_floor;        /* ≥ 0: lower bound of the penalty derived from an aborted
                                     initial episode (e.g. a multiple of the nominal design's
                                     cost), so a failure never looks cheaper than a good gain */
     double posterior_scale;      /* c applied to the posterior's spread for the K domain:
                                     0 = calibrated on the system-ID data (gt_calib.h; 1 when
                                     none are given), > 0 = that c (1 = the paper's rule) */
-    int calib_inflate;           /* 1: K samples from the inflated posterior M + c·(draw − M);
-                                    0: K samples from the posterior, half-widths × c */
-    int precheck_calibrated;     /* 1: pre-check models from the inflated posterior */
-    gt_calib_settings calib;     /* the held-out prediction (folds, horizon, coverage, ...) */
-    double dda_min;              /* gt_bo dda_min: smallest DDA step, in box widths */
-    int grow_successes;          /* gt_bo grow_successes: growth on success (0: off) */
-    double grow_frac;            /* gt_bo grow_frac */
-    int grow_agree;              /* gt_bo grow_agree */
-    double flat_rel;             /* gt_bo flat_rel: growth when flat (0: off) */
-    int flat_window;             /* gt_bo flat_window */
-    double flat_frac;            /* gt_bo flat_frac */
-    double flat_accel;           /* gt_bo flat_accel */
-    int flat_dim_norm;           /* gt_bo flat_dim_norm */
-    int flat_gp;                 /* gt_bo flat_gp */
-    double flat_gp_kappa;        /* gt_bo flat_gp_kappa */
-    double flat_gp_frac;         /* gt_bo flat_gp_frac */
-    int shrink_fails;            /* gt_bo shrink_fails: shrink on failures (0: off); DDA methods
-                                    only (k-pca-dda, k-indep-dda): fixed boxes stay fixed */
-    double shrink_rel;           /* gt_bo shrink_rel */
-    double shrink_frac;          /* gt_bo shrink_frac */
-    double shrink_min;           /* gt_bo shrink_min */
-    int shrink_penalty;          /* 1: an evaluation told the penalty (rejected, aborted) counts
-                                    as a failure whatever its cost (gt_bo_observe_failed) */
+    gt_calib_settings calib;     /* the held-out prediction; named calib_folds, calib_horizon,
+                                    calib_coverage, calib_marginal */
+    int shrink_penalty;          /* 1 (default): an evaluation told the penalty (rejected,
+                                    aborted) counts as a failure whatever its cost
+                                    (gt_bo_observe_failed) */
     double risk_max;             /* in [0, 1), 0 = off: the K-box DDA methods with the pre-check
                                     on cut the initial box (every half-width × 0.8
                                     per step, down to the smaller of shrink_min of it and the
                                     paper's box, β = GT_TUNER_PAPER_BETA at c = 1) until no face
                                     centre z = ±h_i e_i has a pre-check P[ρ ≥ 1] above risk_max;
                                     the shrink floor stays shrink_min of the uncut box */
-    int ls_sqrt_dim;             /* gt_bo gp_ls_sqrt_dim: GP lengthscale prior × √d */
-    int learn;                   /* 1: gt_tuner_learn_episode adds an episode to the system-ID
-                                    statistics and redraws the pre-check models from the updated
-                                    posterior (gt_tuner_create_sysid); 0: off */
-    uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix */
+    gt_bo_adapt adapt;           /* the BO's acquisition β, refits, DDA, VD, growth when flat,
+                                    shrink on failures (shrink: DDA methods only, fixed boxes stay
+                                    fixed), lengthscale prior; gt_bo_adapt_default */
+    uint64_t seed;               /* domain sampling, pre-check models, BO, REMBO matrix; default 1 */
 } gt_tuner_settings;
 
 /* One evaluation, filled by gt_tuner_ask. */
@@ -224,7 +171,7 @@ typedef struct gt_tuner_info {
     int best_index;                  /* its evaluation number (−1 if none) */
     int kd_accepted, kd_drawn;       /* domain selection: accepted / drawn model samples */
     double log10_volume;             /* current search box, own coordinates (REMBO: its base box) */
-    int grow_events;                 /* growth events (on success and when flat) */
+    int grow_events;                 /* growth-when-flat events */
     int shrink_events;               /* shrink-on-failures events */
     double risk_initial;             /* risk_max on: largest face-centre P[ρ ≥ 1] of the box before
                                         the cut (NaN when off) */
@@ -232,19 +179,32 @@ typedef struct gt_tuner_info {
     double posterior_scale;          /* c the K domain used (1 = the posterior as identified) */
     int calibrated;                  /* 1: c came from gt_calib on the system-ID data */
     gt_calib_result calib;           /* the calibration (zero unless calibrated) */
-    int learned_episodes;            /* episodes gt_tuner_learn_episode added */
-    long learned_transitions;        /* their transitions */
-    int learn_refused;               /* episodes it refused (nothing added) */
 } gt_tuner_info;
 
 void gt_tuner_settings_default(gt_tuner_settings *s);
 /* The paper's domain rule over the current settings: posterior as identified (c = 1),
- * β = GT_TUNER_PAPER_BETA, DDA's step ∝ the gradient only, no growth on success or when flat, the GP's
- * lengthscale prior not scaled with √d, no shrink on failures, no risk cut of the initial box,
- * no learning from episodes (the studies' "k-…-paper" methods). */
+ * β = GT_TUNER_PAPER_BETA, no growth when flat, the GP's lengthscale prior not scaled with √d,
+ * no shrink on failures, no risk cut of the initial box (the studies' "k-…-paper" methods). */
 void gt_tuner_settings_paper(gt_tuner_settings *s);
-/* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string). */
+/* GT_E_INVALID_ARG / GT_E_NOT_FINITE naming the first bad field in *why (static string): every
+ * named setting's rule (gt_tuner_settings_set), vanilla_half, and precheck_dt > 0 when
+ * precheck_filter_hz > 0. */
 GT_NODISCARD gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **why);
+
+/* The settings by name, one table for the API, gaintuned's [tuner] keys and `gaintune bench
+ * --set`: a field's name is its own ("beta"; adapt.x is "x"; calib.x is "calib_x").
+ * Sets one from text — a number (an integer for int fields), 0/1/true/false for switches, the
+ * names above for enums, a method name (gt_tuner_method_parse; "remboN" also sets rembo_dim),
+ * "initial" for penalty 0 — and checks it against the same rule as
+ * gt_tuner_settings_validate. GT_E_INVALID_ARG (unknown name, malformed or out of range) with
+ * *why (static, may be NULL) naming the setting and its rule; *s is unchanged on failure. */
+GT_NODISCARD gt_status gt_tuner_settings_set(gt_tuner_settings *s, const char *name,
+                                             const char *value, const char **why);
+/* The value of a named setting as text that gt_tuner_settings_set reads back (reals %.17g,
+ * enums by name) into buf (cap bytes). Returns the length, or −1 for an unknown name. */
+int gt_tuner_settings_get(const gt_tuner_settings *s, const char *name, char *buf, size_t cap);
+/* The i-th setting's name (0-based, table order), NULL past the last. */
+const char *gt_tuner_settings_name(int i);
 
 /* "k-pca-dda", "k-pca", "k-indep-dda", "k-indep", "vanilla", "vd", "ubq", "rembo", "ab", "qr". */
 const char *gt_tuner_method_name(gt_tuner_method m);
@@ -276,12 +236,6 @@ gt_tuner *gt_tuner_create(const gt_tuner_settings *s, const gt_sysid_post *post,
 gt_tuner *gt_tuner_create_calibrated(const gt_tuner_settings *s, const gt_sysid_post *post,
                                      gt_calib *data, const double *Q, const double *R,
                                      gt_status *st, char *err, size_t cap);
-/* The same from the identifier itself (settings.learn): the posterior is gt_sysid_posterior(id)
- * (GT_E_DATA and its message when it has none), and the tuner keeps a copy of id (statistics,
- * settings, window, velocity reconstruction) for gt_tuner_learn_episode. */
-gt_tuner *gt_tuner_create_sysid(const gt_tuner_settings *s, const gt_sysid *id, gt_calib *data,
-                                const double *Q, const double *R, gt_status *st, char *err,
-                                size_t cap);
 void gt_tuner_destroy(gt_tuner *t);
 
 /* The next evaluation. Index 0 is the MAP LQR (GT_E_STATE if it is not runnable, unless
@@ -306,24 +260,6 @@ int gt_tuner_pending(const gt_tuner *t, gt_tuner_query *q, int cap);
  * GT_E_DATA when the initial policy aborts with no cost to derive a penalty from. */
 GT_NODISCARD gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int steps,
                                      int horizon, const double *x_final, double *told);
-/* Adds one episode's samples to the tuner's system-ID statistics (settings.learn, a tuner of
- * gt_tuner_create_sysid) and redraws the pre-check models from the updated posterior (same rng
- * stream as at create: the same draws of the new posterior); the K domain is not changed.
- * x (T × nx): the states the rig's controller used (the streamed estimates; with the
- * identifier's velocity reconstruction on they are rebuilt from the positions, as in the
- * identification); u (T × nu): the inputs applied, u's last row unused (gt_sysid_add_episode).
- * Closed-loop data (u = −K x) alone cannot separate A from B; added to the identification's
- * statistics they sharpen the posterior along A − BK. Nothing is allocated. On failure nothing
- * is added and the models are unchanged: GT_E_STATE (learn off, or no identifier),
- * GT_E_INVALID_ARG (NULL, T < 2), GT_E_NOT_FINITE (a NaN/inf sample, named in the message),
- * GT_E_DATA (no transition formed — shorter than the reconstruction's window, or outside the
- * identifier's state window — or the updated statistics give no posterior, e.g. a singular
- * Gram; the message says which; counted in info.learn_refused). */
-GT_NODISCARD gt_status gt_tuner_learn_episode(gt_tuner *t, const double *x, const double *u,
-                                              long T);
-/* The identifier a tuner of gt_tuner_create_sysid holds, every learned episode in it (e.g. to
- * save the updated posterior); NULL for other tuners. */
-const gt_sysid *gt_tuner_sysid(const gt_tuner *t);
 /* Best completed episode so far: K (nu × nx) and J. GT_E_STATE if none. */
 GT_NODISCARD gt_status gt_tuner_best(const gt_tuner *t, double *K, double *J, int *index);
 void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *info);
