@@ -236,6 +236,34 @@ void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     s->seed = 1;
 }
 
+gt_status gt_bo_adapt_validate(const gt_bo_adapt *a, const char **why) {
+    const char *w = nullptr;
+#define BAD(cond, text) else if (cond) w = text
+    if (!a) w = "adaptation settings pointer is NULL";
+    BAD(enum_int(a->ucb_schedule) != GT_BO_UCB_CONSTANT && enum_int(a->ucb_schedule) != GT_BO_UCB_SRINIVAS, "ucb_schedule is not a gt_bo_ucb_schedule");
+    BAD(!(a->ucb_beta > 0) || !std::isfinite(a->ucb_beta), "ucb_beta must be positive and finite");
+    BAD(a->refit_every < 0 || a->refit_full_every < 0, "refit_every and refit_full_every must be >= 0");
+    BAD(!(a->dda_gamma > 0) || !std::isfinite(a->dda_gamma), "dda_gamma must be positive and finite");
+    BAD(!(a->dda_cap > 0) || !std::isfinite(a->dda_cap), "dda_cap must be positive and finite");
+    BAD(a->gp_ls_sqrt_dim != 0 && a->gp_ls_sqrt_dim != 1, "gp_ls_sqrt_dim must be 0 or 1");
+    BAD(!(a->flat_rel >= 0) || !std::isfinite(a->flat_rel), "flat_rel must be >= 0 and finite");
+    BAD(a->flat_window < 2 || a->flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
+    BAD(!(a->flat_frac > 0) || !std::isfinite(a->flat_frac), "flat_frac must be positive and finite");
+    BAD(!(a->flat_accel >= 1) || !std::isfinite(a->flat_accel), "flat_accel must be >= 1 and finite");
+    BAD(a->flat_gp != 0 && a->flat_gp != 1, "flat_gp must be 0 or 1");
+    BAD(!(a->flat_gp_kappa >= 0) || !std::isfinite(a->flat_gp_kappa), "flat_gp_kappa must be >= 0 and finite");
+    BAD(!(a->flat_gp_frac > 0) || !std::isfinite(a->flat_gp_frac), "flat_gp_frac must be > 0 and finite");
+    BAD(a->flat_dim_norm != 0 && a->flat_dim_norm != 1, "flat_dim_norm must be 0 or 1");
+    BAD(a->shrink_fails < 0, "shrink_fails must be >= 0");
+    BAD(!(a->shrink_rel >= 0) || !std::isfinite(a->shrink_rel), "shrink_rel must be >= 0 and finite");
+    BAD(!(a->shrink_frac > 0 && a->shrink_frac < 1), "shrink_frac must lie in (0, 1)");
+    BAD(!(a->shrink_min > 0 && a->shrink_min <= 1), "shrink_min must lie in (0, 1]");
+    BAD(a->vd_period < 0, "vd_period must be >= 0");
+#undef BAD
+    if (why) *why = w;
+    return w ? GT_E_INVALID_ARG : GT_OK;
+}
+
 gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why) {
     const char *w = nullptr;
     gt_status st = GT_E_INVALID_ARG;
@@ -246,41 +274,23 @@ gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why) {
     BAD(enum_int(s->domain) < GT_BO_VANILLA || enum_int(s->domain) > GT_BO_REMBO, "domain is not a gt_bo_domain");
     BAD(enum_int(s->kernel) != GT_GP_SE_ARD && enum_int(s->kernel) != GT_GP_MATERN52_ARD, "kernel is not a gt_gp_kernel");
     BAD(enum_int(s->acq) < GT_ACQ_UCB || enum_int(s->acq) > GT_ACQ_PI, "acq is not a gt_acq_kind");
-    BAD(enum_int(s->adapt.ucb_schedule) != GT_BO_UCB_CONSTANT && enum_int(s->adapt.ucb_schedule) != GT_BO_UCB_SRINIVAS, "ucb_schedule is not a gt_bo_ucb_schedule");
-    BAD(!(s->adapt.ucb_beta > 0) || !std::isfinite(s->adapt.ucb_beta), "ucb_beta must be positive and finite");
     BAD(!(s->ucb_delta > 0 && s->ucb_delta < 1), "ucb_delta must lie in (0, 1)");
     BAD(!(s->acq_xi >= 0) || !std::isfinite(s->acq_xi), "acq_xi must be >= 0 and finite");
     BAD(!(s->noise_sd_min > 0) || !(s->noise_sd_max >= s->noise_sd_min) || !std::isfinite(s->noise_sd_max), "need 0 < noise_sd_min <= noise_sd_max finite");
     BAD(!(s->noise_sd >= s->noise_sd_min && s->noise_sd <= s->noise_sd_max), "noise_sd must lie in [noise_sd_min, noise_sd_max]");
     BAD(s->log_cost != 0 && s->log_cost != 1, "log_cost must be 0 or 1");
-    BAD(s->adapt.refit_every < 0 || s->adapt.refit_full_every < 0, "refit_every and refit_full_every must be >= 0");
     BAD(s->refit_evals < 1 || s->refit_full_evals < 1, "refit_evals and refit_full_evals must be >= 1");
     BAD(s->refit_starts < 0 || s->refit_starts > GT_MAX_STARTS, "refit_starts must be in 0..GT_MAX_STARTS");
     BAD((s->refit_warm != 0 && s->refit_warm != 1) || (s->incremental != 0 && s->incremental != 1), "refit_warm and incremental must be 0 or 1");
     BAD(s->acq_starts < 1 || s->acq_starts > GT_MAX_STARTS, "acq_starts must be in 1..GT_MAX_STARTS");
     BAD(s->acq_candidates < 1 || s->acq_candidates > GT_BO_MAX_CANDIDATES, "acq_candidates must be in 1..GT_BO_MAX_CANDIDATES");
     BAD(s->acq_evals < 1, "acq_evals must be >= 1");
-    BAD(!(s->adapt.dda_gamma > 0) || !std::isfinite(s->adapt.dda_gamma), "dda_gamma must be positive and finite");
-    BAD(!(s->adapt.dda_cap > 0) || !std::isfinite(s->adapt.dda_cap), "dda_cap must be positive and finite");
     BAD(!(s->dda_tol >= 0 && s->dda_tol < 0.5), "dda_tol must lie in [0, 0.5)");
     BAD(!(s->gp_lengthscale > 0) || !std::isfinite(s->gp_lengthscale), "gp_lengthscale must be positive and finite");
-    BAD(s->adapt.gp_ls_sqrt_dim != 0 && s->adapt.gp_ls_sqrt_dim != 1, "gp_ls_sqrt_dim must be 0 or 1");
-    BAD(!(s->adapt.flat_rel >= 0) || !std::isfinite(s->adapt.flat_rel), "flat_rel must be >= 0 and finite");
-    BAD(s->adapt.flat_window < 2 || s->adapt.flat_window > GT_MAX_OBS, "flat_window must be in 2..GT_MAX_OBS");
-    BAD(!(s->adapt.flat_frac > 0) || !std::isfinite(s->adapt.flat_frac), "flat_frac must be positive and finite");
-    BAD(!(s->adapt.flat_accel >= 1) || !std::isfinite(s->adapt.flat_accel), "flat_accel must be >= 1 and finite");
-    BAD(s->adapt.flat_gp != 0 && s->adapt.flat_gp != 1, "flat_gp must be 0 or 1");
-    BAD(!(s->adapt.flat_gp_kappa >= 0) || !std::isfinite(s->adapt.flat_gp_kappa), "flat_gp_kappa must be >= 0 and finite");
-    BAD(!(s->adapt.flat_gp_frac > 0) || !std::isfinite(s->adapt.flat_gp_frac), "flat_gp_frac must be > 0 and finite");
-    BAD(s->adapt.flat_dim_norm != 0 && s->adapt.flat_dim_norm != 1, "flat_dim_norm must be 0 or 1");
-    BAD(s->adapt.shrink_fails < 0, "shrink_fails must be >= 0");
-    BAD(!(s->adapt.shrink_rel >= 0) || !std::isfinite(s->adapt.shrink_rel), "shrink_rel must be >= 0 and finite");
-    BAD(!(s->adapt.shrink_frac > 0 && s->adapt.shrink_frac < 1), "shrink_frac must lie in (0, 1)");
-    BAD(!(s->adapt.shrink_min > 0 && s->adapt.shrink_min <= 1), "shrink_min must lie in (0, 1]");
-    BAD(s->adapt.vd_period < 0, "vd_period must be >= 0");
     BAD(!(s->ubq_box_factor >= 1) || !std::isfinite(s->ubq_box_factor), "ubq_box_factor must be >= 1 and finite");
     BAD(enum_int(s->map) != GT_BO_MAP_IDENTITY && enum_int(s->map) != GT_BO_MAP_AFFINE, "map is not a gt_bo_map");
 #undef BAD
+    if (!w && gt_bo_adapt_validate(&s->adapt, &w) != GT_OK) st = GT_E_INVALID_ARG;
     if (!w && s->domain != GT_BO_REMBO) {  // enums are valid from here on
         for (int k = 0; k < s->dim && !w; ++k) {
             if (!std::isfinite(s->lo[k]) || !std::isfinite(s->hi[k]) || !(s->lo[k] < s->hi[k])) w = "box needs finite lo[i] < hi[i]";

@@ -34,7 +34,8 @@ bool same_name(const char *a, const char *b) {
 }
 
 // The named settings: one entry per field (vanilla_half aside), its range and the sentence that
-// names it when a value is outside. gt_tuner_settings_set, _get and _validate all read it.
+// names it when a value is outside (the fields of adapt: gt_bo's own rules, gt_bo_adapt_validate).
+// gt_tuner_settings_set, _get and _validate all read it.
 enum Kind { REAL, INT, SWITCH, U64, ENUM, METHOD };
 struct EnumName {
     const char *name;
@@ -54,7 +55,8 @@ struct Entry {
     bool lo_open, hi_open;  // REAL: lo < v (else lo <= v), v < hi (else v <= hi)
     bool inf_ok;            // REAL: +inf is a value (k_abs_max: no bound)
     const EnumName *names;  // ENUM
-    const char *rule;       // why, when the value breaks the rule
+    const char *rule;       // why, when the value breaks the rule (a field of adapt: when the text
+                            // is not of its kind; its range is gt_bo_adapt_validate's)
 };
 
 #define OFF(f) offsetof(gt_tuner_settings, f)
@@ -84,26 +86,26 @@ const Entry TABLE[] = {
     {"calib_marginal", SWITCH, OFF(calib.marginal), 0, 1, false, false, false, nullptr, "calib_marginal must be 0 or 1"},
     {"shrink_penalty", SWITCH, OFF(shrink_penalty), 0, 1, false, false, false, nullptr, "shrink_penalty must be 0 or 1"},
     {"risk_max", REAL, OFF(risk_max), 0, 1, false, true, false, nullptr, "risk_max must lie in [0, 1)"},
-    {"ucb_schedule", ENUM, OFF(adapt.ucb_schedule), 0, 0, false, false, false, UCBS, "ucb_schedule must be constant or srinivas"},
-    {"ucb_beta", REAL, OFF(adapt.ucb_beta), 0, INF, true, true, false, nullptr, "ucb_beta must be > 0 and finite"},
-    {"refit_every", INT, OFF(adapt.refit_every), 0, INT_MAX, false, false, false, nullptr, "refit_every must be >= 0"},
-    {"refit_full_every", INT, OFF(adapt.refit_full_every), 0, INT_MAX, false, false, false, nullptr, "refit_full_every must be >= 0"},
-    {"dda_gamma", REAL, OFF(adapt.dda_gamma), 0, INF, true, true, false, nullptr, "dda_gamma must be > 0 and finite"},
-    {"dda_cap", REAL, OFF(adapt.dda_cap), 0, INF, true, true, false, nullptr, "dda_cap must be > 0 and finite"},
-    {"vd_period", INT, OFF(adapt.vd_period), 0, INT_MAX, false, false, false, nullptr, "vd_period must be >= 0"},
-    {"flat_rel", REAL, OFF(adapt.flat_rel), 0, INF, false, true, false, nullptr, "flat_rel must be >= 0 and finite"},
-    {"flat_window", INT, OFF(adapt.flat_window), 2, GT_MAX_OBS, false, false, false, nullptr, "flat_window must be in 2..GT_MAX_OBS"},
-    {"flat_frac", REAL, OFF(adapt.flat_frac), 0, INF, true, true, false, nullptr, "flat_frac must be > 0 and finite"},
-    {"flat_accel", REAL, OFF(adapt.flat_accel), 1, INF, false, true, false, nullptr, "flat_accel must be >= 1 and finite"},
-    {"flat_dim_norm", SWITCH, OFF(adapt.flat_dim_norm), 0, 1, false, false, false, nullptr, "flat_dim_norm must be 0 or 1"},
-    {"flat_gp", SWITCH, OFF(adapt.flat_gp), 0, 1, false, false, false, nullptr, "flat_gp must be 0 or 1"},
-    {"flat_gp_kappa", REAL, OFF(adapt.flat_gp_kappa), 0, INF, false, true, false, nullptr, "flat_gp_kappa must be >= 0 and finite"},
-    {"flat_gp_frac", REAL, OFF(adapt.flat_gp_frac), 0, INF, true, true, false, nullptr, "flat_gp_frac must be > 0 and finite"},
-    {"shrink_fails", INT, OFF(adapt.shrink_fails), 0, INT_MAX, false, false, false, nullptr, "shrink_fails must be >= 0"},
-    {"shrink_rel", REAL, OFF(adapt.shrink_rel), 0, INF, false, true, false, nullptr, "shrink_rel must be >= 0 and finite"},
-    {"shrink_frac", REAL, OFF(adapt.shrink_frac), 0, 1, true, true, false, nullptr, "shrink_frac must lie in (0, 1)"},
-    {"shrink_min", REAL, OFF(adapt.shrink_min), 0, 1, true, false, false, nullptr, "shrink_min must lie in (0, 1]"},
-    {"gp_ls_sqrt_dim", SWITCH, OFF(adapt.gp_ls_sqrt_dim), 0, 1, false, false, false, nullptr, "gp_ls_sqrt_dim must be 0 or 1"},
+    {"ucb_schedule", ENUM, OFF(adapt.ucb_schedule), 0, 0, false, false, false, UCBS, "ucb_schedule takes constant or srinivas"},
+    {"ucb_beta", REAL, OFF(adapt.ucb_beta), 0, 0, false, false, false, nullptr, "ucb_beta takes a number"},
+    {"refit_every", INT, OFF(adapt.refit_every), 0, 0, false, false, false, nullptr, "refit_every takes an integer"},
+    {"refit_full_every", INT, OFF(adapt.refit_full_every), 0, 0, false, false, false, nullptr, "refit_full_every takes an integer"},
+    {"dda_gamma", REAL, OFF(adapt.dda_gamma), 0, 0, false, false, false, nullptr, "dda_gamma takes a number"},
+    {"dda_cap", REAL, OFF(adapt.dda_cap), 0, 0, false, false, false, nullptr, "dda_cap takes a number"},
+    {"vd_period", INT, OFF(adapt.vd_period), 0, 0, false, false, false, nullptr, "vd_period takes an integer"},
+    {"flat_rel", REAL, OFF(adapt.flat_rel), 0, 0, false, false, false, nullptr, "flat_rel takes a number"},
+    {"flat_window", INT, OFF(adapt.flat_window), 0, 0, false, false, false, nullptr, "flat_window takes an integer"},
+    {"flat_frac", REAL, OFF(adapt.flat_frac), 0, 0, false, false, false, nullptr, "flat_frac takes a number"},
+    {"flat_accel", REAL, OFF(adapt.flat_accel), 0, 0, false, false, false, nullptr, "flat_accel takes a number"},
+    {"flat_dim_norm", SWITCH, OFF(adapt.flat_dim_norm), 0, 0, false, false, false, nullptr, "flat_dim_norm takes 0 or 1"},
+    {"flat_gp", SWITCH, OFF(adapt.flat_gp), 0, 0, false, false, false, nullptr, "flat_gp takes 0 or 1"},
+    {"flat_gp_kappa", REAL, OFF(adapt.flat_gp_kappa), 0, 0, false, false, false, nullptr, "flat_gp_kappa takes a number"},
+    {"flat_gp_frac", REAL, OFF(adapt.flat_gp_frac), 0, 0, false, false, false, nullptr, "flat_gp_frac takes a number"},
+    {"shrink_fails", INT, OFF(adapt.shrink_fails), 0, 0, false, false, false, nullptr, "shrink_fails takes an integer"},
+    {"shrink_rel", REAL, OFF(adapt.shrink_rel), 0, 0, false, false, false, nullptr, "shrink_rel takes a number"},
+    {"shrink_frac", REAL, OFF(adapt.shrink_frac), 0, 0, false, false, false, nullptr, "shrink_frac takes a number"},
+    {"shrink_min", REAL, OFF(adapt.shrink_min), 0, 0, false, false, false, nullptr, "shrink_min takes a number"},
+    {"gp_ls_sqrt_dim", SWITCH, OFF(adapt.gp_ls_sqrt_dim), 0, 0, false, false, false, nullptr, "gp_ls_sqrt_dim takes 0 or 1"},
     {"seed", U64, OFF(seed), 0, 0, false, false, false, nullptr, "seed must be an unsigned 64-bit integer"},
 };
 #undef OFF
@@ -123,9 +125,20 @@ static_assert(sizeof(gt_tuner_method) == sizeof(int) && sizeof(gt_kdomain_scale)
               sizeof(gt_kdomain_kind) == sizeof(int) && sizeof(gt_tuner_abort_cost) == sizeof(int) &&
               sizeof(gt_bo_ucb_schedule) == sizeof(int), "enum settings are read as int");
 
-// GT_OK, GT_E_NOT_FINITE (a NaN or a forbidden infinity) or GT_E_INVALID_ARG (outside the rule).
-gt_status check(const gt_tuner_settings *cs, const Entry &e) {
+// GT_OK, GT_E_NOT_FINITE (a NaN or a forbidden infinity) or GT_E_INVALID_ARG (outside the rule),
+// with *why the rule.
+gt_status check(const gt_tuner_settings *cs, const Entry &e, const char **why) {
     gt_tuner_settings *s = const_cast<gt_tuner_settings *>(cs);
+    *why = e.rule;
+    const size_t at = e.off - offsetof(gt_tuner_settings, adapt);
+    if (e.off >= offsetof(gt_tuner_settings, adapt) && at < sizeof(gt_bo_adapt)) {
+        // a field of adapt, judged alone: the defaults with this field as in s
+        gt_bo_adapt a;
+        gt_bo_adapt_default(&a);
+        std::memcpy(reinterpret_cast<char *>(&a) + at, reinterpret_cast<const char *>(&s->adapt) + at,
+                    e.kind == REAL ? sizeof(double) : sizeof(int));
+        return gt_bo_adapt_validate(&a, why);
+    }
     switch (e.kind) {
     case REAL: {
         const double v = real_at(s, e);
@@ -235,8 +248,10 @@ gt_status gt_tuner_settings_validate(const gt_tuner_settings *s, const char **wh
     const char *w = nullptr;
     gt_status st = GT_OK;
     if (!s) w = "settings is NULL", st = GT_E_INVALID_ARG;
-    for (int i = 0; i < NTABLE && !w; ++i)
-        if ((st = check(s, TABLE[i])) != GT_OK) w = TABLE[i].rule;
+    for (int i = 0; i < NTABLE && !w; ++i) {
+        const char *rule;
+        if ((st = check(s, TABLE[i], &rule)) != GT_OK) w = rule;
+    }
     for (int i = 0; i < GT_KDOMAIN_MAX_D && !w; ++i)
         if (!(s->vanilla_half[i] >= 0) || !std::isfinite(s->vanilla_half[i]))
             w = "vanilla_half entries must be finite and >= 0", st = GT_E_INVALID_ARG;
@@ -258,7 +273,9 @@ gt_status gt_tuner_settings_set(gt_tuner_settings *s, const char *name, const ch
     else if (!e) w = "unknown setting";
     else {
         t = *s;
-        if (!parse(&t, *e, value) || check(&t, *e) != GT_OK) w = e->rule;
+        const char *rule = nullptr;
+        if (!parse(&t, *e, value)) w = e->rule;
+        else if (check(&t, *e, &rule) != GT_OK) w = rule;
     }
     if (why) *why = w;
     if (w) return GT_E_INVALID_ARG;

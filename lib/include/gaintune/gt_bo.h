@@ -182,6 +182,9 @@ typedef struct gt_bo_event {
 typedef struct gt_bo gt_bo;
 
 void gt_bo_adapt_default(gt_bo_adapt *a); /* the GT_BO_DEFAULT_* values above */
+/* Every field within its range (the comments above); *why (may be NULL) gets a static sentence
+ * naming the first that is not. gt_bo_settings_validate applies it to settings.adapt. */
+GT_NODISCARD gt_status gt_bo_adapt_validate(const gt_bo_adapt *a, const char **why);
 void gt_bo_settings_default(gt_bo_settings *s, int dim); /* box [0,1]^d, DDA, UCB, Matérn */
 /* *why (may be NULL) gets a static sentence naming the first offending field. */
 GT_NODISCARD gt_status gt_bo_settings_validate(const gt_bo_settings *s, const char **why);
