@@ -47,9 +47,9 @@ typedef struct daemon_opts {
     int crash_eval;              /* ... of this evaluation number (1-based) */
 } daemon_opts;
 
-/* The config's [tuner]/[precheck] keys as gt_tuner settings: what the session creates its tuner
- * with (abort_cost is always GT_TUNER_ABORT_PENALTY: the journal keeps J and the cost, not the
- * abort state, so a resume tells exactly what the live session told). */
+/* The config's tuner settings (config.tuner): what the session creates its tuner with
+ * (abort_cost is always GT_TUNER_ABORT_PENALTY: the journal keeps J and the cost, not the abort
+ * state, so a resume tells exactly what the live session told). */
 void daemon_tuner_settings(const config *c, gt_tuner_settings *ts);
 
 /* Runs (or resumes) the session the config describes. err (DAEMON_ERR_MAX) gets one line on
