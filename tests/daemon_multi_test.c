@@ -1,5 +1,5 @@
-/* daemon with several rigs, in process: three rigs (fwi_ctrl + a linear plant, one thread each)
- * on one LCM loopback URL and gaintuned with rig_ids = 1,2,3. The rigs' reports pass a gate
+/* daemon with several rigs, in process: three rigs (daemon_rig.h, one thread each) on one LCM
+ * loopback URL and gaintuned with rig_ids = 1,2,3. The rigs' reports pass a gate
  * that fixes the completion order: a report goes out only when every evaluation in flight has
  * finished its episode, and then the one with the highest number first — so completions come
  * out of ask order, and the order depends on the set of evaluations in flight only, not on
@@ -31,6 +31,7 @@
 #include "io/journal.h"
 #include "link/link.h"
 #include "daemon_plant.h"
+#include "daemon_rig.h"
 
 #define HORIZON 60
 #define NRIGS 3
@@ -101,116 +102,34 @@ static int gate_report(int rig, const gtmsg_report_t *r) {
 
 /* ---- the rigs ------------------------------------------------------------------------------ */
 
-typedef struct rig {
-    int index;
-    pthread_t th;
-    volatile int quit;
-    link_t *lk;
-    fwi_ctrl ctrl;
-    double x[NX];
-    volatile int freeze_on_gains;  /* on its next new gains: silent (no receive, no step) ... */
-    volatile uint64_t frozen_until_us; /* ... until then */
-    volatile uint64_t freeze_us;   /* how long (0: 1.5 s) */
-    int n_seqs;
-    int64_t seqs[512];             /* gains sequences received (each once) */
-    link_msg m;
-    uint8_t buf[LINK_PAYLOAD_MAX + 1];
-} rig;
-
 static rig R[NRIGS];
-static volatile long step_ns = 500000; /* a running rig's sleep per control step */
 
-static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
-    rig *r = user;
-    if (type == FWI_MSG_REPORT) {
-        gtmsg_report_t rep;
-        if (fwi_msg_decode(type, p, n, &rep) != FWI_OK || !gate_report(r->index, &rep)) return 0;
-    }
-    return link_send(r->lk, type, p, n) == GT_OK ? 0 : 1;
-}
+/* The gate sees every rig's gains (which evaluation it runs) and holds its reports. */
+static int gated(rig *r, const gtmsg_report_t *rep) { return gate_report(r->o.rig_id - 1, rep); }
+static void gains_seen(rig *r, const gtmsg_gains_t *g) { gate_gains(r->o.rig_id - 1, g); }
 
-static int rig_reset(void *user, const double *x0, int n) {
-    rig *r = user;
-    memcpy(r->x, x0, sizeof(double) * (size_t)n);
-    return 0;
-}
-
-static void rig_on_gains(rig *r, const link_msg *m) {
-    gtmsg_gains_t g;
-    if (fwi_msg_decode(FWI_MSG_GAINS, m->payload, m->len, &g) != FWI_OK || g.rig_id != r->index + 1) return;
-    gate_gains(r->index, &g);
-    int seen = 0;
-    for (int i = 0; i < r->n_seqs; ++i) seen |= r->seqs[i] == g.seq;
-    if (!seen && r->n_seqs < 512) r->seqs[r->n_seqs++] = g.seq;
-    if (!seen && r->freeze_on_gains) {
-        r->freeze_on_gains = 0;
-        r->frozen_until_us = mono_us() + (r->freeze_us ? r->freeze_us : 1500000); /* > the 1 s silence limit */
-    }
-}
-
-static void *rig_main(void *arg) {
-    rig *r = arg;
-    while (!r->quit) {
-        if (mono_us() < r->frozen_until_us) {
-            struct timespec ts = {0, 5000000};
-            nanosleep(&ts, NULL);
-            continue;
-        }
-        int got;
-        while ((got = link_recv(r->lk, &r->m, 0)) == 1) {
-            if (r->m.type == FWI_MSG_GAINS) rig_on_gains(r, &r->m);
-            r->buf[0] = (uint8_t)r->m.type;
-            memcpy(r->buf + 1, r->m.payload, r->m.len);
-            (void)fwi_ctrl_on_message(&r->ctrl, r->buf, r->m.len + 1, mono_us());
-        }
-        if (got < 0) break;
-        double u[NU], xn[NX];
-        int mode = fwi_ctrl_step(&r->ctrl, r->x, mono_us(), u);
-        for (int i = 0; i < NX; ++i) {
-            xn[i] = 0;
-            for (int k = 0; k < NX; ++k) xn[i] += PA[i * NX + k] * r->x[k];
-            for (int k = 0; k < NU; ++k) xn[i] += PB[i * NU + k] * u[k];
-        }
-        if (mode == FWI_MODE_RUNNING) memcpy(r->x, xn, sizeof xn);
-        struct timespec ts = {0, mode == FWI_MODE_RUNNING ? step_ns : 200000};
-        nanosleep(&ts, NULL);
-    }
-    return NULL;
-}
-
+/* The rigs (daemon_rig.h) with ids 1..NRIGS, their reports through the gate, 0.5 ms per running
+ * tick; a long watchdog (a resume identifies the model for a while). */
 static void rigs_start(void) {
     for (int k = 0; k < NRIGS; ++k) {
-        rig *r = &R[k];
-        memset(r, 0, sizeof *r);
-        r->index = k;
-        link_error le;
-        r->lk = link_open(url, LINK_ROLE_RIG, &le);
-        if (!r->lk) fail_msg("rig link: %s", le.text);
-        fwi_ctrl_config c;
-        fwi_ctrl_config_default(&c);
-        c.rig_id = k + 1;
-        c.n_x = NX;
-        c.n_u = NU;
-        memcpy(c.Q, TQ, sizeof TQ);
-        memcpy(c.R, TR, sizeof TR);
-        c.u_min[0] = -50;
-        c.u_max[0] = 50;
-        for (int i = 0; i < NX; ++i) { c.x_min[i] = -20; c.x_max[i] = 20; }
-        c.heartbeat_timeout_us = 2000000; /* a resume (model identification) takes a while */
-        c.state_decimation = 0;
-        c.status_period_us = 20000;
-        fwi_ctrl_io io = {rig_send, rig_reset, r};
-        assert_int_equal(fwi_ctrl_init(&r->ctrl, &c, &io, mono_us()), FWI_OK);
-        assert_int_equal(pthread_create(&r->th, NULL, rig_main, r), 0);
+        rig_opts o;
+        rig_opts_default(&o);
+        o.rig_id = k + 1;
+        o.heartbeat_timeout_us = 2000000;
+        o.run_ns = 500000;
+        rig_start_on(&R[k], url, &o);
+        R[k].report_gate = gated;
+        R[k].on_gains = gains_seen;
     }
 }
 
 static void rigs_stop(void) {
-    for (int k = 0; k < NRIGS; ++k) {
-        R[k].quit = 1;
-        pthread_join(R[k].th, NULL);
-        link_close(R[k].lk);
-    }
+    for (int k = 0; k < NRIGS; ++k) rig_stop(&R[k]);
+}
+
+/* every rig's running tick (ns) */
+static void rigs_step_ns(long ns) {
+    for (int k = 0; k < NRIGS; ++k) R[k].run_ns = ns;
 }
 
 /* ---- fixtures ------------------------------------------------------------------------------ */
@@ -301,9 +220,7 @@ static void check_session(void) {
         out_of_order += i > 0 && e->eval < jr.evals[i - 1].eval;
         assert_true(e->rig >= 1 && e->rig <= NRIGS);
         const rig *r = &R[e->rig - 1];
-        int got = 0;
-        for (int k = 0; k < r->n_seqs; ++k) got |= r->seqs[k] == (int64_t)e->seq;
-        if (!got) fail_msg("evaluation %u: seq %u was never received by rig %u", e->eval, e->seq, e->rig);
+        if (!rig_saw_seq(r, (int64_t)e->seq)) fail_msg("evaluation %u: seq %u was never received by rig %u", e->eval, e->seq, e->rig);
         if (!used[e->rig]++) rigs_used++;
     }
     assert_true(out_of_order > 0);
@@ -345,7 +262,7 @@ static void test_crash_with_evaluations_in_flight_then_resume_equals_the_uninter
     }
     const struct { daemon_crash_point p; int eval; } crashes[] = {
         {DAEMON_CRASH_AFTER_INTENT, 3}, {DAEMON_CRASH_AFTER_REPORT, 4},
-        {DAEMON_CRASH_AFTER_SEND, 6}, {DAEMON_CRASH_AFTER_EVAL, 7},
+        {DAEMON_CRASH_AFTER_SEND, 6}, {DAEMON_CRASH_AFTER_EVAL, 7}, {DAEMON_CRASH_AFTER_JOURNAL, 8},
     };
     unlink(journal_path);
     rigs_start();
@@ -353,7 +270,8 @@ static void test_crash_with_evaluations_in_flight_then_resume_equals_the_uninter
         daemon_result res = run(crashes[c].p, crashes[c].eval, err);
         if (res != DAEMON_STOPPED) { rigs_stop(); fail_msg("crash %zu: result %d: %s", c, res, err); }
         read_journal();
-        if (crashes[c].p != DAEMON_CRASH_AFTER_EVAL && jr.n_open < 2) {
+        if (crashes[c].p != DAEMON_CRASH_AFTER_EVAL && crashes[c].p != DAEMON_CRASH_AFTER_JOURNAL &&
+            jr.n_open < 2) {
             rigs_stop();
             fail_msg("crash %zu: only %d evaluations in flight", c, jr.n_open);
         }
@@ -381,11 +299,11 @@ static void test_silent_rig_is_journaled_out_requeued_and_rejoins(void **s) {
     enum { N = 16 };
     write_config(N);
     G.open = 1;
-    step_ns = 8000000; /* ~0.5 s episodes: the session outlasts the silence */
+    rigs_step_ns(8000000); /* ~0.5 s episodes: the session outlasts the silence */
     R[1].freeze_on_gains = 1;
     daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
     G.open = 0;
-    step_ns = 500000;
+    rigs_step_ns(500000);
     rigs_stop();
     if (res != DAEMON_DONE) fail_msg("result %d: %s", res, err);
     read_journal();
@@ -441,7 +359,7 @@ static void test_resume_keeps_a_rig_out_until_it_is_heard(void **s) {
     write_config(N);
     rigs_start();
     G.open = 1;
-    step_ns = 8000000;
+    rigs_step_ns(8000000);
     R[1].freeze_us = 60000000; /* silent until the test lets it go */
     R[1].freeze_on_gains = 1;
     pthread_t w;
@@ -457,7 +375,7 @@ static void test_resume_keeps_a_rig_out_until_it_is_heard(void **s) {
     R[1].frozen_until_us = 0; /* rig 2 answers again (its watchdog has it in SAFE) */
     res = run(DAEMON_CRASH_NONE, 0, err);
     G.open = 0;
-    step_ns = 500000;
+    rigs_step_ns(500000);
     rigs_stop();
     if (!stopped_out) fail_msg("the first run did not stop with rig 2 out");
     if (res != DAEMON_DONE) fail_msg("resume: result %d: %s", res, err);

@@ -50,8 +50,9 @@ static void test_crash_at_every_point_then_resume_matches_the_uninterrupted_sess
     static journal ref;
     ref = jr;
     const daemon_crash_point points[] = {DAEMON_CRASH_AFTER_INTENT, DAEMON_CRASH_AFTER_SEND,
-                                         DAEMON_CRASH_AFTER_REPORT, DAEMON_CRASH_AFTER_EVAL};
-    for (int p = 0; p < 4; ++p) {
+                                         DAEMON_CRASH_AFTER_REPORT, DAEMON_CRASH_AFTER_JOURNAL,
+                                         DAEMON_CRASH_AFTER_EVAL};
+    for (int p = 0; p < 5; ++p) {
         unlink(journal_path);
         rig_start(&r);
         /* two crashes in one session, at evaluations 1 and 4 */
@@ -67,13 +68,97 @@ static void test_crash_at_every_point_then_resume_matches_the_uninterrupted_sess
             assert_true(jr.evals[i].cost == ref.evals[i].cost);
         }
         /* an episode in flight at a crash was re-requested with a new sequence: one intent more
-         * per crash than sent evaluations (none for a crash after the evaluation record) */
+         * per crash than sent evaluations (none once the outcome is journaled: the resume tells
+         * it from the journal, never runs it again) */
         int sent = 0;
         for (int i = 0; i < 8; ++i) sent += jr.evals[i].seq != 0;
         int extra = count_lines(journal_path, "GTJ1 I ") - sent;
-        if (points[p] == DAEMON_CRASH_AFTER_EVAL) assert_int_equal(extra, 0);
-        else assert_true(extra >= 2);
+        if (points[p] == DAEMON_CRASH_AFTER_EVAL || points[p] == DAEMON_CRASH_AFTER_JOURNAL)
+            assert_int_equal(extra, 0);
+        else
+            assert_true(extra >= 2);
+        /* every outcome has its told cost, once */
+        assert_int_equal(count_lines(journal_path, "GTJ1 T "), 8);
     }
+}
+
+/* The initial policy refused by the rig: its outcome is journaled before the tuner is told, the
+ * tell is refused (no penalty can be derived from it), and a resume tells the journaled outcome
+ * again — the rig is not asked twice. */
+static void test_a_refused_tell_after_journaling_loses_nothing(void **s) {
+    (void)s;
+    static rig r;
+    rig_opts o;
+    rig_opts_default(&o);
+    o.k_abs_max = 0.01; /* the rig refuses every gain: GAIN_BOUND */
+    rig_start_on(&r, url, &o);
+    char err[DAEMON_ERR_MAX] = "";
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    rig_stop(&r);
+    assert_int_equal(res, DAEMON_FAILED);
+    if (!strstr(err, "the initial policy (MAP LQR) was rejected-rig")) fail_msg("%s", err);
+    read_journal();
+    assert_int_equal(jr.n_evals, 1);
+    assert_int_equal(jr.evals[0].status, JOURNAL_REJECTED_RIG);
+    assert_true(jr.evals[0].seq == (uint32_t)r.seqs[0]);
+    assert_true(isnan(jr.evals[0].cost)); /* journaled, never told */
+    assert_int_equal(count_lines(journal_path, "GTJ1 T "), 0);
+    assert_int_equal(r.n_gains_msgs, 1);
+    static rig r2;
+    rig_start(&r2);
+    res = run(DAEMON_CRASH_NONE, 0, err);
+    rig_stop(&r2);
+    assert_int_equal(res, DAEMON_FAILED);
+    if (!strstr(err, "replaying evaluation 1: the initial policy (MAP LQR) was rejected-rig"))
+        fail_msg("%s", err);
+    assert_int_equal(r2.n_gains_msgs, 0);
+    read_journal();
+    assert_int_equal(jr.n_evals, 1);
+}
+
+/* A rig whose input saturates at 0.5 cannot hold the plant: every episode reaches the state
+ * limit. The tuner hears the steps run and the final state, so the aborted initial policy's
+ * penalty is its cost completed at the abort state, J + (H - steps) x_f' Q x_f; the failures
+ * shrink the box (journaled as shrink events); no episode completed, so there is no best. */
+static void test_aborted_episodes_tell_steps_and_final_state_and_have_no_best(void **s) {
+    (void)s;
+    static rig r;
+    rig_opts o;
+    rig_opts_default(&o);
+    o.u_max = 0.5;
+    rig_start_on(&r, url, &o);
+    char err[DAEMON_ERR_MAX] = "";
+    char out_path[300];
+    snprintf(out_path, sizeof out_path, "%s/out.txt", dir);
+    run_out = fopen(out_path, "w");
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    fclose(run_out);
+    run_out = NULL;
+    rig_stop(&r);
+    if (res != DAEMON_DONE) fail_msg("result %d: %s", res, err);
+    check_journal_sane(8);
+    int aborted = 0;
+    for (int i = 0; i < jr.n_evals; ++i) {
+        const journal_eval *e = &jr.evals[i];
+        if (e->status != JOURNAL_ABORTED) continue;
+        aborted++;
+        assert_true(e->steps > 0 && e->steps < HORIZON);
+        assert_true(fabs(e->x_final[0]) > 20 || fabs(e->x_final[1]) > 20);
+    }
+    assert_true(aborted >= 1);
+    const journal_eval *e0 = &jr.evals[0];
+    assert_int_equal(e0->status, JOURNAL_ABORTED);
+    double l = 0;
+    for (int a = 0; a < NX; ++a)
+        for (int b = 0; b < NX; ++b) l += e0->x_final[a] * TQ[a * NX + b] * e0->x_final[b];
+    assert_true(e0->cost == e0->J + (double)(HORIZON - e0->steps) * l);
+    int shrinks = 0;
+    for (int i = 0; i < jr.n_domain; ++i) shrinks += !strcmp(jr.domain[i].kind, "shrink");
+    assert_true(shrinks >= 1);
+    assert_int_equal(journal_best(&jr), -1);
+    assert_int_not_equal(access(cfg.best_k, F_OK), 0); /* no K to call best */
+    assert_int_equal(count_lines(out_path, "best_cost=nan eta=nan evaluations=8"), 1);
+    assert_int_equal(count_lines(out_path, "summary: no episode completed (no best K); "), 1);
 }
 
 static void test_rig_silent_stops_with_a_clear_reason(void **s) {
@@ -241,6 +326,8 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_session_completes_and_starts_from_the_map_lqr, setup, teardown),
         cmocka_unit_test_setup_teardown(test_crash_at_every_point_then_resume_matches_the_uninterrupted_session, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_a_refused_tell_after_journaling_loses_nothing, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_aborted_episodes_tell_steps_and_final_state_and_have_no_best, setup, teardown),
         cmocka_unit_test_setup_teardown(test_rig_silent_stops_with_a_clear_reason, setup, teardown),
         cmocka_unit_test_setup_teardown(test_lost_reports_resend_the_same_sequence_then_stop, setup, teardown),
         cmocka_unit_test_setup_teardown(test_lost_acks_resend_the_same_sequence_then_stop, setup, teardown),

@@ -45,6 +45,8 @@ static journal_eval make_eval(uint32_t n, journal_status st) {
     e.J = st == JOURNAL_OK ? 1.0 / 7.0 * n : NAN;
     e.cost = st == JOURNAL_OK ? e.J : 42.0;
     e.p_unstable = 0.125;
+    e.steps = st == JOURNAL_OK ? 250 : st == JOURNAL_ABORTED ? 17 : -1;
+    for (int i = 0; i < 4; ++i) e.x_final[i] = 0.5 * n - i / 7.0;
     snprintf(e.reason, sizeof e.reason, "%s", st == JOURNAL_OK ? "none" : "state-limit");
     return e;
 }
@@ -80,6 +82,8 @@ static void test_records_round_trip_exactly(void **s) {
         assert_int_equal(journal_append_intent(&J, 100 + n, z, 4, err, sizeof err), 0);
         journal_eval e = make_eval(n, n == 2 ? JOURNAL_ABORTED : JOURNAL_OK);
         assert_int_equal(journal_append_eval(&J, &e, err, sizeof err), 0);
+        assert_true(isnan(J.evals[n - 1].cost)); /* not told yet */
+        assert_int_equal(journal_append_told(&J, n, e.cost, err, sizeof err), 0);
     }
     assert_int_equal(journal_append_end(&J, "done", err, sizeof err), 0);
     journal_close(&J);
@@ -98,6 +102,8 @@ static void test_records_round_trip_exactly(void **s) {
         assert_memory_equal(r->K, e.K, sizeof(double) * 4);
         assert_true(r->cost == e.cost);
         assert_true(isnan(e.J) ? isnan(r->J) : r->J == e.J);
+        assert_int_equal(r->steps, e.steps);
+        assert_memory_equal(r->x_final, e.x_final, sizeof(double) * 4);
         assert_string_equal(r->reason, e.reason);
     }
     assert_int_equal(R.n_domain, 1);
@@ -105,6 +111,47 @@ static void test_records_round_trip_exactly(void **s) {
     assert_int_equal(R.ended, 1);
     assert_int_equal(R.pending, 0);
     assert_int_equal(R.last_seq, 103);
+    assert_int_equal(journal_best(&R), 0);
+}
+
+/* An outcome is journaled before the tuner is told: E without T reads back with cost NAN and
+ * takes its T later (also after a reopen); a T twice, for a missing E or not finite is refused,
+ * and an E of a journal from before T records (cost= in it) still reads. */
+static void test_outcome_then_told_cost_in_two_records(void **s) {
+    (void)s;
+    char err[JOURNAL_ERR_MAX];
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    journal_eval e = make_eval(1, JOURNAL_ABORTED);
+    assert_int_equal(journal_append_eval(&J, &e, err, sizeof err), 0);
+    assert_int_equal(journal_append_told(&J, 2, 1.0, err, sizeof err), -1);
+    assert_non_null(strstr(err, "has no E record"));
+    assert_int_equal(journal_append_told(&J, 1, NAN, err, sizeof err), -1);
+    journal_close(&J);
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    assert_int_equal(J.n_evals, 1);
+    assert_true(isnan(J.evals[0].cost));
+    assert_int_equal(J.evals[0].steps, 17);
+    assert_int_equal(journal_best(&J), -1); /* an abort is never the best */
+    assert_int_equal(journal_append_told(&J, 1, 42.0, err, sizeof err), 0);
+    assert_int_equal(journal_append_told(&J, 1, 42.0, err, sizeof err), -1);
+    assert_non_null(strstr(err, "was told already"));
+    journal_close(&J);
+    static journal R;
+    if (journal_read(&R, path, err, sizeof err)) fail_msg("%s", err);
+    assert_true(R.evals[0].cost == 42.0);
+    /* the E record of an older journal: cost in it, no steps */
+    unlink(path);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    const char *lines[] = {
+        "GTJ1 H v=1 fp=1234abcd5678ef01 nx=4 nu=1 dim=4 method=k-pca-dda",
+        "GTJ1 E eval=1 seq=3 status=ok reason=none J=2.5 cost=2.5 p_unstable=0 z=0,0,0,0 "
+        "theta=1,2,3,4 K=1,2,3,4",
+    };
+    for (int i = 0; i < 2; ++i) fprintf(f, "%s *%08X\n", lines[i], journal_crc32(lines[i], strlen(lines[i])));
+    fclose(f);
+    if (journal_read(&R, path, err, sizeof err)) fail_msg("%s", err);
+    assert_true(R.evals[0].cost == 2.5 && R.evals[0].steps == -1);
     assert_int_equal(journal_best(&R), 0);
 }
 
@@ -378,6 +425,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc32_matches_the_ieee_check_value),
         cmocka_unit_test_setup_teardown(test_records_round_trip_exactly, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_outcome_then_told_cost_in_two_records, setup, teardown),
         cmocka_unit_test_setup_teardown(test_intent_without_evaluation_is_pending_after_reopen, setup, teardown),
         cmocka_unit_test_setup_teardown(test_several_rigs_tell_out_of_order_and_reopen_keeps_the_order, setup, teardown),
         cmocka_unit_test_setup_teardown(test_requeue_and_rig_records_are_checked_and_read_back, setup, teardown),

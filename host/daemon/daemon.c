@@ -1,6 +1,6 @@
-/* gaintuned's session: model, tuner and the evaluation loop (contract in daemon.h; the rig
- * session, the journal replay and the reporting are daemon_rig.c, daemon_replay.c and
- * daemon_report.c). */
+/* gaintuned's session: model, tuner and the one-rig evaluation loop (contract in daemon.h; the
+ * rig conversation is rig_peer.c, an evaluation's journal records and tell daemon_eval.c, the
+ * resume daemon_resume.c, several rigs daemon_multi.c, the reporting daemon_report.c). */
 #include "daemon.h"
 
 #include <errno.h>
@@ -86,9 +86,6 @@ void daemon_tuner_settings(const config *c, gt_tuner_settings *ts) {
     ts->precheck_samples = c->precheck_samples;
     ts->penalty = isnan(c->penalty) ? 0 : c->penalty; /* 0 = the initial policy's cost */
     ts->penalty_floor = c->penalty_floor;
-    /* Every aborted episode costs the penalty: the journal keeps (J, cost), not the abort state,
-     * and resume must tell the tuner exactly what the live session told it. */
-    ts->abort_cost = GT_TUNER_ABORT_PENALTY;
     ts->seed = c->seed;
 }
 
@@ -145,55 +142,74 @@ static int setup_tuner(sess *s) {
 }
 
 
+/* ---- one evaluation on the rig ------------------------------------------------------------ */
+
+enum { EP_DONE = 0, EP_REJECTED, EP_STOP, EP_FAIL, EP_CRASH };
+
+static int ep_of(sess *s, int r) {
+    if (r == PEER_STOP) return EP_STOP;
+    if (r != PEER_GOT) { fail(s, "%s", s->rig.err); return EP_FAIL; }
+    return EP_DONE;
+}
+
+/* A new sequence above the journal's and the rig's last, journaled as intent before use. */
+static int new_sequence(sess *s, uint32_t eval, const double *z) {
+    char je[JOURNAL_ERR_MAX];
+    int64_t seq = peer_next_seq(&s->rig, (int64_t)s->j.last_seq);
+    if (seq > UINT32_MAX) { fail(s, "sequence numbers exhausted"); return EP_FAIL; }
+    if (journal_append_intent(&s->j, (uint32_t)seq, z, s->q.d, je, sizeof je)) {
+        fail(s, "%s", je);
+        return EP_FAIL;
+    }
+    if (crash_here(s, DAEMON_CRASH_AFTER_INTENT, eval)) return EP_CRASH;
+    peer_begin_seq(&s->rig, seq);
+    return EP_DONE;
+}
+
+/* One episode of evaluation `eval`: intent journaled, gains sent until acked (a transient
+ * refusal asks again with a new sequence once the rig is idle), report awaited (the same
+ * sequence re-sent on silence); fills e's outcome. EP_* result. */
+static int run_episode(sess *s, uint32_t eval, const double *z, const double *K, journal_eval *e) {
+    rig_peer *p = &s->rig;
+    char what[96], label[32];
+    int r;
+    for (int new_seqs = 0;; ++new_seqs) {
+        if ((r = new_sequence(s, eval, z)) != EP_DONE) return r;
+        if (peer_send_gains(p, eval, s->c->nx, s->c->nu, K, s->c->x0, s->c->horizon) < 0)
+            return ep_of(s, PEER_LINK);
+        if (crash_here(s, DAEMON_CRASH_AFTER_SEND, eval)) return EP_CRASH;
+        snprintf(what, sizeof what, "gains seq %" PRId64 " (evaluation %u)", p->seq, eval);
+        snprintf(label, sizeof label, "seq %" PRId64, p->seq);
+        if ((r = ep_of(s, peer_await_ack(p, what, label))) != EP_DONE)
+            return r;
+        if (p->have_report || !p->have_ack || p->ack.accepted) break;
+        int why = p->ack.reason;
+        if (peer_refusal_is_transient(why) && new_seqs < s->c->retries) {
+            /* a transient refusal burns this sequence: wait for IDLE, then ask with a new one */
+            fprintf(s->diag, "rig refused seq %" PRId64 " (%s): waiting for IDLE, then a new "
+                    "sequence\n", p->seq, fwi_reason_str(why));
+            if ((r = ep_of(s, peer_wait_idle(p))) != EP_DONE) return r;
+            continue;
+        }
+        peer_outcome_of_refusal(&p->ack, (uint32_t)p->seq, e);
+        return EP_REJECTED;
+    }
+    snprintf(what, sizeof what, "episode report for gains seq %" PRId64 " (evaluation %u)", p->seq, eval);
+    if ((r = ep_of(s, peer_await_report(p, what, label))) != EP_DONE)
+        return r;
+    if (crash_here(s, DAEMON_CRASH_AFTER_REPORT, eval)) return EP_CRASH;
+    peer_outcome_of_report(&p->report, e);
+    return EP_DONE;
+}
+
 /* ---- the session ----------------------------------------------------------------------------- */
 
-/* Opens the link and waits for the rig's first status: NEXT_EVALUATION when it is alive. */
-int daemon_connect_rig(sess *s) {
-    const config *c = s->c;
-    link_settings ls;
-    link_settings_default(&ls);
-    ls.role = LINK_ROLE_HOST;
-    if (c->status_url[0]) ls.republish_url = c->status_url;  /* LCM links ignore it */
-    link_error le;
-    s->lk = link_open_with(c->link, &ls, &le);
-    if (!s->lk) { fail(s, "%s", le.text); return DAEMON_FAILED; }
-    s->heartbeats_on = 1;
-    s->next_hb_ms = 0;
-    /* The rig must be alive, and its last answered sequence known, before anything is sent. */
-    int r = rig_pump(s, W_STATUS, c->report_timeout_ms);
-    if (r == P_STOP) { rig_go_safe(s); return DAEMON_STOPPED; }
-    if (r == P_LINK) return DAEMON_FAILED;
-    if (r == P_TIMEOUT) {
-        char hint[200];
-        fail(s, "rig %u silent: no rig_status on %s within %d ms%s", c->rig_id, c->link,
-             c->report_timeout_ms, daemon_wire_hint(&s->wire, hint, sizeof hint));
-        return DAEMON_FAILED;
-    }
-    return NEXT_EVALUATION;
-}
-
-/* The journal record of a query before its outcome is known. */
-void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journal_eval *e) {
-    memset(e, 0, sizeof *e);
-    e->eval = eval;
-    e->dim = q->d;
-    memcpy(e->z, q->z, sizeof(double) * (size_t)q->d);
-    e->ntheta = q->param_dim;
-    memcpy(e->theta, q->theta, sizeof(double) * (size_t)q->param_dim);
-    e->nx = s->c->nx;
-    e->nu = s->c->nu;
-    memcpy(e->K, q->K, sizeof(double) * (size_t)(s->c->nx * s->c->nu));
-    e->J = NAN;
-    e->p_unstable = q->unstable_fraction;
-    replay_journal_verdict(q, e);
-}
-
 static daemon_result failed(sess *s) {
-    rig_go_safe(s);
+    peer_go_safe(&s->rig);
     return DAEMON_FAILED;
 }
 
-/* One evaluation: ask, run it on the rig if the verdict lets it, tell, journal.
+/* One evaluation: ask, run it on the rig if the verdict lets it, journal, tell.
  * NEXT_EVALUATION, or how the session ends. */
 static int evaluate(sess *s, uint32_t eval) {
     gt_tuner_query *q = &s->q;
@@ -210,34 +226,14 @@ static int evaluate(sess *s, uint32_t eval) {
     static journal_eval e;
     eval_of_query(s, q, eval, &e);
     if (q->verdict == GT_TUNER_RUN) {
-        int ep = rig_run_episode(s, eval, e.z, e.K, &e);
+        int ep = run_episode(s, eval, e.z, e.K, &e);
         if (ep == EP_CRASH) return DAEMON_STOPPED;
-        if (ep == EP_STOP) { rig_go_safe(s); return DAEMON_STOPPED; }
+        if (ep == EP_STOP) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }
         if (ep == EP_FAIL) { report_status(s, ST_FAILED); return failed(s); }
     }
-    gt_status st = replay_tell(s, q, &e, &e.cost);
-    if (st == GT_E_DATA && eval == 1) {
-        fail(s, "the initial policy (MAP LQR) was %s (%s), so the default penalty (its "
-             "cost) is undefined: set [tuner] penalty, or record more system-ID data",
-             journal_status_name(e.status), e.reason);
-        return failed(s);
-    }
-    if (st != GT_OK) {
-        fail(s, "optimiser refused evaluation %u: %s (%s)", eval, gt_strerror(st),
-             gt_tuner_message(s->tu));
-        return failed(s);
-    }
-    if (e.status != JOURNAL_OK) s->n_rejected++;
-    char je[JOURNAL_ERR_MAX];
-    if (journal_append_eval(&s->j, &e, je, sizeof je)) {
-        fail(s, "%s", je);
-        return failed(s);
-    }
-    if (crash_here(s, DAEMON_CRASH_AFTER_EVAL, eval)) return DAEMON_STOPPED;
-    int none = 0;
-    if (replay_journal_events(s, 0, &none)) return failed(s);
-    s->last_cost = e.cost;
-    report_progress(s, &e);
+    int r = eval_finish(s, q, &e);
+    if (r > 0) return DAEMON_STOPPED;
+    if (r < 0) return failed(s);
     report_status(s, ST_OPT);
     return NEXT_EVALUATION;
 }
@@ -248,34 +244,32 @@ static daemon_result session(sess *s) {
     report_status(s, ST_SYSID);
     int r = excite_before_sysid(s);
     if (r != SESS_GO_ON) return (daemon_result)r;
-    if (identify(s)) return s->lk ? failed(s) : DAEMON_FAILED;
+    if (identify(s)) return s->rig.lk ? failed(s) : DAEMON_FAILED;
     report_status(s, ST_DOMAIN);
-    if (setup_tuner(s)) return s->lk ? failed(s) : DAEMON_FAILED;
+    if (setup_tuner(s)) return s->rig.lk ? failed(s) : DAEMON_FAILED;
     if (c->n_rigs > 1) {
         /* the experiments ran on the first rig; the rigs' session opens the link again */
-        if (s->lk) {
-            rig_go_safe(s);
-            link_close(s->lk);
-            s->lk = NULL;
+        if (s->rig.lk) {
+            peer_go_safe(&s->rig);
+            peer_close(&s->rig);
         }
         return multi_session(s);
     }
-    if (replay_check_scale(s) || replay_open_journal(s) || excite_journal(s) ||
-        replay_journal_scale(s))
-        return s->lk ? failed(s) : DAEMON_FAILED;
+    if (resume_check_scale(s) || resume_journal(s) || excite_journal(s) || resume_note_scale(s))
+        return s->rig.lk ? failed(s) : DAEMON_FAILED;
     if (s->j.n_evals >= c->evaluations) {
         daemon_result res = report_finish(s);
-        if (s->lk) rig_go_safe(s);
+        if (s->rig.lk) peer_go_safe(&s->rig);
         return res;
     }
-    if (!s->lk && (r = daemon_connect_rig(s)) != NEXT_EVALUATION) return (daemon_result)r;
+    if (!s->rig.lk && (r = session_connect(s)) != NEXT_EVALUATION) return (daemon_result)r;
     report_status(s, ST_OPT);
     while (s->j.n_evals < c->evaluations) {
-        if (stop_requested(s)) { rig_go_safe(s); return DAEMON_STOPPED; }
+        if (stop_requested(s)) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }
         if ((r = evaluate(s, (uint32_t)s->j.n_evals + 1)) != NEXT_EVALUATION) return (daemon_result)r;
     }
     daemon_result res = report_finish(s);
-    rig_go_safe(s);
+    peer_go_safe(&s->rig);
     return res;
 }
 
@@ -288,7 +282,9 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
     s.diag = o->diag ? o->diag : s.out;
     s.last_cost = NAN;
     s.j.fd = -1;
-    if (daemon_wire_init(&s.wire, s.c, s.diag, err, errcap)) return DAEMON_FAILED;
+    if (peer_init(&s.rig, s.c, s.c->rig_id, s.c->key, s.c->key_len, s.c->key_file, s.diag,
+                  o->stop, err, errcap))
+        return DAEMON_FAILED;
     if (s.c->status_url[0]) {
         link_settings ss;
         link_settings_default(&ss);
@@ -306,9 +302,9 @@ daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap) {
         report_status(&s, ST_FAILED);
         snprintf(err, errcap, "%s", s.err);
     }
-    if (s.lk && s.c->n_rigs <= 1) daemon_wire_summary(&s.wire, s.diag); /* one rig's counters */
+    if (s.rig.lk) daemon_wire_summary(&s.rig.w, s.diag); /* the one rig's counters */
     journal_close(&s.j);
-    if (s.lk) link_close(s.lk);
+    peer_close(&s.rig);
     gt_tuner_destroy(s.tu);
     gt_calib_destroy(s.cal);
     link_close(s.status_lk);

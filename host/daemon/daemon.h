@@ -1,6 +1,7 @@
 /* gaintuned's session: identify the model from the system-ID log, build the tuner (gt_tuner),
  * then evaluate until [tuner] evaluations are journaled — ask → verdict → journal intent → gains
- * → ack → report → tell → journal — over one link to one rig. Every step is crash-safe through
+ * → ack → report → journal the outcome → tell → journal the told cost — over one link to one
+ * rig (several rigs: daemon_multi.c). Every step is crash-safe through
  * the journal, and a resume replays it through a fresh tuner. The safety rules (validation,
  * pre-check, sequences, retries, SAFE on stop) are listed in docs/DAEMON.md.
  * One session per process (static storage); not thread-safe. Errors: DAEMON_FAILED with one
@@ -34,7 +35,8 @@ typedef enum daemon_crash_point {
     DAEMON_CRASH_AFTER_INTENT,   /* intent on disk, gains not sent */
     DAEMON_CRASH_AFTER_SEND,     /* gains sent, no ack/report read */
     DAEMON_CRASH_AFTER_REPORT,   /* report received, evaluation not journaled */
-    DAEMON_CRASH_AFTER_EVAL      /* evaluation told and journaled, its box events not yet */
+    DAEMON_CRASH_AFTER_EVAL,     /* evaluation journaled and told, its box events not yet */
+    DAEMON_CRASH_AFTER_JOURNAL   /* evaluation journaled (E), the tuner not yet told */
 } daemon_crash_point;
 
 typedef struct daemon_opts {
@@ -48,15 +50,14 @@ typedef struct daemon_opts {
 } daemon_opts;
 
 /* The config's [tuner]/[precheck] keys as gt_tuner settings: what the session creates its tuner
- * with (abort_cost is always GT_TUNER_ABORT_PENALTY: the journal keeps J and the cost, not the
- * abort state, so a resume tells exactly what the live session told). */
+ * with. */
 void daemon_tuner_settings(const config *c, gt_tuner_settings *ts);
 
 /* Runs (or resumes) the session the config describes. err (DAEMON_ERR_MAX) gets one line on
  * DAEMON_FAILED. The final stdout line on DAEMON_DONE is
  *   best_cost=<J> eta=<(J - J_ref)/J_ref> evaluations=<n>
- * with J_ref = [task] lqr_cost when given, else the initial policy's cost (a line before it
- * says which). */
+ * with J the least J of a completed episode, J_ref = [task] lqr_cost when given, else the
+ * initial policy's J when it completed (a line before it says which); nan where undefined. */
 daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap);
 
 #ifdef __cplusplus

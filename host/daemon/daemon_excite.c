@@ -34,26 +34,29 @@ static void log_msg(sess *s, int type, const void *m) {
     if (n > 0) log_event(s, type, buf, (size_t)n);
 }
 
-void excite_log_sent(sess *s, const uint8_t *payload, size_t len) {
-    log_event(s, FWI_MSG_EXCITE, payload, len);
+/* The peer's hooks while recording: every excite_t as it went out (tag included), and the
+ * experiment's rig_state_t ticks (1 when the ending tick has arrived). */
+static void log_sent(void *user, int type, const uint8_t *payload, size_t len) {
+    if (type == FWI_MSG_EXCITE) log_event(user, FWI_MSG_EXCITE, payload, len);
 }
 
-int excite_on_state(sess *s, int want) {
+static int on_state(void *user, const link_msg *m, int want) {
+    sess *s = user;
     sess_rec *r = &s->rec;
-    if (!r->log || !r->seq) return 0;
+    if (m->type != FWI_MSG_RIG_STATE || !r->log || !r->seq) return 0;
     gtmsg_rig_state_t st;
-    if (fwi_msg_decode(FWI_MSG_RIG_STATE, s->msg.payload, s->msg.len, &st) != FWI_OK ||
+    if (fwi_msg_decode(FWI_MSG_RIG_STATE, m->payload, m->len, &st) != FWI_OK ||
         st.rig_id != (int32_t)s->c->rig_id || st.active_seq != r->seq ||
         st.experiment_id != r->id || st.mode == FWI_MODE_HOMING)
         return 0;
     if (r->samples && st.tick <= r->last_tick) return 0; /* a duplicate (or late) frame */
-    log_event(s, FWI_MSG_RIG_STATE, s->msg.payload, s->msg.len);
+    log_event(s, FWI_MSG_RIG_STATE, m->payload, m->len);
     if (!r->samples) r->first_tick = st.tick;
     r->samples++;
     r->total++;
     r->last_tick = st.tick;
     if (r->end_tick >= 0 && st.tick >= r->end_tick) r->seen_end = 1;
-    return want == W_STATE_END && r->seen_end;
+    return want == PEER_WANT_STATE && r->seen_end;
 }
 
 /* FNV-1a 64 and size of a file; -1 with s->err. */
@@ -118,34 +121,26 @@ static const char *refusal_hint(int reason) {
     }
 }
 
-/* Sends e (seq set) until the rig acknowledges it: the same sequence every time. */
+/* Sends e (seq set) until the rig acknowledges it: the same sequence every time. PEER_GOT,
+ * PEER_STOP or PEER_LINK (s->err). */
 static int send_until_acked(sess *s, int k, const gtmsg_excite_t *e) {
-    for (int sends = 1;; ++sends) {
-        if (rig_send_msg(s, FWI_MSG_EXCITE, e)) return EP_FAIL;
-        int r = rig_pump(s, W_ACK, s->c->ack_timeout_ms);
-        if (r == P_STOP) return EP_STOP;
-        if (r == P_LINK) return EP_FAIL;
-        if (r == P_GOT) return EP_DONE;
-        if (sends > s->c->retries) {
-            fail(s, "rig %u did not acknowledge experiment %d (excite seq %" PRId64 ") after %d "
-                 "sends %d ms apart: stopping", s->c->rig_id, k, e->seq, sends,
-                 s->c->ack_timeout_ms);
-            return EP_FAIL;
-        }
-        fprintf(s->diag, "no ack for excite seq %" PRId64 " within %d ms: re-sending the same "
-                "sequence\n", e->seq, s->c->ack_timeout_ms);
-    }
+    char what[96], label[48];
+    snprintf(what, sizeof what, "experiment %d (excite seq %" PRId64 ")", k, e->seq);
+    snprintf(label, sizeof label, "excite seq %" PRId64, e->seq);
+    int r = peer_request(&s->rig, FWI_MSG_EXCITE, e) ? PEER_LINK : peer_await_ack(&s->rig, what, label);
+    if (r == PEER_LINK) fail(s, "%s", s->rig.err);
+    return r;
 }
 
 /* A new sequence, sent until acknowledged; transient refusals ask again with a new one. */
 static int start_experiment(sess *s, int k, gtmsg_excite_t *e) {
     sess_rec *rc = &s->rec;
+    rig_peer *p = &s->rig;
     for (int new_seqs = 0;; ++new_seqs) {
-        int64_t seq = (int64_t)s->j.last_seq > s->rig_last_seq ? (int64_t)s->j.last_seq
-                                                                : s->rig_last_seq;
-        if (rc->seq_last > seq) seq = rc->seq_last;
-        if (++seq > UINT32_MAX) { fail(s, "sequence numbers exhausted"); return EP_FAIL; }
-        rig_begin_seq(s, seq);
+        int64_t seq = peer_next_seq(p, (int64_t)s->j.last_seq > rc->seq_last ? (int64_t)s->j.last_seq
+                                                                            : rc->seq_last);
+        if (seq > UINT32_MAX) { fail(s, "sequence numbers exhausted"); return PEER_LINK; }
+        peer_begin_seq(p, seq);
         e->seq = seq;
         rc->seq = seq;
         rc->id = k;
@@ -153,22 +148,24 @@ static int start_experiment(sess *s, int k, gtmsg_excite_t *e) {
         rc->seen_end = 0;
         rc->samples = 0;
         int r = send_until_acked(s, k, e);
-        if (r != EP_DONE) return r;
+        if (r != PEER_GOT) return r;
         if (!rc->seq_first) rc->seq_first = seq;
         rc->seq_last = seq;
-        if (s->have_ack) log_msg(s, FWI_MSG_ACK, &s->ack);
-        if (s->have_report || s->ack.accepted) return EP_DONE;
-        int why = s->ack.reason;
-        if ((why == FWI_REASON_BUSY || why == FWI_REASON_NO_HEARTBEAT ||
-             why == FWI_REASON_STALE_SEQ) && new_seqs < s->c->retries) {
+        if (p->have_ack) log_msg(s, FWI_MSG_ACK, &p->ack);
+        if (p->have_report || p->ack.accepted) return PEER_GOT;
+        int why = p->ack.reason;
+        if (peer_refusal_is_transient(why) && new_seqs < s->c->retries) {
             fprintf(s->diag, "rig refused excite seq %" PRId64 " (%s): waiting for IDLE, then a "
                     "new sequence\n", seq, fwi_reason_str(why));
-            if ((r = rig_wait_idle(s)) != EP_DONE) return r;
+            if ((r = peer_wait_idle(p)) != PEER_GOT) {
+                if (r == PEER_LINK) fail(s, "%s", p->err);
+                return r;
+            }
             continue;
         }
         fail(s, "rig %u refused experiment %d (excite seq %" PRId64 "): %s — %s", s->c->rig_id,
              k, seq, fwi_reason_str(why), refusal_hint(why));
-        return EP_FAIL;
+        return PEER_LINK;
     }
 }
 
@@ -176,34 +173,29 @@ static int start_experiment(sess *s, int k, gtmsg_excite_t *e) {
  * with its stored report, never a second run), then for the ending tick's state. */
 static int finish_experiment(sess *s, int k, const gtmsg_excite_t *e) {
     sess_rec *rc = &s->rec;
-    for (int resends = 0; !s->have_report;) {
-        int r = rig_pump(s, W_REPORT, s->c->report_timeout_ms);
-        if (r == P_STOP) return EP_STOP;
-        if (r == P_LINK) return EP_FAIL;
-        if (r == P_GOT) break;
-        if (resends++ >= s->c->retries) {
-            fail(s, "no report for experiment %d (excite seq %" PRId64 ") within %d ms after %d "
-                 "re-sends: stopping", k, e->seq, s->c->report_timeout_ms, resends - 1);
-            return EP_FAIL;
-        }
-        fprintf(s->diag, "no report for excite seq %" PRId64 " within %d ms: re-sending the same "
-                "sequence\n", e->seq, s->c->report_timeout_ms);
-        if (rig_send_msg(s, FWI_MSG_EXCITE, e)) return EP_FAIL;
+    rig_peer *p = &s->rig;
+    char what[96], label[48];
+    snprintf(what, sizeof what, "report for experiment %d (excite seq %" PRId64 ")", k, e->seq);
+    snprintf(label, sizeof label, "excite seq %" PRId64, e->seq);
+    int r = peer_await_report(p, what, label);
+    if (r != PEER_GOT) {
+        if (r == PEER_LINK) fail(s, "%s", p->err);
+        return r;
     }
-    log_msg(s, FWI_MSG_REPORT, &s->report);
-    rc->end_tick = s->report.tick_end;
+    log_msg(s, FWI_MSG_REPORT, &p->report);
+    rc->end_tick = p->report.tick_end;
     if (rc->samples && rc->last_tick >= rc->end_tick) rc->seen_end = 1;
-    if (!rc->seen_end && rig_pump(s, W_STATE_END, END_TICK_WAIT_MS) == P_STOP) return EP_STOP;
-    return EP_DONE;
+    if (!rc->seen_end && peer_wait(p, PEER_WANT_STATE, END_TICK_WAIT_MS) == PEER_STOP) return PEER_STOP;
+    return PEER_GOT;
 }
 
 /* ---- the recording -------------------------------------------------------------------------- */
 
 static void print_experiment(sess *s, int k, const gtmsg_excite_t *e) {
     if (s->o->quiet) return;
-    const gtmsg_report_t *rep = &s->report;
+    const gtmsg_report_t *rep = &s->rig.report;
     char why[48];
-    clean_reason(why, sizeof why, rep->abort_reason ? fwi_reason_str(rep->abort_reason)
+    peer_clean_reason(why, sizeof why, rep->abort_reason ? fwi_reason_str(rep->abort_reason)
                                                     : "completed");
     fprintf(s->out, "excite %d/%d seq=%" PRId64 " %s ticks=%d recorded=%ld end=%s%s\n", k,
             s->c->experiments, e->seq, s->c->excite_signal_name, rep->steps, s->rec.samples, why,
@@ -235,11 +227,13 @@ static int commit_log(sess *s, const char *part) {
 static int abandon(sess *s, const char *part, int r) {
     lcm_eventlog_destroy(s->rec.log);
     s->rec.log = NULL;
+    s->rig.on_sent = NULL;
+    s->rig.on_other = NULL;
     fprintf(s->diag, "excitation %s after %d of %d experiments; %s keeps what was recorded, "
-            "the next run records all of them again\n", r == EP_STOP ? "stopped" : "failed",
+            "the next run records all of them again\n", r == PEER_STOP ? "stopped" : "failed",
             s->rec.experiments, s->c->experiments, part);
-    rig_go_safe(s);
-    return r == EP_STOP ? DAEMON_STOPPED : DAEMON_FAILED;
+    peer_go_safe(&s->rig);
+    return r == PEER_STOP ? DAEMON_STOPPED : DAEMON_FAILED;
 }
 
 static int record_log(sess *s) {
@@ -249,29 +243,34 @@ static int record_log(sess *s) {
     s->rec.log = lcm_eventlog_create(part, "w");
     if (!s->rec.log) {
         fail(s, "[sysid] log: cannot write %s: %s", part, strerror(errno));
-        rig_go_safe(s);
+        peer_go_safe(&s->rig);
         return DAEMON_FAILED;
     }
     if (!s->o->quiet)
         fprintf(s->out, "sysid: recording %d %s experiments of %d ticks through %s into %s%s\n",
                 c->experiments, c->excite_signal_name, c->excite_ticks, c->link, c->sysid_log,
                 c->excite_has_gain ? " (closed loop around [sysid] gain)" : " (open loop)");
+    s->rig.user = s;
+    s->rig.on_sent = log_sent;
+    s->rig.on_other = on_state;
     static gtmsg_excite_t e;
     for (int k = 1; k <= c->experiments; ++k) {
-        if (stop_requested(s)) return abandon(s, part, EP_STOP);
+        if (stop_requested(s)) return abandon(s, part, PEER_STOP);
         fill_excite(s, k, &e);
         int r = start_experiment(s, k, &e);
-        if (r == EP_DONE) r = finish_experiment(s, k, &e);
-        if (r != EP_DONE) return abandon(s, part, r);
+        if (r == PEER_GOT) r = finish_experiment(s, k, &e);
+        if (r != PEER_GOT) return abandon(s, part, r);
         if (s->rec.write_failed) {
             fail(s, "[sysid] log: writing %s failed", part);
-            return abandon(s, part, EP_FAIL);
+            return abandon(s, part, PEER_LINK);
         }
         s->rec.experiments = k;
         print_experiment(s, k, &e);
     }
     s->rec.seq = 0;
-    if (commit_log(s, part)) { rig_go_safe(s); return DAEMON_FAILED; }
+    s->rig.on_sent = NULL;
+    s->rig.on_other = NULL;
+    if (commit_log(s, part)) { peer_go_safe(&s->rig); return DAEMON_FAILED; }
     s->rec.recorded = 1;
     if (!s->o->quiet)
         fprintf(s->out, "sysid: %ld rig_state_t of %d experiments recorded into %s\n",
@@ -328,12 +327,13 @@ int excite_before_sysid(sess *s) {
         fail(s, "%s", e);
         return DAEMON_FAILED;
     }
-    int r = daemon_connect_rig(s);
+    int r = session_connect(s);
     if (r != SESS_GO_ON) return r;
     /* a rig that has not heard a heartbeat yet is SAFE: let it see them before asking */
-    if (s->rig_mode != FWI_MODE_IDLE && (r = rig_wait_idle(s)) != EP_DONE) {
-        rig_go_safe(s);
-        return r == EP_STOP ? DAEMON_STOPPED : DAEMON_FAILED;
+    if (s->rig.mode != FWI_MODE_IDLE && (r = peer_wait_idle(&s->rig)) != PEER_GOT) {
+        if (r == PEER_LINK) fail(s, "%s", s->rig.err);
+        peer_go_safe(&s->rig);
+        return r == PEER_STOP ? DAEMON_STOPPED : DAEMON_FAILED;
     }
     return record_log(s);
 }

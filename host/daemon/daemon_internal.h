@@ -1,9 +1,11 @@
-/* gaintuned's session internals, shared by daemon.c (model, tuner, the evaluation loop),
- * daemon_rig.c (the rig session: heartbeats, gains, ack, report, retries), daemon_excite.c
- * (the excitation experiment recorded into the system-ID log), daemon_replay.c
- * (journal open, replay and resume) and daemon_report.c (status messages, progress lines,
- * summary, best K, plot). One sess per process (static storage: it holds the journal).
- * Functions returning int give 0 or -1 with s->err filled by fail().
+/* gaintuned's session internals, shared by daemon.c (model, tuner, the one-rig evaluation loop),
+ * daemon_multi.c (several rigs), daemon_excite.c (the excitation experiment recorded into the
+ * system-ID log), daemon_eval.c (an evaluation's journal record, the tell, box events),
+ * daemon_resume.c (journal open, replay and resume) and daemon_report.c (status messages,
+ * progress lines, best and eta, summary, best K, plot). The rigs' protocol state is in their
+ * rig_peer (rig_peer.h); the session holds the one-rig session's peer. One sess per process
+ * (static storage: it holds the journal). Functions returning int give 0 or -1 with s->err
+ * filled by fail().
  */
 #ifndef GT_HOST_DAEMON_INTERNAL_H
 #define GT_HOST_DAEMON_INTERNAL_H
@@ -17,6 +19,7 @@
 
 #include "daemon.h"
 #include "daemon_wire.h"
+#include "rig_peer.h"
 #include "fwi_proto.h"
 #include "gaintune/gt_sysid.h"
 #include "gaintune/gt_tuner.h"
@@ -26,11 +29,6 @@
 
 /* tuner_status_t.state */
 enum { ST_IDLE = 0, ST_SYSID = 1, ST_DOMAIN = 2, ST_OPT = 3, ST_DONE = 4, ST_FAILED = 5 };
-/* rig_pump results and what it waits for */
-enum { P_GOT = 0, P_TIMEOUT, P_STOP, P_LINK };
-enum { W_STATUS, W_ACK, W_REPORT, W_SAFE, W_STATE_END };
-/* rig_run_episode results */
-enum { EP_DONE = 0, EP_REJECTED, EP_STOP, EP_FAIL, EP_CRASH };
 
 /* The excitation being recorded (daemon_excite.c). */
 typedef struct sess_rec {
@@ -51,51 +49,29 @@ typedef struct sess {
     const config *c;
     const daemon_opts *o;
     FILE *out, *diag;
-    link_t *lk;
     link_t *status_lk;         /* publishes the tuner status, or NULL */
     /* model */
     gt_sysid sid;
     gt_sysid_post post;
     rig_log_stats log_stats;
+    long outside_window;       /* transitions left out by [sysid] state_window */
     gt_calib *cal;             /* the log's calibration data, until the tuner is created */
     journal_scale scale;       /* the posterior scale c the tuner used (present = 1) */
     gt_tuner *tu;              /* the method pipeline, shared with the studies */
-    gt_tuner_query q;          /* the pending evaluation */
+    gt_tuner_query q;          /* the pending evaluation (one rig) */
     uint64_t fingerprint;
     /* session */
     journal j;
-    int64_t hb_seq, next_hb_ms;
-    int heartbeats_on;
-    int64_t rig_last_seq;
-    int rig_mode, have_status;
-    int64_t cur_seq;
-    int have_ack, have_report;
-    gtmsg_ack_t ack;
-    gtmsg_report_t report;
-    long ignored_reports, ignored_acks;
-    int64_t status_seq;
+    rig_peer rig;              /* the one rig (and the excitation's): link and protocol state */
+    sess_rec rec;
     int dda_events, n_rejected;
     double last_cost;
-    long outside_window;       /* transitions left out by [sysid] state_window */
-    int64_t done_seq;          /* the previous sequence and its answers */
-    int done_have_ack, done_have_report;
-    gtmsg_ack_t done_ack;
-    gtmsg_report_t done_report;
-    int64_t status_seq_seen;   /* last rig_status.seq, to spot two rigs with one id */
-    int64_t last_regress_ms;
-    int regressions;
-    link_msg msg;
-    sess_rec rec;
+    int64_t status_seq;        /* tuner_status_t sent */
     uint32_t status_rig;       /* rig id of the next tuner status (0: [rig] rig_id) */
-    daemon_wire wire;          /* signed session, report acks, rejected-input counters */
     char err[DAEMON_ERR_MAX];
 } sess;
 
-static inline int64_t now_ms(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
-}
+static inline int64_t now_ms(void) { return peer_now_ms(); }
 
 static inline int fail(sess *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static inline int fail(sess *s, const char *fmt, ...) {
@@ -112,36 +88,16 @@ static inline int crash_here(const sess *s, daemon_crash_point p, uint32_t eval)
     return s->o->crash_point == p && (uint32_t)s->o->crash_eval == eval;
 }
 
-/* src with blanks, '=' and '*' as '-' (journal reasons have no blanks); "unknown" if empty */
-static inline void clean_reason(char *dst, size_t cap, const char *src) {
-    size_t n = 0;
-    for (; *src && n + 1 < cap; ++src)
-        dst[n++] = (*src == ' ' || *src == '\t' || *src == '=' || *src == '*') ? '-' : *src;
-    dst[n] = 0;
-    if (!n) snprintf(dst, cap, "unknown");
+#define SESS_GO_ON (-1) /* a step's "go on": not a daemon_result */
+
+/* The one rig's link opened and its first status heard: SESS_GO_ON, or how the session ends. */
+static inline int session_connect(sess *s) {
+    int r = peer_connect(&s->rig, s->c);
+    if (r == PEER_GOT) return SESS_GO_ON;
+    fail(s, "%s", s->rig.err);
+    if (r == PEER_STOP) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }
+    return DAEMON_FAILED;
 }
-
-/* daemon_rig.c */
-/* Receive until `want` arrives (P_GOT), or timeout / stop / link failure, keeping the
- * heartbeat going; every rig_status updates what is known of the rig. */
-int rig_pump(sess *s, int want, int timeout_ms);
-/* One episode of evaluation `eval`: intent journaled, gains sent until acked, report awaited
- * (same sequence re-sent on silence); fills e->seq, status, J and reason. EP_* result. */
-int rig_run_episode(sess *s, uint32_t eval, const double *z, const double *K, journal_eval *e);
-/* Heartbeats off (the rig's watchdog then goes SAFE); waits for SAFE in its status. */
-void rig_go_safe(sess *s);
-/* Encodes and sends one message (0, or -1 with s->err). */
-int rig_send_msg(sess *s, int type, const void *m);
-/* seq is now the one acks and reports count for (the previous one's answers are kept to spot
- * a second rig answering for it). */
-void rig_begin_seq(sess *s, int64_t seq);
-/* After a transient refusal: waits up to 2 s for the rig to be IDLE. EP_DONE, EP_STOP, EP_FAIL. */
-int rig_wait_idle(sess *s);
-
-/* daemon.c */
-/* Opens the link and waits for the rig's first status: SESS_GO_ON, or how the session ends. */
-int daemon_connect_rig(sess *s);
-#define SESS_GO_ON (-1)
 
 /* daemon_excite.c */
 /* Before identification: checks a journaled log against the file, and when the log is missing
@@ -150,40 +106,45 @@ int daemon_connect_rig(sess *s);
 int excite_before_sysid(sess *s);
 /* After the journal is open: the S record of the log (once per journal). 0 or -1. */
 int excite_journal(sess *s);
-/* Records an excite_t payload as it went out (while recording). */
-void excite_log_sent(sess *s, const uint8_t *payload, size_t len);
-/* rig_pump's rig_state_t handler: records the experiment's ticks; 1 when want is W_STATE_END
- * and the ending tick has arrived. */
-int excite_on_state(sess *s, int want);
 
-/* daemon_replay.c */
-/* Open (or resume) the journal and replay it, in order, through the fresh tuner. */
-int replay_open_journal(sess *s);
-/* The journal's status and reason of a verdict (GT_TUNER_RUN: untouched). */
-void replay_journal_verdict(const gt_tuner_query *q, journal_eval *e);
-/* Tells the tuner a journaled outcome, the same call live and on resume; *cost = told cost. */
-gt_status replay_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, double *cost);
-/* Journals the tuner's DDA/VD events (replaying: skip the first *skip already journaled). */
-int replay_journal_events(sess *s, int replaying, int *skip);
+/* daemon_eval.c */
+/* The journal record of query q as evaluation eval, before its outcome is known (the verdict's
+ * status and reason when the tuner rejected it). */
+void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journal_eval *e);
+/* Tells the tuner a journaled outcome, the same call live and on resume: J, the steps the rig
+ * ran and its final state as journaled; *cost = the told cost. */
+gt_status eval_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, double *cost);
+/* Journals the tuner's box events with their kind (resuming: skips the first *skip already
+ * journaled). 0 or -1. */
+int eval_journal_events(sess *s, int resuming, int *skip);
+/* One finished evaluation (run or rejected): its E record on disk, then the tell, its T record,
+ * the box events and the progress line. 0, 1 (a test crash point) or -1. */
+int eval_finish(sess *s, const gt_tuner_query *q, journal_eval *e);
+/* The message of a refused tell of evaluation e (live or on resume). -1. */
+int eval_tell_failed(sess *s, const gt_tuner_query *q, const journal_eval *e, gt_status st,
+                     const char *when);
 
+/* daemon_resume.c */
 /* Before the journal is opened: -1 (the message names the journal and both values) when the
  * journal to resume holds another posterior scale c than this session's tuner uses. */
-int replay_check_scale(sess *s);
+int resume_check_scale(sess *s);
+/* Opens (or creates) the journal and replays it, in order, through the fresh tuner. */
+int resume_journal(sess *s);
 /* After the journal is open: the C record of this session's c (once per journal). 0 or -1. */
-int replay_journal_scale(sess *s);
+int resume_note_scale(sess *s);
 
 /* daemon_multi.c: the session with [rig] rig_ids of more than one rig (after the model and
  * the tuner are set up): journal replay in completion order, then every idle rig gets work. */
 daemon_result multi_session(sess *s);
 
 /* daemon_report.c */
+/* Best and eta, the one rule (journal_best, eta_ref): best = the completed evaluation of least
+ * J; J_ref = [task] lqr_cost when given, else the initial policy's J when it completed; eta =
+ * (best - J_ref) / J_ref. NAN where undefined. *index = journal index of the best, or -1. */
+void report_best(const sess *s, int *index, double *best, double *ref, double *eta);
 void report_status(sess *s, int state);            /* tuner_status_t on the status link, if any */
 void report_progress(sess *s, const journal_eval *e); /* one line per evaluation */
-void report_setup(sess *s);                        /* sysid and domain lines after setup */
 void report_scale(sess *s, const gt_tuner_info *ti); /* the posterior scale line at start */
 daemon_result report_finish(sess *s);              /* end record, best K, plot, summary */
-
-/* The journal record of query q as evaluation eval, before its outcome is known (daemon.c). */
-void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journal_eval *e);
 
 #endif

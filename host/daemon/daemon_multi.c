@@ -4,8 +4,8 @@
  * the order they arrive. A rig that stops answering, or whose link fails, is taken out (journal
  * R state=out) and its evaluation re-queued (Q, on disk before it is asked of another rig); it
  * rejoins when it is heard again (R state=in). Heartbeats, sequences, acks, reports and re-sends
- * work per rig as for one rig (daemon_rig.c); resume replays the journal's asks and tells in
- * their order (daemon_replay.c's checks), re-queues every evaluation that was in flight and
+ * work per rig as for one rig (one rig_peer each); resume replays the journal's asks and tells in
+ * their order (daemon_resume.c's checks), re-queues every evaluation that was in flight and
  * keeps the rigs the journal left out without heartbeats until they are heard. Reports are
  * acknowledged per rig (heartbeat report_ack_seq). Signed sessions: [rig] key_dir gives every
  * rig its key, and every rig its own daemon_wire (session nonces, signing, verification,
@@ -20,19 +20,13 @@
 enum { R_DOWN = 0, R_IDLE, R_ACK, R_REPORT }; /* DOWN: never heard, or taken out */
 
 typedef struct mrig {
-    uint32_t id;
-    int state, out, heard, joined; /* out: taken out (no heartbeats: its watchdog goes SAFE) */
-    int64_t last_heard_ms, hb_seq, rig_last_seq, status_seq, last_regress_ms;
-    int regressions, mode, sends;
-    int64_t seq, deadline_ms;   /* the sequence in flight and when to act on silence */
+    rig_peer p;                 /* its conversation: heartbeats (off while taken out: its
+                                   watchdog goes SAFE), sequences, acks, reports, its wire */
+    int state, joined;
+    int sends;                  /* sends of the sequence in flight */
+    int64_t deadline_ms;        /* when to act on silence */
     gt_tuner_query q;           /* its evaluation */
     journal_eval e;
-    int64_t done_seq;           /* its last answered sequence and that report's cost */
-    double done_cost;
-    int have_ack, ack_accepted; /* the ack of the sequence in flight (a different one: two rigs) */
-    int64_t ack_tick;
-    int64_t report_ack_seq;     /* highest report seq heard from it: the rig stops repeating it */
-    daemon_wire w;              /* its signed session (with a key) and rejected-input counters */
     int li;                     /* its link (daemon_links.h) */
 } mrig;
 
@@ -41,7 +35,6 @@ static struct {
     int n;
     gt_tuner_query queue[GT_MAX_PENDING]; /* asked, to be (re-)sent to the next idle rig */
     int nq;
-    int64_t next_hb_ms;
     int first_untold;           /* evaluation 1 is asked and not told: nothing else is asked */
     int stopping;               /* heartbeats off for good: every rig goes SAFE */
 } M;
@@ -51,52 +44,38 @@ static int silent_ms(const sess *s) {
     return t > 1000 ? t : 1000;
 }
 
-/* ---- wire ------------------------------------------------------------------------------------ */
+/* ---- sending ----------------------------------------------------------------------------------- */
 
 static int link_down(sess *s, int li, const char *why);
 
-static int send_to(sess *s, mrig *r, int type, const void *m) {
-    static uint8_t buf[FWI_PAYLOAD_MAX];
-    int n = fwi_msg_encode(type, m, buf, sizeof buf);
-    if (n < 0) return fail(s, "encode %s: %s", fwi_type_name(type), fwi_strerror(n));
-    if (daemon_wire_outgoing(&r->w, type, buf, (size_t)n, now_ms())) return 0; /* held: no session yet */
+/* A peer's send failed (-1): the only link, or a link that still works, stops the session; one
+ * of several links that failed takes its rigs out. 0 or -1. */
+static int send_failed(sess *s, mrig *r) {
     link_t *lk = links_get(r->li);
+    if (links_count() == 1 || !link_failed(lk)) return fail(s, "%s", r->p.err);
+    links_mark_dead(r->li);
+    return link_down(s, r->li, link_last_error(lk));
+}
+
+/* The peer's link is the current one of its index (a re-opened link changes). */
+static int usable(mrig *r) {
     if (links_dead(r->li)) return 0; /* its rigs are out; the link is re-opened by timers() */
-    if (link_send(lk, type, buf, (size_t)n) != GT_OK) {
-        if (links_count() == 1 || !link_failed(lk)) return fail(s, "%s", link_last_error(lk));
-        links_mark_dead(r->li);
-        return link_down(s, r->li, link_last_error(lk));
-    }
-    return 0;
+    r->p.lk = links_get(r->li);
+    return 1;
 }
 
 static int heartbeat(sess *s, mrig *r) {
-    gtmsg_host_heartbeat_t hb;
-    memset(&hb, 0, sizeof hb);
-    hb.rig_id = (int32_t)r->id;
-    hb.seq = ++r->hb_seq;
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    hb.host_time_us = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-    hb.report_ack_seq = r->report_ack_seq;
-    return send_to(s, r, FWI_MSG_HOST_HEARTBEAT, &hb);
+    if (!usable(r)) return 0;
+    return peer_heartbeat(&r->p) ? send_failed(s, r) : 0;
 }
 
 static int send_gains_to(sess *s, mrig *r) {
-    const config *c = s->c;
-    gtmsg_gains_t g;
-    memset(&g, 0, sizeof g);
-    g.rig_id = (int32_t)r->id;
-    g.seq = r->seq;
-    g.episode_id = (int64_t)r->q.index + 1;
-    g.n_x = c->nx;
-    g.n_u = c->nu;
-    for (int i = 0; i < c->nu; ++i)
-        for (int k = 0; k < c->nx; ++k) g.K[i][k] = r->q.K[i * c->nx + k];
-    for (int k = 0; k < c->nx; ++k) g.x0[k] = c->x0[k];
-    g.horizon = c->horizon;
     r->sends++;
-    return send_to(s, r, FWI_MSG_GAINS, &g);
+    if (!usable(r)) return 0;
+    int rc = r->sends == 1 ? peer_send_gains(&r->p, (int64_t)r->q.index + 1, s->c->nx, s->c->nu,
+                                             r->q.K, s->c->x0, s->c->horizon)
+                           : peer_send(&r->p, r->p.req_type, &r->p.req);
+    return rc < 0 ? send_failed(s, r) : 0;
 }
 
 /* ---- evaluations --------------------------------------------------------------------------- */
@@ -113,29 +92,15 @@ static void record_of(const sess *s, const gt_tuner_query *q, uint32_t rig, jour
     e->rig = rig;
 }
 
-/* Tell, journal, report: one finished evaluation (run or rejected). 0, 1 (crash point) or -1. */
+/* One finished evaluation (run or rejected): journaled, told, reported. 0, 1 (crash point) or -1. */
 static int finish(sess *s, const gt_tuner_query *q, journal_eval *e) {
-    gt_status st = replay_tell(s, q, e, &e->cost);
-    if (st == GT_E_DATA && q->index == 0)
-        return fail(s, "the initial policy (MAP LQR) was %s (%s), so the default penalty (its "
-                    "cost) is undefined: set [tuner] penalty, or record more system-ID data",
-                    journal_status_name(e->status), e->reason);
-    if (st != GT_OK)
-        return fail(s, "optimiser refused evaluation %d: %s (%s)", q->index + 1, gt_strerror(st),
-                    gt_tuner_message(s->tu));
-    if (e->status != JOURNAL_OK) s->n_rejected++;
-    char je[JOURNAL_ERR_MAX];
-    if (journal_append_eval(&s->j, e, je, sizeof je)) return fail(s, "%s", je);
-    if (crash_here(s, DAEMON_CRASH_AFTER_EVAL, e->eval)) return 1;
+    int rc = eval_finish(s, q, e);
+    if (rc) return rc;
     if (q->index == 0) M.first_untold = 0;
-    int none = 0;
-    if (replay_journal_events(s, 0, &none)) return -1;
-    s->last_cost = e->cost;
-    report_progress(s, e);
     if (!s->o->quiet && e->rig) fprintf(s->out, "  (evaluation %u ran on rig %u)\n", e->eval, e->rig);
     fflush(s->out);
     for (int i = 0; i < M.n; ++i) {
-        s->status_rig = M.r[i].id;
+        s->status_rig = M.r[i].p.id;
         report_status(s, ST_OPT);
     }
     s->status_rig = 0;
@@ -161,17 +126,16 @@ static int next_query(sess *s, gt_tuner_query *q) {
 static int start(sess *s, mrig *r, const gt_tuner_query *q) {
     int64_t seq = (int64_t)s->j.last_seq;
     for (int i = 0; i < M.n; ++i)
-        if (M.r[i].rig_last_seq > seq) seq = M.r[i].rig_last_seq;
+        if (M.r[i].p.rig_last_seq > seq) seq = M.r[i].p.rig_last_seq;
     if (++seq > UINT32_MAX) return fail(s, "sequence numbers exhausted");
     char je[JOURNAL_ERR_MAX];
-    if (journal_append_intent_rig(&s->j, (uint32_t)q->index + 1, r->id, (uint32_t)seq, q->z, q->d, je, sizeof je))
+    if (journal_append_intent_rig(&s->j, (uint32_t)q->index + 1, r->p.id, (uint32_t)seq, q->z, q->d, je, sizeof je))
         return fail(s, "%s", je);
     if (crash_here(s, DAEMON_CRASH_AFTER_INTENT, (uint32_t)q->index + 1)) return 1;
     r->q = *q;
-    record_of(s, q, r->id, &r->e);
-    r->seq = seq;
+    record_of(s, q, r->p.id, &r->e);
+    peer_begin_seq(&r->p, seq);
     r->sends = 0;
-    r->have_ack = 0;
     r->state = R_ACK;
     r->deadline_ms = now_ms() + s->c->ack_timeout_ms;
     if (send_gains_to(s, r)) return -1;
@@ -203,7 +167,7 @@ static int dispatch(sess *s) {
 /* Q record, then the evaluation of r goes to the front of the queue. 0 or -1. */
 static int requeue(sess *s, mrig *r, const char *reason) {
     char je[JOURNAL_ERR_MAX];
-    if (journal_append_requeue(&s->j, (uint32_t)r->q.index + 1, r->id, reason, je, sizeof je))
+    if (journal_append_requeue(&s->j, (uint32_t)r->q.index + 1, r->p.id, reason, je, sizeof je))
         return fail(s, "%s", je);
     queue_front(&r->q);
     return 0;
@@ -213,19 +177,19 @@ static int requeue(sess *s, mrig *r, const char *reason) {
  * evaluation journaled re-queued and given to the next idle rig; no more heartbeats for it, so
  * its watchdog puts it in SAFE. It rejoins when it is heard again. 0 or -1. */
 static int take_out(sess *s, mrig *r, const char *why, const char *reason) {
-    fprintf(s->diag, "rig %u: %s: taken out%s\n", r->id, why,
+    fprintf(s->diag, "rig %u: %s: taken out%s\n", r->p.id, why,
             r->state >= R_ACK ? "; its evaluation is re-queued" : "");
     char je[JOURNAL_ERR_MAX];
-    if (journal_append_rig(&s->j, r->id, 1, reason, je, sizeof je)) return fail(s, "%s", je);
+    if (journal_append_rig(&s->j, r->p.id, 1, reason, je, sizeof je)) return fail(s, "%s", je);
     if (r->state >= R_ACK) {
         if (requeue(s, r, reason)) return -1;
-        fprintf(s->out, "rig %u out: evaluation %d re-queued (%s)\n", r->id, r->q.index + 1, why);
+        fprintf(s->out, "rig %u out: evaluation %d re-queued (%s)\n", r->p.id, r->q.index + 1, why);
     } else {
-        fprintf(s->out, "rig %u out (%s)\n", r->id, why);
+        fprintf(s->out, "rig %u out (%s)\n", r->p.id, why);
     }
     fflush(s->out);
     r->state = R_DOWN;
-    r->out = 1;
+    r->p.heartbeats_on = 0;
     return 0;
 }
 
@@ -233,109 +197,55 @@ static int take_out(sess *s, mrig *r, const char *why, const char *reason) {
 
 static mrig *rig_of(int32_t id) {
     for (int i = 0; i < M.n; ++i)
-        if ((int32_t)M.r[i].id == id) return &M.r[i];
+        if ((int32_t)M.r[i].p.id == id) return &M.r[i];
     return NULL;
 }
 
-static int two_rigs(sess *s, const mrig *r, const char *what) {
-    return fail(s, "two rigs answer as rig %u on %s (%s): rig ids must be unique on a link; "
-                "refusing to go on", r->id, link_url(links_get(r->li)), what);
-}
-
-static int on_status(sess *s) {
-    gtmsg_rig_status_t st;
-    if (fwi_msg_decode(FWI_MSG_RIG_STATUS, s->msg.payload, s->msg.len, &st) != FWI_OK) return 0;
-    mrig *r = rig_of(st.rig_id);
-    if (!r) return 0;
-    int64_t t = now_ms();
-    if (r->heard && st.seq < r->status_seq && !M.stopping) { /* one reboot goes back once; two rigs again and again */
-        if (t - r->last_regress_ms < 5000 && ++r->regressions >= 2)
-            return two_rigs(s, r, "their status counters interleave");
-        if (t - r->last_regress_ms >= 5000) r->regressions = 1;
-        r->last_regress_ms = t;
-    }
-    r->status_seq = st.seq;
-    r->mode = st.mode;
-    if (st.last_seq > r->rig_last_seq) r->rig_last_seq = st.last_seq;
-    if (r->out && !M.stopping) { /* heard again after it was taken out: heartbeats resume */
+static int on_status(sess *s, mrig *r) {
+    if (!r->p.heartbeats_on && !M.stopping) { /* heard again after it was taken out: heartbeats resume */
         char je[JOURNAL_ERR_MAX];
-        if (journal_append_rig(&s->j, r->id, 0, "heard", je, sizeof je)) return fail(s, "%s", je);
-        fprintf(s->out, "rig %u answers again: heartbeats resume, it rejoins when IDLE\n", r->id);
+        if (journal_append_rig(&s->j, r->p.id, 0, "heard", je, sizeof je)) return fail(s, "%s", je);
+        fprintf(s->out, "rig %u answers again: heartbeats resume, it rejoins when IDLE\n", r->p.id);
         fflush(s->out);
-        r->out = 0;
+        r->p.heartbeats_on = 1;
     }
-    if (r->state == R_DOWN && st.mode == FWI_MODE_IDLE) {
-        if (!r->joined && !s->o->quiet) fprintf(s->out, "rig %u is up\n", r->id);
+    if (r->state == R_DOWN && r->p.mode == FWI_MODE_IDLE) {
+        if (!r->joined && !s->o->quiet) fprintf(s->out, "rig %u is up\n", r->p.id);
         r->joined = 1;
         r->state = R_IDLE;
     }
-    r->heard = 1;
-    r->last_heard_ms = t;
     return 0;
 }
 
-static int on_ack(sess *s) {
-    gtmsg_ack_t a;
-    if (fwi_msg_decode(FWI_MSG_ACK, s->msg.payload, s->msg.len, &a) != FWI_OK) return 0;
-    mrig *r = rig_of(a.rig_id);
-    if (!r) return 0;
-    r->last_heard_ms = now_ms();
-    if (a.seq > r->rig_last_seq) r->rig_last_seq = a.seq;
-    if (r->state < R_ACK || a.seq != r->seq) return 0;
-    if (r->have_ack && (a.tick != r->ack_tick || a.accepted != r->ack_accepted))
-        return two_rigs(s, r, "two different acks for one sequence");
-    r->have_ack = 1;
-    r->ack_tick = a.tick;
-    r->ack_accepted = a.accepted;
-    if (r->state != R_ACK) return 0; /* a re-sent ack of an episode already running */
-    if (a.accepted) {
+static int on_ack(sess *s, mrig *r) {
+    if (r->state != R_ACK) return 0; /* an ack of an episode already running, or of no request */
+    const gtmsg_ack_t *a = &r->p.ack;
+    if (a->accepted) {
         r->state = R_REPORT;
         r->sends = 0;
         r->deadline_ms = now_ms() + s->c->report_timeout_ms;
         return 0;
     }
-    int why = a.reason;
-    if (why == FWI_REASON_BUSY || why == FWI_REASON_NO_HEARTBEAT || why == FWI_REASON_STALE_SEQ) {
+    int why = a->reason;
+    if (peer_refusal_is_transient(why)) {
         /* transient: the evaluation waits for the next idle rig, with a new sequence */
-        fprintf(s->diag, "rig %u refused seq %" PRId64 " (%s): evaluation %d re-queued\n", r->id,
-                r->seq, fwi_reason_str(why), r->q.index + 1);
+        fprintf(s->diag, "rig %u refused seq %" PRId64 " (%s): evaluation %d re-queued\n", r->p.id,
+                r->p.seq, fwi_reason_str(why), r->q.index + 1);
         char reason[JOURNAL_REASON_MAX] = "refused-";
-        clean_reason(reason + 8, sizeof reason - 8, fwi_reason_str(why));
+        peer_clean_reason(reason + 8, sizeof reason - 8, fwi_reason_str(why));
         if (requeue(s, r, reason)) return -1;
         r->state = R_DOWN; /* back when its status says IDLE */
         return 0;
     }
-    r->e.seq = (uint32_t)r->seq;
-    r->e.status = JOURNAL_REJECTED_RIG;
-    clean_reason(r->e.reason, sizeof r->e.reason, fwi_reason_str(why));
+    peer_outcome_of_refusal(a, (uint32_t)r->p.seq, &r->e);
     r->state = R_IDLE;
     return finish(s, &r->q, &r->e);
 }
 
-static int on_report(sess *s) {
-    gtmsg_report_t rep;
-    if (fwi_msg_decode(FWI_MSG_REPORT, s->msg.payload, s->msg.len, &rep) != FWI_OK) return 0;
-    mrig *r = rig_of(rep.rig_id);
-    if (!r) return 0;
-    r->last_heard_ms = now_ms();
-    if (rep.seq > r->report_ack_seq) r->report_ack_seq = rep.seq;
-    if (rep.seq == r->done_seq && r->done_seq && rep.cost != r->done_cost)
-        return two_rigs(s, r, "two different reports for one sequence");
-    if (r->state < R_ACK || rep.seq != r->seq) return 0;
+static int on_report(sess *s, mrig *r) {
+    if (r->state < R_ACK) return 0;
     if (crash_here(s, DAEMON_CRASH_AFTER_REPORT, (uint32_t)r->q.index + 1)) return 1;
-    r->e.seq = (uint32_t)r->seq;
-    r->e.J = rep.cost;
-    if (rep.abort_reason == FWI_REASON_NONE && isfinite(rep.cost) && rep.cost > 0) {
-        r->e.status = JOURNAL_OK;
-        snprintf(r->e.reason, sizeof r->e.reason, "none");
-    } else {
-        r->e.status = JOURNAL_ABORTED;
-        clean_reason(r->e.reason, sizeof r->e.reason, rep.abort_reason == FWI_REASON_NONE
-                     ? "cost-not-positive-finite" : fwi_reason_str(rep.abort_reason));
-    }
-    daemon_wire_report_first(&r->w, &rep);
-    r->done_seq = r->seq;
-    r->done_cost = rep.cost;
+    peer_outcome_of_report(&r->p.report, &r->e);
     r->state = R_IDLE;
     return finish(s, &r->q, &r->e);
 }
@@ -346,7 +256,7 @@ static int link_down(sess *s, int li, const char *why) {
             link_url(links_get(li)), why);
     s->err[0] = 0;
     for (int i = 0; i < M.n; ++i)
-        if (M.r[i].li == li && !M.r[i].out && take_out(s, &M.r[i], "its link failed", "link-failed"))
+        if (M.r[i].li == li && M.r[i].p.heartbeats_on && take_out(s, &M.r[i], "its link failed", "link-failed"))
             return -1;
     return 0;
 }
@@ -360,7 +270,6 @@ static void reopen_links(sess *s) {
         char e[DAEMON_ERR_MAX];
         if (!links_dead(i) || links_reopen(i, e, sizeof e)) continue;
         fprintf(s->diag, "link %s re-opened: its rigs rejoin when they are heard\n", link_url(links_get(i)));
-        if (i == 0) s->lk = links_get(0);
     }
 }
 
@@ -370,7 +279,7 @@ static int timers(sess *s) {
     reopen_links(s);
     for (int i = 0; i < M.n; ++i) {
         mrig *r = &M.r[i];
-        if (r->state != R_DOWN && r->heard && t - r->last_heard_ms > silent_ms(s)) {
+        if (r->state != R_DOWN && r->p.have_status && t - r->p.last_heard_ms > silent_ms(s)) {
             if (take_out(s, r, "silent (no message within the silence limit)", "silent")) return -1;
             continue;
         }
@@ -383,8 +292,8 @@ static int timers(sess *s) {
                 return -1;
             continue;
         }
-        fprintf(s->diag, "rig %u: no %s for seq %" PRId64 ": re-sending the same sequence\n", r->id,
-                r->state == R_ACK ? "ack" : "report", r->seq);
+        fprintf(s->diag, "rig %u: no %s for seq %" PRId64 ": re-sending the same sequence\n", r->p.id,
+                r->state == R_ACK ? "ack" : "report", r->p.seq);
         if (send_gains_to(s, r)) return -1;
         r->deadline_ms = t + (r->state == R_ACK ? s->c->ack_timeout_ms : s->c->report_timeout_ms);
     }
@@ -407,28 +316,26 @@ static int32_t rig_id_of(const link_msg *m) {
 /* Heartbeats for every rig not taken out, then one receive. 0, 1 (crash point) or -1. */
 static int pump(sess *s, int wait_ms) {
     int64_t t = now_ms();
-    if (t >= M.next_hb_ms) {
-        for (int i = 0; i < M.n; ++i)
-            if (!M.r[i].out && heartbeat(s, &M.r[i])) return -1;
-        M.next_hb_ms = t + DAEMON_HEARTBEAT_MS;
+    for (int i = 0; i < M.n; ++i) {
+        mrig *r = &M.r[i];
+        if (!r->p.heartbeats_on || t < r->p.next_hb_ms) continue;
+        r->p.next_hb_ms = t + DAEMON_HEARTBEAT_MS;
+        if (heartbeat(s, r)) return -1;
     }
     int li = 0;
-    int r = links_recv(&s->msg, wait_ms, &li, s->err, sizeof s->err);
+    int r = links_recv(&s->rig.msg, wait_ms, &li, s->err, sizeof s->err);
     if (r < 0) return -1;
     if (r == 2) return link_down(s, li, s->err);
     if (r == 0) return 0;
-    mrig *from = rig_of(rig_id_of(&s->msg));
-    if (!from || from->li != li) return 0; /* not ours, or one of our ids on another link */
-    int take = daemon_wire_incoming(&from->w, s->msg.type, s->msg.payload, s->msg.len, now_ms());
-    if (from->w.heartbeat_now) { /* its signed session was just established: confirm it */
-        from->w.heartbeat_now = 0;
-        if (!from->out && heartbeat(s, from)) return -1;
-    }
-    if (!take) return 0; /* unsigned, forged, replayed, another session's, the hello answer */
-    switch (s->msg.type) {
-    case FWI_MSG_RIG_STATUS: return on_status(s);
-    case FWI_MSG_ACK: return M.stopping ? 0 : on_ack(s);     /* stopping: nothing is told any more, */
-    case FWI_MSG_REPORT: return M.stopping ? 0 : on_report(s); /* what is in flight is re-run on resume */
+    const link_msg *m = &s->rig.msg;
+    mrig *from = rig_of(rig_id_of(m));
+    if (!from || from->li != li || !usable(from)) return 0; /* not ours, or one of our ids on another link */
+    switch (peer_take(&from->p, m, now_ms())) {
+    case PEER_TAKE_TWO_RIGS: return fail(s, "%s", from->p.err);
+    case PEER_TAKE_FAILED: return send_failed(s, from);
+    case PEER_TAKE_STATUS: return on_status(s, from);
+    case PEER_TAKE_ACK: return M.stopping ? 0 : on_ack(s, from);       /* stopping: nothing is told any more, */
+    case PEER_TAKE_REPORT: return M.stopping ? 0 : on_report(s, from); /* what is in flight is re-run on resume */
     default: return 0;
     }
 }
@@ -436,18 +343,21 @@ static int pump(sess *s, int wait_ms) {
 /* Heartbeats off; waits (up to 1.5 s) for every heard rig to report SAFE. */
 static void all_safe(sess *s) {
     M.stopping = 1;
-    for (int i = 0; i < M.n; ++i) M.r[i].out = 1;
+    for (int i = 0; i < M.n; ++i) {
+        M.r[i].p.heartbeats_on = 0;
+        M.r[i].p.check_two_rigs = 0;
+    }
     int64_t until = now_ms() + 1500;
     for (;;) {
         int left = 0;
-        for (int i = 0; i < M.n; ++i) left += M.r[i].heard && M.r[i].mode != FWI_MODE_SAFE;
-        if (!left || now_ms() >= until || !s->lk) break;
+        for (int i = 0; i < M.n; ++i) left += M.r[i].p.have_status && M.r[i].p.mode != FWI_MODE_SAFE;
+        if (!left || now_ms() >= until || !links_count()) break;
         if (pump(s, 50) < 0) break;
     }
     for (int i = 0; i < M.n; ++i) {
-        fprintf(s->diag, "rig %u: heartbeats stopped; SAFE mode %s\n", M.r[i].id,
-                M.r[i].mode == FWI_MODE_SAFE ? "confirmed by its status" : "not confirmed");
-        daemon_wire_summary(&M.r[i].w, s->diag);
+        fprintf(s->diag, "rig %u: heartbeats stopped; SAFE mode %s\n", M.r[i].p.id,
+                M.r[i].p.mode == FWI_MODE_SAFE ? "confirmed by its status" : "not confirmed");
+        daemon_wire_summary(&M.r[i].p.w, s->diag);
     }
 }
 
@@ -467,9 +377,10 @@ static void resume_rigs(sess *s) {
                     ev->kind == JOURNAL_RIG_OUT ? "taken out" : "back", ev->reason, ev->after_evals);
     }
     for (int i = 0; i < M.n; ++i) {
-        M.r[i].out = journal_rig_is_out(j, M.r[i].id);
-        if (M.r[i].out && !s->o->quiet)
-            fprintf(s->out, "journal: rig %u is out: no heartbeats until it is heard again\n", M.r[i].id);
+        int out = journal_rig_is_out(j, M.r[i].p.id);
+        M.r[i].p.heartbeats_on = !out;
+        if (out && !s->o->quiet)
+            fprintf(s->out, "journal: rig %u is out: no heartbeats until it is heard again\n", M.r[i].p.id);
     }
     fflush(s->out);
 }
@@ -484,13 +395,14 @@ static int init_rigs(sess *s) {
     M.n = c->n_rigs;
     for (int i = 0; i < M.n; ++i) {
         mrig *r = &M.r[i];
-        r->id = c->rig_ids[i];
+        uint32_t id = c->rig_ids[i];
         char name[CONFIG_STR_MAX + 32], e[DAEMON_ERR_MAX];
-        snprintf(name, sizeof name, "%s/rig%u.key", c->key_dir, r->id);
+        snprintf(name, sizeof name, "%s/rig%u.key", c->key_dir, id);
         size_t len = c->key_dir[0] ? c->rig_key_lens[i] : 0;
-        if (daemon_wire_init_key(&r->w, r->id, c->rig_keys[i], len, name, s->diag, e, sizeof e))
+        if (peer_init(&r->p, c, id, c->rig_keys[i], len, name, s->diag, s->o->stop, e, sizeof e))
             return fail(s, "%s: %s", c->path, e);
-        r->w.shared_link = 1;
+        r->p.w.shared_link = 1;
+        r->p.heartbeats_on = 1;
     }
     return 0;
 }
@@ -499,8 +411,7 @@ static daemon_result run_session(sess *s) {
     const config *c = s->c;
     memset(&M, 0, sizeof M);
     if (init_rigs(s)) return DAEMON_FAILED;
-    if (replay_check_scale(s) || replay_open_journal(s) || excite_journal(s) ||
-        replay_journal_scale(s))
+    if (resume_check_scale(s) || resume_journal(s) || excite_journal(s) || resume_note_scale(s))
         return DAEMON_FAILED;
     /* every evaluation in flight when the journal stopped is run again, in ask order */
     static gt_tuner_query pend[GT_MAX_PENDING];
@@ -513,10 +424,12 @@ static daemon_result run_session(sess *s) {
     if (s->j.n_evals >= c->evaluations) return report_finish(s);
     int rig_link[GT_MAX_PENDING];
     if (links_open(c, rig_link, s->err, sizeof s->err)) return DAEMON_FAILED;
-    for (int i = 0; i < M.n; ++i) M.r[i].li = rig_link[i];
-    s->lk = links_get(0); /* daemon.c closes it; the others are closed by multi_session */
+    for (int i = 0; i < M.n; ++i) {
+        M.r[i].li = rig_link[i];
+        M.r[i].p.lk = links_get(rig_link[i]);
+    }
     int64_t t0 = now_ms();
-    for (int i = 0; i < M.n; ++i) { s->status_rig = M.r[i].id; report_status(s, ST_OPT); }
+    for (int i = 0; i < M.n; ++i) { s->status_rig = M.r[i].p.id; report_status(s, ST_OPT); }
     s->status_rig = 0;
     while (s->j.n_evals < c->evaluations) {
         if (stop_requested(s)) { all_safe(s); return DAEMON_STOPPED; }
@@ -529,10 +442,10 @@ static daemon_result run_session(sess *s) {
         for (int i = 0; i < M.n; ++i) up += M.r[i].state != R_DOWN;
         if (!up && now_ms() - t0 > c->report_timeout_ms) {
             int64_t last = 0;
-            for (int i = 0; i < M.n; ++i) if (M.r[i].last_heard_ms > last) last = M.r[i].last_heard_ms;
+            for (int i = 0; i < M.n; ++i) if (M.r[i].p.last_heard_ms > last) last = M.r[i].p.last_heard_ms;
             if (now_ms() - (last ? last : t0) > c->report_timeout_ms) {
                 char hint[160] = "";
-                for (int i = 0; i < M.n && !hint[0]; ++i) daemon_wire_hint(&M.r[i].w, hint, sizeof hint);
+                for (int i = 0; i < M.n && !hint[0]; ++i) daemon_wire_hint(&M.r[i].p.w, hint, sizeof hint);
                 char where[CONFIG_STR_MAX + 64];
                 fail(s, "no rig of %d answers on %s (none heard within %d ms)%s", M.n,
                      links_describe(where, sizeof where), c->report_timeout_ms, hint);
@@ -548,6 +461,6 @@ static daemon_result run_session(sess *s) {
 
 daemon_result multi_session(sess *s) {
     daemon_result res = run_session(s);
-    links_release(); /* link 0 is s->lk: daemon.c closes it */
+    links_close();
     return res;
 }

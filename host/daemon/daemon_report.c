@@ -19,10 +19,8 @@ void report_status(sess *s, int state) {
     ts.max_iterations = s->c->evaluations;
     ts.state = state;
     ts.last_cost = s->last_cost;
-    int b = journal_best(&s->j);
-    ts.best_cost = b >= 0 ? s->j.evals[b].cost : NAN;
-    ts.j_nominal = isnan(s->c->lqr_cost) ? (s->j.n_evals ? s->j.evals[0].J : NAN) : s->c->lqr_cost;
-    ts.eta = (b >= 0 && ts.j_nominal > 0) ? (ts.best_cost - ts.j_nominal) / ts.j_nominal : NAN;
+    int b;
+    report_best(s, &b, &ts.best_cost, &ts.j_nominal, &ts.eta);
     ts.n_x = s->c->nx;
     ts.n_u = s->c->nu;
     if (b >= 0)
@@ -64,18 +62,29 @@ void report_scale(sess *s, const gt_tuner_info *ti) {
     fprintf(s->out, "; search box beta=%g x c x the posterior's spread\n", c->beta);
 }
 
+/* The reference cost of eta: [task] lqr_cost, else the initial policy's J when its episode
+ * completed (an aborted or rejected one has no cost to compare with); NAN if neither. */
 static double eta_ref(const sess *s) {
     if (!isnan(s->c->lqr_cost)) return s->c->lqr_cost;
-    return s->j.n_evals && s->j.evals[0].status == JOURNAL_OK ? s->j.evals[0].J : NAN;
+    int i = journal_find_eval(&s->j, 1);
+    return i >= 0 && s->j.evals[i].status == JOURNAL_OK ? s->j.evals[i].J : NAN;
+}
+
+void report_best(const sess *s, int *index, double *best, double *ref, double *eta) {
+    *index = journal_best(&s->j);
+    *best = *index >= 0 ? s->j.evals[*index].J : NAN;
+    *ref = eta_ref(s);
+    *eta = *index >= 0 && *ref > 0 ? (*best - *ref) / *ref : NAN;
 }
 
 void report_progress(sess *s, const journal_eval *e) {
     if (s->o->quiet) return;
-    int b = journal_best(&s->j);
-    double best = s->j.evals[b].cost, ref = eta_ref(s);
+    int b;
+    double best, ref, eta;
+    report_best(s, &b, &best, &ref, &eta);
     fprintf(s->out, "eval %u/%d seq=%" PRIu32 " %s J=%.6g cost=%.6g best=%.6g eta=%+.4f "
             "p_unstable=%.3f reason=%s box_events=%d\n", e->eval, s->c->evaluations, e->seq,
-            journal_status_name(e->status), e->J, e->cost, best, (best - ref) / ref,
+            journal_status_name(e->status), e->J, e->cost, best, eta,
             e->p_unstable, e->reason, s->dda_events);
     fflush(s->out);
 }
@@ -101,11 +110,11 @@ daemon_result report_finish(sess *s) {
         fail(s, "%s", e);
         return DAEMON_FAILED;
     }
-    int b = journal_best(&s->j);
-    const journal_eval *be = &s->j.evals[b];
-    double ref = eta_ref(s);
+    int b;
+    double best, ref, eta;
+    report_best(s, &b, &best, &ref, &eta);
     report_status(s, ST_DONE);
-    if (write_best_k(s, be)) return DAEMON_FAILED;
+    if (b >= 0 && write_best_k(s, &s->j.evals[b])) return DAEMON_FAILED;
     if (s->c->plot[0]) {
         char pe[600];
         /* the nominal LQR's cost as the reference line when [task] lqr_cost gives it */
@@ -117,14 +126,17 @@ daemon_result report_finish(sess *s) {
         rejected += s->j.evals[i].status == JOURNAL_REJECTED_PRECHECK;
         aborted += s->j.evals[i].status == JOURNAL_ABORTED;
     }
-    fprintf(s->out, "summary: best evaluation %u (J=%.6g, status %s); %d rejected by the "
-            "pre-check, %d aborted; posterior scale c=%.6g (%s); eta relative to %s%s%s\n",
-            be->eval, be->cost, journal_status_name(be->status), rejected, aborted, s->scale.c,
+    if (b >= 0)
+        fprintf(s->out, "summary: best evaluation %u (J=%.6g, status %s); ", s->j.evals[b].eval,
+                best, journal_status_name(s->j.evals[b].status));
+    else
+        fprintf(s->out, "summary: no episode completed (no best K); ");
+    fprintf(s->out, "%d rejected by the pre-check, %d aborted; posterior scale c=%.6g (%s); eta "
+            "relative to %s%s%s\n", rejected, aborted, s->scale.c,
             journal_scale_source_name(s->scale.source),
             isnan(s->c->lqr_cost) ? "the initial (MAP LQR) policy's cost" : "[task] lqr_cost",
-            s->c->best_k[0] ? "; best K in " : "", s->c->best_k);
-    fprintf(s->out, "best_cost=%.6g eta=%.4f evaluations=%d\n", be->cost, (be->cost - ref) / ref,
-            s->j.n_evals);
+            b >= 0 && s->c->best_k[0] ? "; best K in " : "", b >= 0 ? s->c->best_k : "");
+    fprintf(s->out, "best_cost=%.6g eta=%.4f evaluations=%d\n", best, eta, s->j.n_evals);
     fflush(s->out);
     return DAEMON_DONE;
 }

@@ -180,16 +180,49 @@ int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t err
         return -1;
     }
     b.n = 0; b.overflow = 0;
-    jn_put(&b, MAGIC "E eval=%" PRIu32 " seq=%" PRIu32 " status=%s reason=%s J=%.17g cost=%.17g "
-        "p_unstable=%.17g", e->eval, e->seq, status_names[e->status], e->reason, e->J, e->cost,
+    jn_put(&b, MAGIC "E eval=%" PRIu32 " seq=%" PRIu32 " status=%s reason=%s J=%.17g "
+        "p_unstable=%.17g", e->eval, e->seq, status_names[e->status], e->reason, e->J,
         e->p_unstable);
     if (e->rig) jn_put(&b, " rig=%" PRIu32, e->rig);
+    if (e->steps >= 0) {
+        jn_put(&b, " steps=%d", e->steps);
+        put_vec(&b, "xf", e->x_final, e->nx);
+    }
     put_vec(&b, "z", e->z, e->dim);
     put_vec(&b, "theta", e->theta, e->ntheta);
     put_vec(&b, "K", e->K, e->nx * e->nu);
     if (jn_emit(j, &b, err, errcap)) return -1;
     j->evals[j->n_evals] = *e;
+    j->evals[j->n_evals].cost = NAN;
+    if (e->steps < 0) j->evals[j->n_evals].steps = -1;
     note_eval(j, &j->evals[j->n_evals]);
+    return 0;
+}
+
+int journal_find_eval(const journal *j, uint32_t eval) {
+    for (int i = j->n_evals - 1; i >= 0; --i)
+        if (j->evals[i].eval == eval) return i;
+    return -1;
+}
+
+/* NULL when evaluation `eval` may get a T record of `cost`. */
+static const char *told_error(const journal *j, uint64_t eval, double cost, int *at) {
+    *at = eval <= UINT32_MAX ? journal_find_eval(j, (uint32_t)eval) : -1;
+    if (*at < 0) return "has no E record";
+    if (!isnan(j->evals[*at].cost)) return "was told already";
+    if (!isfinite(cost)) return "has a cost that is not finite";
+    return NULL;
+}
+
+int journal_append_told(journal *j, uint32_t eval, double cost, char *err, size_t errcap) {
+    static lbuf b;
+    int at;
+    const char *why = told_error(j, eval, cost, &at);
+    if (why) { jn_seterr(err, errcap, "%s: told cost of evaluation %u: it %s", j->path, eval, why); return -1; }
+    b.n = 0; b.overflow = 0;
+    jn_put(&b, MAGIC "T eval=%" PRIu32 " cost=%.17g", eval, cost);
+    if (jn_emit(j, &b, err, errcap)) return -1;
+    j->evals[at].cost = cost;
     return 0;
 }
 
@@ -337,7 +370,7 @@ static int parse_eval(reader *r, const char *body, long off) {
     if (jn_get_u(body, "eval", &ev) || jn_get_u(body, "seq", &seq) ||
         jn_get_str(body, "status", st, sizeof st) ||
         jn_get_str(body, "reason", e->reason, sizeof e->reason) || get_num(body, "J", &e->J) ||
-        get_num(body, "cost", &e->cost) || get_num(body, "p_unstable", &e->p_unstable) ||
+        get_num(body, "p_unstable", &e->p_unstable) ||
         get_vec(body, "z", e->z, GT_MAX_DIM, &e->dim) ||
         get_vec(body, "theta", e->theta, JOURNAL_THETA_MAX, &e->ntheta) ||
         get_vec(body, "K", e->K, JOURNAL_KMAX, &nk))
@@ -345,9 +378,21 @@ static int parse_eval(reader *r, const char *body, long off) {
     int s;
     for (s = 0; s < JOURNAL_STATUS_COUNT; ++s)
         if (!strcmp(st, status_names[s])) break;
-    if (s == JOURNAL_STATUS_COUNT || e->dim != j->h.dim || nk != j->h.nx * j->h.nu ||
-        !isfinite(e->cost))
+    if (s == JOURNAL_STATUS_COUNT || e->dim != j->h.dim || nk != j->h.nx * j->h.nu)
         return MALFORMED;
+    /* a cost= in the E record itself: a journal written before T records */
+    e->cost = NAN;
+    if (strstr(body, " cost=") && (get_num(body, "cost", &e->cost) || !isfinite(e->cost)))
+        return MALFORMED;
+    e->steps = -1;
+    if (strstr(body, " steps=")) {
+        uint64_t st;
+        int nf;
+        if (jn_get_u(body, "steps", &st) || st > INT32_MAX ||
+            get_vec(body, "xf", e->x_final, GT_MAX_NX, &nf) || nf != j->h.nx)
+            return MALFORMED;
+        e->steps = (int)st;
+    }
     uint64_t rig = 0;
     if (strstr(body, " rig=") && (jn_get_u(body, "rig", &rig) || rig > UINT32_MAX)) return MALFORMED;
     const char *why = order_error(j, ev, 1);
@@ -363,6 +408,21 @@ static int parse_eval(reader *r, const char *body, long off) {
     e->nu = j->h.nu;
     e->rig = (uint32_t)rig;
     note_eval(j, e);
+    return 0;
+}
+
+static int parse_told(reader *r, const char *body, long off) {
+    uint64_t ev;
+    double cost;
+    if (jn_get_u(body, "eval", &ev) || get_num(body, "cost", &cost)) return MALFORMED;
+    int at;
+    const char *why = told_error(r->j, ev, cost, &at);
+    if (why) {
+        jn_seterr(r->err, r->errcap, "%s: byte %ld: told cost of evaluation %" PRIu64 ": it %s",
+                  r->path, off, ev, why);
+        return -1;
+    }
+    r->j->evals[at].cost = cost;
     return 0;
 }
 
@@ -421,6 +481,7 @@ static int parse_record(reader *r, const char *body, long off, int first) {
     case 'H': rc = parse_header(r, body); break;
     case 'I': rc = parse_intent(r, body, off); break;
     case 'E': rc = parse_eval(r, body, off); break;
+    case 'T': rc = parse_told(r, body, off); break;
     case 'D': rc = parse_domain(r, body); break;
     case 'Q': case 'R': rc = journal_parse_rig_record(r, t, body, off); break;
     case 'S': rc = parse_sysid(r, body); break;
@@ -575,6 +636,7 @@ void journal_close(journal *j) {
 int journal_best(const journal *j) {
     int best = -1;
     for (int i = 0; i < j->n_evals; ++i)
-        if (best < 0 || j->evals[i].cost < j->evals[best].cost) best = i;
+        if (j->evals[i].status == JOURNAL_OK && (best < 0 || j->evals[i].J < j->evals[best].J))
+            best = i;
     return best;
 }

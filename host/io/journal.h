@@ -1,6 +1,7 @@
 /* gaintuned's journal: the append-only, crash-safe record of one tuning session — header (H),
  * the system-ID log it identified from (S), the posterior scale c of its search domain (C),
- * intent before a gains message is sent (I), evaluation (E), domain event (D), end (X), and with
+ * intent before a gains message is sent (I), evaluation (E: the outcome, written before the
+ * tuner is told), the cost the tuner was told for it (T), domain event (D), end (X), and with
  * several rigs an evaluation re-queued off a rig (Q) and a rig taken out or back (R); one
  * checksummed text line each (CRC-32/ISO-HDLC), vectors as %.17g. The format and the recovery
  * rules are in docs/DAEMON.md ("Journal format").
@@ -50,7 +51,11 @@ typedef struct journal_eval {
     int nx, nu;
     double K[JOURNAL_KMAX];           /* nu x nx, row-major: u = -K x */
     double J;                         /* cost the rig measured; NAN when not run */
-    double cost;                      /* what the optimiser observed (J, or the penalty) */
+    int steps;                        /* ticks the rig ran; -1 when it reported none (never
+                                         sent, refused, or a journal from before steps=) */
+    double x_final[GT_MAX_NX];        /* the rig's last state (nx entries; steps >= 0) */
+    double cost;                      /* what the optimiser was told (J, or the penalty): its
+                                         T record (or an E record's cost=); NAN until told */
     double p_unstable;                /* pre-check fraction; NAN when the check was off */
     char reason[JOURNAL_REASON_MAX];  /* abort/reject reason, no blanks; "none" when OK */
     uint32_t rig;                     /* rig id that ran it; 0 = not recorded (one rig) */
@@ -81,7 +86,7 @@ typedef struct journal_rig_event {
 
 typedef struct journal_domain {
     uint32_t eval;                    /* evaluations done when it happened (0 = initial) */
-    char kind[16];                    /* init, dda, vd */
+    char kind[16];                    /* init, dda, vd, grow, shrink */
     int dim;
     double lo[GT_MAX_DIM], hi[GT_MAX_DIM]; /* the box in z after the event */
 } journal_domain;
@@ -173,9 +178,16 @@ int journal_append_intent(journal *j, uint32_t seq, const double *z, int dim, ch
  * n_evals + 1, rig 0. At most GT_MAX_PENDING evaluations open at once. */
 int journal_append_intent_rig(journal *j, uint32_t eval, uint32_t rig, uint32_t seq,
                               const double *z, int dim, char *err, size_t errcap);
-/* e->eval must be asked (an open intent) or the next one, and not told; e->rig (0 = none) is
- * written as rig=; e->asked_after is set by the journal. */
+/* The outcome of an evaluation, before the tuner is told (e->cost is not written): e->eval must
+ * be asked (an open intent) or the next one, and not recorded; e->rig (0 = none) is written as
+ * rig=, e->steps >= 0 as steps= and xf= (the final state); e->asked_after is set by the
+ * journal. In memory its cost is NAN until journal_append_told. */
 int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t errcap);
+/* T: the cost the tuner was told for evaluation `eval` (its E record exists, without a cost).
+ * cost must be finite. */
+int journal_append_told(journal *j, uint32_t eval, double cost, char *err, size_t errcap);
+/* Index in j->evals of evaluation `eval`, or -1. */
+int journal_find_eval(const journal *j, uint32_t eval);
 /* Q: evaluation `eval`, open with its latest intent on rig `from_rig` and not re-queued since,
  * is taken off that rig (written before it is asked of another; its next I names that rig). */
 int journal_append_requeue(journal *j, uint32_t eval, uint32_t from_rig, const char *reason,
@@ -199,7 +211,8 @@ void journal_close(journal *j);
 /* CRC-32/ISO-HDLC (reflected 0xEDB88320, init and xorout 0xFFFFFFFF). */
 uint32_t journal_crc32(const void *data, size_t n);
 
-/* Index of the evaluation with the least `cost` (ties: earliest); -1 if none. */
+/* The best evaluation: the completed one (status ok) with the least J (ties: earliest); -1 if
+ * no episode completed. A penalty told for a rejection or an abort is never "best". */
 int journal_best(const journal *j);
 
 #ifdef __cplusplus

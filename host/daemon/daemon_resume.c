@@ -1,64 +1,32 @@
-/* gaintuned's journal side: verdicts as journal records, the tell both the live session and a
- * resume make, and the replay of a journal through a fresh tuner (daemon_internal.h). */
+/* gaintuned's resume: the journal opened (or created) and replayed through a fresh tuner — every
+ * ask checked against the journaled z and verdict, every outcome told as live (eval_tell) and
+ * checked against the journaled told cost — and the posterior scale checked and recorded
+ * (daemon_internal.h). */
+#include <math.h>
 #include <string.h>
 #include <unistd.h>
 
 #include "daemon_internal.h"
 
-/* What the journal calls a verdict of the tuner (status and a blank-free reason). */
-void replay_journal_verdict(const gt_tuner_query *q, journal_eval *e) {
-    if (q->verdict == GT_TUNER_RUN) return;
-    e->status = q->verdict == GT_TUNER_REJECT_PRECHECK ? JOURNAL_REJECTED_PRECHECK
-                                                       : JOURNAL_REJECTED_INVALID;
-    if (q->reason == GT_TUNER_REASON_DLQR_FAILED) {
-        char t[48];
-        clean_reason(t, sizeof t, gt_lqr_reason_name(q->lqr_reason));
-        snprintf(e->reason, sizeof e->reason, "dlqr-%s", t);
-    } else {
-        snprintf(e->reason, sizeof e->reason, "%s", gt_tuner_reason_name(q->reason));
-    }
-}
-
-/* Tells the tuner a journaled outcome: the same call live and on resume, so a resumed session
- * reproduces the uninterrupted one bit for bit. Rejected verdicts ignore J and steps; a run
- * that did not complete (aborted, refused by the rig) is told as aborted. *cost gets what the
- * GP was told. */
-gt_status replay_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, double *cost) {
-    int H = s->c->horizon;
-    if (e->status == JOURNAL_OK) return gt_tuner_tell(s->tu, q, e->J, H, H, NULL, cost);
-    return gt_tuner_tell(s->tu, q, 0.0, 0, H, NULL, cost);
-}
-
-int replay_journal_events(sess *s, int replaying, int *skip) {
-    gt_bo_event ev;
-    while (gt_tuner_next_event(s->tu, &ev)) {
-        s->dda_events++;
-        if (replaying && *skip > 0) { --*skip; continue; }
-        journal_domain d;
-        memset(&d, 0, sizeof d);
-        d.eval = (uint32_t)ev.iteration;
-        snprintf(d.kind, sizeof d.kind, "%s", ev.kind == GT_BO_EVENT_VD ? "vd" : "dda");
-        d.dim = ev.dim;
-        memcpy(d.lo, ev.lo_new, sizeof(double) * (size_t)ev.dim);
-        memcpy(d.hi, ev.hi_new, sizeof(double) * (size_t)ev.dim);
-        char e[JOURNAL_ERR_MAX];
-        if (journal_append_domain(&s->j, &d, e, sizeof e)) return fail(s, "%s", e);
-    }
-    return 0;
-}
-
-/* Tells the tuner a journaled outcome on replay and checks it tells the journaled cost. 0, or -1
- * with the message. */
+/* Tells the tuner a journaled outcome on replay and checks it tells the journaled cost; an
+ * outcome journaled without its told cost (the session stopped between the two) gets its T
+ * record now. 0, or -1 with the message. */
 static int tell_journaled(sess *s, const gt_tuner_query *q, const journal_eval *ev) {
     double told;
-    gt_status r = replay_tell(s, q, ev, &told);
-    if (r != GT_OK)
-        return fail(s, "%s: replaying evaluation %u: %s (%s)", s->c->journal, ev->eval,
-                    gt_strerror(r), gt_tuner_message(s->tu));
-    if (told != ev->cost)
+    gt_status r = eval_tell(s, q, ev, &told);
+    if (r != GT_OK) {
+        char when[CONFIG_STR_MAX + 48];
+        snprintf(when, sizeof when, "%s: replaying evaluation %u: ", s->c->journal, ev->eval);
+        return eval_tell_failed(s, q, ev, r, when);
+    }
+    if (isnan(ev->cost)) {
+        char je[JOURNAL_ERR_MAX];
+        if (journal_append_told(&s->j, ev->eval, told, je, sizeof je)) return fail(s, "%s", je);
+    } else if (told != ev->cost) {
         return fail(s, "%s: evaluation %u: the tuner tells cost %.17g on replay, the journal "
                     "says %.17g: the journal was written by another pipeline", s->c->journal,
                     ev->eval, told, ev->cost);
+    }
     if (ev->status != JOURNAL_OK) s->n_rejected++;
     return 0;
 }
@@ -110,7 +78,7 @@ static int replay_in_order(sess *s, int *journaled_events) {
             return fail(s, "%s: evaluation %u does not match what the tuner asked on replay "
                         "(verdict differs, or it was never asked)", s->c->journal, ev->eval);
         if (tell_journaled(s, &pend[k], ev)) return -1;
-        if (replay_journal_events(s, 1, journaled_events)) return -1;
+        if (eval_journal_events(s, 1, journaled_events)) return -1;
     }
     if (s->j.n_evals) {
         s->last_cost = s->j.evals[s->j.n_evals - 1].cost;
@@ -121,7 +89,7 @@ static int replay_in_order(sess *s, int *journaled_events) {
     return 0;
 }
 
-int replay_check_scale(sess *s) {
+int resume_check_scale(sess *s) {
     const config *c = s->c;
     char e[JOURNAL_ERR_MAX];
     /* unreadable journals are judged (and refused) by journal_open */
@@ -136,15 +104,14 @@ int replay_check_scale(sess *s) {
                 journal_scale_source_name(s->scale.source), c->sysid_log, y->c);
 }
 
-int replay_journal_scale(sess *s) {
-    if (s->j.scale.present) return 0; /* replay_check_scale compared it */
+int resume_note_scale(sess *s) {
+    if (s->j.scale.present) return 0; /* resume_check_scale compared it */
     char e[JOURNAL_ERR_MAX];
     if (journal_append_scale(&s->j, &s->scale, e, sizeof e)) return fail(s, "%s", e);
     return 0;
 }
 
-/* Open (or resume) the journal and replay it, in order, through the fresh tuner. */
-int replay_open_journal(sess *s) {
+int resume_journal(sess *s) {
     journal_header h;
     memset(&h, 0, sizeof h);
     h.fingerprint = s->fingerprint;
@@ -187,7 +154,7 @@ int replay_open_journal(sess *s) {
                         "it away to start afresh", s->c->journal, ev->eval,
                         gt_tuner_verdict_name(q->verdict));
         if (tell_journaled(s, q, ev)) return -1;
-        if (replay_journal_events(s, 1, &journaled_events)) return -1;
+        if (eval_journal_events(s, 1, &journaled_events)) return -1;
     }
     if (s->j.n_evals) {
         s->last_cost = s->j.evals[s->j.n_evals - 1].cost;
