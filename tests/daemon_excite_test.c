@@ -1,5 +1,5 @@
-/* daemon_excite: gaintuned's excitation experiment ([sysid] record = true) against an
- * in-process rig (firmware_iface's fwi_ctrl + a noisy linear plant) over LCM loopback, serial
+/* daemon_excite: gaintuned's excitation experiment ([sysid] record = true) against the
+ * in-process rig (daemon_rig.h, with process noise) over LCM loopback, serial
  * on a pty pair and CAN frames on a socketpair: every tick recorded into the LCM log, the
  * journal's S record, a resume that does not excite again, a re-recorded log caught, the state
  * limit stop (u = 0, data kept), the watchdog stop, a stop request mid-experiment, the rig's
@@ -26,129 +26,26 @@
 #include "gaintune/gt_rng.h"
 #include "io/journal.h"
 #include "link/link.h"
-
-/* x+ = A x + B u + w, w ~ N(0, 1e-4^2): open loop unstable; K = [60, 10] holds it. */
-#define NX 2
-#define NU 1
-static const double PA[NX * NX] = {1.02, 0.01, 0.05, 0.99};
-static const double PB[NX * NU] = {0.0, 0.01};
+#include "daemon_plant.h"
+#include "daemon_rig.h"
 
 static char dir[128], cfg_path[256], log_path[256], journal_path[256], gain_path[256];
 static char rig_url[200], host_url[200];
 
 /* ---- the rig ------------------------------------------------------------------------------- */
 
-typedef struct rig {
-    pthread_t th;
-    volatile int quit;
-    link_t *lk;
-    fwi_ctrl ctrl;
-    gt_rng rng;
-    double x[NX];
-    int n_excite_msgs;                  /* excite_t received (re-sends included) */
-    volatile int mute_experiment;       /* ignore heartbeats during this experiment ... */
-    volatile int mute_after_ticks;      /* ... once it has run this many ticks, for 500 ms */
-    volatile int stop_after_ticks;      /* set *stop_flag after this many excitation ticks */
-    volatile sig_atomic_t *stop_flag;
-    long excite_ticks;
-    uint64_t mute_until_us;
-    volatile int final_mode;
-    link_msg m;
-    uint8_t buf[LINK_PAYLOAD_MAX + 1];
-} rig;
-
-static uint64_t mono_us(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
-}
-
-static void sleep_us(long us) {
-    struct timespec ts = {us / 1000000, (us % 1000000) * 1000};
-    nanosleep(&ts, NULL);
-}
-
-static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
-    rig *r = user;
-    return link_send(r->lk, type, p, n) == GT_OK ? 0 : 1;
-}
-
-static int rig_reset(void *user, const double *x0, int n) {
-    rig *r = user;
-    memcpy(r->x, x0, sizeof(double) * (size_t)n);
-    return 0;
-}
-
-static void rig_take_messages(rig *r) {
-    int got;
-    while ((got = link_recv(r->lk, &r->m, 0)) == 1) {
-        if (r->m.type == FWI_MSG_EXCITE) r->n_excite_msgs++;
-        if (r->m.type == FWI_MSG_HOST_HEARTBEAT && mono_us() < r->mute_until_us) continue;
-        r->buf[0] = (uint8_t)r->m.type;
-        memcpy(r->buf + 1, r->m.payload, r->m.len);
-        (void)fwi_ctrl_on_message(&r->ctrl, r->buf, r->m.len + 1, mono_us());
-    }
-}
-
-/* 1 kHz while an episode runs (so a link streams every tick), idle ticks every 0.5 ms. */
-static void *rig_main(void *arg) {
-    rig *r = arg;
-    while (!r->quit) {
-        rig_take_messages(r);
-        double u[NU];
-        int mode = fwi_ctrl_step(&r->ctrl, r->x, mono_us(), u);
-        if (mode == FWI_MODE_EXCITING) {
-            r->excite_ticks++;
-            const gtmsg_gains_t *g = &r->ctrl.g;
-            if (g->episode_id == r->mute_experiment && r->ctrl.steps == r->mute_after_ticks)
-                r->mute_until_us = mono_us() + 500000;
-            if (r->stop_after_ticks && r->excite_ticks == r->stop_after_ticks && r->stop_flag)
-                *r->stop_flag = 1;
-        }
-        if (mode == FWI_MODE_RUNNING || mode == FWI_MODE_EXCITING) {
-            double xn[NX];
-            for (int i = 0; i < NX; ++i) {
-                xn[i] = PB[i] * u[0] + 1e-4 * gt_rng_normal(&r->rng);
-                for (int k = 0; k < NX; ++k) xn[i] += PA[i * NX + k] * r->x[k];
-            }
-            memcpy(r->x, xn, sizeof xn);
-            sleep_us(1000);
-        } else {
-            sleep_us(500);
-        }
-        r->final_mode = mode;
-    }
-    return NULL;
-}
-
+/* The rig (daemon_rig.h) with process noise (std 1e-4) at 1 kHz while an episode or an
+ * experiment runs (so a link streams every tick), idle ticks every 0.5 ms; K = [60, 10] holds
+ * the plant. */
 static void rig_start(rig *r) {
-    memset(r, 0, sizeof *r);
-    link_error le;
-    r->lk = link_open(rig_url, LINK_ROLE_RIG, &le);
-    if (!r->lk) fail_msg("rig link %s: %s", rig_url, le.text);
-    gt_rng_seed(&r->rng, 11);
-    fwi_ctrl_config c;
-    fwi_ctrl_config_default(&c);
-    c.rig_id = 1;
-    c.dt = 0.01;
-    c.n_x = NX;
-    c.n_u = NU;
-    c.Q[0] = 1, c.Q[3] = 0.1, c.R[0] = 0.1;
-    c.u_min[0] = -50;
-    c.u_max[0] = 50;
-    for (int i = 0; i < NX; ++i) { c.x_min[i] = -20; c.x_max[i] = 20; }
-    c.heartbeat_timeout_us = 300000;
-    c.state_decimation = 0;
-    c.status_period_us = 20000;
-    fwi_ctrl_io io = {rig_send, rig_reset, r};
-    assert_int_equal(fwi_ctrl_init(&r->ctrl, &c, &io, mono_us()), FWI_OK);
-    assert_int_equal(pthread_create(&r->th, NULL, rig_main, r), 0);
-}
-
-static void rig_stop(rig *r) {
-    r->quit = 1;
-    pthread_join(r->th, NULL);
-    link_close(r->lk);
+    rig_opts o;
+    rig_opts_default(&o);
+    o.dt = 0.01;
+    o.noise = 1e-4;
+    o.noise_seed = 11;
+    o.run_ns = 1000000;
+    o.idle_ns = 500000;
+    rig_start_on(r, rig_url, &o);
 }
 
 /* ---- the session --------------------------------------------------------------------------- */

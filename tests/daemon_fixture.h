@@ -1,7 +1,7 @@
-/* The in-process rig and the fixtures of the daemon tests (daemon_test.c, daemon_calib_test.c):
- * a linear plant behind firmware_iface's fwi_ctrl on a link of the test's own (real LCM on a
- * loopback port of its own, or a CAN socketpair), a synthetic system-ID log, the config, and a
- * session run in-process. Included once per test executable. */
+/* The fixtures of the daemon tests (daemon_test.c, daemon_calib_test.c): the in-process rig
+ * (daemon_rig.h) on a link of the test's own (real LCM on a loopback port of its own, or a CAN
+ * socketpair), a synthetic system-ID log, the config, and a session run in-process. Included
+ * once per test executable. */
 #ifndef GT_TEST_DAEMON_FIXTURE_H
 #define GT_TEST_DAEMON_FIXTURE_H
 
@@ -27,6 +27,7 @@
 #include "io/journal.h"
 #include "link/link.h"
 #include "daemon_plant.h"
+#include "daemon_rig.h"
 
 /* The plant (daemon_plant.h) runs noise-free on the rig, so a repeated K gives the same J. */
 #define HORIZON 150
@@ -34,105 +35,8 @@
 static char dir[128], cfg_path[256], log_path[256], journal_path[256];
 static char url[64];
 
-/* ---- the rig ------------------------------------------------------------------------------- */
-
-typedef struct rig {
-    pthread_t th;
-    volatile int quit;
-    volatile int drop_reports;          /* never send reports */
-    volatile int drop_acks;             /* never send acks */
-    volatile int stop_after_reports;    /* set *stop_flag after this many reports (0 = never) */
-    volatile sig_atomic_t *stop_flag;
-    link_t *lk;
-    fwi_ctrl ctrl;
-    double x[NX];
-    int n_gains_msgs;                   /* gains messages received */
-    int64_t seqs[1024];                 /* their seq numbers */
-    int n_reports;
-    volatile int final_mode;
-    link_msg m;                         /* receive buffer (one per rig thread) */
-    uint8_t buf[LINK_PAYLOAD_MAX + 1];
-} rig;
-
-static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
-    rig *r = user;
-    if (type == FWI_MSG_REPORT) {
-        r->n_reports++;
-        if (r->stop_after_reports && r->n_reports == r->stop_after_reports && r->stop_flag)
-            *r->stop_flag = 1;
-        if (r->drop_reports) return 0;
-    }
-    if (type == FWI_MSG_ACK && r->drop_acks) return 0;
-    return link_send(r->lk, type, p, n) == GT_OK ? 0 : 1;
-}
-
-static int rig_reset(void *user, const double *x0, int n) {
-    rig *r = user;
-    memcpy(r->x, x0, sizeof(double) * (size_t)n);
-    return 0;
-}
-
-static void *rig_main(void *arg) {
-    rig *r = arg;
-    link_msg *m = &r->m;
-    uint8_t *buf = r->buf;
-    while (!r->quit) {
-        int got;
-        while ((got = link_recv(r->lk, m, 0)) == 1) {
-            int type = m->type;
-            if (type == FWI_MSG_GAINS && r->n_gains_msgs < 1024) {
-                gtmsg_gains_t g;
-                if (fwi_msg_decode(type, m->payload, m->len, &g) == FWI_OK)
-                    r->seqs[r->n_gains_msgs++] = g.seq;
-            }
-            buf[0] = (uint8_t)type;
-            memcpy(buf + 1, m->payload, m->len);
-            (void)fwi_ctrl_on_message(&r->ctrl, buf, m->len + 1, mono_us());
-        }
-        if (got < 0) break;
-        double u[NU];
-        int mode = fwi_ctrl_step(&r->ctrl, r->x, mono_us(), u);
-        double xn[NX];
-        for (int i = 0; i < NX; ++i) {
-            xn[i] = 0;
-            for (int k = 0; k < NX; ++k) xn[i] += PA[i * NX + k] * r->x[k];
-            for (int k = 0; k < NU; ++k) xn[i] += PB[i * NU + k] * u[k];
-        }
-        if (mode == FWI_MODE_RUNNING) memcpy(r->x, xn, sizeof xn);
-        else sleep_us(200); /* idle: do not spin */
-        r->final_mode = mode;
-    }
-    return NULL;
-}
-
-static void rig_start(rig *r) {
-    memset(r, 0, sizeof *r);
-    link_error le;
-    r->lk = link_open(url, LINK_ROLE_RIG, &le);
-    if (!r->lk) fail_msg("rig link: %s", le.text);
-    fwi_ctrl_config c;
-    fwi_ctrl_config_default(&c);
-    c.rig_id = 1;
-    c.n_x = NX;
-    c.n_u = NU;
-    memcpy(c.Q, TQ, sizeof TQ);
-    memcpy(c.R, TR, sizeof TR);
-    c.u_min[0] = -50;
-    c.u_max[0] = 50;
-    for (int i = 0; i < NX; ++i) { c.x_min[i] = -20; c.x_max[i] = 20; }
-    c.heartbeat_timeout_us = 300000;
-    c.state_decimation = 0;
-    c.status_period_us = 20000;
-    fwi_ctrl_io io = {rig_send, rig_reset, r};
-    assert_int_equal(fwi_ctrl_init(&r->ctrl, &c, &io, mono_us()), FWI_OK);
-    assert_int_equal(pthread_create(&r->th, NULL, rig_main, r), 0);
-}
-
-static void rig_stop(rig *r) {
-    r->quit = 1;
-    pthread_join(r->th, NULL);
-    link_close(r->lk);
-}
+/* The rig (daemon_rig.h) on the test's url, noise-free, running its episodes at full speed. */
+static void rig_start(rig *r) { rig_start_on(r, url, NULL); }
 
 /* ---- fixtures ------------------------------------------------------------------------------ */
 
