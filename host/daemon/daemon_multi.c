@@ -69,13 +69,11 @@ static int heartbeat(sess *s, mrig *r) {
     return peer_heartbeat(&r->p) ? send_failed(s, r) : 0;
 }
 
+/* The gains of r's evaluation (prepared by start()), sent again: the same sequence. */
 static int send_gains_to(sess *s, mrig *r) {
     r->sends++;
     if (!usable(r)) return 0;
-    int rc = r->sends == 1 ? peer_send_gains(&r->p, (int64_t)r->q.index + 1, s->c->nx, s->c->nu,
-                                             r->q.K, s->c->x0, s->c->horizon)
-                           : peer_send(&r->p, r->p.req_type, &r->p.req);
-    return rc < 0 ? send_failed(s, r) : 0;
+    return peer_resend(&r->p) ? send_failed(s, r) : 0;
 }
 
 /* ---- evaluations --------------------------------------------------------------------------- */
@@ -135,6 +133,8 @@ static int start(sess *s, mrig *r, const gt_tuner_query *q) {
     r->q = *q;
     record_of(s, q, r->p.id, &r->e);
     peer_begin_seq(&r->p, seq);
+    peer_prepare_gains(&r->p, (int64_t)q->index + 1, s->c->nx, s->c->nu, q->K, s->c->x0,
+                       s->c->horizon);
     r->sends = 0;
     r->state = R_ACK;
     r->deadline_ms = now_ms() + s->c->ack_timeout_ms;

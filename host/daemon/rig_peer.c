@@ -102,31 +102,37 @@ int peer_tick(rig_peer *p, int64_t now) {
     return peer_heartbeat(p);
 }
 
+void peer_prepare_gains(rig_peer *p, int64_t episode_id, int nx, int nu, const double *K,
+                        const double *x0, int horizon) {
+    gtmsg_gains_t *g = &p->req.gains;
+    memset(g, 0, sizeof *g);
+    g->rig_id = (int32_t)p->id;
+    g->seq = p->seq;
+    g->episode_id = episode_id;
+    g->n_x = nx;
+    g->n_u = nu;
+    for (int i = 0; i < nu; ++i)
+        for (int k = 0; k < nx; ++k) g->K[i][k] = K[i * nx + k];
+    for (int k = 0; k < nx; ++k) g->x0[k] = x0[k];
+    g->horizon = horizon;
+    g->auth = 0;
+    p->req_type = FWI_MSG_GAINS;
+}
+
+int peer_resend(rig_peer *p) { return peer_send(p, p->req_type, &p->req) < 0 ? -1 : 0; }
+
 int peer_send_gains(rig_peer *p, int64_t episode_id, int nx, int nu, const double *K,
                     const double *x0, int horizon) {
-    gtmsg_gains_t g;
-    memset(&g, 0, sizeof g);
-    g.rig_id = (int32_t)p->id;
-    g.seq = p->seq;
-    g.episode_id = episode_id;
-    g.n_x = nx;
-    g.n_u = nu;
-    for (int i = 0; i < nu; ++i)
-        for (int k = 0; k < nx; ++k) g.K[i][k] = K[i * nx + k];
-    for (int k = 0; k < nx; ++k) g.x0[k] = x0[k];
-    g.horizon = horizon;
-    g.auth = 0;
-    return peer_request(p, FWI_MSG_GAINS, &g);
+    peer_prepare_gains(p, episode_id, nx, nu, K, x0, horizon);
+    return peer_resend(p);
 }
 
 int peer_request(rig_peer *p, int type, const void *m) {
     p->req_type = type;
     if (type == FWI_MSG_GAINS) p->req.gains = *(const gtmsg_gains_t *)m;
     else p->req.excite = *(const gtmsg_excite_t *)m;
-    return peer_send(p, type, m) < 0 ? -1 : 0;
+    return peer_resend(p);
 }
-
-static int resend(rig_peer *p) { return peer_send(p, p->req_type, &p->req) < 0 ? -1 : 0; }
 
 /* ---- sequences ------------------------------------------------------------------------------- */
 
@@ -295,7 +301,7 @@ int peer_await_ack(rig_peer *p, const char *what, const char *label) {
         }
         fprintf(p->diag, "no ack for %s within %d ms: re-sending the same sequence\n", label,
                 p->ack_timeout_ms);
-        if (resend(p)) return PEER_LINK;
+        if (peer_resend(p)) return PEER_LINK;
     }
 }
 
@@ -310,7 +316,7 @@ int peer_await_report(rig_peer *p, const char *what, const char *label) {
         }
         fprintf(p->diag, "no report for %s within %d ms: re-sending the same sequence (the rig "
                 "answers a duplicate with its stored report)\n", label, p->report_timeout_ms);
-        if (resend(p)) return PEER_LINK;
+        if (peer_resend(p)) return PEER_LINK;
     }
     return PEER_GOT;
 }

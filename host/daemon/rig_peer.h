@@ -113,7 +113,12 @@ int peer_tick(rig_peer *p, int64_t now);
  * of peer_await_ack / peer_await_report. 0 (sent or held) or -1. */
 int peer_request(rig_peer *p, int type, const void *m);
 /* The gains of episode `episode_id` with sequence p->seq — K (nu x nx row-major), x0, horizon —
- * as the request. 0 or -1. */
+ * as the request, not sent yet. */
+void peer_prepare_gains(rig_peer *p, int64_t episode_id, int nx, int nu, const double *K,
+                        const double *x0, int horizon);
+/* Sends the request (again: the same sequence). 0 (sent or held) or -1. */
+int peer_resend(rig_peer *p);
+/* peer_prepare_gains, then peer_resend. */
 int peer_send_gains(rig_peer *p, int64_t episode_id, int nx, int nu, const double *K,
                     const double *x0, int horizon);
 
