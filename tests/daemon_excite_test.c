@@ -199,10 +199,16 @@ static void check_recording(int n, int ticks, const rig *r) {
     assert_int_equal(jr.sysid.samples, total);
     assert_true(jr.sysid.seq_first == (uint32_t)ex[1].seq && jr.sysid.seq_last == (uint32_t)ex[n].seq);
     assert_true(jr.n_evals >= 1 && jr.evals[0].seq > jr.sysid.seq_last);
-    /* the rig ran each experiment once: accepted = experiments + gains episodes */
+    /* no [task] lqr_cost: the [sysid] gain ran once on the rig before evaluation 1, eta's
+     * reference */
+    assert_true(jr.nominal.present && jr.nominal.status == JOURNAL_OK && jr.nominal.J > 0);
+    assert_true(jr.nominal.seq > jr.sysid.seq_last && jr.nominal.seq < jr.evals[0].seq);
+    assert_true(jr.nominal.K[0] == 60 && jr.nominal.K[1] == 10);
+    /* the rig ran each experiment once: accepted = experiments + the nominal gain + gains
+     * episodes */
     int sent = 0;
     for (int i = 0; i < jr.n_evals; ++i) sent += jr.evals[i].seq != 0;
-    assert_int_equal(fwi_ctrl_get_stats(&r->ctrl)->n_accepted, n + sent);
+    assert_int_equal(fwi_ctrl_get_stats(&r->ctrl)->n_accepted, n + 1 + sent);
 }
 
 /* ---- tests --------------------------------------------------------------------------------- */

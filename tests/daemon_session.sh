@@ -37,7 +37,7 @@ session() {
     check "$name: gaintuned ran the $nexp experiments on the rig through $daemon_url and recorded them" \
       '[ "$(grep -c "^excite [0-9]*/$nexp seq=" "$OUT/$name.out")" -eq "$nexp" ] && [ -s "$log" ] && grep -q "^GTJ1 S recorded=1 experiments=$nexp " "$j"'
     check "$name: the rig accepted each experiment and each sent evaluation once ($accepted accepted)" \
-      '[ "$accepted" = "$((nexp + $(grep "^GTJ1 E " "$j" | grep -vc " seq=0 ")))" ]'
+      '[ "$accepted" = "$((nexp + $(grep -c "^GTJ1 N " "$j") + $(grep "^GTJ1 E " "$j" | grep -vc " seq=0 ")))" ]'
   fi
   check "$name: final line best_cost=… eta=… evaluations=$evals" \
     'tail -n 1 "$OUT/$name.out" | grep -Eq "^best_cost=[0-9.e+-]+ eta=[-0-9.e+]+ evaluations=$evals$"'

@@ -39,6 +39,22 @@ static void test_session_completes_and_starts_from_the_map_lqr(void **s) {
     assert_int_equal(r2.n_gains_msgs, 0);
 }
 
+/* I records of an evaluation written after its E record (a journaled outcome run again). */
+static int intents_after_outcome(void) {
+    FILE *f = fopen(journal_path, "r");
+    assert_non_null(f);
+    static char line[20000];
+    unsigned char told[64] = {0};
+    int n = 0;
+    unsigned ev;
+    while (fgets(line, sizeof line, f)) {
+        if (sscanf(line, "GTJ1 E eval=%u ", &ev) == 1 && ev < 64) told[ev] = 1;
+        if (sscanf(line, "GTJ1 I eval=%u ", &ev) == 1 && ev < 64) n += told[ev];
+    }
+    fclose(f);
+    return n;
+}
+
 static void test_crash_at_every_point_then_resume_matches_the_uninterrupted_session(void **s) {
     (void)s;
     static rig r;
@@ -68,13 +84,13 @@ static void test_crash_at_every_point_then_resume_matches_the_uninterrupted_sess
             assert_true(jr.evals[i].cost == ref.evals[i].cost);
         }
         /* an episode in flight at a crash was re-requested with a new sequence: one intent more
-         * per crash than sent evaluations (none once the outcome is journaled: the resume tells
-         * it from the journal, never runs it again) */
+         * per crash than sent evaluations; once its outcome is journaled the resume tells it
+         * from the journal and never runs it again (no intent of an evaluation after its E) */
         int sent = 0;
         for (int i = 0; i < 8; ++i) sent += jr.evals[i].seq != 0;
         int extra = count_lines(journal_path, "GTJ1 I ") - sent;
         if (points[p] == DAEMON_CRASH_AFTER_EVAL || points[p] == DAEMON_CRASH_AFTER_JOURNAL)
-            assert_int_equal(extra, 0);
+            assert_int_equal(intents_after_outcome(), 0);
         else
             assert_true(extra >= 2);
         /* every outcome has its told cost, once */
@@ -159,6 +175,54 @@ static void test_aborted_episodes_tell_steps_and_final_state_and_have_no_best(vo
     assert_int_not_equal(access(cfg.best_k, F_OK), 0); /* no K to call best */
     assert_int_equal(count_lines(out_path, "best_cost=nan eta=nan evaluations=8"), 1);
     assert_int_equal(count_lines(out_path, "summary: no episode completed (no best K); "), 1);
+}
+
+/* No [task] lqr_cost, a [sysid] gain (the rig's balance gain): it runs once on the rig before
+ * evaluation 1 (the N record), eta is measured against its cost, and a resume never runs it
+ * again. */
+static void test_without_lqr_cost_the_sysid_gain_is_measured_once_as_etas_reference(void **s) {
+    (void)s;
+    char kpath[300], extra[400], out_path[300];
+    snprintf(kpath, sizeof kpath, "%s/K_nominal.csv", dir);
+    FILE *f = fopen(kpath, "w");
+    assert_non_null(f);
+    fprintf(f, "60,10\n");
+    fclose(f);
+    snprintf(extra, sizeof extra, "[sysid]\ngain = %s\n", kpath);
+    write_config(extra);
+    static rig r;
+    rig_start(&r);
+    char err[DAEMON_ERR_MAX] = "";
+    assert_int_equal(run(DAEMON_CRASH_AFTER_EVAL, 2, err), DAEMON_STOPPED);
+    rig_stop(&r);
+    read_journal();
+    assert_true(jr.nominal.present && jr.nominal.status == JOURNAL_OK && jr.nominal.J > 0);
+    assert_true(jr.nominal.K[0] == 60 && jr.nominal.K[1] == 10);
+    assert_true(jr.nominal.seq < jr.evals[0].seq);
+    assert_true(r.seqs[0] == (int64_t)jr.nominal.seq);
+    const double Jn = jr.nominal.J;
+    static rig r2;
+    rig_start(&r2);
+    snprintf(out_path, sizeof out_path, "%s/out.txt", dir);
+    run_out = fopen(out_path, "w");
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    fclose(run_out);
+    run_out = NULL;
+    rig_stop(&r2);
+    if (res != DAEMON_DONE) fail_msg("resume: %s", err);
+    check_journal_sane(8);
+    assert_int_equal(count_lines(journal_path, "GTJ1 N "), 1);
+    assert_false(rig_saw_seq(&r2, (int64_t)jr.nominal.seq));
+    assert_true(jr.nominal.J == Jn);
+    int b = journal_best(&jr);
+    char want[200];
+    snprintf(want, sizeof want, "best_cost=%.6g eta=%.4f evaluations=8", jr.evals[b].J,
+             (jr.evals[b].J - Jn) / Jn);
+    if (count_lines(out_path, want) != 1) fail_msg("no line '%s'", want);
+    assert_int_equal(count_lines(out_path, "summary: best evaluation "), 1);
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "grep -q \"eta relative to the \\[sysid\\] gain's cost measured on the rig\" %s", out_path);
+    assert_int_equal(system(cmd), 0);
 }
 
 static void test_rig_silent_stops_with_a_clear_reason(void **s) {
@@ -328,6 +392,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_crash_at_every_point_then_resume_matches_the_uninterrupted_session, setup, teardown),
         cmocka_unit_test_setup_teardown(test_a_refused_tell_after_journaling_loses_nothing, setup, teardown),
         cmocka_unit_test_setup_teardown(test_aborted_episodes_tell_steps_and_final_state_and_have_no_best, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_without_lqr_cost_the_sysid_gain_is_measured_once_as_etas_reference, setup, teardown),
         cmocka_unit_test_setup_teardown(test_rig_silent_stops_with_a_clear_reason, setup, teardown),
         cmocka_unit_test_setup_teardown(test_lost_reports_resend_the_same_sequence_then_stop, setup, teardown),
         cmocka_unit_test_setup_teardown(test_lost_acks_resend_the_same_sequence_then_stop, setup, teardown),

@@ -31,7 +31,7 @@ mkcfg() { # NAME LINK [extra sed]
       -e "s#^rig_id = 1#rig_id = 1\nkey_file = $OUT/rig.key#" "$@" configs/furuta_lcm.ini > "$OUT/$name.ini"
 }
 final_ok() { tail -n 1 "$1" | grep -Eq "^best_cost=[0-9.e+-]+ eta=[-0-9.e+]+ evaluations=$EVALS$"; }
-sent() { grep "^GTJ1 E " "$1" | grep -vc " seq=0 "; }  # evaluations sent (pre-check rejections are not)
+sent() { echo $(( $(grep "^GTJ1 E " "$1" | grep -vc " seq=0 ") + $(grep -c "^GTJ1 N " "$1") )); }  # gains sent: evaluations (pre-check rejections are not) and the nominal gain
 
 # --- the key file is refused when others can read it ---
 mkcfg perms "lcm://$URL"

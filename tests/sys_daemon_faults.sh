@@ -61,7 +61,7 @@ check "gaintuned recorded the $NEXP experiments through the faults ($(sed -n 's/
   '[ "$(grep -c "^excite [0-9]*/$NEXP seq=" "$OUT/d.out")" -eq "$NEXP" ] && grep -q "^GTJ1 S recorded=1 experiments=$NEXP " "$OUT/j.journal"'
 accepted=$(sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p' "$OUT/sim.out")
 check "the rig ran each experiment and each sent evaluation once ($accepted accepted)" \
-  '[ "$accepted" = "$((NEXP + $(grep "^GTJ1 E " "$OUT/j.journal" | grep -vc " seq=0 ")))" ]'
+  '[ "$accepted" = "$((NEXP + $(grep -c "^GTJ1 N " "$OUT/j.journal") + $(grep "^GTJ1 E " "$OUT/j.journal" | grep -vc " seq=0 ")))" ]'
 for dir in to_rig to_host; do
   line=$(grep "^relay $dir " "$OUT/relay.out")
   check "relay $dir injected drops, duplicates and corruptions ($line)" \

@@ -152,12 +152,13 @@ static int ep_of(sess *s, int r) {
     return EP_DONE;
 }
 
-/* A new sequence above the journal's and the rig's last, journaled as intent before use. */
+/* A new sequence above the journal's and the rig's last, journaled as intent before use (an
+ * evaluation; the nominal gain's episode, eval 0, has its N record only). */
 static int new_sequence(sess *s, uint32_t eval, const double *z) {
     char je[JOURNAL_ERR_MAX];
     int64_t seq = peer_next_seq(&s->rig, (int64_t)s->j.last_seq);
     if (seq > UINT32_MAX) { fail(s, "sequence numbers exhausted"); return EP_FAIL; }
-    if (journal_append_intent(&s->j, (uint32_t)seq, z, s->q.d, je, sizeof je)) {
+    if (eval && journal_append_intent(&s->j, (uint32_t)seq, z, s->q.d, je, sizeof je)) {
         fail(s, "%s", je);
         return EP_FAIL;
     }
@@ -166,9 +167,9 @@ static int new_sequence(sess *s, uint32_t eval, const double *z) {
     return EP_DONE;
 }
 
-/* One episode of evaluation `eval`: intent journaled, gains sent until acked (a transient
- * refusal asks again with a new sequence once the rig is idle), report awaited (the same
- * sequence re-sent on silence); fills e's outcome. EP_* result. */
+/* One episode of evaluation `eval` (0: the nominal gain): intent journaled, gains sent until
+ * acked (a transient refusal asks again with a new sequence once the rig is idle), report
+ * awaited (the same sequence re-sent on silence); fills e's outcome. EP_* result. */
 static int run_episode(sess *s, uint32_t eval, const double *z, const double *K, journal_eval *e) {
     rig_peer *p = &s->rig;
     char what[96], label[32];
@@ -178,7 +179,8 @@ static int run_episode(sess *s, uint32_t eval, const double *z, const double *K,
         if (peer_send_gains(p, eval, s->c->nx, s->c->nu, K, s->c->x0, s->c->horizon) < 0)
             return ep_of(s, PEER_LINK);
         if (crash_here(s, DAEMON_CRASH_AFTER_SEND, eval)) return EP_CRASH;
-        snprintf(what, sizeof what, "gains seq %" PRId64 " (evaluation %u)", p->seq, eval);
+        if (eval) snprintf(what, sizeof what, "gains seq %" PRId64 " (evaluation %u)", p->seq, eval);
+        else snprintf(what, sizeof what, "gains seq %" PRId64 " (the nominal gain)", p->seq);
         snprintf(label, sizeof label, "seq %" PRId64, p->seq);
         if ((r = ep_of(s, peer_await_ack(p, what, label))) != EP_DONE)
             return r;
@@ -194,7 +196,8 @@ static int run_episode(sess *s, uint32_t eval, const double *z, const double *K,
         peer_outcome_of_refusal(&p->ack, (uint32_t)p->seq, e);
         return EP_REJECTED;
     }
-    snprintf(what, sizeof what, "episode report for gains seq %" PRId64 " (evaluation %u)", p->seq, eval);
+    if (eval) snprintf(what, sizeof what, "episode report for gains seq %" PRId64 " (evaluation %u)", p->seq, eval);
+    else snprintf(what, sizeof what, "episode report for gains seq %" PRId64 " (the nominal gain)", p->seq);
     if ((r = ep_of(s, peer_await_report(p, what, label))) != EP_DONE)
         return r;
     if (crash_here(s, DAEMON_CRASH_AFTER_REPORT, eval)) return EP_CRASH;
@@ -238,6 +241,60 @@ static int evaluate(sess *s, uint32_t eval) {
     return NEXT_EVALUATION;
 }
 
+/* No [task] lqr_cost and a [sysid] gain (the rig's balance gain): that gain runs once on the
+ * rig before the first evaluation, its cost the reference of eta (the N record; a resume that
+ * has it never runs it again). Never told to the tuner. A gain file that does not exist (a
+ * config identifying from a given log needs none) is said and skipped: eta is then relative to
+ * the initial policy, as the summary says. NEXT_EVALUATION, or how it ends. */
+static int measure_nominal(sess *s) {
+    const config *c = s->c;
+    if (!isnan(c->lqr_cost) || !c->excite_has_gain || s->j.nominal.present) return NEXT_EVALUATION;
+    if (access(c->excite_gain_file, F_OK) != 0) {
+        if (!s->o->quiet)
+            fprintf(s->out, "nominal: [sysid] gain %s does not exist: not measured on the rig; eta "
+                    "is relative to the initial policy's cost\n", c->excite_gain_file);
+        return NEXT_EVALUATION;
+    }
+    double K[GT_MAX_NX * GT_MAX_NU];
+    char ce[CONFIG_ERR_MAX];
+    if (config_excite_read_gain(c, K, ce, sizeof ce)) {
+        fail(s, "%s (the nominal gain eta is measured against: set [task] lqr_cost, or [sysid] "
+             "gain = none to compare with the initial policy)", ce);
+        return failed(s);
+    }
+    static journal_eval e;
+    memset(&e, 0, sizeof e);
+    e.nx = c->nx;
+    e.nu = c->nu;
+    e.J = NAN;
+    e.steps = -1;
+    int ep = run_episode(s, 0, NULL, K, &e);
+    if (ep == EP_CRASH) return DAEMON_STOPPED;
+    if (ep == EP_STOP) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }
+    if (ep == EP_FAIL) { report_status(s, ST_FAILED); return failed(s); }
+    journal_nominal n;
+    memset(&n, 0, sizeof n);
+    n.seq = e.seq;
+    n.status = e.status;
+    snprintf(n.reason, sizeof n.reason, "%s", e.reason);
+    n.J = e.J;
+    n.steps = e.steps;
+    memcpy(n.x_final, e.x_final, sizeof n.x_final);
+    memcpy(n.K, K, sizeof(double) * (size_t)(c->nx * c->nu));
+    char je[JOURNAL_ERR_MAX];
+    if (journal_append_nominal(&s->j, &n, je, sizeof je)) {
+        fail(s, "%s", je);
+        return failed(s);
+    }
+    if (!s->o->quiet) {
+        fprintf(s->out, "nominal: the [sysid] gain ran on the rig (seq=%" PRIu32 "): %s J=%.6g "
+                "reason=%s; eta is relative to %s\n", n.seq, journal_status_name(n.status), n.J,
+                n.reason, n.status == JOURNAL_OK ? "its cost" : "the initial policy's cost instead");
+        fflush(s->out);
+    }
+    return NEXT_EVALUATION;
+}
+
 static daemon_result session(sess *s) {
     const config *c = s->c;
     s->fingerprint = config_fingerprint(c, NULL, 0);
@@ -263,6 +320,7 @@ static daemon_result session(sess *s) {
         return res;
     }
     if (!s->rig.lk && (r = session_connect(s)) != NEXT_EVALUATION) return (daemon_result)r;
+    if ((r = measure_nominal(s)) != NEXT_EVALUATION) return (daemon_result)r;
     report_status(s, ST_OPT);
     while (s->j.n_evals < c->evaluations) {
         if (stop_requested(s)) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }

@@ -56,8 +56,10 @@ void daemon_tuner_settings(const config *c, gt_tuner_settings *ts);
 /* Runs (or resumes) the session the config describes. err (DAEMON_ERR_MAX) gets one line on
  * DAEMON_FAILED. The final stdout line on DAEMON_DONE is
  *   best_cost=<J> eta=<(J - J_ref)/J_ref> evaluations=<n>
- * with J the least J of a completed episode, J_ref = [task] lqr_cost when given, else the
- * initial policy's J when it completed (a line before it says which); nan where undefined. */
+ * with J the least J of a completed episode, J_ref = [task] lqr_cost when given, else the cost
+ * of the [sysid] gain (the rig's balance gain) measured on the rig once before evaluation 1
+ * (journaled: N record), else the initial policy's J when it completed (a line before it says
+ * which); nan where undefined. */
 daemon_result daemon_run(const daemon_opts *o, char *err, size_t errcap);
 
 #ifdef __cplusplus

@@ -62,18 +62,29 @@ void report_scale(sess *s, const gt_tuner_info *ti) {
     fprintf(s->out, "; search box beta=%g x c x the posterior's spread\n", c->beta);
 }
 
-/* The reference cost of eta: [task] lqr_cost, else the initial policy's J when its episode
- * completed (an aborted or rejected one has no cost to compare with); NAN if neither. */
-static double eta_ref(const sess *s) {
+/* What eta is relative to. */
+enum { REF_NONE, REF_LQR_COST, REF_NOMINAL, REF_INITIAL };
+
+/* The reference cost of eta: [task] lqr_cost, else the nominal gain's cost measured on the rig
+ * (its N record) when that episode completed, else the initial policy's J when its episode
+ * completed (an aborted or rejected one has no cost to compare with); NAN if none. */
+static double eta_ref(const sess *s, int *which) {
+    *which = REF_LQR_COST;
     if (!isnan(s->c->lqr_cost)) return s->c->lqr_cost;
+    *which = REF_NOMINAL;
+    if (s->j.nominal.present && s->j.nominal.status == JOURNAL_OK) return s->j.nominal.J;
+    *which = REF_INITIAL;
     int i = journal_find_eval(&s->j, 1);
-    return i >= 0 && s->j.evals[i].status == JOURNAL_OK ? s->j.evals[i].J : NAN;
+    if (i >= 0 && s->j.evals[i].status == JOURNAL_OK) return s->j.evals[i].J;
+    *which = REF_NONE;
+    return NAN;
 }
 
 void report_best(const sess *s, int *index, double *best, double *ref, double *eta) {
     *index = journal_best(&s->j);
     *best = *index >= 0 ? s->j.evals[*index].J : NAN;
-    *ref = eta_ref(s);
+    int which;
+    *ref = eta_ref(s, &which);
     *eta = *index >= 0 && *ref > 0 ? (*best - *ref) / *ref : NAN;
 }
 
@@ -115,10 +126,14 @@ daemon_result report_finish(sess *s) {
     report_best(s, &b, &best, &ref, &eta);
     report_status(s, ST_DONE);
     if (b >= 0 && write_best_k(s, &s->j.evals[b])) return DAEMON_FAILED;
+    int which;
+    (void)eta_ref(s, &which);
     if (s->c->plot[0]) {
         char pe[600];
-        /* the nominal LQR's cost as the reference line when [task] lqr_cost gives it */
-        if (plot_journal_ref(s->c->journal, s->c->plot, "gaintuned", s->c->lqr_cost, pe, sizeof pe))
+        /* the nominal cost as the reference line when [task] lqr_cost gives it or the rig
+         * measured the nominal gain */
+        double line = which == REF_LQR_COST || which == REF_NOMINAL ? ref : NAN;
+        if (plot_journal_ref(s->c->journal, s->c->plot, "gaintuned", line, pe, sizeof pe))
             fprintf(s->diag, "warning: %s (the session itself is complete)\n", pe);
     }
     int rejected = 0, aborted = 0;
@@ -134,7 +149,10 @@ daemon_result report_finish(sess *s) {
     fprintf(s->out, "%d rejected by the pre-check, %d aborted; posterior scale c=%.6g (%s); eta "
             "relative to %s%s%s\n", rejected, aborted, s->scale.c,
             journal_scale_source_name(s->scale.source),
-            isnan(s->c->lqr_cost) ? "the initial (MAP LQR) policy's cost" : "[task] lqr_cost",
+            which == REF_LQR_COST ? "[task] lqr_cost"
+            : which == REF_NOMINAL ? "the [sysid] gain's cost measured on the rig"
+            : which == REF_INITIAL ? "the initial (MAP LQR) policy's cost"
+                                   : "nothing (no reference cost: the initial policy did not complete)",
             b >= 0 && s->c->best_k[0] ? "; best K in " : "", b >= 0 ? s->c->best_k : "");
     fprintf(s->out, "best_cost=%.6g eta=%.4f evaluations=%d\n", best, eta, s->j.n_evals);
     fflush(s->out);

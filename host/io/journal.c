@@ -199,6 +199,26 @@ int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t err
     return 0;
 }
 
+int journal_append_nominal(journal *j, const journal_nominal *n, char *err, size_t errcap) {
+    static lbuf b;
+    if (j->nominal.present) { jn_seterr(err, errcap, "%s: a second nominal-gain record", j->path); return -1; }
+    if (!jn_reason_ok(n->reason) || (n->status != JOURNAL_OK && n->status != JOURNAL_ABORTED &&
+                                     n->status != JOURNAL_REJECTED_RIG)) {
+        jn_seterr(err, errcap, "%s: bad nominal-gain status or reason '%s'", j->path, n->reason);
+        return -1;
+    }
+    b.n = 0; b.overflow = 0;
+    jn_put(&b, MAGIC "N seq=%" PRIu32 " status=%s reason=%s J=%.17g steps=%d", n->seq,
+           status_names[n->status], n->reason, n->J, n->steps);
+    put_vec(&b, "xf", n->x_final, n->steps >= 0 ? j->h.nx : 0);
+    put_vec(&b, "K", n->K, j->h.nx * j->h.nu);
+    if (jn_emit(j, &b, err, errcap)) return -1;
+    j->nominal = *n;
+    j->nominal.present = 1;
+    if (n->seq > j->last_seq) j->last_seq = n->seq;
+    return 0;
+}
+
 int journal_find_eval(const journal *j, uint32_t eval) {
     for (int i = j->n_evals - 1; i >= 0; --i)
         if (j->evals[i].eval == eval) return i;
@@ -426,6 +446,32 @@ static int parse_told(reader *r, const char *body, long off) {
     return 0;
 }
 
+static int parse_nominal(reader *r, const char *body) {
+    journal *j = r->j;
+    journal_nominal *n = &j->nominal;
+    uint64_t seq;
+    char st[32], steps[32];
+    int nf, nk;
+    if (n->present || jn_get_u(body, "seq", &seq) || seq > UINT32_MAX ||
+        jn_get_str(body, "status", st, sizeof st) ||
+        jn_get_str(body, "reason", n->reason, sizeof n->reason) || get_num(body, "J", &n->J) ||
+        jn_get_str(body, "steps", steps, sizeof steps) ||
+        get_vec(body, "xf", n->x_final, GT_MAX_NX, &nf) ||
+        get_vec(body, "K", n->K, JOURNAL_KMAX, &nk) || nk != j->h.nx * j->h.nu)
+        return MALFORMED;
+    int s;
+    for (s = 0; s < JOURNAL_STATUS_COUNT; ++s)
+        if (!strcmp(st, status_names[s])) break;
+    if (s == JOURNAL_STATUS_COUNT) return MALFORMED;
+    n->status = (journal_status)s;
+    n->steps = atoi(steps);
+    if (n->steps >= 0 && nf != j->h.nx) return MALFORMED;
+    n->seq = (uint32_t)seq;
+    n->present = 1;
+    if (n->seq > j->last_seq) j->last_seq = n->seq;
+    return 0;
+}
+
 static int parse_domain(reader *r, const char *body) {
     journal *j = r->j;
     if (j->n_domain >= JOURNAL_MAX_DOMAIN_EVENTS) return MALFORMED;
@@ -482,6 +528,7 @@ static int parse_record(reader *r, const char *body, long off, int first) {
     case 'I': rc = parse_intent(r, body, off); break;
     case 'E': rc = parse_eval(r, body, off); break;
     case 'T': rc = parse_told(r, body, off); break;
+    case 'N': rc = parse_nominal(r, body); break;
     case 'D': rc = parse_domain(r, body); break;
     case 'Q': case 'R': rc = journal_parse_rig_record(r, t, body, off); break;
     case 'S': rc = parse_sysid(r, body); break;

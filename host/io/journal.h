@@ -102,6 +102,20 @@ typedef struct journal_sysid {
     uint64_t checksum;                /* FNV-1a 64 of the log's bytes */
 } journal_sysid;
 
+/* The nominal gain's episode (one N record, before the evaluations it is the reference of): the
+ * rig's balance gain ([sysid] gain) run once on the rig when [task] lqr_cost is not given, so eta
+ * is measured against it. Never told to the tuner. */
+typedef struct journal_nominal {
+    int present;                      /* an N record was read or written */
+    uint32_t seq;                     /* its gains sequence (counts in last_seq) */
+    journal_status status;            /* ok, aborted or rejected-rig */
+    char reason[JOURNAL_REASON_MAX];
+    double J;                         /* the rig's cost (NAN when refused) */
+    int steps;                        /* ticks run (-1 when refused) */
+    double x_final[GT_MAX_NX];
+    double K[JOURNAL_KMAX];           /* the gain, nu x nx row-major */
+} journal_nominal;
+
 /* The posterior scale c the tuner's K domain used (one C record, after the S record): a resume
  * recomputes c from the same log and must find the journaled value. */
 typedef enum journal_scale_source {
@@ -156,6 +170,7 @@ typedef struct journal {
     long dropped_bytes;               /* bytes of a torn last record dropped at open */
     journal_sysid sysid;              /* the S record, if any */
     journal_scale scale;              /* the C record, if any */
+    journal_nominal nominal;          /* the N record, if any */
 } journal;
 
 /* Open PATH for appending: create it with header `h` if it does not exist (or is empty), or read
@@ -202,6 +217,9 @@ int journal_append_domain(journal *j, const journal_domain *d, char *err, size_t
 int journal_append_end(journal *j, const char *reason, char *err, size_t errcap);
 /* At most one S record per journal (a second is refused); its seq_last counts in last_seq. */
 int journal_append_sysid(journal *j, const journal_sysid *r, char *err, size_t errcap);
+
+/* At most one N record per journal (a second is refused); its seq counts in last_seq. */
+int journal_append_nominal(journal *j, const journal_nominal *n, char *err, size_t errcap);
 
 /* At most one C record per journal (a second is refused); c must be finite and > 0. */
 int journal_append_scale(journal *j, const journal_scale *sc, char *err, size_t errcap);
