@@ -241,7 +241,10 @@ static void test_tuner_keys_are_the_settings_names(void **s) {
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\n[precheck]\nthreshold = 2");
     expect_error(t, "t.ini:15: [precheck] threshold: precheck_threshold must be in [0, 1] (got '2')");
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nabort_cost = extrapolate");
-    expect_error(t, "t.ini:14: [tuner] abort_cost = 'extrapolate': gaintuned tells every aborted episode the penalty");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_true(c.tuner.abort_cost == GT_TUNER_ABORT_EXTRAPOLATE);
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nabort_cost = until-completed");
+    expect_error(t, "t.ini:14: [tuner] abort_cost must be penalty or extrapolate (got 'until-completed')");
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nprecheck_filter_hz = 20");
     expect_error(t, "t.ini: [tuner] precheck_dt must be > 0 when precheck_filter_hz > 0");
     replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nlearn = 1");

@@ -245,11 +245,6 @@ static int store_tuner(pstate *p, int ti, const char *section, const char *name,
         fail(p, p->line, "missing value for [%s] %s", section, name);
         return 0;
     }
-    if (!strcmp(setting, "abort_cost") && strcmp(value, "penalty")) {
-        fail(p, p->line, "[tuner] abort_cost = '%s': gaintuned tells every aborted episode the penalty "
-             "(its journal keeps (J, cost), not the abort state)", value);
-        return 0;
-    }
     const char *why = NULL;
     if (gt_tuner_settings_set(&p->c.tuner, setting, value, &why) != GT_OK) {
         if (!strcmp(setting, "method"))

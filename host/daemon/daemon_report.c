@@ -19,10 +19,8 @@ void report_status(sess *s, int state) {
     ts.max_iterations = s->c->evaluations;
     ts.state = state;
     ts.last_cost = s->last_cost;
-    int b = journal_best(&s->j);
-    ts.best_cost = b >= 0 ? s->j.evals[b].cost : NAN;
-    ts.j_nominal = isnan(s->c->lqr_cost) ? (s->j.n_evals ? s->j.evals[0].J : NAN) : s->c->lqr_cost;
-    ts.eta = (b >= 0 && ts.j_nominal > 0) ? (ts.best_cost - ts.j_nominal) / ts.j_nominal : NAN;
+    int b;
+    report_best(s, &b, &ts.best_cost, &ts.j_nominal, &ts.eta);
     ts.n_x = s->c->nx;
     ts.n_u = s->c->nu;
     if (b >= 0)
@@ -64,18 +62,40 @@ void report_scale(sess *s, const gt_tuner_info *ti) {
     fprintf(s->out, "; search box beta=%g x c x the posterior's spread\n", c->tuner.beta);
 }
 
-static double eta_ref(const sess *s) {
+/* What eta is relative to. */
+enum { REF_NONE, REF_LQR_COST, REF_NOMINAL, REF_INITIAL };
+
+/* The reference cost of eta: [task] lqr_cost, else the nominal gain's cost measured on the rig
+ * (its N record) when that episode completed, else the initial policy's J when its episode
+ * completed (an aborted or rejected one has no cost to compare with); NAN if none. */
+static double eta_ref(const sess *s, int *which) {
+    *which = REF_LQR_COST;
     if (!isnan(s->c->lqr_cost)) return s->c->lqr_cost;
-    return s->j.n_evals && s->j.evals[0].status == JOURNAL_OK ? s->j.evals[0].J : NAN;
+    *which = REF_NOMINAL;
+    if (s->j.nominal.present && s->j.nominal.status == JOURNAL_OK) return s->j.nominal.J;
+    *which = REF_INITIAL;
+    int i = journal_find_eval(&s->j, 1);
+    if (i >= 0 && s->j.evals[i].status == JOURNAL_OK) return s->j.evals[i].J;
+    *which = REF_NONE;
+    return NAN;
+}
+
+void report_best(const sess *s, int *index, double *best, double *ref, double *eta) {
+    *index = journal_best(&s->j);
+    *best = *index >= 0 ? s->j.evals[*index].J : NAN;
+    int which;
+    *ref = eta_ref(s, &which);
+    *eta = *index >= 0 && *ref > 0 ? (*best - *ref) / *ref : NAN;
 }
 
 void report_progress(sess *s, const journal_eval *e) {
     if (s->o->quiet) return;
-    int b = journal_best(&s->j);
-    double best = s->j.evals[b].cost, ref = eta_ref(s);
+    int b;
+    double best, ref, eta;
+    report_best(s, &b, &best, &ref, &eta);
     fprintf(s->out, "eval %u/%d seq=%" PRIu32 " %s J=%.6g cost=%.6g best=%.6g eta=%+.4f "
             "p_unstable=%.3f reason=%s box_events=%d\n", e->eval, s->c->evaluations, e->seq,
-            journal_status_name(e->status), e->J, e->cost, best, (best - ref) / ref,
+            journal_status_name(e->status), e->J, e->cost, best, eta,
             e->p_unstable, e->reason, s->dda_events);
     fflush(s->out);
 }
@@ -101,15 +121,19 @@ daemon_result report_finish(sess *s) {
         fail(s, "%s", e);
         return DAEMON_FAILED;
     }
-    int b = journal_best(&s->j);
-    const journal_eval *be = &s->j.evals[b];
-    double ref = eta_ref(s);
+    int b;
+    double best, ref, eta;
+    report_best(s, &b, &best, &ref, &eta);
     report_status(s, ST_DONE);
-    if (write_best_k(s, be)) return DAEMON_FAILED;
+    if (b >= 0 && write_best_k(s, &s->j.evals[b])) return DAEMON_FAILED;
+    int which;
+    (void)eta_ref(s, &which);
     if (s->c->plot[0]) {
         char pe[600];
-        /* the nominal LQR's cost as the reference line when [task] lqr_cost gives it */
-        if (plot_journal_ref(s->c->journal, s->c->plot, "gaintuned", s->c->lqr_cost, pe, sizeof pe))
+        /* the nominal cost as the reference line when [task] lqr_cost gives it or the rig
+         * measured the nominal gain */
+        double line = which == REF_LQR_COST || which == REF_NOMINAL ? ref : NAN;
+        if (plot_journal_ref(s->c->journal, s->c->plot, "gaintuned", line, pe, sizeof pe))
             fprintf(s->diag, "warning: %s (the session itself is complete)\n", pe);
     }
     int rejected = 0, aborted = 0;
@@ -117,14 +141,20 @@ daemon_result report_finish(sess *s) {
         rejected += s->j.evals[i].status == JOURNAL_REJECTED_PRECHECK;
         aborted += s->j.evals[i].status == JOURNAL_ABORTED;
     }
-    fprintf(s->out, "summary: best evaluation %u (J=%.6g, status %s); %d rejected by the "
-            "pre-check, %d aborted; posterior scale c=%.6g (%s); eta relative to %s%s%s\n",
-            be->eval, be->cost, journal_status_name(be->status), rejected, aborted, s->scale.c,
+    if (b >= 0)
+        fprintf(s->out, "summary: best evaluation %u (J=%.6g, status %s); ", s->j.evals[b].eval,
+                best, journal_status_name(s->j.evals[b].status));
+    else
+        fprintf(s->out, "summary: no episode completed (no best K); ");
+    fprintf(s->out, "%d rejected by the pre-check, %d aborted; posterior scale c=%.6g (%s); eta "
+            "relative to %s%s%s\n", rejected, aborted, s->scale.c,
             journal_scale_source_name(s->scale.source),
-            isnan(s->c->lqr_cost) ? "the initial (MAP LQR) policy's cost" : "[task] lqr_cost",
-            s->c->best_k[0] ? "; best K in " : "", s->c->best_k);
-    fprintf(s->out, "best_cost=%.6g eta=%.4f evaluations=%d\n", be->cost, (be->cost - ref) / ref,
-            s->j.n_evals);
+            which == REF_LQR_COST ? "[task] lqr_cost"
+            : which == REF_NOMINAL ? "the [sysid] gain's cost measured on the rig"
+            : which == REF_INITIAL ? "the initial (MAP LQR) policy's cost"
+                                   : "nothing (no reference cost: the initial policy did not complete)",
+            b >= 0 && s->c->best_k[0] ? "; best K in " : "", b >= 0 ? s->c->best_k : "");
+    fprintf(s->out, "best_cost=%.6g eta=%.4f evaluations=%d\n", best, eta, s->j.n_evals);
     fflush(s->out);
     return DAEMON_DONE;
 }

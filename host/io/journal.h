@@ -1,6 +1,7 @@
 /* gaintuned's journal: the append-only, crash-safe record of one tuning session — header (H),
  * the system-ID log it identified from (S), the posterior scale c of its search domain (C),
- * intent before a gains message is sent (I), evaluation (E), domain event (D), end (X), and with
+ * intent before a gains message is sent (I), evaluation (E: the outcome, written before the
+ * tuner is told), the cost the tuner was told for it (T), domain event (D), end (X), and with
  * several rigs an evaluation re-queued off a rig (Q) and a rig taken out or back (R); one
  * checksummed text line each (CRC-32/ISO-HDLC), vectors as %.17g. The format and the recovery
  * rules are in docs/DAEMON.md ("Journal format").
@@ -50,7 +51,11 @@ typedef struct journal_eval {
     int nx, nu;
     double K[JOURNAL_KMAX];           /* nu x nx, row-major: u = -K x */
     double J;                         /* cost the rig measured; NAN when not run */
-    double cost;                      /* what the optimiser observed (J, or the penalty) */
+    int steps;                        /* ticks the rig ran; -1 when it reported none (never
+                                         sent, refused, or a journal from before steps=) */
+    double x_final[GT_MAX_NX];        /* the rig's last state (nx entries; steps >= 0) */
+    double cost;                      /* what the optimiser was told (J, or the penalty): its
+                                         T record (or an E record's cost=); NAN until told */
     double p_unstable;                /* pre-check fraction; NAN when the check was off */
     char reason[JOURNAL_REASON_MAX];  /* abort/reject reason, no blanks; "none" when OK */
     uint32_t rig;                     /* rig id that ran it; 0 = not recorded (one rig) */
@@ -81,7 +86,7 @@ typedef struct journal_rig_event {
 
 typedef struct journal_domain {
     uint32_t eval;                    /* evaluations done when it happened (0 = initial) */
-    char kind[16];                    /* init, dda, vd */
+    char kind[16];                    /* init, dda, vd, grow, shrink */
     int dim;
     double lo[GT_MAX_DIM], hi[GT_MAX_DIM]; /* the box in z after the event */
 } journal_domain;
@@ -96,6 +101,20 @@ typedef struct journal_sysid {
     long bytes;                       /* the log's size */
     uint64_t checksum;                /* FNV-1a 64 of the log's bytes */
 } journal_sysid;
+
+/* The nominal gain's episode (one N record, before the evaluations it is the reference of): the
+ * rig's balance gain ([sysid] gain) run once on the rig when [task] lqr_cost is not given, so eta
+ * is measured against it. Never told to the tuner. */
+typedef struct journal_nominal {
+    int present;                      /* an N record was read or written */
+    uint32_t seq;                     /* its gains sequence (counts in last_seq) */
+    journal_status status;            /* ok, aborted or rejected-rig */
+    char reason[JOURNAL_REASON_MAX];
+    double J;                         /* the rig's cost (NAN when refused) */
+    int steps;                        /* ticks run (-1 when refused) */
+    double x_final[GT_MAX_NX];
+    double K[JOURNAL_KMAX];           /* the gain, nu x nx row-major */
+} journal_nominal;
 
 /* The posterior scale c the tuner's K domain used (one C record, after the S record): a resume
  * recomputes c from the same log and must find the journaled value. */
@@ -151,6 +170,7 @@ typedef struct journal {
     long dropped_bytes;               /* bytes of a torn last record dropped at open */
     journal_sysid sysid;              /* the S record, if any */
     journal_scale scale;              /* the C record, if any */
+    journal_nominal nominal;          /* the N record, if any */
 } journal;
 
 /* Open PATH for appending: create it with header `h` if it does not exist (or is empty), or read
@@ -173,9 +193,16 @@ int journal_append_intent(journal *j, uint32_t seq, const double *z, int dim, ch
  * n_evals + 1, rig 0. At most GT_MAX_PENDING evaluations open at once. */
 int journal_append_intent_rig(journal *j, uint32_t eval, uint32_t rig, uint32_t seq,
                               const double *z, int dim, char *err, size_t errcap);
-/* e->eval must be asked (an open intent) or the next one, and not told; e->rig (0 = none) is
- * written as rig=; e->asked_after is set by the journal. */
+/* The outcome of an evaluation, before the tuner is told (e->cost is not written): e->eval must
+ * be asked (an open intent) or the next one, and not recorded; e->rig (0 = none) is written as
+ * rig=, e->steps >= 0 as steps= and xf= (the final state); e->asked_after is set by the
+ * journal. In memory its cost is NAN until journal_append_told. */
 int journal_append_eval(journal *j, const journal_eval *e, char *err, size_t errcap);
+/* T: the cost the tuner was told for evaluation `eval` (its E record exists, without a cost).
+ * cost must be finite. */
+int journal_append_told(journal *j, uint32_t eval, double cost, char *err, size_t errcap);
+/* Index in j->evals of evaluation `eval`, or -1. */
+int journal_find_eval(const journal *j, uint32_t eval);
 /* Q: evaluation `eval`, open with its latest intent on rig `from_rig` and not re-queued since,
  * is taken off that rig (written before it is asked of another; its next I names that rig). */
 int journal_append_requeue(journal *j, uint32_t eval, uint32_t from_rig, const char *reason,
@@ -191,6 +218,9 @@ int journal_append_end(journal *j, const char *reason, char *err, size_t errcap)
 /* At most one S record per journal (a second is refused); its seq_last counts in last_seq. */
 int journal_append_sysid(journal *j, const journal_sysid *r, char *err, size_t errcap);
 
+/* At most one N record per journal (a second is refused); its seq counts in last_seq. */
+int journal_append_nominal(journal *j, const journal_nominal *n, char *err, size_t errcap);
+
 /* At most one C record per journal (a second is refused); c must be finite and > 0. */
 int journal_append_scale(journal *j, const journal_scale *sc, char *err, size_t errcap);
 
@@ -199,7 +229,8 @@ void journal_close(journal *j);
 /* CRC-32/ISO-HDLC (reflected 0xEDB88320, init and xorout 0xFFFFFFFF). */
 uint32_t journal_crc32(const void *data, size_t n);
 
-/* Index of the evaluation with the least `cost` (ties: earliest); -1 if none. */
+/* The best evaluation: the completed one (status ok) with the least J (ties: earliest); -1 if
+ * no episode completed. A penalty told for a rejection or an abort is never "best". */
 int journal_best(const journal *j);
 
 #ifdef __cplusplus
