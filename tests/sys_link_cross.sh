@@ -21,9 +21,10 @@ one() {
   local kind=$1 type=$2 srole=$3 rurl=$4 surl=$5 waitfor=$6 rrole=host
   [ "$srole" = host ] && rrole=rig
   rm -f "$T/rx"
-  cat_ --url "$rurl" --role "$rrole" --recv --count 5 --idle-ms 4000 >"$T/rx" 2>&1 &
+  rm -f "$T/ready"
+  cat_ --url "$rurl" --role "$rrole" --recv --count 5 --idle-ms 4000 --ready "$T/ready" >"$T/rx" 2>&1 &
   local rp=$!
-  if [ -n "$waitfor" ]; then wait_path "$waitfor"; else sleep 0.3; fi
+  wait_path "$T/ready"; [ -n "$waitfor" ] && wait_path "$waitfor"
   cat_ --url "$surl" --role "$srole" --send "$type" --count 5 --interval-ms 2 >"$T/tx" 2>&1
   wait "$rp"
   if grep -q 'received=5 valid=5 corrupt=0 duplicates=0 unique=5 first=1 last=5' "$T/rx"; then

@@ -20,6 +20,8 @@
  * not decode at all (what an undetected transmission error looks like), and duplicates counts
  * (type, number) pairs seen before. --print also prints each message as
  * `CHANNEL seq=N len=N ok|CORRUPT` (CHANNEL: the type's default LCM channel, e.g. GT_GAINS).
+ * --ready FILE creates FILE once the link is open (for an LCM receiver: subscribed), so a
+ * sender started after it is heard.
  * Exit status 0, 1 on a link error (one line on stderr naming the URL), 2 for bad usage.
  */
 #define _DEFAULT_SOURCE
@@ -87,7 +89,7 @@ static int64_t number_of(int type, const any_msg *m) {
 }
 
 typedef struct cat_opts {
-    const char *url, *send_type, *republish;
+    const char *url, *send_type, *republish, *ready;
     int role, recv_mode, print;
     long count, interval_ms, idle_ms, start_ms;
 } cat_opts;
@@ -95,7 +97,7 @@ typedef struct cat_opts {
 static int usage(const char *why) {
     fprintf(stderr, "gaintune-linkcat: %s\nusage: gaintune-linkcat --url URL --role host|rig|monitor|publish "
             "(--send TYPE [--count N] [--interval-ms I] [--start-ms S] | --recv [--count N] [--idle-ms T] "
-            "[--print]) [--republish LCM_URL]\n", why);
+            "[--print] [--ready FILE]) [--republish LCM_URL]\n", why);
     return 2;
 }
 
@@ -124,6 +126,7 @@ static int parse_args(int argc, char **argv, cat_opts *o) {
         else if (!strcmp(a, "--role")) o->role = role_by_name(v);
         else if (!strcmp(a, "--send")) o->send_type = v;
         else if (!strcmp(a, "--republish")) o->republish = v;
+        else if (!strcmp(a, "--ready")) o->ready = v;
         else if (!strcmp(a, "--count")) o->count = strtol(v, NULL, 10);
         else if (!strcmp(a, "--interval-ms")) o->interval_ms = strtol(v, NULL, 10);
         else if (!strcmp(a, "--start-ms")) o->start_ms = strtol(v, NULL, 10);
@@ -231,6 +234,14 @@ int main(int argc, char **argv) {
     set.republish_url = o.republish;
     link_t *l = link_open_with(o.url, &set, &e);
     if (!l) { fprintf(stderr, "gaintune-linkcat: %s\n", e.text); return 1; }
+    if (o.ready) {  /* the link is open (an LCM subscription is in place): a sender may start */
+        FILE *f = fopen(o.ready, "w");
+        if (!f || fclose(f) != 0) {
+            fprintf(stderr, "gaintune-linkcat: --ready %s: cannot create it\n", o.ready);
+            link_close(l);
+            return 1;
+        }
+    }
     rc = o.send_type ? send_numbered(l, type, &o) : recv_check(l, &o);
     fflush(stdout);
     link_close(l);
