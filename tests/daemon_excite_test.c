@@ -54,7 +54,6 @@ typedef struct rig {
     uint64_t mute_until_us;
     volatile int final_mode;
     link_msg m;
-    uint8_t buf[LINK_PAYLOAD_MAX + 1];
 } rig;
 
 static uint64_t mono_us(void) {
@@ -84,9 +83,8 @@ static void rig_take_messages(rig *r) {
     while ((got = link_recv(r->lk, &r->m, 0)) == 1) {
         if (r->m.type == FWI_MSG_EXCITE) r->n_excite_msgs++;
         if (r->m.type == FWI_MSG_HOST_HEARTBEAT && mono_us() < r->mute_until_us) continue;
-        r->buf[0] = (uint8_t)r->m.type;
-        memcpy(r->buf + 1, r->m.payload, r->m.len);
-        (void)fwi_ctrl_on_message(&r->ctrl, r->buf, r->m.len + 1, mono_us());
+        (void)fwi_ctrl_on_message(&r->ctrl, (uint8_t)r->m.type, r->m.payload, r->m.len,
+                                  mono_us());
     }
 }
 

@@ -51,7 +51,6 @@ typedef struct rig {
     int n_reports;
     volatile int final_mode;
     link_msg m;                         /* receive buffer (one per rig thread) */
-    uint8_t buf[LINK_PAYLOAD_MAX + 1];
 } rig;
 
 static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
@@ -75,7 +74,6 @@ static int rig_reset(void *user, const double *x0, int n) {
 static void *rig_main(void *arg) {
     rig *r = arg;
     link_msg *m = &r->m;
-    uint8_t *buf = r->buf;
     while (!r->quit) {
         int got;
         while ((got = link_recv(r->lk, m, 0)) == 1) {
@@ -85,9 +83,7 @@ static void *rig_main(void *arg) {
                 if (fwi_msg_decode(type, m->payload, m->len, &g) == FWI_OK)
                     r->seqs[r->n_gains_msgs++] = g.seq;
             }
-            buf[0] = (uint8_t)type;
-            memcpy(buf + 1, m->payload, m->len);
-            (void)fwi_ctrl_on_message(&r->ctrl, buf, m->len + 1, mono_us());
+            (void)fwi_ctrl_on_message(&r->ctrl, (uint8_t)type, m->payload, m->len, mono_us());
         }
         if (got < 0) break;
         double u[NU];

@@ -114,7 +114,6 @@ typedef struct rig {
     int n_seqs;
     int64_t seqs[512];             /* gains sequences received (each once) */
     link_msg m;
-    uint8_t buf[LINK_PAYLOAD_MAX + 1];
 } rig;
 
 static rig R[NRIGS];
@@ -159,9 +158,8 @@ static void *rig_main(void *arg) {
         int got;
         while ((got = link_recv(r->lk, &r->m, 0)) == 1) {
             if (r->m.type == FWI_MSG_GAINS) rig_on_gains(r, &r->m);
-            r->buf[0] = (uint8_t)r->m.type;
-            memcpy(r->buf + 1, r->m.payload, r->m.len);
-            (void)fwi_ctrl_on_message(&r->ctrl, r->buf, r->m.len + 1, mono_us());
+            (void)fwi_ctrl_on_message(&r->ctrl, (uint8_t)r->m.type, r->m.payload, r->m.len,
+                                      mono_us());
         }
         if (got < 0) break;
         double u[NU], xn[NX];

@@ -76,21 +76,17 @@ static void rig_start(fwi_ctrl *c, const uint8_t *seed)
 static int host_send(fwi_ctrl *c, fwi_auth_host *h, uint8_t type, const void *msg, int sign,
                      uint64_t now)
 {
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = type;
-    int n = fwi_msg_encode(type, msg, buf + 1, sizeof buf - 1);
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
+    int n = fwi_msg_encode(type, msg, buf, sizeof buf);
     assert_true(n > 0);
-    if (sign) assert_int_equal(fwi_auth_host_seal(h, type, buf + 1, (size_t)n), FWI_OK);
-    wire_put(&to_rig, type, buf + 1, (size_t)n);
-    return fwi_ctrl_on_message(c, buf, (size_t)n + 1, now);
+    if (sign) assert_int_equal(fwi_auth_host_seal(h, type, buf, (size_t)n), FWI_OK);
+    wire_put(&to_rig, type, buf, (size_t)n);
+    return fwi_ctrl_on_message(c, type, buf, (size_t)n, now);
 }
 
 static int deliver_raw(fwi_ctrl *c, uint8_t type, const uint8_t *p, size_t len, uint64_t now)
 {
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = type;
-    memcpy(buf + 1, p, len);
-    return fwi_ctrl_on_message(c, buf, len + 1, now);
+    return fwi_ctrl_on_message(c, type, p, len, now);
 }
 
 static int heartbeat(fwi_ctrl *c, fwi_auth_host *h, int64_t seq, uint64_t now)

@@ -72,12 +72,11 @@ static int signed_heartbeat(fwi_ctrl *c, const uint8_t *key, size_t kl, const ui
     gtmsg_host_heartbeat_t hb;
     memset(&hb, 0, sizeof hb);
     hb.rig_id = 7; hb.seq = seq;
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = FWI_MSG_HOST_HEARTBEAT;
-    int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, buf + 1, sizeof buf - 1);
-    assert_int_equal(fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, buf + 1, (size_t)n, key, kl, nh, nr),
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
+    int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, buf, sizeof buf);
+    assert_int_equal(fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, buf, (size_t)n, key, kl, nh, nr),
                      FWI_OK);
-    return fwi_ctrl_on_message(c, buf, (size_t)n + 1, now);
+    return fwi_ctrl_on_message(c, FWI_MSG_HOST_HEARTBEAT, buf, (size_t)n, now);
 }
 
 static void excite(gtmsg_excite_t *e, const fwi_ctrl_config *cfg, int64_t seq, int32_t duration)

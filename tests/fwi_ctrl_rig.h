@@ -30,11 +30,10 @@ static inline void rig_config(fwi_ctrl_config *c, uint64_t watchdog_us)
 /* What fwi_ctrl_on_message returns for msg of type. */
 static inline int rig_deliver(fwi_ctrl *c, int type, const void *msg, uint64_t now)
 {
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = (uint8_t)type;
-    int n = fwi_msg_encode(type, msg, buf + 1, sizeof buf - 1);
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
+    int n = fwi_msg_encode(type, msg, buf, sizeof buf);
     assert_true(n > 0);
-    return fwi_ctrl_on_message(c, buf, (size_t)n + 1, now);
+    return fwi_ctrl_on_message(c, (uint8_t)type, buf, (size_t)n, now);
 }
 
 /* An unsigned host heartbeat at now; the controller must take it. */

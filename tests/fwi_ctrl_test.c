@@ -514,23 +514,27 @@ static void test_foreign_and_malformed_messages_are_ignored_without_ack(void **s
     assert_int_equal(rig_deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, 0), 0); /* broadcast */
     gtmsg_ack_t a = {0};
     assert_int_equal(rig_deliver(&c, FWI_MSG_ACK, &a, 0), FWI_E_NOT_MINE);
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
     g.rig_id = 7;
-    buf[0] = FWI_MSG_GAINS;
-    int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf + 1, sizeof buf - 1);
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, (size_t)n, 0), FWI_E_DECODE); /* 1 short */
-    buf[2] ^= 1; /* fingerprint */
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, (size_t)n + 1, 0), FWI_E_DECODE);
-    buf[0] = 0x42;
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, (size_t)n + 1, 0), FWI_E_TYPE);
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, 0, 0), FWI_E_TRUNCATED);
-    assert_int_equal(fwi_ctrl_on_message(NULL, buf, 10, 0), FWI_E_ARG);
+    int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, buf, (size_t)n - 1, 0),
+                     FWI_E_DECODE); /* 1 short */
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, buf, 0, 0), FWI_E_DECODE);
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, NULL, 0, 0), FWI_E_DECODE);
+    buf[1] ^= 1; /* fingerprint */
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, buf, (size_t)n, 0), FWI_E_DECODE);
+    assert_int_equal(fwi_ctrl_on_message(&c, 0x42, buf, (size_t)n, 0), FWI_E_TYPE);
+    assert_int_equal(fwi_ctrl_on_message(&c, 0x00, buf, (size_t)n, 0), FWI_E_TYPE);
+    const uint32_t bad = fwi_ctrl_get_stats(&c)->n_bad_messages;
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, NULL, 10, 0), FWI_E_ARG);
+    assert_int_equal(fwi_ctrl_get_stats(&c)->n_bad_messages, bad); /* a caller bug, not input */
+    assert_int_equal(fwi_ctrl_on_message(NULL, FWI_MSG_GAINS, buf, 10, 0), FWI_E_ARG);
     double x[2] = {0, 0}, u[1];
     assert_int_equal(fwi_ctrl_step(&c, NULL, 0, u), FWI_E_ARG);
     assert_int_equal(fwi_ctrl_step(&c, x, 0, NULL), FWI_E_ARG);
     assert_true(fwi_ctrl_tick(&c) == 0);
     assert_int_equal(s.n_acks, 0);
-    assert_int_equal(fwi_ctrl_get_stats(&c)->n_bad_messages, 6);
+    assert_int_equal(fwi_ctrl_get_stats(&c)->n_bad_messages, 9);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
 }
 

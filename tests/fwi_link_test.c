@@ -84,7 +84,7 @@ static void test_episode_over_serial_frames_delivers_ack_states_and_report(void 
         while (k) {
             fwi_frame_result r = fwi_frame_decode(&d, p, k);
             if (r.status == FWI_OK) {
-                assert_int_equal(fwi_ctrl_on_message(&c, r.payload - 1, r.len + 1, 0), 0);
+                assert_int_equal(fwi_ctrl_on_message(&c, r.type, r.payload, r.len, 0), 0);
                 delivered++;
             }
             p += r.consumed; k -= r.consumed;
@@ -192,7 +192,7 @@ static void test_gains_over_isotp_reach_the_controller_and_the_ack_comes_back(vo
             fwi_isotp_rx_result r = fwi_isotp_rx_frame(&rrx, &f, t, &fc);
             if (r.send_fc) assert_int_equal(fwi_isotp_tx_on_fc(&htx, &fc, t), FWI_OK);
             if (r.status == FWI_OK)
-                assert_int_equal(fwi_ctrl_on_message(&c, r.payload - 1, r.len + 1, t), 0);
+                assert_int_equal(fwi_ctrl_on_message(&c, r.type, r.payload, r.len, t), 0);
         }
         /* rig → host */
         while (fwi_isotp_tx_next(&rig.tx, t, &f) == FWI_ISOTP_TX_FRAME) {

@@ -90,13 +90,12 @@ static void test_validation_order_and_unused_entries_follow_the_documented_rules
     assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), FWI_REASON_BUSY);
     assert_int_equal(s.acks[n].reason, FWI_REASON_BUSY);
     /* a boolean byte other than 0/1 is undecodable: no ack, counted as bad fingerprint */
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
     rig_gains(&g, seq++, 1.0, 0.5, 3);
-    buf[0] = FWI_MSG_GAINS;
-    int len = fwi_msg_encode(FWI_MSG_GAINS, &g, buf + 1, sizeof buf - 1);
-    buf[1 + 520] = 0x02; /* auth */
+    int len = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
+    buf[520] = 0x02; /* auth */
     n = s.n_acks;
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, (size_t)len + 1, 0), FWI_E_DECODE);
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, buf, (size_t)len, 0), FWI_E_DECODE);
     assert_int_equal(s.n_acks, n);
     assert_int_equal(fwi_ctrl_get_stats(&c)->n_fingerprint, 1);
 }

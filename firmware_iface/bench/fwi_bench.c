@@ -41,10 +41,9 @@ static void bench_step(int nx, int nu, int decimation)
     memset(&g, 0, sizeof g);
     g.rig_id = 1; g.seq = 1; g.n_x = nx; g.n_u = nu; g.horizon = 100000000;
     for (int i = 0; i < nu; i++) for (int j = 0; j < nx; j++) g.K[i][j] = 0.01 * (i + j);
-    uint8_t msg[1 + FWI_RIG_PAYLOAD_MAX];
-    msg[0] = FWI_MSG_GAINS;
-    int n = fwi_msg_encode(FWI_MSG_GAINS, &g, msg + 1, sizeof msg - 1);
-    if (fwi_ctrl_on_message(&c, msg, (size_t)n + 1, 0) != 0) { puts("gains refused"); return; }
+    uint8_t msg[FWI_RIG_PAYLOAD_MAX];
+    int n = fwi_msg_encode(FWI_MSG_GAINS, &g, msg, sizeof msg);
+    if (n < 0 || fwi_ctrl_on_message(&c, FWI_MSG_GAINS, msg, (size_t)n, 0) != 0) { puts("gains refused"); return; }
     double x[FWI_MAX_NX] = {0}, u[FWI_MAX_NU];
     const int N = 2000000;
     double t0 = now_s();

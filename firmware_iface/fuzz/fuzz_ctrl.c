@@ -107,16 +107,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     int64_t hb_seq = 0;
     const uint8_t *p = size ? data + 1 : data;
     size_t n = size ? size - 1 : 0;
-    static uint8_t msg[1 + FWI_RIG_PAYLOAD_MAX];
+    static uint8_t msg[FWI_RIG_PAYLOAD_MAX];
     while (n) {
         uint8_t op = *p++;
         n--;
         switch (op % 7) {
-        case 0: { /* raw bytes as a message */
+        case 0: { /* raw bytes as a message: a type byte, then a payload */
             size_t len = n ? (size_t)(*p++ % 80) : 0;
             if (n) n--;
             if (len > n) len = n;
-            (void)fwi_ctrl_on_message(&c, p, len, now);
+            const uint8_t type = len ? p[0] : 0;
+            (void)fwi_ctrl_on_message(&c, type, len ? p + 1 : NULL, len ? len - 1 : 0, now);
             p += len; n -= len;
             break;
         }
@@ -141,12 +142,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                     abort();
             int flip = n && (*p & 2);
             if (n) { p++; n--; }
-            msg[0] = FWI_MSG_GAINS;
-            const int len = fwi_msg_encode(FWI_MSG_GAINS, &g, msg + 1, sizeof msg - 1);
+            const int len = fwi_msg_encode(FWI_MSG_GAINS, &g, msg, sizeof msg);
             if (len != fwi_msg_size(FWI_MSG_GAINS)) abort();
-            if (flip && n) { msg[1 + (*p % len)] ^= 0x10; p++; n--; }
+            if (flip && n) { msg[*p % len] ^= 0x10; p++; n--; }
             int acks = W.n_acks;
-            int r = fwi_ctrl_on_message(&c, msg, (size_t)len + 1, now);
+            int r = fwi_ctrl_on_message(&c, FWI_MSG_GAINS, msg, (size_t)len, now);
             if (r >= 0 && W.n_acks == acks) abort(); /* an answer was promised */
             break;
         }
@@ -176,12 +176,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 abort();
             int flip = n && (*p & 2);
             if (n) { p++; n--; }
-            msg[0] = FWI_MSG_EXCITE;
-            const int len = fwi_msg_encode(FWI_MSG_EXCITE, &e, msg + 1, sizeof msg - 1);
+            const int len = fwi_msg_encode(FWI_MSG_EXCITE, &e, msg, sizeof msg);
             if (len != fwi_msg_size(FWI_MSG_EXCITE)) abort();
-            if (flip && n) { msg[1 + (*p % len)] ^= 0x10; p++; n--; }
+            if (flip && n) { msg[*p % len] ^= 0x10; p++; n--; }
             int acks = W.n_acks;
-            int r = fwi_ctrl_on_message(&c, msg, (size_t)len + 1, now);
+            int r = fwi_ctrl_on_message(&c, FWI_MSG_EXCITE, msg, (size_t)len, now);
             if (r >= 0 && W.n_acks == acks) abort();
             break;
         }
@@ -190,19 +189,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             memset(&hb, 0, sizeof hb);
             hb.rig_id = 3;
             hb.seq = ++hb_seq;
-            msg[0] = FWI_MSG_HOST_HEARTBEAT;
-            int hn = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, msg + 1, sizeof msg - 1);
+            int hn = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, msg, sizeof msg);
             if (hn < 0) abort();
             if (cfg.auth_required) { /* a host in the rig's session, or its hello */
                 static const uint8_t nh[FWI_NONCE_LEN] = {9}, zero[FWI_NONCE_LEN] = {0};
                 const fwi_auth_session *s = c.auth.active.valid    ? &c.auth.active
                                             : c.auth.pending.valid ? &c.auth.pending
                                                                    : NULL;
-                if (fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, msg + 1, (size_t)hn, key,
+                if (fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, msg, (size_t)hn, key,
                                   sizeof key - 1, s ? s->nh : nh, s ? s->nr : zero) != FWI_OK)
                     abort();
             }
-            if (fwi_ctrl_on_message(&c, msg, 1 + (size_t)hn, now) != 0) abort();
+            if (fwi_ctrl_on_message(&c, FWI_MSG_HOST_HEARTBEAT, msg, (size_t)hn, now) != 0) abort();
             break;
         }
         case 3:

@@ -66,7 +66,7 @@ static void poll_links(void)
     while (UART_SR & 0x20u) {
         uint8_t b = (uint8_t)UART_DR;
         fwi_frame_result r = fwi_frame_decode(&uart_dec, &b, 1);
-        if (r.status == FWI_OK) (void)fwi_ctrl_on_message(&ctrl, r.payload - 1, r.len + 1, now_us);
+        if (r.status == FWI_OK) (void)fwi_ctrl_on_message(&ctrl, r.type, r.payload, r.len, now_us);
         else if (r.status < 0) (void)fwi_ctrl_link_error(&ctrl, r.status);
     }
     if (CAN_RX_ID == FWI_CAN_ID_HOST_TO_RIG(ctrl.cfg.rig_id)) {
@@ -80,7 +80,7 @@ static void poll_links(void)
             fwi_isotp_rx_result r = fwi_isotp_rx_frame(&can_rx, &f, now_us, &fc);
             if (r.send_fc) can_put(&fc);
             if (r.status == FWI_OK)
-                (void)fwi_ctrl_on_message(&ctrl, r.payload - 1, r.len + 1, now_us);
+                (void)fwi_ctrl_on_message(&ctrl, r.type, r.payload, r.len, now_us);
             else if (r.status < 0)
                 (void)fwi_ctrl_link_error(&ctrl, r.status);
         }

@@ -3,9 +3,10 @@
  *
  * The caller owns the fwi_ctrl object (no allocation anywhere), injects the output function and
  * the clock (now_us on every call), and calls:
- *   fwi_ctrl_on_message()  for every message that arrives from the host (type byte | LCM payload,
- *                          i.e. a link packet without its CRC, or an LCM channel's payload with
- *                          its type from fwi_type_of_channel());
+ *   fwi_ctrl_on_message()  for every message that arrives from the host, as (type, payload, len)
+ *                          like io.send: a link packet's type and LCM payload (fwi_frame_decode
+ *                          and fwi_isotp_rx_frame return them), or an LCM channel's payload with
+ *                          its type from fwi_type_of_channel();
  *   fwi_ctrl_step()        once per control tick with the measured state; it returns the input
  *                          to apply and emits the rig_state / rig_status / report messages.
  * Both run in one thread/context (not reentrant, not from an ISR against each other). They call
@@ -151,7 +152,7 @@ void fwi_ctrl_config_default(fwi_ctrl_config *c);
 /* FWI_OK, or FWI_E_ARG with *what (if non-NULL) set to the offending field's name. */
 FWI_NODISCARD int fwi_ctrl_config_validate(const fwi_ctrl_config *c, const char **what);
 
-/* Injected I/O. send: emit one message (type byte + LCM payload, the link adds its framing);
+/* Injected I/O. send: emit one message (type, LCM payload; the link adds its framing);
  * return 0 on success, non-zero on failure (counted, the controller goes on). reset_state:
  * optional (NULL on a real rig): put the plant at x0 (n_x entries); return 0 on success. */
 typedef int (*fwi_send_fn)(void *user, uint8_t type, const uint8_t *payload, size_t len);
@@ -264,13 +265,14 @@ int fwi_ctrl_link_error(fwi_ctrl *ctrl, int status);
 FWI_NODISCARD int fwi_ctrl_init(fwi_ctrl *ctrl, const fwi_ctrl_config *cfg, const fwi_ctrl_io *io,
                                 uint64_t now_us);
 
-/* Handles one message from the host: msg[0] = type byte, msg[1..len) = LCM payload.
- * Returns 0 when a heartbeat was taken or gains were accepted (or a duplicate re-answered as
+/* Handles one message from the host: its type byte and LCM payload[0..len) (payload may be NULL
+ * only with len 0, which never decodes). Returns 0 when a heartbeat was taken or gains were accepted (or a duplicate re-answered as
  * accepted), a positive fwi_reason when gains were rejected (the ack says the same), or a
- * negative fwi_status (FWI_E_TRUNCATED, FWI_E_TYPE, FWI_E_DECODE, FWI_E_NOT_MINE, and for
- * heartbeats FWI_E_AUTH, FWI_E_SESSION, FWI_E_STALE) when the message was ignored (no ack);
- * FWI_E_ARG for a NULL ctrl. */
-int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t now_us);
+ * negative fwi_status (FWI_E_TYPE, FWI_E_DECODE, FWI_E_NOT_MINE, and for heartbeats
+ * FWI_E_AUTH, FWI_E_SESSION, FWI_E_STALE) when the message was ignored (no ack); FWI_E_ARG for
+ * a NULL ctrl, or a NULL payload with len > 0 (nothing counted). */
+int fwi_ctrl_on_message(fwi_ctrl *ctrl, uint8_t type, const uint8_t *payload, size_t len,
+                        uint64_t now_us);
 
 /* One control tick: x_measured has n_x entries, u_out receives n_u entries (always written; 0 in
  * IDLE and at episode end). Returns the mode after the tick (>= 0), or FWI_E_ARG for a NULL

@@ -59,7 +59,7 @@ typedef struct fwi_frame_decoder {
  *   FWI_FRAME_NEED_MORE (1): all n input bytes consumed, no complete frame yet;
  *   FWI_OK (0): a good frame ended at in[consumed-1]; type/payload/len describe it (payload
  *     points into the decoder's buffer, valid until the next decode call; payload - 1 is the
- *     type byte, so fwi_ctrl_on_message(ctrl, payload - 1, len + 1, now) takes it as is);
+ *     type byte; fwi_ctrl_on_message(ctrl, type, payload, len, now) takes them as they are);
  *   a negative fwi_status (FWI_E_CRC, FWI_E_FRAMING, FWI_E_TRUNCATED, FWI_E_OVERSIZE): the
  *     current frame was rejected at in[consumed-1]; the decoder resynchronises by itself.
  * Call again with in + consumed, n - consumed until consumed == n. */

@@ -250,16 +250,15 @@ static int on_request(fwi_ctrl *c, int type, const uint8_t *pl, size_t n, uint64
     return reason;
 }
 
-int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t now_us)
+int fwi_ctrl_on_message(fwi_ctrl *ctrl, uint8_t type, const uint8_t *payload, size_t len,
+                        uint64_t now_us)
 {
-    if (!ctrl) return FWI_E_ARG;
-    if (!msg || len < 1) return FWI_E_TRUNCATED;
-    const uint8_t type = msg[0];
+    if (!ctrl || (!payload && len > 0)) return FWI_E_ARG;
     if (type == FWI_MSG_GAINS || type == FWI_MSG_EXCITE)
-        return on_request(ctrl, type, msg + 1, len - 1, now_us);
+        return on_request(ctrl, type, payload, len, now_us);
     if (type == FWI_MSG_HOST_HEARTBEAT) {
         gtmsg_host_heartbeat_t hb;
-        if (fwi_msg_decode(FWI_MSG_HOST_HEARTBEAT, msg + 1, len - 1, &hb) != FWI_OK) {
+        if (fwi_msg_decode(FWI_MSG_HOST_HEARTBEAT, payload, len, &hb) != FWI_OK) {
             count_bad(ctrl, &ctrl->stats.n_fingerprint);
             return FWI_E_DECODE;
         }
@@ -267,7 +266,7 @@ int fwi_ctrl_on_message(fwi_ctrl *ctrl, const uint8_t *msg, size_t len, uint64_t
             count_bad(ctrl, &ctrl->stats.n_foreign);
             return FWI_E_NOT_MINE;
         }
-        const int a = fwi_auth_rig_heartbeat(&ctrl->auth, hb.seq, msg + 1, len - 1);
+        const int a = fwi_auth_rig_heartbeat(&ctrl->auth, hb.seq, payload, len);
         if (a < 0) {
             count_bad(ctrl, a == FWI_E_STALE ? &ctrl->stats.n_stale : &ctrl->stats.n_auth);
             return a;

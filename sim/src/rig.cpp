@@ -99,11 +99,12 @@ gt_status feed_heartbeat(sim_rig *r) {
     hb.rig_id = r->s.rig_id;
     hb.seq = ++r->hb_seq;
     hb.host_time_us = (int64_t)now_us(r);
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = FWI_MSG_HOST_HEARTBEAT;
-    int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, buf + 1, sizeof buf - 1);
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
+    int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, buf, sizeof buf);
     if (n < 0) return GT_E_IO;
-    return fwi_ctrl_on_message(&r->ctrl, buf, (size_t)n + 1, now_us(r)) == 0 ? GT_OK : GT_E_STATE;
+    return fwi_ctrl_on_message(&r->ctrl, FWI_MSG_HOST_HEARTBEAT, buf, (size_t)n, now_us(r)) == 0
+               ? GT_OK
+               : GT_E_STATE;
 }
 }  // namespace
 
@@ -264,7 +265,8 @@ gt_status sim_rig_tick(sim_rig *r) {
             }
             if (n == 0) break;
             // Rejections and foreign messages are answered/counted by the controller itself.
-            (void)fwi_ctrl_on_message(&r->ctrl, r->rxbuf, (size_t)n, now_us(r));
+            (void)fwi_ctrl_on_message(&r->ctrl, r->rxbuf[0], r->rxbuf + 1, (size_t)n - 1,
+                                      now_us(r));
         }
     }
     // The measurement read after the last plant step (or at the last reset) is this tick's.
@@ -312,17 +314,17 @@ gt_status sim_rig_run(sim_rig *r, int64_t max_ticks, volatile int *stop) {
 }  // extern "C"
 
 namespace {
-// Hands one request (type | payload) to the controller as a link would and ticks until its
+// Hands one request (type, payload) to the controller as a link would and ticks until its
 // report (at most max_ticks), heartbeating if the watchdog is on.
-gt_status run_request(sim_rig *r, const uint8_t *buf, size_t len, uint64_t seed, int64_t max_ticks,
-                      char *detail) {
+gt_status run_request(sim_rig *r, uint8_t type, const uint8_t *payload, size_t len, uint64_t seed,
+                      int64_t max_ticks, char *detail) {
     const sim_task &t = r->task;
     const int hb = r->s.heartbeat_timeout_us != 0;
     if (hb && feed_heartbeat(r) != GT_OK) return GT_E_STATE;
     r->have_report = 0;
     r->use_seed_override = 1;
     r->seed_override = seed;
-    const int rc = fwi_ctrl_on_message(&r->ctrl, buf, len, now_us(r));
+    const int rc = fwi_ctrl_on_message(&r->ctrl, type, payload, len, now_us(r));
     if (rc != 0) {
         r->use_seed_override = 0;
         set_detail(detail, "controller rejected the request: %s%s",
@@ -371,11 +373,11 @@ gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed, sim_episod
         for (int j = 0; j < t.nx; ++j) g.K[i][j] = K[i * t.nx + j];
     for (int j = 0; j < t.nx; ++j) g.x0[j] = t.x0[j];
     g.horizon = t.horizon;
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = FWI_MSG_GAINS;
-    const int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf + 1, sizeof buf - 1);
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
+    const int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
     if (n < 0) return GT_E_IO;
-    gt_status st = run_request(r, buf, (size_t)n + 1, seed, (int64_t)t.horizon + 16, detail);
+    gt_status st =
+        run_request(r, FWI_MSG_GAINS, buf, (size_t)n, seed, (int64_t)t.horizon + 16, detail);
     if (st == GT_E_INVALID_ARG || !r->have_report) return st;
     sim_episode_result res;
     std::memset(&res, 0, sizeof res);
@@ -401,12 +403,12 @@ gt_status sim_rig_excite(sim_rig *r, gtmsg_excite_t *e, uint64_t seed, gtmsg_rep
         set_detail(detail, "excitation for %s refused: %s", r->task.name, fwi_reason_str(reason));
         return GT_E_INVALID_ARG;
     }
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = FWI_MSG_EXCITE;
-    const int n = fwi_msg_encode(FWI_MSG_EXCITE, e, buf + 1, sizeof buf - 1);
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
+    const int n = fwi_msg_encode(FWI_MSG_EXCITE, e, buf, sizeof buf);
     if (n < 0) return GT_E_IO;
     // homing (one tick with the reset hook) + duration + the reporting tick, with margin
-    gt_status st = run_request(r, buf, (size_t)n + 1, seed, (int64_t)e->duration + 16, detail);
+    gt_status st =
+        run_request(r, FWI_MSG_EXCITE, buf, (size_t)n, seed, (int64_t)e->duration + 16, detail);
     if (st == GT_E_INVALID_ARG || !r->have_report) return st;
     *out = r->report;
     return st;
