@@ -336,7 +336,7 @@ static void test_watchdog_in_idle_and_during_homing_and_limits_while_homing(void
     assert_int_equal(s.reports[0].abort_reason, FWI_REASON_WATCHDOG);
     assert_int_equal(s.reports[0].steps, 0);
     assert_int_equal(s.reports[0].homing_ticks, 1);
-    /* HOMING -> IDLE on a state limit */
+    /* HOMING -> IDLE on a state limit: a homing failure, not the gain's (it never ran) */
     rig_heartbeat(&c, 400000);
     rig_gains(&g, 2, 0.5, 0.5, 10);
     assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 400000), 0);
@@ -344,7 +344,8 @@ static void test_watchdog_in_idle_and_during_homing_and_limits_while_homing(void
     assert_int_equal(fwi_ctrl_step(&c, x, 402000, u), FWI_MODE_IDLE);
     assert_true(u[0] == 0.0);
     assert_int_equal(s.n_reports, 2);
-    assert_int_equal(s.reports[1].abort_reason, FWI_REASON_STATE_LIMIT);
+    assert_int_equal(s.reports[1].abort_reason, FWI_REASON_HOMING_FAILED);
+    assert_int_equal(s.reports[1].steps, 0);
     assert_true(s.reports[1].seq == 2);
 }
 
@@ -580,10 +581,11 @@ static void test_send_failures_are_counted_and_the_loop_goes_on(void **st)
 static void test_footprint_is_as_documented(void **st)
 {
     (void)st;
-    /* fwi_ctrl.h states ~5.0 kB (1.4 kB of it the excitation generator, 0.2 kB the session
-     * state); keep it honest. */
-    assert_true(sizeof(fwi_ctrl) < 5300); /* 5192 on x86-64 */
-    assert_true(sizeof(fwi_ctrl) > 4850);
+    /* fwi_ctrl.h states ~5.5 kB (1.4 kB of it the excitation generator, 0.2 kB the session
+     * state, 0.4 kB homing configuration and state); keep it honest. */
+    assert_true(sizeof(fwi_ctrl) < 5700); /* 5600 on x86-64 */
+    assert_true(sizeof(fwi_ctrl) > 5450);
+    assert_true(sizeof(fwi_home) + sizeof(fwi_home_config) < 450);
     assert_true(sizeof(fwi_excite_gen) > 1350 && sizeof(fwi_excite_gen) < 1450);
 }
 

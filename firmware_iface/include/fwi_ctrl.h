@@ -20,19 +20,27 @@
  *     └──watchdog─────────┴───────────────────────────────┴─────────────────┘
  *           (heartbeat older than heartbeat_timeout_us; an episode in progress is aborted with
  *            a report, reason WATCHDOG)
- *   HOMING/RUNNING ──state limit / non-finite x / homing timeout──▶ IDLE (report, u = 0)
+ *   HOMING ──homing timeout / homing failed / non-finite x──▶ IDLE (report, u = 0)
+ *   RUNNING ──state limit / non-finite x──▶ IDLE (report, u = 0)
  *
  * - At init the mode is SAFE (no heartbeat seen yet), or IDLE when the watchdog is disabled
  *   (heartbeat_timeout_us == 0).
- * - IDLE outputs u = 0. SAFE outputs u = -K_safe x (saturated) when has_safe, else u = 0.
- * - HOMING: with the reset_state hook (simulator) the hook is called on the first homing tick;
- *   it must put the plant at x0 before returning, and that same tick is then running tick 0
- *   with x = x0 (the measurement passed to that step is superseded; rig_state shows x0). A hook
- *   returning non-zero aborts with HOMING_FAILED. Without the hook the safe controller
- *   drives u = -K_safe (x - x0) (zero output if !has_safe) until |x_i - x0_i| <= homing_tol_i for
- *   all i during homing_settle_ticks consecutive ticks (the tick completing the count is
- *   running tick 0); not reached within homing_timeout_us → abort HOMING_TIMEOUT. State limits
- *   and non-finite measurements abort during homing as during running.
+ * - IDLE outputs u = 0, or the hold of fwi_home.h (cfg.home.hold) after an episode whose
+ *   physical homing completed. SAFE outputs u = -K_safe x (saturated) when has_safe (with a
+ *   swing-up homing only while the pendulum is upright, fwi_home.h), else u = 0.
+ * - HOMING with the teleport hook (a simulator that can set its state, for bit-exact
+ *   rollouts): the hook is called on the first homing tick; it must put the plant at x0 before
+ *   returning, and that same tick is then running tick 0 with x = x0 (the measurement passed
+ *   to that step is superseded; rig_state shows x0); homing_ticks is 0. A hook returning
+ *   non-zero aborts with HOMING_FAILED.
+ * - HOMING without the hook (a real plant): physical homing, fwi_home.h, configured by
+ *   cfg.home — none (wait at x0 with u = 0), position (u = sat(-K_safe (x - r)), zero output if
+ *   !has_safe) or swing-up (energy swing-up, catch, balance, drive to x0). Done when r = x0 and
+ *   |x_i - x0_i| <= homing_tol_i for all i during homing_settle_ticks consecutive ticks (the
+ *   tick completing the count is running tick 0); not done within homing_timeout_us of the ack
+ *   → abort HOMING_TIMEOUT; a state outside the limits while homing → abort HOMING_FAILED (the
+ *   candidate gain never ran: both reasons are the rig's, not the gain's); a non-finite
+ *   measurement → BAD_MEASUREMENT. homing_ticks counts the ticks before running tick 0.
  * - RUNNING, tick t = 0 .. horizon-1: u_t = sat(-K x_t) with u_min <= u <= u_max per input;
  *   cost J += x_tᵀ Q x_t + u_tᵀ R u_t (per tick, NO dt factor; u_t is the saturated input
  *   actually applied). Before computing u_t the measured x_t is checked: a non-finite entry
@@ -81,9 +89,10 @@
  * fwi_ctrl_step_raw also puts the raw sensor readings into rig_state_t (n_enc, enc, tach,
  * sensor_status).
  *
- * Footprint (x86-64 and Cortex-M4, measured): sizeof(fwi_ctrl) ≈ 5.0 kB with the default
- * capacities (config 2.2 kB incl. Q, R, K_safe; episode gains, stored ack and report, the
- * excitation generator 1.4 kB, the session state 0.2 kB, one 212-byte tx buffer). Stack
+ * Footprint (x86-64, measured): sizeof(fwi_ctrl) ≈ 5.5 kB with the default capacities (config
+ * 2.3 kB incl. Q, R, K_safe and the homing settings; episode gains, stored ack and report, the
+ * excitation generator 1.4 kB, the session state 0.2 kB, the homing state 0.3 kB, one
+ * 212-byte tx buffer). Stack
  * (-fstack-usage, Cortex-M4 -Os): fwi_ctrl_on_message 904 B plus the tag chain (fwi_auth_tag
  * 304 B + compress 328 B) ≈ 1.6 kB peak with authentication; fwi_ctrl_step_raw 320 B (+ the
  * chain when it signs a report or status).
@@ -97,6 +106,7 @@
 
 #include "fwi_excite.h"
 #include "fwi_auth.h"
+#include "fwi_home.h"
 #include "fwi_proto.h"
 
 #ifdef __cplusplus
@@ -130,7 +140,9 @@ typedef struct fwi_ctrl_config {
     double K_safe[FWI_MAX_NU * FWI_MAX_NX]; /* n_u × n_x row-major: entry (i,j) at i*n_x + j */
     double homing_tol[FWI_MAX_NX];   /* |x_i - x0_i| <= tol_i counts as "at x0" */
     uint32_t homing_settle_ticks;    /* consecutive ticks at x0 before RUNNING (>= 1) */
-    uint32_t homing_timeout_us;      /* > 0 */
+    uint32_t homing_timeout_us;      /* > 0, from the ack */
+    fwi_home_config home;            /* physical homing and hold (fwi_home.h); unused with the
+                                        teleport hook */
     int auth_required;        /* 1: signed sessions (fwi_auth.h): gains, excite and heartbeats
                                  must verify under key, rig -> host messages are signed */
     uint8_t key[FWI_HMAC_KEY_MAX];
@@ -147,19 +159,22 @@ typedef struct fwi_ctrl_config {
 
 /* Fills every field: rig 1, dt 2 ms, n_x 4, n_u 1, Q = I, R = I, |u| <= 10, no state limits,
  * k_abs_max 1000, horizon_max 100000, watchdog 500 ms, no safe controller, homing tol 0.05,
- * 10 settle ticks, 10 s homing timeout, no auth, every tick's state, status at 10 Hz. */
+ * 10 settle ticks, 10 s homing timeout, position homing without hold (fwi_home_config_default),
+ * no auth, every tick's state, status at 10 Hz. */
 void fwi_ctrl_config_default(fwi_ctrl_config *c);
-/* FWI_OK, or FWI_E_ARG with *what (if non-NULL) set to the offending field's name. */
+/* FWI_OK, or FWI_E_ARG with *what (if non-NULL) set to the offending field's name (the homing
+ * fields as fwi_home_config_validate names them, "home.kind", ...). */
 FWI_NODISCARD int fwi_ctrl_config_validate(const fwi_ctrl_config *c, const char **what);
 
 /* Injected I/O. send: emit one message (type, LCM payload; the link adds its framing);
- * return 0 on success, non-zero on failure (counted, the controller goes on). reset_state:
- * optional (NULL on a real rig): put the plant at x0 (n_x entries); return 0 on success. */
+ * return 0 on success, non-zero on failure (counted, the controller goes on). teleport:
+ * optional, NULL on a real rig (physical homing then): a simulator puts the plant exactly at x0
+ * (n_x entries) instead of homing it; return 0 on success. */
 typedef int (*fwi_send_fn)(void *user, uint8_t type, const uint8_t *payload, size_t len);
-typedef int (*fwi_reset_fn)(void *user, const double *x0, int n_x);
+typedef int (*fwi_teleport_fn)(void *user, const double *x0, int n_x);
 typedef struct fwi_ctrl_io {
     fwi_send_fn send;         /* required */
-    fwi_reset_fn reset_state; /* optional */
+    fwi_teleport_fn teleport; /* optional */
     void *user;
 } fwi_ctrl_io;
 
@@ -209,9 +224,9 @@ typedef struct fwi_ctrl {
     int32_t steps;
     int64_t tick_start;
     int32_t homing_ticks;
-    uint32_t settle;
     uint64_t homing_start_us;
-    int reset_done;
+    int home_begun;            /* the physical homing of this request has started */
+    fwi_home home;
     /* sequence state */
     int64_t last_seq;          /* last answered gains seq (0 = none) */
     gtmsg_ack_t last_ack;      /* its answer */
@@ -289,6 +304,9 @@ int fwi_ctrl_mode(const fwi_ctrl *ctrl);
 int64_t fwi_ctrl_active_seq(const fwi_ctrl *ctrl);
 int64_t fwi_ctrl_tick(const fwi_ctrl *ctrl);
 const fwi_ctrl_stats *fwi_ctrl_get_stats(const fwi_ctrl *ctrl);
+/* Physical homing counters (fwi_home.h): swing-ups, falls, homings, the last homing's time and
+ * peak |u|. All zero with the teleport hook. */
+const fwi_home_stats *fwi_ctrl_home_stats(const fwi_ctrl *ctrl);
 /* Fills a rig_status_t with the current state (seq = the last status seq sent; does not send). */
 void fwi_ctrl_fill_status(const fwi_ctrl *ctrl, uint64_t now_us, gtmsg_rig_status_t *out);
 

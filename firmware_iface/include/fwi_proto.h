@@ -114,7 +114,8 @@ typedef enum fwi_reason {
     FWI_REASON_STATE_LIMIT = 13,    /* abort: measured state left the state limits */
     FWI_REASON_WATCHDOG = 14,       /* abort: host heartbeat timed out mid-episode */
     FWI_REASON_HOMING_TIMEOUT = 15, /* abort: initial state not reached within the homing timeout */
-    FWI_REASON_HOMING_FAILED = 16,  /* abort: the reset_state hook reported failure */
+    FWI_REASON_HOMING_FAILED = 16,  /* abort: homing left the state limits, or the teleport hook
+                                       failed (15 and 16: the gain never ran) */
     FWI_REASON_BAD_MEASUREMENT = 17,/* abort: a measured state entry was NaN or infinite */
     FWI_REASON_SIGNAL = 18,         /* excite: unknown signal, or its hold/sines/band out of range */
     FWI_REASON_AMPLITUDE = 19,      /* excite: an amplitude negative or above the input range */

@@ -99,10 +99,10 @@ static void feedback(const fwi_ctrl *c, const double *K, int stride, const doubl
     }
 }
 
-static void safe_output(const fwi_ctrl *c, const double *x, const double *x_ref, double *u)
+static void safe_output(const fwi_ctrl *c, const double *x, double *u)
 {
-    if (c->cfg.has_safe && all_finite(x, c->cfg.n_x))
-        feedback(c, c->cfg.K_safe, c->cfg.n_x, x, x_ref, u);
+    if (c->cfg.has_safe && all_finite(x, c->cfg.n_x) && fwi_home_safe_may_act(&c->cfg, x))
+        feedback(c, c->cfg.K_safe, c->cfg.n_x, x, NULL, u);
 }
 
 static int busy(int mode)
@@ -126,8 +126,9 @@ static void send_ack(fwi_ctrl *c, int64_t seq, int64_t id, int reason)
     emit_as(c, FWI_MSG_ACK, &a, auth_failed ? -1 : 0);
 }
 
-/* Ends the episode: report, counters, mode IDLE (the caller may override, e.g. SAFE). */
-static void finish(fwi_ctrl *c, int reason, const double *x)
+/* Ends the episode: report, counters, mode IDLE (the caller may override, e.g. SAFE); the
+ * hold, if configured, starts from x. */
+static void finish(fwi_ctrl *c, int reason, const double *x, uint64_t now_us)
 {
     gtmsg_report_t *r = &c->last_report;
     memset(r, 0, sizeof *r);
@@ -153,6 +154,7 @@ static void finish(fwi_ctrl *c, int reason, const double *x)
     }
     c->mode = FWI_MODE_IDLE;
     c->end_tick = c->tick;
+    fwi_home_episode_end(&c->home, &c->cfg, x, now_us);
     emit(c, FWI_MSG_REPORT, r);
 }
 
@@ -241,9 +243,8 @@ static int on_request(fwi_ctrl *c, int type, const uint8_t *pl, size_t n, uint64
         c->steps = 0;
         c->tick_start = -1;
         c->homing_ticks = 0;
-        c->settle = 0;
         c->homing_start_us = now;
-        c->reset_done = 0;
+        c->home_begun = 0;
         c->mode = FWI_MODE_HOMING;
     }
     emit(c, FWI_MSG_ACK, &c->last_ack);
@@ -314,19 +315,19 @@ static void excite_input(fwi_ctrl *c, const double *x, double *u)
 }
 
 /* One running tick t = steps with state x; returns the mode that produced u. */
-static int run_tick(fwi_ctrl *c, const double *x, double *u)
+static int run_tick(fwi_ctrl *c, const double *x, uint64_t now_us, double *u)
 {
     const int nx = c->cfg.n_x, nu = c->cfg.n_u;
     if (c->steps >= c->g.horizon) {
-        finish(c, FWI_REASON_NONE, x);
+        finish(c, FWI_REASON_NONE, x, now_us);
         return FWI_MODE_IDLE;
     }
     if (!all_finite(x, nx)) {
-        finish(c, FWI_REASON_BAD_MEASUREMENT, x);
+        finish(c, FWI_REASON_BAD_MEASUREMENT, x, now_us);
         return FWI_MODE_IDLE;
     }
     if (!in_limits(c, x) || (c->excite && !in_excite_limits(c, x))) {
-        finish(c, FWI_REASON_STATE_LIMIT, x);
+        finish(c, FWI_REASON_STATE_LIMIT, x, now_us);
         return FWI_MODE_IDLE;
     }
     if (c->steps == 0) c->tick_start = c->tick;
@@ -377,37 +378,34 @@ static int homing_tick(fwi_ctrl *c, const double **xp, uint64_t now_us, double *
 {
     const int nx = c->cfg.n_x;
     const double *x = *xp;
-    if (c->io.reset_state) {
-        if (c->io.reset_state(c->io.user, c->g.x0, nx) != 0) {
-            finish(c, FWI_REASON_HOMING_FAILED, x);
+    if (c->io.teleport) {
+        if (c->io.teleport(c->io.user, c->g.x0, nx) != 0) {
+            finish(c, FWI_REASON_HOMING_FAILED, x, now_us);
             return FWI_MODE_IDLE;
         }
         /* The plant is at x0 now: this tick is running tick 0 from exactly x0. */
         c->mode = c->excite ? FWI_MODE_EXCITING : FWI_MODE_RUNNING;
         *xp = c->g.x0;
-        return run_tick(c, c->g.x0, u);
+        return run_tick(c, c->g.x0, now_us, u);
     }
     if (!all_finite(x, nx)) {
-        finish(c, FWI_REASON_BAD_MEASUREMENT, x);
+        finish(c, FWI_REASON_BAD_MEASUREMENT, x, now_us);
         return FWI_MODE_IDLE;
     }
-    if (!in_limits(c, x)) {
-        finish(c, FWI_REASON_STATE_LIMIT, x);
-        return FWI_MODE_IDLE;
+    if (!c->home_begun) {
+        fwi_home_begin(&c->home, &c->cfg, c->g.x0, x, c->homing_start_us);
+        c->home_begun = 1;
     }
-    int at = 1;
-    for (int i = 0; i < nx; i++)
-        if (!(fabs(x[i] - c->g.x0[i]) <= c->cfg.homing_tol[i])) at = 0;
-    c->settle = at ? c->settle + 1 : 0;
-    if (c->settle >= c->cfg.homing_settle_ticks) {
+    const int r = fwi_home_step(&c->home, &c->cfg, x, now_us, u);
+    if (r == FWI_HOME_DONE) {
         c->mode = c->excite ? FWI_MODE_EXCITING : FWI_MODE_RUNNING;
-        return run_tick(c, x, u);
+        return run_tick(c, x, now_us, u);
     }
-    if (since(now_us, c->homing_start_us) > c->cfg.homing_timeout_us) {
-        finish(c, FWI_REASON_HOMING_TIMEOUT, x);
+    if (r != FWI_HOME_BUSY) {
+        for (int i = 0; i < c->cfg.n_u; i++) u[i] = 0.0;
+        finish(c, r, x, now_us);
         return FWI_MODE_IDLE;
     }
-    safe_output(c, x, c->g.x0, u);
     c->homing_ticks++;
     return FWI_MODE_HOMING;
 }
@@ -452,22 +450,24 @@ int fwi_ctrl_step_raw(fwi_ctrl *ctrl, const double *x_measured, const fwi_ctrl_r
     int used;
 
     if (!hb_live(c, now_us) && c->mode != FWI_MODE_SAFE) {
-        if (busy(c->mode)) finish(c, FWI_REASON_WATCHDOG, x);
+        if (busy(c->mode)) finish(c, FWI_REASON_WATCHDOG, x, now_us);
+        fwi_home_release(&c->home);
         c->mode = FWI_MODE_SAFE;
     }
     used = c->mode;
     switch (c->mode) {
     case FWI_MODE_SAFE:
-        safe_output(c, x, NULL, u);
+        safe_output(c, x, u);
         break;
     case FWI_MODE_HOMING:
         used = homing_tick(c, &x, now_us, u);
         break;
     case FWI_MODE_RUNNING:
     case FWI_MODE_EXCITING:
-        used = run_tick(c, x, u);
+        used = run_tick(c, x, now_us, u);
         break;
-    default: /* IDLE: zero output */
+    default: /* IDLE: zero output, or the hold */
+        fwi_home_idle(&c->home, &c->cfg, x, now_us, u);
         break;
     }
     for (int i = 0; i < c->cfg.n_u; i++) u_out[i] = u[i];
@@ -499,6 +499,8 @@ int64_t fwi_ctrl_active_seq(const fwi_ctrl *ctrl)
 int64_t fwi_ctrl_tick(const fwi_ctrl *ctrl) { return ctrl->tick; }
 
 const fwi_ctrl_stats *fwi_ctrl_get_stats(const fwi_ctrl *ctrl) { return &ctrl->stats; }
+
+const fwi_home_stats *fwi_ctrl_home_stats(const fwi_ctrl *ctrl) { return &ctrl->home.stats; }
 
 void fwi_ctrl_fill_status(const fwi_ctrl *c, uint64_t now_us, gtmsg_rig_status_t *s)
 {

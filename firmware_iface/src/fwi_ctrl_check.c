@@ -34,6 +34,7 @@ void fwi_ctrl_config_default(fwi_ctrl_config *c)
     c->has_safe = 0;
     c->homing_settle_ticks = FWI_CTRL_DEFAULT_HOMING_SETTLE_TICKS;
     c->homing_timeout_us = FWI_CTRL_DEFAULT_HOMING_TIMEOUT_US;
+    fwi_home_config_default(&c->home);
     c->auth_required = 0;
     c->key_len = 0;
     c->state_decimation = 1;
@@ -72,6 +73,7 @@ int fwi_ctrl_config_validate(const fwi_ctrl_config *c, const char **what)
         for (int i = 0; i < nu * nx; i++) if (!isfinite(c->K_safe[i])) BAD("K_safe");
     if (c->homing_settle_ticks < 1) BAD("homing_settle_ticks");
     if (c->homing_timeout_us == 0) BAD("homing_timeout_us");
+    if (fwi_home_config_validate(&c->home, nx, nu, c->has_safe, what) != FWI_OK) return FWI_E_ARG;
     if (c->auth_required != 0 && c->auth_required != 1) BAD("auth_required");
     if (c->key_len > FWI_HMAC_KEY_MAX || (c->auth_required && c->key_len == 0)) BAD("key_len");
     if (c->seq_floor < 0) BAD("seq_floor");

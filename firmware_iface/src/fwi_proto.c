@@ -73,7 +73,7 @@ const char *fwi_reason_str(int reason)
     case FWI_REASON_STATE_LIMIT: return "state limit exceeded";
     case FWI_REASON_WATCHDOG: return "host heartbeat timed out";
     case FWI_REASON_HOMING_TIMEOUT: return "homing timed out";
-    case FWI_REASON_HOMING_FAILED: return "state reset failed";
+    case FWI_REASON_HOMING_FAILED: return "homing failed";
     case FWI_REASON_BAD_MEASUREMENT: return "non-finite measurement";
     case FWI_REASON_SIGNAL: return "unknown excitation signal or its parameters out of range";
     case FWI_REASON_AMPLITUDE: return "excitation amplitude negative or above the input range";

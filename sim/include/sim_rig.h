@@ -6,10 +6,21 @@
  *   2. y = the measurement (sim_sensor.h: for the Qube plants the SPI frame decoded with
  *      fwi_qube and turned into the state by fwi_est, as on the MCU); u = fwi_ctrl_step(y, now_us);
  *   3. the plant is stepped with u over the task's dt (simulated time) and the sensor read.
- * Homing uses fwi_ctrl's reset_state hook: the plant is put exactly at the episode's x0 and its
- * noise stream reseeded (stream (seed, gains seq) of the rig's seed, or the seed given to
- * sim_rig_episode); that tick is running tick 0, as in fwi_ctrl.h. So an episode through the rig
- * gives exactly sim_task_rollout's numbers (tests/sim_rig_test.cpp checks it bit for bit).
+ * Homing, one of (sim_rig_settings.homing):
+ *   SIM_RIG_HOMING_TELEPORT (default) — fwi_ctrl's teleport hook: the plant is put exactly at
+ *     the episode's x0 and its noise stream reseeded (stream (seed, gains seq) of the rig's seed,
+ *     or the seed given to sim_rig_episode); that tick is running tick 0, as in fwi_ctrl.h. So
+ *     an episode through the rig gives exactly sim_task_rollout's numbers (tests/sim_rig_test.cpp
+ *     checks it bit for bit). The studies use this.
+ *   SIM_RIG_HOMING_PHYSICAL — what a real rig does: no hook, fwi_ctrl's physical homing
+ *     (fwi_home.h) brings the plant to x0 through the same sensor path and holds it there
+ *     between episodes; the plant starts where a real one does: the Furuta pendulum hanging
+ *     down at rest (x = [0, π, 0, 0]), the disk at rest at 0. Furuta: energy swing-up (ω0 from
+ *     the plant's Lp and g), catch at FWI_HOME_DEFAULT_CATCH_ANGLE, balance with the nominal
+ *     LQR while the arm reference ramps to x0 at SIM_RIG_DEFAULT_ARM_RAMP; disk: the position
+ *     loop. The plant's noise stream runs on from the rig's seed (a real plant's noise knows no
+ *     episodes); sim_rig_episode / sim_rig_excite reseed it with their seed as they send the
+ *     request, so homing and episode are reproducible together. Qube plants only.
  *
  * The controller's clock (now_us, used by the watchdog, status period and rig_state t_us):
  *   SIM_RIG_CLOCK_SIM  — simulated time, tick · dt (in-process episodes, tests; deterministic);
@@ -43,6 +54,14 @@ extern "C" {
 #define SIM_RIG_DETAIL_CAP 160
 
 typedef enum sim_rig_clock { SIM_RIG_CLOCK_SIM = 0, SIM_RIG_CLOCK_WALL = 1 } sim_rig_clock;
+typedef enum sim_rig_homing {
+    SIM_RIG_HOMING_TELEPORT = 0,
+    SIM_RIG_HOMING_PHYSICAL = 1
+} sim_rig_homing;
+
+/* Physical homing defaults (sim_rig_settings_default). */
+#define SIM_RIG_DEFAULT_ARM_RAMP 1.0             /* rad/s: the Furuta arm reference to x0 */
+#define SIM_RIG_DEFAULT_HOMING_TIMEOUT_US 20000000u /* 20 s */
 
 typedef struct sim_rig_transport {
     /* Rig → host: one message (msg[0] type byte, msg[1..len) LCM payload); 0 = sent. */
@@ -72,6 +91,14 @@ typedef struct sim_rig_settings {
                                       a link only: sim_rig_episode sends unsigned gains */
     size_t key_len;                /* default 0 = no authentication */
     uint8_t nonce_seed[FWI_NONCE_LEN]; /* with a key: fresh for every run (e.g. getrandom) */
+    sim_rig_homing homing;         /* default SIM_RIG_HOMING_TELEPORT (see above) */
+    /* physical homing only: */
+    int hold;                      /* hold between episodes; default 1 */
+    double swing_u_max;            /* Furuta swing-up |u|; default 0 = the task's input limit
+                                      (the plant clips at its amplifier limit, sim_plant.h) */
+    double swing_gain;             /* default FWI_HOME_DEFAULT_SWING_GAIN */
+    double arm_ramp;               /* rad/s, default SIM_RIG_DEFAULT_ARM_RAMP (> 0) */
+    uint32_t homing_timeout_us;    /* default SIM_RIG_DEFAULT_HOMING_TIMEOUT_US */
 } sim_rig_settings;
 
 typedef struct sim_rig sim_rig;

@@ -62,7 +62,7 @@ int on_send(void *user, uint8_t type, const uint8_t *payload, size_t len) {
     return r->tr.send(r->tr.user, r->txbuf, len + 1);
 }
 
-int on_reset(void *user, const double *x0, int n_x) {
+int on_teleport(void *user, const double *x0, int n_x) {
     sim_rig *r = static_cast<sim_rig *>(user);
     if (n_x != r->task.nx) return -1;
     if (r->use_seed_override) {
@@ -78,6 +78,48 @@ int on_reset(void *user, const double *x0, int n_x) {
     take_raw(r);  // fwi_ctrl reads it when it streams this tick, after this hook
     r->reset_this_tick = 1;
     return 0;
+}
+
+// A named parameter of the plant (sim_plant_params); NAN if it has none.
+double plant_param(const sim_plant *p, const char *name) {
+    const sim_param *ps = nullptr;
+    const int n = sim_plant_params(p, &ps);
+    for (int i = 0; i < n; ++i)
+        if (!std::strcmp(ps[i].name, name)) return ps[i].value;
+    return NAN;
+}
+
+// Physical homing of a Qube plant: the controller's homing settings, and the plant at rest
+// where a real one starts (the Furuta pendulum hanging down, the disk at 0).
+gt_status physical_homing(sim_rig *r, const sim_rig_settings *s, fwi_ctrl_config *c,
+                          char *detail) {
+    const sim_task &t = r->task;
+    double start[SIM_MAX_NX] = {0};
+    c->home.hold = s->hold;
+    c->homing_timeout_us = s->homing_timeout_us;
+    if (!std::strcmp(t.name, "furuta")) {
+        const double Lp = plant_param(r->plant, "Lp"), g = plant_param(r->plant, "g");
+        c->home.kind = FWI_HOME_SWINGUP;
+        c->home.angle = 1;
+        c->home.rate = 3;
+        c->home.omega0 = std::sqrt(3 * g / (2 * Lp));  // uniform rod about its end: J = m Lp²/3
+        c->home.swing_gain = s->swing_gain;
+        c->home.swing_u_max = s->swing_u_max > 0 ? s->swing_u_max : t.u_max[0];
+        c->home.ramp_rate[0] = s->arm_ramp;
+        c->homing_tol[0] = c->homing_tol[1] = 2.0 * M_PI / 180;  // 2°
+        c->homing_tol[2] = c->homing_tol[3] = 0.5;                // rad/s
+        c->homing_settle_ticks = 25;                              // 0.1 s at 250 Hz
+        start[1] = M_PI;
+    } else {
+        c->home.kind = FWI_HOME_POSITION;
+    }
+    if (sim_plant_reset(r->plant, start) != GT_OK) {
+        set_detail(detail, "physical homing: cannot put %s at its start%s", t.name);
+        return GT_E_INVALID_ARG;
+    }
+    sim_sensor_reset(&r->sensor, r->plant, start);
+    take_raw(r);
+    return GT_OK;
 }
 
 uint64_t now_us(const sim_rig *r) {
@@ -126,6 +168,12 @@ void sim_rig_settings_default(sim_rig_settings *s) {
     std::memset(s->key, 0, sizeof s->key);
     s->key_len = 0;
     std::memset(s->nonce_seed, 0, sizeof s->nonce_seed);
+    s->homing = SIM_RIG_HOMING_TELEPORT;
+    s->hold = 1;
+    s->swing_u_max = 0.0;
+    s->swing_gain = FWI_HOME_DEFAULT_SWING_GAIN;
+    s->arm_ramp = SIM_RIG_DEFAULT_ARM_RAMP;
+    s->homing_timeout_us = SIM_RIG_DEFAULT_HOMING_TIMEOUT_US;
 }
 
 gt_status sim_rig_settings_validate(const sim_rig_settings *s, const char **what) {
@@ -137,6 +185,12 @@ gt_status sim_rig_settings_validate(const sim_rig_settings *s, const char **what
     else if (s->arm_tach != 0 && s->arm_tach != 1) w = "arm_tach";
     else if (s->clock != SIM_RIG_CLOCK_SIM && s->clock != SIM_RIG_CLOCK_WALL) w = "clock";
     else if (s->realtime != 0 && s->realtime != 1) w = "realtime";
+    else if (s->homing != SIM_RIG_HOMING_TELEPORT && s->homing != SIM_RIG_HOMING_PHYSICAL) w = "homing";
+    else if (s->hold != 0 && s->hold != 1) w = "hold";
+    else if (!std::isfinite(s->swing_u_max) || s->swing_u_max < 0) w = "swing_u_max";
+    else if (!std::isfinite(s->swing_gain) || s->swing_gain <= 0) w = "swing_gain";
+    else if (!std::isfinite(s->arm_ramp) || s->arm_ramp <= 0) w = "arm_ramp";
+    else if (s->homing_timeout_us == 0) w = "homing_timeout_us";
     if (what) *what = w;
     return w ? GT_E_INVALID_ARG : GT_OK;
 }
@@ -191,6 +245,14 @@ gt_status sim_rig_create(const char *system, const sim_rig_settings *s,
         return st;
     }
     const sim_task &t = r->task;
+    const bool physical = s->homing == SIM_RIG_HOMING_PHYSICAL;
+    if (physical && !sim_plant_is_qube(r->plant)) {
+        set_detail(detail, "physical homing: no real start modelled for %s (the Qube plants "
+                   "disk and furuta only)%s", t.name);
+        sim_plant_destroy(r->plant);
+        delete r;
+        return GT_E_INVALID_ARG;
+    }
     fwi_ctrl_config c;
     fwi_ctrl_config_default(&c);
     c.rig_id = s->rig_id;
@@ -223,9 +285,14 @@ gt_status sim_rig_create(const char *system, const sim_rig_settings *s,
     c.key_len = s->key_len;
     std::memcpy(c.key, s->key, sizeof c.key);
     std::memcpy(c.nonce_seed, s->nonce_seed, sizeof c.nonce_seed);
+    if (physical && physical_homing(r, s, &c, detail) != GT_OK) {
+        sim_plant_destroy(r->plant);
+        delete r;
+        return GT_E_INVALID_ARG;
+    }
     fwi_ctrl_io io;
     io.send = on_send;
-    io.reset_state = on_reset;
+    io.teleport = physical ? nullptr : on_teleport;
     io.user = r;
     r->t0_ns = mono_ns();
     int fs = fwi_ctrl_init(&r->ctrl, &c, &io, now_us(r));
@@ -314,6 +381,12 @@ gt_status sim_rig_run(sim_rig *r, int64_t max_ticks, volatile int *stop) {
 }  // extern "C"
 
 namespace {
+// Ticks homing may take: one with the teleport hook, else up to its timeout.
+int64_t homing_ticks_max(const sim_rig *r) {
+    if (r->ctrl.io.teleport) return 1;
+    return (int64_t)std::ceil(1e-6 * r->ctrl.cfg.homing_timeout_us / r->task.dt) + 1;
+}
+
 // Hands one request (type, payload) to the controller as a link would and ticks until its
 // report (at most max_ticks), heartbeating if the watchdog is on.
 gt_status run_request(sim_rig *r, uint8_t type, const uint8_t *payload, size_t len, uint64_t seed,
@@ -324,6 +397,7 @@ gt_status run_request(sim_rig *r, uint8_t type, const uint8_t *payload, size_t l
     r->have_report = 0;
     r->use_seed_override = 1;
     r->seed_override = seed;
+    if (!r->ctrl.io.teleport) sim_plant_seed(r->plant, seed);  // physical: no reset to reseed at
     const int rc = fwi_ctrl_on_message(&r->ctrl, type, payload, len, now_us(r));
     if (rc != 0) {
         r->use_seed_override = 0;
@@ -377,7 +451,8 @@ gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed, sim_episod
     const int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
     if (n < 0) return GT_E_IO;
     gt_status st =
-        run_request(r, FWI_MSG_GAINS, buf, (size_t)n, seed, (int64_t)t.horizon + 16, detail);
+        run_request(r, FWI_MSG_GAINS, buf, (size_t)n, seed, homing_ticks_max(r) + t.horizon + 16,
+                    detail);
     if (st == GT_E_INVALID_ARG || !r->have_report) return st;
     sim_episode_result res;
     std::memset(&res, 0, sizeof res);
@@ -406,9 +481,9 @@ gt_status sim_rig_excite(sim_rig *r, gtmsg_excite_t *e, uint64_t seed, gtmsg_rep
     uint8_t buf[FWI_RIG_PAYLOAD_MAX];
     const int n = fwi_msg_encode(FWI_MSG_EXCITE, e, buf, sizeof buf);
     if (n < 0) return GT_E_IO;
-    // homing (one tick with the reset hook) + duration + the reporting tick, with margin
-    gt_status st =
-        run_request(r, FWI_MSG_EXCITE, buf, (size_t)n, seed, (int64_t)e->duration + 16, detail);
+    // homing + duration + the reporting tick, with margin
+    gt_status st = run_request(r, FWI_MSG_EXCITE, buf, (size_t)n, seed,
+                               homing_ticks_max(r) + e->duration + 16, detail);
     if (st == GT_E_INVALID_ARG || !r->have_report) return st;
     *out = r->report;
     return st;
