@@ -283,7 +283,7 @@ static void test_inputs_saturate_at_the_actuator_limits(void **) {
     assert_int_equal(sim_plant_step(p, u, 0.004), GT_OK);
     sim_plant_applied_input(p, ua);
     sim_plant_input_limits(p, lo, hi);
-    assert_true(ua[0] == hi[0] && hi[0] == 10.0 && lo[0] == -10.0);
+    assert_true(ua[0] == hi[0] && hi[0] == 15.0 && lo[0] == -15.0); /* the amplifier range */
     sim_plant_destroy(p);
 }
 

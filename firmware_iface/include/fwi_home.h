@@ -13,11 +13,14 @@
  * Swing-up (Åström & Furuta 2000). With α = x[angle] (0 upright, wrapped or not) and
  * α̇ = x[rate], the pendulum's energy normalised by m g l (0 upright at rest, −2 hanging at rest):
  *     E = α̇² / (2 ω0²) + cos α − 1,        ω0 = sqrt(m g l / J) (J about the pivot)
- * and the law, its own input limit swing_u_max (not the episode's u_min/u_max):
- *     u = clamp(swing_gain · (0 − E) · s,  ±swing_u_max),   s = sign(α̇ cos α), s = +1 at 0
+ * and the law, with its own input limit swing_u_max (not the episode's u_min/u_max):
+ *     u = clamp(swing_gain · (swing_energy − E) · s − arm_kp (θ − x0_θ) − arm_kd θ̇,  ±swing_u_max)
+ *     s = sign(α̇ cos α), s = +1 at 0 (it kicks a pendulum at rest),  θ = x[arm], θ̇ = x[arm_rate]
  * (positive u must make α̈ cos α > 0: the convention of the balance gain's linearisation, where
- * positive input tips the upright pendulum towards positive α). s = +1 at 0 kicks a pendulum
- * at rest. When |α| (wrapped to [−π, π)) ≤ catch_angle the homing switches to balance:
+ * positive input tips the upright pendulum towards positive α). swing_energy > 0 aims above
+ * upright to make up for what the arm dissipates on the way; the arm term keeps the arm's
+ * swing about x0 inside its limits. When |α| (wrapped to [−π, π)) ≤ catch_angle the homing
+ * switches to balance:
  *     u = sat(−K_safe (x − r))  with the episode's input limits,
  * and returns to the swing-up (a fall, counted) when |α| > catch_angle + FWI_HOME_FALL_MARGIN.
  *
@@ -57,10 +60,15 @@ typedef enum fwi_home_kind {
 } fwi_home_kind;
 
 /* Defaults of fwi_home_config_default(): a Qube Servo 2 pendulum (Lp = 0.129 m, J = mp Lp²/3
- * about the pivot: ω0 = sqrt(3 g / (2 Lp)) = 10.68 rad/s). */
+ * about the pivot: ω0 = sqrt(3 g / (2 Lp)) = 10.68 rad/s), state [θ, α, θ̇, α̇], input in V;
+ * the swing-up values are the ones that swing the ODE Qube (sim/) up from hanging. */
 #define FWI_HOME_DEFAULT_OMEGA0 10.68           /* rad/s */
-#define FWI_HOME_DEFAULT_SWING_GAIN 50.0        /* input units per unit of normalised energy */
-#define FWI_HOME_DEFAULT_SWING_U_MAX 10.0       /* |u| during the swing-up */
+#define FWI_HOME_DEFAULT_SWING_GAIN 50.0        /* V per unit of normalised energy */
+#define FWI_HOME_DEFAULT_SWING_U_MAX 15.0       /* V: the Qube amplifier's range (at ±10 or ±12 V
+                                                   the ODE Qube's swing stalls short of upright) */
+#define FWI_HOME_DEFAULT_SWING_ENERGY 0.5       /* aim above upright: the arm's losses */
+#define FWI_HOME_DEFAULT_ARM_KP 2.0             /* V/rad: arm centring during the swing-up */
+#define FWI_HOME_DEFAULT_ARM_KD 0.0             /* V·s/rad */
 #define FWI_HOME_DEFAULT_CATCH_ANGLE 0.3054326  /* 17.5° */
 #define FWI_HOME_FALL_MARGIN 0.0872665          /* 5°: hysteresis between catch and fall */
 
@@ -68,20 +76,26 @@ typedef struct fwi_home_config {
     int kind;                        /* fwi_home_kind */
     int hold;                        /* 1: hold about the last x0 between episodes */
     int angle, rate;                 /* swing-up: state indices of the pendulum angle and rate */
+    int arm, arm_rate;               /* swing-up: state indices of the arm angle and rate */
+    double arm_kp, arm_kd;           /* swing-up: arm centring, input per rad and per rad/s, >= 0 */
     double omega0;                   /* swing-up: rad/s, > 0 (the energy scale above) */
-    double swing_gain;               /* swing-up: > 0 */
+    double swing_gain;               /* swing-up: input per unit of normalised energy, > 0 */
     double swing_u_max;              /* swing-up: |u| bound, > 0 (may exceed the episode's) */
+    double swing_energy;             /* swing-up: the energy aimed at, E_up, in [0, 1] (0 =
+                                        upright at rest; above 0 makes up for losses) */
     double catch_angle;              /* swing-up: rad, in (0, π/2) */
     double ramp_rate[FWI_MAX_NX];    /* per state: >= 0, 0 = r_i = x0_i at once */
 } fwi_home_config;
 
-/* Kind POSITION, no hold, angle 1, rate 3, the FWI_HOME_DEFAULT_* swing-up, no ramps. */
+/* Kind POSITION, no hold, angle 1, rate 3, arm 0, arm_rate 2, the FWI_HOME_DEFAULT_* swing-up,
+ * no ramps. */
 void fwi_home_config_default(fwi_home_config *h);
 /* FWI_OK, or FWI_E_ARG with *what (if non-NULL) naming the field ("home.kind", ...), for a
  * plant of n_x states and n_u inputs: kind one of the three; hold 0 or 1; a swing-up needs
- * angle != rate, both in 0..n_x-1, n_u == 1 and a safe gain (has_safe), and finite
- * omega0, swing_gain, swing_u_max > 0 and catch_angle in (0, π/2); a hold needs a safe gain
- * and a kind other than NONE; ramp_rate_i finite and >= 0. */
+ * n_u == 1, a safe gain (has_safe), angle, rate, arm, arm_rate distinct in 0..n_x-1, finite
+ * arm_kp, arm_kd >= 0, omega0, swing_gain, swing_u_max > 0, swing_energy in [0, 1] and
+ * catch_angle in (0, π/2); a hold needs a safe gain and a kind other than NONE; ramp_rate_i
+ * finite and >= 0. */
 FWI_NODISCARD int fwi_home_config_validate(const fwi_home_config *h, int n_x, int n_u,
                                            int has_safe, const char **what);
 

@@ -15,9 +15,14 @@ void fwi_home_config_default(fwi_home_config *h)
     h->hold = 0;
     h->angle = 1;
     h->rate = 3;
+    h->arm = 0;
+    h->arm_rate = 2;
+    h->arm_kp = FWI_HOME_DEFAULT_ARM_KP;
+    h->arm_kd = FWI_HOME_DEFAULT_ARM_KD;
     h->omega0 = FWI_HOME_DEFAULT_OMEGA0;
     h->swing_gain = FWI_HOME_DEFAULT_SWING_GAIN;
     h->swing_u_max = FWI_HOME_DEFAULT_SWING_U_MAX;
+    h->swing_energy = FWI_HOME_DEFAULT_SWING_ENERGY;
     h->catch_angle = FWI_HOME_DEFAULT_CATCH_ANGLE;
 }
 
@@ -38,9 +43,17 @@ int fwi_home_config_validate(const fwi_home_config *h, int n_x, int n_u, int has
         if (n_u != 1) BAD("home.kind");
         if (h->angle < 0 || h->angle >= n_x) BAD("home.angle");
         if (h->rate < 0 || h->rate >= n_x || h->rate == h->angle) BAD("home.rate");
+        if (h->arm < 0 || h->arm >= n_x || h->arm == h->angle || h->arm == h->rate) BAD("home.arm");
+        if (h->arm_rate < 0 || h->arm_rate >= n_x || h->arm_rate == h->angle ||
+            h->arm_rate == h->rate || h->arm_rate == h->arm)
+            BAD("home.arm_rate");
+        if (!isfinite(h->arm_kp) || h->arm_kp < 0.0) BAD("home.arm_kp");
+        if (!isfinite(h->arm_kd) || h->arm_kd < 0.0) BAD("home.arm_kd");
         if (!positive(h->omega0)) BAD("home.omega0");
         if (!positive(h->swing_gain)) BAD("home.swing_gain");
         if (!positive(h->swing_u_max)) BAD("home.swing_u_max");
+        if (!isfinite(h->swing_energy) || h->swing_energy < 0.0 || h->swing_energy > 1.0)
+            BAD("home.swing_energy");
         if (!positive(h->catch_angle) || !(h->catch_angle < 0.5 * PI)) BAD("home.catch_angle");
     }
     for (int i = 0; i < n_x && i < FWI_MAX_NX; i++)
@@ -92,13 +105,16 @@ static void balance(const fwi_ctrl_config *c, const double *x, const double *r, 
     }
 }
 
-static void swing(const fwi_ctrl_config *c, const double *x, double *u)
+/* The energy law, and a centring loop on the arm towards x0 (an arm that runs into its
+ * limits ends the homing). */
+static void swing(const fwi_ctrl_config *c, const double *x, const double *x0, double *u)
 {
     const fwi_home_config *h = &c->home;
     const double e = fwi_home_energy(h, x);
     const double p = x[h->rate] * cos(x[h->angle]);
     const double s = p < 0.0 ? -1.0 : 1.0;
-    u[0] = clamp(h->swing_gain * (0.0 - e) * s, -h->swing_u_max, h->swing_u_max);
+    const double centre = -h->arm_kp * (x[h->arm] - x0[h->arm]) - h->arm_kd * x[h->arm_rate];
+    u[0] = clamp(h->swing_gain * (h->swing_energy - e) * s + centre, -h->swing_u_max, h->swing_u_max);
 }
 
 /* r = x0, the ramped entries from x. */
@@ -181,7 +197,7 @@ int fwi_home_step(fwi_home *h, const fwi_ctrl_config *c, const double *x, uint64
         }
         if (h->phase == FWI_HOME_PHASE_SWING) {
             if (elapsed > c->homing_timeout_us) return FWI_REASON_HOMING_TIMEOUT;
-            swing(c, x, u);
+            swing(c, x, h->target, u);
             peak(h, c, u);
             return FWI_HOME_BUSY;
         }

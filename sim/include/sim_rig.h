@@ -15,10 +15,12 @@
  *   SIM_RIG_HOMING_PHYSICAL — what a real rig does: no hook, fwi_ctrl's physical homing
  *     (fwi_home.h) brings the plant to x0 through the same sensor path and holds it there
  *     between episodes; the plant starts where a real one does: the Furuta pendulum hanging
- *     down at rest (x = [0, π, 0, 0]), the disk at rest at 0. Furuta: energy swing-up (ω0 from
- *     the plant's Lp and g), catch at FWI_HOME_DEFAULT_CATCH_ANGLE, balance with the nominal
- *     LQR while the arm reference ramps to x0 at SIM_RIG_DEFAULT_ARM_RAMP; disk: the position
- *     loop. The plant's noise stream runs on from the rig's seed (a real plant's noise knows no
+ *     down at rest (x = [0, π, 0, 0]), the disk at rest at 0. Furuta: energy swing-up with the
+ *     fwi_home defaults (ω0 from the plant's Lp and g; up to the amplifier's ±15 V, the
+ *     episode keeping the task's ±10 V), catch at FWI_HOME_DEFAULT_CATCH_ANGLE, balance with
+ *     the nominal LQR while the arm reference ramps to x0 at arm_ramp, settle within 2° and
+ *     0.5 rad/s for 25 ticks; disk: the position loop with the nominal LQR, fwi_ctrl's default
+ *     tolerance. Both hold between episodes (hold). The plant's noise stream runs on from the rig's seed (a real plant's noise knows no
  *     episodes); sim_rig_episode / sim_rig_excite reseed it with their seed as they send the
  *     request, so homing and episode are reproducible together. Qube plants only.
  *
@@ -94,8 +96,8 @@ typedef struct sim_rig_settings {
     sim_rig_homing homing;         /* default SIM_RIG_HOMING_TELEPORT (see above) */
     /* physical homing only: */
     int hold;                      /* hold between episodes; default 1 */
-    double swing_u_max;            /* Furuta swing-up |u|; default 0 = the task's input limit
-                                      (the plant clips at its amplifier limit, sim_plant.h) */
+    double swing_u_max;            /* Furuta swing-up |u|; default 0 = the plant's input limit
+                                      (the Qube amplifier's ±15 V, sim_plant_input_limits) */
     double swing_gain;             /* default FWI_HOME_DEFAULT_SWING_GAIN */
     double arm_ramp;               /* rad/s, default SIM_RIG_DEFAULT_ARM_RAMP (> 0) */
     uint32_t homing_timeout_us;    /* default SIM_RIG_DEFAULT_HOMING_TIMEOUT_US */

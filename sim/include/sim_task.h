@@ -37,7 +37,8 @@ typedef struct sim_task {
     double x0[SIM_MAX_NX];       /* initial state */
     double Q[SIM_MAX_NX * SIM_MAX_NX]; /* nx×nx row-major, symmetric ⪰ 0 */
     double R[SIM_MAX_NU * SIM_MAX_NU]; /* nu×nu row-major, symmetric ≻ 0 */
-    double u_min[SIM_MAX_NU], u_max[SIM_MAX_NU]; /* = the plant's actuator limits */
+    double u_min[SIM_MAX_NU], u_max[SIM_MAX_NU]; /* episode input limits (the Qube plants: ±10 V
+                                                    inside their ±15 V amplifier range) */
     double x_min[SIM_MAX_NX], x_max[SIM_MAX_NX]; /* abort limits on the observed state */
 } sim_task;
 

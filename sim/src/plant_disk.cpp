@@ -10,7 +10,7 @@ constexpr double Jeq = Jm + 0.5 * mh * rh * rh + 0.5 * md * rd * rd;
 const sim_param kParams[] = {
     {"Rm", Rm, "ohm"},   {"kt", kt, "N*m/A"},  {"km", km, "V*s/rad"}, {"Jm", Jm, "kg*m^2"},
     {"mh", mh, "kg"},    {"rh", rh, "m"},      {"md", md, "kg"},      {"rd", rd, "m"},
-    {"Jeq", Jeq, "kg*m^2"}, {"v_max", v_max, "V"},
+    {"Jeq", Jeq, "kg*m^2"}, {"v_amp", v_amp, "V"},
 };
 
 struct disk final : sim_plant {
@@ -21,8 +21,8 @@ struct disk final : sim_plant {
     disk() : sim_plant("disk", 2, 1, 1, 1) {
         substep_default = 2e-3;
         sigma[0] = 2e-4;  // N·m, 0.4 % of the stall torque at 10 V
-        u_min[0] = -v_max;
-        u_max[0] = v_max;
+        u_min[0] = -v_amp;
+        u_max[0] = v_amp;
         dMass m;
         dMassSetZero(&m);
         const double Jt = 0.25 * md * rd * rd + 0.25 * mh * rh * rh;  // transverse, irrelevant

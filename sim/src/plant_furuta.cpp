@@ -19,7 +19,7 @@ const sim_param kParams[] = {
     {"Rm", Rm, "ohm"},    {"kt", kt, "N*m/A"},  {"km", km, "V*s/rad"}, {"mr", mr, "kg"},
     {"Lr", Lr, "m"},      {"Jr", Jr, "kg*m^2"}, {"Dr", Dr, "N*m*s/rad"}, {"mp", mp, "kg"},
     {"Lp", Lp, "m"},      {"Jp", Jp, "kg*m^2"}, {"Ja", Ja, "kg*m^2"},  {"Dp", Dp, "N*m*s/rad"},
-    {"g", g, "m/s^2"},    {"v_max", v_max, "V"},
+    {"g", g, "m/s^2"},    {"v_amp", v_amp, "V"},
 };
 
 struct furuta final : sim_plant {
@@ -31,8 +31,8 @@ struct furuta final : sim_plant {
         substep_default = 4e-3;
         sigma[0] = 2e-4;  // arm N·m (0.4 % of the 10 V stall torque)
         sigma[1] = 5e-5;  // pendulum N·m (0.3 % of its gravity torque at 90°)
-        u_min[0] = -v_max;
-        u_max[0] = v_max;
+        u_min[0] = -v_amp;
+        u_max[0] = v_amp;
         dMass m;
         dMassSetZero(&m);
         dMassSetParameters(&m, mr, 0, 0, 0, 1e-3 * Jr, Jr, Jr, 0, 0, 0);

@@ -18,7 +18,8 @@ constexpr double Lp = 0.129;    // pendulum length [m]
 constexpr double Dp = 0.0005;   // pendulum viscous damping [N·m·s/rad]
 constexpr double rp = 0.0045;   // pendulum rod radius [m] (our choice; only its axial inertia)
 constexpr double g = 9.81;      // [m/s²]
-constexpr double v_max = 10.0;  // our voltage limit [V] (±10 V: safe, the amplifier allows more)
+constexpr double v_amp = 15.0;  // the amplifier's range [V]: the plant's input limit (Quanser's own
+                                // code clips at 15 V); the tasks' episodes use ±10 V (sim_task.h)
 // Motor torque at voltage v and shaft rate w.
 inline double motor_torque(double v, double w) { return kt * (v - km * w) / Rm; }
 }}  // namespace sim::qube

@@ -104,7 +104,9 @@ gt_status physical_homing(sim_rig *r, const sim_rig_settings *s, fwi_ctrl_config
         c->home.rate = 3;
         c->home.omega0 = std::sqrt(3 * g / (2 * Lp));  // uniform rod about its end: J = m Lp²/3
         c->home.swing_gain = s->swing_gain;
-        c->home.swing_u_max = s->swing_u_max > 0 ? s->swing_u_max : t.u_max[0];
+        double lo = 0, hi = 0;
+        sim_plant_input_limits(r->plant, &lo, &hi);
+        c->home.swing_u_max = s->swing_u_max > 0 ? s->swing_u_max : hi;
         c->home.ramp_rate[0] = s->arm_ramp;
         c->homing_tol[0] = c->homing_tol[1] = 2.0 * M_PI / 180;  // 2°
         c->homing_tol[2] = c->homing_tol[3] = 0.5;                // rad/s
@@ -112,6 +114,8 @@ gt_status physical_homing(sim_rig *r, const sim_rig_settings *s, fwi_ctrl_config
         start[1] = M_PI;
     } else {
         c->home.kind = FWI_HOME_POSITION;
+        c->homing_tol[0] = 0.05;  // rad (2.9°)
+        c->homing_tol[1] = 0.5;   // rad/s: the encoder's rate at 100 Hz moves in 0.3 rad/s steps
     }
     if (sim_plant_reset(r->plant, start) != GT_OK) {
         set_detail(detail, "physical homing: cannot put %s at its start%s", t.name);
