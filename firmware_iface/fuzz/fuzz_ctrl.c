@@ -4,7 +4,10 @@
  * so the validation paths are reached) optionally signed; a heartbeat; a step with fuzz state
  * (and fuzz raw counts); time jumps. Invariants checked on every step: u finite and inside
  * [u_min, u_max]; mode one of the five; every report answers an accepted seq; no seq is reported twice except as the stored
- * duplicate (identical bytes); acks answer the message just delivered. */
+ * duplicate (identical bytes); acks answer the message just delivered; IDLE outputs 0 unless
+ * the configuration holds. The first byte picks the configuration: bit 0 authentication, bit 1
+ * the teleport hook, bit 3 homing without actuation, else bit 2 position homing along a ramp
+ * with a hold between episodes. */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -99,6 +102,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         cfg.auth_required = 1;
         memcpy(cfg.key, key, sizeof key - 1);
         cfg.key_len = sizeof key - 1;
+    }
+    if (size && (data[0] & 8)) {        /* physical homing without actuation */
+        cfg.home.kind = FWI_HOME_NONE;
+    } else if (size && (data[0] & 4)) { /* position homing along a ramp, hold in IDLE */
+        cfg.home.hold = 1;
+        cfg.home.ramp_rate[0] = 2.0;
     }
     fwi_ctrl c;
     fwi_ctrl_io io = {sink, (size && (data[0] & 2)) ? reset : NULL, NULL};
@@ -216,7 +225,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 int m = fwi_ctrl_step_raw(&c, x, &raw, now, u);
                 if (m < FWI_MODE_IDLE || m > FWI_MODE_EXCITING) abort();
                 if (!isfinite(u[0]) || u[0] < cfg.u_min[0] || u[0] > cfg.u_max[0]) abort();
-                if (m == FWI_MODE_IDLE && c.mode == FWI_MODE_IDLE && u[0] != 0.0) {
+                if (m == FWI_MODE_IDLE && c.mode == FWI_MODE_IDLE && u[0] != 0.0 &&
+                    !cfg.home.hold) {
                     /* idle after the tick: either an idle tick (0) or the report tick (0) */
                     abort();
                 }

@@ -13,12 +13,12 @@ if [ -n "$bad" ]; then
   exit 1
 fi
 echo "ok: no malloc/free/calloc/realloc/sbrk/printf family/exit/abort in the image (nm)"
-for s in fwi_ctrl_step_raw fwi_ctrl_on_message fwi_frame_decode fwi_isotp_rx_frame fwi_hmac_sha256 \
+for s in fwi_ctrl_step_raw fwi_ctrl_on_message fwi_home_step fwi_home_idle fwi_frame_decode fwi_isotp_rx_frame fwi_hmac_sha256 \
          fwi_qube_unpack fwi_qube_tach_counts_per_s fwi_est_update fwi_excite_gen_next \
          fwi_excite_check gtmsg_gains_t_decode gtmsg_excite_t_decode; do
   echo "$syms" | grep -q " $s\$" || { echo "FAIL: $s is not in the image"; exit 1; }
 done
-echo "ok: controller, frame codec, ISO-TP, HMAC, Qube codec, estimator, excitation and LCM decode are linked in"
+echo "ok: controller, homing, frame codec, ISO-TP, HMAC, Qube codec, estimator, excitation and LCM decode are linked in"
 "$size" -A "$elf" | awk '$1 ~ /^\.(isr_vector|text|ARM.exidx|data|bss|stack)$/ {printf "  %-12s %7d bytes\n", $1, $2}'
 sec() { "$size" -A "$elf" | awk -v n="$1" '$1 == n {print $2}'; }
 vec=$(sec .isr_vector); txt=$(sec .text); exi=$(sec .ARM.exidx); data=$(sec .data)
