@@ -156,7 +156,7 @@ static void test_excitation_streams_every_tick_with_raw_counts_and_reports_at_du
         const gtmsg_rig_state_t *r = &s.states[k];
         double ex;
         fwi_excite_gen_next(&ref, &ex);
-        /* tick 0 runs from x0 (the reset hook), then the measurement */
+        /* tick 0 runs from x0 (the teleport hook), then the measurement */
         const double *xk = k == 0 ? e.x0 : x;
         double want = ex - (1.0 * xk[0] + 0.5 * xk[1]);
         want = want > 1.0 ? 1.0 : (want < -1.0 ? -1.0 : want);
@@ -315,7 +315,7 @@ static void test_duplicate_excite_is_reacked_never_rerun_and_shares_the_gains_se
     assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), FWI_REASON_BUSY);
 }
 
-/* A real rig (no reset hook) homes with its safe controller, then excites from there. */
+/* A real rig (no teleport hook) homes with its safe controller, then excites from there. */
 static void test_without_a_reset_hook_the_rig_homes_first_then_excites(void **st)
 {
     (void)st;

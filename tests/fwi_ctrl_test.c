@@ -144,7 +144,7 @@ static void test_full_episode_with_reset_hook_costs_and_reports_exactly(void **s
     double x[2] = {3.0, 3.0}, u[1];
     double J = 0.0;
     uint64_t t = 1000;
-    /* tick 0: reset hook puts the plant at x0, running tick 0 from x0 */
+    /* tick 0: the teleport hook puts the plant at x0, running tick 0 from x0 */
     assert_int_equal(fwi_ctrl_step(&c, x, t, u), FWI_MODE_RUNNING);
     assert_int_equal(s.resets, 1);
     assert_true(s.reset_x0[0] == 1.0 && s.reset_x0[1] == -0.5);
@@ -247,7 +247,7 @@ static void test_homing_times_out_without_safe_controller(void **st)
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
 }
 
-static void test_reset_hook_failure_aborts_with_homing_failed(void **st)
+static void test_teleport_failure_aborts_with_homing_failed(void **st)
 {
     (void)st;
     fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
@@ -600,7 +600,7 @@ int main(void)
         cmocka_unit_test(test_full_episode_with_reset_hook_costs_and_reports_exactly),
         cmocka_unit_test(test_homing_with_safe_controller_settles_then_runs),
         cmocka_unit_test(test_homing_times_out_without_safe_controller),
-        cmocka_unit_test(test_reset_hook_failure_aborts_with_homing_failed),
+        cmocka_unit_test(test_teleport_failure_aborts_with_homing_failed),
         cmocka_unit_test(test_watchdog_expiry_mid_episode_aborts_to_safe_controller),
         cmocka_unit_test(test_watchdog_in_idle_and_during_homing_and_limits_while_homing),
         cmocka_unit_test(test_state_limit_aborts_with_reason_and_zero_output),

@@ -8,6 +8,7 @@
 #include "fwi_hmac.h"
 #include "fwi_auth.h"
 #include "fwi_ctrl.h"
+#include "fwi_home.h"
 #include "fwi_qube.h"
 #include "fwi_est.h"
 #endif

@@ -168,7 +168,7 @@ gt_status sim_task_rollout_traced(const sim_task *t, sim_plant *p, const double 
     std::memset(&r, 0, sizeof r);
     double y[SIM_MAX_NX], u[SIM_MAX_NU];
     for (int k = 0; k < t->horizon; ++k) {
-        // Tick 0 runs from exactly x0, as fwi_ctrl does after its reset_state hook.
+        // Tick 0 runs from exactly x0, as fwi_ctrl does after its teleport hook.
         if (k == 0) std::memcpy(y, t->x0, sizeof(double) * nx);
         else (void)sim_sensor_read(&sens, p, y);  // non-finite: y is NaN, the check aborts
         int bad = 0, out_of = 0;
