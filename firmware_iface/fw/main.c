@@ -148,6 +148,13 @@ int main(void)
     cfg.x_min[0] = -1.8; cfg.x_max[0] = 1.8; /* arm travel */
     cfg.has_safe = 1;
     cfg.K_safe[0] = -2.0; cfg.K_safe[1] = 35.0; cfg.K_safe[2] = -1.5; cfg.K_safe[3] = 3.0;
+    cfg.home.kind = FWI_HOME_SWINGUP; /* the pendulum hangs at power-up and after every fall */
+    cfg.home.hold = 1;
+    cfg.home.ramp_rate[0] = 1.0;      /* rad/s: the arm from where it was caught to x0 */
+    cfg.homing_tol[0] = cfg.homing_tol[1] = 0.035;
+    cfg.homing_tol[2] = cfg.homing_tol[3] = 0.5;
+    cfg.homing_settle_ticks = 100;
+    cfg.homing_timeout_us = 20000000u;
     fwi_est_settings es;
     fwi_est_settings_qube(&es, 2, cfg.dt); /* Furuta: arm + pendulum encoders */
     es.ch[0].vel = FWI_EST_VEL_TACH;       /* arm rate from the tachometer */
