@@ -292,8 +292,8 @@ int fwi_ctrl_on_message(fwi_ctrl *ctrl, uint8_t type, const uint8_t *payload, si
 /* One control tick: x_measured has n_x entries, u_out receives n_u entries (always written; 0 at
  * episode end and in IDLE, except the hold of cfg.home.hold). The bound on u_out is the episode's
  * [u_min, u_max] in every mode except a swing-up (±cfg.home.swing_u_max): a device's own output
- * clamp must allow the larger of the two. Returns the mode after the tick (>= 0), or FWI_E_ARG for a NULL
- * argument (nothing changes then). */
+ * clamp must allow the larger of the two. Returns the mode after the tick (>= 0), or FWI_E_ARG
+ * for a NULL argument (nothing changes then). */
 int fwi_ctrl_step(fwi_ctrl *ctrl, const double *x_measured, uint64_t now_us, double *u_out);
 /* The same, with the raw readings x_measured was estimated from (copied into this tick's
  * rig_state_t; NULL = none). raw is read during the call only; FWI_E_ARG if n_enc is outside

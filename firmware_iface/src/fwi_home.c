@@ -114,7 +114,8 @@ static void swing(const fwi_ctrl_config *c, const double *x, const double *x0, d
     const double p = x[h->rate] * cos(x[h->angle]);
     const double s = p < 0.0 ? -1.0 : 1.0;
     const double centre = -h->arm_kp * (x[h->arm] - x0[h->arm]) - h->arm_kd * x[h->arm_rate];
-    u[0] = clamp(h->swing_gain * (h->swing_energy - e) * s + centre, -h->swing_u_max, h->swing_u_max);
+    const double pump = h->swing_gain * (h->swing_energy - e) * s;
+    u[0] = clamp(pump + centre, -h->swing_u_max, h->swing_u_max);
 }
 
 /* r = x0, the ramped entries from x. */

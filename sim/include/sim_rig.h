@@ -19,10 +19,11 @@
  *     fwi_home defaults (ω0 from the plant's Lp and g; up to the amplifier's ±15 V, the
  *     episode keeping the task's ±10 V), catch at FWI_HOME_DEFAULT_CATCH_ANGLE, balance with
  *     the nominal LQR while the arm reference ramps to x0 at arm_ramp, settle within 2° and
- *     0.5 rad/s for 25 ticks; disk: the position loop with the nominal LQR, fwi_ctrl's default
- *     tolerance. Both hold between episodes (hold). The plant's noise stream runs on from the rig's seed (a real plant's noise knows no
- *     episodes); sim_rig_episode / sim_rig_excite reseed it with their seed as they send the
- *     request, so homing and episode are reproducible together. Qube plants only.
+ *     0.5 rad/s for 25 ticks; disk: the position loop with the nominal LQR, settle within
+ *     0.05 rad and 0.5 rad/s for 10 ticks. Both hold between episodes (hold). The plant's
+ *     noise stream runs on from the rig's seed (a real plant's noise knows no episodes);
+ *     sim_rig_episode / sim_rig_excite reseed it with their seed as they send the request, so
+ *     homing and episode are reproducible together. Qube plants only.
  *
  * The controller's clock (now_us, used by the watchdog, status period and rig_state t_us):
  *   SIM_RIG_CLOCK_SIM  — simulated time, tick · dt (in-process episodes, tests; deterministic);

@@ -189,7 +189,8 @@ gt_status sim_rig_settings_validate(const sim_rig_settings *s, const char **what
     else if (s->arm_tach != 0 && s->arm_tach != 1) w = "arm_tach";
     else if (s->clock != SIM_RIG_CLOCK_SIM && s->clock != SIM_RIG_CLOCK_WALL) w = "clock";
     else if (s->realtime != 0 && s->realtime != 1) w = "realtime";
-    else if (s->homing != SIM_RIG_HOMING_TELEPORT && s->homing != SIM_RIG_HOMING_PHYSICAL) w = "homing";
+    else if (s->homing != SIM_RIG_HOMING_TELEPORT && s->homing != SIM_RIG_HOMING_PHYSICAL)
+        w = "homing";
     else if (s->hold != 0 && s->hold != 1) w = "hold";
     else if (!std::isfinite(s->swing_u_max) || s->swing_u_max < 0) w = "swing_u_max";
     else if (!std::isfinite(s->swing_gain) || s->swing_gain <= 0) w = "swing_gain";
