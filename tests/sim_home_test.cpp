@@ -173,6 +173,37 @@ static void test_a_fall_while_holding_is_counted_and_swung_up_again(void **) {
     sim_rig_destroy(r);
 }
 
+static void test_an_excitation_experiment_homes_physically_too(void **) {
+    stream s;
+    sim_rig *r = make_rig("furuta", physical(9), &s);
+    gtmsg_excite_t e;
+    sim_rig_excite_fill(r, &e);
+    e.experiment_id = 91;
+    e.signal = FWI_EXCITE_WHITE;
+    e.amplitude[0] = 1.0;
+    e.seed = 5;
+    e.duration = 500;  // 2 s at 250 Hz, closed loop with the nominal gain
+    e.has_gain = 1;
+    const double *K = sim_rig_nominal_K(r);
+    for (int j = 0; j < 4; ++j) e.K[0][j] = K[j];
+    e.x0[0] = sim_rig_task(r)->x0[0];
+    gtmsg_report_t rep;
+    char detail[SIM_RIG_DETAIL_CAP] = "";
+    assert_int_equal(sim_rig_excite(r, &e, 92, &rep, detail), GT_OK);
+    assert_int_equal(rep.abort_reason, FWI_REASON_NONE);
+    assert_int_equal(rep.steps, 500);
+    assert_true(rep.homing_ticks > 0);
+    assert_int_equal(fwi_ctrl_home_stats(sim_rig_ctrl(r))->n_swingups, 1);
+    // the stream: homing ticks (from hanging) carry the experiment id, then EXCITING
+    assert_int_equal(s.states.front().mode, FWI_MODE_HOMING);
+    assert_true(s.states.front().experiment_id == 91);
+    assert_true(std::fabs(s.states.front().x[1]) > 3.1);
+    int exciting = 0;
+    for (const auto &st : s.states) exciting += st.mode == FWI_MODE_EXCITING;
+    assert_int_equal(exciting, 500);
+    sim_rig_destroy(r);
+}
+
 static void test_disk_homes_by_position_loop(void **) {
     stream s;
     sim_rig *r = make_rig("disk", physical(5), &s);
@@ -263,6 +294,7 @@ int main() {
         cmocka_unit_test(test_hold_keeps_the_pendulum_up_between_episodes),
         cmocka_unit_test(test_without_hold_it_falls_and_the_next_homing_swings_up_again),
         cmocka_unit_test(test_a_fall_while_holding_is_counted_and_swung_up_again),
+        cmocka_unit_test(test_an_excitation_experiment_homes_physically_too),
         cmocka_unit_test(test_disk_homes_by_position_loop),
         cmocka_unit_test(test_a_swing_up_that_cannot_reach_upright_times_out_with_its_reason),
         cmocka_unit_test(test_physical_homing_is_refused_for_a_plant_without_a_modelled_start),
