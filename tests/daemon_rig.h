@@ -68,7 +68,6 @@ typedef struct rig {
     long excite_ticks;
     volatile int final_mode;
     link_msg m;                     /* receive buffer */
-    uint8_t buf[LINK_PAYLOAD_MAX + 1];
 } rig;
 
 static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
@@ -116,9 +115,7 @@ static void rig_take_messages(rig *r) {
         if (r->m.type == FWI_MSG_GAINS) rig_on_gains(r, &r->m);
         if (r->m.type == FWI_MSG_EXCITE) r->n_excite_msgs++;
         if (r->m.type == FWI_MSG_HOST_HEARTBEAT && mono_us() < r->mute_until_us) continue;
-        r->buf[0] = (uint8_t)r->m.type;
-        memcpy(r->buf + 1, r->m.payload, r->m.len);
-        (void)fwi_ctrl_on_message(&r->ctrl, r->buf, r->m.len + 1, mono_us());
+        (void)fwi_ctrl_on_message(&r->ctrl, (uint8_t)r->m.type, r->m.payload, r->m.len, mono_us());
     }
 }
 

@@ -72,12 +72,11 @@ static int signed_heartbeat(fwi_ctrl *c, const uint8_t *key, size_t kl, const ui
     gtmsg_host_heartbeat_t hb;
     memset(&hb, 0, sizeof hb);
     hb.rig_id = 7; hb.seq = seq;
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
-    buf[0] = FWI_MSG_HOST_HEARTBEAT;
-    int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, buf + 1, sizeof buf - 1);
-    assert_int_equal(fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, buf + 1, (size_t)n, key, kl, nh, nr),
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
+    int n = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, buf, sizeof buf);
+    assert_int_equal(fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, buf, (size_t)n, key, kl, nh, nr),
                      FWI_OK);
-    return fwi_ctrl_on_message(c, buf, (size_t)n + 1, now);
+    return fwi_ctrl_on_message(c, FWI_MSG_HOST_HEARTBEAT, buf, (size_t)n, now);
 }
 
 static void excite(gtmsg_excite_t *e, const fwi_ctrl_config *cfg, int64_t seq, int32_t duration)
@@ -157,7 +156,7 @@ static void test_excitation_streams_every_tick_with_raw_counts_and_reports_at_du
         const gtmsg_rig_state_t *r = &s.states[k];
         double ex;
         fwi_excite_gen_next(&ref, &ex);
-        /* tick 0 runs from x0 (the reset hook), then the measurement */
+        /* tick 0 runs from x0 (the teleport hook), then the measurement */
         const double *xk = k == 0 ? e.x0 : x;
         double want = ex - (1.0 * xk[0] + 0.5 * xk[1]);
         want = want > 1.0 ? 1.0 : (want < -1.0 ? -1.0 : want);
@@ -316,7 +315,7 @@ static void test_duplicate_excite_is_reacked_never_rerun_and_shares_the_gains_se
     assert_int_equal(rig_deliver(&c, FWI_MSG_EXCITE, &e, now), FWI_REASON_BUSY);
 }
 
-/* A real rig (no reset hook) homes with its safe controller, then excites from there. */
+/* A real rig (no teleport hook) homes with its safe controller, then excites from there. */
 static void test_without_a_reset_hook_the_rig_homes_first_then_excites(void **st)
 {
     (void)st;

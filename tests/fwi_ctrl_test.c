@@ -144,7 +144,7 @@ static void test_full_episode_with_reset_hook_costs_and_reports_exactly(void **s
     double x[2] = {3.0, 3.0}, u[1];
     double J = 0.0;
     uint64_t t = 1000;
-    /* tick 0: reset hook puts the plant at x0, running tick 0 from x0 */
+    /* tick 0: the teleport hook puts the plant at x0, running tick 0 from x0 */
     assert_int_equal(fwi_ctrl_step(&c, x, t, u), FWI_MODE_RUNNING);
     assert_int_equal(s.resets, 1);
     assert_true(s.reset_x0[0] == 1.0 && s.reset_x0[1] == -0.5);
@@ -247,7 +247,7 @@ static void test_homing_times_out_without_safe_controller(void **st)
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
 }
 
-static void test_reset_hook_failure_aborts_with_homing_failed(void **st)
+static void test_teleport_failure_aborts_with_homing_failed(void **st)
 {
     (void)st;
     fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
@@ -336,7 +336,7 @@ static void test_watchdog_in_idle_and_during_homing_and_limits_while_homing(void
     assert_int_equal(s.reports[0].abort_reason, FWI_REASON_WATCHDOG);
     assert_int_equal(s.reports[0].steps, 0);
     assert_int_equal(s.reports[0].homing_ticks, 1);
-    /* HOMING -> IDLE on a state limit */
+    /* HOMING -> IDLE on a state limit: a homing failure, not the gain's (it never ran) */
     rig_heartbeat(&c, 400000);
     rig_gains(&g, 2, 0.5, 0.5, 10);
     assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 400000), 0);
@@ -344,7 +344,8 @@ static void test_watchdog_in_idle_and_during_homing_and_limits_while_homing(void
     assert_int_equal(fwi_ctrl_step(&c, x, 402000, u), FWI_MODE_IDLE);
     assert_true(u[0] == 0.0);
     assert_int_equal(s.n_reports, 2);
-    assert_int_equal(s.reports[1].abort_reason, FWI_REASON_STATE_LIMIT);
+    assert_int_equal(s.reports[1].abort_reason, FWI_REASON_HOMING_FAILED);
+    assert_int_equal(s.reports[1].steps, 0);
     assert_true(s.reports[1].seq == 2);
 }
 
@@ -514,23 +515,27 @@ static void test_foreign_and_malformed_messages_are_ignored_without_ack(void **s
     assert_int_equal(rig_deliver(&c, FWI_MSG_HOST_HEARTBEAT, &hb, 0), 0); /* broadcast */
     gtmsg_ack_t a = {0};
     assert_int_equal(rig_deliver(&c, FWI_MSG_ACK, &a, 0), FWI_E_NOT_MINE);
-    uint8_t buf[1 + FWI_RIG_PAYLOAD_MAX];
+    uint8_t buf[FWI_RIG_PAYLOAD_MAX];
     g.rig_id = 7;
-    buf[0] = FWI_MSG_GAINS;
-    int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf + 1, sizeof buf - 1);
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, (size_t)n, 0), FWI_E_DECODE); /* 1 short */
-    buf[2] ^= 1; /* fingerprint */
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, (size_t)n + 1, 0), FWI_E_DECODE);
-    buf[0] = 0x42;
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, (size_t)n + 1, 0), FWI_E_TYPE);
-    assert_int_equal(fwi_ctrl_on_message(&c, buf, 0, 0), FWI_E_TRUNCATED);
-    assert_int_equal(fwi_ctrl_on_message(NULL, buf, 10, 0), FWI_E_ARG);
+    int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, buf, (size_t)n - 1, 0),
+                     FWI_E_DECODE); /* 1 short */
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, buf, 0, 0), FWI_E_DECODE);
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, NULL, 0, 0), FWI_E_DECODE);
+    buf[1] ^= 1; /* fingerprint */
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, buf, (size_t)n, 0), FWI_E_DECODE);
+    assert_int_equal(fwi_ctrl_on_message(&c, 0x42, buf, (size_t)n, 0), FWI_E_TYPE);
+    assert_int_equal(fwi_ctrl_on_message(&c, 0x00, buf, (size_t)n, 0), FWI_E_TYPE);
+    const uint32_t bad = fwi_ctrl_get_stats(&c)->n_bad_messages;
+    assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, NULL, 10, 0), FWI_E_ARG);
+    assert_int_equal(fwi_ctrl_get_stats(&c)->n_bad_messages, bad); /* a caller bug, not input */
+    assert_int_equal(fwi_ctrl_on_message(NULL, FWI_MSG_GAINS, buf, 10, 0), FWI_E_ARG);
     double x[2] = {0, 0}, u[1];
     assert_int_equal(fwi_ctrl_step(&c, NULL, 0, u), FWI_E_ARG);
     assert_int_equal(fwi_ctrl_step(&c, x, 0, NULL), FWI_E_ARG);
     assert_true(fwi_ctrl_tick(&c) == 0);
     assert_int_equal(s.n_acks, 0);
-    assert_int_equal(fwi_ctrl_get_stats(&c)->n_bad_messages, 6);
+    assert_int_equal(fwi_ctrl_get_stats(&c)->n_bad_messages, 9);
     assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_IDLE);
 }
 
@@ -576,10 +581,11 @@ static void test_send_failures_are_counted_and_the_loop_goes_on(void **st)
 static void test_footprint_is_as_documented(void **st)
 {
     (void)st;
-    /* fwi_ctrl.h states ~5.0 kB (1.4 kB of it the excitation generator, 0.2 kB the session
-     * state); keep it honest. */
-    assert_true(sizeof(fwi_ctrl) < 5300); /* 5192 on x86-64 */
-    assert_true(sizeof(fwi_ctrl) > 4850);
+    /* fwi_ctrl.h states ~5.5 kB (1.4 kB of it the excitation generator, 0.2 kB the session
+     * state, 0.4 kB homing configuration and state); keep it honest. */
+    assert_true(sizeof(fwi_ctrl) < 5700); /* 5600 on x86-64 */
+    assert_true(sizeof(fwi_ctrl) > 5450);
+    assert_true(sizeof(fwi_home) + sizeof(fwi_home_config) < 450);
     assert_true(sizeof(fwi_excite_gen) > 1350 && sizeof(fwi_excite_gen) < 1450);
 }
 
@@ -594,7 +600,7 @@ int main(void)
         cmocka_unit_test(test_full_episode_with_reset_hook_costs_and_reports_exactly),
         cmocka_unit_test(test_homing_with_safe_controller_settles_then_runs),
         cmocka_unit_test(test_homing_times_out_without_safe_controller),
-        cmocka_unit_test(test_reset_hook_failure_aborts_with_homing_failed),
+        cmocka_unit_test(test_teleport_failure_aborts_with_homing_failed),
         cmocka_unit_test(test_watchdog_expiry_mid_episode_aborts_to_safe_controller),
         cmocka_unit_test(test_watchdog_in_idle_and_during_homing_and_limits_while_homing),
         cmocka_unit_test(test_state_limit_aborts_with_reason_and_zero_output),

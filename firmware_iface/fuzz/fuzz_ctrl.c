@@ -4,7 +4,10 @@
  * so the validation paths are reached) optionally signed; a heartbeat; a step with fuzz state
  * (and fuzz raw counts); time jumps. Invariants checked on every step: u finite and inside
  * [u_min, u_max]; mode one of the five; every report answers an accepted seq; no seq is reported twice except as the stored
- * duplicate (identical bytes); acks answer the message just delivered. */
+ * duplicate (identical bytes); acks answer the message just delivered; IDLE outputs 0 unless
+ * the configuration holds. The first byte picks the configuration: bit 0 authentication, bit 1
+ * the teleport hook, bit 3 homing without actuation, else bit 2 position homing along a ramp
+ * with a hold between episodes. */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -100,6 +103,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         memcpy(cfg.key, key, sizeof key - 1);
         cfg.key_len = sizeof key - 1;
     }
+    if (size && (data[0] & 8)) {        /* physical homing without actuation */
+        cfg.home.kind = FWI_HOME_NONE;
+    } else if (size && (data[0] & 4)) { /* position homing along a ramp, hold in IDLE */
+        cfg.home.hold = 1;
+        cfg.home.ramp_rate[0] = 2.0;
+    }
     fwi_ctrl c;
     fwi_ctrl_io io = {sink, (size && (data[0] & 2)) ? reset : NULL, NULL};
     if (fwi_ctrl_init(&c, &cfg, &io, 0) != FWI_OK) abort();
@@ -107,16 +116,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     int64_t hb_seq = 0;
     const uint8_t *p = size ? data + 1 : data;
     size_t n = size ? size - 1 : 0;
-    static uint8_t msg[1 + FWI_RIG_PAYLOAD_MAX];
+    static uint8_t msg[FWI_RIG_PAYLOAD_MAX];
     while (n) {
         uint8_t op = *p++;
         n--;
         switch (op % 7) {
-        case 0: { /* raw bytes as a message */
+        case 0: { /* raw bytes as a message: a type byte, then a payload */
             size_t len = n ? (size_t)(*p++ % 80) : 0;
             if (n) n--;
             if (len > n) len = n;
-            (void)fwi_ctrl_on_message(&c, p, len, now);
+            const uint8_t type = len ? p[0] : 0;
+            (void)fwi_ctrl_on_message(&c, type, len ? p + 1 : NULL, len ? len - 1 : 0, now);
             p += len; n -= len;
             break;
         }
@@ -141,12 +151,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                     abort();
             int flip = n && (*p & 2);
             if (n) { p++; n--; }
-            msg[0] = FWI_MSG_GAINS;
-            const int len = fwi_msg_encode(FWI_MSG_GAINS, &g, msg + 1, sizeof msg - 1);
+            const int len = fwi_msg_encode(FWI_MSG_GAINS, &g, msg, sizeof msg);
             if (len != fwi_msg_size(FWI_MSG_GAINS)) abort();
-            if (flip && n) { msg[1 + (*p % len)] ^= 0x10; p++; n--; }
+            if (flip && n) { msg[*p % len] ^= 0x10; p++; n--; }
             int acks = W.n_acks;
-            int r = fwi_ctrl_on_message(&c, msg, (size_t)len + 1, now);
+            int r = fwi_ctrl_on_message(&c, FWI_MSG_GAINS, msg, (size_t)len, now);
             if (r >= 0 && W.n_acks == acks) abort(); /* an answer was promised */
             break;
         }
@@ -176,12 +185,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 abort();
             int flip = n && (*p & 2);
             if (n) { p++; n--; }
-            msg[0] = FWI_MSG_EXCITE;
-            const int len = fwi_msg_encode(FWI_MSG_EXCITE, &e, msg + 1, sizeof msg - 1);
+            const int len = fwi_msg_encode(FWI_MSG_EXCITE, &e, msg, sizeof msg);
             if (len != fwi_msg_size(FWI_MSG_EXCITE)) abort();
-            if (flip && n) { msg[1 + (*p % len)] ^= 0x10; p++; n--; }
+            if (flip && n) { msg[*p % len] ^= 0x10; p++; n--; }
             int acks = W.n_acks;
-            int r = fwi_ctrl_on_message(&c, msg, (size_t)len + 1, now);
+            int r = fwi_ctrl_on_message(&c, FWI_MSG_EXCITE, msg, (size_t)len, now);
             if (r >= 0 && W.n_acks == acks) abort();
             break;
         }
@@ -190,19 +198,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             memset(&hb, 0, sizeof hb);
             hb.rig_id = 3;
             hb.seq = ++hb_seq;
-            msg[0] = FWI_MSG_HOST_HEARTBEAT;
-            int hn = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, msg + 1, sizeof msg - 1);
+            int hn = fwi_msg_encode(FWI_MSG_HOST_HEARTBEAT, &hb, msg, sizeof msg);
             if (hn < 0) abort();
             if (cfg.auth_required) { /* a host in the rig's session, or its hello */
                 static const uint8_t nh[FWI_NONCE_LEN] = {9}, zero[FWI_NONCE_LEN] = {0};
                 const fwi_auth_session *s = c.auth.active.valid    ? &c.auth.active
                                             : c.auth.pending.valid ? &c.auth.pending
                                                                    : NULL;
-                if (fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, msg + 1, (size_t)hn, key,
+                if (fwi_auth_seal(FWI_MSG_HOST_HEARTBEAT, msg, (size_t)hn, key,
                                   sizeof key - 1, s ? s->nh : nh, s ? s->nr : zero) != FWI_OK)
                     abort();
             }
-            if (fwi_ctrl_on_message(&c, msg, 1 + (size_t)hn, now) != 0) abort();
+            if (fwi_ctrl_on_message(&c, FWI_MSG_HOST_HEARTBEAT, msg, (size_t)hn, now) != 0) abort();
             break;
         }
         case 3:
@@ -218,7 +225,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 int m = fwi_ctrl_step_raw(&c, x, &raw, now, u);
                 if (m < FWI_MODE_IDLE || m > FWI_MODE_EXCITING) abort();
                 if (!isfinite(u[0]) || u[0] < cfg.u_min[0] || u[0] > cfg.u_max[0]) abort();
-                if (m == FWI_MODE_IDLE && c.mode == FWI_MODE_IDLE && u[0] != 0.0) {
+                if (m == FWI_MODE_IDLE && c.mode == FWI_MODE_IDLE && u[0] != 0.0 &&
+                    !cfg.home.hold) {
                     /* idle after the tick: either an idle tick (0) or the report tick (0) */
                     abort();
                 }
