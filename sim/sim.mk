@@ -1,9 +1,9 @@
-# sim/: ODE plants and the simulated rig. Library sources in sim/src/, the rig's main in sim/main/.
+# sim/: ODE plants and the simulated rig. Library sources in sim/src/, gaintune-sim's main (offline tools) in sim/main/.
 SIM_SRCS := $(wildcard sim/src/*.cpp)
-# The sim library sees sim/, firmware_iface/ and lib/ (INC_SIM), never host/. The rig's main is
-# an executable: it composes the sim library with host/link.
+# The sim library and gaintune-sim see sim/, firmware_iface/ and lib/ (INC_SIM), never host/:
+# the simulated rig on a link is gaintune-rig (host/rig/), which sits above sim/.
 $(OBJ)/sim/src/%.o: INC := $(INC_SIM)
-$(OBJ)/sim/main/%.o: INC := $(INC_SIM) -Ihost
+$(OBJ)/sim/main/%.o: INC := $(INC_SIM)
 
 $(SIM_SRCS:%.cpp=$(OBJ)/%.o): CXXFLAGS += $(ODE_CFLAGS)
 
@@ -14,9 +14,9 @@ $(LIB_SIM): $(SIM_SRCS:%.cpp=$(OBJ)/%.o)
 
 ALL_TARGETS += $(LIB_SIM)
 
-# The simulated rig: the sim library, the firmware's controller, and host/link for its transports.
+# gaintune-sim: the offline tools (linearise, LQR, episode, record, excite) on the sim library.
 SIM_BIN := $(BIN)/gaintune-sim
-$(SIM_BIN): $(OBJ)/sim/main/gaintune_sim_main.o $(LIB_LINK) $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
+$(SIM_BIN): $(OBJ)/sim/main/gaintune_sim_main.o $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
 	@mkdir -p $(dir $@)
 	$(CXX) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) -lpthread -lm -o $@
 

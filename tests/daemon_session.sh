@@ -21,7 +21,7 @@ session() {
   fi
   local records=0
   [ -s "$log" ] || records=1
-  "$BIN/gaintune-sim" --system furuta $SIM_FLAGS --link "$rig_url" --realtime > "$OUT/$name.sim.out" 2>&1 &
+  "$BIN/gaintune-rig" --device sim:furuta $SIM_FLAGS --link "$rig_url" --realtime > "$OUT/$name.sim.out" 2>&1 &
   local sim=$!
   sleep 0.3  # the rig creates the pty / listening socket first
   timeout 150 "$BIN/gaintuned" --config "$cfg" > "$OUT/$name.out" 2> "$OUT/$name.err"
@@ -29,7 +29,7 @@ session() {
   kill -TERM "$sim" 2>/dev/null
   wait "$sim"; local sim_rc=$?
   check "$name: gaintuned completes (exit $rc)" '[ "$rc" -eq 0 ]'
-  check "$name: gaintune-sim stops cleanly on SIGTERM (exit $sim_rc)" '[ "$sim_rc" -eq 0 ]'
+  check "$name: gaintune-rig stops cleanly on SIGTERM (exit $sim_rc)" '[ "$sim_rc" -eq 0 ]'
   if [ "$records" = 1 ]; then
     local nexp accepted
     nexp=$(sed -n 's/^experiments = //p' "$cfg")

@@ -26,7 +26,7 @@ n=0; failed=0
 ok()  { n=$((n + 1)); echo "ok $n - $1"; }
 bad() { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
 check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
-for b in gaintune-sim gaintuned gaintune-relay; do
+for b in gaintune-sim gaintune-rig gaintuned gaintune-relay; do
   [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
 done
 
@@ -42,7 +42,7 @@ sed -e "s#^penalty = .*#penalty = 400#" -e "s#^link = .*#link = serial://$OUT/ho
     -e "s#^ack_timeout_ms = .*#ack_timeout_ms = 400#" -e "s#^report_timeout_ms = .*#report_timeout_ms = 8000#" \
     -e "s#^retries = .*#retries = 6#" configs/furuta_lcm.ini > "$CFG"
 
-"$BIN/gaintune-sim" --system furuta $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
+"$BIN/gaintune-rig" --device sim:furuta $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
 SIM=$!
 for _ in $(seq 50); do [ -e "$OUT/rig.pty" ] && break; sleep 0.1; done
 "$BIN/gaintune-relay" --from "pty://$OUT/host.pty" --to "serial://$OUT/rig.pty?baud=115200" \

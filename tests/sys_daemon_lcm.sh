@@ -61,7 +61,7 @@ ok()   { n=$((n + 1)); echo "ok $n - $1"; }
 bad()  { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
 check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 
-for b in gaintune-sim gaintuned gaintune; do
+for b in gaintune-sim gaintune-rig gaintuned gaintune; do
   [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
 done
 
@@ -86,14 +86,14 @@ RELAY=""
 if [ -n "${GT_RUN_RELAY:-}" ]; then
   # Optional: the rig behind a fault-free gaintune-relay, the simulator on a pty (the serial
   # path a real Qube with a USB-serial controller takes), bridged onto LCM.
-  "$BIN/gaintune-sim" --system furuta $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
+  "$BIN/gaintune-rig" --device sim:furuta $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
   SIM=$!
   for _ in $(seq 50); do [ -e "$OUT/rig.pty" ] && break; sleep 0.1; done
   "$BIN/gaintune-relay" --from "lcm://$URL" --to "serial://$OUT/rig.pty?baud=115200" > "$OUT/relay.out" 2>&1 &
   RELAY=$!
-  echo "# rig: gaintune-sim on $OUT/rig.pty behind gaintune-relay on lcm://$URL"
+  echo "# rig: gaintune-rig on $OUT/rig.pty behind gaintune-relay on lcm://$URL"
 else
-  "$BIN/gaintune-sim" --system furuta $SIM_FLAGS --link "lcm://$URL" --realtime > "$OUT/sim.out" 2>&1 &
+  "$BIN/gaintune-rig" --device sim:furuta $SIM_FLAGS --link "lcm://$URL" --realtime > "$OUT/sim.out" 2>&1 &
   SIM=$!
 fi
 # a monitor on the same LCM URL sees the tuner status (and lcm-spy would)
@@ -149,7 +149,7 @@ if [ -z "$REC_FLAGS" ]; then
       '[ -n "$NREC" ] && [ "$NPLAY" -ge $((NREC * 95 / 100)) ] && grep -q "^GT_EXCITE" "$OUT/replay.out"'
   fi
 fi
-check "gaintune-sim stopped cleanly on SIGTERM (status $sim_rc)" '[ "$sim_rc" -eq 0 ]'
+check "gaintune-rig stopped cleanly on SIGTERM (status $sim_rc)" '[ "$sim_rc" -eq 0 ]'
 [ -n "$RELAY" ] && check "gaintune-relay stopped cleanly on SIGTERM (status $relay_rc)" '[ "$relay_rc" -eq 0 ]'
 last=$(tail -n 1 "$OUT/gaintuned.out")
 check "final line is best_cost=… eta=… evaluations=$EVALS ($last)" \

@@ -74,7 +74,7 @@ sysid_recovers_disk() {  # record → gaintune sysid --csv → [A B] within 1 % 
     END { exit bad }' "$tmp/lin" "$tmp/ab"
 }
 check "the disk log through gaintune sysid recovers the FD model to 1 %" sysid_recovers_disk
-check "--link to a bad URL fails with the link's error" rejects "bogus" --system disk --link "bogus://x"
+check "--link points to gaintune-rig, the simulated rig on a link" rejects "gaintune-rig --device sim:" --system disk --link "bogus://x"
 excite_log() {  # five firmware excitations until |alpha| > 30 deg → a log gaintune sysid reads
   "$BIN" --system furuta --excite white --amplitude 3 --ticks 2500 --limit 1=0.5236 --runs 5 \
     --log "$tmp/x.lcm" --seed 1 >"$tmp/xo" || return 1

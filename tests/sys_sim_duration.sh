@@ -20,7 +20,7 @@ sed -e "s#^link = .*#link = lcm://$URL#" -e "s#^log = .*#log = $OUT/sysid.lcm#" 
     -e "s#^enabled = true#enabled = false#" configs/furuta_lcm.ini > "$OUT/cfg.ini"
 unshare -n sh -c "ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
   t0=\$(date +%s.%N)
-  '$BIN/gaintune-sim' --system furuta --link 'lcm://$URL' --duration 3 > '$OUT/sim.out' 2>&1 &
+  '$BIN/gaintune-rig' --device sim:furuta --link 'lcm://$URL' --duration 3 > '$OUT/sim.out' 2>&1 &
   s=\$!
   timeout 60 '$BIN/gaintuned' --config '$OUT/cfg.ini' > /dev/null 2>&1 & d=\$!
   wait \$s; echo \$? > '$OUT/rc'
@@ -33,7 +33,7 @@ acc=$(echo "$line" | sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p')
 comp=$(echo "$line" | sed -n 's/.* \([0-9]*\) completed.*/\1/p')
 abo=$(echo "$line" | sed -n 's/.* \([0-9]*\) aborted.*/\1/p')
 echo "# --duration 3: ran ${wall} s wall; ${acc:-?} accepted, ${comp:-?} completed, ${abo:-?} aborted"
-check "gaintune-sim exits 0 (got $rc)" '[ "$rc" = 0 ]'
+check "gaintune-rig exits 0 (got $rc)" '[ "$rc" = 0 ]'
 check "--duration 3 is wall-clock time: ran ${wall} s (≥ 3, < 6)" \
   'awk -v w="$wall" "BEGIN{exit !(w >= 3 && w < 6)}"'
 check "episodes ran at full speed meanwhile (${acc:-0} accepted) and none was cut: completed + aborted = accepted" \

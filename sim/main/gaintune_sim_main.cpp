@@ -1,9 +1,5 @@
-// gaintune-sim: the simulated rig and its offline tools (usage below, details in sim/README.md).
-#include <signal.h>
-#include <sys/random.h>
-#include <sys/stat.h>
-#include <time.h>
-
+// gaintune-sim: the simulator's offline tools (usage below, details in sim/README.md). The
+// simulated rig on a link is gaintune-rig --device sim:PLANT (host/rig/).
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -13,9 +9,7 @@
 
 #include <lcm/eventlog.h>
 
-#include "fwi_auth.h"
 #include "fwi_proto.h"
-#include "link/link.h"
 #include "sim_record.h"
 #include "sim_rig.h"
 
@@ -32,21 +26,13 @@ const char kUsage[] =
     "    --record LOG.lcm [--csv DATA.csv]\n"
     "                               the random-input experiment as an LCM log (GT_RIG_STATE),\n"
     "                               and optionally as the CSV `gaintune sysid --csv` reads\n"
-    "    --link URL [--realtime] [--rig-id N] [--duration SECONDS] [--heartbeat-timeout-ms MS]\n"
-    "               [--state-decimation N] [--key-file KEY] [--report-repeat-ms MS]\n"
-    "                               serve as a rig on a link (lcm://, serial://, pty://, can...);\n"
-    "                               --duration is wall-clock time (the episode in progress is\n"
-    "                               finished first); --key-file (hex, mode 600): signed sessions\n"
     "    --excite white|prbs|multisine --log LOG.lcm [--amplitude A] [--ticks N] [--hold N]\n"
     "             [--limit I=V]... [--closed-loop] [--runs R]\n"
     "                               R excitation experiments (excite_t) through the firmware\n"
     "                               controller from the task's x0 = 0, |x_I| <= V, dithering\n"
     "                               around the nominal LQR with --closed-loop; LOG gets every\n"
-    "                               message the rig sends (rig_state with raw counts, ack, report)\n";
-
-// sig_atomic_t is int on this platform, which is what sim_rig_run polls.
-volatile sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
+    "                               message the rig sends (rig_state with raw counts, ack, report)\n"
+    "  A simulated rig on a link: gaintune-rig --device sim:NAME --link URL (gaintune-rig --help).\n";
 
 int fail(const char *fmt, const char *a = "", const char *b = "") {
     std::fprintf(stderr, "gaintune-sim: ");
@@ -262,94 +248,13 @@ int run_excite(const char *system, sim_rig_settings rs, const excite_opts &o, ui
     return rc;
 }
 
-// Link transport: the rig's message is type | payload, link.h carries (type, payload).
-struct link_io {
-    link_t *l;
-    link_msg m;
-    uint64_t send_errors = 0;
-    sim_rig *r = nullptr;      // set once created: the link's decoder errors go to its counters
-    uint64_t crc = 0, framing = 0, oversize = 0;
-};
-
-// Decoder errors the link counted since the last poll, handed to the controller by cause.
-void forward_link_errors(link_io *io) {
-    if (!io->r) return;
-    link_stats st;
-    link_get_stats(io->l, &st);
-    for (; io->crc < st.rx_crc; ++io->crc) sim_rig_link_error(io->r, FWI_E_CRC);
-    for (; io->framing < st.rx_framing; ++io->framing) sim_rig_link_error(io->r, FWI_E_FRAMING);
-    for (; io->oversize < st.rx_oversize; ++io->oversize) sim_rig_link_error(io->r, FWI_E_OVERSIZE);
-}
-
-// --key-file: a regular file only its owner may access, 1..64 bytes as hex.
-bool read_key_file(const char *path, sim_rig_settings *rs, std::string *err) {
-    struct stat st;
-    if (stat(path, &st) != 0) {
-        *err = std::string("--key-file ") + path + ": " + std::strerror(errno);
-        return false;
-    }
-    if (!S_ISREG(st.st_mode) || (st.st_mode & 077)) {
-        char m[16];
-        std::snprintf(m, sizeof m, "%04o", (unsigned)(st.st_mode & 07777));
-        *err = std::string("--key-file ") + path + " is not a regular file readable by its owner "
-               "only (mode " + m + "): refusing it; chmod 600 " + path;
-        return false;
-    }
-    FILE *f = std::fopen(path, "r");
-    if (!f) {
-        *err = std::string("--key-file ") + path + ": " + std::strerror(errno);
-        return false;
-    }
-    char text[512];
-    const size_t n = std::fread(text, 1, sizeof text, f);
-    std::fclose(f);
-    if (n == sizeof text || fwi_key_parse_hex(text, n, rs->key, &rs->key_len) != FWI_OK) {
-        *err = std::string("--key-file ") + path + " is malformed: it must hold 1..64 bytes as hex";
-        return false;
-    }
-    if (getrandom(rs->nonce_seed, sizeof rs->nonce_seed, 0) != (ssize_t)sizeof rs->nonce_seed) {
-        *err = "getrandom: no nonce seed for the signed session";
-        return false;
-    }
-    return true;
-}
-
-double wall_s() {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-int link_send_cb(void *user, const uint8_t *msg, size_t len) {
-    link_io *io = static_cast<link_io *>(user);
-    if (len < 1 || link_send(io->l, msg[0], msg + 1, len - 1) != GT_OK) {
-        io->send_errors++;
-        return -1;
-    }
-    return 0;
-}
-int link_poll_cb(void *user, uint8_t *buf, size_t cap) {
-    link_io *io = static_cast<link_io *>(user);
-    for (;;) {
-        int rc = link_recv(io->l, &io->m, 0);
-        forward_link_errors(io);
-        if (rc < 0) return -1;
-        if (rc == 0) return 0;
-        if (io->m.len + 1 > cap) continue;
-        buf[0] = (uint8_t)io->m.type;
-        std::memcpy(buf + 1, io->m.payload, io->m.len);
-        return (int)io->m.len + 1;
-    }
-}
 }  // namespace
 
 int main(int argc, char **argv) {
-    const char *system = nullptr, *gains = nullptr, *record = nullptr, *url = nullptr,
-               *csv = nullptr, *key_file = nullptr;
-    bool linearize = false, episode = false, lqr = false, realtime = false, quantize = true,
-         arm_tach = false;
-    double dt = NAN, noise = 1.0, duration = -1, vfilt = SIM_DEFAULT_VELOCITY_FILTER_HZ;
-    uint64_t seed = 0, rig_id = 1, hb_ms = FWI_CTRL_DEFAULT_HEARTBEAT_TIMEOUT_US / 1000,
-             decimation = 1, repeat_ms = FWI_CTRL_DEFAULT_REPORT_REPEAT_US / 1000;
+    const char *system = nullptr, *gains = nullptr, *record = nullptr, *csv = nullptr;
+    bool linearize = false, episode = false, lqr = false, quantize = true, arm_tach = false;
+    double dt = NAN, noise = 1.0, vfilt = SIM_DEFAULT_VELOCITY_FILTER_HZ;
+    uint64_t seed = 0, rig_id = 1;
     excite_opts xo;
     for (double &l : xo.limit) l = 0;
     const char *limit_arg[SIM_MAX_NX * 4];
@@ -373,8 +278,6 @@ int main(int argc, char **argv) {
             lqr = true;
         } else if (!std::strcmp(a, "--episode")) {
             episode = true;
-        } else if (!std::strcmp(a, "--realtime")) {
-            realtime = true;
         } else if (!std::strcmp(a, "--no-quantize")) {
             quantize = false;
         } else if (!std::strcmp(a, "--arm-tach")) {
@@ -386,7 +289,8 @@ int main(int argc, char **argv) {
         } else if (!std::strcmp(a, "--csv")) {
             if (!(csv = value(a))) return fail("--csv needs a file");
         } else if (!std::strcmp(a, "--link")) {
-            if (!(url = value(a))) return fail("--link needs a URL");
+            return fail("--link: a simulated rig on a link is `gaintune-rig --device sim:NAME "
+                        "--link URL` now (gaintune-rig --help)");
         } else if (!std::strcmp(a, "--dt")) {
             if (!(v = value(a)) || !parse_double(v, &dt) || dt <= 0 || dt > 1)
                 return fail("--dt needs a period in (0, 1] s, got '%s'", v ? v : "");
@@ -396,23 +300,12 @@ int main(int argc, char **argv) {
         } else if (!std::strcmp(a, "--velocity-filter-hz")) {
             if (!(v = value(a)) || !parse_double(v, &vfilt) || vfilt < 0)
                 return fail("--velocity-filter-hz needs a cutoff >= 0 (0 = raw difference), got '%s'", v ? v : "");
-        } else if (!std::strcmp(a, "--report-repeat-ms")) {
-            if (!(v = value(a)) || !parse_u64(v, &repeat_ms) || repeat_ms > 3600000)
-                return fail("--report-repeat-ms needs 0..3600000 (0 = never), got '%s'", v ? v : "");
-        } else if (!std::strcmp(a, "--key-file")) {
-            if (!(key_file = value(a))) return fail("--key-file needs a path");
-        } else if (!std::strcmp(a, "--duration")) {
-            if (!(v = value(a)) || !parse_double(v, &duration) || duration <= 0)
-                return fail("--duration needs seconds > 0, got '%s'", v ? v : "");
         } else if (!std::strcmp(a, "--seed")) {
             if (!(v = value(a)) || !parse_u64(v, &seed))
                 return fail("--seed needs an unsigned integer, got '%s'", v ? v : "");
         } else if (!std::strcmp(a, "--rig-id")) {
             if (!(v = value(a)) || !parse_u64(v, &rig_id) || rig_id > 0x7fffffff)
                 return fail("--rig-id needs a non-negative integer, got '%s'", v ? v : "");
-        } else if (!std::strcmp(a, "--state-decimation")) {
-            if (!(v = value(a)) || !parse_u64(v, &decimation) || decimation > 1000000)
-                return fail("--state-decimation needs 0..1000000, got '%s'", v ? v : "");
         } else if (!std::strcmp(a, "--excite")) {
             if (!(xo.signal = value(a))) return fail("--excite needs white, prbs or multisine");
         } else if (!std::strcmp(a, "--log")) {
@@ -435,9 +328,6 @@ int main(int argc, char **argv) {
             limit_arg[n_limit_args++] = v;
         } else if (!std::strcmp(a, "--closed-loop")) {
             xo.closed_loop = true;
-        } else if (!std::strcmp(a, "--heartbeat-timeout-ms")) {
-            if (!(v = value(a)) || !parse_u64(v, &hb_ms) || hb_ms > 3600000)
-                return fail("--heartbeat-timeout-ms needs 0..3600000, got '%s'", v ? v : "");
         } else {
             return fail("unknown argument '%s' (try --help)", a);
         }
@@ -446,16 +336,14 @@ int main(int argc, char **argv) {
     sim_task task;
     if (sim_task_get(system, &task) != GT_OK)
         return fail("unknown system '%s' (disk, furuta, cartpole, quadcopter)", system);
-    const int modes = linearize + lqr + episode + (record != nullptr) + (url != nullptr) +
-                      (xo.signal != nullptr);
+    const int modes = linearize + lqr + episode + (record != nullptr) + (xo.signal != nullptr);
     if (modes != 1)
-        return fail("give exactly one of --linearize, --lqr, --episode, --record, --link, --excite");
+        return fail("give exactly one of --linearize, --lqr, --episode, --record, --excite");
     for (int i = 0; i < n_limit_args; ++i)
         if (!parse_limit(limit_arg[i], task.nx, &xo))
             return fail("--limit needs I=V with 0 <= I < nx and V > 0, got '%s'", limit_arg[i]);
     if (episode && !gains) return fail("--episode needs --gains K.csv");
     if (csv && !record) return fail("--csv goes with --record");
-    if (key_file && !url) return fail("--key-file goes with --link");
 
     if (record) {
         sim_record_settings rs;
@@ -527,69 +415,5 @@ int main(int argc, char **argv) {
         return 0;
     }
 
-    // --link URL: serve as a rig until SIGINT/SIGTERM (or --duration).
-    link_error lerr;
-    link_io io;
-    io.l = link_open(url, LINK_ROLE_RIG, &lerr);
-    if (!io.l) return fail("%s", lerr.text);
-    rs.clock = SIM_RIG_CLOCK_WALL;
-    rs.state_decimation = (uint32_t)decimation;
-    rs.heartbeat_timeout_us = (uint32_t)(hb_ms * 1000);
-    rs.realtime = realtime;
-    rs.report_repeat_us = (uint32_t)(repeat_ms * 1000);
-    if (key_file) {
-        std::string kerr;
-        if (!read_key_file(key_file, &rs, &kerr)) {
-            link_close(io.l);
-            return fail("%s", kerr.c_str());
-        }
-    }
-    sim_rig_transport tr = {link_send_cb, link_poll_cb, &io};
-    sim_rig *r = nullptr;
-    char detail[SIM_RIG_DETAIL_CAP] = "";
-    if (sim_rig_create(system, &rs, &tr, &r, detail) != GT_OK) {
-        link_close(io.l);
-        return fail("%s", detail);
-    }
-    struct sigaction sa;
-    std::memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
-    io.r = r;
-    std::fprintf(stderr, "gaintune-sim: %s rig %d on %s (dt %g s, %s%s)\n", system, (int)rig_id,
-                 url, task.dt, realtime ? "real time" : "episodes as fast as possible",
-                 key_file ? ", signed sessions" : "");
-    // --duration is wall-clock time; it never ends an episode: run in slices of 10 ticks and
-    // stop at the first slice end after the deadline with no episode homing or running.
-    gt_status st = GT_OK;
-    if (duration > 0) {
-        const double end = wall_s() + duration;
-        while (!g_stop) {
-            st = sim_rig_run(r, 10, &g_stop);
-            if (st == GT_E_IO) break;
-            const int mode = fwi_ctrl_mode(sim_rig_ctrl(r));
-            if (wall_s() >= end && mode != FWI_MODE_HOMING && mode != FWI_MODE_RUNNING) break;
-        }
-    } else {
-        st = sim_rig_run(r, -1, &g_stop);
-    }
-    const fwi_ctrl_stats *cs = fwi_ctrl_get_stats(sim_rig_ctrl(r));
-    std::fprintf(stderr,
-                 "gaintune-sim: stopped: %u accepted, %u rejected, %u completed, %u aborted, "
-                 "%llu send errors, %u reports repeated; refused: %u crc, %u framing, %u oversize, "
-                 "%u fingerprint, %u foreign, %u auth, %u stale\n",
-                 cs->n_accepted, cs->n_rejected, cs->n_completed, cs->n_aborted,
-                 (unsigned long long)io.send_errors, cs->n_report_repeats, cs->n_crc, cs->n_framing,
-                 cs->n_oversize, cs->n_fingerprint, cs->n_foreign, cs->n_auth, cs->n_stale);
-    int rc = 0;
-    if (st == GT_E_IO && link_peer_closed(io.l)) {  // the host left: the session is over
-        std::fprintf(stderr, "gaintune-sim: the host closed link %s (%s): stopping\n", url, link_last_error(io.l));
-    } else if (st == GT_E_IO) {
-        std::fprintf(stderr, "gaintune-sim: link %s failed: %s\n", url, link_last_error(io.l));
-        rc = 1;
-    }
-    sim_rig_destroy(r);
-    link_close(io.l);
-    return rc;
+    return 0;
 }

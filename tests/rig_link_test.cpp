@@ -1,4 +1,4 @@
-// gaintune-sim --link: the real binary serves as a rig on a link (LCM UDP multicast on loopback,
+// gaintune-rig --device sim:PLANT: the real binary serves as a rig on a link (LCM UDP multicast on loopback,
 // ttl=0, on a port of its own so parallel tests of other modules do not cross-talk): gains in,
 // ack, rig state and report out, with the cost an in-process rig computes for the same gains
 // (same seed, same sequence number).
@@ -24,7 +24,7 @@ extern "C" {
 #include "sim_rig.h"
 
 namespace {
-std::string g_bin;  // path of gaintune-sim, next to the tests folder
+std::string g_bin;  // path of gaintune-rig, next to the tests folder
 
 pid_t g_child = -1;  // killed by the teardown too, since a failed assert skips destructors
 
@@ -35,7 +35,8 @@ struct child {
               "?ttl=0";
         g_child = fork();
         if (g_child == 0) {
-            execl(g_bin.c_str(), g_bin.c_str(), "--system", system, "--link", url.c_str(),
+            const std::string dev = std::string("sim:") + system;
+            execl(g_bin.c_str(), g_bin.c_str(), "--device", dev.c_str(), "--link", url.c_str(),
                   "--duration", "60", (char *)nullptr);
             _exit(127);
         }
@@ -215,7 +216,7 @@ static void test_rig_without_host_heartbeats_refuses_gains(void **) {
 int main(int, char **argv) {
     std::string self = argv[0];
     const size_t slash = self.rfind('/');
-    g_bin = (slash == std::string::npos ? std::string(".") : self.substr(0, slash)) + "/../gaintune-sim";
+    g_bin = (slash == std::string::npos ? std::string(".") : self.substr(0, slash)) + "/../gaintune-rig";
     if (access(g_bin.c_str(), X_OK) != 0) {
         std::printf("not ok 1 - %s not built\n", g_bin.c_str());
         return 1;

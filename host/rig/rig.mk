@@ -1,0 +1,12 @@
+# host/rig/: gaintune-rig — firmware_iface's controller against a device chosen by URL (sim:,
+# hil:, spidev:) on any link. It composes sim/ (the ODE device and the task definitions), the
+# links, io/csv and daemon/config_key: it sits above sim/ and link/.
+RIG_SRCS := $(wildcard host/rig/*.c)
+$(OBJ)/host/rig/%.o: INC := $(INC_HOST) -Isim/include
+$(OBJ)/host/rig/%.o: CFLAGS += -D_GNU_SOURCE
+
+RIG_BIN := $(BIN)/gaintune-rig
+$(RIG_BIN): $(RIG_SRCS:%.c=$(OBJ)/%.o) $(LIB_DAEMON) $(LIB_IO) $(LIB_LINK) $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
+	@mkdir -p $(dir $@)
+	$(CXX) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) $(INIH_LIBS) -ldl -lpthread -lm -o $@
+ALL_TARGETS += $(RIG_BIN)
