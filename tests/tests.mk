@@ -28,3 +28,23 @@ $(foreach t,$(notdir $(basename $(TEST_SRCS))),$(eval $(call test_rule,$t)))
 
 # tests/link_wire_test.c counts allocations across send/receive.
 $(BIN)/tests/link_wire_test: LDFLAGS += -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc
+
+# Stand-in Qube hardware for gaintune-rig's hil: and spidev: devices (tests/standin/): a libhil
+# loaded by path and an LD_PRELOAD spidev shim, both backed by the ODE plant. Shared objects
+# need position-independent code: the plant and what it uses are compiled again, hidden.
+STANDIN_PIC_SRCS := $(wildcard sim/src/plant*.cpp) lib/src/rng.cpp lib/src/status.cpp \
+                    firmware_iface/src/fwi_qube.c firmware_iface/src/fwi_est.c
+STANDIN_PIC_OBJS := $(patsubst %,$(OBJ)/pic/%.o,$(basename $(STANDIN_PIC_SRCS)))
+$(OBJ)/pic/%.o: %.cpp | $(GEN_STAMP)
+	@mkdir -p $(dir $@)
+	$(CXX) $(CXXFLAGS) -fPIC -fvisibility=hidden $(INC_SIM) -Ilib/src $(ODE_CFLAGS) -c $< -o $@
+$(OBJ)/pic/%.o: %.c | $(GEN_STAMP)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -D_GNU_SOURCE -fPIC -fvisibility=hidden $(INC_SIM) -c $< -o $@
+$(BIN)/tests/libhil_standin.so: $(OBJ)/pic/tests/standin/libhil_standin.o $(OBJ)/pic/tests/standin/standin_plant.o $(STANDIN_PIC_OBJS)
+	@mkdir -p $(dir $@)
+	$(CXX) -shared $(LDFLAGS) -Wl,-z,defs $^ $(ODE_LIBS) -lm -o $@
+$(BIN)/tests/spidev_shim.so: $(OBJ)/pic/tests/standin/spidev_shim.o $(OBJ)/pic/tests/standin/standin_plant.o $(STANDIN_PIC_OBJS)
+	@mkdir -p $(dir $@)
+	$(CXX) -shared $(LDFLAGS) -Wl,-z,defs $^ $(ODE_LIBS) -ldl -lm -o $@
+ALL_TARGETS += $(BIN)/tests/libhil_standin.so $(BIN)/tests/spidev_shim.so
