@@ -1,0 +1,129 @@
+#!/usr/bin/env bash
+# gaintune-rig against a stand-in Qube (tests/standin/): a full tuning session (excitation and
+# evaluations, physical homing) and every fault, with TAP checks. Not a test by itself:
+# tests/sys_rig_hil.sh and tests/sys_rig_spidev.sh source it after setting
+#   NAME    hil | spidev
+#   DEV     the --device URL
+#   RUNENV  the environment the rig needs (e.g. LD_PRELOAD=... for spidev)
+# and the functions device_faults (their own open-time faults). The link is a pty pair:
+# gaintune-rig serves pty://, gaintuned opens serial:// (no network).
+BIN=${BIN:-build/bin}
+OUT=${BUILD:-build}/test-rig-$NAME
+rm -rf "$OUT"; mkdir -p "$OUT"
+STATE=$OUT/device.state
+export GT_STANDIN_STATE=$STATE
+K=$OUT/K_nominal.csv
+"$BIN/gaintune-sim" --system disk --lqr > "$K"
+
+host_cfg() {  # the host config for a rig on $OUT/$1.pty, journal $OUT/$1.journal
+  sed -e "s|^link = .*|link = serial://$OUT/$1.pty?baud=115200|" \
+      -e "s|^log = .*|log = $OUT/$1_sysid.lcm|" -e "s|^gain = .*|gain = $K|" \
+      -e "s|^path = .*|path = $OUT/$1.journal|" -e "s|^best_k = .*|best_k = $OUT/$1_K.csv|" \
+      configs/rig_disk_host.ini > "$OUT/$1.ini"
+}
+start_rig() {  # name, extra args: the rig on $OUT/name.pty in the background (RIG = its pid)
+  local name=$1; shift
+  env $RUNENV "$BIN/gaintune-rig" --device "$DEV" --config configs/rig_disk.ini \
+    --link "pty://$OUT/$name.pty" "$@" > "$OUT/$name.rig" 2>&1 &
+  RIG=$!
+  for _ in $(seq 50); do [ -e "$OUT/$name.pty" ] && break; sleep 0.1; done
+}
+field() { sed -n "s/.*$1=\([^ ]*\).*/\1/p" "$STATE"; }
+wait_amp() {  # until the device's amplifier is $1 (at most $2 tenths of a second)
+  for _ in $(seq "$2"); do [ "$(field amp)" = "$1" ] && return 0; sleep 0.1; done; return 1
+}
+control_pid() { sed -n 's/.*control pid \([0-9]*\).*/\1/p' "$OUT/$1.rig"; }
+left_safe() { [ "$(field amp)" = 0 ] && [ "$(field volts)" = 0.0000 ]; }
+
+# 1. a whole session: excitation, system ID, evaluations, every episode homed physically
+host_cfg session
+rm -f "$STATE"
+start_rig session
+timeout 120 "$BIN/gaintuned" --config "$OUT/session.ini" > "$OUT/session.out" 2> "$OUT/session.err"
+rc=$?
+kill -TERM "$RIG"; wait "$RIG"; rig_rc=$?
+NEXP=$(sed -n 's/^experiments = //p' "$OUT/session.ini")
+NEV=$(sed -n 's/^evaluations = //p' "$OUT/session.ini")
+check "$NAME: gaintuned ran the session (exit $rc): $(tail -1 "$OUT/session.out")" \
+  '[ "$rc" -eq 0 ] && grep -q "^best_cost=.* evaluations=$NEV$" "$OUT/session.out"'
+check "$NAME: all $NEXP excitation experiments completed on the stand-in" \
+  '[ "$(grep -c "^excite [0-9]*/$NEXP .* end=completed" "$OUT/session.out")" -eq "$NEXP" ]'
+check "$NAME: every evaluation ran (ok) with physical homing: $(grep -o "reset=.*homing_s_max=[^ ]*" "$OUT/session.rig")" \
+  '[ "$(grep -c "^eval [0-9]*/$NEV .* ok " "$OUT/session.out")" -eq "$NEV" ] && grep -q "reset=physical homings=$((NEXP + NEV)) teleports=0" "$OUT/session.rig"'
+check "$NAME: SIGTERM stops the rig cleanly (exit $rig_rc) and leaves 0 V, amplifier off ($(cat "$STATE"))" \
+  '[ "$rig_rc" -eq 0 ] && left_safe && grep -q "guard: .* reset: 0 V, amplifier off" "$OUT/session.rig"'
+
+# 2. faults during an episode: the status bit aborts with its own reason, 0 V, amplifier off
+for f in amp_fault stall_error stall_detected; do
+  host_cfg "$f"
+  rm -f "$STATE"
+  GT_STANDIN_FAULT="$f@350" start_rig "$f"
+  timeout 30 "$BIN/gaintuned" --config "$OUT/$f.ini" > "$OUT/$f.out" 2> "$OUT/$f.err" &
+  D=$!
+  wait "$RIG"; rig_rc=$?
+  kill -TERM "$D" 2>/dev/null; wait "$D" 2>/dev/null
+  want=$f; [ "$f" = amp_fault ] && want=amplifier_fault
+  check "$NAME: $f at sample 350 stops the rig (exit $rig_rc): $(grep -o "device fault.*" "$OUT/$f.rig" | head -1)" \
+    '[ "$rig_rc" -eq 4 ] && grep -q "device fault: $want" "$OUT/$f.rig" && left_safe'
+  check "$NAME: $f: the episode in progress was aborted with a report, not left running" \
+    'grep -q " 1 aborted" "$OUT/$f.rig"'
+done
+
+# 3. the link goes silent mid-episode: the controller's watchdog stops it (SAFE: amplifier off)
+host_cfg silent
+rm -f "$STATE"
+start_rig silent
+"$BIN/gaintuned" --config "$OUT/silent.ini" > "$OUT/silent.out" 2> "$OUT/silent.err" &
+D=$!  # gaintuned itself (not under timeout): SIGSTOP must reach it
+wait_amp 1 100; amp_before=$(field amp)
+kill -STOP "$D"
+sleep 1.5
+amp_silent=$(field amp); volts_silent=$(field volts)
+kill -CONT "$D"; kill -TERM "$D"; wait "$D" 2>/dev/null
+kill -TERM "$RIG"; wait "$RIG"; rig_rc=$?
+check "$NAME: link silent mid-episode: the watchdog left 0 V, amplifier off (amp $amp_before -> $amp_silent, $volts_silent V)" \
+  '[ "$amp_before" = 1 ] && [ "$amp_silent" = 0 ] && [ "$volts_silent" = 0.0000 ] && [ "$rig_rc" -eq 0 ]'
+
+# 4. kill -9 of the control process mid-episode: the guard resets the device
+host_cfg kill9
+rm -f "$STATE"
+start_rig kill9
+timeout 60 "$BIN/gaintuned" --config "$OUT/kill9.ini" > "$OUT/kill9.out" 2> "$OUT/kill9.err" &
+D=$!
+wait_amp 1 100; amp_before=$(field amp)
+CP=$(control_pid kill9)
+kill -9 "$CP"
+wait "$RIG"; rig_rc=$?
+kill -TERM "$D" 2>/dev/null; wait "$D" 2>/dev/null
+check "$NAME: kill -9 of the control process (pid $CP) mid-episode: the guard left 0 V, amplifier off (amp $amp_before, then: $(cat "$STATE"); exit $rig_rc)" \
+  '[ "$amp_before" = 1 ] && left_safe && [ "$rig_rc" -eq 137 ] && grep -q "killed by signal 9" "$OUT/kill9.rig"'
+
+# 5. kill -9 of the guard: the control process gets SIGTERM and stops safely itself
+host_cfg kguard
+rm -f "$STATE"
+start_rig kguard
+timeout 60 "$BIN/gaintuned" --config "$OUT/kguard.ini" > "$OUT/kguard.out" 2> "$OUT/kguard.err" &
+D=$!
+wait_amp 1 100; amp_before=$(field amp)
+CP=$(control_pid kguard)
+kill -9 "$RIG"; wait "$RIG" 2>/dev/null
+for _ in $(seq 50); do kill -0 "$CP" 2>/dev/null || break; sleep 0.1; done
+kill -TERM "$D" 2>/dev/null; wait "$D" 2>/dev/null
+check "$NAME: kill -9 of the guard: the control process stopped safely by itself (amp $amp_before, then: $(cat "$STATE"))" \
+  '[ "$amp_before" = 1 ] && ! kill -0 "$CP" 2>/dev/null && left_safe'
+
+# 6. kill -9 without the guard (--no-guard): what the device is left with
+host_cfg noguard
+rm -f "$STATE"
+start_rig noguard --no-guard
+timeout 60 "$BIN/gaintuned" --config "$OUT/noguard.ini" > "$OUT/noguard.out" 2> "$OUT/noguard.err" &
+D=$!
+wait_amp 1 100
+kill -9 "$RIG"; wait "$RIG" 2>/dev/null
+sleep 0.3
+kill -TERM "$D" 2>/dev/null; wait "$D" 2>/dev/null
+echo "# $NAME: kill -9 with --no-guard leaves: $(cat "$STATE") ($NOGUARD_NOTE)"
+check "$NAME: kill -9 with --no-guard leaves the last command applied (amplifier on): the guard is what resets it" \
+  '[ "$(field amp)" = 1 ]'
+
+device_faults
