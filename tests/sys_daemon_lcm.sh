@@ -118,6 +118,10 @@ fi
 if [ -n "$RELAY" ]; then kill -TERM "$RELAY" 2>/dev/null; wait "$RELAY"; relay_rc=$?; fi
 kill -TERM "$SIM" 2>/dev/null
 wait "$SIM"; sim_rc=$?
+if [ "$MODE" = run ]; then  # the rig's line (reset, homing, loop timing), then the final line again
+  grep "^gaintune-rig: rig " "$OUT/sim.out" | tail -1 | sed 's/^gaintune-rig: //'
+  tail -n 1 "$OUT/gaintuned.out"
+fi
 [ -n "$MON" ] && { kill -TERM "$MON" 2>/dev/null; wait "$MON" 2>/dev/null; }
 
 check "gaintuned exit status 0 (got $rc)" '[ "$rc" -eq 0 ]'

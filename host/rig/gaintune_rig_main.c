@@ -26,10 +26,10 @@ static void summary(const rig_args *a, const rig_loop *lp, const link_t *l)
     const rig_rt_stats *t = rig_loop_timing(lp);
     (void)l;
     fprintf(stderr,
-            "gaintune-rig: rig %s reset=%s homings=%u teleports=%u homing_s_mean=%.3f "
+            "gaintune-rig: rig %s reset=%s homings=%u swingups=%u teleports=%u homing_s_mean=%.3f "
             "homing_s_max=%.3f ticks=%llu timed=%llu overruns=%llu latency_us_p50=%.0f "
             "latency_us_p99=%.0f latency_us_max=%.1f\n",
-            a->device, a->loop.teleport ? "teleport" : "physical", n->homings, n->teleports,
+            a->device, a->loop.teleport ? "teleport" : "physical", n->homings, n->swingups, n->teleports,
             n->homings ? n->homing_s_total / n->homings : 0.0, n->homing_s_max,
             (unsigned long long)n->ticks, (unsigned long long)t->ticks,
             (unsigned long long)t->overruns, rig_rt_quantile_us(t, 0.5),

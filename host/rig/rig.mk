@@ -10,3 +10,11 @@ $(RIG_BIN): $(RIG_SRCS:%.c=$(OBJ)/%.o) $(LIB_DAEMON) $(LIB_IO) $(LIB_LINK) $(LIB
 	@mkdir -p $(dir $@)
 	$(CXX) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) $(INIH_LIBS) -ldl -lpthread -lm -o $@
 ALL_TARGETS += $(RIG_BIN)
+
+# `make bench`: the loop's wake-up latency and overruns on sim:furuta at 250 Hz and 1 kHz, 60 s
+# each (host/rig/bench_loop.sh; BENCH_RIG_S=N for another length).
+BENCH_RIG_S ?= 60
+.PHONY: bench-rig
+bench-rig: $(RIG_BIN)
+	@host/rig/bench_loop.sh $(BENCH_RIG_S) $(BIN)
+BENCH_TARGETS += bench-rig

@@ -56,6 +56,7 @@ typedef struct rig_loop_counters {
     uint64_t ticks;
     uint32_t homings;         /* episodes and experiments that homed */
     uint32_t teleports;
+    uint32_t swingups;        /* homings that swung the pendulum up from below */
     double homing_s_total;    /* wall-clock time spent homing */
     double homing_s_max;
     uint64_t send_errors;
