@@ -29,7 +29,6 @@ struct rig_loop {
     int homing_open;
     uint64_t tick_t0_ns;
     uint64_t woke_ns;          /* when this tick's sample was read */
-    uint8_t buf[1 + LINK_PAYLOAD_MAX];
 };
 
 static uint64_t now_us(const rig_loop *lp) { return (rig_rt_now_ns() - lp->t0_ns) / 1000u; }
@@ -153,13 +152,6 @@ static void forward_link_errors(rig_loop *lp)
         (void)fwi_ctrl_link_error(&lp->ctrl, FWI_E_OVERSIZE);
 }
 
-static int deliver(rig_loop *lp, int type, const uint8_t *payload, size_t len)
-{
-    lp->buf[0] = (uint8_t)type;
-    memcpy(lp->buf + 1, payload, len);
-    return fwi_ctrl_on_message(&lp->ctrl, lp->buf, len + 1, now_us(lp));
-}
-
 /* 0, or -1 when the link failed. */
 static int poll_link(rig_loop *lp)
 {
@@ -169,7 +161,8 @@ static int poll_link(rig_loop *lp)
         if (rc < 0) return -1;
         if (rc == 0) return 0;
         /* rejections and foreign messages are answered and counted by the controller */
-        (void)deliver(lp, lp->m.type, lp->m.payload, lp->m.len);
+        (void)fwi_ctrl_on_message(&lp->ctrl, (uint8_t)lp->m.type, lp->m.payload, lp->m.len,
+                                  now_us(lp));
     }
 }
 
