@@ -21,7 +21,7 @@ session() {
   fi
   local records=0
   [ -s "$log" ] || records=1
-  "$BIN/gaintune-rig" --device sim:furuta $SIM_FLAGS --link "$rig_url" --realtime > "$OUT/$name.sim.out" 2>&1 &
+  "$BIN/gaintune-rig" --device sim:furuta --homing teleport $SIM_FLAGS --link "$rig_url" --realtime > "$OUT/$name.sim.out" 2>&1 &
   local sim=$!
   sleep 0.3  # the rig creates the pty / listening socket first
   timeout 150 "$BIN/gaintuned" --config "$cfg" > "$OUT/$name.out" 2> "$OUT/$name.err"

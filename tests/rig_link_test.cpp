@@ -36,7 +36,7 @@ struct child {
         g_child = fork();
         if (g_child == 0) {
             const std::string dev = std::string("sim:") + system;
-            execl(g_bin.c_str(), g_bin.c_str(), "--device", dev.c_str(), "--link", url.c_str(),
+            execl(g_bin.c_str(), g_bin.c_str(), "--device", dev.c_str(), "--homing", "teleport", "--link", url.c_str(),
                   "--duration", "60", (char *)nullptr);
             _exit(127);
         }

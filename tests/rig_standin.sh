@@ -29,8 +29,12 @@ start_rig() {  # name, extra args: the rig on $OUT/name.pty in the background (R
   for _ in $(seq 50); do [ -e "$OUT/$name.pty" ] && break; sleep 0.1; done
 }
 field() { sed -n "s/.*$1=\([^ ]*\).*/\1/p" "$STATE"; }
-wait_amp() {  # until the device's amplifier is $1 (at most $2 tenths of a second)
-  for _ in $(seq "$2"); do [ "$(field amp)" = "$1" ] && return 0; sleep 0.1; done; return 1
+wait_amp() {  # until the amplifier is $1 in an episode (LEDs: homing yellow, running blue,
+              # exciting magenta), at most $2 tenths of a second
+  for _ in $(seq "$2"); do
+    case "$(field leds)" in 1.00,1.00,0.00|0.00,0.00,1.00|1.00,0.00,1.00) [ "$(field amp)" = "$1" ] && return 0;; esac
+    sleep 0.1
+  done; return 1
 }
 control_pid() { sed -n 's/.*control pid \([0-9]*\).*/\1/p' "$OUT/$1.rig"; }
 left_safe() { [ "$(field amp)" = 0 ] && [ "$(field volts)" = 0.0000 ]; }
@@ -69,20 +73,21 @@ for f in amp_fault stall_error stall_detected; do
     'grep -q " 1 aborted" "$OUT/$f.rig"'
 done
 
-# 3. the link goes silent mid-episode: the controller's watchdog stops it (SAFE: amplifier off)
+# 3. the link goes silent mid-episode: the controller's watchdog aborts it and falls back to
+# its safe controller (SAFE: the LEDs red; the disk's position gain towards 0)
 host_cfg silent
 rm -f "$STATE"
 start_rig silent
 "$BIN/gaintuned" --config "$OUT/silent.ini" > "$OUT/silent.out" 2> "$OUT/silent.err" &
 D=$!  # gaintuned itself (not under timeout): SIGSTOP must reach it
-wait_amp 1 100; amp_before=$(field amp)
+wait_amp 1 100; leds_before=$(field leds)
 kill -STOP "$D"
 sleep 1.5
-amp_silent=$(field amp); volts_silent=$(field volts)
+leds_silent=$(field leds)
 kill -CONT "$D"; kill -TERM "$D"; wait "$D" 2>/dev/null
 kill -TERM "$RIG"; wait "$RIG"; rig_rc=$?
-check "$NAME: link silent mid-episode: the watchdog left 0 V, amplifier off (amp $amp_before -> $amp_silent, $volts_silent V)" \
-  '[ "$amp_before" = 1 ] && [ "$amp_silent" = 0 ] && [ "$volts_silent" = 0.0000 ] && [ "$rig_rc" -eq 0 ]'
+check "$NAME: link silent mid-episode: the watchdog aborted it and the rig is in SAFE (LEDs $leds_before -> $leds_silent), then stopped cleanly" \
+  '[ "$leds_before" != 1.00,0.00,0.00 ] && [ "$leds_silent" = 1.00,0.00,0.00 ] && grep -q " 1 aborted" "$OUT/silent.rig" && [ "$rig_rc" -eq 0 ] && left_safe'
 
 # 4. kill -9 of the control process mid-episode: the guard resets the device
 host_cfg kill9

@@ -39,7 +39,7 @@ chmod 644 "$OUT/rig.key"
 msg=$("$BIN/gaintuned" --config "$OUT/perms.ini" 2>&1 >/dev/null); rc=$?
 check "gaintuned refuses a world-readable key file, naming it (exit $rc)" \
   '[ "$rc" -ne 0 ] && [[ "$msg" == *"key_file $OUT/rig.key is readable or writable by group or others (mode 0644)"* ]]'
-msg=$("$BIN/gaintune-rig" --device sim:furuta --link "lcm://$URL" --key-file "$OUT/rig.key" 2>&1); rc=$?
+msg=$("$BIN/gaintune-rig" --device sim:furuta --homing teleport --link "lcm://$URL" --key-file "$OUT/rig.key" 2>&1); rc=$?
 check "gaintune-rig refuses it too (exit $rc)" '[ "$rc" -ne 0 ] && [[ "$msg" == *"--key-file $OUT/rig.key"*"0644"* ]]'
 chmod 600 "$OUT/rig.key"
 
@@ -51,19 +51,19 @@ set -u
 ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
 # 1. a signed session, recorded
 lcm-logger --lcm-url='$URL' -q -f '$OUT/session.lcm' > /dev/null 2>&1 & lg=\$!
-'$BIN/gaintune-rig' --device sim:furuta --link 'lcm://$URL' --key-file '$OUT/rig.key' > '$OUT/lcm.sim' 2>&1 & sim=\$!
+'$BIN/gaintune-rig' --device sim:furuta --homing teleport --link 'lcm://$URL' --key-file '$OUT/rig.key' > '$OUT/lcm.sim' 2>&1 & sim=\$!
 sleep 0.3
 timeout 120 '$BIN/gaintuned' --config '$OUT/lcm.ini' > '$OUT/lcm.out' 2> '$OUT/lcm.err'; echo \$? > '$OUT/lcm.rc'
 kill -TERM \$sim; wait \$sim; sleep 0.2; kill -INT \$lg; wait \$lg
 # 2. the recording replayed onto a freshly started rig (no host)
-'$BIN/gaintune-rig' --device sim:furuta --link 'lcm://$URL' --key-file '$OUT/rig.key' > '$OUT/replay.sim' 2>&1 & sim=\$!
+'$BIN/gaintune-rig' --device sim:furuta --homing teleport --link 'lcm://$URL' --key-file '$OUT/rig.key' > '$OUT/replay.sim' 2>&1 & sim=\$!
 sleep 0.3
 lcm-logplayer -s 4 --lcm-url='$URL' '$OUT/session.lcm' > /dev/null 2>&1
 sleep 0.3; kill -TERM \$sim; wait \$sim
 # 3. a live session (real time: ~1 s per episode) while the recording is replayed and
 #    forgeries are sent, both once the daemon has its link open (1 s after its start; its set-up
 #    takes ~0.3 s, the session ~5 s)
-'$BIN/gaintune-rig' --device sim:furuta --link 'lcm://$URL' --key-file '$OUT/rig.key' --realtime > '$OUT/live.sim' 2>&1 & sim=\$!
+'$BIN/gaintune-rig' --device sim:furuta --homing teleport --link 'lcm://$URL' --key-file '$OUT/rig.key' --realtime > '$OUT/live.sim' 2>&1 & sim=\$!
 sleep 0.3
 timeout 120 '$BIN/gaintuned' --config '$OUT/live.ini' > '$OUT/live.out' 2> '$OUT/live.err' & dm=\$!
 sleep 1
@@ -110,7 +110,7 @@ fi
 
 # --- serial: a signed session, then one through a bit-flipping relay ---
 mkcfg serial "serial://$OUT/rig.pty?baud=115200"
-"$BIN/gaintune-rig" --device sim:furuta --link "pty://$OUT/rig.pty" --realtime --state-decimation 10 \
+"$BIN/gaintune-rig" --device sim:furuta --homing teleport --link "pty://$OUT/rig.pty" --realtime --state-decimation 10 \
   --key-file "$OUT/rig.key" > "$OUT/serial.sim" 2>&1 & sim=$!
 sleep 0.3
 timeout 150 "$BIN/gaintuned" --config "$OUT/serial.ini" > "$OUT/serial.out" 2> "$OUT/serial.err"; rc=$?
@@ -119,7 +119,7 @@ check "serial: a signed session completes $EVALS evaluations (exit $rc)" '[ "$rc
 check "serial: nothing refused on either side" \
   'tail -1 "$OUT/serial.sim" | grep -q "0 crc, 0 framing, 0 oversize, 0 fingerprint, 0 foreign, 0 auth, 0 stale" && grep -q "refused 0 unsigned, 0 bad tag, 0 other session, 0 stale" "$OUT/serial.err"'
 mkcfg flaky "serial://$OUT/host.pty?baud=115200" -e "s#^retries = .*#retries = 10#" -e "s#^ack_timeout_ms = .*#ack_timeout_ms = 400#"
-"$BIN/gaintune-rig" --device sim:furuta --link "pty://$OUT/rig2.pty" --realtime --state-decimation 10 \
+"$BIN/gaintune-rig" --device sim:furuta --homing teleport --link "pty://$OUT/rig2.pty" --realtime --state-decimation 10 \
   --key-file "$OUT/rig.key" > "$OUT/flaky.sim" 2>&1 & sim=$!
 sleep 0.3
 "$BIN/gaintune-relay" --from "pty://$OUT/host.pty" --to "serial://$OUT/rig2.pty?baud=115200" \

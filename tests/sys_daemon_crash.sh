@@ -43,7 +43,7 @@ if [ -n "$REC_FLAGS" ]; then
   "$BIN/gaintune-sim" --system furuta $REC_FLAGS --record "$OUT/sysid.lcm" > "$OUT/record.out" 2>&1
   check "diagnostic: system-ID log recorded beforehand ($REC_FLAGS)" '[ -s "$OUT/sysid.lcm" ]'
 fi
-"$BIN/gaintune-rig" --device sim:furuta $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
+"$BIN/gaintune-rig" --device sim:furuta --homing teleport $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
 SIM=$!
 for _ in $(seq 50); do [ -e "$OUT/rig.pty" ] && break; sleep 0.1; done
 "$BIN/gaintune-relay" --from "pty://$OUT/host.pty" --to "serial://$OUT/rig.pty?baud=115200" > "$OUT/relay.out" 2>&1 &

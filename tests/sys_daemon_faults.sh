@@ -42,7 +42,7 @@ sed -e "s#^penalty = .*#penalty = 400#" -e "s#^link = .*#link = serial://$OUT/ho
     -e "s#^ack_timeout_ms = .*#ack_timeout_ms = 400#" -e "s#^report_timeout_ms = .*#report_timeout_ms = 8000#" \
     -e "s#^retries = .*#retries = 6#" configs/furuta_lcm.ini > "$CFG"
 
-"$BIN/gaintune-rig" --device sim:furuta $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
+"$BIN/gaintune-rig" --device sim:furuta --homing teleport $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
 SIM=$!
 for _ in $(seq 50); do [ -e "$OUT/rig.pty" ] && break; sleep 0.1; done
 "$BIN/gaintune-relay" --from "pty://$OUT/host.pty" --to "serial://$OUT/rig.pty?baud=115200" \

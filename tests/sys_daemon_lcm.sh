@@ -82,18 +82,21 @@ if [ "$MODE" = run ] && [ -n "${JLQR:-}" ]; then  # same horizon as the task onl
 fi
 
 # 2. the rig, 3. the tuner
+# make run homes physically as on hardware (the pendulum starts hanging: swing-up, catch, arm
+# to x0, hold between episodes); the test teleports, for speed and bit-exact episodes
+RIG_HOMING="--homing teleport"; [ "$MODE" = run ] && RIG_HOMING="--homing physical"
 RELAY=""
 if [ -n "${GT_RUN_RELAY:-}" ]; then
   # Optional: the rig behind a fault-free gaintune-relay, the simulator on a pty (the serial
   # path a real Qube with a USB-serial controller takes), bridged onto LCM.
-  "$BIN/gaintune-rig" --device sim:furuta $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
+  "$BIN/gaintune-rig" --device sim:furuta $RIG_HOMING $SIM_FLAGS --link "pty://$OUT/rig.pty" --realtime > "$OUT/sim.out" 2>&1 &
   SIM=$!
   for _ in $(seq 50); do [ -e "$OUT/rig.pty" ] && break; sleep 0.1; done
   "$BIN/gaintune-relay" --from "lcm://$URL" --to "serial://$OUT/rig.pty?baud=115200" > "$OUT/relay.out" 2>&1 &
   RELAY=$!
   echo "# rig: gaintune-rig on $OUT/rig.pty behind gaintune-relay on lcm://$URL"
 else
-  "$BIN/gaintune-rig" --device sim:furuta $SIM_FLAGS --link "lcm://$URL" --realtime > "$OUT/sim.out" 2>&1 &
+  "$BIN/gaintune-rig" --device sim:furuta $RIG_HOMING $SIM_FLAGS --link "lcm://$URL" --realtime > "$OUT/sim.out" 2>&1 &
   SIM=$!
 fi
 # a monitor on the same LCM URL sees the tuner status (and lcm-spy would)

@@ -79,7 +79,7 @@ fi
 SIMS=()
 start_rig() { # $1 = rig id; the pid goes to SIM_PID (a rig still running as SIMS[$1] is stopped first)
   [ -n "${SIMS[$1]:-}" ] && { kill -TERM "${SIMS[$1]}" 2>/dev/null; wait "${SIMS[$1]}" 2>/dev/null; }
-  "$BIN/gaintune-rig" --device sim:furuta --link "lcm://$URL" --realtime --rig-id "$1" >> "$OUT/sim$1.out" 2>&1 &
+  "$BIN/gaintune-rig" --device sim:furuta --homing teleport --link "lcm://$URL" --realtime --rig-id "$1" >> "$OUT/sim$1.out" 2>&1 &
   SIM_PID=$!
   SIMS[$1]=$SIM_PID
 }
@@ -209,7 +209,7 @@ sed -i "s#^evaluations = .*#evaluations = $EVALS#" "$CFG"
 # 4. two processes claiming rig 2 (the second one started later, with its own noise seed)
 start_rig 2
 sleep 1.5
-"$BIN/gaintune-rig" --device sim:furuta --seed 9 --link "lcm://$URL" --realtime --rig-id 2 >> "$OUT/sim2b.out" 2>&1 &
+"$BIN/gaintune-rig" --device sim:furuta --homing teleport --seed 9 --link "lcm://$URL" --realtime --rig-id 2 >> "$OUT/sim2b.out" 2>&1 &
 SIMS[9]=$!
 rm -f "$JOURNAL"
 timeout 60 "$BIN/gaintuned" --config "$CFG" > "$OUT/d4.out" 2> "$OUT/d4.err"; rc=$?
@@ -224,7 +224,7 @@ for r in 1 2 3; do (umask 077; head -c 32 /dev/urandom | od -An -tx1 | tr -d ' \
 sed -i "s#^rig_ids = .*#rig_ids = 1,2,3\nkey_dir = $KEYS#" "$CFG"
 start_keyed_rig() { # $1 = rig id, $2 = its key file
   [ -n "${SIMS[$1]:-}" ] && { kill -TERM "${SIMS[$1]}" 2>/dev/null; wait "${SIMS[$1]}" 2>/dev/null; }
-  "$BIN/gaintune-rig" --device sim:furuta --link "lcm://$URL" --realtime --rig-id "$1" --key-file "$2" >> "$OUT/sim$1.out" 2>&1 &
+  "$BIN/gaintune-rig" --device sim:furuta --homing teleport --link "lcm://$URL" --realtime --rig-id "$1" --key-file "$2" >> "$OUT/sim$1.out" 2>&1 &
   SIMS[$1]=$!
 }
 for r in 1 2 3; do start_keyed_rig "$r" "$KEYS/rig$r.key"; done
@@ -259,9 +259,9 @@ check "signed: one key_file for several rig_ids is refused, pointing at key_dir 
 sed -i "/^key_file = /d" "$CFG"
 
 # 6. rigs on different links: rig 1 on LCM, rig 2 on a pty serial link ([rig] rig_links)
-"$BIN/gaintune-rig" --device sim:furuta --link "lcm://$URL" --realtime --rig-id 1 >> "$OUT/sim1.out" 2>&1 &
+"$BIN/gaintune-rig" --device sim:furuta --homing teleport --link "lcm://$URL" --realtime --rig-id 1 >> "$OUT/sim1.out" 2>&1 &
 SIMS[1]=$!
-"$BIN/gaintune-rig" --device sim:furuta --link "pty://$OUT/rig2.pty" --realtime --rig-id 2 >> "$OUT/sim2.out" 2>&1 &
+"$BIN/gaintune-rig" --device sim:furuta --homing teleport --link "pty://$OUT/rig2.pty" --realtime --rig-id 2 >> "$OUT/sim2.out" 2>&1 &
 SIMS[2]=$!
 sleep 0.3 # the rig creates the pty first
 sed -i -e "s#^rig_ids = .*#rig_ids = 1,2\nrig_links = lcm://$URL serial://$OUT/rig2.pty?baud=115200#" "$CFG"
@@ -279,7 +279,7 @@ dp=$!
 sleep 2.5
 kill -9 "${SIMS[2]}"; wait "${SIMS[2]}" 2>/dev/null
 sleep 2
-"$BIN/gaintune-rig" --device sim:furuta --link "pty://$OUT/rig2.pty" --realtime --rig-id 2 >> "$OUT/sim2.out" 2>&1 &
+"$BIN/gaintune-rig" --device sim:furuta --homing teleport --link "pty://$OUT/rig2.pty" --realtime --rig-id 2 >> "$OUT/sim2.out" 2>&1 &
 SIMS[2]=$!
 wait "$dp"; rc=$?
 check "two links, the serial rig killed -9: the session completes on LCM (exit $rc), every evaluation once" \

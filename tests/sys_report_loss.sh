@@ -35,7 +35,7 @@ sed -e "s#^link = .*#link = lcm://$URL#" -e "s#^log = .*#log = $OUT/sysid.lcm#" 
     -e "s#^horizon = .*#horizon = ${GT_LOSS_HORIZON:-1250}#" -e "s#^retries = .*#retries = 0#" "${KEYCFG[@]}" \
     -e "s#^enabled = true#enabled = false#" configs/furuta_lcm.ini > "$OUT/cfg.ini"
 unshare -n sh -c "ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
-  '$BIN/gaintune-rig' --device sim:furuta --link 'lcm://$URL' --report-repeat-ms $REPEAT --heartbeat-timeout-ms 5000 $KEYARG > '$OUT/sim.out' 2>&1 &
+  '$BIN/gaintune-rig' --device sim:furuta --homing teleport --link 'lcm://$URL' --report-repeat-ms $REPEAT --heartbeat-timeout-ms 5000 $KEYARG > '$OUT/sim.out' 2>&1 &
   sim=\$!; sleep 0.3
   timeout 900 '$BIN/gaintuned' --config '$OUT/cfg.ini' > '$OUT/d.out' 2> '$OUT/d.err'; echo \$? > '$OUT/rc'
   kill -TERM \$sim; wait \$sim"

@@ -20,7 +20,7 @@ sed -e "s#^link = .*#link = lcm://$URL#" -e "s#^log = .*#log = $OUT/sysid.lcm#" 
     -e "s#^enabled = true#enabled = false#" configs/furuta_lcm.ini > "$OUT/cfg.ini"
 unshare -n sh -c "ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
   t0=\$(date +%s.%N)
-  '$BIN/gaintune-rig' --device sim:furuta --link 'lcm://$URL' --duration 3 > '$OUT/sim.out' 2>&1 &
+  '$BIN/gaintune-rig' --device sim:furuta --homing teleport --link 'lcm://$URL' --duration 3 > '$OUT/sim.out' 2>&1 &
   s=\$!
   timeout 60 '$BIN/gaintuned' --config '$OUT/cfg.ini' > /dev/null 2>&1 & d=\$!
   wait \$s; echo \$? > '$OUT/rc'

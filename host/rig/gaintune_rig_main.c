@@ -27,12 +27,12 @@ static void summary(const rig_args *a, const rig_loop *lp, const link_t *l)
     (void)l;
     fprintf(stderr,
             "gaintune-rig: rig %s reset=%s homings=%u swingups=%u teleports=%u homing_s_mean=%.3f "
-            "homing_s_max=%.3f ticks=%llu timed=%llu overruns=%llu latency_us_p50=%.0f "
+            "homing_s_max=%.3f ticks=%llu timed=%llu overruns=%llu tx_dropped=%llu latency_us_p50=%.0f "
             "latency_us_p99=%.0f latency_us_max=%.1f\n",
             a->device, a->loop.teleport ? "teleport" : "physical", n->homings, n->swingups, n->teleports,
             n->homings ? n->homing_s_total / n->homings : 0.0, n->homing_s_max,
             (unsigned long long)n->ticks, (unsigned long long)t->ticks,
-            (unsigned long long)t->overruns, rig_rt_quantile_us(t, 0.5),
+            (unsigned long long)t->overruns, (unsigned long long)n->tx_dropped, rig_rt_quantile_us(t, 0.5),
             rig_rt_quantile_us(t, 0.99), (double)t->max_ns / 1e3);
     fprintf(stderr,
             "gaintune-rig: stopped: %u accepted, %u rejected, %u completed, %u aborted, "

@@ -27,9 +27,12 @@ const char rig_args_usage[] =
     "  --key-file KEY              signed sessions (hex, mode 600)\n"
     "  --duration SECONDS          wall-clock time; the episode in progress is finished first\n"
     "  --rate HZ                   control rate (default: the task's)\n"
-    "  --homing teleport|physical  sim: teleport the plant to x0 (default) or let the\n"
-    "                              controller home it; real devices home physically\n"
-    "  --start upright|hanging     sim: where the plant starts (default upright)\n"
+    "  --homing physical|teleport  sim: the controller homes the plant as on hardware (default:\n"
+    "                              swing-up for the Furuta, a position loop for the disk, held\n"
+    "                              between episodes), or teleport it to x0 (bit-exact rollouts);\n"
+    "                              real devices home physically\n"
+    "  --start upright|hanging     sim: where the plant starts (default: hanging for a physical\n"
+    "                              Furuta, else upright)\n"
     "  --realtime                  sim: every tick at wall-clock rate (default: episodes as\n"
     "                              fast as possible, idle ticks at wall-clock rate)\n"
     "  --seed S --noise SCALE --no-quantize --velocity-filter-hz F --arm-tach   (sim, estimator)\n"
@@ -85,6 +88,7 @@ typedef struct file_cfg {
     char gain[512];
     char plant[16];
     char library[256];
+    int has_kind, has_swing_u;
 } file_cfg;
 
 /* inih handler: 1 = taken, 0 = error (err says which key and why; inih adds the line). */
@@ -134,6 +138,28 @@ static int on_key(void *user, const char *sec, const char *key, const char *val)
             if (!(list[i] > 0)) BAD("[homing] tolerance entry %d must be > 0", i + 1);
             c->homing_tol[i] = list[i];
         }
+    } else if (IS("homing", "kind")) {
+        if (!strcmp(val, "none")) c->home.kind = FWI_HOME_NONE;
+        else if (!strcmp(val, "position")) c->home.kind = FWI_HOME_POSITION;
+        else if (!strcmp(val, "swingup")) c->home.kind = FWI_HOME_SWINGUP;
+        else BAD("[homing] kind needs none, position or swingup, got '%s'", val);
+        f->has_kind = 1;
+    } else if (IS("homing", "hold")) {
+        if (strcmp(val, "true") && strcmp(val, "false")) BAD("[homing] hold needs true or false, got '%s'", val);
+        c->home.hold = !strcmp(val, "true");
+    } else if (IS("homing", "swing_u_max")) {
+        if (!parse_double(val, &d) || d <= 0 || d > 15) BAD("[homing] swing_u_max needs (0, 15] V, got '%s'", val);
+        c->home.swing_u_max = d;
+        f->has_swing_u = 1;
+    } else if (IS("homing", "swing_gain")) {
+        if (!parse_double(val, &d) || d <= 0) BAD("[homing] swing_gain needs > 0, got '%s'", val);
+        c->home.swing_gain = d;
+    } else if (IS("homing", "catch_deg")) {
+        if (!parse_double(val, &d) || d <= 0 || d >= 90) BAD("[homing] catch_deg needs (0, 90), got '%s'", val);
+        c->home.catch_angle = d * M_PI / 180;
+    } else if (IS("homing", "arm_ramp")) {
+        if (!parse_double(val, &d) || d < 0) BAD("[homing] arm_ramp needs >= 0 rad/s, got '%s'", val);
+        c->home.ramp_rate[0] = d;
     } else if (IS("homing", "settle_ticks")) {
         if (!parse_u64(val, &u) || u < 1 || u > 100000) BAD("[homing] settle_ticks needs 1..100000, got '%s'", val);
         c->homing_settle_ticks = (uint32_t)u;
@@ -210,6 +236,28 @@ static int task_config(const sim_task *t, rig_args *a, char *err)
     }
     c->has_safe = 1;
     c->k_abs_max = fmax(FWI_CTRL_DEFAULT_K_ABS_MAX, 100 * kmax);
+    /* physical homing (unused when sim: teleports): the Furuta swings up from hanging, catches
+       with the balance gain, ramps the arm to x0 and settles; the disk is a position loop; both
+       hold between episodes. The values of sim_rig's physical homing (sim/sim_rig.h). */
+    fwi_home_config_default(&c->home);
+    c->home.hold = 1;
+    c->homing_timeout_us = RIG_ARGS_DEFAULT_HOMING_TIMEOUT_US;
+    if (!strcmp(t->name, "furuta")) {
+        c->home.kind = FWI_HOME_SWINGUP;
+        c->home.angle = 1;
+        c->home.rate = 3;
+        c->home.omega0 = FWI_HOME_DEFAULT_OMEGA0;
+        c->home.swing_u_max = t->u_max[0];
+        c->home.ramp_rate[0] = RIG_ARGS_DEFAULT_ARM_RAMP;
+        c->homing_tol[0] = c->homing_tol[1] = 2.0 * M_PI / 180;
+        c->homing_tol[2] = c->homing_tol[3] = 0.5;
+        c->homing_settle_ticks = 25;
+    } else if (!strcmp(t->name, "disk")) {
+        c->home.kind = FWI_HOME_POSITION;
+    } else {
+        c->home.kind = FWI_HOME_NONE;  /* cartpole, quadcopter: teleport only */
+        c->home.hold = 0;
+    }
     return 0;
 }
 
@@ -335,6 +383,7 @@ int rig_args_parse(int argc, char **argv, rig_args *a, char *err)
             c->u_min[0] = -f.u_max;
             c->u_max[0] = f.u_max;
         }
+        if (f.has_u_max && !f.has_swing_u) c->home.swing_u_max = f.u_max;
         if (f.gain[0]) {
             double K[FWI_MAX_NU * FWI_MAX_NX];
             int rows = 0, cols = 0;
@@ -361,13 +410,16 @@ int rig_args_parse(int argc, char **argv, rig_args *a, char *err)
 
     if (homing && strcmp(homing, "teleport") && strcmp(homing, "physical"))
         FAIL("--homing needs teleport or physical, got '%s'", homing);
-    a->loop.teleport = sim ? !(homing && !strcmp(homing, "physical")) : 0;
+    a->loop.teleport = sim && homing && !strcmp(homing, "teleport");
+    if (sim && !a->loop.teleport && c->home.kind == FWI_HOME_NONE)
+        FAIL("--homing physical: no physical homing for the %s (Qube plants only): use --homing teleport", t.name);
     if (!sim && homing && !strcmp(homing, "teleport"))
         FAIL("--homing teleport: only sim: devices can teleport; %s homes physically", a->device);
     if (start && strcmp(start, "upright") && strcmp(start, "hanging"))
         FAIL("--start needs upright or hanging, got '%s'", start);
     if (start && !sim) FAIL("--start is for sim: devices (a real plant starts where it is)");
-    if (start) a->dev.sim_start = start;
+    /* a simulated plant homed physically starts where a real one does: the Furuta hanging */
+    a->dev.sim_start = start ? start : (sim && !a->loop.teleport && !strcmp(t.name, "furuta")) ? "hanging" : "upright";
     if (realtime && !sim) FAIL("--realtime is for sim: devices (real devices always run in real time)");
     a->loop.realtime = realtime;
     a->loop.duration_s = duration;

@@ -18,6 +18,8 @@ extern "C" {
 #endif
 
 #define RIG_ARGS_ERR_CAP 512
+#define RIG_ARGS_DEFAULT_HOMING_TIMEOUT_US 20000000u /* 20 s: a swing-up, catch and arm ramp */
+#define RIG_ARGS_DEFAULT_ARM_RAMP 1.0                /* rad/s: the Furuta arm reference to x0 */
 
 typedef struct rig_args {
     const char *device;        /* --device URL */

@@ -1,6 +1,8 @@
 /* rig_loop: see rig_loop.h. */
 #include "rig/rig_loop.h"
 
+#include "rig/rig_tx.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,6 +12,7 @@ struct rig_loop {
     rig_loop_settings s;
     rig_dev *dev;
     link_t *link;
+    rig_tx *tx;
     fwi_ctrl ctrl;
     fwi_est est;
     int use_est;
@@ -49,11 +52,7 @@ const char *rig_loop_fault_name(uint32_t status)
 static int on_send(void *user, uint8_t type, const uint8_t *payload, size_t len)
 {
     rig_loop *lp = user;
-    if (link_send(lp->link, type, payload, len) != GT_OK) {
-        lp->n.send_errors++;
-        return -1;
-    }
-    return 0;
+    return rig_tx_put(lp->tx, type, payload, len);
 }
 
 static void take_raw(rig_loop *lp)
@@ -64,9 +63,9 @@ static void take_raw(rig_loop *lp)
     lp->raw.status = (int32_t)lp->in.status;
 }
 
-/* The controller's reset hook: teleport the simulated plant to x0, re-read it and re-anchor
+/* The controller's teleport hook: put the simulated plant to x0, re-read it and re-anchor
  * the estimator there (rates = x0's), as the in-process simulated rig does. */
-static int on_reset(void *user, const double *x0, int n_x)
+static int on_teleport(void *user, const double *x0, int n_x)
 {
     rig_loop *lp = user;
     if (lp->dev->ops->teleport(lp->dev, x0, n_x, fwi_ctrl_active_seq(&lp->ctrl), lp->err) != 0 ||
@@ -124,7 +123,7 @@ rig_loop *rig_loop_create(const rig_loop_settings *s, rig_dev *dev, link_t *l, c
     }
     fwi_ctrl_io io;
     io.send = on_send;
-    io.reset_state = s->teleport ? on_reset : NULL;
+    io.teleport = s->teleport ? on_teleport : NULL;
     io.user = lp;
     lp->t0_ns = rig_rt_now_ns();
     lp->dt_ns = (uint64_t)llround(s->ctrl.dt * 1e9);
@@ -137,6 +136,14 @@ rig_loop *rig_loop_create(const rig_loop_settings *s, rig_dev *dev, link_t *l, c
     }
     lp->last_mode = fwi_ctrl_mode(&lp->ctrl);
     rig_rt_stats_reset(&lp->timing);
+    /* a paced loop hands its messages to a sender thread; a simulated device running faster
+       than real time sends them itself, in step with the plant */
+    lp->tx = rig_tx_create(l, !(dev->info.simulated && !s->realtime));
+    if (!lp->tx) {
+        rig_dev_err(err, "cannot start the sender thread");
+        free(lp);
+        return NULL;
+    }
     return lp;
 }
 
@@ -152,8 +159,18 @@ static void forward_link_errors(rig_loop *lp)
         (void)fwi_ctrl_link_error(&lp->ctrl, FWI_E_OVERSIZE);
 }
 
+static int poll_locked(rig_loop *lp);
+
 /* 0, or -1 when the link failed. */
 static int poll_link(rig_loop *lp)
+{
+    if (!rig_tx_try_lock(lp->tx)) return 0;  /* the sender has the link: next tick */
+    const int rc = poll_locked(lp);
+    rig_tx_unlock(lp->tx);
+    return rc;
+}
+
+static int poll_locked(rig_loop *lp)
 {
     for (;;) {
         const int rc = link_recv(lp->link, &lp->m, 0);
@@ -222,7 +239,11 @@ static int tick(rig_loop *lp)
     }
     rig_dev_out o;
     memset(&o, 0, sizeof o);
-    o.amp_enable = is_busy(mode) && !fault;
+    /* the amplifier is on while the controller actuates: homing, running, exciting, and the
+       hold between episodes or the safe controller (the controller's output is then non-zero) */
+    int actuating = is_busy(mode);
+    for (int i = 0; i < lp->s.ctrl.n_u; i++) actuating |= u[i] != 0.0;
+    o.amp_enable = actuating && !fault;
     o.volts = o.amp_enable ? u[0] : 0.0;
     led_of(mode, o.led);
     if (lp->dev->ops->write(lp->dev, &o, lp->err) != 0) return RIG_EXIT_DEVICE;
@@ -241,6 +262,7 @@ static int tick(rig_loop *lp)
         if (h > lp->n.homing_s_max) lp->n.homing_s_max = h;
         lp->homing_open = 0;
     }
+    lp->n.swingups = fwi_ctrl_home_stats(&lp->ctrl)->n_swingups;
     lp->last_mode = mode;
     lp->n.ticks++;
     if (fault) {
@@ -301,6 +323,8 @@ rig_exit rig_loop_run(rig_loop *lp, volatile sig_atomic_t *stop)
         }
     }
     safe_out(lp);
+    lp->n.send_errors = rig_tx_send_errors(lp->tx);
+    lp->n.tx_dropped = rig_tx_dropped(lp->tx);
     return ex;
 }
 
@@ -309,4 +333,9 @@ const rig_rt_stats *rig_loop_timing(const rig_loop *lp) { return &lp->timing; }
 const rig_loop_counters *rig_loop_get_counters(const rig_loop *lp) { return &lp->n; }
 const fwi_ctrl *rig_loop_ctrl(const rig_loop *lp) { return &lp->ctrl; }
 
-void rig_loop_destroy(rig_loop *lp) { free(lp); }
+void rig_loop_destroy(rig_loop *lp)
+{
+    if (!lp) return;
+    rig_tx_destroy(lp->tx, 500);
+    free(lp);
+}

@@ -12,10 +12,12 @@
  *      gives one); any status bit set (amplifier fault, stall detected, stall error) makes x
  *      non-finite, so the controller aborts an episode in progress with its report, and the loop
  *      then stops with RIG_EXIT_FAULT naming the bit;
- *   4. u = fwi_ctrl_step_raw(x, raw counts); write u with the amplifier enabled only in HOMING,
- *      RUNNING and EXCITING (0 V and amplifier off otherwise), the LEDs showing the mode.
- * Homing: with teleport (simulated devices only) the controller's reset hook teleports the
- * plant to x0 and re-anchors the estimator; otherwise the controller homes the plant itself.
+ *   4. u = fwi_ctrl_step_raw(x, raw counts); write u with the amplifier enabled while the
+ *      controller actuates (HOMING, RUNNING, EXCITING, and a non-zero hold or safe output in
+ *      IDLE/SAFE; else 0 V, amplifier off), the LEDs showing the mode.
+ * Homing: with teleport (simulated devices only) the controller's teleport hook puts the plant
+ * at x0 and re-anchors the estimator; otherwise the controller homes the plant itself
+ * (fwi_home.h: swing-up, position loop, hold between episodes).
  * Every exit path leaves the device safe (0 V, amplifier off, rig_dev stop).
  * Memory: create allocates the loop once; ticks allocate nothing (the link's LCM receive path
  * aside). One thread. */
@@ -60,6 +62,7 @@ typedef struct rig_loop_counters {
     double homing_s_total;    /* wall-clock time spent homing */
     double homing_s_max;
     uint64_t send_errors;
+    uint64_t tx_dropped;      /* messages dropped: the sender's ring was full */
     uint32_t fault_status;    /* RIG_DEV_S_* of the fault that stopped the loop */
 } rig_loop_counters;
 

@@ -3,9 +3,11 @@
  * and ioctl() on it takes what gaintune-rig's spidev: device sends — SPI_IOC_WR_MODE (must be
  * SPI_MODE_2), SPI_IOC_WR_BITS_PER_WORD (8), SPI_IOC_WR_MAX_SPEED_HZ (<= 1 MHz) and
  * SPI_IOC_MESSAGE(1) with one 17-byte frame — and answers from the ODE plant
- * (standin_plant.h). The plant runs in wall-clock time: each frame first advances it by the
- * time since the previous frame, holding the last motor command, so the rig's own pacing is
- * what the plant sees. A frame's write mask is honoured (motor, enable, LEDs, encoder presets);
+ * (standin_plant.h). The plant's clock is the frame count: each read frame (write mask 0,
+ * the first of the rig's two frames a tick) advances it by GT_STANDIN_DT seconds (default
+ * 0.01) holding the last motor command, as a hardware-clocked device would. A loop that stalls
+ * is seen in the rig's own overrun and latency counts, not by this plant (GT_STANDIN_DT=wall
+ * advances it by the wall-clock time between frames instead). A frame's write mask is honoured (motor, enable, LEDs, encoder presets);
  * the reply carries module id 777 (778 with GT_STANDIN_FAULT=module_id). Other paths and
  * descriptors go to the real calls. */
 #include <dlfcn.h>
@@ -93,11 +95,16 @@ static int frame(const uint8_t *tx, uint8_t *rx)
 {
     standin *s = standin_get();
     if (!s) return -1;
-    const uint64_t now = mono_ns();
-    if (g_last_ns) standin_advance(s, (double)(now - g_last_ns) * 1e-9);
-    g_last_ns = now;
     fwi_qube_cmd c;
     if (fwi_qube_unpack_cmd(tx, FWI_QUBE_FRAME_LEN, &c) != FWI_OK) return -1;
+    const char *dt = getenv("GT_STANDIN_DT");
+    if (dt && !strcmp(dt, "wall")) {
+        const uint64_t now = mono_ns();
+        if (g_last_ns) standin_advance(s, (double)(now - g_last_ns) * 1e-9);
+        g_last_ns = now;
+    } else if (c.mode == 1 && c.write_mask == 0) {
+        standin_advance(s, dt ? atof(dt) : 0.01);
+    }
     /* the reply is sampled as the command shifts in */
     fwi_qube_status st;
     memset(&st, 0, sizeof st);
