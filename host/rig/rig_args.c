@@ -247,13 +247,15 @@ static int task_config(const sim_task *t, rig_args *a, char *err)
         c->home.angle = 1;
         c->home.rate = 3;
         c->home.omega0 = FWI_HOME_DEFAULT_OMEGA0;
-        c->home.swing_u_max = t->u_max[0];
+        c->home.swing_u_max = FWI_HOME_DEFAULT_SWING_U_MAX;
         c->home.ramp_rate[0] = RIG_ARGS_DEFAULT_ARM_RAMP;
         c->homing_tol[0] = c->homing_tol[1] = 2.0 * M_PI / 180;
         c->homing_tol[2] = c->homing_tol[3] = 0.5;
         c->homing_settle_ticks = 25;
     } else if (!strcmp(t->name, "disk")) {
         c->home.kind = FWI_HOME_POSITION;
+        c->homing_tol[0] = 0.05;
+        c->homing_tol[1] = 0.5;  /* the encoder's rate at 100 Hz moves in 0.3 rad/s steps */
     } else {
         c->home.kind = FWI_HOME_NONE;  /* cartpole, quadcopter: teleport only */
         c->home.hold = 0;
@@ -383,7 +385,6 @@ int rig_args_parse(int argc, char **argv, rig_args *a, char *err)
             c->u_min[0] = -f.u_max;
             c->u_max[0] = f.u_max;
         }
-        if (f.has_u_max && !f.has_swing_u) c->home.swing_u_max = f.u_max;
         if (f.gain[0]) {
             double K[FWI_MAX_NU * FWI_MAX_NX];
             int rows = 0, cols = 0;
@@ -424,8 +425,11 @@ int rig_args_parse(int argc, char **argv, rig_args *a, char *err)
     a->loop.realtime = realtime;
     a->loop.duration_s = duration;
     a->dev.dt = c->dt;
-    a->dev.u_min = c->u_min[0];
-    a->dev.u_max = c->u_max[0];
+    /* the device clamps every command to what the controller may output: the episode's limits,
+       or the swing-up's own (larger) one */
+    const double swing = !a->loop.teleport && c->home.kind == FWI_HOME_SWINGUP ? c->home.swing_u_max : 0;
+    a->dev.u_min = fmin(c->u_min[0], -swing);
+    a->dev.u_max = fmax(c->u_max[0], swing);
     a->dev.n_enc = t.nx / 2;
     a->dev.seed = seed;
     if (a->key_file) {

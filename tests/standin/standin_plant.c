@@ -112,7 +112,7 @@ void standin_command(standin *s, double volts, int amp, const double *led)
     s->amp = amp;
     if (led) memcpy(s->led, led, sizeof s->led);
     const char *path = getenv("GT_STANDIN_STATE");
-    if (!path) return;
+    if (!path || !path[0]) return;
     char tmp[600], line[200];
     snprintf(tmp, sizeof tmp, "%.590s.tmp", path);
     const int n = snprintf(line, sizeof line, "amp=%d volts=%.4f samples=%llu leds=%.2f,%.2f,%.2f\n",
