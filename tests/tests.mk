@@ -24,7 +24,7 @@ $(BIN)/tests/$1: $(OBJ)/tests/$1.o $(TEST_LIBS_$(call test_layer,$1)) $(if $(fil
 	@mkdir -p $$(dir $$@)
 	$$(CXX) $$(LDFLAGS) $$< $(if $(filter rig_link_test,$1),$(LIB_LINK)) $(TEST_LIBS_$(call test_layer,$1)) $(TEST_EXT_$(call test_layer,$1)) $(if $(filter rig_link_test,$1),$(LCM_LIBS)) $$(CMOCKA_LIBS) -o $$@
 endef
-$(foreach t,$(notdir $(basename $(TEST_SRCS))),$(eval $(call test_rule,$t)))
+$(foreach t,$(filter-out rig_args_test,$(notdir $(basename $(TEST_SRCS)))),$(eval $(call test_rule,$t)))
 
 # tests/link_wire_test.c counts allocations across send/receive.
 $(BIN)/tests/link_wire_test: LDFLAGS += -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc
@@ -48,3 +48,9 @@ $(BIN)/tests/spidev_shim.so: $(OBJ)/pic/tests/standin/spidev_shim.o $(OBJ)/pic/t
 	@mkdir -p $(dir $@)
 	$(CXX) -shared $(LDFLAGS) -Wl,-z,defs $^ $(ODE_LIBS) -ldl -lm -o $@
 ALL_TARGETS += $(BIN)/tests/libhil_standin.so $(BIN)/tests/spidev_shim.so
+
+# gaintune-rig's arguments, configuration and loop timing (host/rig/, libgt_rig.a).
+$(BIN)/tests/rig_args_test: $(OBJ)/tests/rig_args_test.o $(RIG_DEPS)
+	@mkdir -p $(dir $@)
+	$(CXX) $(LDFLAGS) $^ $(RIG_EXT) $(CMOCKA_LIBS) -o $@
+$(OBJ)/tests/rig_args_test.o: INC := $(INC_TEST)
