@@ -30,9 +30,10 @@ endif
 BENCH_TARGETS += bench-study bench-compare
 
 # The studies' per-run pipeline (host/bench/study_pipeline.*: log → sysid, then gt_tuner's loop;
-# study_batch.*: the same on several simulated rigs)
+# study_batch.*: the same on several simulated rigs; study_optimum.*: the direct search of
+# `gaintune bench optimum`)
 # as a library, so gaintune and tests/daemon_test.c link the same code. Sees io/ and lib/.
-$(LIB_STUDY): $(OBJ)/host/bench/study_pipeline.o $(OBJ)/host/bench/study_batch.o
+$(LIB_STUDY): $(OBJ)/host/bench/study_pipeline.o $(OBJ)/host/bench/study_batch.o $(OBJ)/host/bench/study_optimum.o
 	@mkdir -p $(dir $@)
 	@rm -f $@
 	ar rcs $@ $^

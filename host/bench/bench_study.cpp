@@ -31,6 +31,11 @@
 // velocities rebuilt: the old path); --identify measures the identification alone
 // (bench_experiment.h). Disk and Furuta pre-check the loop the rig runs (precheck_filter_hz =
 // the rig's 20 Hz velocity filter; --set filter_hz=0 for the plain ρ(A − BK)).
+// --eta-star E (< 0: the attainable η of `gaintune bench optimum PLANT`) adds the table of
+// the fraction of the attainable improvement reached, η_t / E, at 10, 20 and 30 evaluations.
+// Plants: the paper's four and the real-Qube variants disk-real, furuta-real (dead zone and
+// Coulomb friction, sim_plant.h) and disk-real-spi, furuta-real-spi (and the one-tick delay),
+// each with its plant's task, experiment and defaults.
 // Rows `method,run,iter,value`. --stats FILE adds one row per (method, run): rollouts,
 // rejections, aborts, DDA events, dimension, wall time, the posterior scale c, growth events,
 // and how many pre-check rejections would have completed (each rejected gain's episode is run
@@ -85,6 +90,12 @@ bool parse_long(const char *s, long lo, long hi, long *out) {
     if (errno || end == s || *end || v < lo || v > hi) return false;
     *out = v;
     return true;
+}
+
+// The paper plant a study's plant is built on ("furuta-real" → "furuta").
+std::string base_of(const std::string &plant) {
+    const char *b = sim_plant_base_name(plant.c_str());
+    return b ? b : plant;
 }
 
 const char *default_methods(const std::string &plant) {
@@ -340,15 +351,16 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
     {
         sim_task tk;
         if (sim_task_get(o.plant.c_str(), &tk) != GT_OK) {
-            std::fprintf(stderr, "bench: unknown study '%s' (disk, cartpole, furuta, quadcopter)\n", argv[0]);
+            std::fprintf(stderr, "bench: unknown study '%s' (disk, cartpole, furuta, quadcopter, disk-real, furuta-real, disk-real-spi, furuta-real-spi)\n", argv[0]);
             return 2;
         }
     }
-    methods = default_methods(o.plant);
-    o.runs = (o.plant == "disk") ? 10 : 30;
-    o.iters = (o.plant == "quadcopter") ? 50 : 30;
+    const std::string base = base_of(o.plant);
+    methods = default_methods(base);
+    o.runs = (base == "disk") ? 10 : 30;
+    o.iters = (base == "quadcopter") ? 50 : 30;
     o.jobs = sysconf(_SC_NPROCESSORS_ONLN);
-    o.x.kind = (o.plant == "disk" || o.plant == "furuta") ? SIM_RECORD_RIG_EXCITE : SIM_RECORD_RANDOM_INPUT;
+    o.x.kind = (base == "disk" || base == "furuta") ? SIM_RECORD_RIG_EXCITE : SIM_RECORD_RANDOM_INPUT;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         bool has = i + 1 < argc;
@@ -366,6 +378,11 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
             o.overhead = std::strtod(argv[++i], &end);
             if (*end || end == argv[i] || !(o.overhead >= 0) || !std::isfinite(o.overhead)) goto bad;
         }
+        else if (!std::strcmp(a, "--eta-star") && has) {
+            char *end;
+            o.eta_star = std::strtod(argv[++i], &end);
+            if (*end || end == argv[i] || !(o.eta_star < 0) || !std::isfinite(o.eta_star)) goto bad;
+        }
         else if (!std::strcmp(a, "--quiet")) o.quiet = true;
         else if (!std::strcmp(a, "--verbose")) o.verbose = true;
         else if (!std::strcmp(a, "--identify")) o.identify = true;
@@ -375,7 +392,7 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
             i += used - 1;
         } else {
         incomplete:
-            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--batch Q [--episode-overhead S]] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify])\n", argv[0], a);
+            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--batch Q [--episode-overhead S]] [--eta-star E] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify])\n", argv[0], a);
             return 2;
         }
         continue;
@@ -422,12 +439,13 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
         }
         // disk: vanilla BO on a large hand-set box, K_MAP ± [40 V/rad, 2 V·s/rad] (the nominal
         // gain is about [10, 0.4]: the box spans far more than the useful region).
-        if (o.plant == "disk" && m.s.method == GT_TUNER_VANILLA) m.s.vanilla_half[0] = 40, m.s.vanilla_half[1] = 2;
+        const std::string base = base_of(o.plant);
+        if (base == "disk" && m.s.method == GT_TUNER_VANILLA) m.s.vanilla_half[0] = 40, m.s.vanilla_half[1] = 2;
         // The Qube plants' pre-check judges the loop their rig runs: K on the estimator's states,
         // velocities low-passed at the rig's filter (measured: same η, fewer aborted episodes,
         // docs/RESULTS.md); --set filter_hz=0 turns it off.
         m.s.precheck_dt = task.dt;
-        if (o.plant == "disk" || o.plant == "furuta") m.s.precheck_filter_hz = SIM_DEFAULT_VELOCITY_FILTER_HZ;
+        if (base == "disk" || base == "furuta") m.s.precheck_filter_hz = SIM_DEFAULT_VELOCITY_FILTER_HZ;
         o.methods.push_back(m);
     }
     if (o.methods.empty()) { std::fprintf(stderr, "bench %s: no method\n", cmd); return 2; }
@@ -543,6 +561,7 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     if (o.stats && write_stats(o, res, ok, argv[0])) return 1;
     if (!o.quiet) print_summary(o, res, ok);
     if (!o.quiet && o.batch) print_batch_summary(o, res, ok);
+    if (!o.quiet && std::isfinite(o.eta_star)) print_fraction_summary(o, res, ok);
     if (nbad) std::fprintf(stderr, "bench %s: %ld of %ld runs failed\n", argv[0], nbad, ntask);
     return (failed || nbad) ? 1 : 0;
 }

@@ -4,6 +4,7 @@
 #ifndef GT_HOST_BENCH_STUDY_H
 #define GT_HOST_BENCH_STUDY_H
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,7 @@ struct Opts {
     bench_experiment x;     // the system-ID experiment (bench_experiment.h)
     long batch = 0;         // --batch Q: every method also on Q rigs
     double overhead = 0;    // --episode-overhead: seconds per episode beyond its ticks
+    double eta_star = NAN;  // --eta-star: the attainable η (< 0); NaN = not known
 };
 
 // The q-quantile of v (linear interpolation); NaN when empty.
@@ -47,6 +49,9 @@ int write_stats(const Opts &o, const std::vector<double> &res, const std::vector
 void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
 // --batch: the batched twins against the sequential methods (η at 20 and 40, wall-clock).
 void print_batch_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
+// --eta-star: per method, the median [25 %, 75 %] over runs of η_t / η_star at 10, 20 and 30
+// evaluations (1 = the attainable optimum reached, 0 = no better than the nominal LQR, < 0 worse).
+void print_fraction_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
 
 }  // namespace study
 

@@ -118,4 +118,32 @@ void print_batch_summary(const Opts &o, const std::vector<double> &res, const st
     }
 }
 
+void print_fraction_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok) {
+    const long nm = (long)o.methods.size(), T = o.iters;
+    const size_t rowlen = (size_t)T + NSTAT;
+    std::vector<long> its;
+    for (long i : {10L, 20L, 30L})
+        if (i <= T) its.push_back(i);
+    std::printf("%s: median fraction of the attainable improvement eta_t / eta_star [25%%, 75%%], eta_star = %.4f\n", o.plant.c_str(), o.eta_star);
+    std::printf("%-14s", "method");
+    for (long i : its) std::printf("  frac%-22ld", i);
+    std::printf("  runs\n");
+    for (long mi = 0; mi < nm; ++mi) {
+        std::printf("%-14s", o.methods[(size_t)mi].label.c_str());
+        long n = 0;
+        for (long i : its) {
+            std::vector<double> v;
+            for (long r = 0; r < o.runs; ++r) {
+                size_t t = (size_t)(mi * o.runs + r);
+                if (ok[t]) v.push_back(res[t * rowlen + (size_t)(i - 1)] / o.eta_star);
+            }
+            n = (long)v.size();
+            char cell[64];
+            std::snprintf(cell, sizeof cell, "%+.3f [%+.3f,%+.3f]", quantile(v, .5), quantile(v, .25), quantile(v, .75));
+            std::printf("  %-26s", cell);
+        }
+        std::printf("  %ld\n", n);
+    }
+}
+
 }  // namespace study

@@ -15,6 +15,7 @@ GT_CMD(gt_bench_camel)
 GT_CMD(gt_bench_speed)
 GT_CMD(gt_bench_sim)
 GT_CMD(gt_bench_study)
+GT_CMD(gt_bench_optimum)
 #undef GT_CMD
 
 struct gt_cmd { const char *name; gt_cmd_fn fn; const char *help; };
@@ -49,6 +50,11 @@ static const struct gt_cmd bench_cmds[] = {
     {"cartpole", 0, "paper study on the cart-pole"},
     {"furuta", 0, "paper study on the Qube Furuta pendulum"},
     {"quadcopter", 0, "paper study on the quadcopter (48 gains)"},
+    {"disk-real", 0, "study on the disk with a real Qube's dead zone and friction"},
+    {"furuta-real", 0, "study on the Furuta with a real Qube's dead zone and friction"},
+    {"disk-real-spi", 0, "disk-real with a one-tick input delay (one SPI frame a tick)"},
+    {"furuta-real-spi", 0, "furuta-real with a one-tick input delay (one SPI frame a tick)"},
+    {"optimum", 0, "attainable optimum of a plant's task: direct search over K"},
 };
 
 static int cmd_bench(int argc, char **argv) {
@@ -57,7 +63,8 @@ static int cmd_bench(int argc, char **argv) {
     b[0].fn = gt_bench_camel;
     b[1].fn = gt_bench_speed;
     b[2].fn = gt_bench_sim;
-    for (int i = 3; i < 7; ++i) b[i].fn = gt_bench_study; /* argv[0] names the study */
+    for (int i = 3; i < 11; ++i) b[i].fn = gt_bench_study; /* argv[0] names the study */
+    b[11].fn = gt_bench_optimum;
     return dispatch(b, sizeof b / sizeof b[0], "bench EXPERIMENT", argc, argv);
 }
 

@@ -60,7 +60,8 @@ typedef struct sim_episode_trace {
 
 /* Names accepted by sim_task_get (the plant names), NULL-terminated. */
 const char *const *sim_task_names(void);
-/* Fills *out with the task of that plant; GT_E_INVALID_ARG for an unknown name. */
+/* Fills *out with the task of that plant (a real-Qube variant, sim_plant_variant_names, gets
+ * its plant's task under its own name); GT_E_INVALID_ARG for an unknown name. */
 GT_NODISCARD gt_status sim_task_get(const char *name, sim_task *out);
 /* Creates the task's plant (its substep; noise_scale and seed from s, NULL = defaults). */
 GT_NODISCARD gt_status sim_task_make_plant(const sim_task *t, const sim_plant_settings *s,

@@ -51,6 +51,10 @@ struct disk final : sim_plant {
     void add_forces(const double *u, const double *w) override {
         dJointAddHingeTorque(hinge, motor_torque(u[0], dJointGetHingeAngleRate(hinge)) + w[0]);
     }
+    void set_friction(const double *fc) override {
+        dJointSetHingeParam(hinge, dParamVel, 0);
+        dJointSetHingeParam(hinge, dParamFMax, fc[0]);
+    }
     void after_substep() override { th.update(dJointGetHingeAngle(hinge)); }
     int params(const sim_param **out) const override {
         *out = kParams;

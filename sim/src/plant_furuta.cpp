@@ -88,6 +88,12 @@ struct furuta final : sim_plant {
         dJointAddHingeTorque(h_arm, motor_torque(u[0], wa) - Dr * wa + w[0]);
         dJointAddHingeTorque(h_pend, -Dp * wp + w[1]);
     }
+    void set_friction(const double *fc) override {
+        dJointSetHingeParam(h_arm, dParamVel, 0);
+        dJointSetHingeParam(h_arm, dParamFMax, fc[0]);
+        dJointSetHingeParam(h_pend, dParamVel, 0);
+        dJointSetHingeParam(h_pend, dParamFMax, fc[1]);
+    }
     void after_substep() override {
         th.update(dJointGetHingeAngle(h_arm));
         al.update(dJointGetHingeAngle(h_pend));

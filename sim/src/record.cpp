@@ -176,7 +176,7 @@ gt_status excite_runs(sim_rig *r, const rig_plan &plan, uint64_t seed, sim_recor
 gt_status record_rig(const sim_task &t, const char *path, const sim_record_settings *s,
                      sim_record_info *info, char *detail) {
     rig_plan plan;
-    if (!rig_plan_of(t.name, &plan)) {
+    if (!rig_plan_of(sim_plant_base_name(t.name), &plan)) {
         if (detail) std::snprintf(detail, 160, "record: %s has no rig experiment (disk and furuta have)", t.name);
         return GT_E_INVALID_ARG;
     }
@@ -324,8 +324,9 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
         inf.seconds += (double)(ticks - 1) * t.dt;
     };
 
-    if (!std::strcmp(t.name, "disk") || !std::strcmp(t.name, "quadcopter")) {
-        const bool quad = t.name[0] == 'q';
+    const char *base = sim_plant_base_name(t.name);  // a real-Qube variant runs its plant's
+    if (!std::strcmp(base, "disk") || !std::strcmp(base, "quadcopter")) {
+        const bool quad = base[0] == 'q';
         const int64_t n = std::llround((quad ? 50.0 : 5.0) / t.dt);
         const int64_t per_wp = n / 10;
         // The reference walks to each waypoint at ≤ 0.5 m/s per axis and ≤ 0.5 rad/s in yaw, so
@@ -377,7 +378,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
         // but at a random rail position and cart speed, with a 3 N input. From z = ż = 0 with
         // 10 N the five ~0.6 s falls are one exponential mode, z and ż move with φ, the fit
         // cannot separate their columns and the MAP LQR aborted the task in 24 of 30 runs.
-        const bool cp = !std::strcmp(t.name, "cartpole");
+        const bool cp = !std::strcmp(base, "cartpole");
         const double sigma = 3.0;  // furuta V, cartpole N
         const int64_t kmax = std::llround(10.0 / t.dt);
         for (int run = 1; run <= 5 && w.ok; ++run) {

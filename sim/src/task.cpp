@@ -91,11 +91,12 @@ gt_status sim_task_get(const char *name, sim_task *out) {
     if (!name || !out) return GT_E_INVALID_ARG;
     sim_task t;
     std::memset(&t, 0, sizeof t);
-    if (!std::strcmp(name, "disk")) disk(&t);
-    else if (!std::strcmp(name, "furuta")) furuta(&t);
-    else if (!std::strcmp(name, "cartpole")) cartpole(&t);
-    else if (!std::strcmp(name, "quadcopter")) quadcopter(&t);
-    else return GT_E_INVALID_ARG;
+    const char *base = sim_plant_base_name(name);  // a real-Qube variant has its plant's task
+    if (!base) return GT_E_INVALID_ARG;
+    if (!std::strcmp(base, "disk")) disk(&t);
+    else if (!std::strcmp(base, "furuta")) furuta(&t);
+    else if (!std::strcmp(base, "cartpole")) cartpole(&t);
+    else quadcopter(&t);
     std::snprintf(t.name, sizeof t.name, "%s", name);
     *out = t;
     return GT_OK;
