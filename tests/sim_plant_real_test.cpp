@@ -11,6 +11,7 @@ extern "C" {
 #include <cmocka.h>
 }
 #include "sim_plant.h"
+#include "sim_rig.h"
 #include "sim_task.h"
 
 namespace {
@@ -214,6 +215,30 @@ static void test_effects_are_refused_where_they_do_not_belong(void **) {
     assert_null(p);
 }
 
+// The variants run through the simulated rig (fwi_ctrl, its reset hook) exactly as the task's
+// reference rollout does: the delay's pending command is forgotten at homing in both.
+static void test_variant_episodes_through_the_firmware_equal_the_rollout(void **) {
+    for (const char *const *n = sim_plant_variant_names(); *n; ++n) {
+        sim_rig_settings s;
+        sim_rig_settings_default(&s);
+        sim_rig *r = nullptr;
+        char detail[SIM_RIG_DETAIL_CAP] = "";
+        assert_int_equal(sim_rig_create(*n, &s, nullptr, &r, detail), GT_OK);
+        const sim_task *t = sim_rig_task(r);
+        sim_episode_result a, b, ref;
+        assert_int_equal(sim_rig_episode(r, sim_rig_nominal_K(r), 3, &a, detail), GT_OK);
+        assert_int_equal(sim_rig_episode(r, sim_rig_nominal_K(r), 3, &b, detail), GT_OK);
+        sim_plant *p = nullptr;
+        assert_int_equal(sim_task_make_plant(t, nullptr, &p), GT_OK);
+        assert_int_equal(sim_task_rollout(t, p, sim_rig_nominal_K(r), 3, &ref), GT_OK);
+        std::printf("# %s: firmware J = %.6f, rollout J = %.6f, steps %d\n", *n, a.cost, ref.cost, a.steps);
+        assert_true(a.cost == ref.cost && b.cost == ref.cost && a.steps == ref.steps);
+        assert_memory_equal(a.x_final, ref.x_final, sizeof(double) * t->nx);
+        sim_plant_destroy(p);
+        sim_rig_destroy(r);
+    }
+}
+
 // The paper's plants are as they were before the effects existed: the nominal LQR's episode on
 // noise seed 4, bit for bit (%.17g of main 0aaef69's `gaintune-sim --system NAME --episode
 // --gains K_LQR --seed 4`).
@@ -250,6 +275,7 @@ int main(void) {
         cmocka_unit_test(test_variants_switch_the_documented_effects_on),
         cmocka_unit_test(test_the_linearisation_is_the_smooth_model),
         cmocka_unit_test(test_effects_are_refused_where_they_do_not_belong),
+        cmocka_unit_test(test_variant_episodes_through_the_firmware_equal_the_rollout),
         cmocka_unit_test(test_the_paper_plants_are_unchanged),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
