@@ -324,7 +324,7 @@ gt_status sim_record(const char *system, const char *path, const sim_record_sett
         inf.seconds += (double)(ticks - 1) * t.dt;
     };
 
-    const char *base = sim_plant_base_name(t.name);  // a real-Qube variant runs its plant's
+    const char *base = sim_plant_base_name(t.name);  // a real-Qube variant: its plant's experiment
     if (!std::strcmp(base, "disk") || !std::strcmp(base, "quadcopter")) {
         const bool quad = base[0] == 'q';
         const int64_t n = std::llround((quad ? 50.0 : 5.0) / t.dt);
