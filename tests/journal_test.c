@@ -108,6 +108,83 @@ static void test_records_round_trip_exactly(void **s) {
     assert_int_equal(journal_best(&R), 0);
 }
 
+/* journal_read_each: every record once, in file order, after it is applied (its kind, offset,
+ * length and fields as written); a torn tail is not passed; a bad record stops it with the offset. */
+typedef struct seen {
+    char kinds[32];
+    long offset[32], length[32];
+    int n, evals_at_e[32];
+    char fields[32][160];
+} seen;
+
+static void on_record(void *user, const journal *j, const journal_record *rec) {
+    seen *v = user;
+    if (v->n >= 32) return;
+    v->kinds[v->n] = rec->kind;
+    v->offset[v->n] = rec->offset;
+    v->length[v->n] = rec->length;
+    v->evals_at_e[v->n] = j->n_evals;
+    snprintf(v->fields[v->n], sizeof v->fields[0], "%s", rec->fields);
+    v->n++;
+}
+
+static void test_read_each_passes_every_record_in_file_order(void **s) {
+    (void)s;
+    char err[JOURNAL_ERR_MAX];
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    journal_domain d = {0, "init", 4, {-1, -2, -3, -4}, {1, 2, 3, 4}};
+    assert_int_equal(journal_append_domain(&J, &d, err, sizeof err), 0);
+    double z[4] = {0.5, 0.25, 0, -1};
+    for (uint32_t n = 1; n <= 2; ++n) {
+        assert_int_equal(journal_append_intent(&J, 100 + n, z, 4, err, sizeof err), 0);
+        journal_eval e = make_eval(n, JOURNAL_OK);
+        assert_int_equal(journal_append_eval(&J, &e, err, sizeof err), 0);
+    }
+    assert_int_equal(journal_append_end(&J, "done", err, sizeof err), 0);
+    journal_close(&J);
+    long n;
+    char *text = slurp(path, &n);
+    FILE *f = fopen(path, "ab");
+    fputs("GTJ1 E eval=3 se", f); /* a torn tail */
+    fclose(f);
+    static journal R;
+    static seen v;
+    memset(&v, 0, sizeof v);
+    if (journal_read_each(&R, path, on_record, &v, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(v.n, 7);
+    assert_memory_equal(v.kinds, "HDIEIEX", 7);
+    assert_int_equal(v.evals_at_e[3], 1); /* called after the record is applied */
+    assert_int_equal(v.evals_at_e[5], 2);
+    long off = 0;
+    for (int i = 0; i < v.n; ++i) { /* contiguous records covering the good part of the file */
+        assert_int_equal(v.offset[i], off);
+        assert_int_equal(strncmp(text + off, "GTJ1 ", 5), 0);
+        assert_int_equal(text[off + 5], v.kinds[i]);
+        assert_int_equal(strncmp(text + off + 7, v.fields[i], strlen(v.fields[i])), 0);
+        assert_null(strchr(v.fields[i], '*')); /* checksum removed */
+        off += v.length[i];
+    }
+    assert_int_equal(off, n);
+    assert_string_equal(v.fields[6], "evaluations=2 reason=done");
+    assert_int_equal(strncmp(v.fields[3], "eval=1 seq=101 status=ok ", 25), 0);
+    free(text);
+
+    /* a corrupted record with good ones after it: an error naming the file and its offset */
+    text = slurp(path, &n);
+    text[v.offset[3] + 9] ^= 1;
+    f = fopen(path, "wb");
+    fwrite(text, 1, (size_t)n, f);
+    fclose(f);
+    free(text);
+    memset(&v, 0, sizeof v);
+    assert_int_equal(journal_read_each(&R, path, on_record, &v, err, sizeof err), -1);
+    char want[64];
+    snprintf(want, sizeof want, ": byte %ld: checksum mismatch", v.offset[2] + v.length[2]);
+    assert_non_null(strstr(err, path));
+    assert_non_null(strstr(err, want));
+    assert_int_equal(v.n, 3); /* the records before it were passed */
+}
+
 static void test_intent_without_evaluation_is_pending_after_reopen(void **s) {
     (void)s;
     char err[JOURNAL_ERR_MAX];
@@ -378,6 +455,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc32_matches_the_ieee_check_value),
         cmocka_unit_test_setup_teardown(test_records_round_trip_exactly, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_each_passes_every_record_in_file_order, setup, teardown),
         cmocka_unit_test_setup_teardown(test_intent_without_evaluation_is_pending_after_reopen, setup, teardown),
         cmocka_unit_test_setup_teardown(test_several_rigs_tell_out_of_order_and_reopen_keeps_the_order, setup, teardown),
         cmocka_unit_test_setup_teardown(test_requeue_and_rig_records_are_checked_and_read_back, setup, teardown),

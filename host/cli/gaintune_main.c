@@ -11,6 +11,7 @@ GT_CMD(gt_cmd_sysid)
 GT_CMD(gt_cmd_domain)
 GT_CMD(gt_cmd_record)
 GT_CMD(gt_cmd_plot)
+GT_CMD(gt_cmd_journal)
 GT_CMD(gt_bench_camel)
 GT_CMD(gt_bench_speed)
 GT_CMD(gt_bench_sim)
@@ -68,6 +69,7 @@ int main(int argc, char **argv) {
         {"domain", gt_cmd_domain, "independence or PCA domain from a model posterior"},
         {"record", gt_cmd_record, "record the rig_state_t stream of a rig (gaintuned runs the excitation)"},
         {"plot", gt_cmd_plot, "plot a journal or a bench CSV to PNG"},
+        {"journal", gt_cmd_journal, "print a gaintuned journal's records, checked, one line each"},
         {"bench", cmd_bench, "benchmarks and paper studies"},
     };
     return dispatch(cmds, sizeof cmds / sizeof cmds[0], "COMMAND", argc, argv);

@@ -440,9 +440,9 @@ static int parse_record(reader *r, const char *body, long off, int first) {
 /* Scan the file. *good_end = offset after the last good record. A torn tail is reported via
  * *torn = 1 (not an error). */
 static int scan(journal *j, FILE *f, const char *path, long *good_end, int *torn, char *err,
-                size_t errcap) {
+                size_t errcap, journal_record_fn fn, void *user) {
     static char line[LINE_MAX_BYTES + 2];
-    reader r = {j, path, err, errcap};
+    reader r = {j, path, err, errcap, fn, user};
     long off = 0;
     int first = 1;
     *torn = 0;
@@ -486,6 +486,10 @@ static int scan(journal *j, FILE *f, const char *path, long *good_end, int *torn
         if (parse_record(&r, line, this_off, first)) return -1;
         first = 0;
         *good_end = off;
+        if (r.fn) {
+            const journal_record rec = {line[5], this_off, (long)n + 1, line[6] ? line + 7 : ""};
+            r.fn(r.user, j, &rec);
+        }
     }
     if (ferror(f)) { jn_seterr(err, errcap, "%s: read: %s", path, strerror(errno)); return -1; }
     if (bad_off >= 0) *torn = 1;
@@ -502,12 +506,17 @@ static void reset(journal *j, const char *path) {
 }
 
 int journal_read(journal *j, const char *path, char *err, size_t errcap) {
+    return journal_read_each(j, path, NULL, NULL, err, errcap);
+}
+
+int journal_read_each(journal *j, const char *path, journal_record_fn fn, void *user, char *err,
+                      size_t errcap) {
     reset(j, path);
     FILE *f = fopen(path, "r");
     if (!f) { jn_seterr(err, errcap, "%s: cannot open: %s", path, strerror(errno)); return -1; }
     long good_end;
     int torn;
-    int rc = scan(j, f, path, &good_end, &torn, err, errcap);
+    int rc = scan(j, f, path, &good_end, &torn, err, errcap, fn, user);
     fclose(f);
     if (rc) return -1;
     if (good_end == 0) { jn_seterr(err, errcap, "%s: empty journal (no header)", path); return -1; }
@@ -524,7 +533,7 @@ int journal_open(journal *j, const char *path, const journal_header *h, char *er
     if (!f) { close(fd); jn_seterr(err, errcap, "%s: %s", path, strerror(errno)); return -1; }
     long good_end;
     int torn;
-    int rc = scan(j, f, path, &good_end, &torn, err, errcap);
+    int rc = scan(j, f, path, &good_end, &torn, err, errcap, NULL, NULL);
     fclose(f);
     if (rc) { close(fd); return -1; }
     if (good_end > 0) {

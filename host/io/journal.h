@@ -164,6 +164,22 @@ int journal_open(journal *j, const char *path, const journal_header *h, char *er
  * a torn last record is skipped but the file is not truncated. */
 int journal_read(journal *j, const char *path, char *err, size_t errcap);
 
+/* One checked record of journal_read_each: its kind (the letter after the magic: H, S, C, I, E,
+ * D, Q, R, X), where it starts in the file, its length with the newline, and its fields as
+ * written (" key=value" pairs, blank-separated, checksum removed; valid during the call). */
+typedef struct journal_record {
+    char kind;
+    long offset;
+    long length;
+    const char *fields;
+} journal_record;
+typedef void (*journal_record_fn)(void *user, const journal *j, const journal_record *rec);
+
+/* journal_read, calling fn after each record is checked (checksum, fields, order) and applied
+ * to j, in file order; a torn last record is not passed. */
+int journal_read_each(journal *j, const char *path, journal_record_fn fn, void *user, char *err,
+                      size_t errcap);
+
 /* Appends (one fsync'd write each). Return 0, or -1 with `err` filled; the in-memory state is
  * updated only when the record is on disk. */
 int journal_append_intent(journal *j, uint32_t seq, const double *z, int dim, char *err,

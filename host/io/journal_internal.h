@@ -19,6 +19,8 @@ typedef struct reader {
     const char *path;
     char *err;
     size_t errcap;
+    journal_record_fn fn; /* journal_read_each's callback, or NULL */
+    void *user;
 } reader;
 
 void jn_seterr(char *err, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
