@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "io/csv.h"
+#include "daemon/config.h"
 #include "io/rig_log.h"
 #include "gaintune/gt_kdomain.h"
 #include "gaintune/gt_lqr.h"
@@ -115,30 +116,34 @@ double cpu_s() {
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-// Q (nx × nx) and R (nu × nu) from files, shapes checked.
-bool read_weights(const char *cmd, const char *qp, const char *rp, int nx, int nu, Matrix *Q,
-                  Matrix *R) {
-    return read_matrix(cmd, qp, Q) && shape(cmd, "Q", qp, *Q, nx, nx) && read_matrix(cmd, rp, R) &&
-           shape(cmd, "R", rp, *R, nu, nu);
-}
+bool load_config(const char *cmd, const char *path, config *c);
 
 }  // namespace
 
 extern "C" int gt_cmd_lqr(int argc, char **argv) {
     const char *cmd = "lqr";
-    const char *a = nullptr, *b = nullptr, *q = nullptr, *r = nullptr, *rep = nullptr;
+    const char *a = nullptr, *b = nullptr, *q = nullptr, *r = nullptr, *rep = nullptr,
+               *cfg = nullptr;
     int help = 0, print_p = 0;
     Opt opts[] = {{"--A", &a, nullptr}, {"--B", &b, nullptr}, {"--Q", &q, nullptr},
                   {"--R", &r, nullptr}, {"--repeat", &rep, nullptr}, {"--P", nullptr, &print_p},
-                  {"--help", nullptr, &help}};
-    if (!parse(cmd, argc, argv, opts, 7)) return 2;
+                  {"--config", &cfg, nullptr}, {"--help", nullptr, &help}};
+    if (!parse(cmd, argc, argv, opts, 8)) return 2;
     if (help) {
-        std::printf("usage: gaintune lqr --A A.csv --B B.csv --Q Q.csv --R R.csv [--P] [--repeat N]\n"
+        std::printf("usage: gaintune lqr --A A.csv --B B.csv (--Q Q.csv --R R.csv | --config GAINTUNED.ini)\n"
+                    "         [--P] [--repeat N]\n"
                     "  prints K (nu rows, nx columns, u = -K x) as CSV; --P also prints P after a blank\n"
-                    "  line; --repeat N times N solves and reports microseconds per dlqr on stderr.\n");
+                    "  line; --repeat N times N solves and reports microseconds per dlqr on stderr.\n"
+                    "  --config takes Q and R from gaintuned's config ([task]).\n");
         return 0;
     }
-    if (!need(cmd, "--A", a) || !need(cmd, "--B", b) || !need(cmd, "--Q", q) || !need(cmd, "--R", r))
+    std::unique_ptr<config> conf;
+    if (cfg) {
+        conf.reset(new config);
+        if (!load_config(cmd, cfg, conf.get())) return 1;
+    }
+    if (!need(cmd, "--A", a) || !need(cmd, "--B", b) ||
+        (!conf && (!need(cmd, "--Q", q) || !need(cmd, "--R", r))))
         return 2;
     long repeat = 0;
     if (rep && !to_long(cmd, "--repeat", rep, 1, 100000000, &repeat)) return 2;
@@ -154,7 +159,21 @@ extern "C" int gt_cmd_lqr(int argc, char **argv) {
                      GT_MAX_NX, GT_MAX_NU);
         return 1;
     }
-    if (!shape(cmd, "B", b, *B, nx, nu) || !read_weights(cmd, q, r, nx, nu, Q.get(), R.get())) return 1;
+    if (!shape(cmd, "B", b, *B, nx, nu)) return 1;
+    if (conf) {  /* [task] Q, R; files given as well replace them */
+        if (conf->nx != nx || conf->nu != nu) {
+            std::fprintf(stderr, "gaintune lqr: A, B are for nx = %d, nu = %d; %s has nx = %d, nu = %d\n",
+                         nx, nu, cfg, conf->nx, conf->nu);
+            return 1;
+        }
+        Q->rows = Q->cols = nx;
+        R->rows = R->cols = nu;
+        std::memcpy(Q->v, conf->Q, sizeof(double) * (size_t)(nx * nx));
+        std::memcpy(R->v, conf->R, sizeof(double) * (size_t)(nu * nu));
+    }
+    if ((q && !(read_matrix(cmd, q, Q.get()) && shape(cmd, "Q", q, *Q, nx, nx))) ||
+        (r && !(read_matrix(cmd, r, R.get()) && shape(cmd, "R", r, *R, nu, nu))))
+        return 1;
     double K[GT_MAX_NU * GT_MAX_NX], P[GT_MAX_NX * GT_MAX_NX];
     gt_lqr_info info;
     gt_status st = gt_dlqr(nx, nu, A->v, B->v, Q->v, R->v, K, P, &info);
@@ -182,34 +201,105 @@ extern "C" int gt_cmd_lqr(int argc, char **argv) {
     return 0;
 }
 
-/* gaintune sysid --log: host/rig_log.h's feeder (velocities rebuilt from the logged angles). */
+/* gaintune sysid --log: host/rig_log.h's feeder, with the options gaintuned's [sysid] section
+ * gives it (velocities rebuilt from the logged angles on the encoder logs gaintuned records). */
 static int finish_sysid(gt_sysid *s, const char *source, const char *out, int nx, int w, int sd);
+
+namespace {
+
+// "a,b,c" (commas or blanks) into exactly n numbers > 0.
+bool to_window(const char *cmd, const char *s, int n, double *w) {
+    const char *p = s;
+    for (int i = 0; i < n; ++i) {
+        while (*p == ',' || *p == ' ') ++p;
+        char *end;
+        errno = 0;
+        w[i] = std::strtod(p, &end);
+        if (errno || end == p || !(w[i] > 0)) {
+            std::fprintf(stderr, "gaintune %s: --state-window needs %d numbers > 0 (one per state), "
+                         "got '%s'\n", cmd, n, s);
+            return false;
+        }
+        p = end;
+    }
+    while (*p == ',' || *p == ' ') ++p;
+    if (*p) {
+        std::fprintf(stderr, "gaintune %s: --state-window needs %d numbers (one per state), got "
+                     "more: '%s'\n", cmd, n, s);
+        return false;
+    }
+    return true;
+}
+
+// The daemon's config (host/daemon/config.h), loaded and checked as gaintuned loads it.
+bool load_config(const char *cmd, const char *path, config *c) {
+    char err[CONFIG_ERR_MAX];
+    if (config_load(c, path, err, sizeof err)) {
+        std::fprintf(stderr, "gaintune %s: %s\n", cmd, err);
+        return false;
+    }
+    return true;
+}
+
+}  // namespace
 
 extern "C" int gt_cmd_sysid(int argc, char **argv) {
     const char *cmd = "sysid";
-    const char *csv = nullptr, *log = nullptr, *nxs = nullptr, *nus = nullptr, *out = nullptr;
+    const char *csv = nullptr, *log = nullptr, *nxs = nullptr, *nus = nullptr, *out = nullptr,
+               *cfg = nullptr, *dts = nullptr, *wins = nullptr, *rigs = nullptr, *recs = nullptr;
     int help = 0, sd = 0;
-    Opt opts[] = {{"--csv", &csv, nullptr}, {"--log", &log, nullptr}, {"--nx", &nxs, nullptr},
-                  {"--nu", &nus, nullptr},  {"--out", &out, nullptr}, {"--std", nullptr, &sd},
-                  {"--help", nullptr, &help}};
-    if (!parse(cmd, argc, argv, opts, 7)) return 2;
+    Opt opts[] = {{"--csv", &csv, nullptr},       {"--log", &log, nullptr},
+                  {"--nx", &nxs, nullptr},        {"--nu", &nus, nullptr},
+                  {"--out", &out, nullptr},       {"--std", nullptr, &sd},
+                  {"--config", &cfg, nullptr},    {"--dt", &dts, nullptr},
+                  {"--state-window", &wins, nullptr}, {"--rig-id", &rigs, nullptr},
+                  {"--reconstruct", &recs, nullptr},  {"--help", nullptr, &help}};
+    if (!parse(cmd, argc, argv, opts, 12)) return 2;
     if (help) {
         std::printf("usage: gaintune sysid (--csv DATA.csv | --log RIG.lcm) --nx N --nu M [--out MODEL] [--std]\n"
+                    "       gaintune sysid --config GAINTUNED.ini [--log RIG.lcm] [--out MODEL] [--std]\n"
                     "  DATA rows are x_1..x_N,u_1..u_M at consecutive steps; a blank line starts a new\n"
-                    "  episode. RIG.lcm is an LCM log of gtmsg.rig_state_t (gaintune-sim --record,\n"
-                    "  gaintune record, lcm-logger); episodes as host/rig_log.h defines them.\n"
+                    "  episode. RIG.lcm is an LCM log of gtmsg.rig_state_t (gaintuned's [sysid] log,\n"
+                    "  gaintune record, gaintune-sim --record, lcm-logger); episodes as host/io/rig_log.h\n"
+                    "  defines them, identified as gaintuned identifies them. --log takes the options of\n"
+                    "  gaintuned's [sysid] section:\n"
+                    "    --dt S              control period the velocities are rebuilt on ([sysid] dt;\n"
+                    "                        default: from the log's controller clock)\n"
+                    "    --state-window W    transitions with |x_i| > w_i are skipped ([sysid] state_window,\n"
+                    "                        N numbers; default none)\n"
+                    "    --rig-id ID         the rig's samples only ([rig] rig_id; default: the first rig)\n"
+                    "    --reconstruct auto|rebuild|face  velocities rebuilt on encoder logs (auto,\n"
+                    "                        gaintuned's), always, or the logged state at face value\n"
+                    "  --config reads them, N, M and the log from gaintuned's config file: the same\n"
+                    "  model gaintuned identifies (options given as well override the file).\n"
                     "  Prints the MAP [A B] (N rows, N+M columns); --std also prints the\n"
                     "  posterior std of each entry after a blank line; --out writes the posterior\n"
                     "  (docs/MODEL_FORMAT.md) for `gaintune domain --model`.\n");
         return 0;
     }
+    std::unique_ptr<config> conf;
+    if (cfg) {
+        if (csv) {
+            std::fprintf(stderr, "gaintune sysid: --config identifies from the config's [sysid] log, not --csv\n");
+            return 2;
+        }
+        conf.reset(new config);
+        if (!load_config(cmd, cfg, conf.get())) return 1;
+        if (!log) log = conf->sysid_log;
+    }
     if ((csv != nullptr) == (log != nullptr)) {
         std::fprintf(stderr, "gaintune sysid: give exactly one of --csv DATA.csv or --log RIG.lcm\n");
         return 2;
     }
-    if (!need(cmd, "--nx", nxs) || !need(cmd, "--nu", nus)) return 2;
-    long nx, nu;
-    if (!to_long(cmd, "--nx", nxs, 1, GT_MAX_NX, &nx) || !to_long(cmd, "--nu", nus, 1, GT_MAX_NU, &nu))
+    if (csv && (dts || wins || rigs || recs)) {
+        std::fprintf(stderr, "gaintune sysid: --dt, --state-window, --rig-id and --reconstruct are "
+                     "options of --log\n");
+        return 2;
+    }
+    long nx = conf ? conf->nx : 0, nu = conf ? conf->nu : 0;
+    if (!conf && (!need(cmd, "--nx", nxs) || !need(cmd, "--nu", nus))) return 2;
+    if ((nxs && !to_long(cmd, "--nx", nxs, 1, GT_MAX_NX, &nx)) ||
+        (nus && !to_long(cmd, "--nu", nus, 1, GT_MAX_NU, &nu)))
         return 2;
     std::unique_ptr<gt_sysid> s(new gt_sysid);
     if (gt_sysid_init(s.get(), (int)nx, (int)nu, nullptr) != GT_OK) {
@@ -220,14 +310,47 @@ extern "C" int gt_cmd_sysid(int argc, char **argv) {
     if (log) {
         rig_log_sysid_opts lo;
         rig_log_sysid_opts_default(&lo, (int)nx);
+        if (conf) {  /* as gaintuned sets them (host/daemon/daemon.c) */
+            lo.rig_id = (int)conf->rig_id;
+            lo.dt = conf->sysid_dt;
+            std::memcpy(lo.window, conf->state_window, sizeof(double) * (size_t)nx);
+        }
+        long rig = 0;
+        if (rigs) {
+            if (!to_long(cmd, "--rig-id", rigs, 0, 0x7fffffffL, &rig)) return 2;
+            lo.rig_id = (int)rig;
+        }
+        if (dts && (!to_double(cmd, "--dt", dts, &lo.dt) || !(lo.dt > 0))) {
+            if (lo.dt <= 0) std::fprintf(stderr, "gaintune sysid: --dt must be > 0 [s], got '%s'\n", dts);
+            return 2;
+        }
+        if (wins && !to_window(cmd, wins, (int)nx, lo.window)) return 2;
+        if (recs) {
+            if (!std::strcmp(recs, "auto")) lo.reconstruct = RIG_LOG_AUTO;
+            else if (!std::strcmp(recs, "rebuild")) lo.reconstruct = RIG_LOG_REBUILD;
+            else if (!std::strcmp(recs, "face")) lo.reconstruct = RIG_LOG_FACE_VALUE;
+            else {
+                std::fprintf(stderr, "gaintune sysid: --reconstruct must be auto, rebuild or face, "
+                             "got '%s'\n", recs);
+                return 2;
+            }
+        }
         rig_log_stats st;
+        double dt_used = 0, kappa = 0;
         char err[RIG_LOG_ERR_MAX];
-        if (rig_log_identify(log, &lo, s.get(), &st, nullptr, nullptr, err, sizeof err) != 0) {
-            std::fprintf(stderr, "gaintune sysid: %s\n", err);
+        if (rig_log_identify(log, &lo, s.get(), &st, &dt_used, &kappa, err, sizeof err) != 0) {
+            std::fprintf(stderr, "gaintune sysid: %s%s\n", err,
+                         std::strstr(err, "(set dt)") ? "; give --dt (gaintuned's [sysid] dt) or --config" : "");
             return 1;
         }
-        std::fprintf(stderr, "gaintune sysid: %s: %ld transitions in %ld episodes (%ld events, %ld skipped)\n",
-                     log, st.transitions, st.episodes, st.events, st.events - st.used);
+        const long outside = s->outside_window;
+        std::fprintf(stderr, "gaintune sysid: %s: %ld transitions in %ld episodes (%ld events, %ld "
+                     "skipped; %ld transitions outside the state window); ", log,
+                     st.transitions - outside, st.episodes, st.events, st.events - st.used, outside);
+        if (dt_used > 0)
+            std::fprintf(stderr, "velocities rebuilt on dt=%.6g s, kappa=%.6g\n", dt_used, kappa);
+        else
+            std::fprintf(stderr, "the logged state at face value\n");
         return finish_sysid(s.get(), log, out, (int)nx, w, sd);
     }
     gt_csv_reader rd;
@@ -307,30 +430,52 @@ static int finish_sysid(gt_sysid *s, const char *source, const char *out, int nx
 extern "C" int gt_cmd_domain(int argc, char **argv) {
     const char *cmd = "domain";
     const char *model = nullptr, *kind = nullptr, *beta = nullptr, *ns = nullptr, *q = nullptr,
-               *r = nullptr, *seed = nullptr, *scale = nullptr, *collapse = nullptr;
+               *r = nullptr, *seed = nullptr, *scale = nullptr, *collapse = nullptr, *cfg = nullptr;
     int help = 0, timeit = 0;
     Opt opts[] = {{"--model", &model, nullptr}, {"--kind", &kind, nullptr},
                   {"--beta", &beta, nullptr},   {"--samples", &ns, nullptr},
                   {"--Q", &q, nullptr},         {"--R", &r, nullptr},
                   {"--seed", &seed, nullptr},   {"--scale", &scale, nullptr},
-                  {"--collapse", &collapse, nullptr}, {"--time", nullptr, &timeit},
-                  {"--help", nullptr, &help}};
-    if (!parse(cmd, argc, argv, opts, 11)) return 2;
+                  {"--collapse", &collapse, nullptr}, {"--config", &cfg, nullptr},
+                  {"--time", nullptr, &timeit}, {"--help", nullptr, &help}};
+    if (!parse(cmd, argc, argv, opts, 12)) return 2;
     if (help) {
         std::printf(
             "usage: gaintune domain --model MODEL --kind indep|pca --beta B --samples NS --Q Q.csv\n"
             "         --R R.csv [--seed S] [--scale std|eigenvalue] [--collapse REL] [--time]\n"
+            "       gaintune domain --config GAINTUNED.ini --model MODEL [options above]\n"
             "  Samples NS models from the posterior, computes their LQR gains, and prints the\n"
             "  domain theta = center + T z, |z_i| <= half_i as CSV lines:\n"
             "    kind,scale,beta,samples,accepted,rejected,rejected_<reason>...,D,d,\n"
             "    log10_volume_indep,log10_volume_pca,log10_volume (of the chosen kind),\n"
             "    mean (mu_K), std (sigma_K), eigenvalues (of Sigma_K, descending),\n"
             "    center, half (d values), then d lines axis,i,<D values> (column i of T).\n"
+            "  --config takes Q and R ([task]), NS ([sysid] model_samples), B and the scale ([tuner]\n"
+            "  beta, domain_scale) and the kind (k-pca* or k-indep* [tuner] method) from gaintuned's\n"
+            "  config; options given as well override it. gaintuned widens B by the posterior\n"
+            "  scale c it prints (1 when calibrated on its log at c = 1).\n"
             "  K entries are row-major (nu x nx). --time reports the build time on stderr.\n");
         return 0;
     }
-    if (!need(cmd, "--model", model) || !need(cmd, "--kind", kind) || !need(cmd, "--beta", beta) ||
-        !need(cmd, "--samples", ns) || !need(cmd, "--Q", q) || !need(cmd, "--R", r))
+    std::unique_ptr<config> conf;
+    if (cfg) {
+        conf.reset(new config);
+        if (!load_config(cmd, cfg, conf.get())) return 1;
+        if (!kind) {
+            const gt_tuner_method m = conf->method;
+            kind = m == GT_TUNER_K_PCA || m == GT_TUNER_K_PCA_DDA       ? "pca"
+                   : m == GT_TUNER_K_INDEP || m == GT_TUNER_K_INDEP_DDA ? "indep"
+                                                                        : nullptr;
+            if (!kind) {
+                std::fprintf(stderr, "gaintune domain: %s: [tuner] method %s selects no K domain; "
+                             "give --kind\n", cfg, gt_tuner_method_name(m));
+                return 2;
+            }
+        }
+    }
+    if (!need(cmd, "--model", model) || !need(cmd, "--kind", kind) ||
+        (!conf && (!need(cmd, "--beta", beta) || !need(cmd, "--samples", ns) ||
+                   !need(cmd, "--Q", q) || !need(cmd, "--R", r))))
         return 2;
     gt_kdomain_kind k;
     if (!std::strcmp(kind, "indep"))
@@ -344,10 +489,16 @@ extern "C" int gt_cmd_domain(int argc, char **argv) {
     gt_kdomain_settings s;
     gt_kdomain_settings_default(&s);
     long n = 0, sd = 0;
-    if (!to_double(cmd, "--beta", beta, &s.beta) || !to_long(cmd, "--samples", ns, 2, GT_MAX_K_SAMPLES, &n))
+    if (conf) {
+        s.beta = conf->beta;
+        n = conf->model_samples;
+        s.scale = conf->domain_scale_literal ? GT_KDOMAIN_SCALE_EIGENVALUE : GT_KDOMAIN_SCALE_STD;
+    }
+    if ((beta && !to_double(cmd, "--beta", beta, &s.beta)) ||
+        (ns && !to_long(cmd, "--samples", ns, 2, GT_MAX_K_SAMPLES, &n)))
         return 2;
     if (!(s.beta > 0)) {
-        std::fprintf(stderr, "gaintune domain: --beta must be > 0, got '%s'\n", beta);
+        std::fprintf(stderr, "gaintune domain: --beta must be > 0, got '%s'\n", beta ? beta : "?");
         return 2;
     }
     s.n_samples = (int)n;
@@ -378,7 +529,20 @@ extern "C" int gt_cmd_domain(int argc, char **argv) {
     }
     const int nx = p->nx, nu = p->nu;
     std::unique_ptr<Matrix> Q(new Matrix), R(new Matrix);
-    if (!read_weights(cmd, q, r, nx, nu, Q.get(), R.get())) return 1;
+    if (conf && (conf->nx != nx || conf->nu != nu)) {
+        std::fprintf(stderr, "gaintune domain: %s is %d x %d, %s has nx = %d, nu = %d\n", model, nx,
+                     nu, cfg, conf->nx, conf->nu);
+        return 1;
+    }
+    if (conf) {  /* [task] Q, R; files given as well replace them */
+        Q->rows = Q->cols = nx;
+        R->rows = R->cols = nu;
+        std::memcpy(Q->v, conf->Q, sizeof(double) * (size_t)(nx * nx));
+        std::memcpy(R->v, conf->R, sizeof(double) * (size_t)(nu * nu));
+    }
+    if ((q && !(read_matrix(cmd, q, Q.get()) && shape(cmd, "Q", q, *Q, nx, nx))) ||
+        (r && !(read_matrix(cmd, r, R.get()) && shape(cmd, "R", r, *R, nu, nu))))
+        return 1;
     std::unique_ptr<gt_kdomain> dom(new gt_kdomain);
     double t0 = now_s(), c0 = cpu_s();
     gt_status st = gt_kdomain_build_from_posterior(dom.get(), p.get(), Q->v, R->v, &s);
