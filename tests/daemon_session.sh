@@ -12,7 +12,7 @@ session() {
   local cfg=$OUT/$name.ini j=$OUT/$name.journal log=${SESSION_LOG:-$OUT/sysid.lcm}
   sed -e "s#^link = .*#link = $daemon_url#" -e "s#^log = .*#log = $log#" \
       -e "s#^path = .*#path = $j#" -e "s#^plot = .*#plot = $OUT/$name.png#" \
-      -e "s#^best_k = .*#best_k = $OUT/$name.csv#" -e "s#^gain = .*#gain = $OUT/K_nominal.csv#" -e "s#^status_url = .*#status_url = ${STATUS_URL:-udpm://239.255.76.67:$((20000 + ($$ + 313) % 20000))?ttl=0}#" \
+      -e "s#^best_k = .*#best_k = $OUT/$name.csv#" -e "s#^gain = .*#gain = $OUT/K_nominal.csv#" -e "s#^status_url = .*#status_url = ${STATUS_URL:-$(lcm_url "$(private_port 313)")}#" \
       -e "s#^evaluations = .*#evaluations = $evals#" -e "s#^horizon = .*#horizon = ${GT_SYS_HORIZON:-250}#" \
       "$@" configs/furuta_lcm.ini > "$cfg"
   [ -s "$OUT/K_nominal.csv" ] || "$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
@@ -35,16 +35,16 @@ session() {
     nexp=$(sed -n 's/^experiments = //p' "$cfg")
     accepted=$(sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p' "$OUT/$name.sim.out")
     check "$name: gaintuned ran the $nexp experiments on the rig through $daemon_url and recorded them" \
-      '[ "$(grep -c "^excite [0-9]*/$nexp seq=" "$OUT/$name.out")" -eq "$nexp" ] && [ -s "$log" ] && grep -q "^GTJ1 S recorded=1 experiments=$nexp " "$j"'
+      '[ "$(grep -c "^excite [0-9]*/$nexp seq=" "$OUT/$name.out")" -eq "$nexp" ] && [ -s "$log" ] && journal_dump "$j" | grep -q "^S recorded=1 experiments=$nexp "'
     check "$name: the rig accepted each experiment and each sent evaluation once ($accepted accepted)" \
-      '[ "$accepted" = "$((nexp + $(grep "^GTJ1 E " "$j" | grep -vc " seq=0 ")))" ]'
+      '[ "$accepted" = "$((nexp + $(journal_dump "$j" | grep "^E " | grep -vc " seq=0 ")))" ]'
   fi
   check "$name: final line best_cost=… eta=… evaluations=$evals" \
     'tail -n 1 "$OUT/$name.out" | grep -Eq "^best_cost=[0-9.e+-]+ eta=[-0-9.e+]+ evaluations=$evals$"'
   check "$name: every evaluation journaled exactly once, in order" \
-    '[ "$(grep "^GTJ1 E " "$j" | sed "s/.* eval=\([0-9]*\) .*/\1/" | tr "\n" " ")" = "$(seq -s " " 1 "$evals") " ]'
+    '[ "$(journal_dump "$j" | grep "^E " | sed "s/.* eval=\([0-9]*\) .*/\1/" | tr "\n" " ")" = "$(seq -s " " 1 "$evals") " ]'
   check "$name: sent evaluations have strictly increasing sequences" \
-    '[ -s "$j" ] && grep "^GTJ1 E " "$j" | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | awk "NR>1 && \$1<=p {exit 1} {p=\$1}"'
+    '[ -s "$j" ] && journal_dump "$j" | grep "^E " | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | awk "NR>1 && \$1<=p {exit 1} {p=\$1}"'
   if [ "$failed" -ne 0 ]; then
     echo "# $name gaintuned stderr:"; tail -20 "$OUT/$name.err" | sed 's/^/# /'
     echo "# $name sim:"; tail -10 "$OUT/$name.sim.out" | sed 's/^/# /'

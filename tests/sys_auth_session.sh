@@ -13,12 +13,11 @@
 # LCM parts run in a private network namespace (the project URL is ours alone there); they are
 # skipped where unshare -n is not allowed.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-${BUILD:-build}/bin}
 EVALS=${GT_SYS_EVALS:-4}
 OUT=$(mktemp -d /tmp/gt_sys_auth.XXXXXX); [ -n "${GT_KEEP:-}" ] || trap 'rm -rf "$OUT"' EXIT
 URL='udpm://239.255.76.67:7667?ttl=0'
-n=0; failed=0
-check() { n=$((n + 1)); if eval "$2"; then echo "ok $n - $1"; else failed=1; echo "not ok $n - $1"; fi; }
 field() { sed -n "s/.* \([0-9][0-9]*\) $2.*/\1/p" "$1" | tail -1; }  # "N word" in a stop line
 (umask 077; head -c 32 /dev/urandom | od -An -tx1 | tr -d ' \n' > "$OUT/rig.key")
 "$BIN/gaintune-sim" --system furuta --no-quantize --record "$OUT/sysid.lcm" > /dev/null 2>&1
@@ -31,7 +30,7 @@ mkcfg() { # NAME LINK [extra sed]
       -e "s#^rig_id = 1#rig_id = 1\nkey_file = $OUT/rig.key#" "$@" configs/furuta_lcm.ini > "$OUT/$name.ini"
 }
 final_ok() { tail -n 1 "$1" | grep -Eq "^best_cost=[0-9.e+-]+ eta=[-0-9.e+]+ evaluations=$EVALS$"; }
-sent() { grep "^GTJ1 E " "$1" | grep -vc " seq=0 "; }  # evaluations sent (pre-check rejections are not)
+sent() { journal_dump "$1" | grep "^E " | grep -vc " seq=0 "; }  # evaluations sent (pre-check rejections are not)
 
 # --- the key file is refused when others can read it ---
 mkcfg perms "lcm://$URL"
@@ -103,7 +102,7 @@ NS
     '[[ "$line" =~ refused\ [1-9][0-9]*\ unsigned ]] && [[ "$line" =~ ,\ [1-9][0-9]*\ other\ session ]]'
   check "live daemon: the rising counters were logged" 'grep -q "rejected input rising:.*auth +" "$OUT/live.err" && grep -q "rejected input rising:.*refused here" "$OUT/live.err"'
   check "live journal: every evaluation once (the replayed reports counted nothing)" \
-    '[ "$(grep -c "^GTJ1 E " "$OUT/live.journal")" -eq "$EVALS" ]'
+    '[ "$(journal_dump "$OUT/live.journal" | grep -c "^E ")" -eq "$EVALS" ]'
 else
   echo "# unshare -n not permitted here: the LCM sessions and the replay probe were not run (skipped)"
 fi
@@ -136,5 +135,4 @@ if [ $failed -ne 0 ]; then
     [ -f "$OUT/$f" ] && { echo "# --- $f"; tail -6 "$OUT/$f" | sed 's/^/# /'; }
   done
 fi
-echo "1..$n"
-exit $failed
+finish

@@ -2,14 +2,11 @@
 # End-to-end: gaintune lqr | sysid | domain on the built binary, including the refusals
 # (malformed CSV named by file:line:col, unstabilisable systems). TAP output.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 G=${GAINTUNE:-build/bin/gaintune}
 D=tests/data
 T=$(mktemp -d /tmp/gt_sys_control.XXXXXX)
 trap 'rm -rf "$T"' EXIT
-n=0; failed=0
-ok() { n=$((n + 1)); echo "ok $n - $1"; }
-no() { n=$((n + 1)); failed=$((failed + 1)); echo "not ok $n - $1"; shift; for l in "$@"; do echo "# $l"; done; }
-check() { local name=$1; shift; if "$@"; then ok "$name"; else no "$name" "command: $*"; fi; }
 
 # max relative difference between two numeric CSV files of the same shape
 reldiff() {
@@ -23,7 +20,7 @@ fails_with() {
   "$@" >"$T/out" 2>"$T/err"; local rc=$?
   local lines; lines=$(wc -l <"$T/err")
   if [ $rc -ne 0 ] && [ "$lines" -eq 1 ] && grep -qF -- "$want" "$T/err"; then ok "$name"
-  else no "$name" "rc=$rc, stderr lines=$lines, want '$want'" "stderr: $(head -c 300 "$T/err")"; fi
+  else bad "$name" "rc=$rc, stderr lines=$lines, want '$want'" "stderr: $(head -c 300 "$T/err")"; fi
 }
 
 # simulate x+ = A x + B u + sigma e (u ~ N(0,1)) for E episodes of L steps, blank line between
@@ -47,7 +44,7 @@ simulate() { # nx nu E L sigma seed "A row-major" "B row-major" [const_u2]
           for (i = 1; i <= nx; i++) x[i] = y[i] } } }'
 }
 
-[ -x "$G" ] || { echo "not ok 1 - $G is built"; exit 1; }
+[ -x "$G" ] || { bad "$G is built"; finish; }
 
 # --- lqr against SciPy ---------------------------------------------------------------------
 for s in singular_A stable_4x2 unstable_12x4 quad_hover_12x4_marginal; do
@@ -56,13 +53,13 @@ for s in singular_A stable_4x2 unstable_12x4 quad_hover_12x4_marginal; do
     e=$(reldiff "$T/K.csv" $D/lqr_${s}_K.csv)
     rows=$(wc -l <"$T/K.csv"); want=$(wc -l <$D/lqr_${s}_K.csv)
     if awk -v e="$e" 'BEGIN { exit !(e < 1e-8) }' && [ "$rows" -eq "$want" ]; then ok "lqr $s matches scipy (rel err $e)"
-    else no "lqr $s matches scipy" "rel err $e, rows $rows want $want"; fi
-  else no "lqr $s exits 0" "$(cat "$T/err")"; fi
+    else bad "lqr $s matches scipy" "rel err $e, rows $rows want $want"; fi
+  else bad "lqr $s exits 0" "$(cat "$T/err")"; fi
 done
 printf '1.5,0\n0,0.5\n' >"$T/A.csv"; printf '0\n1\n' >"$T/B.csv"; printf '1,0\n0,1\n' >"$T/Q.csv"; printf '1\n' >"$T/R.csv"
 fails_with "lqr refuses an unstabilisable system" "not stabilisable" \
   "$G" lqr --A "$T/A.csv" --B "$T/B.csv" --Q "$T/Q.csv" --R "$T/R.csv"
-[ ! -s "$T/out" ] && ok "lqr prints no K for an unstabilisable system" || no "lqr prints no K for an unstabilisable system"
+[ ! -s "$T/out" ] && ok "lqr prints no K for an unstabilisable system" || bad "lqr prints no K for an unstabilisable system"
 printf '1,0,0,0\n0,1,0,0\n0,0,-1,0\n0,0,0,1\n' >"$T/Q4n.csv"
 fails_with "lqr refuses an indefinite Q" "Q is not positive semidefinite" \
   "$G" lqr --A $D/lqr_stable_4x2_A.csv --B $D/lqr_stable_4x2_B.csv --Q "$T/Q4n.csv" --R $D/lqr_stable_4x2_R.csv
@@ -91,13 +88,13 @@ if "$G" sysid --csv "$T/log.csv" --nx 3 --nu 2 --out "$T/model.txt" >"$T/AB.csv"
   shape=$(awk -F, '{ print NF }' "$T/AB.csv" | sort -u | tr '\n' ' ')
   if [ "$(wc -l <"$T/AB.csv")" -eq 3 ] && [ "$shape" = "5 " ] && awk -v e="$e" 'BEGIN { exit !(e < 0.02) }'; then
     ok "sysid prints the MAP [A B] (3 x 5, max error $e)"
-  else no "sysid prints the MAP [A B]" "error $e, shape $shape"; fi
-  check "sysid --out writes a model file" grep -q '^gaintune-mniw 1' "$T/model.txt"
-else no "sysid exits 0" "$(cat "$T/err")"; no "sysid --out writes a model file"; fi
+  else bad "sysid prints the MAP [A B]" "error $e, shape $shape"; fi
+  check_cmd "sysid --out writes a model file" grep -q '^gaintune-mniw 1' "$T/model.txt"
+else bad "sysid exits 0" "$(cat "$T/err")"; bad "sysid --out writes a model file"; fi
 # episodes: joining the blank-separated episodes into one changes the estimate (a spanning transition)
 grep -v '^$' "$T/log.csv" >"$T/joined.csv"
 "$G" sysid --csv "$T/joined.csv" --nx 3 --nu 2 >"$T/ABj.csv" 2>/dev/null
-if ! cmp -s "$T/AB.csv" "$T/ABj.csv"; then ok "a blank line starts a new episode"; else no "a blank line starts a new episode"; fi
+if ! cmp -s "$T/AB.csv" "$T/ABj.csv"; then ok "a blank line starts a new episode"; else bad "a blank line starts a new episode"; fi
 printf '1,2,3,4,5\n1,2,x3,4,5\n' >"$T/bad.csv"
 fails_with "sysid names a non-numeric field" "$T/bad.csv:2:5: field 3 is not a number" \
   "$G" sysid --csv "$T/bad.csv" --nx 3 --nu 2
@@ -119,14 +116,14 @@ if dom --kind pca --beta 0.5 --seed 3 >"$T/pca.txt" 2>"$T/err" && dom --kind ind
   get() { awk -F, -v k="$2" '$1 == k { print $2 }' "$1"; }
   vp=$(get "$T/pca.txt" log10_volume); vi=$(get "$T/ind.txt" log10_volume)
   if awk -v a="$vp" -v b="$vi" 'BEGIN { exit !(a <= b) }'; then ok "PCA log10 volume $vp <= independence $vi"
-  else no "PCA volume <= independence volume" "pca $vp indep $vi"; fi
-  [ "$(get "$T/pca.txt" D)" = 6 ] && [ "$(get "$T/pca.txt" d)" = 6 ] && ok "domain reports D = d = 6" || no "domain reports D = d = 6"
+  else bad "PCA volume <= independence volume" "pca $vp indep $vi"; fi
+  [ "$(get "$T/pca.txt" D)" = 6 ] && [ "$(get "$T/pca.txt" d)" = 6 ] && ok "domain reports D = d = 6" || bad "domain reports D = d = 6"
   nc=$(awk -F, '$1 == "center" { print NF - 1 }' "$T/pca.txt"); na=$(grep -c '^axis,' "$T/pca.txt")
-  [ "$nc" = 6 ] && [ "$na" = 6 ] && ok "domain prints the centre and 6 axes" || no "domain prints the centre and 6 axes" "center $nc axes $na"
+  [ "$nc" = 6 ] && [ "$na" = 6 ] && ok "domain prints the centre and 6 axes" || bad "domain prints the centre and 6 axes" "center $nc axes $na"
   acc=$(get "$T/pca.txt" accepted); rej=$(get "$T/pca.txt" rejected)
-  [ $((acc + rej)) -eq 300 ] && ok "accepted + rejected = samples ($acc + $rej)" || no "accepted + rejected = samples"
+  [ $((acc + rej)) -eq 300 ] && ok "accepted + rejected = samples ($acc + $rej)" || bad "accepted + rejected = samples"
   dom --kind pca --beta 0.5 --seed 3 >"$T/pca2.txt" 2>/dev/null; dom --kind pca --beta 0.5 --seed 4 >"$T/pca3.txt" 2>/dev/null
-  cmp -s "$T/pca.txt" "$T/pca2.txt" && ! cmp -s "$T/pca.txt" "$T/pca3.txt" && ok "domain is reproducible from --seed" || no "domain is reproducible from --seed"
+  cmp -s "$T/pca.txt" "$T/pca2.txt" && ! cmp -s "$T/pca.txt" "$T/pca3.txt" && ok "domain is reproducible from --seed" || bad "domain is reproducible from --seed"
   # the box's centre is the LQR of the MAP model within the sampling spread
   awk -F, 'NR <= 3 { for (i = 1; i <= 3; i++) a[NR, i] = $i; b[NR, 1] = $4; b[NR, 2] = $5 }
       END { for (i = 1; i <= 3; i++) { printf "%.17g,%.17g,%.17g\n", a[i,1], a[i,2], a[i,3] > A; printf "%.17g,%.17g\n", b[i,1], b[i,2] > B } }' \
@@ -135,8 +132,8 @@ if dom --kind pca --beta 0.5 --seed 3 >"$T/pca.txt" 2>"$T/err" && dom --kind ind
   z=$(paste -d, "$T/Kmap.csv" <(awk -F, '$1 == "mean" { sub(/^mean,/, ""); print }' "$T/pca.txt") \
           <(awk -F, '$1 == "std" { sub(/^std,/, ""); print }' "$T/pca.txt") |
       awk -F, '{ for (i = 1; i <= 6; i++) { d = ($i - $(i + 6)) / $(i + 12); if (d < 0) d = -d; if (d > m) m = d } } END { print m }')
-  awk -v z="$z" 'BEGIN { exit !(z < 0.5) }' && ok "mu_K is near the MAP LQR gain ($z sigma)" || no "mu_K is near the MAP LQR gain" "$z sigma"
-else for i in 1 2 3 4 5 6; do no "domain runs" "$(cat "$T/err")"; done; fi
+  awk -v z="$z" 'BEGIN { exit !(z < 0.5) }' && ok "mu_K is near the MAP LQR gain ($z sigma)" || bad "mu_K is near the MAP LQR gain" "$z sigma"
+else for i in 1 2 3 4 5 6; do bad "domain runs" "$(cat "$T/err")"; done; fi
 fails_with "domain checks --kind" "--kind must be indep or pca" dom --kind box --beta 0.5
 # a posterior concentrated on an unstabilisable model: every sample is refused
 cat >"$T/unstab.txt" <<'EOF'
@@ -175,8 +172,8 @@ printf '1,0,0,0\n0,1,0,0\n0,0,1,0\n0,0,0,1\n' >"$T/R4.csv"
 if "$G" sysid --csv "$T/log12.csv" --nx 12 --nu 4 --out "$T/model12.txt" >/dev/null 2>"$T/err" &&
    "$G" domain --model "$T/model12.txt" --kind pca --beta 0.5 --samples 500 --Q "$T/Q12.csv" --R "$T/R4.csv" --time >"$T/pca12.txt" 2>"$T/time"; then
   d=$(awk -F, '$1 == "d" { print $2 }' "$T/pca12.txt")
-  [ "$d" = 48 ] && ok "12 x 4 sysid -> PCA domain with 48 axes ($(cat "$T/time"))" || no "12 x 4 PCA domain has 48 axes" "d = $d"
-else no "12 x 4 sysid -> domain" "$(cat "$T/err")"; fi
+  [ "$d" = 48 ] && ok "12 x 4 sysid -> PCA domain with 48 axes ($(cat "$T/time"))" || bad "12 x 4 PCA domain has 48 axes" "d = $d"
+else bad "12 x 4 sysid -> domain" "$(cat "$T/err")"; fi
 
 # --- sysid straight from an LCM log of rig_state_t (gaintune-sim --record) -------------------------
 SIM=${GAINTUNE_SIM:-build/bin/gaintune-sim}
@@ -193,8 +190,8 @@ if [ -x "$SIM" ]; then
                            s = t[i] < 0 ? -t[i] : t[i]; if (s < 1) s = 1; if (a / s > w) w = a / s }
                            printf "%.4f", w }' "$T/disk_true" "$T/disk_map")
     awk -v w="$worst" 'BEGIN { exit !(w < 0.02) }' && ok "sysid --log on a recorded disk log recovers the ODE linearisation (worst rel. error $worst)" \
-      || no "sysid --log recovers the disk linearisation" "worst relative error $worst" "$(cat "$T/disk_map")"
-  else no "sysid --log on a recorded disk log" "$(cat "$T/err")"; fi
+      || bad "sysid --log recovers the disk linearisation" "worst relative error $worst" "$(cat "$T/disk_map")"
+  else bad "sysid --log on a recorded disk log" "$(cat "$T/err")"; fi
   fails_with "sysid --log names a file that is not an LCM log and the byte" "byte 0: not an LCM log" \
     "$G" sysid --log "$D/lqr_quad_hover_12x4_marginal_A.csv" --nx 2 --nu 1
   fails_with "sysid --log refuses dimensions other than the log's" "n_x = 2, n_u = 1" \
@@ -203,5 +200,4 @@ if [ -x "$SIM" ]; then
     "$G" sysid --log "$T/disk.lcm" --csv "$T/disk.lcm" --nx 2 --nu 1
 fi
 
-echo "1..$n"
-[ $failed -eq 0 ]
+finish

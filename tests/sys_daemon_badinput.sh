@@ -4,19 +4,17 @@
 # created or changed. Bad excitation settings are refused before anything is sent, and a
 # recording without a rig stops with no log written.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}
 OUT=$(mktemp -d /tmp/gt_sys_daemon_bad.XXXXXX)
 trap 'rm -rf "$OUT"' EXIT
-n=0; failed=0
-ok()  { n=$((n + 1)); echo "ok $n - $1"; }
-bad() { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
 
-[ -x "$BIN/gaintuned" ] || { echo "not ok 1 - $BIN/gaintuned not built"; exit 1; }
+[ -x "$BIN/gaintuned" ] || { bad "$BIN/gaintuned not built"; finish; }
 
 base() {  # a valid config using log $1
   sed -e "s#^log = .*#log = $1#" -e "s#^path = .*#path = $OUT/j.journal#" \
       -e "/^plot = /d" -e "/^best_k = /d" -e "/^status_url = /d" -e "s/^record = true/record = false/" \
-      -e "s#^link = .*#link = lcm://udpm://239.255.76.67:$((20000 + $$ % 20000))?ttl=0#" \
+      -e "s#^link = .*#link = lcm://$(lcm_url "$(private_port)")#" \
       configs/furuta_lcm.ini
 }
 
@@ -93,4 +91,4 @@ out=$(timeout 20 "$BIN/gaintuned" --config /dev/null 2>&1); rc=$?
 if [ "$rc" -eq 2 ] && [[ "$out" =~ "/dev/null: missing key [rig] nx" ]]; then ok "empty config: $out"; else bad "empty config: $rc '$out'"; fi
 out=$(timeout 20 "$BIN/gaintuned" 2>&1); rc=$?
 if [ "$rc" -eq 2 ] && [[ "$out" =~ usage ]]; then ok "no arguments: usage, exit 2"; else bad "no arguments: $rc '$out'"; fi
-exit $failed
+finish

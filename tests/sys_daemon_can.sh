@@ -5,6 +5,7 @@
 # vcan interface exist (GT_VCAN, default vcan0), the session also runs on can://vcan0;
 # otherwise that case is reported as skipped.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}
 # The first session records the system-ID log through its link (tests/daemon_session.sh);
 # GT_REC_FLAGS=--no-quantize (a diagnostic) records true states beforehand instead.
@@ -12,16 +13,12 @@ REC_FLAGS=${GT_REC_FLAGS:-}
 SIM_FLAGS=${GT_SIM_FLAGS:-}
 OUT=$(mktemp -d /tmp/gt_sys_daemon_can.XXXXXX)
 trap 'rm -rf "$OUT"' EXIT
-n=0; failed=0
-ok()  { n=$((n + 1)); echo "ok $n - $1"; }
-bad() { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 . tests/daemon_session.sh
 session can-socketpair "can+unix://$OUT/can.sock?listen&wait_ms=20000" "can+unix://$OUT/can.sock?wait_ms=5000" "${GT_SYS_EVALS:-5}"
 VCAN=${GT_VCAN:-vcan0}
 if [ -d /proc/net/can ] && [ -e "/sys/class/net/$VCAN" ]; then
   session can-vcan "can://$VCAN" "can://$VCAN" "${GT_SYS_EVALS:-5}"
 else
-  n=$((n + 1)); echo "ok $n - # SKIP can://$VCAN: no AF_CAN or no $VCAN interface on this kernel"
+  skip "can://$VCAN: no AF_CAN or no $VCAN interface on this kernel"
 fi
-exit $failed
+finish

@@ -10,6 +10,7 @@
 # and a SIGTERM in the middle of it leave no log (only LOG.part), the rig goes SAFE, and the
 # next start records again with new sequences; the kills then land in the tuning session.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}
 # Diagnostic only: GT_REC_FLAGS=--no-quantize records true states beforehand (gaintune-sim
 # --record) and skips the recording phase.
@@ -19,8 +20,8 @@ OUT=$(mktemp -d /tmp/gt_sys_daemon_crash.XXXXXX)
 SIM=""; RELAY=""
 cleanup() { [ -n "$RELAY" ] && kill -TERM "$RELAY" 2>/dev/null; [ -n "$SIM" ] && kill -TERM "$SIM" 2>/dev/null; wait 2>/dev/null; [ -n "${GT_KEEP:-}" ] || rm -rf "$OUT"; }
 trap cleanup EXIT
-PORT=$((20000 + ($$ + 7919) % 20000))
-URL="udpm://239.255.76.67:$PORT?ttl=0"
+PORT=$(private_port 7919)
+URL=$(lcm_url "$PORT")
 EVALS=${GT_SYS_EVALS:-24}
 SEED=${GT_SYS_SEED:-$$}
 RANDOM=$SEED
@@ -33,10 +34,6 @@ sed -e "s#^link = .*#link = serial://$OUT/host.pty?baud=115200#" -e "s#^log = .*
     -e "s#^evaluations = .*#evaluations = $EVALS#" -e "s#^horizon = .*#horizon = ${GT_SYS_HORIZON:-250}#" \
     configs/furuta_lcm.ini > "$CFG"
 
-n=0; failed=0
-ok()  { n=$((n + 1)); echo "ok $n - $1"; }
-bad() { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 
 "$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
 if [ -n "$REC_FLAGS" ]; then
@@ -69,7 +66,7 @@ if [ -z "$REC_FLAGS" ]; then
   # the next start records all of it; stop it once the journal names the log
   "$BIN/gaintuned" --config "$CFG" > "$OUT/rec.out" 2> "$OUT/rec.err" &
   D=$!
-  for _ in $(seq 200); do grep -qs "^GTJ1 S " "$OUT/j.journal" && break; sleep 0.1; done
+  for _ in $(seq 200); do journal_dump "$OUT/j.journal" 2>/dev/null | grep -q "^S " && break; sleep 0.1; done
   kill -TERM "$D"; wait "$D"
   check "a restart records the whole experiment again ($(grep -c "^excite " "$OUT/rec.out") experiments; seqs $(sed -n 's/^excite [0-9]*\/[0-9]* seq=\([0-9]*\) .*/\1/p' "$OUT/rec.out" | tr "\n" " "))" \
     '[ -s "$LOG" ] && [ "$(grep -c "^excite " "$OUT/rec.out")" -eq "$(sed -n "s/^experiments = //p" "$CFG")" ]'
@@ -98,7 +95,7 @@ for i in $(seq 1 10); do
   sleep "$(printf '%d.%03d' $((ms / 1000)) $((ms % 1000)))"
   if kill -9 "$D" 2>/dev/null; then kills=$((kills + 1)); fi
   wait "$D" 2>/dev/null
-  evals=$(grep -c "^GTJ1 E " "$OUT/j.journal" 2>/dev/null || echo 0)
+  evals=$(journal_dump "$OUT/j.journal" 2>/dev/null | grep -c "^E ")
   echo "# kill $i after ${ms} ms: $evals evaluations journaled"
 done
 check "ten kill -9 at random points ($kills landed while running)" '[ "$kills" -eq 10 ]'
@@ -109,15 +106,15 @@ check "the resumed session completes (exit $rc)" '[ "$rc" -eq 0 ]'
 check "final line reports $EVALS evaluations" 'tail -n 1 "$OUT/final.out" | grep -q "evaluations=$EVALS$"'
 J=$OUT/j.journal
 check "every evaluation exactly once, in order" \
-  '[ "$(grep "^GTJ1 E " "$J" | sed "s/.* eval=\([0-9]*\) .*/\1/" | tr "\n" " ")" = "$(seq -s " " 1 "$EVALS") " ]'
+  '[ "$(journal_dump "$J" | grep "^E " | sed "s/.* eval=\([0-9]*\) .*/\1/" | tr "\n" " ")" = "$(seq -s " " 1 "$EVALS") " ]'
 check "sent evaluations have distinct, increasing sequences (no report counted twice)" \
-  'grep "^GTJ1 E " "$J" | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | awk "NR>1 && \$1<=p {exit 1} {p=\$1}"'
+  'journal_dump "$J" | grep "^E " | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | awk "NR>1 && \$1<=p {exit 1} {p=\$1}"'
 check "intents without an evaluation were re-requested with new sequences" \
-  '[ "$(grep -c "^GTJ1 I " "$J")" -ge "$(grep "^GTJ1 E " "$J" | grep -vc " seq=0 ")" ]'
-check "the journal ends with the session's end record" 'tail -n 1 "$J" | grep -q "^GTJ1 X "'
+  '[ "$(journal_dump "$J" | grep -c "^I ")" -ge "$(journal_dump "$J" | grep "^E " | grep -vc " seq=0 ")" ]'
+check "the journal ends with the session's end record" 'journal_dump "$J" | tail -n 1 | grep -q "^X "'
 check "one S record names the log, kept through every restart" \
-  '[ "$(grep -c "^GTJ1 S " "$J")" -eq 1 ] && { [ -n "$REC_FLAGS" ] || grep -q "^GTJ1 S recorded=1 " "$J"; }'
+  '[ "$(journal_dump "$J" | grep -c "^S ")" -eq 1 ] && { [ -n "$REC_FLAGS" ] || journal_dump "$J" | grep -q "^S recorded=1 "; }'
 check "every line of the journal carries a valid record (no torn line left)" \
-  '"$BIN/gaintune" plot "$J" --out "$OUT/p.png" > /dev/null 2>&1 || ! command -v gnuplot > /dev/null'
+  'journal_dump "$J" > /dev/null 2> "$OUT/dump.err" && [ ! -s "$OUT/dump.err" ]'
 [ $failed -eq 0 ] || { echo "# final stderr:"; sed 's/^/# /' "$OUT/final.err"; }
 exit $failed

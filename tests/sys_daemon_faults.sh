@@ -11,6 +11,7 @@
 # alone, and every journaled cost equals an offline rerun of the journaled K through the same
 # firmware controller (`gaintune-sim --episode`), to the last bit.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}
 OUT=$(mktemp -d /tmp/gt_sys_daemon_faults.XXXXXX)
 SIM=""; RELAY=""
@@ -22,12 +23,8 @@ cleanup() {
 trap cleanup EXIT
 SIM_FLAGS="--noise 0"
 EVALS=${GT_SYS_EVALS:-4}
-n=0; failed=0
-ok()  { n=$((n + 1)); echo "ok $n - $1"; }
-bad() { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 for b in gaintune-sim gaintuned gaintune-relay; do
-  [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
+  [ -x "$BIN/$b" ] || { bad "$BIN/$b not built"; finish; }
 done
 
 "$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
@@ -58,30 +55,30 @@ J=$OUT/j.journal
 check "the session completes through the faults (exit $rc)" '[ "$rc" -eq 0 ]'
 NEXP=$(sed -n 's/^experiments = //p' "$CFG")
 check "gaintuned recorded the $NEXP experiments through the faults ($(sed -n 's/^sysid: \([0-9]*\) trans.*episodes.*/\1 transitions/p' "$OUT/d.out"))" \
-  '[ "$(grep -c "^excite [0-9]*/$NEXP seq=" "$OUT/d.out")" -eq "$NEXP" ] && grep -q "^GTJ1 S recorded=1 experiments=$NEXP " "$OUT/j.journal"'
+  '[ "$(grep -c "^excite [0-9]*/$NEXP seq=" "$OUT/d.out")" -eq "$NEXP" ] && journal_dump "$OUT/j.journal" | grep -q "^S recorded=1 experiments=$NEXP "'
 accepted=$(sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p' "$OUT/sim.out")
 check "the rig ran each experiment and each sent evaluation once ($accepted accepted)" \
-  '[ "$accepted" = "$((NEXP + $(grep "^GTJ1 E " "$OUT/j.journal" | grep -vc " seq=0 ")))" ]'
+  '[ "$accepted" = "$((NEXP + $(journal_dump "$OUT/j.journal" | grep "^E " | grep -vc " seq=0 ")))" ]'
 for dir in to_rig to_host; do
   line=$(grep "^relay $dir " "$OUT/relay.out")
   check "relay $dir injected drops, duplicates and corruptions ($line)" \
     '[[ "$line" =~ dropped=[1-9] ]] && [[ "$line" =~ duplicated=[1-9] ]] && [[ "$line" =~ corrupted=[1-9] ]]'
 done
 check "every evaluation journaled exactly once, in order" \
-  '[ -s "$J" ] && [ "$(grep "^GTJ1 E " "$J" | sed "s/.* eval=\([0-9]*\) .*/\1/" | tr "\n" " ")" = "$(seq -s " " 1 "$EVALS") " ]'
+  '[ -s "$J" ] && [ "$(journal_dump "$J" | grep "^E " | sed "s/.* eval=\([0-9]*\) .*/\1/" | tr "\n" " ")" = "$(seq -s " " 1 "$EVALS") " ]'
 check "sent evaluations have strictly increasing sequences (no report counted twice)" \
-  '[ -s "$J" ] && grep "^GTJ1 E " "$J" | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | awk "NR>1 && \$1<=p {exit 1} {p=\$1}"'
+  '[ -s "$J" ] && journal_dump "$J" | grep "^E " | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | awk "NR>1 && \$1<=p {exit 1} {p=\$1}"'
 # the applied gains are the journaled gains: rerun each K offline, same cost to the last bit
 same=0; total=0
 while read -r line; do
   case "$line" in *" status=ok "*) ;; *) continue ;; esac
-  K=$(sed 's/.* K=\([^ ]*\) .*/\1/' <<< "$line")
+  K=$(sed 's/.* K=\([^ ]*\).*/\1/' <<< "$line")
   Jj=$(sed 's/.* J=\([^ ]*\) .*/\1/' <<< "$line")
   echo "$K" > "$OUT/k.csv"
   Jr=$("$BIN/gaintune-sim" --system furuta $SIM_FLAGS --episode --gains "$OUT/k.csv" | sed -n 's/^cost=\([^ ]*\) .*/\1/p')
   total=$((total + 1))
   if awk -v a="$Jj" -v b="$Jr" 'BEGIN{exit !(a == b)}'; then same=$((same + 1)); else echo "# K=$K journal J=$Jj rerun J=$Jr"; fi
-done < <(grep "^GTJ1 E " "$J" 2>/dev/null)
+done < <(journal_dump "$J" 2>/dev/null | grep "^E ")
 check "no corrupted gain applied: $same of $total journaled costs equal the offline rerun of their K" \
   '[ "$total" -gt 0 ] && [ "$same" -eq "$total" ]'
 retries=$(grep -c "re-sending the same sequence" "$OUT/d.err")

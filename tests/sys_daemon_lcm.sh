@@ -11,6 +11,7 @@
 # line, the journal (every evaluation once, increasing sequences above the experiments'), the
 # best-K CSV and the PNG, and that both processes stop cleanly (SIGTERM to the sim, exit 0).
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}
 # Diagnostic only: GT_REC_FLAGS=--no-quantize records the log beforehand from true states
 # (`gaintune-sim --record`), which no real rig can give; by default gaintuned records it.
@@ -37,8 +38,8 @@ if [ "$MODE" = run ]; then
 else
   OUT=$(mktemp -d /tmp/gt_sys_daemon_lcm.XXXXXX)
   trap 'rm -rf "$OUT"' EXIT
-  PORT=$((20000 + $$ % 20000))
-  URL="udpm://239.255.76.67:$PORT?ttl=0"
+  PORT=$(private_port)
+  URL=$(lcm_url "$PORT")
   LOG=$OUT/sysid.lcm
   JOURNAL=$OUT/j.journal
   PNG=$OUT/conv.png
@@ -56,13 +57,9 @@ else
       configs/furuta_lcm.ini > "$CFG"
 fi
 
-n=0; failed=0
-ok()   { n=$((n + 1)); echo "ok $n - $1"; }
-bad()  { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 
 for b in gaintune-sim gaintuned gaintune; do
-  [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
+  [ -x "$BIN/$b" ] || { bad "$BIN/$b not built"; finish; }
 done
 
 # 1. the dither gain of the closed-loop excitation: the rig's balance controller (the nominal
@@ -126,17 +123,17 @@ if [ -z "$REC_FLAGS" ]; then
   check "gaintuned ran all $NEXP experiments on the rig through the link and recorded them" \
     '[ "$(grep -c "^excite [0-9]*/$NEXP seq=" "$OUT/gaintuned.out")" -eq "$NEXP" ] && [ -s "$LOG" ] && [ ! -e "$LOG.part" ]'
   check "the journal names the recorded log (S record, recorded=1)" \
-    'grep -q "^GTJ1 S recorded=1 experiments=$NEXP " "$JOURNAL"'
+    'journal_dump "$JOURNAL" | grep -q "^S recorded=1 experiments=$NEXP "'
   # the encoder log (velocities rebuilt) is calibrated: c printed and journaled, the same value
-  C=$(sed -n 's/^GTJ1 C c=\([^ ]*\) source=calibrated .*/\1/p' "$JOURNAL")
+  C=$(journal_dump "$JOURNAL" | sed -n 's/^C c=\([^ ]*\) source=calibrated .*/\1/p')
   check "the posterior scale calibrated on the recorded log, printed and journaled (c=${C:-?})" \
     '[ -n "$C" ] && grep -q "^posterior scale c=$(printf %.6g "$C") (calibrated), coverage " "$OUT/gaintuned.out"'
-  SLAST=$(sed -n 's/^GTJ1 S .* seq_last=\([0-9]*\) .*/\1/p' "$JOURNAL")
+  SLAST=$(journal_dump "$JOURNAL" | sed -n 's/^S .* seq_last=\([0-9]*\) .*/\1/p')
   check "gains sequences continue above the experiments' (last excite seq ${SLAST:-?})" \
-    '[ -n "$SLAST" ] && [ "$(grep "^GTJ1 E " "$JOURNAL" | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | head -1)" -gt "$SLAST" ]'
+    '[ -n "$SLAST" ] && [ "$(journal_dump "$JOURNAL" | grep "^E " | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | head -1)" -gt "$SLAST" ]'
   if [ "$MODE" = test ] && command -v lcm-logplayer > /dev/null && [ -x "$BIN/gaintune-linkcat" ]; then
     # the recorded log is an lcm-logger log: lcm-logplayer replays it, a monitor decodes it
-    RURL="udpm://239.255.76.67:$((PORT + 1))?ttl=0"
+    RURL=$(lcm_url $((PORT + 1)))
     "$BIN/gaintune-linkcat" --url "lcm://$RURL" --role monitor --recv --print > "$OUT/replay.out" 2>&1 &
     RMON=$!
     sleep 0.3
@@ -157,12 +154,45 @@ check "final line is best_cost=… eta=… evaluations=$EVALS ($last)" \
 check "one progress line per evaluation" \
   '[ "$(grep -c "^eval [0-9]*/$EVALS " "$OUT/gaintuned.out")" -eq "$EVALS" ]'
 check "journal holds every evaluation exactly once" \
-  '[ "$(grep -c "^GTJ1 E " "$JOURNAL")" -eq "$EVALS" ] && [ "$(grep "^GTJ1 E " "$JOURNAL" | sed "s/.* eval=\([0-9]*\) .*/\1/" | sort -n | uniq | wc -l)" -eq "$EVALS" ]'
+  '[ "$(journal_dump "$JOURNAL" | grep -c "^E ")" -eq "$EVALS" ] && [ "$(journal_dump "$JOURNAL" | grep "^E " | sed "s/.* eval=\([0-9]*\) .*/\1/" | sort -n | uniq | wc -l)" -eq "$EVALS" ]'
 check "sent evaluations have strictly increasing sequence numbers" \
-  'grep "^GTJ1 E " "$JOURNAL" | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | awk "NR>1 && \$1<=p {exit 1} {p=\$1}"'
+  'journal_dump "$JOURNAL" | grep "^E " | sed "s/.* seq=\([0-9]*\) .*/\1/" | grep -v "^0$" | awk "NR>1 && \$1<=p {exit 1} {p=\$1}"'
 if [ -n "$MON" ]; then
   check "tuner status on LCM every iteration ($(grep -c '^GT_TUNER_STATUS' "$OUT/monitor.out") messages)" \
     '[ "$(grep -c "^GT_TUNER_STATUS" "$OUT/monitor.out")" -ge "$EVALS" ]'
+fi
+if [ "$MODE" = test ] && [ -z "$REC_FLAGS" ]; then
+  # The README's inspection commands on the log gaintuned recorded identify the model gaintuned
+  # identified: the same feeder and [sysid] options give the same transitions and the same MAP
+  # (its LQR gain equals the one gaintuned printed), from the config or from the options.
+  NX=$(sed -n 's/^nx = //p' "$CFG"); NU=$(sed -n 's/^nu = //p' "$CFG")
+  "$BIN/gaintune" sysid --config "$CFG" --out "$OUT/model.txt" > "$OUT/map.csv" 2> "$OUT/sysid.err"
+  src=$?
+  dline=$(grep "^sysid: [0-9]* transitions in " "$OUT/gaintuned.out")
+  dcount=$(sed -n 's/^sysid: \([0-9]* transitions in [0-9]* episodes\) from [^ ]* \((.*window)\); MAP .*/\1 \2/p' <<< "$dline")
+  ccount=$(sed -n 's/^gaintune sysid: [^ ]*: \([0-9]* transitions in [0-9]* episodes\) \((.*window)\); .*/\1 \2/p' "$OUT/sysid.err")
+  check "gaintune sysid --config reads the recorded log as gaintuned did (${ccount:-?})" \
+    '[ "$src" -eq 0 ] && [ -n "$dcount" ] && [ "$ccount" = "$dcount" ]'
+  cut -d, -f1-"$NX" "$OUT/map.csv" > "$OUT/A.csv"
+  cut -d, -f$((NX + 1))- "$OUT/map.csv" > "$OUT/B.csv"
+  dK=$(sed -n 's/.* MAP LQR rho=[^ ]* K=\[\(.*\)\]$/\1/p' <<< "$dline")
+  cK=$("$BIN/gaintune" lqr --A "$OUT/A.csv" --B "$OUT/B.csv" --config "$CFG" | tr ',' '\n' | xargs printf '%.6g, ')
+  check "its MAP's LQR gain is gaintuned's MAP LQR K=[${dK:-?}]" '[ -n "$dK" ] && [ "${cK%, }" = "$dK" ]'
+  DT=$(sed -n 's/^dt = //p' "$CFG")
+  WIN=$(sed -n 's/^state_window = \[\(.*\)\]$/\1/p' "$CFG" | tr -d ' ')
+  RIG=$(sed -n 's/^rig_id = //p' "$CFG")
+  "$BIN/gaintune" sysid --log "$LOG" --nx "$NX" --nu "$NU" --dt "$DT" --state-window "$WIN" --rig-id "$RIG" \
+    --out "$OUT/model_opts.txt" > /dev/null 2>&1
+  check "gaintune sysid --log with [sysid]'s dt, state_window and the rig id writes the same model file" \
+    'cmp -s "$OUT/model.txt" "$OUT/model_opts.txt"'
+  derr=$("$BIN/gaintune" sysid --log "$LOG" --nx "$NX" --nu "$NU" 2>&1 >/dev/null)
+  check "without dt, the log's wall-clock stamps are refused, pointing at --dt" \
+    '[[ "$derr" == *"uneven clock"*"--dt"* ]]'
+  "$BIN/gaintune" domain --config "$CFG" --model "$OUT/model.txt" > "$OUT/domain.csv" 2> "$OUT/domain.err"
+  drc=$?
+  ddim=$(sed -n 's/^domain: .*, \([0-9]*\) search dimensions for .*/\1/p' "$OUT/gaintuned.out")
+  check "gaintune domain --config: [sysid] model_samples, a PCA box of gaintuned's ${ddim:-?} dimensions" \
+    '[ "$drc" -eq 0 ] && grep -qx "kind,pca" "$OUT/domain.csv" && grep -qx "samples,$(sed -n "s/^model_samples = //p" "$CFG")" "$OUT/domain.csv" && grep -qx "d,$ddim" "$OUT/domain.csv"'
 fi
 check "best K written (1 row of 4)" '[ "$(awk -F, "{print NF}" "$BESTK")" = 4 ]'
 check "PNG of the convergence" '[ -s "$PNG" ] && head -c 8 "$PNG" | od -An -tx1 | grep -q "89 50 4e 47"'

@@ -26,13 +26,14 @@
 #   7. check 1 again inside a private network namespace (unshare -n, lo + a multicast route) on
 #      the project's default URL (skipped where unshare -n is not permitted).
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}
 MODE=test
 N=3
 COMPARE=0
 if [ "${1:-}" = "--run" ]; then MODE=run; N=${2:-4}; [ "${3:-}" = "--compare" ] && COMPARE=1; fi
 for b in gaintune-sim gaintuned; do
-  [ -x "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
+  [ -x "$BIN/$b" ] || { bad "$BIN/$b not built"; finish; }
 done
 if [ "$MODE" = run ]; then
   OUT=build/run-rigs
@@ -42,8 +43,8 @@ if [ "$MODE" = run ]; then
   HORIZON=1250
 else
   OUT=$(mktemp -d /tmp/gt_sys_daemon_rigs.XXXXXX)
-  PORT=$((20000 + $$ % 20000))
-  URL="udpm://239.255.76.67:$PORT?ttl=0"
+  PORT=$(private_port)
+  URL=$(lcm_url "$PORT")
   [ -n "${GT_RIGS_INNER:-}" ] && URL="udpm://239.255.76.67:7667?ttl=0" # a private namespace
   EVALS=12
   HORIZON=250
@@ -90,12 +91,12 @@ stop_rigs() {
 cleanup() { stop_rigs; [ "$MODE" = test ] && [ -z "${GT_KEEP:-}" ] && rm -rf "$OUT"; }
 trap cleanup EXIT
 evals_once() { # every evaluation 1..EVALS has exactly one E record
-  [ "$(grep -c '^GTJ1 E ' "$JOURNAL")" -eq "$EVALS" ] &&
-  [ "$(grep '^GTJ1 E ' "$JOURNAL" | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -n | uniq | wc -l)" -eq "$EVALS" ]
+  [ "$(journal_dump "$JOURNAL" | grep -c '^E ')" -eq "$EVALS" ] &&
+  [ "$(journal_dump "$JOURNAL" | grep '^E ' | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -n | uniq | wc -l)" -eq "$EVALS" ]
 }
 open_intents() { # evaluations with an I record and no E record
-  comm -23 <(grep '^GTJ1 I ' "$JOURNAL" | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -u) \
-           <(grep '^GTJ1 E ' "$JOURNAL" | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -u) | wc -l
+  comm -23 <(journal_dump "$JOURNAL" | grep '^I ' | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -u) \
+           <(journal_dump "$JOURNAL" | grep '^E ' | sed 's/.* eval=\([0-9]*\) .*/\1/' | sort -u) | wc -l
 }
 
 if [ "$MODE" = run ]; then
@@ -126,10 +127,6 @@ if [ "$MODE" = run ]; then
   exit 0
 fi
 
-n=0; failed=0
-ok()   { n=$((n + 1)); echo "ok $n - $1"; }
-bad()  { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 
 # 1. a whole session on three rigs
 rm -f "$JOURNAL"
@@ -139,7 +136,7 @@ check "3 rigs: gaintuned exit 0 (got $rc)" '[ "$rc" -eq 0 ]'
 check "3 rigs: final line ($(tail -n 1 "$OUT/d1.out"))" '[[ "$(tail -n 1 "$OUT/d1.out")" =~ ^best_cost=[0-9.e+-]+\ eta=[-0-9.e+]+\ evaluations=$EVALS$ ]]'
 check "3 rigs: every evaluation journaled exactly once" evals_once
 check "3 rigs: evaluations ran on all three rigs" \
-  '[ "$(grep "^GTJ1 E " "$JOURNAL" | sed -n "s/.* rig=\([0-9]*\) .*/\1/p" | sort -u | wc -l)" -eq 3 ]'
+  '[ "$(journal_dump "$JOURNAL" | grep "^E " | sed -n "s/.* rig=\([0-9]*\).*/\1/p" | sort -u | wc -l)" -eq 3 ]'
 [ -n "${GT_RIGS_INNER:-}" ] && exit $failed
 
 # 2. gaintuned killed -9 at 10 points with evaluations in flight, restarted after each
@@ -147,7 +144,7 @@ rm -f "$JOURNAL"
 kills=0; inflight=0; opens=""; resumes=0
 # A start resumes (and says "replayed in completion order") when the journal already holds a
 # completed evaluation; a kill during the first episode (the MAP LQR) leaves none.
-journaled() { [ -f "$JOURNAL" ] && grep -q "^GTJ1 E " "$JOURNAL"; }
+journaled() { [ -f "$JOURNAL" ] && journal_dump "$JOURNAL" | grep -q "^E "; }
 SEED=${GT_SEED:-$$}
 RANDOM=$SEED
 echo "# kill points: seed $SEED (GT_SEED=$SEED repeats them)"
@@ -188,14 +185,14 @@ check "rig 2 killed -9: its evaluation re-queued ($(grep -o "rig 2 out: evaluati
   'grep -q "rig 2 out: evaluation [0-9]* re-queued" "$OUT/d3.out"'
 ev=$(sed -n 's/^rig 2 out: evaluation \([0-9]*\) re-queued.*/\1/p' "$OUT/d3.out" | head -1)
 check "rig 2 killed -9: evaluation ${ev:-?} sent to rig 2, then run on another rig" \
-  '[ -n "$ev" ] && grep -q "^GTJ1 I eval=$ev .* rig=2 " "$JOURNAL" && grep "^GTJ1 E eval=$ev " "$JOURNAL" | grep -qv " rig=2 "'
+  '[ -n "$ev" ] && journal_dump "$JOURNAL" | grep -q "^I eval=$ev .* rig=2 " && journal_dump "$JOURNAL" | grep "^E eval=$ev " | grep -qvE " rig=2( |$)"'
 check "rig 2 killed -9: every evaluation exactly once" evals_once
-qline=$(grep -n "^GTJ1 Q eval=${ev:-x} .* from_rig=2 reason=silent " "$JOURNAL" | head -1 | cut -d: -f1)
-ioth=$(grep -n "^GTJ1 I eval=${ev:-x} " "$JOURNAL" | grep -v " rig=2 " | head -1 | cut -d: -f1)
+qline=$(journal_dump "$JOURNAL" | grep -n "^Q eval=${ev:-x} .* from_rig=2 reason=silent " | head -1 | cut -d: -f1)
+ioth=$(journal_dump "$JOURNAL" | grep -n "^I eval=${ev:-x} " | grep -v " rig=2 " | head -1 | cut -d: -f1)
 check "rig 2 killed -9: journal R state=out, then Q eval=${ev:-?} from_rig=2 (line ${qline:-?}) before its I on another rig (line ${ioth:-?})" \
-  'grep -q "^GTJ1 R rig=2 state=out reason=silent " "$JOURNAL" && [ -n "$qline" ] && [ -n "$ioth" ] && [ "$qline" -lt "$ioth" ]'
-check "rig 2 started again: journal R rig=2 state=in" 'grep -q "^GTJ1 R rig=2 state=in reason=heard " "$JOURNAL"'
-last2=$(grep "^GTJ1 E " "$JOURNAL" | grep " rig=2 " | tail -1 | sed 's/.* eval=\([0-9]*\) .*/\1/')
+  'journal_dump "$JOURNAL" | grep -q "^R rig=2 state=out reason=silent " && [ -n "$qline" ] && [ -n "$ioth" ] && [ "$qline" -lt "$ioth" ]'
+check "rig 2 started again: journal R rig=2 state=in" 'journal_dump "$JOURNAL" | grep -q "^R rig=2 state=in reason=heard "'
+last2=$(journal_dump "$JOURNAL" | grep "^E " | grep -E " rig=2( |$)" | tail -1 | sed 's/.* eval=\([0-9]*\) .*/\1/')
 check "rig 2 started again: it rejoins and runs evaluation ${last2:-?} (> ${ev:-?})" \
   'grep -q "^rig 2 answers again" "$OUT/d3.out" && [ -n "$last2" ] && [ -n "$ev" ] && [ "$last2" -gt "$ev" ]'
 # the session's journal resumed with 4 more evaluations: its Q and R records are replayed
@@ -233,7 +230,7 @@ timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d5.out" 2> "$OUT/d5.err"; r
 check "signed, a key per rig: the 3-rig session completes (exit $rc)" \
   '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d5.out")" =~ evaluations=$EVALS$ ]] && evals_once'
 check "signed, a key per rig: evaluations ran on all three rigs, each in a signed session with no refusals" \
-  '[ "$(grep "^GTJ1 E " "$JOURNAL" | sed -n "s/.* rig=\([0-9]*\) .*/\1/p" | sort -u | wc -l)" -eq 3 ] &&
+  '[ "$(journal_dump "$JOURNAL" | grep "^E " | sed -n "s/.* rig=\([0-9]*\).*/\1/p" | sort -u | wc -l)" -eq 3 ] &&
    [ "$(grep -c "signed session: [0-9]* restarts, refused 0 unsigned, 0 bad tag" "$OUT/d5.err")" -eq 3 ]'
 stop_rigs
 # rig 3 holds rig 1's key: it is never taken, the session completes on rigs 1 and 2
@@ -241,7 +238,7 @@ start_keyed_rig 1 "$KEYS/rig1.key"; start_keyed_rig 2 "$KEYS/rig2.key"; start_ke
 rm -f "$JOURNAL"
 timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d5b.out" 2> "$OUT/d5b.err"; rc=$?
 check "signed: a rig with another rig's key runs nothing, its refused tags are counted; the others finish (exit $rc)" \
-  '[ "$rc" -eq 0 ] && evals_once && ! grep "^GTJ1 E " "$JOURNAL" | grep -q " rig=3 " &&
+  '[ "$rc" -eq 0 ] && evals_once && ! journal_dump "$JOURNAL" | grep "^E " | grep -qE " rig=3( |$)" &&
    grep -Eq "^rig 3: .*signed session: .*refused ([1-9][0-9]* unsigned|[0-9]+ unsigned, [1-9][0-9]* bad tag)" "$OUT/d5b.err"'
 stop_rigs
 chmod 770 "$KEYS"
@@ -270,7 +267,7 @@ timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d6.out" 2> "$OUT/d6.err"; r
 check "two links (LCM + pty serial): the session completes (exit $rc), every evaluation once" \
   '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d6.out")" =~ evaluations=$EVALS$ ]] && evals_once'
 check "two links: evaluations ran on both rigs" \
-  '[ "$(grep "^GTJ1 E " "$JOURNAL" | sed -n "s/.* rig=\([0-9]*\) .*/\1/p" | sort -u | tr "\n" " ")" = "1 2 " ]'
+  '[ "$(journal_dump "$JOURNAL" | grep "^E " | sed -n "s/.* rig=\([0-9]*\).*/\1/p" | sort -u | tr "\n" " ")" = "1 2 " ]'
 # the serial rig killed -9 mid-episode and started again (a new pty at the same path)
 rm -f "$JOURNAL"
 sed -i "s#^evaluations = .*#evaluations = 24#" "$CFG"
@@ -283,9 +280,9 @@ sleep 2
 SIMS[2]=$!
 wait "$dp"; rc=$?
 check "two links, the serial rig killed -9: the session completes on LCM (exit $rc), every evaluation once" \
-  '[ "$rc" -eq 0 ] && [ "$(grep -c "^GTJ1 E " "$JOURNAL")" -eq 24 ] && grep -q "^GTJ1 R rig=2 state=out" "$JOURNAL"'
+  '[ "$rc" -eq 0 ] && [ "$(journal_dump "$JOURNAL" | grep -c "^E ")" -eq 24 ] && journal_dump "$JOURNAL" | grep -q "^R rig=2 state=out"'
 check "two links: the serial link re-opened, rig 2 rejoins and runs later evaluations" \
-  'grep -q "^GTJ1 R rig=2 state=in" "$JOURNAL" && grep "^GTJ1 E " "$JOURNAL" | tail -8 | grep -q " rig=2 "'
+  'journal_dump "$JOURNAL" | grep -q "^R rig=2 state=in" && journal_dump "$JOURNAL" | grep "^E " | tail -8 | grep -qE " rig=2( |$)"'
 sed -i "s#^evaluations = .*#evaluations = $EVALS#" "$CFG"
 stop_rigs
 sed -i -e "/^rig_links = /d" -e "s#^rig_ids = .*#rig_ids = $ids#" "$CFG"

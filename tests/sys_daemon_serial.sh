@@ -4,6 +4,7 @@
 # (link pty://PATH: posix_openpt, raw mode, slave exposed at PATH) and gaintuned opens the slave
 # as serial://PATH?baud=115200 (termios raw). Frames are COBS + CRC-32 (firmware_iface).
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}
 # The first session records the system-ID log through its link (tests/daemon_session.sh);
 # GT_REC_FLAGS=--no-quantize (a diagnostic) records true states beforehand instead.
@@ -11,10 +12,6 @@ REC_FLAGS=${GT_REC_FLAGS:-}
 SIM_FLAGS=${GT_SIM_FLAGS:-}
 OUT=$(mktemp -d /tmp/gt_sys_daemon_serial.XXXXXX)
 trap 'rm -rf "$OUT"' EXIT
-n=0; failed=0
-ok()  { n=$((n + 1)); echo "ok $n - $1"; }
-bad() { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 . tests/daemon_session.sh
 session serial "pty://$OUT/rig.pty" "serial://$OUT/rig.pty?baud=115200" "${GT_SYS_EVALS:-5}"
 # a signed session (both sides hold the key): the excitation's excite_t are signed like gains
@@ -26,6 +23,6 @@ if command -v xxd > /dev/null; then
   check "serial-signed: the rig refused nothing ($(sed -n 's/.*refused: //p' "$OUT/serial-signed.sim.out"))" \
     'grep -q "refused: 0 crc, 0 framing, 0 oversize, 0 fingerprint, 0 foreign, 0 auth, 0 stale" "$OUT/serial-signed.sim.out"'
 else
-  n=$((n + 1)); echo "ok $n - # SKIP signed session: no xxd to make a key"
+  skip "signed session: no xxd to make a key"
 fi
-exit $failed
+finish

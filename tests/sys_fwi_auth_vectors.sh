@@ -4,20 +4,20 @@
 # the rig nonce from the document's bytes alone, (3) for perturbed messages the C tag
 # (fwi-tool tag) equals Python's. Fails when the document and the code disagree.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 tool=${BUILD:-build}/bin/fwi-tool
 doc=firmware_iface/PROTOCOL.md
-[ -x "$tool" ] || { echo "not ok 1 - $tool missing (run make)"; exit 1; }
+[ -x "$tool" ] || { bad "$tool missing (run make)"; finish; }
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 sed -n '/^<!-- vectors:begin/,/^<!-- vectors:end/p' "$doc" | sed '1d;$d' | sed '/^```/d' > "$tmp/doc.txt"
-"$tool" vectors > "$tmp/c.txt" || { echo "not ok 1 - fwi-tool vectors failed"; exit 1; }
-fail=0
+"$tool" vectors > "$tmp/c.txt" || { bad "fwi-tool vectors failed"; finish; }
 if [ -s "$tmp/doc.txt" ] && diff <(sed '/^$/d' "$tmp/doc.txt") <(sed '/^$/d' "$tmp/c.txt") > "$tmp/diff"; then
-  echo "ok 1 - PROTOCOL.md's vector block equals the C implementation's output"
+  ok "PROTOCOL.md's vector block equals the C implementation's output"
 else
-  echo "not ok 1 - PROTOCOL.md's vectors differ from fwi-tool vectors:"; head -20 "$tmp/diff" | sed 's/^/#   /'
-  fail=1
+  bad "PROTOCOL.md's vectors differ from fwi-tool vectors:"; head -20 "$tmp/diff" | sed 's/^/#   /'
 fi
-TOOL=$tool python3 - "$tmp/doc.txt" <<'PY' || fail=1
+# the Python checks number their TAP lines on from the shell's
+TOOL=$tool GT_TAP_N=$n python3 - "$tmp/doc.txt" <<'PY' || failed=1
 import hashlib, hmac, os, subprocess, sys
 # parse "name: hex" fields, continuation lines indented by two spaces, blank line between vectors
 vecs, cur, last = [], None, None
@@ -33,7 +33,7 @@ for line in open(sys.argv[1]):
     elif cur is not None:
         cur[k] = v.strip()
     last = k
-n = 1
+n = int(os.environ["GT_TAP_N"])
 def ok(cond, what):
     global n, bad
     n += 1
@@ -66,4 +66,4 @@ for v in vecs:
     ok(c == py and c != tag.hex(), "C and Python agree on a perturbed '%s'" % v["vector"])
 sys.exit(1 if bad else 0)
 PY
-exit $fail
+exit $failed

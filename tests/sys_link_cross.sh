@@ -5,14 +5,12 @@
 # (gaintune-relay at message level). Receivers rebuild every message's exact bytes from its
 # number. TAP output; every process under `timeout`.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 B=${BIN:-${BUILD:-build}/bin}
 T=$(mktemp -d /tmp/gt-cross.XXXXXX)
-U="udpm://239.255.76.67:$((20000 + $$ % 20000))?ttl=0"   # the project group, a port of our own
-n=0; failed=0
+U=$(lcm_url "$(private_port)")   # the project group, a port of our own
 cleanup() { jobs -p | xargs -r kill 2>/dev/null; wait 2>/dev/null; rm -rf "$T"; }
 trap cleanup EXIT
-ok() { n=$((n + 1)); echo "ok $n - $1"; }
-notok() { n=$((n + 1)); failed=$((failed + 1)); echo "not ok $n - $1"; shift; for l in "$@"; do echo "# $l"; done; }
 cat_() { timeout -k 5 30 "$B/gaintune-linkcat" "$@"; }
 wait_path() { for _ in $(seq 200); do [ -e "$1" ] && return 0; sleep 0.02; done; return 1; }
 
@@ -28,7 +26,7 @@ one() {
   wait "$rp"
   if grep -q 'received=5 valid=5 corrupt=0 duplicates=0 unique=5 first=1 last=5' "$T/rx"; then
     ok "$kind: 5 $type ($srole -> $rrole) across processes, byte-exact"
-  else notok "$kind: $type $srole -> $rrole" "$(cat "$T/rx")" "$(cat "$T/tx")"; fi
+  else bad "$kind: $type $srole -> $rrole" "$(cat "$T/rx")" "$(cat "$T/tx")"; fi
 }
 
 for spec in gains:host host_heartbeat:host ack:rig report:rig rig_state:rig rig_status:rig; do
@@ -48,7 +46,7 @@ cat_ --url "serial://$T/d.tty" --role host --send gains --count 5 --interval-ms 
 wait "$dp"
 if grep -q 'received=10 valid=10 corrupt=0 duplicates=5 unique=5' "$T/dev"; then
   ok "pty device outlives its host: 10 gains from two host processes in turn"
-else notok "pty device outlives its host" "$(cat "$T/dev")"; fi
+else bad "pty device outlives its host" "$(cat "$T/dev")"; fi
 
 # A serial host bridged onto LCM (relay at message level): gains one way, reports the other.
 timeout -k 5 60 "$B/gaintune-relay" --from "pty://$T/b.tty" --to "lcm://$U" >"$T/bridge" 2>&1 &
@@ -67,7 +65,6 @@ wait "$hp"
 kill "$bp"; wait "$bp" 2>/dev/null
 if grep -q 'received=5 valid=5' "$T/brx" && grep -q 'received=5 valid=5' "$T/bhx" && grep -q 'level=messages' "$T/bridge"; then
   ok "serial <-> LCM bridge: 5 gains to an LCM rig, 5 reports back to the serial host"
-else notok "serial <-> LCM bridge" "$(cat "$T/brx")" "$(cat "$T/bhx")" "$(cat "$T/bridge")"; fi
+else bad "serial <-> LCM bridge" "$(cat "$T/brx")" "$(cat "$T/bhx")" "$(cat "$T/bridge")"; fi
 
-echo "1..$n"
-[ "$failed" = 0 ]
+finish

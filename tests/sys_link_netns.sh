@@ -3,20 +3,18 @@
 # a link on the project group fails with a message saying so; after `ip route add 224.0.0.0/4
 # dev lo` two processes talk over it. Skipped (with a message) where unshare -n is not allowed.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 B=${BIN:-${BUILD:-build}/bin}
 if ! unshare -n true 2>/dev/null; then
   echo "# unshare -n not permitted here: namespace fallback not exercised (skipped)"
   exit 0
 fi
-n=0; failed=0
-ok() { n=$((n + 1)); echo "ok $n - $1"; }
-notok() { n=$((n + 1)); failed=$((failed + 1)); echo "not ok $n - $1"; shift; for l in "$@"; do echo "# $l"; done; }
 U='udpm://239.255.76.67:7667?ttl=0'   # the namespace is private: the default port is ours
 
 out=$(unshare -n sh -c "ip link set lo up; timeout -k 5 20 $B/gaintune-linkcat --url 'lcm://$U' --role host --send gains --count 1" 2>&1); rc=$?
 if [ "$rc" = 1 ] && echo "$out" | grep -q "lcm://$U: lcm_create($U) failed (is there a multicast route?"; then
   ok "no multicast route: link_open fails naming the URL and the missing route"
-else notok "no multicast route: clear failure" "rc=$rc" "$(echo "$out" | tail -3)"; fi
+else bad "no multicast route: clear failure" "rc=$rc" "$(echo "$out" | tail -3)"; fi
 
 out=$(unshare -n sh -c "
   ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
@@ -26,7 +24,6 @@ out=$(unshare -n sh -c "
   wait \$rp" 2>&1); rc=$?
 if [ "$rc" = 0 ] && echo "$out" | grep -q 'received=5 valid=5 corrupt=0 duplicates=0 unique=5'; then
   ok "private namespace + route on lo: 5 gains between two processes on lcm:// ($U)"
-else notok "namespace fallback carries LCM" "rc=$rc" "$out"; fi
+else bad "namespace fallback carries LCM" "rc=$rc" "$out"; fi
 
-echo "1..$n"
-[ "$failed" = 0 ]
+finish

@@ -5,16 +5,15 @@
 # message's exact bytes from its number, so a corrupted message that got through is counted.
 # TAP output; bounded: every process runs under `timeout`.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 B=${BIN:-${BUILD:-build}/bin}
 T=$(mktemp -d /tmp/gt-relay.XXXXXX)
 # The project's group on ports of this run's own, so other tests on 7667 are not disturbed.
-P1=$((20000 + $$ % 20000)); P2=$((P1 + 1))
+P1=$(private_port); P2=$((P1 + 1))
 U1="udpm://239.255.76.67:$P1?ttl=0"; U2="udpm://239.255.76.67:$P2?ttl=0"
-n=0; failed=0; pids=()
+pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/null; rm -rf "$T"; }
 trap cleanup EXIT
-ok() { n=$((n + 1)); echo "ok $n - $1"; }
-notok() { n=$((n + 1)); failed=$((failed + 1)); echo "not ok $n - $1"; shift; for l in "$@"; do echo "# $l"; done; }
 field() { sed -n "s/.*[ ]$2=\([-0-9]*\).*/\1/p" "$1" | head -1; }   # file key [line filter]
 dirfield() { grep "relay $2 " "$1" | sed -n "s/.* $3=\([0-9]*\).*/\1/p"; }
 
@@ -45,7 +44,7 @@ r=$T/clean.rx
 if [ "$(field "$r" received)" = 100 ] && [ "$(field "$r" unique)" = 100 ] && [ "$(field "$r" corrupt)" = 0 ] \
    && [ "$(grep -c ' ok$' "$r")" = 100 ] && grep ' seq=' "$r" | sed 's/.*seq=\([0-9]*\).*/\1/' | sort -nc; then
   ok "serial through a fault-free relay: 100 of 100 gains, in order, byte-exact"
-else notok "serial through a fault-free relay" "$(tail -1 "$r")" "$(cat "$T/clean.relay")"; fi
+else bad "serial through a fault-free relay" "$(tail -1 "$r")" "$(cat "$T/clean.relay")"; fi
 
 # 2. serial, byte level: corrupted frames never reach the rig; drops and dups are what the relay did.
 run_case ser "pty://$T/h2.tty" "pty://$T/r2.tty" "serial://$T/h2.tty" "serial://$T/r2.tty" gains 300 1 1500 \
@@ -55,7 +54,7 @@ cor=$(dirfield "$rl" to_rig corrupted); dup=$(dirfield "$rl" to_rig duplicated)
 if [ "$(field "$r" corrupt)" = 0 ] && [ "${cor:-0}" -gt 10 ] && [ "$(field "$r" unique)" -gt 150 ] \
    && [ "$(field "$r" unique)" -lt 300 ] && [ "$(field "$r" duplicates)" -le "${dup:-0}" ]; then
   ok "serial bytes level: $cor frames corrupted by the relay, none delivered ($(field "$r" unique) unique of 300, $(field "$r" duplicates) duplicates of $dup)"
-else notok "serial bytes level: no corrupted gains delivered" "$(tail -1 "$r")" "$(cat "$rl")"; fi
+else bad "serial bytes level: no corrupted gains delivered" "$(tail -1 "$r")" "$(cat "$rl")"; fi
 
 # 3. CAN frame level (ISO-TP, 80 frames per gains): corrupted frames never make a message.
 run_case can "can+unix://$T/h.sock?listen" "can+unix://$T/r.sock?listen" "can+unix://$T/h.sock" \
@@ -65,7 +64,7 @@ cor=$(dirfield "$rl" to_rig corrupted); units=$(dirfield "$rl" to_rig units)
 if [ "$(field "$r" corrupt)" = 0 ] && [ "${cor:-0}" -gt 5 ] && [ "$(field "$r" unique)" -gt 10 ] \
    && [ "${units:-0}" -ge 4000 ]; then
   ok "CAN frame level: $cor of $units frames corrupted, no corrupted gains assembled ($(field "$r" unique) of 60 whole)"
-else notok "CAN frame level: no corrupted gains assembled" "$(tail -1 "$r")" "$(cat "$rl")" "$(cat "$T/can.tx")"; fi
+else bad "CAN frame level: no corrupted gains assembled" "$(tail -1 "$r")" "$(cat "$rl")" "$(cat "$T/can.tx")"; fi
 
 # 4. LCM message level: drops and duplicates are exact; corruption gets through (LCM has no
 #    checksum): the relay's corrupted count equals what the receiver finds. This is why gains
@@ -77,13 +76,13 @@ fw=$(dirfield "$rl" to_rig forwarded); cor=$(dirfield "$rl" to_rig corrupted); d
 r2=$T/lcm.rx
 if [ "$(field "$r2" received)" = 0 ]; then
   ok "LCM: a report sent by the host is not forwarded toward the rig (roles filter direction)"
-else notok "LCM role filter" "$(tail -1 "$r2")" "$(cat "$rl")"; fi
+else bad "LCM role filter" "$(tail -1 "$r2")" "$(cat "$rl")"; fi
 run_case lcm2 "lcm://$U1" "lcm://$U2" "lcm://$U1" "lcm://$U2" gains 200 1 1500 --corrupt 0.05 --drop 0.1 --dup 0.1 --seed 9
 r=$T/lcm2.rx; rl=$T/lcm2.relay
 fw=$(dirfield "$rl" to_rig forwarded); cor=$(dirfield "$rl" to_rig corrupted); dup=$(dirfield "$rl" to_rig duplicated)
 if [ "$(field "$r" received)" = "$fw" ] && [ "$(field "$r" corrupt)" = "$cor" ] && [ "${cor:-0}" -gt 0 ]; then
   ok "LCM message level: received = forwarded = $fw, corrupted $cor = undetected $cor (no checksum on LCM)"
-else notok "LCM message level accounting" "$(tail -1 "$r")" "$(cat "$rl")"; fi
+else bad "LCM message level accounting" "$(tail -1 "$r")" "$(cat "$rl")"; fi
 
 # 5. delay keeps order: 40 messages each held 0..40 ms arrive complete and in order.
 run_case delay "pty://$T/h5.tty" "pty://$T/r5.tty" "serial://$T/h5.tty" "serial://$T/r5.tty" gains 40 1 1500 \
@@ -91,7 +90,7 @@ run_case delay "pty://$T/h5.tty" "pty://$T/r5.tty" "serial://$T/h5.tty" "serial:
 r=$T/delay.rx
 if [ "$(field "$r" unique)" = 40 ] && grep ' seq=' "$r" | sed 's/.*seq=\([0-9]*\).*/\1/' | sort -nc; then
   ok "delay 0..40 ms per frame: 40 of 40, in order"
-else notok "delay keeps order" "$(tail -1 "$r")"; fi
+else bad "delay keeps order" "$(tail -1 "$r")"; fi
 
 # 6. the same seed and traffic give the same faults.
 run_case seedA "pty://$T/h6.tty" "pty://$T/r6.tty" "serial://$T/h6.tty" "serial://$T/r6.tty" gains 100 1 1000 \
@@ -101,7 +100,7 @@ run_case seedB "pty://$T/h7.tty" "pty://$T/r7.tty" "serial://$T/h7.tty" "serial:
 a=$(grep 'relay to_rig' "$T/seedA.relay"); b=$(grep 'relay to_rig' "$T/seedB.relay")
 ra=$(grep -v '^linkcat' "$T/seedA.rx" | md5sum); rb=$(grep -v '^linkcat' "$T/seedB.rx" | md5sum)
 if [ -n "$a" ] && [ "$a" = "$b" ] && [ "$ra" = "$rb" ]; then ok "seed 42 twice: identical faults and deliveries ($a)"
-else notok "same seed, same faults" "$a" "$b" "$(tail -1 "$T/seedA.rx")" "$(tail -1 "$T/seedB.rx")"; fi
+else bad "same seed, same faults" "$a" "$b" "$(tail -1 "$T/seedA.rx")" "$(tail -1 "$T/seedB.rx")"; fi
 
 # 7. a serial peer hanging up stops the relay with the URL and the cause.
 timeout -k 5 30 "$B/gaintune-linkcat" --url "pty://$T/dev.tty" --role rig --recv --idle-ms 20000 >/dev/null 2>&1 &
@@ -114,12 +113,11 @@ kill "$dp"; wait "$dp" 2>/dev/null
 wait "$rp"; rc=$?
 if [ "$rc" = 1 ] && grep -q "serial://$T/dev.tty: read: " "$T/gone.err"; then
   ok "peer gone: relay exits 1 with '$(cat "$T/gone.err")'"
-else notok "peer gone stops the relay" "rc=$rc" "$(cat "$T/gone.err")"; fi
+else bad "peer gone stops the relay" "rc=$rc" "$(cat "$T/gone.err")"; fi
 
 # 8. bad usage is refused with the reason.
 "$B/gaintune-relay" --from loop://a --to loop://b --drop 1.5 2>"$T/usage.err"; rc=$?
 if [ "$rc" = 2 ] && grep -q "drop '1.5' is not a probability" "$T/usage.err"; then ok "bad --drop refused (exit 2)"
-else notok "bad --drop refused" "rc=$rc $(cat "$T/usage.err")"; fi
+else bad "bad --drop refused" "rc=$rc $(cat "$T/usage.err")"; fi
 
-echo "1..$n"
-[ "$failed" = 0 ]
+finish

@@ -5,14 +5,12 @@
 # channels; playing the log back (lcm://file://LOG?mode=r) yields every message byte-exact.
 # TAP output; every process under `timeout`.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 B=${BIN:-${BUILD:-build}/bin}
 T=$(mktemp -d /tmp/gt-repub.XXXXXX)
-U="udpm://239.255.76.67:$((20000 + $$ % 20000))?ttl=0"   # the project group, a port of our own
-n=0; failed=0
+U=$(lcm_url "$(private_port)")   # the project group, a port of our own
 cleanup() { jobs -p | xargs -r kill 2>/dev/null; wait 2>/dev/null; rm -rf "$T"; }
 trap cleanup EXIT
-ok() { n=$((n + 1)); echo "ok $n - $1"; }
-notok() { n=$((n + 1)); failed=$((failed + 1)); echo "not ok $n - $1"; shift; for l in "$@"; do echo "# $l"; done; }
 cat_() { timeout -k 5 30 "$B/gaintune-linkcat" "$@"; }
 wait_path() { for _ in $(seq 200); do [ -e "$1" ] && return 0; sleep 0.02; done; return 1; }
 
@@ -44,12 +42,11 @@ session() {
   if grep -q 'received=10 valid=10' "$T/$kind.rx1" && grep -q 'received=10 valid=10' "$T/$kind.rx2" \
      && [ "$g" = 10 ] && [ "$r" = 10 ] && grep -q 'received=20 valid=20 corrupt=0' "$T/$kind.play"; then
     ok "$kind: lcm-logger recorded the republished traffic: $g gains, $r reports, byte-exact on playback"
-  else notok "$kind: republished traffic in lcm-logger's log" "$(tail -1 "$T/$kind.rx1")" "$(tail -1 "$T/$kind.rx2")" \
+  else bad "$kind: republished traffic in lcm-logger's log" "$(tail -1 "$T/$kind.rx1")" "$(tail -1 "$T/$kind.rx2")" \
       "$(tail -1 "$T/$kind.play")" "$(cat "$T/$kind.play.err")" "$(cat "$T/$kind.logger")"; fi
 }
 
 session serial "pty://$T/r.tty" "serial://$T/r.tty" "$T/r.tty"
 session can "can+unix://$T/c.sock?listen" "can+unix://$T/c.sock?wait_ms=3000" "$T/c.sock"
 
-echo "1..$n"
-[ "$failed" = 0 ]
+finish

@@ -4,6 +4,7 @@
 # kernel's CAN_RAW filters selecting each side's identifier. Where AF_CAN is missing (this
 # kernel) or vcan cannot be created, it says so and is skipped (exit 77: the test runner counts a skip, not a pass).
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 B=${BIN:-${BUILD:-build}/bin}
 IF=gtvcan$(( $$ % 1000 ))
 probe=$(timeout -k 5 10 "$B/gaintune-linkcat" --url "can://$IF" --role host --recv --count 1 --idle-ms 10 2>&1)
@@ -19,9 +20,6 @@ ip link set up "$IF"
 T=$(mktemp -d /tmp/gt-vcan.XXXXXX)
 cleanup() { jobs -p | xargs -r kill 2>/dev/null; wait 2>/dev/null; ip link del "$IF" 2>/dev/null; rm -rf "$T"; }
 trap cleanup EXIT
-n=0; failed=0
-ok() { n=$((n + 1)); echo "ok $n - $1"; }
-notok() { n=$((n + 1)); failed=$((failed + 1)); echo "not ok $n - $1"; shift; for l in "$@"; do echo "# $l"; done; }
 cat_() { timeout -k 5 30 "$B/gaintune-linkcat" "$@"; }
 
 cat_ --url "can://$IF?rig=3" --role rig --recv --count 10 --idle-ms 4000 >"$T/rx" 2>&1 &
@@ -29,14 +27,14 @@ rp=$!; sleep 0.3
 cat_ --url "can://$IF?rig=3" --role host --send gains --count 10 --interval-ms 2 >/dev/null 2>&1
 wait "$rp"
 if grep -q 'received=10 valid=10 corrupt=0 duplicates=0 unique=10' "$T/rx"; then ok "vcan: 10 gains host -> rig (ISO-TP, 80 frames each)"
-else notok "vcan gains" "$(cat "$T/rx")"; fi
+else bad "vcan gains" "$(cat "$T/rx")"; fi
 
 cat_ --url "can://$IF?rig=3" --role host --recv --count 10 --idle-ms 4000 >"$T/rx2" 2>&1 &
 rp=$!; sleep 0.3
 cat_ --url "can://$IF?rig=3" --role rig --send report --count 10 --interval-ms 2 >/dev/null 2>&1
 wait "$rp"
 if grep -q 'received=10 valid=10 corrupt=0' "$T/rx2"; then ok "vcan: 10 reports rig -> host"
-else notok "vcan reports" "$(cat "$T/rx2")"; fi
+else bad "vcan reports" "$(cat "$T/rx2")"; fi
 
 # another rig's traffic on the same bus is filtered out by the kernel
 cat_ --url "can://$IF?rig=4" --role rig --recv --idle-ms 1500 >"$T/rx3" 2>&1 &
@@ -44,7 +42,6 @@ rp=$!; sleep 0.3
 cat_ --url "can://$IF?rig=3" --role host --send host_heartbeat --count 5 --interval-ms 2 >/dev/null 2>&1
 wait "$rp"
 if grep -q 'received=0 ' "$T/rx3"; then ok "vcan: rig 4 sees none of rig 3's traffic"
-else notok "vcan filters" "$(cat "$T/rx3")"; fi
+else bad "vcan filters" "$(cat "$T/rx3")"; fi
 
-echo "1..$n"
-[ "$failed" = 0 ]
+finish

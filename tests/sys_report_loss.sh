@@ -12,6 +12,7 @@
 #   GT_LOSS_KEY (default 1: a signed session; 0: without keys), GT_LOSS_HORIZON (default 1250
 #   ticks, the configs/furuta_lcm.ini episode: 1250 rig_state messages per burst).
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-${BUILD:-build}/bin}
 EVALS=${GT_LOSS_EVALS:-30}
 REPEAT=${GT_LOSS_REPEAT_MS:-100}
@@ -21,8 +22,6 @@ if ! unshare -n true 2>/dev/null; then
 fi
 OUT=$(mktemp -d /tmp/gt_sys_report_loss.XXXXXX); trap 'rm -rf "$OUT"' EXIT
 URL='udpm://239.255.76.67:7667?ttl=0'
-n=0; failed=0
-check() { n=$((n + 1)); if eval "$2"; then echo "ok $n - $1"; else failed=1; echo "not ok $n - $1"; fi; }
 "$BIN/gaintune-sim" --system furuta --no-quantize --record "$OUT/sysid.lcm" > /dev/null 2>&1
 KEYCFG=(); KEYARG=""
 if [ "$KEYED" = 1 ]; then
@@ -46,11 +45,10 @@ rep=$(echo "$line" | sed -n 's/.*first transmission, \([0-9]*\) recovered.*/\1/p
 echo "# $EVALS episodes ($([ "$KEYED" = 1 ] && echo signed || echo unsigned)), rig report repeat ${REPEAT} ms, host retries 0: ${first:-?} reports on their first transmission, ${rep:-?} recovered by the rig's repeat"
 echo "# sim: $(tail -1 "$OUT/sim.out")"
 grep -m3 "no report\|no ack\|did not\|silent" "$OUT/d.err" | sed 's/^/# /'
-echo "# journal: $(grep '^GTJ1 E ' "$OUT/j.journal" 2>/dev/null | sed 's/.* status=\([a-z-]*\) .*/\1/' | sort | uniq -c | tr '\n' ' ')"
+echo "# journal: $(journal_dump "$OUT/j.journal" 2>/dev/null | grep '^E ' | sed 's/.* status=\([a-z-]*\) .*/\1/' | sort | uniq -c | tr '\n' ' ')"
 acc=$(sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p' "$OUT/sim.out")
 check "gaintuned ran all $EVALS episodes without the host's retry path (exit $rc)" '[ "$rc" -eq 0 ]'
 check "$EVALS episodes ran on the rig (accepted: ${acc:-?})" '[ "${acc:-0}" -eq "$EVALS" ]'
 check "every report arrived: first ${first:-?} + repeated ${rep:-?} = $EVALS" '[ "$((${first:-0} + ${rep:-0}))" -eq "$EVALS" ]'
 [ $failed -ne 0 ] && { echo "# gaintuned stderr (last lines):"; tail -8 "$OUT/d.err" | sed 's/^/#   /'; tail -3 "$OUT/d.out" | sed 's/^/#   /'; }
-echo "1..$n"
-exit $failed
+finish

@@ -4,14 +4,13 @@
 # first moment after S with no episode homing or running. A daemon keeps it busy with full-speed
 # episodes (horizon 1250) during the whole time. Private network namespace; skipped without it.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-${BUILD:-build}/bin}
 if ! unshare -n true 2>/dev/null; then
   echo "# unshare -n not permitted here: --duration not exercised (skipped)"; exit 0
 fi
 OUT=$(mktemp -d /tmp/gt_sys_duration.XXXXXX); trap 'rm -rf "$OUT"' EXIT
 URL='udpm://239.255.76.67:7667?ttl=0'
-n=0; failed=0
-check() { n=$((n + 1)); if eval "$2"; then echo "ok $n - $1"; else failed=1; echo "not ok $n - $1"; fi; }
 "$BIN/gaintune-sim" --system furuta --no-quantize --record "$OUT/sysid.lcm" > /dev/null 2>&1
 sed -e "s#^link = .*#link = lcm://$URL#" -e "s#^log = .*#log = $OUT/sysid.lcm#" \
     -e "s#^path = .*#path = $OUT/j.journal#" -e "/^plot = /d" -e "/^best_k = /d" \
@@ -38,5 +37,4 @@ check "--duration 3 is wall-clock time: ran ${wall} s (≥ 3, < 6)" \
   'awk -v w="$wall" "BEGIN{exit !(w >= 3 && w < 6)}"'
 check "episodes ran at full speed meanwhile (${acc:-0} accepted) and none was cut: completed + aborted = accepted" \
   '[ "${acc:-0}" -ge 2 ] && [ "$((${comp:-0} + ${abo:-0}))" = "${acc:-x}" ]'
-echo "1..$n"
-exit $failed
+finish

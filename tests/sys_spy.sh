@@ -5,18 +5,17 @@
 # published by a C process (tests/spy/SpyProbe.java reads spy's own channel table), and
 # `make spy` itself starts spy (no -Xincgc failure, jchart2d found). TAP output; bounded.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 B=${BUILD:-build}
 JAR=$B/share/gaintune_types.jar
 LCM_JAR=${LCM_JAR:-/usr/share/java/lcm.jar}
 JCHART=${JCHART_JAR:-/usr/share/java/jchart2d.jar}
 # The project's group on a port of this run's own: other tests on 7667 never see our gains.
-URL="udpm://239.255.76.67:$((20000 + $$ % 20000))?ttl=0"
+URL=$(lcm_url "$(private_port)")
 T=$(mktemp -d /tmp/gt-spy.XXXXXX)
-n=0; failed=0; pids=()
+pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/null; rm -rf "$T"; }
 trap cleanup EXIT
-ok() { n=$((n + 1)); echo "ok $n - $1"; }
-notok() { n=$((n + 1)); failed=$((failed + 1)); echo "not ok $n - $1"; shift; for l in "$@"; do echo "# $l"; done; }
 
 types=$(sed -n 's/^ *struct *\([A-Za-z0-9_]*\).*/\1/p' firmware_iface/msg/*.lcm | sort)
 ntypes=$(echo "$types" | wc -l)
@@ -28,22 +27,22 @@ if [ -f "$JAR" ]; then
   for t in $types; do grep -q "class gtmsg\.$t\$" "$T/disc" || missing="$missing $t"; done
   if [ -z "$missing" ] && [ "$ntypes" -ge 7 ]; then
     ok "ClassDiscoverer finds all $ntypes gtmsg types in $JAR"
-  else notok "ClassDiscoverer finds every gtmsg type" "missing:$missing" "$(head -20 "$T/disc")"; fi
+  else bad "ClassDiscoverer finds every gtmsg type" "missing:$missing" "$(head -20 "$T/disc")"; fi
 else
-  notok "types jar $JAR exists (make builds it)"
+  bad "types jar $JAR exists (make builds it)"
 fi
 
 # 2. spy's own type database (LCMTypeDatabase) and the probe need a display: Xvfb.
 if ! command -v Xvfb >/dev/null; then
   echo "# Xvfb not installed: lcm-spy under a display not exercised (skipped)"
-  echo "1..$n"; [ "$failed" = 0 ]; exit
+  finish
 fi
 Xvfb -displayfd 3 -nolisten tcp -screen 0 1280x800x24 3>"$T/dpy" >"$T/xvfb.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do [ -s "$T/dpy" ] && break; sleep 0.05; done
 if [ ! -s "$T/dpy" ]; then
   echo "# Xvfb did not start ($(head -3 "$T/xvfb.log")): display part skipped"
-  echo "1..$n"; [ "$failed" = 0 ]; exit
+  finish
 fi
 export DISPLAY=:$(head -1 "$T/dpy")
 echo "# Xvfb on $DISPLAY"
@@ -59,18 +58,17 @@ wait "$pp"; rc=$?
 kill "$lp" 2>/dev/null
 if [ "$rc" = 0 ] && grep -q "Found $ntypes LCM types" "$T/probe" && grep -q '^spy decoded channel=GT_GAINS class=gtmsg.gains_t' "$T/probe"; then
   ok "lcm-spy under Xvfb: $(grep '^spy decoded' "$T/probe")"
-else notok "lcm-spy under Xvfb decodes GT_GAINS" "rc=$rc" "$(head -20 "$T/probe")"; fi
+else bad "lcm-spy under Xvfb decodes GT_GAINS" "rc=$rc" "$(head -20 "$T/probe")"; fi
 
 # 4. `make spy` starts spy (runs until timeout stops it: exit 124) and finds the types.
 timeout -k 5 12 make -s --no-print-directory spy SPY_URL="$URL" >"$T/make" 2>&1; rc=$?
 if [ "$rc" = 124 ] && grep -q "Found $ntypes LCM types" "$T/make" && ! grep -qiE "exception|unrecognized|could not" "$T/make"; then
   ok "make spy starts lcm-spy on $DISPLAY with all $ntypes types"
-else notok "make spy starts lcm-spy" "rc=$rc" "$(head -20 "$T/make")"; fi
+else bad "make spy starts lcm-spy" "rc=$rc" "$(head -20 "$T/make")"; fi
 
 # 5. without a display `make spy` says what is missing.
 env -u DISPLAY timeout -k 5 30 make -s --no-print-directory spy >"$T/nod" 2>&1; rc=$?
 if [ "$rc" != 0 ] && grep -q "no X display" "$T/nod"; then ok "make spy without DISPLAY: '$(grep -m1 'no X display' "$T/nod")'"
-else notok "make spy without DISPLAY fails clearly" "rc=$rc" "$(cat "$T/nod")"; fi
+else bad "make spy without DISPLAY fails clearly" "rc=$rc" "$(cat "$T/nod")"; fi
 
-echo "1..$n"
-[ "$failed" = 0 ]
+finish

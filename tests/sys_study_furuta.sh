@@ -5,12 +5,10 @@
 # and [A B] is within 10 % of the linearisation — while the same logs at face value (the filtered
 # velocities as logged) miss; then a tiny Furuta study end to end.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BUILD:-build}/bin
 T=$(mktemp -d /tmp/gaintune-sys-study-furuta-XXXXXX)
 trap 'rm -rf "$T"' EXIT
-n=0; fail=0
-ok() { n=$((n+1)); echo "ok $n - $1"; }
-no() { n=$((n+1)); echo "not ok $n - $1"; fail=1; }
 G="$BIN/gaintune"
 
 # column medians of an --identify CSV: completes (sum), median error, max seconds
@@ -28,39 +26,38 @@ if "$G" bench furuta --identify --runs 8 --seed 5 --out "$T/f.csv" > "$T/f.out" 
   read -r c e s k <<< "$(summ "$T/f.csv")"
   [ "$k" -eq 8 ] && [ "$c" -ge 7 ] && awk -v e="$e" 'BEGIN { exit !(e < 0.10) }' \
     && ok "furuta, encoder logs rebuilt: MAP LQR completes $c/8, median error $e < 0.10" \
-    || no "furuta, encoder logs rebuilt: completes $c/8, median error $e"
+    || bad "furuta, encoder logs rebuilt: completes $c/8, median error $e"
   awk -v s="$s" 'BEGIN { exit !(s > 0 && s <= 5.7 + 1e-9) }' && ok "furuta experiment data ${s} s <= 5.7 s" \
-    || no "furuta experiment data ${s} s > 5.7 s"
+    || bad "furuta experiment data ${s} s > 5.7 s"
   grep -q "the rig's experiment, rig sensors" "$T/f.out" && ok "the default is the rig's experiment with its sensors" \
-    || no "default experiment not the rig's with sensors: $(head -1 "$T/f.out")"
+    || bad "default experiment not the rig's with sensors: $(head -1 "$T/f.out")"
 else
-  no "bench furuta --identify ran ($(head -c 300 "$T/f.out"))"
+  bad "bench furuta --identify ran ($(head -c 300 "$T/f.out"))"
 fi
 "$G" bench furuta --identify --runs 8 --seed 5 --face-value --out "$T/ff.csv" > /dev/null 2>&1
 read -r c e s k <<< "$(summ "$T/ff.csv")"
 awk -v e="$e" 'BEGIN { exit !(e > 0.10) }' && [ "$c" -lt 7 ] \
   && ok "furuta, the same logs at face value miss: completes $c/8, median error $e" \
-  || no "face value did not fail: completes $c/8, median error $e"
+  || bad "face value did not fail: completes $c/8, median error $e"
 
 "$G" bench disk --identify --runs 4 --seed 5 --out "$T/d.csv" > /dev/null 2>&1
 read -r c e s k <<< "$(summ "$T/d.csv")"
 [ "$c" -eq 4 ] && awk -v e="$e" 'BEGIN { exit !(e < 0.02) }' \
-  && ok "disk, encoder log rebuilt: completes $c/4, median error $e < 0.02" || no "disk rebuilt: $c/4, $e"
+  && ok "disk, encoder log rebuilt: completes $c/4, median error $e < 0.02" || bad "disk rebuilt: $c/4, $e"
 "$G" bench disk --identify --runs 4 --seed 5 --face-value --out "$T/df.csv" > /dev/null 2>&1
 read -r c e s k <<< "$(summ "$T/df.csv")"
 awk -v e="$e" 'BEGIN { exit !(e > 0.10) }' && ok "disk at face value misses: median error $e > 0.10" \
-  || no "disk face value did not fail: $e"
+  || bad "disk face value did not fail: $e"
 
 "$G" bench cartpole --identify --runs 1 --experiment rig > /dev/null 2> "$T/e1"; rc=$?
 [ $rc -ne 0 ] && grep -q "cartpole has no rig experiment" "$T/e1" && ok "a plant without a rig experiment is refused by name" \
-  || no "rig experiment for cartpole not refused ($(head -c 200 "$T/e1"))"
+  || bad "rig experiment for cartpole not refused ($(head -c 200 "$T/e1"))"
 
 if "$G" bench furuta --runs 2 --iters 4 --seed 5 --methods k-pca-dda --quiet -j 2 --out "$T/s.csv" 2> "$T/err"; then
   rows=$(tail -n +2 "$T/s.csv" | wc -l)
   [ "$rows" -eq 8 ] && awk -F, 'NR>1 && !($4 > -1 && $4 < 1e6) { bad=1 } END { exit bad }' "$T/s.csv" \
-    && ok "a 2-run x 4-iteration Furuta study gives 8 finite values" || no "study rows: $rows"
+    && ok "a 2-run x 4-iteration Furuta study gives 8 finite values" || bad "study rows: $rows"
 else
-  no "a tiny Furuta study completes ($(head -c 300 "$T/err"))"
+  bad "a tiny Furuta study completes ($(head -c 300 "$T/err"))"
 fi
-echo "1..$n"
-exit $fail
+finish
