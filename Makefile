@@ -90,8 +90,11 @@ DEPS_PKGS := build-essential pkg-config libeigen3-dev liblcm-dev liblcm-bin libl
 deps:
 	@tools/deps.sh $(DEPS_PKGS)
 
-test: all $(TEST_BINS)
-	@tools/run_tests.sh $(TEST_BINS) -- $(SYSTEMS_TESTS)
+# The embedded claims are part of the suite: the Cortex-M4F image tests/sys_firmware_check.sh
+# scans (make firmware-check's) and the libFuzzer harnesses tests/sys_fuzz_short.sh runs for a
+# fixed number of inputs (make fuzz's, with their own FUZZ_DIR).
+test: all $(TEST_BINS) $(FW_ELF) $(FUZZ_NAMES:%=$(FUZZ_DIR)/fuzz_%)
+	@FUZZ_DIR=$(FUZZ_DIR) tools/run_tests.sh $(TEST_BINS) -- $(SYSTEMS_TESTS)
 
 bench: all $(BENCH_TARGETS)
 

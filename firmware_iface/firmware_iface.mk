@@ -83,7 +83,8 @@ firmware-check: $(FW_ELF)
 
 -include $(shell find $(FW_DIR)/obj -name '*.d' 2>/dev/null)
 
-# ---- make fuzz: libFuzzer + ASan/UBSan harnesses, FUZZ_TIME seconds each (not in `make test`) ----
+# ---- make fuzz: libFuzzer + ASan/UBSan harnesses, FUZZ_TIME seconds each (`make test` runs them for a
+# fixed number of inputs instead: tests/sys_fuzz_short.sh) ----
 FUZZ_DIR  ?= build-fuzz
 FUZZ_TIME ?= 30
 FUZZ_CC   ?= clang-14
