@@ -187,11 +187,11 @@ ev=$(sed -n 's/^rig 2 out: evaluation \([0-9]*\) re-queued.*/\1/p' "$OUT/d3.out"
 check "rig 2 killed -9: evaluation ${ev:-?} sent to rig 2, then run on another rig" \
   '[ -n "$ev" ] && journal_dump "$JOURNAL" | grep -q "^I eval=$ev .* rig=2 " && journal_dump "$JOURNAL" | grep "^E eval=$ev " | grep -qvE " rig=2( |$)"'
 check "rig 2 killed -9: every evaluation exactly once" evals_once
-qline=$(journal_dump "$JOURNAL" | grep -n "^Q eval=${ev:-x} .* from_rig=2 reason=silent " | head -1 | cut -d: -f1)
+qline=$(journal_dump "$JOURNAL" | grep -nE "^Q eval=${ev:-x} .* from_rig=2 reason=silent( |$)" | head -1 | cut -d: -f1)
 ioth=$(journal_dump "$JOURNAL" | grep -n "^I eval=${ev:-x} " | grep -v " rig=2 " | head -1 | cut -d: -f1)
 check "rig 2 killed -9: journal R state=out, then Q eval=${ev:-?} from_rig=2 (line ${qline:-?}) before its I on another rig (line ${ioth:-?})" \
-  'journal_dump "$JOURNAL" | grep -q "^R rig=2 state=out reason=silent " && [ -n "$qline" ] && [ -n "$ioth" ] && [ "$qline" -lt "$ioth" ]'
-check "rig 2 started again: journal R rig=2 state=in" 'journal_dump "$JOURNAL" | grep -q "^R rig=2 state=in reason=heard "'
+  'journal_dump "$JOURNAL" | grep -qE "^R rig=2 state=out reason=silent( |$)" && [ -n "$qline" ] && [ -n "$ioth" ] && [ "$qline" -lt "$ioth" ]'
+check "rig 2 started again: journal R rig=2 state=in" 'journal_dump "$JOURNAL" | grep -qE "^R rig=2 state=in reason=heard( |$)"'
 last2=$(journal_dump "$JOURNAL" | grep "^E " | grep -E " rig=2( |$)" | tail -1 | sed 's/.* eval=\([0-9]*\) .*/\1/')
 check "rig 2 started again: it rejoins and runs evaluation ${last2:-?} (> ${ev:-?})" \
   'grep -q "^rig 2 answers again" "$OUT/d3.out" && [ -n "$last2" ] && [ -n "$ev" ] && [ "$last2" -gt "$ev" ]'
