@@ -198,6 +198,23 @@ if [ -x "$SIM" ]; then
     "$G" sysid --log "$T/disk.lcm" --nx 4 --nu 1
   fails_with "sysid takes one source, not two" "exactly one of --csv" \
     "$G" sysid --log "$T/disk.lcm" --csv "$T/disk.lcm" --nx 2 --nu 1
+  # gaintuned's [sysid] options on the command line
+  "$G" sysid --log "$T/disk.lcm" --nx 2 --nu 1 --state-window 0.5,100 >/dev/null 2>"$T/err"; rc=$?
+  outside=$(sed -n 's/.*; \([0-9]*\) transitions outside the state window).*/\1/p' "$T/err")
+  [ "$rc" -ne 0 ] && [ "${outside:-0}" -gt 0 ] && grep -q "the state window skipped some" "$T/err" &&
+    ok "sysid --state-window skips the transitions outside it ($outside) and says so when too few remain" ||
+    bad "sysid --state-window" "rc=$rc" "$(cat "$T/err")"
+  fails_with "sysid --state-window takes one number per state" "--state-window needs 2 numbers" \
+    "$G" sysid --log "$T/disk.lcm" --nx 2 --nu 1 --state-window 1,2,3
+  fails_with "sysid --dt must be a period > 0" "--dt must be > 0" \
+    "$G" sysid --log "$T/disk.lcm" --nx 2 --nu 1 --dt -0.01
+  fails_with "sysid --rig-id reads that rig only" " of other rigs)" \
+    "$G" sysid --log "$T/disk.lcm" --nx 2 --nu 1 --rig-id 7
+  fails_with "sysid --dt is an option of --log, not --csv" "are options of --log" \
+    "$G" sysid --csv "$T/log.csv" --nx 3 --nu 2 --dt 0.01
+  printf '[rig]\nnx = 2\nbogus = 1\n' > "$T/bad.ini"
+  fails_with "sysid --config names the config's fault by file and line" "bad.ini:3: unknown key [rig] bogus" \
+    "$G" sysid --config "$T/bad.ini"
 fi
 
 finish

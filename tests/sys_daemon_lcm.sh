@@ -194,6 +194,21 @@ if [ "$MODE" = test ] && [ -z "$REC_FLAGS" ]; then
   check "gaintune domain --config: [sysid] model_samples, a PCA box of gaintuned's ${ddim:-?} dimensions" \
     '[ "$drc" -eq 0 ] && grep -qx "kind,pca" "$OUT/domain.csv" && grep -qx "samples,$(sed -n "s/^model_samples = //p" "$CFG")" "$OUT/domain.csv" && grep -qx "d,$ddim" "$OUT/domain.csv"'
 fi
+if [ "$MODE" = test ]; then
+  # gaintune journal: a corrupted record is refused naming the file and its byte; a torn tail is
+  # skipped with a note, the records before it printed
+  cp "$JOURNAL" "$OUT/bad.journal"
+  sline=$(grep -n "^GTJ1 S " "$OUT/bad.journal" | cut -d: -f1)
+  soff=$(head -n $((sline - 1)) "$OUT/bad.journal" | wc -c)
+  sed -i "${sline}s/recorded=1/recorded=0/" "$OUT/bad.journal"
+  jerr=$("$BIN/gaintune" journal "$OUT/bad.journal" 2>&1 >/dev/null); jrc=$?
+  check "gaintune journal refuses a corrupted record, naming the file and its byte ($jerr)" \
+    '[ "$jrc" -eq 1 ] && [[ "$jerr" == *"$OUT/bad.journal: byte $soff: checksum mismatch"* ]]'
+  cp "$JOURNAL" "$OUT/torn.journal"; printf 'GTJ1 E eval=99 se' >> "$OUT/torn.journal"
+  jerr=$("$BIN/gaintune" journal "$OUT/torn.journal" 2>&1 >"$OUT/torn.dump"); jrc=$?
+  check "gaintune journal skips a torn tail with a note, every record before it printed" \
+    '[ "$jrc" -eq 0 ] && [[ "$jerr" == *"torn last record (17 bytes) skipped"* ]] && [ "$(wc -l < "$OUT/torn.dump")" -eq "$(wc -l < "$JOURNAL")" ]'
+fi
 check "best K written (1 row of 4)" '[ "$(awk -F, "{print NF}" "$BESTK")" = 4 ]'
 check "PNG of the convergence" '[ -s "$PNG" ] && head -c 8 "$PNG" | od -An -tx1 | grep -q "89 50 4e 47"'
 
