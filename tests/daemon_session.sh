@@ -5,7 +5,7 @@
 # later sessions identify from that log. GT_REC_FLAGS (a diagnostic, e.g. --no-quantize)
 # records it beforehand with gaintune-sim --record instead.
 #   session NAME RIG_URL DAEMON_URL EVALS [extra sed expressions for the config]
-# Needs: BIN, OUT (a scratch dir), ok/bad/check defined by the caller. SESSION_LOG: the log
+# Needs: BIN, OUT (a scratch dir), tests/lib.sh sourced by the caller. SESSION_LOG: the log
 # (default $OUT/sysid.lcm); SIM_FLAGS: extra gaintune-sim flags for the rig.
 session() {
   local name=$1 rig_url=$2 daemon_url=$3 evals=$4; shift 4
