@@ -153,6 +153,8 @@ static void test_outcome_then_told_cost_in_two_records(void **s) {
     if (journal_read(&R, path, err, sizeof err)) fail_msg("%s", err);
     assert_true(R.evals[0].cost == 2.5 && R.evals[0].steps == -1);
     assert_int_equal(journal_best(&R), 0);
+}
+
 /* journal_read_each: every record once, in file order, after it is applied (its kind, offset,
  * length and fields as written); a torn tail is not passed; a bad record stops it with the offset. */
 typedef struct seen {
