@@ -89,26 +89,29 @@ gtmsg_gains_t nominal_gains(int64_t seq, const double **K_out = nullptr) {
 // What an in-process rig with the default seed reports for these gains.
 double expected_cost(const gtmsg_gains_t &g) {
     struct q {
-        uint8_t msg[1 + FWI_RIG_PAYLOAD_MAX];
-        int len = 0;
+        uint8_t payload[FWI_RIG_PAYLOAD_MAX];
+        int len = 0;  // the pending gains' payload length, 0 once taken
         double cost = NAN;
     } io;
-    io.msg[0] = FWI_MSG_GAINS;
-    io.len = 1 + fwi_msg_encode(FWI_MSG_GAINS, &g, io.msg + 1, sizeof io.msg - 1);
+    io.len = fwi_msg_encode(FWI_MSG_GAINS, &g, io.payload, sizeof io.payload);
+    assert_true(io.len > 0);
     sim_rig_transport tr;
     tr.user = &io;
-    tr.send = [](void *u, const uint8_t *m, size_t n) {
+    tr.send = [](void *u, uint8_t type, const uint8_t *payload, size_t len) {
         gtmsg_report_t rep;
-        if (m[0] == FWI_MSG_REPORT && fwi_msg_decode(FWI_MSG_REPORT, m + 1, n - 1, &rep) == FWI_OK)
+        if (type == FWI_MSG_REPORT && fwi_msg_decode(type, payload, len, &rep) == FWI_OK)
             static_cast<q *>(u)->cost = rep.cost;
         return 0;
     };
-    tr.poll = [](void *u, uint8_t *buf, size_t) {
+    tr.poll = [](void *u, uint8_t *type, uint8_t *payload, size_t cap, size_t *len) {
         q *s = static_cast<q *>(u);
-        const int n = s->len;
-        std::memcpy(buf, s->msg, (size_t)n);
+        if (s->len == 0) return 0;
+        if ((size_t)s->len > cap) return -1;
+        *type = FWI_MSG_GAINS;
+        std::memcpy(payload, s->payload, (size_t)s->len);
+        *len = (size_t)s->len;
         s->len = 0;
-        return n;
+        return 1;
     };
     sim_rig *r = nullptr;
     char detail[SIM_RIG_DETAIL_CAP];

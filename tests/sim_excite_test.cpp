@@ -19,22 +19,26 @@ extern "C" {
 #include "sim_rig.h"
 
 namespace {
+struct message {
+    uint8_t type;
+    std::vector<uint8_t> payload;
+};
 struct host {
-    std::deque<std::vector<uint8_t>> to_rig;
-    std::vector<std::vector<uint8_t>> from_rig;
+    std::deque<message> to_rig;
+    std::vector<message> from_rig;
     template <class T> void push(int type, const T &m) {
-        uint8_t buf[1 + FWI_PAYLOAD_MAX];
-        buf[0] = (uint8_t)type;
-        int n = fwi_msg_encode(type, &m, buf + 1, sizeof buf - 1);
+        uint8_t buf[FWI_PAYLOAD_MAX];
+        int n = fwi_msg_encode(type, &m, buf, sizeof buf);
         assert_true(n > 0);
-        to_rig.emplace_back(buf, buf + n + 1);
+        to_rig.push_back({(uint8_t)type, std::vector<uint8_t>(buf, buf + n)});
     }
     template <class T> std::vector<T> all(int type) const {
         std::vector<T> out;
         for (auto &m : from_rig)
-            if (m[0] == type) {
+            if (m.type == type) {
                 T v;
-                assert_int_equal(fwi_msg_decode(type, m.data() + 1, m.size() - 1, &v), FWI_OK);
+                assert_int_equal(fwi_msg_decode(type, m.payload.data(), m.payload.size(), &v),
+                                 FWI_OK);
                 out.push_back(v);
             }
         return out;
@@ -47,18 +51,20 @@ struct host {
         return out;
     }
 };
-int h_send(void *u, const uint8_t *m, size_t n) {
-    static_cast<host *>(u)->from_rig.emplace_back(m, m + n);
+int h_send(void *u, uint8_t type, const uint8_t *payload, size_t len) {
+    static_cast<host *>(u)->from_rig.push_back({type, std::vector<uint8_t>(payload, payload + len)});
     return 0;
 }
-int h_poll(void *u, uint8_t *buf, size_t cap) {
+int h_poll(void *u, uint8_t *type, uint8_t *payload, size_t cap, size_t *len) {
     host *h = static_cast<host *>(u);
     if (h->to_rig.empty()) return 0;
-    auto m = h->to_rig.front();
+    message m = h->to_rig.front();
     h->to_rig.pop_front();
-    if (m.size() > cap) return -1;
-    std::memcpy(buf, m.data(), m.size());
-    return (int)m.size();
+    if (m.payload.size() > cap) return -1;
+    *type = m.type;
+    std::memcpy(payload, m.payload.data(), m.payload.size());
+    *len = m.payload.size();
+    return 1;
 }
 
 sim_rig *make_rig(const char *name, host *h) {

@@ -23,11 +23,11 @@ struct stream {
     bool record = true;
 };
 
-int on_msg(void *user, const uint8_t *msg, size_t len) {
+int on_msg(void *user, uint8_t type, const uint8_t *payload, size_t len) {
     stream *s = static_cast<stream *>(user);
-    if (!s->record || len < 1 || msg[0] != FWI_MSG_RIG_STATE) return 0;
+    if (!s->record || type != FWI_MSG_RIG_STATE) return 0;
     gtmsg_rig_state_t st;
-    if (fwi_msg_decode(FWI_MSG_RIG_STATE, msg + 1, len - 1, &st) == FWI_OK) s->states.push_back(st);
+    if (fwi_msg_decode(FWI_MSG_RIG_STATE, payload, len, &st) == FWI_OK) s->states.push_back(st);
     return 0;
 }
 

@@ -43,40 +43,45 @@ void *realloc(void *p, size_t n) {
 
 namespace {
 // A loopback host: queue of messages for the rig, and everything the rig sent.
+struct message {
+    uint8_t type;
+    std::vector<uint8_t> payload;
+};
 struct host {
-    std::deque<std::vector<uint8_t>> to_rig;
-    std::vector<std::vector<uint8_t>> from_rig;
+    std::deque<message> to_rig;
+    std::vector<message> from_rig;
     template <class T> void push(int type, const T &m) {
-        uint8_t buf[1 + FWI_PAYLOAD_MAX];
-        buf[0] = (uint8_t)type;
-        int n = fwi_msg_encode(type, &m, buf + 1, sizeof buf - 1);
+        uint8_t buf[FWI_PAYLOAD_MAX];
+        int n = fwi_msg_encode(type, &m, buf, sizeof buf);
         assert_true(n > 0);
-        to_rig.emplace_back(buf, buf + n + 1);
+        to_rig.push_back({(uint8_t)type, std::vector<uint8_t>(buf, buf + n)});
     }
     int count(int type) const {
         int c = 0;
-        for (auto &m : from_rig) c += m[0] == type;
+        for (auto &m : from_rig) c += m.type == type;
         return c;
     }
     template <class T> bool last(int type, T *out) const {
         for (auto it = from_rig.rbegin(); it != from_rig.rend(); ++it)
-            if ((*it)[0] == type)
-                return fwi_msg_decode(type, it->data() + 1, it->size() - 1, out) == FWI_OK;
+            if (it->type == type)
+                return fwi_msg_decode(type, it->payload.data(), it->payload.size(), out) == FWI_OK;
         return false;
     }
 };
-int h_send(void *u, const uint8_t *m, size_t n) {
-    static_cast<host *>(u)->from_rig.emplace_back(m, m + n);
+int h_send(void *u, uint8_t type, const uint8_t *payload, size_t len) {
+    static_cast<host *>(u)->from_rig.push_back({type, std::vector<uint8_t>(payload, payload + len)});
     return 0;
 }
-int h_poll(void *u, uint8_t *buf, size_t cap) {
+int h_poll(void *u, uint8_t *type, uint8_t *payload, size_t cap, size_t *len) {
     host *h = static_cast<host *>(u);
     if (h->to_rig.empty()) return 0;
-    auto m = h->to_rig.front();
+    message m = h->to_rig.front();
     h->to_rig.pop_front();
-    if (m.size() > cap) return -1;
-    std::memcpy(buf, m.data(), m.size());
-    return (int)m.size();
+    if (m.payload.size() > cap) return -1;
+    *type = m.type;
+    std::memcpy(payload, m.payload.data(), m.payload.size());
+    *len = m.payload.size();
+    return 1;
 }
 
 sim_rig *make_rig(const char *name, host *h, uint32_t hb_timeout = 0) {
@@ -208,9 +213,10 @@ static void test_rig_answers_a_host_over_its_transport(void **) {
     // Rig states carry the tick counter, the measured x and the applied u.
     int64_t last_tick = -1;
     for (auto &m : h.from_rig) {
-        if (m[0] != FWI_MSG_RIG_STATE) continue;
+        if (m.type != FWI_MSG_RIG_STATE) continue;
         gtmsg_rig_state_t s;
-        assert_int_equal(fwi_msg_decode(FWI_MSG_RIG_STATE, m.data() + 1, m.size() - 1, &s), FWI_OK);
+        assert_int_equal(fwi_msg_decode(FWI_MSG_RIG_STATE, m.payload.data(), m.payload.size(), &s),
+                         FWI_OK);
         assert_true(s.tick == last_tick + 1);
         last_tick = s.tick;
         assert_int_equal(s.n_x, 4);

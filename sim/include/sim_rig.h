@@ -33,8 +33,9 @@
  * ticks run as fast as they can while an episode is homing/running and at wall-clock rate when
  * idle (nothing to compute faster for, and the idle plant then moves in real time).
  *
- * Transport: messages, not bytes on a wire — one message = type byte | LCM payload (the link
- * adds and strips its framing, e.g. fwi_frame / ISO-TP / LCM channels).
+ * Transport: messages, not bytes on a wire — one message = (type, LCM payload, len), the shape
+ * fwi_ctrl sends and takes (the link adds and strips its framing, e.g. fwi_frame / ISO-TP / LCM
+ * channels).
  * Ownership: a rig owns its plant and controller; create/destroy are the only allocating calls.
  * One thread per rig.
  */
@@ -67,11 +68,12 @@ typedef enum sim_rig_homing {
 #define SIM_RIG_DEFAULT_HOMING_TIMEOUT_US 20000000u /* 20 s */
 
 typedef struct sim_rig_transport {
-    /* Rig → host: one message (msg[0] type byte, msg[1..len) LCM payload); 0 = sent. */
-    int (*send)(void *user, const uint8_t *msg, size_t len);
-    /* Host → rig: copy the next pending message (type | payload, at most cap bytes) into buf and
-     * return its length; 0 when nothing is pending; negative on a link error. May be NULL. */
-    int (*poll)(void *user, uint8_t *buf, size_t cap);
+    /* Rig → host: one message (fwi_msg_type, its LCM payload of len bytes); 0 = sent. */
+    int (*send)(void *user, uint8_t type, const uint8_t *payload, size_t len);
+    /* Host → rig: take the next pending message: its type into *type, its payload (at most cap
+     * bytes, cap >= FWI_PAYLOAD_MAX) into payload and its length into *len. Returns 1 when a
+     * message was taken, 0 when nothing is pending, negative on a link error. May be NULL. */
+    int (*poll)(void *user, uint8_t *type, uint8_t *payload, size_t cap, size_t *len);
     void *user;
 } sim_rig_transport;
 

@@ -167,17 +167,17 @@ struct log_io {
     int64_t events = 0;
     bool ok = true;
 };
-int log_send_cb(void *user, const uint8_t *msg, size_t len) {
+int log_send_cb(void *user, uint8_t type, const uint8_t *payload, size_t len) {
     log_io *io = static_cast<log_io *>(user);
-    const char *ch = fwi_channel(msg[0]);
+    const char *ch = fwi_channel(type);
     if (!ch) return -1;
     lcm_eventlog_event_t ev;
     ev.eventnum = io->events++;
     ev.timestamp = (int64_t)sim_rig_now_us(io->rig);
     ev.channellen = (int32_t)std::strlen(ch);
-    ev.datalen = (int32_t)(len - 1);
+    ev.datalen = (int32_t)len;
     ev.channel = const_cast<char *>(ch);
-    ev.data = const_cast<uint8_t *>(msg + 1);
+    ev.data = const_cast<uint8_t *>(payload);
     if (lcm_eventlog_write_event(io->log, &ev) != 0) io->ok = false;
     return 0;
 }

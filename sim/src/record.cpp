@@ -85,9 +85,9 @@ struct rig_writer {
     bool ok = true;
 };
 
-int rig_send(void *user, const uint8_t *msg, size_t len) {
+int rig_send(void *user, uint8_t type, const uint8_t *payload, size_t len) {
     rig_writer *w = static_cast<rig_writer *>(user);
-    const char *ch = len >= 1 ? fwi_channel(msg[0]) : nullptr;
+    const char *ch = fwi_channel(type);
     if (!ch) {
         w->ok = false;
         return -1;
@@ -96,13 +96,13 @@ int rig_send(void *user, const uint8_t *msg, size_t len) {
     ev.eventnum = w->eventnum++;
     ev.timestamp = (int64_t)sim_rig_now_us(w->rig);
     ev.channellen = (int32_t)std::strlen(ch);
-    ev.datalen = (int32_t)(len - 1);
+    ev.datalen = (int32_t)len;
     ev.channel = const_cast<char *>(ch);
-    ev.data = const_cast<uint8_t *>(msg + 1);
+    ev.data = const_cast<uint8_t *>(payload);
     if (lcm_eventlog_write_event(w->log, &ev) != 0) w->ok = false;
-    if (msg[0] != FWI_MSG_RIG_STATE) return 0;
+    if (type != FWI_MSG_RIG_STATE) return 0;
     gtmsg_rig_state_t st;
-    if (fwi_msg_decode(FWI_MSG_RIG_STATE, msg + 1, len - 1, &st) < 0) {
+    if (fwi_msg_decode(FWI_MSG_RIG_STATE, payload, len, &st) < 0) {
         w->ok = false;
         return -1;
     }

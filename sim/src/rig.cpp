@@ -31,8 +31,7 @@ struct sim_rig {
     int reset_this_tick;
     int have_report;
     gtmsg_report_t report;
-    uint8_t txbuf[1 + FWI_RIG_PAYLOAD_MAX];
-    uint8_t rxbuf[1 + FWI_PAYLOAD_MAX];
+    uint8_t rxbuf[FWI_PAYLOAD_MAX];
 };
 
 namespace {
@@ -56,10 +55,7 @@ int on_send(void *user, uint8_t type, const uint8_t *payload, size_t len) {
         if (fwi_msg_decode(type, payload, len, &r->report) == FWI_OK) r->have_report = 1;
     }
     if (!r->has_tr || !r->tr.send) return 0;
-    if (len + 1 > sizeof r->txbuf) return -1;
-    r->txbuf[0] = type;
-    std::memcpy(r->txbuf + 1, payload, len);
-    return r->tr.send(r->tr.user, r->txbuf, len + 1);
+    return r->tr.send(r->tr.user, type, payload, len);
 }
 
 int on_teleport(void *user, const double *x0, int n_x) {
@@ -330,15 +326,16 @@ gt_status sim_rig_tick(sim_rig *r) {
     gt_status st = GT_OK;
     if (r->has_tr && r->tr.poll) {
         for (;;) {
-            int n = r->tr.poll(r->tr.user, r->rxbuf, sizeof r->rxbuf);
-            if (n < 0) {
+            uint8_t type = 0;
+            size_t len = 0;
+            const int got = r->tr.poll(r->tr.user, &type, r->rxbuf, sizeof r->rxbuf, &len);
+            if (got < 0) {
                 st = GT_E_IO;
                 break;
             }
-            if (n == 0) break;
+            if (got == 0) break;
             // Rejections and foreign messages are answered/counted by the controller itself.
-            (void)fwi_ctrl_on_message(&r->ctrl, r->rxbuf[0], r->rxbuf + 1, (size_t)n - 1,
-                                      now_us(r));
+            (void)fwi_ctrl_on_message(&r->ctrl, type, r->rxbuf, len, now_us(r));
         }
     }
     // The measurement read after the last plant step (or at the last reset) is this tick's.
