@@ -48,10 +48,10 @@ rejects() {  # expected-stderr-regex, then args; must fail with exactly one stde
 printf '1,2,3\n' >"$tmp/short.csv"
 printf '1,2,x,4\n' >"$tmp/nan.csv"
 printf '# K\n1,2,3,4\n5,6,7,8\n' >"$tmp/tall.csv"
-check "a 1x3 K for furuta names the file and line" rejects "short.csv:1: 3 columns, expected 4" --system furuta --episode --gains "$tmp/short.csv"
-check "a non-number names the entry" rejects "nan.csv:1: entry 3 is not a number" --system furuta --episode --gains "$tmp/nan.csv"
-check "too many rows is refused" rejects "tall.csv:3: more than 1 rows" --system furuta --episode --gains "$tmp/tall.csv"
-check "a missing gains file names it" rejects "nope.csv: No such file" --system furuta --episode --gains "$tmp/nope.csv"
+check "a 1x3 K for furuta names the file and line" rejects "short.csv:1:6: 3 columns, expected 4" --system furuta --episode --gains "$tmp/short.csv"
+check "a non-number names the entry" rejects "nan.csv:1:5: field 3 is not a number" --system furuta --episode --gains "$tmp/nan.csv"
+check "too many rows is refused" rejects "tall.csv:3:1: more than 1 rows" --system furuta --episode --gains "$tmp/tall.csv"
+check "a missing gains file names it" rejects "nope.csv: cannot open: No such file" --system furuta --episode --gains "$tmp/nope.csv"
 check "an unknown system is refused" rejects "unknown system 'segway'" --system segway --lqr
 check "two modes at once are refused" rejects "exactly one of" --system disk --lqr --linearize
 check "a bad --dt is refused" rejects "--dt needs" --system disk --linearize --dt -1

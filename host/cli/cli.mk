@@ -1,4 +1,4 @@
-# host/cli/ and host/bench/: the `gaintune` tool. Subcommands live in host/cli/cmd_*.c(pp) and
+# host/cli/ and host/bench/: the `gaintune` tool (and gaintune-sim, below). Subcommands live in host/cli/cmd_*.c(pp) and
 # host/bench/bench_*.cpp; each defines the function named in host/cli/gaintune_main.c. They are
 # linked as objects (not from an archive) so a subcommand whose file is absent is reported as
 # "not built" instead of breaking the link.
@@ -9,6 +9,14 @@ $(BIN)/gaintune: $(OBJ)/host/cli/gaintune_main.o $(patsubst %,$(OBJ)/%.o,$(basen
 	@mkdir -p $(dir $@)
 	$(CXX) $(LDFLAGS) $^ $(HOST_EXT) -o $@
 ALL_TARGETS += $(BIN)/gaintune
+
+# gaintune-sim: the simulator's offline tools (linearise, LQR, episode, record, excite) on the
+# sim library, reading its gains with io/csv.
+SIM_BIN := $(BIN)/gaintune-sim
+$(SIM_BIN): $(OBJ)/host/cli/gaintune_sim_main.o $(LIB_IO) $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
+	@mkdir -p $(dir $@)
+	$(CXX) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) -lpthread -lm -o $@
+ALL_TARGETS += $(SIM_BIN)
 
 # The control core's speed figures (`make bench` runs them): dlqr per solve at 4x2 and 12x4 (the
 # SciPy reference systems), and a 500-sample PCA domain at 12x4 (tests/sys_control_cli.sh builds

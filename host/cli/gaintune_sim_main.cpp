@@ -1,15 +1,16 @@
-// gaintune-sim: the simulator's offline tools (usage below, details in sim/README.md). The
-// simulated rig on a link is gaintune-rig --device sim:PLANT (host/rig/).
+// gaintune-sim: the simulator's offline tools (usage below, details in sim/README.md), on the
+// sim library and io/csv. The simulated rig on a link is gaintune-rig --device sim:PLANT
+// (host/rig/).
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <string>
 
 #include <lcm/eventlog.h>
 
 #include "fwi_proto.h"
+#include "io/csv.h"
 #include "sim_record.h"
 #include "sim_rig.h"
 
@@ -59,78 +60,35 @@ bool parse_u64(const char *s, uint64_t *out) {
     return true;
 }
 
-// K.csv: nu lines of nx comma-separated numbers; blank lines and '#' comments ignored.
-bool read_gains(const char *path, int nu, int nx, double *K, std::string *err) {
-    FILE *f = std::fopen(path, "r");
-    if (!f) {
-        *err = std::string(path) + ": " + std::strerror(errno);
-        return false;
-    }
-    char line[4096];
-    int row = 0, lineno = 0;
+// K.csv: nu rows of nx numbers in io/csv's format (blank lines and '#' comment lines
+// ignored). Every error names the file and the line ("FILE:LINE:COL: ", as io/csv's own).
+bool read_gains(const char *path, int nu, int nx, double *K, char *err, size_t cap) {
+    gt_csv_reader rd;
+    if (gt_csv_open(&rd, path, err, cap) != 0) return false;
+    double row[SIM_MAX_NX + 1];  // one more than any K has, to count an extra column
+    int rows = 0, n = 0, got = 0;
     bool ok = true;
-    while (ok && std::fgets(line, sizeof line, f)) {
-        ++lineno;
-        const std::string where = std::string(path) + ":" + std::to_string(lineno);
-        if (!std::strchr(line, '\n') && !std::feof(f)) {
-            *err = where + ": line too long";
+    while (ok && (got = gt_csv_next(&rd, row, SIM_MAX_NX + 1, &n, nullptr, err, cap)) == 1) {
+        if (rows == nu) {
+            std::snprintf(err, cap, "%s:%ld:1: more than %d rows (K is nu x nx = %dx%d)", path,
+                          rd.line, nu, nu, nx);
             ok = false;
-            break;
-        }
-        char *p = line;
-        while (*p == ' ' || *p == '\t') ++p;
-        if (*p == '#' || *p == '\n' || *p == '\r' || *p == 0) continue;
-        if (row >= nu) {
-            *err = where + ": more than " + std::to_string(nu) + " rows (K is " +
-                   std::to_string(nu) + "x" + std::to_string(nx) + ")";
+        } else if (n != nx) {
+            std::snprintf(err, cap, "%s:%ld:%ld: %d columns, expected %d (K is nu x nx = %dx%d)",
+                          path, rd.line, gt_csv_field_column(&rd, nx + 1), n, nx, nu, nx);
             ok = false;
-            break;
+        } else {
+            std::memcpy(K + rows * nx, row, sizeof(double) * (size_t)nx);
+            ++rows;
         }
-        int col = 0;
-        for (;;) {
-            char *end = nullptr;
-            errno = 0;
-            double v = std::strtod(p, &end);
-            if (end == p || errno) {
-                *err = where + ": entry " + std::to_string(col + 1) + " is not a number";
-                ok = false;
-                break;
-            }
-            if (!std::isfinite(v)) {
-                *err = where + ": entry " + std::to_string(col + 1) + " is not finite";
-                ok = false;
-                break;
-            }
-            if (col >= nx) {
-                *err = where + ": more than " + std::to_string(nx) + " columns";
-                ok = false;
-                break;
-            }
-            K[row * nx + col++] = v;
-            p = end;
-            while (*p == ' ' || *p == '\t') ++p;
-            if (*p == ',') {
-                ++p;
-                continue;
-            }
-            if (*p == '\n' || *p == '\r' || *p == 0 || *p == '#') break;
-            *err = where + ": unexpected character '" + std::string(1, *p) + "'";
-            ok = false;
-            break;
-        }
-        if (ok && col != nx) {
-            *err = where + ": " + std::to_string(col) + " columns, expected " + std::to_string(nx);
-            ok = false;
-        }
-        ++row;
     }
-    std::fclose(f);
-    if (ok && row != nu) {
-        *err = std::string(path) + ": " + std::to_string(row) + " rows, expected " +
-               std::to_string(nu) + " (K is nu x nx = " + std::to_string(nu) + "x" +
-               std::to_string(nx) + ")";
+    if (got < 0) ok = false;
+    if (ok && rows != nu) {
+        std::snprintf(err, cap, "%s:%ld:1: %d rows, expected %d (K is nu x nx = %dx%d)", path,
+                      rd.line + 1, rows, nu, nu, nx);
         ok = false;
     }
+    gt_csv_close(&rd);
     return ok;
 }
 
@@ -400,8 +358,8 @@ int main(int argc, char **argv) {
     if (xo.signal) return run_excite(system, rs, xo, seed);
     if (episode) {
         double K[SIM_MAX_NU * SIM_MAX_NX];
-        std::string err;
-        if (!read_gains(gains, task.nu, task.nx, K, &err)) return fail("%s", err.c_str());
+        char err[GT_CSV_ERR_CAP];
+        if (!read_gains(gains, task.nu, task.nx, K, err, sizeof err)) return fail("%s", err);
         rs.state_decimation = 0;  // nobody listens in process
         rs.status_period_us = 0;
         sim_rig *r = nullptr;
