@@ -7,6 +7,9 @@
 
 namespace gt_bo_detail {
 
+namespace {
+
+// Queues a box event (old box given, new box = the current one); a full queue drops the oldest.
 void push_event(gt_bo *bo, gt_bo_event_kind kind, const double *lo_old, const double *hi_old,
                 uint64_t ml, uint64_t mh) {
     if (bo->ev_count == GT_BO_EVENT_QUEUE) {  // drop the oldest
@@ -34,8 +37,6 @@ void renormalise(gt_bo *bo) {
     gt_status st = gt_gp_set_box(bo->gp, bo->lo, bo->hi);
     (void)st;
 }
-
-namespace {
 
 // The GP test of growth when flat: on the R_d points of the box (acq_candidates of them, a fixed
 // shift), the corners (d <= 10) and θ*, the band μ ± κσ of the modelled cost spans less than

@@ -48,12 +48,6 @@ struct gt_bo {
 
 namespace gt_bo_detail {
 
-// Queues a growth event (old box given, new box = the current one); a full queue drops the
-// oldest.
-void push_event(gt_bo *bo, gt_bo_event_kind kind, const double *lo_old, const double *hi_old,
-                uint64_t ml, uint64_t mh);
-// The GP's unit cube follows the box.
-void renormalise(gt_bo *bo);
 // After observation n (θ* found on the box before growth): shrink on failures, else VD / DDA,
 // then growth when flat, as the settings ask; events queued.
 void grow_box(gt_bo *bo);
