@@ -5,25 +5,22 @@
 # table's row `48 100 4 ...` below it, and names the row it used; broken outputs are refused with
 # what is missing. When gaintune is built, a short live run (--dims 3 --max-n 10) parses too, so
 # a change of the table's layout fails here. GPyOpt and numpy are not needed.
+# The Python part prints one `ok|bad|skip<TAB>NAME` line per check; tests/lib.sh reports them.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 bin=${GAINTUNE:-${BUILD:-build}/bin/gaintune}
 live=
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 if [ -x "$bin" ]; then
   "$bin" bench speed --dims 3 --max-n 10 > "$tmp/live.txt" 2>&1 && live=$tmp/live.txt
 fi
-LIVE=$live python3 - <<'PY'
+LIVE=$live python3 - > "$tmp/checks" 2> "$tmp/py.err" <<'PY'
 import os, sys
 sys.path.insert(0, "tools/bench")
 import speed_table as st
 
-n = 0
-bad = False
 def ok(cond, what):
-    global n, bad
-    n += 1
-    print(("ok %d - " if cond else "not ok %d - ") % n + what)
-    bad |= not cond
+    print("%s\t%s" % ("ok" if cond else "bad", what.replace("\n", " ")))
 
 text = open("tests/data/bench_speed_4_48.txt").read()
 rows = st.parse(text)
@@ -63,6 +60,16 @@ if live:
     ok(sorted(r) == [(3, 10)] and r[(3, 10)][0] > 0,
        "a live `gaintune bench speed --dims 3 --max-n 10` parses (%s)" % sorted(r))
 else:
-    print("ok %d # SKIP gaintune not built: no live run" % (n + 1))
-sys.exit(1 if bad else 0)
+    print("skip\tgaintune not built: no live run")
 PY
+rc=$?
+while IFS=$'\t' read -r verdict what; do
+  case $verdict in
+    ok) ok "$what" ;;
+    skip) skip "$what" ;;
+    *) bad "$what" ;;
+  esac
+done < "$tmp/checks"
+check "the Python checks ran to the end (exit $rc)" '[ "$rc" -eq 0 ]'
+[ "$rc" -eq 0 ] || sed 's/^/#   /' "$tmp/py.err" | tail -20
+finish

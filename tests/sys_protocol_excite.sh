@@ -5,8 +5,11 @@
 # that draw) reproduces the document's example, which fwi_vectors_test checks against
 # fwi_excite.c. A literal misreading (seeding the stream with s0 itself instead of one splitmix64
 # output) is shown to miss it, so the check can fail.
+# The Python part prints one `ok|bad<TAB>NAME` line per check; tests/lib.sh reports them.
 set -u
-python3 - firmware_iface/PROTOCOL.md <<'PY'
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+python3 - firmware_iface/PROTOCOL.md > "$tmp/checks" 2> "$tmp/py.err" <<'PY'
 import math, sys
 
 text = open(sys.argv[1]).read()
@@ -61,12 +64,8 @@ def signal(name, seed, i, a, T, literal=False):
 def close(x, y):
     return all(abs(p - q) <= 1e-9 * (1 + abs(q)) for p, q in zip(x, y)) and len(x) == len(y)
 
-n, bad = 0, False
 def ok(cond, what):
-    global n, bad
-    n += 1
-    print(("ok %d - " if cond else "not ok %d - ") % n + what)
-    bad |= not cond
+    print("%s\t%s" % ("ok" if cond else "bad", what))
 
 ok(len(doc) == 6, "the example has 6 rows (found %d)" % len(doc))
 amp = {0: 2.0, 1: 1.0}
@@ -75,5 +74,11 @@ for (name, i), want in sorted(doc.items()):
        "Python from the rule reproduces %s input %d" % (name, i))
 ok(not close(signal("white", 12345, 0, 2.0, 8, literal=True), doc[("white", 0)]),
    "a stream seeded with s0 itself (not one splitmix64 output) misses the example")
-sys.exit(1 if bad else 0)
 PY
+rc=$?
+while IFS=$'\t' read -r verdict what; do
+  if [ "$verdict" = ok ]; then ok "$what"; else bad "$what"; fi
+done < "$tmp/checks"
+check "the Python checks ran to the end (exit $rc)" '[ "$rc" -eq 0 ]'
+[ "$rc" -eq 0 ] || sed 's/^/#   /' "$tmp/py.err" | tail -20
+finish
