@@ -1,12 +1,13 @@
 # Sourced by tests/sys_daemon_{serial,can}.sh: one tuning session of gaintuned against
-# gaintune-sim (Furuta, encoders) over the given links, with TAP checks. Not a test by itself.
+# gaintune-rig --device sim:furuta (encoders, teleport homing) over the given links, with TAP
+# checks. Not a test by itself.
 # The first session of a script has no system-ID log yet: gaintuned runs the closed-loop
 # excitation on the rig through that session's link and records it ([sysid] record = true);
 # later sessions identify from that log. GT_REC_FLAGS (a diagnostic, e.g. --no-quantize)
 # records it beforehand with gaintune-sim --record instead.
 #   session NAME RIG_URL DAEMON_URL EVALS [extra sed expressions for the config]
 # Needs: BIN, OUT (a scratch dir), tests/lib.sh sourced by the caller. SESSION_LOG: the log
-# (default $OUT/sysid.lcm); SIM_FLAGS: extra gaintune-sim flags for the rig.
+# (default $OUT/sysid.lcm); SIM_FLAGS: extra gaintune-rig flags for the rig.
 session() {
   local name=$1 rig_url=$2 daemon_url=$3 evals=$4; shift 4
   local cfg=$OUT/$name.ini j=$OUT/$name.journal log=${SESSION_LOG:-$OUT/sysid.lcm}

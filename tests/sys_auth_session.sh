@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Signed sessions end to end (PROTOCOL.md §5): gaintune-sim --key-file and gaintuned with
+# Signed sessions end to end (PROTOCOL.md §5): gaintune-rig --key-file and gaintuned with
 # [rig] key_file run whole tuning sessions over LCM and over serial; then the probe:
 #  - an lcm-logplayer replay of the recorded LCM session onto a freshly started rig: nothing
 #    taken (no gains accepted, the rig stays SAFE), every replayed message counted as an auth

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Link faults: gaintuned ↔ gaintune-relay ↔ gaintune-sim over serial (pty pairs). The relay
+# Link faults: gaintuned ↔ gaintune-relay ↔ gaintune-rig (sim:furuta) over serial (pty pairs). The relay
 # drops, duplicates, corrupts (one flipped bit) and delays serial frames in both directions.
 # gaintuned first runs the closed-loop excitation through it and records the system-ID log
 # (lost rig_state_t frames split the experiments into shorter episodes; the log still

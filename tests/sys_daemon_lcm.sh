@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
-# Sim-in-the-loop: a whole tuning session over real LCM on loopback — gaintune-sim (Qube Furuta,
-# encoders and the firmware's estimator) is the rig, gaintuned the tuner: it runs the
-# closed-loop excitation on the rig through the link ([sysid] record = true), records the
-# rig_state_t stream into the system-ID log, identifies from it and tunes. Also `make run`
-# (with --run): the full 20-evaluation session of configs/furuta_lcm.ini on the project's
-# default URL, outputs left in build/run/.
+# Sim-in-the-loop: a whole tuning session over real LCM on loopback — gaintune-rig
+# --device sim:furuta (the Qube Furuta, encoders and the firmware's estimator) is the rig,
+# gaintuned the tuner: it runs the closed-loop excitation on the rig through the link ([sysid]
+# record = true), records the rig_state_t stream into the system-ID log, identifies from it and
+# tunes. Also `make run` (with --run): the full 20-evaluation session of configs/furuta_lcm.ini
+# on the project's default URL, the rig homing physically (the pendulum starts hanging), outputs
+# left in build/run/; it prints the rig's line and the final line again at the end.
 #
 # Test mode: a private port (no other run on this machine hears it), 6 evaluations, a temp dir;
 # checks the recording (every experiment, the log replays through lcm-logplayer), the final
 # line, the journal (every evaluation once, increasing sequences above the experiments'), the
-# best-K CSV and the PNG, and that both processes stop cleanly (SIGTERM to the sim, exit 0).
+# best-K CSV and the PNG, and that both processes stop cleanly (SIGTERM to the rig, exit 0).
+# The test teleports (--homing teleport): faster, and bit-exact episodes.
 set -u
 . "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Sim-in-the-loop with several rigs: gaintune-sim instances with distinct rig ids and gaintuned
+# Sim-in-the-loop with several rigs: gaintune-rig --device sim:furuta instances with distinct rig ids and gaintuned
 # ([rig] rig_ids) in separate processes on one LCM URL. Also `make run RIGS=N` (with --run N):
 # the 20-evaluation Furuta session of configs/furuta_lcm.ini on N simulated rigs in real time,
 # outputs in build/run-rigs/, and the line `rigs=N wall_s=… best_cost=… eta=… evaluations=…`
@@ -17,7 +17,7 @@
 #      journal has R state=out, Q (before the evaluation's next I) and R state=in, and a resume
 #      of that journal shows them;
 #   4. two processes claiming one rig id: the session stops with a clear message;
-#   5. signed sessions with a key per rig ([rig] key_dir, gaintune-sim --key-file each): the
+#   5. signed sessions with a key per rig ([rig] key_dir, gaintune-rig --key-file each): the
 #      session completes on all three; a rig holding another rig's key runs nothing; a group-
 #      writable key directory, a readable key and one key_file for several rigs are refused;
 #   6. rigs on two links ([rig] rig_links): rig 1 on LCM, rig 2 on a pty serial link; the

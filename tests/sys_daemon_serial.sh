@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A whole tuning session over serial on a real pseudo-terminal pair, the excitation recorded
-# through it first (tests/daemon_session.sh): gaintune-sim owns the pty
+# through it first (tests/daemon_session.sh): gaintune-rig --device sim:furuta owns the pty
 # (link pty://PATH: posix_openpt, raw mode, slave exposed at PATH) and gaintuned opens the slave
 # as serial://PATH?baud=115200 (termios raw). Frames are COBS + CRC-32 (firmware_iface).
 set -u

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reports are never lost: gaintuned against gaintune-sim at full speed (episodes as fast as
+# Reports are never lost: gaintuned against gaintune-rig --device sim:furuta at full speed (episodes as fast as
 # they run, rig_state every tick) over LCM, with the host's retry path off ([safety] retries =
 # 0: a lost ack or report stops the session) and the pre-check off (every evaluation is an
 # episode on the rig; the rig's watchdog is 5 s so that the daemon's optimiser pauses, during

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# PROTOCOL.md §6.7: `gaintune-sim --link … --duration S` is S seconds of wall-clock time even
-# when episodes run faster than real time, and never ends an episode: the rig stops at the
-# first moment after S with no episode homing or running. A daemon keeps it busy with full-speed
+# PROTOCOL.md §6.7: `gaintune-rig --device sim:… --link … --duration S` is S seconds of wall-clock
+# time even when episodes run faster than real time, and never ends an episode: the rig stops
+# at the first moment after S with nothing homing, running or exciting. A daemon keeps it busy with full-speed
 # episodes (horizon 1250) during the whole time. Private network namespace; skipped without it.
 set -u
 . "$(dirname "${BASH_SOURCE[0]}")/lib.sh"

@@ -5,7 +5,7 @@
  *                  [--duration-s T]
  *
  * --from URL   the side the host (gaintuned) talks to; the relay plays the rig there
- * --to URL     the side the rig (gaintune-sim) talks to; the relay plays the host there
+ * --to URL     the side the rig (gaintune-rig) talks to; the relay plays the host there
  *              Both are link URLs (host/README.md, links). For processes that connect later, listen-style
  *              endpoints are handy: pty://PATH (the peer opens serial://PATH) and
  *              can+unix://PATH?listen (the peer opens can+unix://PATH). Both survive their
