@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Crash safety: kill -9 gaintuned at ten random points of a session against gaintune-rig --device sim:furuta,
-# restarting it each time. Transport: serial over ptys through gaintune-relay with no faults —
-# the relay's pty endpoint survives its peer (the daemon) being killed and reopening it, while
-# the rig keeps its own link. The final journal must hold every
+# Crash safety: kill -9 gaintuned at ten random points of a session against gaintune-rig
+# --device sim:furuta, restarting it each time. Transport: serial over ptys through
+# gaintune-relay with no faults — the relay's pty endpoint survives its peer (the daemon) being
+# killed and reopening it, while the rig keeps its own link. The final journal must hold every
 # evaluation exactly once, with strictly increasing sequence numbers, and the session completes.
 # A kill while a record is half-written leaves a torn last line: the next start drops it.
 # First the recording: gaintuned runs the closed-loop excitation through the link; a kill -9
