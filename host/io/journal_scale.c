@@ -1,6 +1,6 @@
 /* The journal's C record (journal.h): the posterior scale c the tuner's K domain used.
  *   GTJ1 C c=<%.17g> source=calibrated|fixed|not-calibratable coverage=<%.17g or nan> *CRC
- * Once per journal; a resume compares it with the c it recomputes (daemon_replay.c). */
+ * Once per journal; a resume compares it with the c it recomputes (daemon_resume.c). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
