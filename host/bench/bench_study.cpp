@@ -40,7 +40,15 @@
 // rejections, aborts, DDA events, dimension, wall time, the posterior scale c, growth events,
 // and how many pre-check rejections would have completed (each rejected gain's episode is run
 // on the same noise seed for this count only; the tuner is told the penalty), the simulated
-// wall-clock at 20, 40 and all evaluations. Tasks (method × run) run in forked
+// wall-clock at 20, 40 and all evaluations, and `hard` (last column): the run's hard episodes —
+// evaluations that ran and were aborted (state limit, diverging simulation), stopped by a cost
+// budget (no budget exists yet: the status is kept), or completed above 3·J_LQR. Rejected
+// evaluations (pre-check, infeasible, invalid) never ran: they are no episode and never hard.
+// --evals FILE adds one row per evaluation, in completion order: method,run,iter,status,J,J_lqr,
+// p_unstable with status ok|aborted|budget|rejected; J is the episode's cost on its noise seed
+// (for an aborted one the partial cost up to the abort; NaN when rejected or when the simulation
+// diverged), J_lqr the run's J_LQR, p_unstable the pre-check's P[unstable] of the gain (NaN
+// when the method computes none). Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
 // --batch Q runs every method a second time (label "m/qQ") with Q simulated rigs in parallel
 // (study_batch.h: evaluations told in completion order, the same seeds, episode i's noise seed
@@ -121,7 +129,8 @@ struct Run {
     double J_lqr = NAN, J_best_eval = NAN;
     int best_seen = -1, would_complete = 0;
     double Kbest[SIM_MAX_NX * SIM_MAX_NU], Knom[SIM_MAX_NX * SIM_MAX_NU];
-    double *val, *stat;
+    double *val, *stat, *evals;            // evals: EVAL_FIELDS per completion
+    std::vector<unsigned char> diverged;   // by ask index: the episode's simulation failed
     int told = 0;          // evaluations told so far
     double clock = 0;      // simulated seconds at the last tell
 };
@@ -133,6 +142,7 @@ int sim_episode(void *user, const gt_tuner_query *q, study_outcome *out) {
     if (sim_task_rollout_traced(&r->task, r->p, q->K, mix(r->S, (uint64_t)r->run, 100 + (uint64_t)q->index), nullptr, &res,
                                 nullptr) != GT_OK) {
         out->J = 1, out->steps = 0;  // a diverging simulation is an aborted episode
+        if ((size_t)q->index < r->diverged.size()) r->diverged[(size_t)q->index] = 1;
     } else {
         out->J = res.cost, out->steps = res.steps;
         std::memcpy(out->x_final, res.x_final, sizeof(double) * (size_t)r->task.nx);
@@ -211,6 +221,12 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d shrink=%d\n", r->run, q->index + 1,
                      gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events,
                      inf.shrink_events);
+    double *e = r->evals + (size_t)k * EVAL_FIELDS;
+    const bool ran = q->verdict == GT_TUNER_RUN;
+    e[0] = !ran ? EVAL_REJECTED : out->steps < r->task.horizon ? EVAL_ABORTED : EVAL_OK;
+    e[1] = ran && !((size_t)q->index < r->diverged.size() && r->diverged[(size_t)q->index]) ? out->J : NAN;
+    e[2] = q->unstable_fraction;
+    if (eval_is_hard((int)e[0], e[1], r->J_lqr)) r->stat[STAT_HARD] += 1;
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
     r->val[k] = (Jv - r->J_lqr) / r->J_lqr;
     if (k + 1 == 20) r->stat[STAT_WALL20] = r->clock;
@@ -281,7 +297,7 @@ int prepare_run(Run &r, const char *pl, gt_sysid &id, gt_sysid_post *post, gt_ca
     return 0;
 }
 
-// One (method, run): writes iters values and NSTAT stats. Returns 0 or 1 (message on stderr).
+// One (method, run): writes iters values, NSTAT stats and iters × EVAL_FIELDS evaluations. Returns 0 or 1 (message on stderr).
 int run_task(const Opts &o, const Method &m, int run, double *val, double *stat) {
     auto t0 = std::chrono::steady_clock::now();
     Run r;
@@ -291,7 +307,11 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     r.eval_seed = mix(r.S, (uint64_t)run, 1u << 19);
     r.val = val;
     r.stat = stat;
+    r.evals = stat + NSTAT;
+    r.diverged.assign((size_t)o.iters, 0);
     stat[STAT_WALL20] = stat[STAT_WALL40] = stat[STAT_WALL_LAST] = NAN;  // NaN unless reached
+    stat[STAT_HARD] = 0;
+    std::fill(r.evals, r.evals + (size_t)o.iters * EVAL_FIELDS, NAN);  // NaN: never told
     std::string err;
     gt_sysid id;
     gt_sysid_post post;
@@ -306,6 +326,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     }
     if (rc == 0) rc = prepare_run(r, o.plant.c_str(), id, &post, cal, Knom, &err);
     if (rc == 0) {
+        stat[STAT_JLQR] = r.J_lqr;
         gt_tuner_settings ts = m.s;
         ts.seed = mix(r.S, (uint64_t)run, 4);
         // A run whose MAP LQR aborts must not score failures below the nominal design: the
@@ -325,7 +346,19 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     return rc;
 }
 
-// Command line into o (methods and --set still as text). 0, or the exit code (usage printed).
+const char USAGE[] = "--runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--evals FILE.csv] [--batch Q [--episode-overhead S]] [--eta-star E] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify] [--help]";
+const char HELP_HARD[] =
+    "Hard episodes (--stats column hard, the summary's table): evaluations that ran on the rig and\n"
+    "were aborted for any reason (state limit, diverging simulation), stopped by a cost budget, or\n"
+    "completed above 3 J_LQR. Rejections (pre-check, infeasible, invalid) never ran: they are no\n"
+    "episode and none counts.\n"
+    "--evals FILE.csv: method,run,iter,status,J,J_lqr,p_unstable per evaluation (completion order);\n"
+    "status ok|aborted|budget|rejected; J of an aborted episode is its partial cost up to the abort\n"
+    "(nan when rejected or when the simulation diverged); p_unstable the pre-check's P[unstable]\n"
+    "(nan when not computed).\n";
+
+// Command line into o (methods and --set still as text). 0, -1 after --help, or the exit code
+// (usage printed).
 int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector<std::string> &sets) {
     o.plant = argv[0];
     {
@@ -349,6 +382,7 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
         else if (!std::strcmp(a, "--seed") && has) { if (!parse_long(argv[++i], 0, 0x7fffffffL, &o.seed)) goto bad; }
         else if (!std::strcmp(a, "--out") && has) o.out = argv[++i];
         else if (!std::strcmp(a, "--stats") && has) o.stats = argv[++i];
+        else if (!std::strcmp(a, "--evals") && has) o.evals = argv[++i];
         else if (!std::strcmp(a, "-j") && has) { if (!parse_long(argv[++i], 1, 256, &o.jobs)) goto bad; }
         else if (!std::strcmp(a, "--methods") && has) methods = argv[++i];
         else if (!std::strcmp(a, "--set") && has) sets.push_back(argv[++i]);
@@ -363,6 +397,10 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
             o.eta_star = std::strtod(argv[++i], &end);
             if (*end || end == argv[i] || !(o.eta_star < 0) || !std::isfinite(o.eta_star)) goto bad;
         }
+        else if (!std::strcmp(a, "--help")) {
+            std::printf("usage: gaintune bench %s %s\n%s", argv[0], USAGE, HELP_HARD);
+            return -1;
+        }
         else if (!std::strcmp(a, "--quiet")) o.quiet = true;
         else if (!std::strcmp(a, "--verbose")) o.verbose = true;
         else if (!std::strcmp(a, "--identify")) o.identify = true;
@@ -372,7 +410,7 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
             i += used - 1;
         } else {
         incomplete:
-            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: --runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--batch Q [--episode-overhead S]] [--eta-star E] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify])\n", argv[0], a);
+            std::fprintf(stderr, "bench %s: unknown or incomplete option '%s' (usage: %s)\n", argv[0], a, USAGE);
             return 2;
         }
         continue;
@@ -460,7 +498,7 @@ int build_methods(Opts &o, const std::string &methods, const std::vector<std::st
 // records to an unlinked temp file, read back into res/ok. Returns 1 when a child failed to run.
 int run_tasks(const Opts &o, long jobs, std::vector<double> &res, std::vector<int> &ok, const char *cmd) {
     const long nm = (long)o.methods.size(), ntask = nm * o.runs, T = o.iters;
-    const size_t rowlen = (size_t)T + NSTAT;
+    const size_t rowlen = row_len(T);
     std::vector<int> fds;
     std::vector<pid_t> pids;
     for (long c = 0; c < jobs; ++c) {
@@ -527,11 +565,12 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     std::string methods;
     std::vector<std::string> sets;
     int rc = parse_args(argc, argv, o, methods, sets);
+    if (rc < 0) return 0;  // --help
     if (rc == 0 && o.identify) return bench_identify(o.plant.c_str(), o.runs, o.seed, o.x, o.out);
     if (rc == 0) rc = build_methods(o, methods, sets, argv[0]);
     if (rc) return rc;
     const long ntask = (long)o.methods.size() * o.runs;
-    std::vector<double> res((size_t)ntask * ((size_t)o.iters + NSTAT), NAN);
+    std::vector<double> res((size_t)ntask * row_len(o.iters), NAN);
     std::vector<int> ok((size_t)ntask, 0);
     int failed = run_tasks(o, std::max(1L, std::min(o.jobs, ntask)), res, ok, argv[0]);
     if (failed < 0) return 1;
@@ -539,6 +578,7 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     for (long t = 0; t < ntask; ++t) nbad += !ok[(size_t)t];
     if (o.out && write_values(o, res, ok, argv[0])) return 1;
     if (o.stats && write_stats(o, res, ok, argv[0])) return 1;
+    if (o.evals && write_evals(o, res, ok, argv[0])) return 1;
     if (!o.quiet) print_summary(o, res, ok);
     if (!o.quiet && o.batch) print_batch_summary(o, res, ok);
     if (!o.quiet && std::isfinite(o.eta_star)) print_fraction_summary(o, res, ok);

@@ -1,6 +1,6 @@
 // `gaintune bench PLANT`: what the study's runner (bench_study.cpp) and its reports
 // (bench_study_report.cpp) share — the options, the methods, and the row layout of a result:
-// iters values η_1..η_T (by completion), then NSTAT stats.
+// iters values η_1..η_T (by completion), then NSTAT stats, then EVAL_FIELDS per evaluation.
 #ifndef GT_HOST_BENCH_STUDY_H
 #define GT_HOST_BENCH_STUDY_H
 
@@ -15,9 +15,25 @@ namespace study {
 
 // rollouts aborted rej_pre rej_inf rej_inv dda d evals seconds kd_accepted posterior_scale
 // grow_events precheck_would_complete, then the simulated wall-clock at 20, 40, all evaluations,
-// then shrink_events
-constexpr int NSTAT = 17;
+// then shrink_events, the hard episodes (eval_is_hard) and J_LQR
+constexpr int NSTAT = 19;
 constexpr int STAT_WALL20 = 13, STAT_WALL40 = 14, STAT_WALL_LAST = 15, STAT_SHRINK = 16;
+constexpr int STAT_HARD = 17, STAT_JLQR = 18;
+// Per evaluation (by completion), after the stats: status (EvalStatus), the episode's J (its
+// partial cost when aborted; NaN when rejected or when the simulation diverged) and the
+// pre-check's P[unstable] of the gain (NaN when not computed). NaN status: never told.
+constexpr int EVAL_FIELDS = 3;
+enum EvalStatus { EVAL_OK = 0, EVAL_ABORTED = 1, EVAL_BUDGET = 2, EVAL_REJECTED = 3 };
+// A hard episode costs more than HARD_COST_FACTOR · J_LQR, or was aborted or stopped by a budget.
+constexpr double HARD_COST_FACTOR = 3;
+
+// Doubles in one (method, run) result row of T evaluations.
+inline size_t row_len(long T) { return (size_t)T * (1 + EVAL_FIELDS) + NSTAT; }
+// "ok", "aborted", "budget", "rejected" ("?" otherwise).
+const char *eval_status_name(int status);
+// Whether an evaluation is a hard episode: aborted or budget, or ok with J > 3·J_LQR. Rejected
+// evaluations never ran and are never hard.
+bool eval_is_hard(int status, double J, double J_lqr);
 constexpr long CALIB_MAX_TRANSITIONS = 20000;  // the longest experiment (quadcopter) has 5000
 
 struct Method {
@@ -30,7 +46,7 @@ struct Method {
 struct Opts {
     std::string plant;
     long runs = 10, iters = 30, seed = 1, jobs = 0;
-    const char *out = nullptr, *stats = nullptr;
+    const char *out = nullptr, *stats = nullptr, *evals = nullptr;
     std::vector<Method> methods;
     bool quiet = false, verbose = false, identify = false;
     bench_experiment x;     // the system-ID experiment (bench_experiment.h)
@@ -45,7 +61,10 @@ double quantile(std::vector<double> v, double q);
 int write_values(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
 // One row per (method, run) into o.stats; 0 or 1.
 int write_stats(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
-// The median η [25 %, 75 %] table, and rollouts / rejections per run.
+// --evals: one row per told evaluation of the completed runs,
+// method,run,iter,status,J,J_lqr,p_unstable; 0 or 1.
+int write_evals(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
+// The median η [25 %, 75 %] table, rollouts / rejections per run, and the hard episodes.
 void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
 // --batch: the batched twins against the sequential methods (η at 20 and 40, wall-clock).
 void print_batch_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);

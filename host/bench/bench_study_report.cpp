@@ -10,6 +10,20 @@
 
 namespace study {
 
+const char *eval_status_name(int status) {
+    switch (status) {
+    case EVAL_OK: return "ok";
+    case EVAL_ABORTED: return "aborted";
+    case EVAL_BUDGET: return "budget";
+    case EVAL_REJECTED: return "rejected";
+    }
+    return "?";
+}
+
+bool eval_is_hard(int status, double J, double J_lqr) {
+    return status == EVAL_ABORTED || status == EVAL_BUDGET || (status == EVAL_OK && J > HARD_COST_FACTOR * J_lqr);
+}
+
 double quantile(std::vector<double> v, double q) {
     std::sort(v.begin(), v.end());
     if (v.empty()) return NAN;
@@ -22,7 +36,7 @@ double quantile(std::vector<double> v, double q) {
 // Rows method,run,iter,value of the runs that completed.
 int write_values(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
     const long nm = (long)o.methods.size(), T = o.iters;
-    const size_t rowlen = (size_t)T + NSTAT;
+    const size_t rowlen = row_len(T);
     FILE *f = std::fopen(o.out, "w");
     if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.out, std::strerror(errno)); return 1; }
     std::fprintf(f, "method,run,iter,value\n");
@@ -40,26 +54,47 @@ int write_values(const Opts &o, const std::vector<double> &res, const std::vecto
 // One row per (method, run): rollouts, rejections, aborts, DDA events, dimension, wall time.
 int write_stats(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
     const long nm = (long)o.methods.size(), T = o.iters;
-    const size_t rowlen = (size_t)T + NSTAT;
+    const size_t rowlen = row_len(T);
     FILE *f = std::fopen(o.stats, "w");
     if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.stats, std::strerror(errno)); return 1; }
-    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds,posterior_scale,grow_events,precheck_would_complete,wall_s_20,wall_s_40,wall_s_last,shrink_events\n");
+    std::fprintf(f, "method,run,ok,evaluations,rollouts,aborted,rejected_precheck,rejected_infeasible,rejected_invalid,dda_events,dim,kd_accepted,seconds,posterior_scale,grow_events,precheck_would_complete,wall_s_20,wall_s_40,wall_s_last,shrink_events,hard\n");
     for (long mi = 0; mi < nm; ++mi)
         for (long r = 0; r < o.runs; ++r) {
             size_t t = (size_t)(mi * o.runs + r);
             const double *s = &res[t * rowlen + (size_t)T];
-            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f,%.4g,%g,%g,%.4g,%.4g,%.4g,%g\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
+            std::fprintf(f, "%s,%ld,%d,%g,%g,%g,%g,%g,%g,%g,%g,%g,%.3f,%.4g,%g,%g,%.4g,%.4g,%.4g,%g,%g\n", o.methods[(size_t)mi].label.c_str(), r, ok[t],
                          s[7], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[9], s[8], s[10], s[11], s[12],
-                         s[STAT_WALL20], s[STAT_WALL40], s[STAT_WALL_LAST], s[STAT_SHRINK]);
+                         s[STAT_WALL20], s[STAT_WALL40], s[STAT_WALL_LAST], s[STAT_SHRINK], s[STAT_HARD]);
         }
     std::fclose(f);
     return 0;
 }
 
-// The median η [25 %, 75 %] table at a few iterations, and rollouts / rejections per run.
+int write_evals(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
+    const long nm = (long)o.methods.size(), T = o.iters;
+    const size_t rowlen = row_len(T);
+    FILE *f = std::fopen(o.evals, "w");
+    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.evals, std::strerror(errno)); return 1; }
+    std::fprintf(f, "method,run,iter,status,J,J_lqr,p_unstable\n");
+    for (long mi = 0; mi < nm; ++mi)
+        for (long r = 0; r < o.runs; ++r) {
+            size_t t = (size_t)(mi * o.runs + r);
+            if (!ok[t]) continue;
+            const double *s = &res[t * rowlen + (size_t)T], *e = s + NSTAT;
+            for (long i = 0; i < T; ++i, e += EVAL_FIELDS)
+                if (std::isfinite(e[0]))
+                    std::fprintf(f, "%s,%ld,%ld,%s,%.10g,%.10g,%.4g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1,
+                                 eval_status_name((int)e[0]), e[1], s[STAT_JLQR], e[2]);
+        }
+    if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", cmd, o.evals); return 1; }
+    return 0;
+}
+
+// The median η [25 %, 75 %] table at a few iterations, rollouts / rejections per run, then the
+// hard episodes per method: mean per run, runs with at least one, the most in one run.
 void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok) {
     const long nm = (long)o.methods.size(), T = o.iters;
-    const size_t rowlen = (size_t)T + NSTAT;
+    const size_t rowlen = row_len(T);
     std::vector<long> its;
     for (long i : {1L, 5L, 10L, 20L, 30L, 50L})
         if (i <= T) its.push_back(i);
@@ -90,13 +125,26 @@ void print_summary(const Opts &o, const std::vector<double> &res, const std::vec
         }
         std::printf("  %.1f/%.1f\n", n ? rolls / n : 0, n ? rej / n : 0);
     }
+    std::printf("hard episodes (aborted, stopped by a budget, or J > %g J_LQR) per run\n", HARD_COST_FACTOR);
+    std::printf("%-14s %10s %10s %8s %6s\n", "method", "mean", "runs>=1", "max", "runs");
+    for (long mi = 0; mi < nm; ++mi) {
+        double sum = 0, mx = 0;
+        long n = 0, any = 0;
+        for (long r = 0; r < o.runs; ++r) {
+            size_t t = (size_t)(mi * o.runs + r);
+            if (!ok[t]) continue;
+            const double h = res[t * rowlen + (size_t)T + STAT_HARD];
+            sum += h, mx = std::fmax(mx, h), any += h >= 1, ++n;
+        }
+        std::printf("%-14s %10.3f %10ld %8g %6ld\n", o.methods[(size_t)mi].label.c_str(), n ? sum / (double)n : 0.0, any, mx, n);
+    }
 }
 
 // --batch: per method, median η at 20 and 40 evaluations sequential against batched (same
 // runs), and the median over runs of the wall-clock ratio batched / sequential.
 void print_batch_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok) {
     const long nm = (long)o.methods.size() / 2, T = o.iters;
-    const size_t rowlen = (size_t)T + NSTAT;
+    const size_t rowlen = row_len(T);
     std::printf("batch q=%ld against sequential, same seeds: median eta, and median wall-clock ratio batched/sequential (episode = ticks x dt + %.3g s)\n", o.batch, o.overhead);
     std::printf("%-14s %9s %9s %9s %9s %9s %9s %12s %12s\n", "method", "seq@20", "batch@20", "d@20", "seq@40", "batch@40", "d@40", "wall@20", "wall@last");
     for (long mi = 0; mi < nm; ++mi) {
@@ -120,7 +168,7 @@ void print_batch_summary(const Opts &o, const std::vector<double> &res, const st
 
 void print_fraction_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok) {
     const long nm = (long)o.methods.size(), T = o.iters;
-    const size_t rowlen = (size_t)T + NSTAT;
+    const size_t rowlen = row_len(T);
     std::vector<long> its;
     for (long i : {10L, 20L, 30L})
         if (i <= T) its.push_back(i);
