@@ -139,8 +139,11 @@ check "3 rigs: evaluations ran on all three rigs" \
   '[ "$(journal_dump "$JOURNAL" | grep "^E " | sed -n "s/.* rig=\([0-9]*\).*/\1/p" | sort -u | wc -l)" -eq 3 ]'
 [ -n "${GT_RIGS_INNER:-}" ] && exit $failed
 
-# 2. gaintuned killed -9 at 10 points with evaluations in flight, restarted after each
+# 2. gaintuned killed -9 at 10 points with evaluations in flight, restarted after each (a session
+# long enough that the tenth kill still finds it running)
 rm -f "$JOURNAL"
+EVALS=$((2 * EVALS))
+sed -i "s#^evaluations = .*#evaluations = $EVALS#" "$CFG"
 kills=0; inflight=0; opens=""; resumes=0
 # A start resumes (and says "replayed in completion order") when the journal already holds a
 # completed evaluation; a kill during the first episode (the MAP LQR) leaves none.
