@@ -8,18 +8,7 @@
 
 static inline void bo_plain_settings(gt_bo_settings *s, int dim) {
     gt_bo_settings_default(s, dim);
-    gt_bo_adapt *a = &s->adapt;
-    a->refit_full_every = 5;
-    a->dda_gamma = 4.0;
-    a->flat_rel = 0;
-    a->flat_window = 4;
-    a->flat_frac = 0.5;
-    a->flat_dim_norm = 0;
-    a->flat_gp = 0;
-    a->flat_gp_kappa = 1.0;
-    a->flat_gp_frac = 0.5;
-    a->shrink_fails = 0;
-    a->gp_ls_sqrt_dim = 0;
+    gt_bo_adapt_dda_alone(&s->adapt);
 }
 
 #endif

@@ -72,18 +72,8 @@ const double CAMEL_DDA_GAMMA = 4.0;
 
 void dda_alone_settings(gt_bo_settings *s, int dim) {
     gt_bo_settings_default(s, dim);
-    gt_bo_adapt *a = &s->adapt;
-    a->refit_full_every = 5;
-    a->dda_gamma = CAMEL_DDA_GAMMA;
-    a->flat_rel = 0;
-    a->flat_window = 4;
-    a->flat_frac = 0.5;
-    a->flat_dim_norm = 0;
-    a->flat_gp = 0;
-    a->flat_gp_kappa = 1.0;
-    a->flat_gp_frac = 0.5;
-    a->shrink_fails = 0;
-    a->gp_ls_sqrt_dim = 0;
+    gt_bo_adapt_dda_alone(&s->adapt);
+    s->adapt.dda_gamma = CAMEL_DDA_GAMMA;
 }
 
 // One camel run of one method; writes iters regret values.

@@ -118,6 +118,20 @@ double cpu_s() {
 
 bool load_config(const char *cmd, const char *path, config *c);
 
+/* Q and R: the config's [task] weights (when a config is given), then the files given as well
+ * in their place; each checked against nx, nu. */
+bool task_weights(const char *cmd, const config *conf, const char *q, const char *r, int nx, int nu,
+                  Matrix *Q, Matrix *R) {
+    if (conf) {
+        Q->rows = Q->cols = nx;
+        R->rows = R->cols = nu;
+        std::memcpy(Q->v, conf->Q, sizeof(double) * (size_t)(nx * nx));
+        std::memcpy(R->v, conf->R, sizeof(double) * (size_t)(nu * nu));
+    }
+    return !((q && !(read_matrix(cmd, q, Q) && shape(cmd, "Q", q, *Q, nx, nx))) ||
+             (r && !(read_matrix(cmd, r, R) && shape(cmd, "R", r, *R, nu, nu))));
+}
+
 }  // namespace
 
 extern "C" int gt_cmd_lqr(int argc, char **argv) {
@@ -160,20 +174,12 @@ extern "C" int gt_cmd_lqr(int argc, char **argv) {
         return 1;
     }
     if (!shape(cmd, "B", b, *B, nx, nu)) return 1;
-    if (conf) {  /* [task] Q, R; files given as well replace them */
-        if (conf->nx != nx || conf->nu != nu) {
-            std::fprintf(stderr, "gaintune lqr: A, B are for nx = %d, nu = %d; %s has nx = %d, nu = %d\n",
-                         nx, nu, cfg, conf->nx, conf->nu);
-            return 1;
-        }
-        Q->rows = Q->cols = nx;
-        R->rows = R->cols = nu;
-        std::memcpy(Q->v, conf->Q, sizeof(double) * (size_t)(nx * nx));
-        std::memcpy(R->v, conf->R, sizeof(double) * (size_t)(nu * nu));
-    }
-    if ((q && !(read_matrix(cmd, q, Q.get()) && shape(cmd, "Q", q, *Q, nx, nx))) ||
-        (r && !(read_matrix(cmd, r, R.get()) && shape(cmd, "R", r, *R, nu, nu))))
+    if (conf && (conf->nx != nx || conf->nu != nu)) {
+        std::fprintf(stderr, "gaintune lqr: A, B are for nx = %d, nu = %d; %s has nx = %d, nu = %d\n",
+                     nx, nu, cfg, conf->nx, conf->nu);
         return 1;
+    }
+    if (!task_weights(cmd, conf.get(), q, r, nx, nu, Q.get(), R.get())) return 1;
     double K[GT_MAX_NU * GT_MAX_NX], P[GT_MAX_NX * GT_MAX_NX];
     gt_lqr_info info;
     gt_status st = gt_dlqr(nx, nu, A->v, B->v, Q->v, R->v, K, P, &info);
@@ -534,15 +540,7 @@ extern "C" int gt_cmd_domain(int argc, char **argv) {
                      nu, cfg, conf->nx, conf->nu);
         return 1;
     }
-    if (conf) {  /* [task] Q, R; files given as well replace them */
-        Q->rows = Q->cols = nx;
-        R->rows = R->cols = nu;
-        std::memcpy(Q->v, conf->Q, sizeof(double) * (size_t)(nx * nx));
-        std::memcpy(R->v, conf->R, sizeof(double) * (size_t)(nu * nu));
-    }
-    if ((q && !(read_matrix(cmd, q, Q.get()) && shape(cmd, "Q", q, *Q, nx, nx))) ||
-        (r && !(read_matrix(cmd, r, R.get()) && shape(cmd, "R", r, *R, nu, nu))))
-        return 1;
+    if (!task_weights(cmd, conf.get(), q, r, nx, nu, Q.get(), R.get())) return 1;
     std::unique_ptr<gt_kdomain> dom(new gt_kdomain);
     double t0 = now_s(), c0 = cpu_s();
     gt_status st = gt_kdomain_build_from_posterior(dom.get(), p.get(), Q->v, R->v, &s);

@@ -200,6 +200,21 @@ void gt_bo_adapt_default(gt_bo_adapt *a) {
     a->gp_ls_sqrt_dim = GT_BO_DEFAULT_GP_LS_SQRT_DIM;
 }
 
+void gt_bo_adapt_dda_alone(gt_bo_adapt *a) {
+    gt_bo_adapt_default(a);
+    a->refit_full_every = 5;
+    a->dda_gamma = 4.0;
+    a->flat_rel = 0;
+    a->flat_window = 4;
+    a->flat_frac = 0.5;
+    a->flat_dim_norm = 0;
+    a->flat_gp = 0;
+    a->flat_gp_kappa = 1.0;
+    a->flat_gp_frac = 0.5;
+    a->shrink_fails = 0;
+    a->gp_ls_sqrt_dim = 0;
+}
+
 void gt_bo_settings_default(gt_bo_settings *s, int dim) {
     std::memset(s, 0, sizeof *s);
     s->dim = dim;

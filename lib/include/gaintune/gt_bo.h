@@ -182,6 +182,10 @@ typedef struct gt_bo_event {
 typedef struct gt_bo gt_bo;
 
 void gt_bo_adapt_default(gt_bo_adapt *a); /* the GT_BO_DEFAULT_* values above */
+/* DDA alone, the BO as the paper runs it: gt_bo_adapt_default but γ = 4, a full refit every 5th
+ * observation, no growth when flat, no shrink on failures, no √d lengthscale prior (what the
+ * camel and speed benches measure, and the start the gt_bo tests switch one rule on from). */
+void gt_bo_adapt_dda_alone(gt_bo_adapt *a);
 /* Every field within its range (the comments above); *why (may be NULL) gets a static sentence
  * naming the first that is not. gt_bo_settings_validate applies it to settings.adapt. */
 GT_NODISCARD gt_status gt_bo_adapt_validate(const gt_bo_adapt *a, const char **why);
