@@ -2,7 +2,8 @@
  * daemon_multi_test.c): the plant of daemon_plant.h behind firmware_iface's fwi_ctrl, one thread
  * per rig, on a link URL of the test's own (LCM loopback port, pty, CAN socketpair). Its knobs
  * inject the faults the tests need — lost acks or reports, a report gate, heartbeats unheard for
- * a while, silence after new gains, a stop request after some reports or excitation ticks — and
+ * a while, silence after new gains, a stop request after some reports or excitation ticks, failed
+ * homings, device fault bits while running — and
  * it counts what it received. Included once per test executable; rigs are static storage. */
 #ifndef GT_TEST_DAEMON_RIG_H
 #define GT_TEST_DAEMON_RIG_H
@@ -57,6 +58,10 @@ typedef struct rig {
     volatile int freeze_on_gains;   /* on its next new gains: silent (no receive, no step) ... */
     volatile uint64_t frozen_until_us; /* ... until then */
     volatile uint64_t freeze_us;    /* how long (0: 1.5 s) */
+    volatile int fail_homings;      /* the next N homings fail (the teleport hook refuses:
+                                       report HOMING_FAILED, steps 0) */
+    volatile int32_t fault_status;  /* FWI_STATUS_* bits passed while running or exciting */
+    int n_homing_failures;          /* homings failed by fail_homings */
     /* 0: hold this report (a test's completion order); NULL = send every report */
     int (*report_gate)(struct rig *r, const gtmsg_report_t *rep);
     void (*on_gains)(struct rig *r, const gtmsg_gains_t *g); /* every gains message, or NULL */
@@ -87,6 +92,11 @@ static int rig_send(void *user, uint8_t type, const uint8_t *p, size_t n) {
 
 static int rig_reset(void *user, const double *x0, int n) {
     rig *r = user;
+    if (r->fail_homings > 0) {
+        r->fail_homings--;
+        r->n_homing_failures++;
+        return 1;
+    }
     memcpy(r->x, x0, sizeof(double) * (size_t)n);
     return 0;
 }
@@ -128,7 +138,11 @@ static void *rig_main(void *arg) {
         }
         rig_take_messages(r);
         double u[NU];
-        int mode = fwi_ctrl_step(&r->ctrl, r->x, mono_us(), u);
+        const int was = fwi_ctrl_mode(&r->ctrl);
+        fwi_ctrl_raw raw;
+        memset(&raw, 0, sizeof raw);
+        if (was == FWI_MODE_RUNNING || was == FWI_MODE_EXCITING) raw.status = r->fault_status;
+        int mode = fwi_ctrl_step_raw(&r->ctrl, r->x, &raw, mono_us(), u);
         if (mode == FWI_MODE_EXCITING) {
             r->excite_ticks++;
             if (r->ctrl.g.episode_id == r->mute_experiment && r->ctrl.steps == r->mute_after_ticks)

@@ -349,6 +349,82 @@ static void test_stop_request_puts_the_rig_in_safe_and_the_session_resumes(void 
     check_journal_sane(8);
 }
 
+/* GTJ1 Q records in the journal file whose reason is `reason`. */
+static int requeues_with(const char *reason) {
+    FILE *f = fopen(journal_path, "r");
+    assert_non_null(f);
+    static char line[20000];
+    int n = 0;
+    while (fgets(line, sizeof line, f))
+        n += !strncmp(line, "GTJ1 Q ", 7) && strstr(line, reason) != NULL;
+    fclose(f);
+    return n;
+}
+
+static void test_homing_failures_run_the_same_gain_again_and_are_never_told(void **s) {
+    (void)s;
+    static rig r;
+    rig_start(&r);
+    r.fail_homings = 2; /* the first evaluation's first two homings */
+    char err[DAEMON_ERR_MAX] = "";
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    rig_stop(&r);
+    if (res != DAEMON_DONE) fail_msg("result %d: %s", res, err);
+    assert_int_equal(r.n_homing_failures, 2);
+    check_journal_sane(8); /* once each: the failed homings are not evaluations */
+    for (int i = 0; i < 8; ++i) {
+        assert_int_equal(jr.evals[i].status, JOURNAL_OK);
+        assert_null(strstr(jr.evals[i].reason, "homing"));
+    }
+    /* journaled: evaluation 1 run again twice, the same K under three sequences */
+    assert_int_equal(requeues_with("reason=homing-failed"), 2);
+    assert_int_equal(jr.n_rig_events, 2);
+    assert_int_equal(jr.rig_events[0].eval, 1);
+    assert_int_equal(r.n_gains_msgs, 8 + 2);
+    assert_true(r.seqs[0] < r.seqs[1] && r.seqs[1] < r.seqs[2]);
+    assert_int_equal(fwi_ctrl_get_stats(&r.ctrl)->n_completed, 8);
+}
+
+static void test_consecutive_homing_failures_stop_the_session_and_it_resumes(void **s) {
+    (void)s;
+    write_config("[rig]\nhoming_retries = 1\n");
+    static rig r;
+    rig_start(&r);
+    r.fail_homings = 1000;
+    char err[DAEMON_ERR_MAX] = "";
+    assert_int_equal(run(DAEMON_CRASH_NONE, 0, err), DAEMON_FAILED);
+    assert_non_null(strstr(err, "rig 1: homing failed 2 times in a row"));
+    assert_non_null(strstr(err, "homing failed, seq"));
+    assert_int_equal(r.n_homing_failures, 2);
+    assert_int_equal(r.n_gains_msgs, 2); /* then nothing more */
+    read_journal();
+    assert_int_equal(jr.n_evals, 0);     /* nothing told */
+    assert_int_equal(requeues_with("reason=homing-failed"), 1);
+    /* the rig is fixed: the same journal resumes and completes */
+    r.fail_homings = 0;
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    rig_stop(&r);
+    if (res != DAEMON_DONE) fail_msg("%s", err);
+    check_journal_sane(8);
+    assert_int_equal(jr.evals[0].status, JOURNAL_OK);
+}
+
+static void test_a_device_fault_stops_the_session_naming_it(void **s) {
+    (void)s;
+    static rig r;
+    rig_start(&r);
+    r.fault_status = FWI_STATUS_STALL_ERROR;
+    char err[DAEMON_ERR_MAX] = "";
+    assert_int_equal(run(DAEMON_CRASH_NONE, 0, err), DAEMON_FAILED);
+    rig_stop(&r);
+    assert_non_null(strstr(err, "rig 1: device fault: stall error"));
+    assert_non_null(strstr(err, "no further gains are sent"));
+    assert_int_equal(r.n_gains_msgs, 1);
+    assert_int_equal(r.ctrl.last_report.abort_reason, FWI_REASON_STALL_ERROR);
+    read_journal();
+    assert_int_equal(jr.n_evals, 0); /* not the gain's outcome */
+}
+
 static void test_two_rigs_with_one_id_stop_the_session(void **s) {
     (void)s;
     static rig a, b;
@@ -400,6 +476,9 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_precheck_rejections_are_never_sent_and_get_the_penalty, setup, teardown),
         cmocka_unit_test_setup_teardown(test_journal_of_another_config_is_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(test_stop_request_puts_the_rig_in_safe_and_the_session_resumes, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_homing_failures_run_the_same_gain_again_and_are_never_told, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_consecutive_homing_failures_stop_the_session_and_it_resumes, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_a_device_fault_stops_the_session_naming_it, setup, teardown),
         cmocka_unit_test_setup_teardown(test_two_rigs_with_one_id_stop_the_session, setup, teardown),
         cmocka_unit_test_setup_teardown(test_session_over_a_can_socketpair, setup, teardown),
     };

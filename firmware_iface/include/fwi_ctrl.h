@@ -22,6 +22,8 @@
  *            a report, reason WATCHDOG)
  *   HOMING ──homing timeout / homing failed / non-finite x──▶ IDLE (report, u = 0)
  *   RUNNING ──state limit / non-finite x──▶ IDLE (report, u = 0)
+ *   HOMING / RUNNING / EXCITING ──device fault bit in raw.status──▶ IDLE (report AMP_FAULT,
+ *            STALL_ERROR or STALL_DETECTED, u = 0; FWI_STATUS_*)
  *
  * - At init the mode is SAFE (no heartbeat seen yet), or IDLE when the watchdog is disabled
  *   (heartbeat_timeout_us == 0).
@@ -178,13 +180,29 @@ typedef struct fwi_ctrl_io {
     void *user;
 } fwi_ctrl_io;
 
+/* Device fault bits of fwi_ctrl_raw.status (the Qube's SPI status byte, the HIL digital inputs
+ * 0..2). Any of them set on a tick: an episode or experiment in progress (homing included) is
+ * aborted with its reason (AMP_FAULT before STALL_ERROR before STALL_DETECTED when several are
+ * set), the output is 0 and the hold is released; in IDLE and SAFE the output is 0. The other
+ * bits are streamed only. */
+#define FWI_STATUS_AMP_FAULT 0x01
+#define FWI_STATUS_STALL_DETECTED 0x02
+#define FWI_STATUS_STALL_ERROR 0x04
+#define FWI_STATUS_FAULT_MASK (FWI_STATUS_AMP_FAULT | FWI_STATUS_STALL_DETECTED | FWI_STATUS_STALL_ERROR)
+
 /* Raw sensor readings of one tick, streamed in rig_state_t (fwi_ctrl_step_raw). */
 typedef struct fwi_ctrl_raw {
     int32_t n_enc;              /* 0..FWI_MAX_ENC */
     int32_t enc[FWI_MAX_ENC];   /* encoder counts */
     uint32_t tach;              /* tachometer word (Qube: direction bit | period), 0 if none */
-    int32_t status;             /* device status bits */
+    int32_t status;             /* device status bits (FWI_STATUS_*) */
 } fwi_ctrl_raw;
+
+/* The rig's loop timing, carried in rig_status_t (fwi_ctrl_set_loop_stats). */
+typedef struct fwi_ctrl_loop_stats {
+    uint32_t overruns;          /* ticks whose work ended after the next tick was due */
+    uint32_t latency_max_us;    /* worst wake-up latency */
+} fwi_ctrl_loop_stats;
 
 /* Defaults of fwi_excite_fill(). */
 #define FWI_EXCITE_DEFAULT_SINES 8
@@ -246,6 +264,7 @@ typedef struct fwi_ctrl {
     int report_acked;          /* the host has the last report */
     int report_timer;          /* next_report_us is set */
     uint64_t next_report_us;
+    fwi_ctrl_loop_stats loop;  /* the rig loop's timing (fwi_ctrl_set_loop_stats) */
 } fwi_ctrl;
 
 /* The content checks a rig applies to a gains message (steps DIMENSION … HORIZON above, in
@@ -309,6 +328,9 @@ const fwi_ctrl_stats *fwi_ctrl_get_stats(const fwi_ctrl *ctrl);
 /* Physical homing counters (fwi_home.h): swing-ups, falls, homings, the last homing's time and
  * peak |u|. All zero with the teleport hook. */
 const fwi_home_stats *fwi_ctrl_home_stats(const fwi_ctrl *ctrl);
+/* The rig loop's timing counters, sent in every following rig_status_t (loop_overruns,
+ * loop_latency_max_us); call it each tick from the loop's own counters. No-op for NULL. */
+void fwi_ctrl_set_loop_stats(fwi_ctrl *ctrl, const fwi_ctrl_loop_stats *st);
 /* Fills a rig_status_t with the current state (seq = the last status seq sent; does not send). */
 void fwi_ctrl_fill_status(const fwi_ctrl *ctrl, uint64_t now_us, gtmsg_rig_status_t *out);
 

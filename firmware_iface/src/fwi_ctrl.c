@@ -439,6 +439,15 @@ static void send_state(fwi_ctrl *c, int used, const double *x, const double *u, 
     emit(c, FWI_MSG_RIG_STATE, &s);
 }
 
+/* The abort reason of a tick's device status bits, FWI_REASON_NONE without a fault. */
+static int device_fault(int32_t status)
+{
+    if (status & FWI_STATUS_AMP_FAULT) return FWI_REASON_AMP_FAULT;
+    if (status & FWI_STATUS_STALL_ERROR) return FWI_REASON_STALL_ERROR;
+    if (status & FWI_STATUS_STALL_DETECTED) return FWI_REASON_STALL_DETECTED;
+    return FWI_REASON_NONE;
+}
+
 int fwi_ctrl_step_raw(fwi_ctrl *ctrl, const double *x_measured, const fwi_ctrl_raw *raw,
                       uint64_t now_us, double *u_out)
 {
@@ -454,8 +463,15 @@ int fwi_ctrl_step_raw(fwi_ctrl *ctrl, const double *x_measured, const fwi_ctrl_r
         fwi_home_release(&c->home);
         c->mode = FWI_MODE_SAFE;
     }
+    const int fault = raw ? device_fault(raw->status) : FWI_REASON_NONE;
+    if (fault) {
+        if (busy(c->mode)) finish(c, fault, x, now_us);
+        fwi_home_release(&c->home);
+    }
     used = c->mode;
-    switch (c->mode) {
+    if (fault) {
+        /* zero output in every mode while the device reports a fault */
+    } else switch (c->mode) {
     case FWI_MODE_SAFE:
         safe_output(c, x, u);
         break;
@@ -526,4 +542,15 @@ void fwi_ctrl_fill_status(const fwi_ctrl *c, uint64_t now_us, gtmsg_rig_status_t
     s->n_foreign_rig = (int32_t)c->stats.n_foreign;
     s->n_auth_failures = (int32_t)c->stats.n_auth;
     s->n_stale_seq = (int32_t)c->stats.n_stale;
+    s->loop_overruns = (int32_t)c->loop.overruns;
+    s->loop_latency_max_us = (int32_t)c->loop.latency_max_us;
+    s->n_swingups = (int32_t)c->home.stats.n_swingups;
+    s->n_falls = (int32_t)c->home.stats.n_falls;
+    s->homing_last_us = c->home.stats.last_homing_us > INT32_MAX ? INT32_MAX
+                                                                 : (int32_t)c->home.stats.last_homing_us;
+}
+
+void fwi_ctrl_set_loop_stats(fwi_ctrl *ctrl, const fwi_ctrl_loop_stats *st)
+{
+    if (ctrl && st) ctrl->loop = *st;
 }

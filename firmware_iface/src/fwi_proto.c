@@ -78,6 +78,9 @@ const char *fwi_reason_str(int reason)
     case FWI_REASON_SIGNAL: return "unknown excitation signal or its parameters out of range";
     case FWI_REASON_AMPLITUDE: return "excitation amplitude negative or above the input range";
     case FWI_REASON_LIMITS: return "experiment state limit not positive";
+    case FWI_REASON_AMP_FAULT: return "amplifier fault";
+    case FWI_REASON_STALL_DETECTED: return "stall detected";
+    case FWI_REASON_STALL_ERROR: return "stall error";
     default: return "unknown reason";
     }
 }
@@ -144,7 +147,7 @@ int fwi_packet_check(const uint8_t *pkt, size_t n, uint8_t *type, const uint8_t 
 /* Encoded sizes of the fixed-size types (fingerprint included); fwi_proto_test checks them
  * against the generated *_encoded_size() so a changed .lcm cannot leave them stale. A table
  * instead of calling the generated functions keeps 2 kB of zeroed structs out of flash. */
-static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 553, 74, 201, 212, 185, 101, 1500, 718};
+static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 553, 74, 201, 212, 205, 101, 1500, 718};
 
 int fwi_msg_size(int type)
 {

@@ -16,6 +16,7 @@
 #define DEF_ACK_TIMEOUT_MS 500
 #define DEF_REPORT_TIMEOUT_MS 30000
 #define DEF_RETRIES 3
+#define DEF_HOMING_RETRIES 3
 #define DEF_JOURNAL "gaintune.journal"
 #define DEF_STATUS_CHANNEL "GT_TUNER_STATUS"
 
@@ -32,6 +33,7 @@ void config_default(config *c) {
     c->ack_timeout_ms = DEF_ACK_TIMEOUT_MS;
     c->report_timeout_ms = DEF_REPORT_TIMEOUT_MS;
     c->retries = DEF_RETRIES;
+    c->homing_retries = DEF_HOMING_RETRIES;
     snprintf(c->journal, sizeof c->journal, "%s", DEF_JOURNAL);
     snprintf(c->status_channel, sizeof c->status_channel, "%s", DEF_STATUS_CHANNEL);
 }
@@ -58,6 +60,7 @@ static const key keys[] = {
     {"rig", "nu", K_INT, F(nu)},
     {"rig", "x0", K_MAT, F(x0)},
     {"rig", "horizon", K_INT, F(horizon)},
+    {"rig", "homing_retries", K_INT, F(homing_retries)},
     {"task", "Q", K_MAT, F(Q)},
     {"task", "R", K_MAT, F(R)},
     {"task", "lqr_cost", K_DBL, F(lqr_cost)},
@@ -578,6 +581,8 @@ static void validate_ranges(pstate *p) {
           "[safety] report_timeout_ms must be > 0");
     RANGE(c->retries >= 0 && c->retries <= 100, "safety", "retries",
           "[safety] retries must be in 0..100");
+    RANGE(c->homing_retries >= 0 && c->homing_retries <= 100, "rig", "homing_retries",
+          "[rig] homing_retries must be in 0..100");
     RANGE(c->journal[0], "journal", "path", "[journal] path is empty");
 #undef RANGE
     if (c->key_file[0]) load_key(p);

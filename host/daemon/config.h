@@ -2,7 +2,8 @@
  *
  * Every key, its unit and default is listed in docs/DAEMON.md; the sections are
  *   [rig]     link, rig_id or rig_ids (several rigs on the one link, or each on its link of
- *             rig_links), nx, nu, x0, horizon (steps),
+ *             rig_links), nx, nu, x0, horizon (steps), homing_retries (consecutive homing
+ *             failures re-run before the session stops),
  *             key_file, or key_dir (one key file per rig id: DIR/rig<ID>.key)
  *   [task]    Q (nx x nx), R (nu x nu), lqr_cost (J of the nominal LQR on the true plant, for eta)
  *   [sysid]   log, state_window; the excitation experiment gaintuned runs on the
@@ -87,6 +88,9 @@ typedef struct config {
     gt_tuner_settings tuner;          /* gt_tuner_settings_default, then the [tuner] keys */
     /* [safety] */
     int ack_timeout_ms, report_timeout_ms, retries;
+    int homing_retries;               /* [rig] homing_retries: consecutive homing failures of
+                                         the rig (timeout, failed) re-run before the session
+                                         stops */
     /* [journal] */
     char journal[CONFIG_STR_MAX];
     /* [output] */

@@ -129,7 +129,7 @@ static int setup_tuner(sess *s) {
 
 /* ---- one evaluation on the rig ------------------------------------------------------------ */
 
-enum { EP_DONE = 0, EP_REJECTED, EP_STOP, EP_FAIL, EP_CRASH };
+enum { EP_DONE = 0, EP_REJECTED, EP_STOP, EP_FAIL, EP_CRASH, EP_HOMING };
 
 static int ep_of(sess *s, int r) {
     if (r == PEER_STOP) return EP_STOP;
@@ -186,8 +186,51 @@ static int run_episode(sess *s, uint32_t eval, const double *z, const double *K,
     if ((r = ep_of(s, peer_await_report(p, what, label))) != EP_DONE)
         return r;
     if (crash_here(s, DAEMON_CRASH_AFTER_REPORT, eval)) return EP_CRASH;
+    if (peer_report_is_homing_fault(&p->report)) return EP_HOMING;
+    if (peer_report_is_device_fault(&p->report)) {
+        char what[48];
+        if (eval) snprintf(what, sizeof what, "evaluation %u", eval);
+        else snprintf(what, sizeof what, "the nominal gain");
+        peer_device_fault_error(s->err, sizeof s->err, p->id, &p->report, what, s->c->journal);
+        return EP_FAIL;
+    }
     peer_outcome_of_report(&p->report, e);
     return EP_DONE;
+}
+
+/* run_episode until the rig homes: a homing timeout or failure (the gain never ran) is the
+ * rig's fault — journaled (Q record, reason homing-timeout / homing-failed) and run again with a
+ * new sequence once the rig is back, up to [rig] homing_retries consecutive times, then the
+ * session stops. Never told to the tuner. EP_* result. */
+static int run_homed(sess *s, uint32_t eval, const double *z, const double *K, journal_eval *e) {
+    rig_peer *p = &s->rig;
+    for (;;) {
+        int r = run_episode(s, eval, z, K, e);
+        if (r != EP_HOMING) {
+            if (r == EP_DONE) s->homing_failures = 0;
+            return r;
+        }
+        char reason[JOURNAL_REASON_MAX], what[48];
+        peer_reason_word(reason, sizeof reason, p->report.abort_reason);
+        if (eval) snprintf(what, sizeof what, "evaluation %u", eval);
+        else snprintf(what, sizeof what, "the nominal gain");
+        if (++s->homing_failures > s->c->homing_retries) {
+            peer_homing_stop_error(s->err, sizeof s->err, p->id, &p->report, s->homing_failures,
+                                   what, s->c->journal);
+            return EP_FAIL;
+        }
+        char je[JOURNAL_ERR_MAX];
+        if (eval && journal_append_requeue(&s->j, eval, 0, reason, je, sizeof je)) {
+            fail(s, "%s", je);
+            return EP_FAIL;
+        }
+        fprintf(s->out, "rig %u: homing failed for seq %" PRId64 " (%s): %s never ran; run again "
+                "with a new sequence once the rig is back (%d of %d)\n", s->c->rig_id, p->seq,
+                fwi_reason_str(p->report.abort_reason), what, s->homing_failures,
+                s->c->homing_retries);
+        fflush(s->out);
+        if ((r = ep_of(s, peer_wait_idle(p))) != EP_DONE) return r;
+    }
 }
 
 /* ---- the session ----------------------------------------------------------------------------- */
@@ -214,7 +257,7 @@ static int evaluate(sess *s, uint32_t eval) {
     static journal_eval e;
     eval_of_query(s, q, eval, &e);
     if (q->verdict == GT_TUNER_RUN) {
-        int ep = run_episode(s, eval, e.z, e.K, &e);
+        int ep = run_homed(s, eval, e.z, e.K, &e);
         if (ep == EP_CRASH) return DAEMON_STOPPED;
         if (ep == EP_STOP) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }
         if (ep == EP_FAIL) { report_status(s, ST_FAILED); return failed(s); }
@@ -253,7 +296,7 @@ static int measure_nominal(sess *s) {
     e.nu = c->nu;
     e.J = NAN;
     e.steps = -1;
-    int ep = run_episode(s, 0, NULL, K, &e);
+    int ep = run_homed(s, 0, NULL, K, &e);
     if (ep == EP_CRASH) return DAEMON_STOPPED;
     if (ep == EP_STOP) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }
     if (ep == EP_FAIL) { report_status(s, ST_FAILED); return failed(s); }
@@ -280,6 +323,17 @@ static int measure_nominal(sess *s) {
     return NEXT_EVALUATION;
 }
 
+/* After replay: the evaluations the journal says were run again because the rig's homing
+ * failed (its Q records), on stdout. */
+static void resume_note_homing(const sess *s) {
+    for (int i = 0; i < s->j.n_rig_events && !s->o->quiet; ++i) {
+        const journal_rig_event *ev = &s->j.rig_events[i];
+        if (ev->kind == JOURNAL_REQUEUE)
+            fprintf(s->out, "journal: evaluation %u (seq %u) was run again: %s, after %d "
+                    "evaluations\n", ev->eval, ev->seq, ev->reason, ev->after_evals);
+    }
+}
+
 static daemon_result session(sess *s) {
     const config *c = s->c;
     s->fingerprint = config_fingerprint(c, NULL, 0);
@@ -299,6 +353,7 @@ static daemon_result session(sess *s) {
     }
     if (resume_check_scale(s) || resume_journal(s) || excite_journal(s) || resume_note_scale(s))
         return s->rig.lk ? failed(s) : DAEMON_FAILED;
+    resume_note_homing(s);
     if (s->j.n_evals >= c->evaluations) {
         daemon_result res = report_finish(s);
         if (s->rig.lk) peer_go_safe(&s->rig);

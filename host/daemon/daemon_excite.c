@@ -189,6 +189,38 @@ static int finish_experiment(sess *s, int k, const gtmsg_excite_t *e) {
     return PEER_GOT;
 }
 
+/* After experiment k's report: 0 when it ran (its data is kept), 1 when its homing failed (the
+ * rig's fault: nothing of it is recorded — the log keeps no homing tick — and it runs again with
+ * a new sequence once the rig is back, up to [rig] homing_retries consecutive times), -1 with
+ * s->err when the session stops (a device fault, or too many homing failures), -2 on a stop
+ * request. */
+static int experiment_homing(sess *s, int k) {
+    rig_peer *p = &s->rig;
+    char what[48];
+    snprintf(what, sizeof what, "experiment %d", k);
+    if (peer_report_is_device_fault(&p->report)) {
+        peer_device_fault_error(s->err, sizeof s->err, p->id, &p->report, what, s->c->journal);
+        return -1;
+    }
+    if (!peer_report_is_homing_fault(&p->report)) {
+        s->homing_failures = 0;
+        return 0;
+    }
+    if (++s->homing_failures > s->c->homing_retries) {
+        peer_homing_stop_error(s->err, sizeof s->err, p->id, &p->report, s->homing_failures, what,
+                               s->c->journal);
+        return -1;
+    }
+    fprintf(s->out, "rig %u: homing failed for excite seq %" PRId64 " (%s): %s never ran and "
+            "is not recorded; run again with a new sequence once the rig is back (%d of %d)\n",
+            p->id, p->seq, fwi_reason_str(p->report.abort_reason), what, s->homing_failures,
+            s->c->homing_retries);
+    fflush(s->out);
+    int r = peer_wait_idle(p);
+    if (r == PEER_LINK) fail(s, "%s", p->err);
+    return r == PEER_GOT ? 1 : r == PEER_STOP ? -2 : -1;
+}
+
 /* ---- the recording -------------------------------------------------------------------------- */
 
 static void print_experiment(sess *s, int k, const gtmsg_excite_t *e) {
@@ -260,6 +292,10 @@ static int record_log(sess *s) {
         int r = start_experiment(s, k, &e);
         if (r == PEER_GOT) r = finish_experiment(s, k, &e);
         if (r != PEER_GOT) return abandon(s, part, r);
+        if (s->rig.have_report && (r = experiment_homing(s, k)) != 0) {
+            if (r > 0) { --k; continue; } /* run again: its homing failed, nothing was recorded */
+            return abandon(s, part, r == -2 ? PEER_STOP : PEER_LINK);
+        }
         if (s->rec.write_failed) {
             fail(s, "[sysid] log: writing %s failed", part);
             return abandon(s, part, PEER_LINK);

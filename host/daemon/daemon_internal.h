@@ -65,6 +65,7 @@ typedef struct sess {
     rig_peer rig;              /* the one rig (and the excitation's): link and protocol state */
     sess_rec rec;
     int dda_events, n_rejected;
+    int homing_failures;       /* consecutive homing failures of the rig (one rig) */
     double last_cost;
     int64_t status_seq;        /* tuner_status_t sent */
     uint32_t status_rig;       /* rig id of the next tuner status (0: [rig] rig_id) */

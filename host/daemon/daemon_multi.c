@@ -28,6 +28,7 @@ typedef struct mrig {
     gt_tuner_query q;           /* its evaluation */
     journal_eval e;
     int li;                     /* its link (daemon_links.h) */
+    int homing_failures;        /* consecutive homing failures */
 } mrig;
 
 static struct {
@@ -245,6 +246,31 @@ static int on_ack(sess *s, mrig *r) {
 static int on_report(sess *s, mrig *r) {
     if (r->state < R_ACK) return 0;
     if (crash_here(s, DAEMON_CRASH_AFTER_REPORT, (uint32_t)r->q.index + 1)) return 1;
+    const gtmsg_report_t *rep = &r->p.report;
+    char what[48];
+    snprintf(what, sizeof what, "evaluation %d", r->q.index + 1);
+    if (peer_report_is_device_fault(rep)) {
+        peer_device_fault_error(s->err, sizeof s->err, r->p.id, rep, what, s->c->journal);
+        return -1;
+    }
+    if (peer_report_is_homing_fault(rep)) {
+        /* the rig's fault, not the gain's: re-queued (journaled), never told */
+        if (++r->homing_failures > s->c->homing_retries) {
+            peer_homing_stop_error(s->err, sizeof s->err, r->p.id, rep, r->homing_failures, what,
+                                   s->c->journal);
+            return -1;
+        }
+        char reason[JOURNAL_REASON_MAX];
+        peer_reason_word(reason, sizeof reason, rep->abort_reason);
+        if (requeue(s, r, reason)) return -1;
+        fprintf(s->out, "rig %u: homing failed for seq %" PRId64 " (%s): %s never ran; re-queued "
+                "(%d of %d)\n", r->p.id, r->p.seq, fwi_reason_str(rep->abort_reason), what,
+                r->homing_failures, s->c->homing_retries);
+        fflush(s->out);
+        r->state = R_DOWN; /* back when its status says IDLE */
+        return 0;
+    }
+    r->homing_failures = 0;
     peer_outcome_of_report(&r->p.report, &r->e);
     r->state = R_IDLE;
     return finish(s, &r->q, &r->e);

@@ -348,6 +348,41 @@ int peer_refusal_is_transient(int reason) {
            reason == FWI_REASON_STALE_SEQ;
 }
 
+int peer_report_is_homing_fault(const gtmsg_report_t *rep) {
+    return (rep->abort_reason == FWI_REASON_HOMING_TIMEOUT ||
+            rep->abort_reason == FWI_REASON_HOMING_FAILED) && rep->steps == 0;
+}
+
+int peer_report_is_device_fault(const gtmsg_report_t *rep) {
+    return rep->abort_reason == FWI_REASON_AMP_FAULT ||
+           rep->abort_reason == FWI_REASON_STALL_DETECTED ||
+           rep->abort_reason == FWI_REASON_STALL_ERROR;
+}
+
+void peer_reason_word(char *dst, size_t cap, int reason) {
+    peer_clean_reason(dst, cap, fwi_reason_str(reason));
+    for (char *c = dst; *c; ++c)
+        if (*c >= 'A' && *c <= 'Z') *c = (char)(*c - 'A' + 'a');
+}
+
+void peer_device_fault_error(char *dst, size_t cap, uint32_t rig, const gtmsg_report_t *rep,
+                             const char *what, const char *journal) {
+    snprintf(dst, cap, "rig %u: device fault: %s (seq %" PRId64 ", %s, after %d steps): the "
+             "hardware needs a person; no further gains are sent. Check the amplifier, the "
+             "cabling and that the arm and pendulum move freely, power-cycle the device, then "
+             "run gaintuned again: %s resumes (the stopped run is run again)", rig,
+             fwi_reason_str(rep->abort_reason), rep->seq, what, rep->steps, journal);
+}
+
+void peer_homing_stop_error(char *dst, size_t cap, uint32_t rig, const gtmsg_report_t *rep,
+                            int failures, const char *what, const char *journal) {
+    snprintf(dst, cap, "rig %u: homing failed %d times in a row (last: %s, seq %" PRId64 ", %s; "
+             "the gain never ran): the rig cannot bring the plant to x0. Check the rig (the "
+             "pendulum free to swing, the homing settings and timeout, the state limits), then "
+             "run gaintuned again: %s resumes", rig, failures,
+             fwi_reason_str(rep->abort_reason), rep->seq, what, journal);
+}
+
 void peer_outcome_of_report(const gtmsg_report_t *rep, journal_eval *e) {
     e->seq = (uint32_t)rep->seq;
     e->J = rep->cost;

@@ -154,6 +154,22 @@ void peer_go_safe(rig_peer *p);
 /* 1 for a refusal that burns the sequence but not the request: busy, no heartbeat yet, stale
  * sequence (ask again with a new sequence once the rig is idle). */
 int peer_refusal_is_transient(int reason);
+/* 1 for a report of an episode or experiment the rig never ran because its homing failed
+ * (HOMING_TIMEOUT or HOMING_FAILED, steps 0): the rig's fault, not the gain's; the same request
+ * runs again (a new sequence) once the rig is back. */
+int peer_report_is_homing_fault(const gtmsg_report_t *rep);
+/* 1 for a report aborted by a device fault (AMP_FAULT, STALL_DETECTED, STALL_ERROR): the
+ * hardware needs a person; nothing more is sent. */
+int peer_report_is_device_fault(const gtmsg_report_t *rep);
+/* The journal's word for a report's abort reason: "homing-timeout", "amplifier-fault", ... */
+void peer_reason_word(char *dst, size_t cap, int reason);
+/* The session's stop message after a device-fault report of rig `rig` (what: "evaluation 3",
+ * "experiment 2", "the nominal gain"): the rig, the fault, what to check, how to resume. */
+void peer_device_fault_error(char *dst, size_t cap, uint32_t rig, const gtmsg_report_t *rep,
+                             const char *what, const char *journal);
+/* The session's stop message after `failures` consecutive homing failures of rig `rig`. */
+void peer_homing_stop_error(char *dst, size_t cap, uint32_t rig, const gtmsg_report_t *rep,
+                            int failures, const char *what, const char *journal);
 /* The journal's view of a report: completed (no abort reason, J > 0 and finite) or aborted
  * with its reason; steps and the final state as the rig reported them. */
 void peer_outcome_of_report(const gtmsg_report_t *rep, journal_eval *e);

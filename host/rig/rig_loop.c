@@ -230,8 +230,7 @@ static int tick(rig_loop *lp)
     } else {
         fwi_est_update(&lp->est, lp->in.enc, lp->in.tach_cps, x);
     }
-    if (fault)
-        for (int i = 0; i < nx; i++) x[i] = NAN;
+    /* the status bits travel in raw.status: the controller aborts with the fault's reason */
     const int mode = fwi_ctrl_step_raw(&lp->ctrl, x, &lp->raw, now_us(lp), u);
     if (mode < 0) {
         rig_dev_err(lp->err, "controller step failed (%d)", mode);
@@ -317,6 +316,12 @@ rig_exit rig_loop_run(rig_loop *lp, volatile sig_atomic_t *stop)
             const uint64_t end = rig_rt_now_ns();
             rig_rt_record(&lp->timing, woke > due ? woke - due : 0, end > due + lp->dt_ns);
         }
+        /* the next rig_status carries them */
+        fwi_ctrl_loop_stats ls;
+        ls.overruns = lp->timing.overruns > UINT32_MAX ? UINT32_MAX : (uint32_t)lp->timing.overruns;
+        const uint64_t max_us = lp->timing.max_ns / 1000u;
+        ls.latency_max_us = max_us > INT32_MAX ? INT32_MAX : (uint32_t)max_us;
+        fwi_ctrl_set_loop_stats(&lp->ctrl, &ls);
         if (end_ns && rig_rt_now_ns() >= end_ns && !is_busy(fwi_ctrl_mode(&lp->ctrl))) {
             ex = RIG_EXIT_DURATION;
             break;

@@ -9,12 +9,14 @@
  *   2. every pending host message → fwi_ctrl_on_message, the link's decoder errors → the
  *      controller's counters;
  *   3. read the device; counts (and the tachometer) → fwi_est → x (the device's state where it
- *      gives one); any status bit set (amplifier fault, stall detected, stall error) makes x
- *      non-finite, so the controller aborts an episode in progress with its report, and the loop
- *      then stops with RIG_EXIT_FAULT naming the bit;
+ *      gives one); the status bits go to the controller in raw.status: any of them set
+ *      (amplifier fault, stall detected, stall error) aborts an episode in progress with its own
+ *      reason (AMP_FAULT, STALL_DETECTED, STALL_ERROR) in its report, and the loop then stops
+ *      with RIG_EXIT_FAULT naming the bit;
  *   4. u = fwi_ctrl_step_raw(x, raw counts); write u with the amplifier enabled while the
  *      controller actuates (HOMING, RUNNING, EXCITING, and a non-zero hold or safe output in
- *      IDLE/SAFE; else 0 V, amplifier off), the LEDs showing the mode.
+ *      IDLE/SAFE; else 0 V, amplifier off), the LEDs showing the mode;
+ *   5. the loop's overruns and worst wake-up latency → fwi_ctrl_set_loop_stats (rig_status_t).
  * Homing: with teleport (simulated devices only) the controller's teleport hook puts the plant
  * at x0 and re-anchors the estimator; otherwise the controller homes the plant itself
  * (fwi_home.h: swing-up, position loop, hold between episodes).
