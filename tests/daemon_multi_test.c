@@ -292,6 +292,48 @@ static void test_crash_with_evaluations_in_flight_then_resume_equals_the_uninter
 /* Rig 2 goes silent mid-episode for 1.5 s: it is taken out (R out), its evaluation re-queued
  * (Q, before the evaluation's next intent) and run on another rig; heard again it rejoins (R in)
  * and runs later evaluations. Every evaluation once. */
+/* Rig 2's homings fail twice: its evaluation is journaled re-queued (homing-failed) and runs on
+ * a rig that is back, told once; the session completes. Then a device fault on a rig stops it. */
+static void test_homing_failures_requeue_never_tell_and_a_device_fault_stops(void **s) {
+    (void)s;
+    char err[DAEMON_ERR_MAX] = "";
+    rigs_start();
+    enum { N = 8 };
+    write_config(N);
+    G.open = 1;
+    R[1].fail_homings = 2;
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    if (res != DAEMON_DONE) { G.open = 0; rigs_stop(); fail_msg("result %d: %s", res, err); }
+    read_journal();
+    assert_int_equal(jr.n_evals, N);
+    unsigned char seen[N + 1] = {0};
+    for (int i = 0; i < N; ++i) {
+        assert_false(seen[jr.evals[i].eval]);
+        seen[jr.evals[i].eval] = 1;
+        assert_null(strstr(jr.evals[i].reason, "homing"));
+    }
+    int q = 0;
+    for (int i = 0; i < jr.n_rig_events; ++i) {
+        const journal_rig_event *ev = &jr.rig_events[i];
+        if (ev->kind == JOURNAL_REQUEUE && ev->rig == 2 && !strcmp(ev->reason, "homing-failed")) q++;
+        assert_true(ev->kind == JOURNAL_REQUEUE); /* no rig was taken out */
+    }
+    assert_int_equal(R[1].n_homing_failures, 2);
+    assert_int_equal(q, 2);
+    /* a device fault on rig 3 stops the session naming it; the journal keeps what was told */
+    enum { N2 = 12 };
+    write_config(N2);
+    R[2].fault_status = FWI_STATUS_AMP_FAULT;
+    res = run(DAEMON_CRASH_NONE, 0, err);
+    G.open = 0;
+    rigs_stop();
+    assert_int_equal(res, DAEMON_FAILED);
+    if (!strstr(err, "rig 3: device fault: amplifier fault")) fail_msg("%s", err);
+    read_journal();
+    assert_true(jr.n_evals >= N && jr.n_evals < N2);
+    for (int i = 0; i < jr.n_evals; ++i) assert_null(strstr(jr.evals[i].reason, "amplifier"));
+}
+
 static void test_silent_rig_is_journaled_out_requeued_and_rejoins(void **s) {
     (void)s;
     char err[DAEMON_ERR_MAX] = "";
@@ -396,6 +438,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_three_rigs_every_evaluation_once_completions_out_of_order, setup, teardown),
         cmocka_unit_test_setup_teardown(test_crash_with_evaluations_in_flight_then_resume_equals_the_uninterrupted, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_homing_failures_requeue_never_tell_and_a_device_fault_stops, setup, teardown),
         cmocka_unit_test_setup_teardown(test_silent_rig_is_journaled_out_requeued_and_rejoins, setup, teardown),
         cmocka_unit_test_setup_teardown(test_resume_keeps_a_rig_out_until_it_is_heard, setup, teardown),
     };
