@@ -388,6 +388,60 @@ static void test_non_finite_measurement_aborts_the_episode(void **st)
     assert_true(isfinite(s.reports[0].cost));
 }
 
+static void test_device_fault_bits_abort_with_their_own_reason(void **st)
+{
+    (void)st;
+    static const struct { int32_t bits; int reason; } cases[] = {
+        {FWI_STATUS_AMP_FAULT, FWI_REASON_AMP_FAULT},
+        {FWI_STATUS_STALL_DETECTED, FWI_REASON_STALL_DETECTED},
+        {FWI_STATUS_STALL_ERROR, FWI_REASON_STALL_ERROR},
+        {FWI_STATUS_STALL_DETECTED | FWI_STATUS_STALL_ERROR, FWI_REASON_STALL_ERROR},
+        {FWI_STATUS_FAULT_MASK, FWI_REASON_AMP_FAULT},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
+        fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
+        gtmsg_gains_t g; rig_gains(&g, 2, 1.0, 0.0, 100);
+        assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+        double x[2] = {1.0, -0.5}, u[1];
+        fwi_ctrl_raw raw; memset(&raw, 0, sizeof raw);
+        raw.status = 0x10; /* a bit that is no fault: streamed only */
+        assert_int_equal(fwi_ctrl_step_raw(&c, x, &raw, 0, u), FWI_MODE_RUNNING);
+        raw.status |= cases[k].bits;
+        assert_int_equal(fwi_ctrl_step_raw(&c, x, &raw, 2000, u), FWI_MODE_IDLE);
+        assert_true(u[0] == 0.0);
+        assert_int_equal(s.reports[0].abort_reason, cases[k].reason);
+        assert_int_equal(s.reports[0].steps, 1);
+        assert_true(s.reports[0].x_final[0] == 1.0); /* the measurement, not a NaN */
+        /* while the bit stays set the output is 0, and nothing else is reported */
+        assert_int_equal(fwi_ctrl_step_raw(&c, x, &raw, 4000, u), FWI_MODE_IDLE);
+        assert_true(u[0] == 0.0);
+        assert_int_equal(s.count[FWI_MSG_REPORT], 1);
+    }
+}
+
+static void test_status_carries_the_loop_timing_and_homing_counters(void **st)
+{
+    (void)st;
+    fwi_ctrl_config cfg; rig_config(&cfg, 100000); cfg.heartbeat_timeout_us = 0;
+    cfg.status_period_us = 10000;
+    fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
+    double x[2] = {0.0, 0.0}, u[1];
+    fwi_ctrl_step(&c, x, 0, u);
+    assert_int_equal(s.last_status.loop_overruns, 0);
+    assert_int_equal(s.last_status.loop_latency_max_us, 0);
+    fwi_ctrl_loop_stats ls = {3, 1234};
+    fwi_ctrl_set_loop_stats(&c, &ls);
+    fwi_ctrl_set_loop_stats(&c, NULL); /* no-op */
+    fwi_ctrl_set_loop_stats(NULL, &ls);
+    fwi_ctrl_step(&c, x, 20000, u);
+    /* the sink decodes the status as a host does */
+    assert_int_equal(s.last_status.loop_overruns, 3);
+    assert_int_equal(s.last_status.loop_latency_max_us, 1234);
+    assert_int_equal(s.last_status.n_swingups, 0);
+    assert_int_equal(s.last_status.homing_last_us, 0);
+}
+
 static void expect_reject(fwi_ctrl *c, sink *s, gtmsg_gains_t *g, int reason)
 {
     int n = s->n_acks;
@@ -610,6 +664,8 @@ int main(void)
         cmocka_unit_test(test_old_sequence_and_floor_are_rejected_as_stale),
         cmocka_unit_test(test_foreign_and_malformed_messages_are_ignored_without_ack),
         cmocka_unit_test(test_state_decimation_and_status_period_are_honoured),
+        cmocka_unit_test(test_device_fault_bits_abort_with_their_own_reason),
+        cmocka_unit_test(test_status_carries_the_loop_timing_and_homing_counters),
         cmocka_unit_test(test_send_failures_are_counted_and_the_loop_goes_on),
         cmocka_unit_test(test_footprint_is_as_documented),
     };

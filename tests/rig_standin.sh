@@ -65,12 +65,15 @@ for f in amp_fault stall_error stall_detected; do
   timeout 30 "$BIN/gaintuned" --config "$OUT/$f.ini" > "$OUT/$f.out" 2> "$OUT/$f.err" &
   D=$!
   wait "$RIG"; rig_rc=$?
-  kill -TERM "$D" 2>/dev/null; wait "$D" 2>/dev/null
+  for _ in $(seq 50); do kill -0 "$D" 2>/dev/null || break; sleep 0.1; done
+  kill -TERM "$D" 2>/dev/null; wait "$D"; d_rc=$?
   want=$f; [ "$f" = amp_fault ] && want=amplifier_fault
   check "$NAME: $f at sample 350 stops the rig (exit $rig_rc): $(grep -o "device fault.*" "$OUT/$f.rig" | head -1)" \
     '[ "$rig_rc" -eq 4 ] && grep -q "device fault: $want" "$OUT/$f.rig" && left_safe'
   check "$NAME: $f: the episode in progress was aborted with a report, not left running" \
     'grep -q " 1 aborted" "$OUT/$f.rig"'
+  check "$NAME: $f: gaintuned stopped the session on the report's own reason (exit $d_rc): $(grep -o "device fault: [a-z ]*" "$OUT/$f.err" | head -1)" \
+    '[ "$d_rc" -ne 0 ] && grep -q "device fault: ${want/_/ }" "$OUT/$f.err" && ! grep -q "non-finite" "$OUT/$f.err"'
 done
 
 # 3. the link goes silent mid-episode: the controller's watchdog aborts it and falls back to
