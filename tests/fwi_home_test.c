@@ -257,6 +257,20 @@ static void test_homing_limits_and_timeout_have_their_own_reasons(void **st)
     assert_int_equal(s.report.abort_reason, FWI_REASON_HOMING_TIMEOUT);
     assert_int_equal(s.report.steps, 0);
     assert_int_equal(fwi_ctrl_home_stats(&c)->n_homed, 0);
+    /* a homing that begins with the arm beyond its limit (left there by an aborted episode)
+     * goes on (the swing-up's arm term pulls it towards x0), no abort while it is out; once
+     * inside, leaving again ends the homing */
+    request(&c, 3, 0.0, 2000000);
+    u = step(&c, 2.7, PI, 0, 0, 2000000);
+    assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_HOMING);
+    assert_true(u != 0.0);
+    u = step(&c, 2.6, PI, 0, 0, 2001000);
+    assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_HOMING);
+    (void)step(&c, 2.4, PI, 0, 0, 2002000); /* inside again */
+    assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_HOMING);
+    (void)step(&c, 2.6, PI, 0, 0, 2003000); /* and out again: it left the limits */
+    assert_int_equal(s.n_reports, 3);
+    assert_int_equal(s.report.abort_reason, FWI_REASON_HOMING_FAILED);
 }
 
 static void test_hold_balances_between_episodes_and_lets_go_when_fallen(void **st)

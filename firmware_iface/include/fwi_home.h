@@ -29,8 +29,10 @@
  * controller clock (the arm of a Furuta pendulum, caught wherever the swing-up left it). The
  * homing is done when r = x0 and |x_i − x0_i| ≤ homing_tol_i for homing_settle_ticks
  * consecutive ticks; not done within homing_timeout_us (from the ack) → HOMING_TIMEOUT. A
- * state outside [x_min, x_max] while homing ends it with HOMING_FAILED (the candidate gain has
- * not run); during a swing-up the pendulum angle's own limits do not apply (it is hanging).
+ * state entry leaving [x_min, x_max] while homing ends it with HOMING_FAILED (the candidate
+ * gain has not run); an entry already outside when the homing begins (an arm a previous
+ * episode left beyond its limit) is brought back, and checked from the tick it is inside again;
+ * during a swing-up the pendulum angle's own limits do not apply (it is hanging).
  *
  * Hold (hold = 1): in IDLE after an episode whose homing completed, the plant is balanced (or
  * held in position) about that episode's x0 with the safe gain, r ramping from where the
@@ -119,6 +121,7 @@ typedef struct fwi_home {
     uint64_t start_us, last_us;
     int holding;                /* IDLE: 1 while the hold acts */
     int have_home;              /* the last homing completed: target is the hold state */
+    uint32_t inside;            /* bit i: x_i has been inside its limits since the homing began */
     fwi_home_stats stats;
 } fwi_home;
 

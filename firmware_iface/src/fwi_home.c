@@ -169,15 +169,20 @@ void fwi_home_begin(fwi_home *h, const fwi_ctrl_config *c, const double *x0, con
     h->holding = 0;
     h->have_home = 0;
     h->stats.last_peak_u = 0.0;
+    h->inside = 0;
     enter_balance(h, c, x, now_us);
     if (swingup(c) && !(tilt(c, x) <= c->home.catch_angle)) enter_swing(h);
 }
 
-static int in_homing_limits(const fwi_ctrl_config *c, const double *x)
+/* 0 when an entry that has been inside its limits since the homing began is outside now;
+ * entries coming back inside are marked. */
+static int in_homing_limits(fwi_home *h, const fwi_ctrl_config *c, const double *x)
 {
     for (int i = 0; i < c->n_x; i++) {
         if (swingup(c) && i == c->home.angle) continue;
-        if (!(x[i] >= c->x_min[i] && x[i] <= c->x_max[i])) return 0;
+        const int in = x[i] >= c->x_min[i] && x[i] <= c->x_max[i];
+        if (in) h->inside |= 1u << i;
+        else if (h->inside & (1u << i)) return 0;
     }
     return 1;
 }
@@ -186,7 +191,7 @@ int fwi_home_step(fwi_home *h, const fwi_ctrl_config *c, const double *x, uint64
                   double *u)
 {
     const uint64_t elapsed = now_us >= h->start_us ? now_us - h->start_us : 0;
-    if (!in_homing_limits(c, x)) return FWI_REASON_HOMING_FAILED;
+    if (!in_homing_limits(h, c, x)) return FWI_REASON_HOMING_FAILED;
     if (swingup(c)) {
         const double a = tilt(c, x);
         if (h->phase == FWI_HOME_PHASE_SWING && a <= c->home.catch_angle) {

@@ -224,10 +224,11 @@ static int run_homed(sess *s, uint32_t eval, const double *z, const double *K, j
             fail(s, "%s", je);
             return EP_FAIL;
         }
-        fprintf(s->out, "rig %u: homing failed for seq %" PRId64 " (%s): %s never ran; run again "
-                "with a new sequence once the rig is back (%d of %d)\n", s->c->rig_id, p->seq,
-                fwi_reason_str(p->report.abort_reason), what, s->homing_failures,
-                s->c->homing_retries);
+        fprintf(s->out, "rig %u: homing failed for seq %" PRId64 " (%s, x =", s->c->rig_id, p->seq,
+                fwi_reason_str(p->report.abort_reason));
+        for (int i = 0; i < s->c->nx && i < FWI_MAX_NX; ++i) fprintf(s->out, " %.4g", p->report.x_final[i]);
+        fprintf(s->out, "): %s never ran; run again with a new sequence once the rig is back (%d "
+                "of %d)\n", what, s->homing_failures, s->c->homing_retries);
         fflush(s->out);
         if ((r = ep_of(s, peer_wait_idle(p))) != EP_DONE) return r;
     }
