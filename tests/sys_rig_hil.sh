@@ -40,4 +40,29 @@ device_faults() {
   check "hil: teleport refused on a real device (exit $rc)" '[ "$rc" -eq 2 ] && [[ "$out" == *"only sim: devices can teleport"* ]]'
 }
 . tests/rig_standin.sh
+
+# A Furuta session on the stand-in: the pendulum starts hanging; the excitation and a few
+# evaluations, every one homed by the swing-up (no teleport), the rig's status counters checked.
+FOUT=$OUT/furuta
+mkdir -p "$FOUT"
+sed -e "s|^link = .*|link = serial://$FOUT/rig.pty?baud=115200|" -e "s|^log = .*|log = $FOUT/sysid.lcm|" \
+    -e "s|^path = .*|path = $FOUT/furuta.journal|" -e "s|^best_k = .*|best_k = $FOUT/best_K.csv|" \
+    -e "s|^experiments = .*|experiments = 2|" -e "s|^evaluations = .*|evaluations = 4|" \
+    -e '/^plot = /d' -e '/^status_url = /d' -e '/^status_channel = /d' \
+    configs/rig_furuta_host.ini > "$FOUT/host.ini"
+rm -f "$STATE"
+GT_STANDIN_PLANT=furuta GT_STANDIN_START=hanging GT_STANDIN_SEED=${GT_STANDIN_SEED:-7} \
+  "$BIN/gaintune-rig" --device "$DEV" --config configs/rig_furuta.ini --link "pty://$FOUT/rig.pty" \
+  > "$FOUT/rig.out" 2>&1 &
+RIG=$!
+for _ in $(seq 50); do [ -e "$FOUT/rig.pty" ] && break; sleep 0.1; done
+timeout 240 "$BIN/gaintuned" --config "$FOUT/host.ini" > "$FOUT/session.out" 2> "$FOUT/session.err"
+rc=$?
+kill -TERM "$RIG"; wait "$RIG"; rig_rc=$?
+check "hil furuta: gaintuned ran the session from hanging (exit $rc): $(tail -1 "$FOUT/session.out")" \
+  '[ "$rc" -eq 0 ] && grep -q "^best_cost=.* evaluations=4$" "$FOUT/session.out"'
+check "hil furuta: both experiments completed, every evaluation ran: $(grep -c "^eval [0-9]*/4 .* ok " "$FOUT/session.out") ok" \
+  '[ "$(grep -c "^excite [0-9]*/2 .* end=completed" "$FOUT/session.out")" -eq 2 ] && ! grep -q "homing failed" "$FOUT/session.out"'
+check "hil furuta: physical homing with a swing-up, no teleport (exit $rig_rc): $(grep -o "reset=.*homing_s_max=[^ ]*" "$FOUT/rig.out")" \
+  '[ "$rig_rc" -eq 0 ] && grep -q "reset=physical homings=[0-9]* swingups=[1-9][0-9]* teleports=0" "$FOUT/rig.out" && left_safe'
 exit $failed
