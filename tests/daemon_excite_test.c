@@ -299,6 +299,44 @@ static void test_an_experiment_at_its_state_limit_stops_with_zero_output_and_kee
     }
 }
 
+static void test_an_experiment_whose_homing_failed_runs_again_and_is_not_data(void **s) {
+    (void)s;
+    static rig r;
+    rig_start(&r);
+    r.fail_homings = 2; /* experiment 1's first two homings */
+    char err[DAEMON_ERR_MAX] = "";
+    daemon_result res = run(err);
+    rig_stop(&r);
+    if (res != DAEMON_DONE) fail_msg("result %d: %s", res, err);
+    assert_int_equal(r.n_homing_failures, 2);
+    static experiment ex[MAX_EXP];
+    long total = read_log(ex);
+    /* the log's data is the three experiments that ran, whole, nothing of the failed ones */
+    assert_int_equal(total, 3L * 201);
+    assert_int_equal(ex[1].samples, 201);
+    assert_int_equal(ex[1].gaps, 0);
+    assert_int_equal(ex[1].n_report, 3); /* two homing failures, then the run */
+    assert_int_equal(ex[1].report.abort_reason, FWI_REASON_NONE);
+    assert_int_equal(ex[1].report.steps, 200);
+    char e[JOURNAL_ERR_MAX];
+    if (journal_read(&jr, journal_path, e, sizeof e)) fail_msg("%s", e);
+    assert_int_equal(jr.sysid.experiments, 3);
+    assert_int_equal(jr.sysid.samples, total);
+    /* then a homing failure every time: the recording stops, naming the rig and the reason */
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -f %s %s", journal_path, log_path);
+    assert_int_equal(system(cmd), 0);
+    static rig r2;
+    rig_start(&r2);
+    r2.fail_homings = 1000;
+    res = run(err);
+    rig_stop(&r2);
+    assert_int_equal(res, DAEMON_FAILED);
+    if (!strstr(err, "rig 1: homing failed 4 times in a row") || !strstr(err, "experiment 1"))
+        fail_msg("%s", err);
+    assert_int_equal(r2.n_homing_failures, 4);
+}
+
 static void test_a_watchdog_stop_keeps_the_data_and_the_recording_goes_on(void **s) {
     (void)s;
     write_config("amplitude = 3\nexperiments = 3\nticks = 1000\ngain = GAIN");
@@ -405,6 +443,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_excitation_over_serial_on_a_pty_pair, setup, teardown),
         cmocka_unit_test_setup_teardown(test_excitation_over_can_frames_on_a_socketpair, setup, teardown),
         cmocka_unit_test_setup_teardown(test_an_experiment_at_its_state_limit_stops_with_zero_output_and_keeps_its_data, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_an_experiment_whose_homing_failed_runs_again_and_is_not_data, setup, teardown),
         cmocka_unit_test_setup_teardown(test_a_watchdog_stop_keeps_the_data_and_the_recording_goes_on, setup, teardown),
         cmocka_unit_test_setup_teardown(test_a_stop_request_mid_experiment_leaves_the_rig_safe_and_no_log, setup, teardown),
         cmocka_unit_test_setup_teardown(test_the_rigs_refusal_of_an_experiment_stops_with_the_reason, setup, teardown),

@@ -49,6 +49,9 @@ static int on_state(void *user, const link_msg *m, int want) {
         st.rig_id != (int32_t)s->c->rig_id || st.active_seq != r->seq ||
         st.experiment_id != r->id || st.mode == FWI_MODE_HOMING)
         return 0;
+    /* an experiment's states begin with its first exciting tick: the ending tick of one whose
+     * homing failed (it never ran) is not data */
+    if (!r->samples && st.mode != FWI_MODE_EXCITING) return 0;
     if (r->samples && st.tick <= r->last_tick) return 0; /* a duplicate (or late) frame */
     log_event(s, FWI_MSG_RIG_STATE, m->payload, m->len);
     if (!r->samples) r->first_tick = st.tick;
