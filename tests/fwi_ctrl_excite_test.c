@@ -116,7 +116,7 @@ static void test_fill_gives_a_message_the_rig_accepts_once_amplitude_is_set(void
 /* Runs ticks with a fixed measurement and raw readings; returns the last u. */
 static double run(fwi_ctrl *c, const double *x, int ticks, uint64_t *now)
 {
-    fwi_ctrl_raw raw = {2, {123, -456, 0, 0}, 0x809C40u, 0x05};
+    fwi_ctrl_raw raw = {2, {123, -456, 0, 0}, 0x809C40u, 0x50}; /* no fault bit: streamed only */
     double u[FWI_MAX_NU] = {0};
     for (int k = 0; k < ticks; k++) {
         *now += 10000;
@@ -168,7 +168,7 @@ static void test_excitation_streams_every_tick_with_raw_counts_and_reports_at_du
         assert_int_equal(r->enc[0], 123);
         assert_int_equal(r->enc[1], -456);
         assert_int_equal(r->tach, 0x809C40);
-        assert_int_equal(r->sensor_status, 5);
+        assert_int_equal(r->sensor_status, 0x50);
         cost += 2 * xk[0] * xk[0] + 3 * xk[1] * xk[1] + 0.5 * want * want;
     }
     assert_true(last == s.states[9].u[0]);

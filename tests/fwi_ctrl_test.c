@@ -336,10 +336,12 @@ static void test_watchdog_in_idle_and_during_homing_and_limits_while_homing(void
     assert_int_equal(s.reports[0].abort_reason, FWI_REASON_WATCHDOG);
     assert_int_equal(s.reports[0].steps, 0);
     assert_int_equal(s.reports[0].homing_ticks, 1);
-    /* HOMING -> IDLE on a state limit: a homing failure, not the gain's (it never ran) */
+    /* HOMING -> IDLE when the state leaves its limits: a homing failure, not the gain's (it
+     * never ran) */
     rig_heartbeat(&c, 400000);
     rig_gains(&g, 2, 0.5, 0.5, 10);
     assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 400000), 0);
+    assert_int_equal(fwi_ctrl_step(&c, x, 401000, u), FWI_MODE_HOMING);
     x[1] = 6.0;
     assert_int_equal(fwi_ctrl_step(&c, x, 402000, u), FWI_MODE_IDLE);
     assert_true(u[0] == 0.0);
