@@ -48,12 +48,13 @@ rc=$?
 kill -TERM "$RIG"; wait "$RIG"; rig_rc=$?
 NEXP=$(sed -n 's/^experiments = //p' "$OUT/session.ini")
 NEV=$(sed -n 's/^evaluations = //p' "$OUT/session.ini")
+NNOM=$(grep -c "^nominal: the \[sysid\] gain ran on the rig" "$OUT/session.out")  # the balance gain's episode
 check "$NAME: gaintuned ran the session (exit $rc): $(tail -1 "$OUT/session.out")" \
   '[ "$rc" -eq 0 ] && grep -q "^best_cost=.* evaluations=$NEV$" "$OUT/session.out"'
 check "$NAME: all $NEXP excitation experiments completed on the stand-in" \
   '[ "$(grep -c "^excite [0-9]*/$NEXP .* end=completed" "$OUT/session.out")" -eq "$NEXP" ]'
 check "$NAME: every evaluation ran (ok) with physical homing: $(grep -o "reset=.*homing_s_max=[^ ]*" "$OUT/session.rig")" \
-  '[ "$(grep -c "^eval [0-9]*/$NEV .* ok " "$OUT/session.out")" -eq "$NEV" ] && grep -q "reset=physical homings=$((NEXP + NEV)) swingups=0 teleports=0" "$OUT/session.rig"'
+  '[ "$(grep -c "^eval [0-9]*/$NEV .* ok " "$OUT/session.out")" -eq "$NEV" ] && grep -q "reset=physical homings=$((NEXP + NNOM + NEV)) swingups=0 teleports=0" "$OUT/session.rig"'
 check "$NAME: SIGTERM stops the rig cleanly (exit $rig_rc) and leaves 0 V, amplifier off ($(cat "$STATE"))" \
   '[ "$rig_rc" -eq 0 ] && left_safe && grep -q "guard: .* reset: 0 V, amplifier off" "$OUT/session.rig"'
 

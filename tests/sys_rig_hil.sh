@@ -61,8 +61,10 @@ rc=$?
 kill -TERM "$RIG"; wait "$RIG"; rig_rc=$?
 check "hil furuta: gaintuned ran the session from hanging (exit $rc): $(tail -1 "$FOUT/session.out")" \
   '[ "$rc" -eq 0 ] && grep -q "^best_cost=.* evaluations=4$" "$FOUT/session.out"'
-check "hil furuta: both experiments completed, every evaluation ran: $(grep -c "^eval [0-9]*/4 .* ok " "$FOUT/session.out") ok" \
-  '[ "$(grep -c "^excite [0-9]*/2 .* end=completed" "$FOUT/session.out")" -eq 2 ] && ! grep -q "homing failed" "$FOUT/session.out"'
-check "hil furuta: physical homing with a swing-up, no teleport (exit $rig_rc): $(grep -o "reset=.*homing_s_max=[^ ]*" "$FOUT/rig.out")" \
-  '[ "$rig_rc" -eq 0 ] && grep -q "reset=physical homings=[0-9]* swingups=[1-9][0-9]* teleports=0" "$FOUT/rig.out" && left_safe'
+ran=$(grep -cE "^eval [0-9]+/4 seq=[0-9]+ (ok|aborted) " "$FOUT/session.out")
+nom=$(grep -c "^nominal: the \[sysid\] gain ran on the rig" "$FOUT/session.out")
+check "hil furuta: both experiments completed, $ran of 4 evaluations ran on the rig, no homing failed" \
+  '[ "$(grep -c "^excite [0-9]*/2 .* end=completed" "$FOUT/session.out")" -eq 2 ] && [ "$ran" -ge 1 ] && ! grep -q "homing failed" "$FOUT/session.out"'
+check "hil furuta: every experiment and episode homed physically with a swing-up, no teleport (exit $rig_rc): $(grep -o "reset=.*homing_s_max=[^ ]*" "$FOUT/rig.out")" \
+  '[ "$rig_rc" -eq 0 ] && grep -q "reset=physical homings=$((2 + nom + ran)) swingups=[1-9][0-9]* teleports=0" "$FOUT/rig.out" && left_safe'
 exit $failed
