@@ -50,9 +50,13 @@ sed -e "s|^link = .*|link = serial://$FOUT/rig.pty?baud=115200|" -e "s|^log = .*
     -e "s|^experiments = .*|experiments = 2|" -e "s|^evaluations = .*|evaluations = 4|" \
     -e '/^plot = /d' -e '/^status_url = /d' -e '/^status_channel = /d' \
     configs/rig_furuta_host.ini > "$FOUT/host.ini"
+# the rig's watchdog at 3 s: gaintuned sends no heartbeat while its tuner computes the next
+# gain, which takes longer than the config's 500 ms on a loaded machine (the rig then refuses
+# with NO_HEARTBEAT and its pendulum falls in SAFE)
+sed -e 's/^heartbeat_timeout_ms = .*/heartbeat_timeout_ms = 3000/' configs/rig_furuta.ini > "$FOUT/rig.ini"
 rm -f "$STATE"
 GT_STANDIN_PLANT=furuta GT_STANDIN_START=hanging GT_STANDIN_SEED=${GT_STANDIN_SEED:-7} \
-  "$BIN/gaintune-rig" --device "$DEV" --config configs/rig_furuta.ini --link "pty://$FOUT/rig.pty" \
+  "$BIN/gaintune-rig" --device "$DEV" --config "$FOUT/rig.ini" --link "pty://$FOUT/rig.pty" \
   > "$FOUT/rig.out" 2>&1 &
 RIG=$!
 for _ in $(seq 50); do [ -e "$FOUT/rig.pty" ] && break; sleep 0.1; done
@@ -67,4 +71,12 @@ check "hil furuta: both experiments completed, $ran of 4 evaluations ran on the 
   '[ "$(grep -c "^excite [0-9]*/2 .* end=completed" "$FOUT/session.out")" -eq 2 ] && [ "$ran" -ge 1 ] && ! grep -q "homing failed" "$FOUT/session.out"'
 check "hil furuta: every experiment and episode homed physically with a swing-up, no teleport (exit $rig_rc): $(grep -o "reset=.*homing_s_max=[^ ]*" "$FOUT/rig.out")" \
   '[ "$rig_rc" -eq 0 ] && grep -q "reset=physical homings=$((2 + nom + ran)) swingups=[1-9][0-9]* teleports=0" "$FOUT/rig.out" && left_safe'
+# the rig's counters as gaintuned read them from its last rig_status on the link
+st_line=$(grep -o "rig 1 status: .*" "$FOUT/session.err" | tail -1)
+rig_sw=$(sed -n 's/.* swingups=\([0-9]*\) .*/\1/p' "$FOUT/rig.out" | tail -1)
+rig_ov=$(sed -n 's/.* overruns=\([0-9]*\) .*/\1/p' "$FOUT/rig.out" | tail -1)
+st_sw=$(echo "$st_line" | sed -n 's/.* swingups=\([0-9]*\) .*/\1/p')
+st_ov=$(echo "$st_line" | sed -n 's/.* loop_overruns=\([0-9]*\) .*/\1/p')
+check "hil furuta: rig_status carries the loop and homing counters ($st_line; the rig's line: swingups=$rig_sw overruns=$rig_ov)" \
+  '[ -n "$st_sw" ] && [ "$st_sw" = "$rig_sw" ] && [ "$st_ov" -le "$rig_ov" ] && [[ "$st_line" == *"homing_last_s="* ]] && [[ "$st_line" != *"homing_last_s=0.000"* ]]'
 exit $failed

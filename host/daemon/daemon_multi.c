@@ -383,6 +383,7 @@ static void all_safe(sess *s) {
     for (int i = 0; i < M.n; ++i) {
         fprintf(s->diag, "rig %u: heartbeats stopped; SAFE mode %s\n", M.r[i].p.id,
                 M.r[i].p.mode == FWI_MODE_SAFE ? "confirmed by its status" : "not confirmed");
+        peer_status_summary(&M.r[i].p, s->diag);
         daemon_wire_summary(&M.r[i].p.w, s->diag);
     }
 }

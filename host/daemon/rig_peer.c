@@ -174,6 +174,7 @@ static int take_status(rig_peer *p, const gtmsg_rig_status_t *st, int64_t now) {
         p->last_regress_ms = now;
     }
     p->status_seq = st->seq;
+    p->status = *st;
     p->have_status = 1;
     p->mode = st->mode;
     if (st->last_seq > p->rig_last_seq) p->rig_last_seq = st->last_seq;
@@ -331,6 +332,14 @@ int peer_wait_idle(rig_peer *p) {
     return PEER_GOT;
 }
 
+void peer_status_summary(const rig_peer *p, FILE *f) {
+    if (!p->have_status) return;
+    const gtmsg_rig_status_t *st = &p->status;
+    fprintf(f, "rig %u status: loop_overruns=%d loop_latency_max_us=%d swingups=%d falls=%d "
+            "homing_last_s=%.3f\n", p->id, st->loop_overruns, st->loop_latency_max_us,
+            st->n_swingups, st->n_falls, st->homing_last_us * 1e-6);
+}
+
 void peer_go_safe(rig_peer *p) {
     /* stopping the heartbeat is what puts the rig in SAFE (its watchdog aborts any episode) */
     p->heartbeats_on = 0;
@@ -339,6 +348,7 @@ void peer_go_safe(rig_peer *p) {
                                                          : peer_wait(p, PEER_WANT_SAFE, SAFE_CONFIRM_MS);
     fprintf(p->diag, "rig %u: heartbeats stopped; SAFE mode %s\n", p->id,
             r == PEER_GOT ? "confirmed by its status" : "not confirmed (no status within 1.5 s)");
+    peer_status_summary(p, p->diag);
 }
 
 /* ---- outcomes -------------------------------------------------------------------------------- */

@@ -59,6 +59,7 @@ typedef struct rig_peer {
     /* what is known of the rig */
     int have_status, mode;
     int64_t status_seq, rig_last_seq; /* its last status counter; highest sequence it answered */
+    gtmsg_rig_status_t status;  /* its last status taken */
     int64_t last_heard_ms;
     int check_two_rigs;         /* 0: status counters going back are not judged (stopping) */
     int64_t last_regress_ms;
@@ -147,6 +148,9 @@ int peer_await_report(rig_peer *p, const char *what, const char *label);
 /* After a transient refusal: waits up to 2 s for the rig to be IDLE. PEER_GOT (idle or not:
  * ask again), PEER_STOP, PEER_LINK. */
 int peer_wait_idle(rig_peer *p);
+/* One diag line of the rig's last status: its loop overruns and worst wake-up latency, its
+ * swing-ups, falls and last homing time (nothing before a status). */
+void peer_status_summary(const rig_peer *p, FILE *f);
 /* Heartbeats off (the rig's watchdog then goes SAFE); waits up to 1.5 s for SAFE in its status
  * and says on diag whether it came. */
 void peer_go_safe(rig_peer *p);
