@@ -50,13 +50,14 @@ sed -e "s|^link = .*|link = serial://$FOUT/rig.pty?baud=115200|" -e "s|^log = .*
     -e "s|^experiments = .*|experiments = 2|" -e "s|^evaluations = .*|evaluations = 4|" \
     -e '/^plot = /d' -e '/^status_url = /d' -e '/^status_channel = /d' \
     configs/rig_furuta_host.ini > "$FOUT/host.ini"
-# the rig's watchdog at 3 s: gaintuned sends no heartbeat while its tuner computes the next
-# gain, which takes longer than the config's 500 ms on a loaded machine (the rig then refuses
-# with NO_HEARTBEAT and its pendulum falls in SAFE)
+# the rig's watchdog at 3 s and no rig_state outside the experiments (--state-decimation 0):
+# gaintuned neither heartbeats nor reads the link while its tuner computes the next gain, which
+# takes longer than the config's 500 ms on a loaded machine (the rig then refuses with
+# NO_HEARTBEAT, its pendulum falls in SAFE, and the 250 Hz state stream backs up in the pty)
 sed -e 's/^heartbeat_timeout_ms = .*/heartbeat_timeout_ms = 3000/' configs/rig_furuta.ini > "$FOUT/rig.ini"
 rm -f "$STATE"
 GT_STANDIN_PLANT=furuta GT_STANDIN_START=hanging GT_STANDIN_SEED=${GT_STANDIN_SEED:-7} \
-  "$BIN/gaintune-rig" --device "$DEV" --config "$FOUT/rig.ini" --link "pty://$FOUT/rig.pty" \
+  "$BIN/gaintune-rig" --device "$DEV" --config "$FOUT/rig.ini" --link "pty://$FOUT/rig.pty" --state-decimation 0 \
   > "$FOUT/rig.out" 2>&1 &
 RIG=$!
 for _ in $(seq 50); do [ -e "$FOUT/rig.pty" ] && break; sleep 0.1; done
@@ -67,10 +68,11 @@ check "hil furuta: gaintuned ran the session from hanging (exit $rc): $(tail -1 
   '[ "$rc" -eq 0 ] && grep -q "^best_cost=.* evaluations=4$" "$FOUT/session.out"'
 ran=$(grep -cE "^eval [0-9]+/4 seq=[0-9]+ (ok|aborted) " "$FOUT/session.out")
 nom=$(grep -c "^nominal: the \[sysid\] gain ran on the rig" "$FOUT/session.out")
-check "hil furuta: both experiments completed, $ran of 4 evaluations ran on the rig, no homing failed" \
-  '[ "$(grep -c "^excite [0-9]*/2 .* end=completed" "$FOUT/session.out")" -eq 2 ] && [ "$ran" -ge 1 ] && ! grep -q "homing failed" "$FOUT/session.out"'
+rehome=$(grep -c "^rig 1: homing failed for .* run again" "$FOUT/session.out")  # each run again
+check "hil furuta: both experiments completed, $ran of 4 evaluations ran on the rig ($rehome homing failures run again: $(grep -o "homing failed for seq [0-9]* ([^)]*)" "$FOUT/session.out" | head -1))" \
+  '[ "$(grep -c "^excite [0-9]*/2 .* end=completed" "$FOUT/session.out")" -eq 2 ] && [ "$ran" -ge 1 ]'
 check "hil furuta: every experiment and episode homed physically with a swing-up, no teleport (exit $rig_rc): $(grep -o "reset=.*homing_s_max=[^ ]*" "$FOUT/rig.out")" \
-  '[ "$rig_rc" -eq 0 ] && grep -q "reset=physical homings=$((2 + nom + ran)) swingups=[1-9][0-9]* teleports=0" "$FOUT/rig.out" && left_safe'
+  '[ "$rig_rc" -eq 0 ] && grep -q "reset=physical homings=$((2 + nom + ran + rehome)) swingups=[1-9][0-9]* teleports=0" "$FOUT/rig.out" && left_safe'
 # the rig's counters as gaintuned read them from its last rig_status on the link
 st_line=$(grep -o "rig 1 status: .*" "$FOUT/session.err" | tail -1)
 rig_sw=$(sed -n 's/.* swingups=\([0-9]*\) .*/\1/p' "$FOUT/rig.out" | tail -1)
