@@ -47,7 +47,7 @@ FOUT=$OUT/furuta
 mkdir -p "$FOUT"
 sed -e "s|^link = .*|link = serial://$FOUT/rig.pty?baud=115200|" -e "s|^log = .*|log = $FOUT/sysid.lcm|" \
     -e "s|^path = .*|path = $FOUT/furuta.journal|" -e "s|^best_k = .*|best_k = $FOUT/best_K.csv|" \
-    -e "s|^experiments = .*|experiments = 2|" -e "s|^evaluations = .*|evaluations = 4|" \
+    -e "s|^experiments = .*|experiments = 2|" -e "s|^evaluations = .*|evaluations = 4|" -e "s|^retries = .*|retries = 10|" \
     -e '/^plot = /d' -e '/^status_url = /d' -e '/^status_channel = /d' \
     configs/rig_furuta_host.ini > "$FOUT/host.ini"
 # the rig's watchdog at 3 s and no rig_state outside the experiments (--state-decimation 0):
