@@ -174,6 +174,7 @@ static int take_status(rig_peer *p, const gtmsg_rig_status_t *st, int64_t now) {
         p->last_regress_ms = now;
     }
     p->status_seq = st->seq;
+    p->status = *st;
     p->have_status = 1;
     p->mode = st->mode;
     if (st->last_seq > p->rig_last_seq) p->rig_last_seq = st->last_seq;
@@ -331,6 +332,14 @@ int peer_wait_idle(rig_peer *p) {
     return PEER_GOT;
 }
 
+void peer_status_summary(const rig_peer *p, FILE *f) {
+    if (!p->have_status) return;
+    const gtmsg_rig_status_t *st = &p->status;
+    fprintf(f, "rig %u status: loop_overruns=%d loop_latency_max_us=%d swingups=%d falls=%d "
+            "homing_last_s=%.3f\n", p->id, st->loop_overruns, st->loop_latency_max_us,
+            st->n_swingups, st->n_falls, st->homing_last_us * 1e-6);
+}
+
 void peer_go_safe(rig_peer *p) {
     /* stopping the heartbeat is what puts the rig in SAFE (its watchdog aborts any episode) */
     p->heartbeats_on = 0;
@@ -339,6 +348,7 @@ void peer_go_safe(rig_peer *p) {
                                                          : peer_wait(p, PEER_WANT_SAFE, SAFE_CONFIRM_MS);
     fprintf(p->diag, "rig %u: heartbeats stopped; SAFE mode %s\n", p->id,
             r == PEER_GOT ? "confirmed by its status" : "not confirmed (no status within 1.5 s)");
+    peer_status_summary(p, p->diag);
 }
 
 /* ---- outcomes -------------------------------------------------------------------------------- */
@@ -346,6 +356,41 @@ void peer_go_safe(rig_peer *p) {
 int peer_refusal_is_transient(int reason) {
     return reason == FWI_REASON_BUSY || reason == FWI_REASON_NO_HEARTBEAT ||
            reason == FWI_REASON_STALE_SEQ;
+}
+
+int peer_report_is_homing_fault(const gtmsg_report_t *rep) {
+    return (rep->abort_reason == FWI_REASON_HOMING_TIMEOUT ||
+            rep->abort_reason == FWI_REASON_HOMING_FAILED) && rep->steps == 0;
+}
+
+int peer_report_is_device_fault(const gtmsg_report_t *rep) {
+    return rep->abort_reason == FWI_REASON_AMP_FAULT ||
+           rep->abort_reason == FWI_REASON_STALL_DETECTED ||
+           rep->abort_reason == FWI_REASON_STALL_ERROR;
+}
+
+void peer_reason_word(char *dst, size_t cap, int reason) {
+    peer_clean_reason(dst, cap, fwi_reason_str(reason));
+    for (char *c = dst; *c; ++c)
+        if (*c >= 'A' && *c <= 'Z') *c = (char)(*c - 'A' + 'a');
+}
+
+void peer_device_fault_error(char *dst, size_t cap, uint32_t rig, const gtmsg_report_t *rep,
+                             const char *what, const char *journal) {
+    snprintf(dst, cap, "rig %u: device fault: %s (seq %" PRId64 ", %s, after %d steps): the "
+             "hardware needs a person; no further gains are sent. Check the amplifier, the "
+             "cabling and that the arm and pendulum move freely, power-cycle the device, then "
+             "run gaintuned again: %s resumes (the stopped run is run again)", rig,
+             fwi_reason_str(rep->abort_reason), rep->seq, what, rep->steps, journal);
+}
+
+void peer_homing_stop_error(char *dst, size_t cap, uint32_t rig, const gtmsg_report_t *rep,
+                            int failures, const char *what, const char *journal) {
+    snprintf(dst, cap, "rig %u: homing failed %d times in a row (last: %s, seq %" PRId64 ", %s; "
+             "the gain never ran): the rig cannot bring the plant to x0. Check the rig (the "
+             "pendulum free to swing, the homing settings and timeout, the state limits), then "
+             "run gaintuned again: %s resumes", rig, failures,
+             fwi_reason_str(rep->abort_reason), rep->seq, what, journal);
 }
 
 void peer_outcome_of_report(const gtmsg_report_t *rep, journal_eval *e) {
