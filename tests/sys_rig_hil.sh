@@ -4,13 +4,10 @@
 # (tests/rig_standin.sh), plus the library missing, the board not found and a card without the
 # HIL watchdog.
 set -u
-n=0; failed=0
-ok()   { n=$((n + 1)); echo "ok $n - $1"; }
-bad()  { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}
 for b in gaintune-rig gaintuned gaintune-sim tests/libhil_standin.so; do
-  [ -e "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
+  [ -e "$BIN/$b" ] || { bad "$BIN/$b not built"; finish; }
 done
 NAME=hil
 LIB=$(cd "$BIN/tests" && pwd)/libhil_standin.so
@@ -81,4 +78,4 @@ st_sw=$(echo "$st_line" | sed -n 's/.* swingups=\([0-9]*\) .*/\1/p')
 st_ov=$(echo "$st_line" | sed -n 's/.* loop_overruns=\([0-9]*\) .*/\1/p')
 check "hil furuta: rig_status carries the loop and homing counters ($st_line; the rig's line: swingups=$rig_sw overruns=$rig_ov)" \
   '[ -n "$st_sw" ] && [ "$st_sw" = "$rig_sw" ] && [ "$st_ov" -le "$rig_ov" ] && [[ "$st_line" == *"homing_last_s="* ]] && [[ "$st_line" != *"homing_last_s=0.000"* ]]'
-exit $failed
+finish

@@ -3,13 +3,10 @@
 # ioctl on /dev/spidev9.*: SPI mode 2, 1 MHz, 17-byte frames answered by the ODE disk): a full
 # session and every fault (tests/rig_standin.sh), plus a missing device and a wrong module id.
 set -u
-n=0; failed=0
-ok()   { n=$((n + 1)); echo "ok $n - $1"; }
-bad()  { n=$((n + 1)); failed=1; echo "not ok $n - $1"; }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BIN:-build/bin}
 for b in gaintune-rig gaintuned gaintune-sim tests/spidev_shim.so; do
-  [ -e "$BIN/$b" ] || { echo "not ok 1 - $BIN/$b not built"; exit 1; }
+  [ -e "$BIN/$b" ] || { bad "$BIN/$b not built"; finish; }
 done
 NAME=spidev
 SHIM=$(cd "$BIN/tests" && pwd)/spidev_shim.so
@@ -27,4 +24,4 @@ device_faults() {
     '[ "$rc" -eq 3 ] && [[ "$out" == *"module id 778, not 777"* ]] && left_safe'
 }
 . tests/rig_standin.sh
-exit $failed
+finish
