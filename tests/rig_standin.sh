@@ -55,6 +55,14 @@ check "$NAME: all $NEXP excitation experiments completed on the stand-in" \
   '[ "$(grep -c "^excite [0-9]*/$NEXP .* end=completed" "$OUT/session.out")" -eq "$NEXP" ]'
 check "$NAME: every evaluation ran (ok) with physical homing: $(grep -o "reset=.*homing_s_max=[^ ]*" "$OUT/session.rig")" \
   '[ "$(grep -c "^eval [0-9]*/$NEV .* ok " "$OUT/session.out")" -eq "$NEV" ] && grep -q "reset=physical homings=$((NEXP + NNOM + NEV)) swingups=0 teleports=0" "$OUT/session.rig"'
+# the loop and homing counters as gaintuned read them from the rig's last rig_status on the link
+st_line=$(grep -o "rig 1 status: .*" "$OUT/session.err" | tail -1)
+st_ov=$(echo "$st_line" | sed -n 's/.* loop_overruns=\([0-9]*\) .*/\1/p')
+st_lat=$(echo "$st_line" | sed -n 's/.* loop_latency_max_us=\([0-9]*\) .*/\1/p')
+rig_ov=$(sed -n 's/.* overruns=\([0-9]*\) .*/\1/p' "$OUT/session.rig" | tail -1)
+rig_lat=$(sed -n 's/.* latency_us_max=\([0-9]*\).*/\1/p' "$OUT/session.rig" | tail -1)
+check "$NAME: rig_status carries the loop and homing counters ($st_line; the rig's line: overruns=$rig_ov latency_us_max=$rig_lat)" \
+  '[ -n "$st_ov" ] && [ -n "$rig_ov" ] && [ "$st_ov" -le "$rig_ov" ] && [ "$st_lat" -le "$rig_lat" ] && [[ "$st_line" == *" swingups=0 falls=0 homing_last_s="* ]] && [[ "$st_line" != *"homing_last_s=0.000"* ]]'
 check "$NAME: SIGTERM stops the rig cleanly (exit $rig_rc) and leaves 0 V, amplifier off ($(cat "$STATE"))" \
   '[ "$rig_rc" -eq 0 ] && left_safe && grep -q "guard: .* reset: 0 V, amplifier off" "$OUT/session.rig"'
 
