@@ -32,6 +32,7 @@
 
 #include "gaintune/gt_bo.h"
 #include "gaintune/gt_rng.h"
+#include "bench_experiment.h"
 
 namespace {
 
@@ -42,15 +43,6 @@ constexpr int NMETHODS = 4;
 double camel(const double *z) {
     double x = z[0], y = z[1], x2 = x * x;
     return 2 * x2 - 1.05 * x2 * x2 + x2 * x2 * x2 / 6 + x * y + y * y;
-}
-
-bool parse_int(const char *s, long lo, long hi, long *out) {
-    char *end;
-    errno = 0;
-    long v = std::strtol(s, &end, 10);
-    if (errno || end == s || *end || v < lo || v > hi) return false;
-    *out = v;
-    return true;
 }
 
 // The naive baseline: what a straightforward BO does each iteration — refit the hyperparameters
@@ -135,11 +127,11 @@ extern "C" int gt_bench_camel(int argc, char **argv) {
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         bool has = i + 1 < argc;
-        if (!std::strcmp(a, "--runs") && has) { if (!parse_int(argv[++i], 1, 100000, &runs)) goto bad; }
-        else if (!std::strcmp(a, "--iters") && has) { if (!parse_int(argv[++i], 1, GT_MAX_OBS, &iters)) goto bad; }
-        else if (!std::strcmp(a, "--seed") && has) { if (!parse_int(argv[++i], 0, 0x7fffffffL, &seed)) goto bad; }
+        if (!std::strcmp(a, "--runs") && has) { if (!bench_parse_long(argv[++i], 1, 100000, &runs)) goto bad; }
+        else if (!std::strcmp(a, "--iters") && has) { if (!bench_parse_long(argv[++i], 1, GT_MAX_OBS, &iters)) goto bad; }
+        else if (!std::strcmp(a, "--seed") && has) { if (!bench_parse_long(argv[++i], 0, 0x7fffffffL, &seed)) goto bad; }
         else if (!std::strcmp(a, "--out") && has) out = argv[++i];
-        else if (!std::strcmp(a, "-j") && has) { if (!parse_int(argv[++i], 1, 256, &jobs)) goto bad; }
+        else if (!std::strcmp(a, "-j") && has) { if (!bench_parse_long(argv[++i], 1, 256, &jobs)) goto bad; }
         else if (!std::strcmp(a, "--naive")) naive = true;
         else if (!std::strcmp(a, "--dda-gamma") && has) { char *e; g_dda_gamma = std::strtod(argv[++i], &e); if (*e || !(g_dda_gamma > 0)) goto bad; }
         else if (!std::strcmp(a, "--dda-cap") && has) { char *e; g_dda_cap = std::strtod(argv[++i], &e); if (*e || !(g_dda_cap > 0)) goto bad; }
@@ -333,11 +325,11 @@ extern "C" int gt_bench_speed(int argc, char **argv) {
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
         else if (!std::strcmp(argv[i], "--max-n") && i + 1 < argc) {
-            if (!parse_int(argv[++i], 10, 200, &maxn)) { std::fprintf(stderr, "bench speed: bad --max-n '%s'\n", argv[i]); return 2; }
+            if (!bench_parse_long(argv[++i], 10, 200, &maxn)) { std::fprintf(stderr, "bench speed: bad --max-n '%s'\n", argv[i]); return 2; }
         } else if (!std::strcmp(argv[i], "--regret-seeds") && i + 1 < argc) {
-            if (!parse_int(argv[++i], 0, 100, &rseeds)) { std::fprintf(stderr, "bench speed: bad --regret-seeds '%s'\n", argv[i]); return 2; }
+            if (!bench_parse_long(argv[++i], 0, 100, &rseeds)) { std::fprintf(stderr, "bench speed: bad --regret-seeds '%s'\n", argv[i]); return 2; }
         } else if (!std::strcmp(argv[i], "--batch-q") && i + 1 < argc) {
-            if (!parse_int(argv[++i], 1, GT_MAX_PENDING, &bq)) { std::fprintf(stderr, "bench speed: bad --batch-q '%s' (1..%d)\n", argv[i], GT_MAX_PENDING); return 2; }
+            if (!bench_parse_long(argv[++i], 1, GT_MAX_PENDING, &bq)) { std::fprintf(stderr, "bench speed: bad --batch-q '%s' (1..%d)\n", argv[i], GT_MAX_PENDING); return 2; }
         } else if (!std::strcmp(argv[i], "--dims") && i + 1 < argc) {  // e.g. 4,48
             nd = 0;
             for (char *p = argv[++i], *e; *p && nd < 4; p = *e ? e + 1 : e) {

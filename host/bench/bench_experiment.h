@@ -33,6 +33,8 @@ int bench_experiment_option(const char *a, const char *v, bench_experiment *x);
 
 /* The first u64 of the stream (a << 20) ^ b of seed: every seed of run a. */
 uint64_t bench_mix(uint64_t seed, uint64_t a, uint64_t b);
+/* s as a whole base-10 integer in [lo, hi] into *out; false (and *out untouched) otherwise. */
+bool bench_parse_long(const char *s, long lo, long hi, long *out);
 
 /* The plant's experiment (sim_record, seed) written as an LCM log, read back into id as gaintuned
  * reads its system-ID log (study_identify_log_calib: encoder logs with velocities rebuilt,

@@ -53,6 +53,15 @@ uint64_t bench_mix(uint64_t seed, uint64_t a, uint64_t b) {
     return gt_rng_u64(&r);
 }
 
+bool bench_parse_long(const char *s, long lo, long hi, long *out) {
+    char *end;
+    errno = 0;
+    long v = std::strtol(s, &end, 10);
+    if (errno || end == s || *end || v < lo || v > hi) return false;
+    *out = v;
+    return true;
+}
+
 int bench_run_experiment(const sim_task &task, uint64_t seed, const bench_experiment &x,
                          gt_sysid *id, gt_calib *cal, int *calibratable, double *seconds,
                          std::string *err) {

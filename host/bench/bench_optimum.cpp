@@ -21,6 +21,7 @@
 #include "sim_plant.h"
 #include "sim_task.h"
 #include "study_optimum.h"
+#include "bench_experiment.h"
 
 namespace {
 
@@ -43,15 +44,6 @@ double episode_cost(void *user, const double *K, uint64_t seed) {
     return std::isfinite(J) ? std::fmax(J, c->floor) : 2 * c->floor;
 }
 
-bool parse_long(const char *s, long lo, long hi, long *out) {
-    char *end;
-    errno = 0;
-    long v = std::strtol(s, &end, 10);
-    if (errno || end == s || *end || v < lo || v > hi) return false;
-    *out = v;
-    return true;
-}
-
 }  // namespace
 
 extern "C" int gt_bench_optimum(int argc, char **argv) {
@@ -71,11 +63,11 @@ extern "C" int gt_bench_optimum(int argc, char **argv) {
         const char *a = argv[i];
         long v;
         const bool has = i + 1 < argc;
-        if (!std::strcmp(a, "--seed") && has && parse_long(argv[i + 1], 0, 0x7fffffffL, &v)) s.seed = (uint64_t)v;
-        else if (!std::strcmp(a, "--budget") && has && parse_long(argv[i + 1], 1, 100000000L, &v)) s.budget = v;
-        else if (!std::strcmp(a, "--starts") && has && parse_long(argv[i + 1], 1, 64, &v)) s.starts = (int)v;
-        else if (!std::strcmp(a, "--seeds") && has && parse_long(argv[i + 1], 2, 100000, &v)) s.seeds_search = (int)v;
-        else if (!std::strcmp(a, "-j") && has && parse_long(argv[i + 1], 1, 256, &v)) s.jobs = (int)v;
+        if (!std::strcmp(a, "--seed") && has && bench_parse_long(argv[i + 1], 0, 0x7fffffffL, &v)) s.seed = (uint64_t)v;
+        else if (!std::strcmp(a, "--budget") && has && bench_parse_long(argv[i + 1], 1, 100000000L, &v)) s.budget = v;
+        else if (!std::strcmp(a, "--starts") && has && bench_parse_long(argv[i + 1], 1, 64, &v)) s.starts = (int)v;
+        else if (!std::strcmp(a, "--seeds") && has && bench_parse_long(argv[i + 1], 2, 100000, &v)) s.seeds_search = (int)v;
+        else if (!std::strcmp(a, "-j") && has && bench_parse_long(argv[i + 1], 1, 256, &v)) s.jobs = (int)v;
         else {
             std::fprintf(stderr, "bench optimum: unknown option or bad value at '%s'\n%s\n", a, usage);
             return 2;

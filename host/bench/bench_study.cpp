@@ -81,20 +81,12 @@
 #include "study_batch.h"
 #include "study_pipeline.h"
 #include "gaintune/gt_tuner.h"
+#include "bench_experiment.h"
 
 namespace {
 using namespace study;
 
 uint64_t mix(uint64_t seed, uint64_t a, uint64_t b) { return bench_mix(seed, a, b); }
-
-bool parse_long(const char *s, long lo, long hi, long *out) {
-    char *end;
-    errno = 0;
-    long v = std::strtol(s, &end, 10);
-    if (errno || end == s || *end || v < lo || v > hi) return false;
-    *out = v;
-    return true;
-}
 
 // The paper plant a study's plant is built on ("furuta-real" → "furuta").
 std::string base_of(const std::string &plant) {
@@ -377,16 +369,16 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         bool has = i + 1 < argc;
-        if (!std::strcmp(a, "--runs") && has) { if (!parse_long(argv[++i], 1, 100000, &o.runs)) goto bad; }
-        else if (!std::strcmp(a, "--iters") && has) { if (!parse_long(argv[++i], 1, GT_MAX_OBS, &o.iters)) goto bad; }
-        else if (!std::strcmp(a, "--seed") && has) { if (!parse_long(argv[++i], 0, 0x7fffffffL, &o.seed)) goto bad; }
+        if (!std::strcmp(a, "--runs") && has) { if (!bench_parse_long(argv[++i], 1, 100000, &o.runs)) goto bad; }
+        else if (!std::strcmp(a, "--iters") && has) { if (!bench_parse_long(argv[++i], 1, GT_MAX_OBS, &o.iters)) goto bad; }
+        else if (!std::strcmp(a, "--seed") && has) { if (!bench_parse_long(argv[++i], 0, 0x7fffffffL, &o.seed)) goto bad; }
         else if (!std::strcmp(a, "--out") && has) o.out = argv[++i];
         else if (!std::strcmp(a, "--stats") && has) o.stats = argv[++i];
         else if (!std::strcmp(a, "--evals") && has) o.evals = argv[++i];
-        else if (!std::strcmp(a, "-j") && has) { if (!parse_long(argv[++i], 1, 256, &o.jobs)) goto bad; }
+        else if (!std::strcmp(a, "-j") && has) { if (!bench_parse_long(argv[++i], 1, 256, &o.jobs)) goto bad; }
         else if (!std::strcmp(a, "--methods") && has) methods = argv[++i];
         else if (!std::strcmp(a, "--set") && has) sets.push_back(argv[++i]);
-        else if (!std::strcmp(a, "--batch") && has) { if (!parse_long(argv[++i], 2, GT_MAX_PENDING, &o.batch)) goto bad; }
+        else if (!std::strcmp(a, "--batch") && has) { if (!bench_parse_long(argv[++i], 2, GT_MAX_PENDING, &o.batch)) goto bad; }
         else if (!std::strcmp(a, "--episode-overhead") && has) {
             char *end;
             o.overhead = std::strtod(argv[++i], &end);
