@@ -23,8 +23,11 @@
  *   furuta      5 runs × 285 ticks (1.14 s each, 5.7 s in all: the paper's data budget),
  *               e white, std 3 V, each value held 5 ticks (20 ms);
  *   disk        1 run × 500 ticks (5 s), e white, std 4 V, a new value every tick.
- * (Values measured in sim/README.md "The rig's experiment".) amplitude, signal and hold_ticks
- * (> 0) replace these. The log then holds every message the rig sent — rig_state every tick
+ * (Values measured in sim/README.md "The rig's experiment".) sim_record_rig_experiment_of
+ * gives them per plant, the one definition: gaintuned's Furuta configs that record state the
+ * same values, and tests/daemon_experiment_test.c reads them through the daemon's parser and
+ * fails on any difference. amplitude, signal and hold_ticks (> 0) replace these for sim_record.
+ * The log then holds every message the rig sent — rig_state every tick
  * with experiment_id = the run, 1, 2, …, and each run's ack and report — as gaintuned records
  * it from a rig; timestamps are the rig's simulated clock.
  *
@@ -90,6 +93,24 @@ typedef struct sim_record_info {
 } sim_record_info;
 
 void sim_record_settings_default(sim_record_settings *s);
+
+/* The rig's experiment of a plant (above): what the rig is asked for, run by run. */
+typedef struct sim_record_rig_experiment {
+    int runs;                    /* experiments, each homed to x0 and run for ticks */
+    int ticks;                   /* excitation ticks of each run */
+    int signal;                  /* FWI_EXCITE_WHITE (or _PRBS) */
+    double amplitude;            /* white std / PRBS level, every input, in its unit */
+    int hold_ticks;              /* ticks each excitation value is held */
+    double x0[SIM_MAX_NX];       /* the start state of every run (the rig homes there) */
+    double x_limit[SIM_MAX_NX];  /* experiment stop bounds; +inf = only the rig's own limits */
+    int closed_loop;             /* 1: u = sat(-K_nom x + e) around the task's nominal LQR */
+    int nx;                      /* entries of x0 and x_limit used: the plant's */
+} sim_record_rig_experiment;
+
+/* The rig's experiment of system (a plant name; variants take their base plant's): GT_OK with
+ * *x filled, or GT_E_INVALID_ARG for a plant without one (detail, >= 160 chars, says so). */
+GT_NODISCARD gt_status sim_record_rig_experiment_of(const char *system,
+                                                    sim_record_rig_experiment *x, char *detail);
 
 /* Runs the system's experiment and writes the log to path (created/truncated).
  * GT_E_INVALID_ARG for an unknown system or bad settings (the rig's experiment for a plant

@@ -117,48 +117,59 @@ int rig_send(void *user, uint8_t type, const uint8_t *payload, size_t len) {
     return 0;
 }
 
-// The rig's experiment of a plant (sim_record.h); false when it has none.
-struct rig_plan {
-    int runs;
-    int32_t ticks;
-    double amplitude;
-    int signal;
-    int32_t hold;
-};
-bool rig_plan_of(const char *name, rig_plan *p) {
-    if (!std::strcmp(name, "furuta")) *p = {5, 285, 3.0, FWI_EXCITE_WHITE, 5};
-    else if (!std::strcmp(name, "disk")) *p = {1, 500, 4.0, FWI_EXCITE_WHITE, 1};
-    else return false;
+// The rig's experiment of a plant's base name (sim_record.h); false when it has none. The values
+// are measured in sim/README.md "The rig's experiment"; every run starts at rest at 0 and stops
+// only at the rig's own state limits.
+bool rig_experiment_of_base(const char *base, sim_record_rig_experiment *x) {
+    std::memset(x, 0, sizeof *x);
+    if (!std::strcmp(base, "furuta")) {
+        x->runs = 5, x->ticks = 285, x->signal = FWI_EXCITE_WHITE, x->amplitude = 3.0;
+        x->hold_ticks = 5, x->nx = 4;
+    } else if (!std::strcmp(base, "disk")) {
+        x->runs = 1, x->ticks = 500, x->signal = FWI_EXCITE_WHITE, x->amplitude = 4.0;
+        x->hold_ticks = 1, x->nx = 2;
+    } else {
+        return false;
+    }
+    for (int i = 0; i < SIM_MAX_NX; ++i) x->x_limit[i] = INFINITY;
+    x->closed_loop = 1;
     return true;
 }
 
-rig_plan plan_for(const rig_plan &p, const sim_record_settings *s) {
-    rig_plan q = p;
+// The plant's experiment with sim_record_settings' replacements.
+sim_record_rig_experiment plan_for(const sim_record_rig_experiment &x,
+                                   const sim_record_settings *s) {
+    sim_record_rig_experiment q = x;
     if (s->amplitude > 0) q.amplitude = s->amplitude;
     if (s->signal > 0) q.signal = s->signal;
-    if (s->hold_ticks > 0) q.hold = s->hold_ticks;
+    if (s->hold_ticks > 0) q.hold_ticks = s->hold_ticks;
     return q;
 }
 
 // The runs of the plan through the rig r; the plant noise and the signal seeds of run k are
 // drawn from the stream (seed, 1). GT_OK, or the rig's refusal in detail.
-gt_status excite_runs(sim_rig *r, const rig_plan &plan, uint64_t seed, sim_record_info *inf,
-                      char *detail) {
+gt_status excite_runs(sim_rig *r, const sim_record_rig_experiment &x, uint64_t seed,
+                      sim_record_info *inf, char *detail) {
     const sim_task *t = sim_rig_task(r);
     gt_rng in;
     gt_rng_seed_stream(&in, seed, 1);
-    for (int run = 1; run <= plan.runs; ++run) {
+    for (int run = 1; run <= x.runs; ++run) {
         gtmsg_excite_t e;
         sim_rig_excite_fill(r, &e);
         e.experiment_id = run;
-        e.signal = plan.signal;
-        for (int i = 0; i < t->nu; ++i) e.amplitude[i] = plan.amplitude;
+        e.signal = x.signal;
+        for (int i = 0; i < t->nu; ++i) e.amplitude[i] = x.amplitude;
         e.seed = (int64_t)(gt_rng_u64(&in) >> 1);
-        e.hold_ticks = plan.hold;
-        e.duration = plan.ticks;
-        e.has_gain = 1;
-        for (int i = 0; i < t->nu; ++i)
-            for (int j = 0; j < t->nx; ++j) e.K[i][j] = sim_rig_nominal_K(r)[i * t->nx + j];
+        e.hold_ticks = x.hold_ticks;
+        e.duration = x.ticks;
+        for (int i = 0; i < t->nx; ++i) {
+            e.x0[i] = x.x0[i];
+            e.x_limit[i] = x.x_limit[i];
+        }
+        e.has_gain = x.closed_loop;
+        if (e.has_gain)
+            for (int i = 0; i < t->nu; ++i)
+                for (int j = 0; j < t->nx; ++j) e.K[i][j] = sim_rig_nominal_K(r)[i * t->nx + j];
         const uint64_t noise = gt_rng_u64(&in);
         gtmsg_report_t rep;
         char d2[SIM_RIG_DETAIL_CAP] = "";
@@ -175,12 +186,12 @@ gt_status excite_runs(sim_rig *r, const rig_plan &plan, uint64_t seed, sim_recor
 
 gt_status record_rig(const sim_task &t, const char *path, const sim_record_settings *s,
                      sim_record_info *info, char *detail) {
-    rig_plan plan;
-    if (!rig_plan_of(sim_plant_base_name(t.name), &plan)) {
+    sim_record_rig_experiment x;
+    if (!rig_experiment_of_base(sim_plant_base_name(t.name), &x)) {
         if (detail) std::snprintf(detail, 160, "record: %s has no rig experiment (disk and furuta have)", t.name);
         return GT_E_INVALID_ARG;
     }
-    plan = plan_for(plan, s);
+    const sim_record_rig_experiment plan = plan_for(x, s);
     sim_rig_settings rs;
     sim_rig_settings_default(&rs);
     rs.rig_id = s->rig_id;
@@ -225,6 +236,18 @@ gt_status record_rig(const sim_task &t, const char *path, const sim_record_setti
 }  // namespace
 
 extern "C" {
+
+gt_status sim_record_rig_experiment_of(const char *system, sim_record_rig_experiment *x,
+                                       char *detail) {
+    if (!system || !x) return GT_E_INVALID_ARG;
+    if (!rig_experiment_of_base(sim_plant_base_name(system), x)) {
+        if (detail)
+            std::snprintf(detail, 160, "record: %.100s has no rig experiment (disk and furuta have)",
+                          system);
+        return GT_E_INVALID_ARG;
+    }
+    return GT_OK;
+}
 
 void sim_record_settings_default(sim_record_settings *s) {
     s->experiment = SIM_RECORD_RANDOM_INPUT;
