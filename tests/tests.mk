@@ -6,7 +6,9 @@ SYSTEMS_TESTS += $(wildcard tests/sys_*.sh)
 $(OBJ)/tests/%.o: INC := $(INC_TEST)
 
 # Layer of a test, from its name: fwi_* → firmware_iface (+ LCM for its generated pub/sub),
-# sim_* and rig_link_test → sim + firmware_iface + lib + ODE + LCM (logs; rig_link_test also the links), host modules → host libraries, the rest → lib only.
+# sim_* and rig_link_test → sim + firmware_iface + lib + ODE + LCM (logs; rig_link_test also the links), host modules → host libraries,
+# TESTS_HOST_SIM → the host libraries and the sim (a check that the daemon's configs follow the sim), the rest → lib only.
+TESTS_HOST_SIM := daemon_experiment_test
 TESTS_HOST := config_test csv_test daemon_calib_test daemon_excite_test daemon_multi_test daemon_test journal_test link_test link_wire_test rig_log_test study_batch_test study_optimum_test
 TEST_LIBS_lib  := $(LIB_GT)
 TEST_EXT_lib   := -lm
@@ -16,8 +18,10 @@ TEST_LIBS_sim  := $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
 TEST_EXT_sim   := $(ODE_LIBS) $(LCM_LIBS) -lpthread -lm
 TEST_LIBS_host := $(LIB_DAEMON) $(LIB_STUDY) $(LIB_IO) $(LIB_LINK) $(LIB_FWI) $(LIB_GT)
 TEST_EXT_host  := $(LCM_LIBS) $(INIH_LIBS) -lpthread -lm
+TEST_LIBS_hostsim := $(LIB_DAEMON) $(LIB_STUDY) $(LIB_IO) $(LIB_LINK) $(LIB_SIM) $(LIB_FWI) $(LIB_GT)
+TEST_EXT_hostsim  := $(ODE_LIBS) $(LCM_LIBS) $(INIH_LIBS) -lpthread -lm
 
-test_layer = $(if $(filter fwi_%,$1),fwi,$(if $(filter sim_% rig_link_test,$1),sim,$(if $(filter $(TESTS_HOST),$1),host,lib)))
+test_layer = $(if $(filter $(TESTS_HOST_SIM),$1),hostsim,$(if $(filter fwi_%,$1),fwi,$(if $(filter sim_% rig_link_test,$1),sim,$(if $(filter $(TESTS_HOST),$1),host,lib))))
 
 define test_rule
 $(BIN)/tests/$1: $(OBJ)/tests/$1.o $(TEST_LIBS_$(call test_layer,$1)) $(if $(filter rig_link_test,$1),$(LIB_LINK))
