@@ -22,7 +22,7 @@ static const struct {
 } followers[] = {
     {"configs/furuta_lcm.ini", "furuta"},  {"configs/furuta_loop.ini", "furuta"},
     {"configs/furuta_can.ini", "furuta"},  {"configs/furuta_serial.ini", "furuta"},
-    {"configs/rig_furuta_host.ini", "furuta"},
+    {"configs/rig_furuta_host.ini", "furuta"}, {"configs/rig_disk_host.ini", "disk"},
 };
 
 /* Appends one "key: config has A, the sim B" line to out for every difference between the
