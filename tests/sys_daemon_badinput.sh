@@ -53,9 +53,15 @@ expect "unknown excitation signal" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] signal 
 base "$LOG" | sed 's/^amplitude = .*/amplitude = [2, 1]/' > "$C"
 ln=$(grep -n '^amplitude =' "$C" | cut -d: -f1)
 expect "amplitude per input" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] amplitude is 1 x 2, expected 1 x 1"
-base "$LOG" | sed 's/^x_limit = .*/x_limit = [3, 0, 100, 100]/' > "$C"
+base "$LOG" | sed 's/^ticks = .*/&\nx_limit = [3, 0, 100, 100]/' > "$C"
 ln=$(grep -n '^x_limit =' "$C" | cut -d: -f1)
 expect "experiment state limit" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] x_limit entries must be > 0 \(state 2 is 0\)$"
+# the experiments' start state ([sysid] x0: the configs' upright start, not the task's x0)
+base "$LOG" | sed 's/^x0 = \[0, 0, 0, 0\]$/x0 = [0, 0, 0]/' > "$C"
+ln=$(grep -n '^x0 = \[0, 0, 0\]' "$C" | cut -d: -f1)
+expect "experiment start state of the wrong size" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] x0 is 1 x 3, expected 1 x 4"
+base "$LOG" | sed 's/^x0 = \[0, 0, 0, 0\]$/x0 = [0, 0.6, 0, 0]\nx_limit = [3, 0.5, 100, 100]/' > "$C"
+expect "experiment start state outside its stop bounds" "$C" 2 "^gaintuned: $C(:[0-9]+)?: \[sysid\] x0 \(default: \[rig\] x0\): state 2 = 0.6 is outside x_limit 0.5$"
 printf '1,2,3\n' > "$OUT/k3.csv"
 base "$LOG" | sed -e 's/^record = false/record = true/' -e "s#^gain = .*#gain = $OUT/k3.csv#" > "$C"
 ln=$(grep -n '^gain =' "$C" | cut -d: -f1)

@@ -70,11 +70,12 @@ write_cfg "$ids"
 "$BIN/gaintune-sim" --system furuta --lqr > "$OUT/K_nominal.csv"
 # The system-ID log from the rig's sensors: in run mode gaintuned records the closed-loop
 # excitation on rig 1 through the link ([sysid] record = true); the test's kills would land in
-# that recording, so test mode records the same excitation (from upright: gaintune-sim --excite
-# starts at x0 = 0) beforehand in process.
+# that recording, so test mode records the same excitation (the config's, the studies' rig
+# experiment: from upright, as gaintune-sim --excite starts at x0 = 0, 3 V held 5 ticks, the
+# rig's own limits) beforehand in process.
 if [ "$MODE" = test ] && [ ! -s "$LOG" ]; then
-  "$BIN/gaintune-sim" --system furuta --excite white --amplitude 2 --ticks 285 --runs 5 \
-    --closed-loop --limit 1=0.5236 --log "$LOG" > "$OUT/record.out" 2>&1
+  "$BIN/gaintune-sim" --system furuta --excite white --amplitude 3 --hold 5 --ticks 285 --runs 5 \
+    --closed-loop --log "$LOG" > "$OUT/record.out" 2>&1
 fi
 
 SIMS=()
