@@ -259,9 +259,9 @@ static void test_fingerprint_text_of_a_plain_config_ends_with_the_precheck(void 
     char err[CONFIG_ERR_MAX] = "", canon[1024];
     assert_int_equal(config_load_string(&c, good, "t.ini", err, sizeof err), 0);
     config_fingerprint(&c, canon, sizeof canon);
-    const char *tail = strstr(canon, "precheck=1;threshold=0.80000000000000004;psamples=100;");
+    const char *tail = strstr(canon, "precheck=1;threshold=0.5;psamples=100;");
     assert_non_null(tail);
-    assert_string_equal(tail, "precheck=1;threshold=0.80000000000000004;psamples=100;");
+    assert_string_equal(tail, "precheck=1;threshold=0.5;psamples=100;");
     assert_non_null(strstr(canon, "method=k-pca-dda;beta=0.75;gamma=1;seed=1;penalty=initial;"));
 }
 

@@ -103,11 +103,11 @@ static replay_ctx replay_through_the_study(const gt_tuner_settings *ts, int cali
     memset(&c, 0, sizeof c);
     c.j = &jr;
     c.horizon = cfg.horizon;
-    int rc = calibrate ? study_tune_calibrated(ts, &post, cal, cfg.Q, cfg.R, jr.n_evals,
-                                               cfg.horizon, journaled_episode, same_as_journal,
-                                               &c, err, sizeof err)
-                       : study_tune(ts, &post, cfg.Q, cfg.R, jr.n_evals, cfg.horizon,
-                                    journaled_episode, same_as_journal, &c, err, sizeof err);
+    gt_tuner_episode ep;
+    daemon_tuner_episode(&cfg, &ep);
+    int rc = study_tune_calibrated(ts, &post, calibrate ? cal : NULL, &ep, cfg.Q, cfg.R,
+                                   jr.n_evals, cfg.horizon, journaled_episode, same_as_journal,
+                                   &c, err, sizeof err);
     gt_calib_destroy(cal);
     if (rc) fail_msg("study pipeline: %s", err);
     return c;

@@ -296,10 +296,14 @@ static void test_precheck_rejections_are_never_sent_and_get_the_penalty(void **s
         const journal_eval *e = &jr.evals[i];
         if (e->status == JOURNAL_REJECTED_PRECHECK) {
             ++rejected;
-            assert_true(e->p_unstable > 0.2);
+            /* P[unstable] above the threshold, or P[hard] of the predicted episode from [rig]
+             * x0 (which counts every unstable model too) */
+            if (strcmp(e->reason, "predicted-hard")) {
+                assert_string_equal(e->reason, "predicted-unstable");
+                assert_true(e->p_unstable > 0.2);
+            }
             assert_int_equal(e->seq, 0);
             assert_true(e->cost == jr.evals[0].J); /* default penalty: the initial cost */
-            assert_string_equal(e->reason, "predicted-unstable");
         } else {
             assert_true(e->p_unstable <= 0.2);
             ++sent;

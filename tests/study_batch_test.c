@@ -104,7 +104,7 @@ static void test_one_rig_is_the_sequential_pipeline_ask_for_ask(void **state) {
     memset(&b, 0, sizeof b);
     char err[256];
     assert_int_equal(study_tune(&s, &post, Q2, R2, ITERS, H, episode, observe, &a, err, sizeof err), 0);
-    assert_int_equal(study_tune_async(&s, &post, NULL, Q2, R2, ITERS, H, 1, episode, duration, observe, &b, &b.clk, err, sizeof err), 0);
+    assert_int_equal(study_tune_async(&s, &post, NULL, NULL, Q2, R2, ITERS, H, 1, episode, duration, observe, &b, &b.clk, err, sizeof err), 0);
     assert_int_equal(a.n, ITERS);
     assert_int_equal(b.n, ITERS);
     assert_memory_equal(a.index, b.index, sizeof(int) * ITERS);
@@ -122,8 +122,8 @@ static void test_three_rigs_tell_every_evaluation_once_in_completion_order(void 
     memset(&a, 0, sizeof a);
     memset(&b, 0, sizeof b);
     char err[256];
-    assert_int_equal(study_tune_async(&s, &post, NULL, Q2, R2, ITERS, H, 3, episode, duration, observe, &a, &a.clk, err, sizeof err), 0);
-    assert_int_equal(study_tune_async(&s, &post, NULL, Q2, R2, ITERS, H, 3, episode, duration, observe, &b, &b.clk, err, sizeof err), 0);
+    assert_int_equal(study_tune_async(&s, &post, NULL, NULL, Q2, R2, ITERS, H, 3, episode, duration, observe, &a, &a.clk, err, sizeof err), 0);
+    assert_int_equal(study_tune_async(&s, &post, NULL, NULL, Q2, R2, ITERS, H, 3, episode, duration, observe, &b, &b.clk, err, sizeof err), 0);
     assert_int_equal(a.n, ITERS);
     int seen[ITERS] = {0}, out_of_order = 0;
     for (int i = 0; i < ITERS; ++i) {
@@ -147,9 +147,9 @@ static void test_rig_count_out_of_range_is_refused(void **state) {
     gt_tuner_settings s = settings();
     static Log a;
     char err[256] = "";
-    assert_int_equal(study_tune_async(&s, &post, NULL, Q2, R2, ITERS, H, GT_MAX_PENDING + 1, episode, duration, observe, &a, &a.clk, err, sizeof err), -1);
+    assert_int_equal(study_tune_async(&s, &post, NULL, NULL, Q2, R2, ITERS, H, GT_MAX_PENDING + 1, episode, duration, observe, &a, &a.clk, err, sizeof err), -1);
     assert_non_null(strstr(err, "rigs"));
-    assert_int_equal(study_tune_async(&s, &post, NULL, Q2, R2, ITERS, H, 0, episode, duration, observe, &a, &a.clk, err, sizeof err), -1);
+    assert_int_equal(study_tune_async(&s, &post, NULL, NULL, Q2, R2, ITERS, H, 0, episode, duration, observe, &a, &a.clk, err, sizeof err), -1);
 }
 
 int main(void) {

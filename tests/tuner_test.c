@@ -107,6 +107,7 @@ static void test_parser_takes_the_config_spellings_and_ignores_case(void **state
     assert_non_null(strstr(gt_tuner_method_list(), "k-ind-dda"));
     assert_string_equal(gt_tuner_reason_name(GT_TUNER_REASON_NONE), "none");
     assert_string_equal(gt_tuner_reason_name(GT_TUNER_REASON_PREDICTED_UNSTABLE), "predicted-unstable");
+    assert_string_equal(gt_tuner_reason_name(GT_TUNER_REASON_PREDICTED_HARD), "predicted-hard");
     assert_string_equal(gt_tuner_reason_name(GT_TUNER_REASON_COUNT), "unknown");
 }
 
@@ -212,6 +213,50 @@ static void test_precheck_fraction_is_one_for_a_destabilising_gain_and_zero_for_
     assert_true(gt_tuner_unstable_fraction(t, K0) == 1.0);
     gt_tuner_k_map(t, Kmap);
     assert_true(gt_tuner_unstable_fraction(t, Kmap) == 0.0);
+    gt_tuner_destroy(t);
+}
+
+static void test_the_predicted_episode_flags_aborts_and_costly_gains_and_names_bad_limits(void **state) {
+    (void)state;
+    static const double Au[] = {1.02, 0.05, 0.0, 1.01};
+    gt_sysid_post post;
+    make_post(&post, 2, 1, Au, B2, 1e-3, 400, 5);
+    gt_tuner *t = make(GT_TUNER_K_PCA_DDA, &post, NULL);
+    double Kmap[2], K0[2] = {0, 0};
+    gt_tuner_k_map(t, Kmap);
+    assert_true(isnan(gt_tuner_hard_fraction(t, Kmap))); /* no episode yet */
+    gt_tuner_episode e;
+    gt_tuner_episode_default(&e);
+    e.horizon = 200;
+    e.x0[0] = 1.0;
+    e.x_min[0] = -5, e.x_max[0] = 5;
+    e.x_min[1] = 1, e.x_max[1] = 1; /* empty range */
+    assert_int_equal(gt_tuner_set_episode(t, &e), GT_E_INVALID_ARG);
+    assert_non_null(strstr(gt_tuner_message(t), "state limit 1"));
+    e.x_min[1] = -INFINITY, e.x_max[1] = INFINITY;
+    e.x0[1] = NAN;
+    assert_int_equal(gt_tuner_set_episode(t, &e), GT_E_NOT_FINITE);
+    e.x0[1] = 0;
+    assert_int_equal(gt_tuner_set_episode(t, &e), GT_OK);
+    assert_true(gt_tuner_hard_fraction(t, Kmap) == 0.0);  /* K_MAP against itself */
+    assert_true(gt_tuner_hard_fraction(t, K0) == 1.0);    /* open loop: unstable everywhere */
+    /* Stable but slow: 0.15 K_MAP settles far above 3 × its cost on every model; at 0.5 K_MAP
+     * the cost stays within that factor. */
+    double Ks[2] = {0.15 * Kmap[0], 0.15 * Kmap[1]}, Kh[2] = {0.5 * Kmap[0], 0.5 * Kmap[1]};
+    assert_true(gt_tuner_hard_fraction(t, Kh) == 0.0);
+    assert_true(gt_tuner_unstable_fraction(t, Ks) == 0.0);
+    assert_true(gt_tuner_hard_fraction(t, Ks) == 1.0);
+    /* A tight state limit turns K_MAP's own transient into an abort. */
+    gt_tuner_destroy(t);
+    t = make(GT_TUNER_K_PCA_DDA, &post, NULL);
+    e.x_max[0] = 0.5;
+    assert_int_equal(gt_tuner_set_episode(t, &e), GT_OK);
+    assert_true(gt_tuner_hard_fraction(t, Kmap) == 1.0);
+    /* The pre-check rejects on P[hard] once asked, and not before the first ask is done. */
+    gt_tuner_query q;
+    assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+    assert_true(q.hard_fraction == 1.0 && q.verdict == GT_TUNER_RUN); /* index 0 is never refused */
+    assert_int_equal(gt_tuner_set_episode(t, &e), GT_E_STATE);
     gt_tuner_destroy(t);
 }
 
@@ -499,6 +544,7 @@ int main(void) {
         cmocka_unit_test(test_settings_validate_names_the_bad_field),
         cmocka_unit_test(test_every_method_starts_from_the_map_lqr),
         cmocka_unit_test(test_precheck_fraction_is_one_for_a_destabilising_gain_and_zero_for_the_lqr),
+        cmocka_unit_test(test_the_predicted_episode_flags_aborts_and_costly_gains_and_names_bad_limits),
         cmocka_unit_test(test_tell_must_answer_the_pending_ask_and_bad_costs_change_nothing),
         cmocka_unit_test(test_an_aborted_initial_episode_is_completed_at_its_abort_state_for_the_penalty),
         cmocka_unit_test(test_gains_beyond_k_abs_max_are_rejected_without_a_rollout),

@@ -150,6 +150,14 @@ double episode_seconds(void *user, const gt_tuner_query *, const study_outcome *
     return out->steps * r->task.dt + r->o->overhead;
 }
 
+// The task's episode as the pre-check predicts it (gt_tuner_set_episode).
+void episode_of_task(const sim_task &t, gt_tuner_episode *e) {
+    gt_tuner_episode_default(e);
+    e->horizon = t.horizon;
+    for (int i = 0; i < t.nx; ++i) e->x0[i] = t.x0[i], e->x_min[i] = t.x_min[i], e->x_max[i] = t.x_max[i];
+    for (int i = 0; i < t.nu; ++i) e->u_min[i] = t.u_min[i], e->u_max[i] = t.u_max[i];
+}
+
 // J_e of the best K so far on the evaluation seed e_r (an abort completed at its abort state, as
 // the tuner's penalty rule does, and at least 2·J_LQR); NaN when the re-run fails.
 double rerun_best(const Run &r, const double *K) {
@@ -210,14 +218,15 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
     gt_tuner_get_info(tu, &inf);
     if (r->o->verbose && q->index == 0) print_domain(*r, tu, inf);
     if (r->o->verbose)
-        std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f log10vol=%.2f dda=%d shrink=%d\n", r->run, q->index + 1,
-                     gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, inf.log10_volume, inf.dda_events,
+        std::fprintf(stderr, "run %d it %d %s J=%g steps=%d p_unstable=%.2f p_hard=%.2f log10vol=%.2f dda=%d shrink=%d\n", r->run, q->index + 1,
+                     gt_tuner_verdict_name(q->verdict), out->J, out->steps, q->unstable_fraction, q->hard_fraction, inf.log10_volume, inf.dda_events,
                      inf.shrink_events);
     double *e = r->evals + (size_t)k * EVAL_FIELDS;
     const bool ran = q->verdict == GT_TUNER_RUN;
     e[0] = !ran ? EVAL_REJECTED : out->steps < r->task.horizon ? EVAL_ABORTED : EVAL_OK;
     e[1] = ran && !((size_t)q->index < r->diverged.size() && r->diverged[(size_t)q->index]) ? out->J : NAN;
     e[2] = q->unstable_fraction;
+    e[3] = q->hard_fraction;
     if (eval_is_hard((int)e[0], e[1], r->J_lqr)) r->stat[STAT_HARD] += 1;
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
     r->val[k] = (Jv - r->J_lqr) / r->J_lqr;
@@ -327,7 +336,9 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         if (o.verbose) print_model(r, post, Knom);
         char e2[GT_TUNER_MESSAGE_CAP + 64];
         gt_calib *data = cal && gt_calib_transitions(cal) > 0 ? cal : nullptr;
-        rc = study_tune_async(&ts, &post, data, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, m.rigs, sim_episode,
+        gt_tuner_episode ep;
+        episode_of_task(r.task, &ep);
+        rc = study_tune_async(&ts, &post, data, &ep, r.task.Q, r.task.R, (int)o.iters, r.task.horizon, m.rigs, sim_episode,
                               episode_seconds, observe, &r, &r.clock, e2, sizeof e2) ? 1 : 0;
         if (rc) err = e2;
     }
@@ -344,7 +355,7 @@ const char HELP_HARD[] =
     "were aborted for any reason (state limit, diverging simulation), stopped by a cost budget, or\n"
     "completed above 3 J_LQR. Rejections (pre-check, infeasible, invalid) never ran: they are no\n"
     "episode and none counts.\n"
-    "--evals FILE.csv: method,run,iter,status,J,J_lqr,p_unstable per evaluation (completion order);\n"
+    "--evals FILE.csv: method,run,iter,status,J,J_lqr,p_unstable,p_hard per evaluation (completion order);\n"
     "status ok|aborted|budget|rejected; J of an aborted episode is its partial cost up to the abort\n"
     "(nan when rejected or when the simulation diverged); p_unstable the pre-check's P[unstable]\n"
     "(nan when not computed).\n";

@@ -22,7 +22,7 @@ constexpr int STAT_HARD = 17, STAT_JLQR = 18;
 // Per evaluation (by completion), after the stats: status (EvalStatus), the episode's J (its
 // partial cost when aborted; NaN when rejected or when the simulation diverged) and the
 // pre-check's P[unstable] of the gain (NaN when not computed). NaN status: never told.
-constexpr int EVAL_FIELDS = 3;
+constexpr int EVAL_FIELDS = 4;
 enum EvalStatus { EVAL_OK = 0, EVAL_ABORTED = 1, EVAL_BUDGET = 2, EVAL_REJECTED = 3 };
 // A hard episode costs more than HARD_COST_FACTOR · J_LQR, or was aborted or stopped by a budget.
 constexpr double HARD_COST_FACTOR = 3;

@@ -53,7 +53,7 @@ int ask(Session &S, bool first, gt_tuner_query *q, study_outcome *o, double *dur
 }  // namespace
 
 extern "C" int study_tune_async(const gt_tuner_settings *s, const gt_sysid_post *post, gt_calib *cal,
-                                const double *Q, const double *R, int iters, int horizon, int rigs,
+                                const gt_tuner_episode *ep, const double *Q, const double *R, int iters, int horizon, int rigs,
                                 study_episode_fn episode,
                                 study_duration_fn duration, study_observe_fn observe, void *user,
                                 double *clock, char *err, size_t cap) {
@@ -66,6 +66,11 @@ extern "C" int study_tune_async(const gt_tuner_settings *s, const gt_sysid_post 
     gt_tuner *tu = gt_tuner_create_calibrated(s, post, cal, Q, R, &st, e2, sizeof e2);
     if (!tu) {
         std::snprintf(err, cap, "%s", e2);
+        return -1;
+    }
+    if (ep && gt_tuner_set_episode(tu, ep) != GT_OK) {
+        std::snprintf(err, cap, "%s", gt_tuner_message(tu));
+        gt_tuner_destroy(tu);
         return -1;
     }
     Session S{tu, horizon, episode, duration, observe, user, clock, err, cap};

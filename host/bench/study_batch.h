@@ -21,9 +21,11 @@ extern "C" {
 /* Seconds the episode of q takes on a rig (o its outcome); rejected queries take none. */
 typedef double (*study_duration_fn)(void *user, const gt_tuner_query *q, const study_outcome *o);
 
-/* As study_tune_calibrated (cal may be NULL), with *clock (seconds, from 0) set to the
+/* As study_tune_calibrated (cal may be NULL; ep, the episode the pre-check predicts,
+ * gt_tuner_set_episode, may be NULL), with *clock (seconds, from 0) set to the
  * completion time before each observe call; `iters` evaluations are asked and told. */
 int study_tune_async(const gt_tuner_settings *s, const gt_sysid_post *post, gt_calib *cal,
+                     const gt_tuner_episode *ep,
                      const double *Q, const double *R, int iters, int horizon, int rigs,
                      study_episode_fn episode,
                      study_duration_fn duration, study_observe_fn observe, void *user,

@@ -30,11 +30,11 @@ extern "C" int study_identify_log_calib(const char *path, int nx, int reconstruc
 extern "C" int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,
                           const double *R, int iters, int horizon, study_episode_fn episode,
                           study_observe_fn observe, void *user, char *err, size_t cap) {
-    return study_tune_calibrated(s, post, nullptr, Q, R, iters, horizon, episode, observe, user, err, cap);
+    return study_tune_calibrated(s, post, nullptr, nullptr, Q, R, iters, horizon, episode, observe, user, err, cap);
 }
 
 extern "C" int study_tune_calibrated(const gt_tuner_settings *s, const gt_sysid_post *post,
-                                     gt_calib *cal, const double *Q, const double *R, int iters,
+                                     gt_calib *cal, const gt_tuner_episode *ep, const double *Q, const double *R, int iters,
                                      int horizon, study_episode_fn episode,
                                      study_observe_fn observe, void *user, char *err, size_t cap) {
     gt_status st;
@@ -42,6 +42,11 @@ extern "C" int study_tune_calibrated(const gt_tuner_settings *s, const gt_sysid_
     gt_tuner *tu = gt_tuner_create_calibrated(s, post, cal, Q, R, &st, e2, sizeof e2);
     if (!tu) {
         std::snprintf(err, cap, "%s", e2);
+        return -1;
+    }
+    if (ep && gt_tuner_set_episode(tu, ep) != GT_OK) {
+        std::snprintf(err, cap, "%s", gt_tuner_message(tu));
+        gt_tuner_destroy(tu);
         return -1;
     }
     int rc = 0;

@@ -54,9 +54,10 @@ int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const doub
                const double *R, int iters, int horizon, study_episode_fn episode,
                study_observe_fn observe, void *user, char *err, size_t cap);
 /* The same with the system-ID transitions for the calibration (gt_tuner_create_calibrated;
- * cal may be NULL). */
+ * cal may be NULL) and the episode the pre-check predicts (gt_tuner_set_episode; ep may be
+ * NULL). */
 int study_tune_calibrated(const gt_tuner_settings *s, const gt_sysid_post *post, gt_calib *cal,
-                          const double *Q, const double *R, int iters, int horizon,
+                          const gt_tuner_episode *ep, const double *Q, const double *R, int iters, int horizon,
                           study_episode_fn episode, study_observe_fn observe, void *user,
                           char *err, size_t cap);
 

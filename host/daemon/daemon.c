@@ -74,6 +74,12 @@ void daemon_tuner_settings(const config *c, gt_tuner_settings *ts) {
     *ts = c->tuner;
 }
 
+void daemon_tuner_episode(const config *c, gt_tuner_episode *e) {
+    gt_tuner_episode_default(e);
+    e->horizon = c->horizon;
+    memcpy(e->x0, c->x0, sizeof(double) * (size_t)c->nx);
+}
+
 static int setup_tuner(sess *s) {
     const config *c = s->c;
     gt_tuner_settings ts;
@@ -87,6 +93,10 @@ static int setup_tuner(sess *s) {
     if (!s->tu)
         return fail(s, "%s: method %s: %s%s", c->path, gt_tuner_method_name(c->tuner.method), e,
                     data && st == GT_E_DATA ? " (set [tuner] posterior_scale to fix c instead)" : "");
+    gt_tuner_episode ep;
+    daemon_tuner_episode(c, &ep);
+    if (gt_tuner_set_episode(s->tu, &ep) != GT_OK)
+        return fail(s, "%s: [rig] x0/horizon: %s", c->path, gt_tuner_message(s->tu));
     gt_tuner_info ti;
     gt_tuner_get_info(s->tu, &ti);
     s->scale.present = 1;

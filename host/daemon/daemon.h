@@ -51,6 +51,9 @@ typedef struct daemon_opts {
 
 /* The config's tuner settings (config.tuner): what the session creates its tuner with. */
 void daemon_tuner_settings(const config *c, gt_tuner_settings *ts);
+/* The episode the tuner's pre-check predicts: [rig] x0 and horizon; the rig's own state and
+ * input limits are not in the config, so none are set. */
+void daemon_tuner_episode(const config *c, gt_tuner_episode *e);
 
 /* Runs (or resumes) the session the config describes. err (DAEMON_ERR_MAX) gets one line on
  * DAEMON_FAILED. The final stdout line on DAEMON_DONE is

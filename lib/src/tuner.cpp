@@ -140,7 +140,15 @@ void check_gains(const gt_tuner *t, gt_tuner_query *n) {
 // The model-based pre-check; the initial policy is measured, never refused.
 void precheck(const gt_tuner *t, gt_tuner_query *n) {
     n->unstable_fraction = gt_tuner_unstable_fraction(t, n->K);
-    if (n->index > 0 && n->unstable_fraction > t->s.precheck_threshold)
+    n->hard_fraction = gt_tuner_hard_fraction(t, n->K);
+    if (n->index == 0) return;
+    if (t->has_episode && t->s.precheck_hard && n->hard_fraction > t->s.precheck_threshold)
+        reject(n, GT_TUNER_REJECT_PRECHECK, GT_TUNER_REASON_PREDICTED_HARD,
+               "predicted hard (unstable, aborted or above %g x K_MAP's cost) on %.0f%% of %d "
+               "posterior models (threshold %.0f%%; unstable on %.0f%%)", GT_TUNER_HARD_COST_FACTOR,
+               100 * n->hard_fraction, t->npre, 100 * t->s.precheck_threshold,
+               100 * n->unstable_fraction);
+    else if (n->unstable_fraction > t->s.precheck_threshold)
         reject(n, GT_TUNER_REJECT_PRECHECK, GT_TUNER_REASON_PREDICTED_UNSTABLE,
                "predicted unstable on %.0f%% of %d posterior models (threshold %.0f%%)",
                100 * n->unstable_fraction, t->npre, 100 * t->s.precheck_threshold);
@@ -200,6 +208,23 @@ gt_status posterior_scale(gt_tuner *t, gt_calib *data, Msg &buf) {
 }
 
 }  // namespace
+
+namespace gt_tuner_detail {
+
+bool model_unstable(const gt_tuner *t, int i, const double *K) {
+    // With precheck_filter_hz the loop is the rig's: K on estimated states, every velocity
+    // x_{i+nx/2} the low-passed difference of x_i (create checks that nx is even).
+    if (t->s.precheck_filter_hz > 0) {
+        int vel[GT_MAX_NX];
+        for (int k = 0; k < t->nx; ++k) vel[k] = k >= t->nx / 2 ? k - t->nx / 2 : -1;
+        const double pole = std::exp(-2 * M_PI * t->s.precheck_filter_hz * t->s.precheck_dt);
+        return !(gt_sysid_filtered_radius(t->nx, t->nu, t->preA[i], t->preB[i], K, vel, pole,
+                                          t->s.precheck_dt) < 1);  // NaN counts as unstable
+    }
+    return !(gt_closed_loop_radius(t->nx, t->nu, t->preA[i], t->preB[i], K) < 1);
+}
+
+}  // namespace gt_tuner_detail
 
 extern "C" {
 
@@ -284,19 +309,8 @@ void gt_tuner_destroy(gt_tuner *t) {
 
 double gt_tuner_unstable_fraction(const gt_tuner *t, const double *K) {
     if (!t || !K || t->npre == 0) return NAN;
-    // With precheck_filter_hz the loop is the rig's: K on estimated states, every velocity
-    // x_{i+nx/2} the low-passed difference of x_i (create checks that nx is even).
-    const bool filt = t->s.precheck_filter_hz > 0;
-    int vel[GT_MAX_NX];
-    for (int i = 0; i < t->nx; ++i) vel[i] = i >= t->nx / 2 ? i - t->nx / 2 : -1;
-    const double pole = filt ? std::exp(-2 * M_PI * t->s.precheck_filter_hz * t->s.precheck_dt) : 0;
     int bad = 0;
-    for (int i = 0; i < t->npre; ++i) {
-        double rho = filt ? gt_sysid_filtered_radius(t->nx, t->nu, t->preA[i], t->preB[i], K, vel,
-                                                     pole, t->s.precheck_dt)
-                          : gt_closed_loop_radius(t->nx, t->nu, t->preA[i], t->preB[i], K);
-        if (!(rho < 1)) ++bad;  // NaN counts as unstable
-    }
+    for (int i = 0; i < t->npre; ++i) bad += gt_tuner_detail::model_unstable(t, i, K);
     return (double)bad / t->npre;
 }
 
@@ -318,6 +332,7 @@ gt_status ask_new(gt_tuner *t, gt_tuner_query *q) {
     n.nx = t->nx;
     n.nu = t->nu;
     n.unstable_fraction = NAN;
+    n.hard_fraction = NAN;
     n.verdict = GT_TUNER_RUN;
     n.reason = GT_TUNER_REASON_NONE;
     n.lqr_reason = GT_LQR_OK;

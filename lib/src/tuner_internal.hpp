@@ -40,6 +40,9 @@ struct gt_tuner {
     int npre;
     double preA[GT_TUNER_MAX_PRECHECK_SAMPLES][GT_MAX_NX * GT_MAX_NX];
     double preB[GT_TUNER_MAX_PRECHECK_SAMPLES][GT_MAX_NX * GT_MAX_NU];
+    bool has_episode;               // gt_tuner_set_episode was called
+    gt_tuner_episode ep;
+    double preJ0[GT_TUNER_MAX_PRECHECK_SAMPLES];  // K_MAP's predicted cost per model (inf: aborts)
     int npend;                      // queries asked and not yet told, in ask order
     gt_tuner_query pend[GT_MAX_PENDING];
     int asked;                      // queries asked so far: the next query's index
@@ -54,6 +57,7 @@ struct gt_tuner {
     double J0, penalty, best_J;
     int best_index;
     double best_K[gt_tuner_detail::MAXK];
+
     gt_bo_event evq[gt_tuner_detail::EVQ];
     int ev_head, ev_n;
     char msg[GT_TUNER_MESSAGE_CAP];
@@ -74,6 +78,8 @@ gt_status bo_of_policy(gt_tuner *t, const gt_sysid_post *post, const double *A, 
                        const double *Q, const double *R, gt_bo_settings *b, Msg &buf);
 void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b);
 void draw_precheck_models(gt_tuner *t, const gt_sysid_post *post);
+// Pre-check model i is unstable under K (the rig's filtered loop with precheck_filter_hz).
+bool model_unstable(const gt_tuner *t, int i, const double *K);
 void setmsg(gt_tuner *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 // risk_max: cuts the initial box of a K-box DDA method (b, affine map) about its centre until
 // no face centre is predicted unstable above risk_max (settings contract).

@@ -25,7 +25,7 @@ const char *const METHOD_LIST =
 
 const char *const REASON_NAMES[GT_TUNER_REASON_COUNT] = {
     "none", "dlqr-failed", "z-outside-domain", "K-not-finite", "K-above-k_abs_max",
-    "predicted-unstable"};
+    "predicted-unstable", "predicted-hard"};
 
 bool same_name(const char *a, const char *b) {
     for (; *a && *b; ++a, ++b)
@@ -73,6 +73,7 @@ const Entry TABLE[] = {
     {"k_abs_max", REAL, OFF(k_abs_max), 0, INF, true, false, true, nullptr, "k_abs_max must be > 0 (inf = no bound)"},
     {"precheck", SWITCH, OFF(precheck), 0, 1, false, false, false, nullptr, "precheck must be 0 or 1"},
     {"precheck_threshold", REAL, OFF(precheck_threshold), 0, 1, false, false, false, nullptr, "precheck_threshold must be in [0, 1]"},
+    {"precheck_hard", SWITCH, OFF(precheck_hard), 0, 1, false, false, false, nullptr, "precheck_hard must be 0 or 1"},
     {"precheck_samples", INT, OFF(precheck_samples), 1, GT_TUNER_MAX_PRECHECK_SAMPLES, false, false, false, nullptr, "precheck_samples must be in 1..GT_TUNER_MAX_PRECHECK_SAMPLES"},
     {"precheck_filter_hz", REAL, OFF(precheck_filter_hz), 0, INF, false, true, false, nullptr, "precheck_filter_hz must be >= 0 and finite"},
     {"precheck_dt", REAL, OFF(precheck_dt), 0, INF, false, true, false, nullptr, "precheck_dt must be >= 0 and finite"},
@@ -225,6 +226,7 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     s->precheck = 1;
     s->precheck_threshold = GT_TUNER_DEFAULT_PRECHECK_THRESHOLD;
     s->precheck_samples = GT_TUNER_DEFAULT_PRECHECK_SAMPLES;
+    s->precheck_hard = GT_TUNER_DEFAULT_PRECHECK_HARD;
     s->abort_cost = GT_TUNER_ABORT_PENALTY;
     gt_calib_settings_default(&s->calib);
     s->shrink_penalty = 1;

@@ -68,6 +68,7 @@ typedef enum gt_tuner_reason {
     GT_TUNER_REASON_K_NOT_FINITE,       /* invalid: some K_ij is NaN or infinite */
     GT_TUNER_REASON_K_ABOVE_MAX,        /* invalid: some |K_ij| > k_abs_max */
     GT_TUNER_REASON_PREDICTED_UNSTABLE, /* pre-check: P[ρ ≥ 1] above the threshold */
+    GT_TUNER_REASON_PREDICTED_HARD,     /* pre-check with an episode: P[hard] above the threshold */
     GT_TUNER_REASON_COUNT
 } gt_tuner_reason;
 
@@ -84,10 +85,14 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_REMBO_DIM 10
 #define GT_TUNER_DEFAULT_VANILLA_REL 1.0      /* vanilla box K_MAP ± 1.0·|K_MAP| when not hand-set */
 #define GT_TUNER_DEFAULT_K_ABS_MAX 1000.0     /* bound on every |K_ij| before a gain is run */
-#define GT_TUNER_DEFAULT_PRECHECK_THRESHOLD 0.8
+#define GT_TUNER_DEFAULT_PRECHECK_THRESHOLD 0.5
 #define GT_TUNER_DEFAULT_PRECHECK_SAMPLES 100
+#define GT_TUNER_DEFAULT_PRECHECK_HARD 1
 #define GT_TUNER_DEFAULT_RISK_MAX 0.1         /* initial box cut while a face centre's P[ρ ≥ 1] > 10 % */
 #define GT_TUNER_MAX_PRECHECK_SAMPLES GT_MAX_K_SAMPLES
+/* A hard episode: aborted, or completed above this multiple of the reference (nominal) cost;
+ * the pre-check's predicted episode uses the same factor against K_MAP's predicted cost. */
+#define GT_TUNER_HARD_COST_FACTOR 3.0
 #define GT_TUNER_MESSAGE_CAP 256
 
 /* What a user sets. gt_tuner_settings_default gives every field its default (0 unless named
@@ -106,6 +111,9 @@ typedef struct gt_tuner_settings {
     double k_abs_max;            /* reject any |K_ij| above, > 0; +inf = no bound */
     int precheck;                /* 1 (default): reject a K predicted unstable on the posterior */
     double precheck_threshold;   /* reject when P[ρ ≥ 1] > threshold, in [0, 1] */
+    int precheck_hard;           /* 1: with an episode set (gt_tuner_set_episode) the pre-check
+                                    rejects on P[hard] of the predicted episode, 0: on P[ρ ≥ 1]
+                                    alone (the episode is ignored) */
     int precheck_samples;        /* posterior models of the pre-check, 1..GT_TUNER_MAX_PRECHECK_SAMPLES */
     double precheck_filter_hz;   /* > 0: the pre-check's loop is the rig's, K applied to estimated
                                     states whose velocities (x_{i+nx/2} = dx_i/dt, nx even) are
@@ -152,6 +160,8 @@ typedef struct gt_tuner_query {
     gt_tuner_reason reason;          /* why rejected (NONE for GT_TUNER_RUN) */
     gt_lqr_reason lqr_reason;        /* REASON_DLQR_FAILED: what dlqr said (else GT_LQR_OK) */
     double unstable_fraction;        /* pre-check P[ρ ≥ 1] (NaN when not computed) */
+    double hard_fraction;            /* pre-check P[hard] on the predicted episode
+                                        (gt_tuner_set_episode; NaN when not computed) */
     char detail[GT_TUNER_MESSAGE_CAP];  /* the rejection in words, for people ("" for RUN) */
 } gt_tuner_query;
 
@@ -271,6 +281,27 @@ const gt_kdomain *gt_tuner_kdomain(const gt_tuner *t);
 void gt_tuner_k_map(const gt_tuner *t, double *K);
 /* Pops the oldest DDA/VD/growth event (1) or returns 0. */
 int gt_tuner_next_event(gt_tuner *t, gt_bo_event *ev);
+/* The episode every evaluation runs, for the pre-check's predicted episode: from x0, u =
+ * sat(−K x) to [u_min, u_max], H ticks, aborted when x leaves [x_min, x_max] (±inf: no limit),
+ * per tick cost xᵀQx + uᵀRu, noise-free, on each pre-check model (A, B). */
+typedef struct gt_tuner_episode {
+    int horizon;                                /* H ≥ 1 */
+    double x0[GT_MAX_NX];
+    double x_min[GT_MAX_NX], x_max[GT_MAX_NX];  /* the rig's abort limits, x_min < x_max */
+    double u_min[GT_MAX_NU], u_max[GT_MAX_NU];  /* input saturation, u_min < u_max */
+} gt_tuner_episode;
+/* An episode with nothing set: horizon 1, x0 = 0, no state limits, no saturation. */
+void gt_tuner_episode_default(gt_tuner_episode *e);
+/* With an episode set (and the pre-check on), a proposal's pre-check probability is P[hard]:
+ * the fraction of the pre-check models on which ρ(A − BK) ≥ 1, or the predicted episode
+ * aborts (leaves the limits, or is not finite), or costs more than GT_TUNER_HARD_COST_FACTOR ×
+ * the same model's predicted cost of K_MAP; it is rejected (GT_TUNER_REASON_PREDICTED_HARD)
+ * above precheck_threshold. Without one the pre-check is P[ρ ≥ 1] alone. Call before the
+ * first ask; copies *e. GT_E_INVALID_ARG / GT_E_NOT_FINITE (message names the entry),
+ * GT_E_STATE after the first ask. Allocates nothing (H·models·nx² flops per proposal). */
+GT_NODISCARD gt_status gt_tuner_set_episode(gt_tuner *t, const gt_tuner_episode *e);
+/* P[hard] as above for any K (NaN without an episode or pre-check models). */
+double gt_tuner_hard_fraction(const gt_tuner *t, const double *K);
 /* P[ρ(A − BK) ≥ 1] over the pre-check models, for any K (nu × nx). */
 double gt_tuner_unstable_fraction(const gt_tuner *t, const double *K);
 const char *gt_tuner_message(const gt_tuner *t);
