@@ -496,6 +496,87 @@ static void test_invalid_gains_are_rejected_with_the_right_reason(void **st)
     assert_true(fwi_ctrl_active_seq(&c) == g.seq);
 }
 
+/* Every tick from x = (1, -0.5) with K = (1, 0) costs 2 + 0.75 + 0.5 = 3.25 (u = -1). */
+static int run_constant(fwi_ctrl *c, int ticks, uint64_t *t, double *u)
+{
+    double x[2] = {1.0, -0.5};
+    int mode = FWI_MODE_RUNNING;
+    for (int k = 0; k < ticks && mode != FWI_MODE_IDLE; k++, *t += 2000)
+        mode = fwi_ctrl_step(c, x, *t, u);
+    return mode;
+}
+
+static void test_cost_budget_stops_the_episode_the_tick_after_the_cost_passes_it(void **st)
+{
+    (void)st;
+    fwi_ctrl_config cfg; rig_config(&cfg, 0);
+    fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
+    gtmsg_gains_t g; rig_gains(&g, 1, 1.0, 0.0, 100);
+    g.cost_budget = 7.0; /* passed after tick 2 (J = 9.75): tick 3 stops */
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    double u[1];
+    uint64_t t = 0;
+    assert_int_equal(run_constant(&c, 3, &t, u), FWI_MODE_RUNNING);
+    assert_int_equal(s.n_reports, 0);
+    u[0] = 42.0;
+    assert_int_equal(run_constant(&c, 1, &t, u), FWI_MODE_IDLE);
+    assert_true(u[0] == 0.0);
+    assert_int_equal(s.n_reports, 1);
+    const gtmsg_report_t *r = &s.reports[0];
+    assert_int_equal(r->abort_reason, FWI_REASON_COST_BUDGET);
+    assert_int_equal(r->steps, 3);
+    assert_true(r->cost == 3.25 * 3);
+    assert_true(r->x_final[0] == 1.0 && r->x_final[1] == -0.5);
+    assert_true(r->tick_start == 0 && r->tick_end == 3);
+    assert_int_equal(fwi_ctrl_get_stats(&c)->n_aborted, 1);
+    gtmsg_rig_status_t rs; fwi_ctrl_fill_status(&c, t, &rs);
+    assert_int_equal(rs.last_reason, FWI_REASON_COST_BUDGET);
+    assert_string_equal(fwi_reason_str(FWI_REASON_COST_BUDGET), "running cost passed the cost budget");
+    /* the rig takes the next gains and homes as after any abort */
+    rig_gains(&g, 2, 1.0, 0.0, 2);
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, t), 0);
+    assert_int_equal(fwi_ctrl_mode(&c), FWI_MODE_HOMING);
+    assert_int_equal(run_constant(&c, 3, &t, u), FWI_MODE_IDLE);
+    assert_int_equal(s.reports[1].abort_reason, FWI_REASON_NONE);
+    assert_int_equal(s.reports[1].steps, 2);
+}
+
+static void test_cost_budget_is_strict_and_off_when_not_positive_or_infinite(void **st)
+{
+    (void)st;
+    fwi_ctrl_config cfg; rig_config(&cfg, 0);
+    const double none[] = {0.0, -1.0, -INFINITY, INFINITY};
+    for (int i = 0; i < 5; i++) {
+        fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
+        gtmsg_gains_t g; rig_gains(&g, 1, 1.0, 0.0, 6);
+        g.cost_budget = i < 4 ? none[i] : 9.75; /* J = 9.75 after tick 2 does not pass 9.75 */
+        assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+        double u[1];
+        uint64_t t = 0;
+        assert_int_equal(run_constant(&c, 10, &t, u), FWI_MODE_IDLE);
+        assert_int_equal(s.n_reports, 1);
+        assert_int_equal(s.reports[0].abort_reason, i < 4 ? FWI_REASON_NONE : FWI_REASON_COST_BUDGET);
+        assert_int_equal(s.reports[0].steps, i < 4 ? 6 : 4);
+    }
+    /* the horizon is checked first: a completed episode above its budget is completed */
+    fwi_ctrl c; sink s; start(&c, &cfg, &s, 1);
+    gtmsg_gains_t g; rig_gains(&g, 1, 1.0, 0.0, 1);
+    g.cost_budget = 1.0;
+    assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, 0), 0);
+    double u[1];
+    uint64_t t = 0;
+    assert_int_equal(run_constant(&c, 3, &t, u), FWI_MODE_IDLE);
+    assert_int_equal(s.reports[0].abort_reason, FWI_REASON_NONE);
+    assert_true(s.reports[0].cost == 3.25);
+    /* NaN is a bad gains message (NOT_FINITE), also for the host-side pre-check */
+    rig_gains(&g, 2, 1.0, 0.0, 5);
+    g.cost_budget = NAN;
+    assert_int_equal(fwi_gains_check(&cfg, &g), FWI_REASON_NOT_FINITE);
+    expect_reject(&c, &s, &g, FWI_REASON_NOT_FINITE);
+    assert_true(fwi_cost_budget_passed(2.0, 2.5) && !fwi_cost_budget_passed(2.0, 2.0));
+    assert_true(!fwi_cost_budget_passed(NAN, 1e300) && !fwi_cost_budget_passed(INFINITY, INFINITY));
+}
+
 static void test_duplicate_sequence_is_reacked_never_rerun_and_report_resent(void **st)
 {
     (void)st;
@@ -661,6 +742,8 @@ int main(void)
         cmocka_unit_test(test_watchdog_in_idle_and_during_homing_and_limits_while_homing),
         cmocka_unit_test(test_state_limit_aborts_with_reason_and_zero_output),
         cmocka_unit_test(test_non_finite_measurement_aborts_the_episode),
+        cmocka_unit_test(test_cost_budget_stops_the_episode_the_tick_after_the_cost_passes_it),
+        cmocka_unit_test(test_cost_budget_is_strict_and_off_when_not_positive_or_infinite),
         cmocka_unit_test(test_invalid_gains_are_rejected_with_the_right_reason),
         cmocka_unit_test(test_duplicate_sequence_is_reacked_never_rerun_and_report_resent),
         cmocka_unit_test(test_old_sequence_and_floor_are_rejected_as_stale),

@@ -89,7 +89,7 @@ static void test_encoder_agrees_with_reference_cobs_and_worst_case_size(void **s
     static uint8_t payload[FWI_PAYLOAD_MAX], pkt[FWI_PACKET_MAX], want[FWI_FRAME_MAX],
         buf[FWI_FRAME_MAX];
     uint32_t seed = 1;
-    const size_t lens[] = {0, 1, 2, 248, 249, 250, 253, 254, 255, 507, 508, 509, 553, 1000,
+    const size_t lens[] = {0, 1, 2, 248, 249, 250, 253, 254, 255, 507, 508, 509, 561, 1000,
                            FWI_PAYLOAD_MAX};
     for (int pattern = 0; pattern < 3; pattern++) {
         for (size_t li = 0; li < sizeof lens / sizeof lens[0]; li++) {
@@ -118,7 +118,7 @@ static void test_encoder_agrees_with_reference_cobs_and_worst_case_size(void **s
     assert_int_equal(FWI_RIG_FRAME_MAX, 727);   /* excite_t: 723-byte packet */
     assert_int_equal(FWI_FRAME_MAX, 1512);
     assert_int_equal(FWI_RIG_PACKET_MAX, 723);
-    assert_int_equal(FWI_FRAME_ENCODED_MAX(fwi_msg_size(FWI_MSG_GAINS)), 562);
+    assert_int_equal(FWI_FRAME_ENCODED_MAX(fwi_msg_size(FWI_MSG_GAINS)), 570);
 }
 
 static int make_gains_frame(uint8_t *buf, size_t cap, int64_t seq, uint8_t *payload, int *plen)
@@ -129,9 +129,9 @@ static int make_gains_frame(uint8_t *buf, size_t cap, int64_t seq, uint8_t *payl
     g.K[0][0] = -1.5; g.K[0][1] = 30.25; g.K[0][2] = -2.0; g.K[0][3] = 2.5;
     g.x0[0] = 0.785; g.horizon = 2500;
     *plen = fwi_msg_encode(FWI_MSG_GAINS, &g, payload, FWI_RIG_PAYLOAD_MAX);
-    assert_int_equal(*plen, 553);
+    assert_int_equal(*plen, 561);
     int n = fwi_frame_encode(FWI_MSG_GAINS, payload, (size_t)*plen, buf, cap);
-    assert_true(n > 553);
+    assert_true(n > 561);
     return n;
 }
 

@@ -14,7 +14,7 @@
 #define RIG_ID FWI_CAN_ID_RIG_TO_HOST(7)
 #define MAXF 700
 
-/* A gains packet (558 bytes) as the host sends it. */
+/* A gains packet (566 bytes) as the host sends it. */
 static int gains_packet(uint8_t *pkt, size_t cap, int64_t seq)
 {
     gtmsg_gains_t g;
@@ -24,9 +24,9 @@ static int gains_packet(uint8_t *pkt, size_t cap, int64_t seq)
         for (int j = 0; j < 12; j++) g.K[i][j] = (i + 1) * 0.5 - j * 0.125;
     uint8_t pl[FWI_RIG_PAYLOAD_MAX];
     int n = fwi_msg_encode(FWI_MSG_GAINS, &g, pl, sizeof pl);
-    assert_int_equal(n, 553);
+    assert_int_equal(n, 561);
     n = fwi_packet_build(FWI_MSG_GAINS, pl, (size_t)n, pkt, cap);
-    assert_int_equal(n, 558);
+    assert_int_equal(n, 566);
     return n;
 }
 
@@ -91,23 +91,25 @@ static void deliver(fwi_isotp_rx *rx, const fwi_can_frame *f, uint64_t t, outcom
     }
 }
 
-static void test_gains_packet_round_trips_in_80_frames(void **st)
+static void test_gains_packet_round_trips_in_81_frames(void **st)
 {
     (void)st;
     uint8_t pkt[FWI_RIG_PACKET_MAX], rbuf[FWI_RIG_PACKET_MAX];
     static fwi_can_frame frames[MAXF];
     int n = gains_packet(pkt, sizeof pkt, 3);
     int nf = segment(pkt, (size_t)n, frames, 0, 0);
-    assert_int_equal(nf, 1 + (n - 6 + 6) / 7); /* FF + ceil((558-6)/7) = 80 */
+    assert_int_equal(n, 566);
+    assert_int_equal(nf, 1 + (n - 6 + 6) / 7); /* FF + ceil((566-6)/7) = 81 */
+    assert_int_equal(nf, 81);
     /* FF byte-exact: 0x10 | len>>8, len & 0xFF, first 6 packet bytes */
     assert_int_equal(frames[0].data[0], 0x12);
-    assert_int_equal(frames[0].data[1], 0x2E);
+    assert_int_equal(frames[0].data[1], 0x36);
     assert_memory_equal(frames[0].data + 2, pkt, 6);
     assert_int_equal(frames[1].data[0], 0x21);
     assert_int_equal(frames[15].data[0], 0x2F);
     assert_int_equal(frames[16].data[0], 0x20); /* SN wraps to 0 */
-    /* last CF: 558 - 6 - 78*7 = 6 data bytes, padded with 0xCC */
-    assert_int_equal(frames[nf - 1].data[7], 0xCC);
+    /* last CF: 566 - 6 - 79*7 = 7 data bytes, no padding */
+    assert_int_equal(frames[nf - 1].data[7], pkt[n - 1]);
     fwi_isotp_rx rx;
     assert_int_equal(fwi_isotp_rx_init(&rx, rbuf, sizeof rbuf, RIG_ID, 0, 0), FWI_OK);
     outcome o = {0};
@@ -157,8 +159,8 @@ static void test_block_size_and_stmin_are_honoured_by_the_sender(void **st)
         assert_true(r.status >= 0);
     }
     assert_int_equal(o.n_ok, 1);
-    assert_int_equal(n_cf, 79);
-    assert_int_equal(o.n_fc, 1 + 79 / 8); /* after the FF and after every full block but the last */
+    assert_int_equal(n_cf, 80);
+    assert_int_equal(o.n_fc, 1 + (80 - 1) / 8); /* after the FF and after every full block but the last */
     assert_true(n_wait > 0);
     assert_memory_equal(o.payload, pkt + 1, (size_t)n - 5);
 }
@@ -234,9 +236,10 @@ static void test_sixteen_lost_frames_or_a_corrupted_byte_fail_the_crc_or_never_c
     run_with(frames, order, k, &o, &rx);
     assert_int_equal(o.n_ok, 0);
     assert_int_equal(o.n_err, 0);
-    /* 16 more CFs with the expected numbers (0..15, from elsewhere in the message) complete it
+    /* 16 more CFs with the expected numbers (from elsewhere in the message) complete it
      * with the wrong bytes in the middle: only the CRC can tell, and it does */
-    for (int i = 0; i < 16; i++) deliver(&rx, &frames[16 + i], 10000 + (uint64_t)i, &o);
+    const int from = 16 + nf % 16; /* the CF numbered as the next one expected */
+    for (int i = 0; i < 16; i++) deliver(&rx, &frames[from + i], 10000 + (uint64_t)i, &o);
     assert_int_equal(o.n_ok, 0);
     assert_int_equal(o.n_err, 1);
     assert_int_equal(o.last_err, FWI_E_CRC);
@@ -368,7 +371,7 @@ static void test_single_frame_packets_and_malformed_pci(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_gains_packet_round_trips_in_80_frames),
+        cmocka_unit_test(test_gains_packet_round_trips_in_81_frames),
         cmocka_unit_test(test_block_size_and_stmin_are_honoured_by_the_sender),
         cmocka_unit_test(test_lost_duplicated_and_reordered_frames_are_refused_then_recovered),
         cmocka_unit_test(test_sixteen_lost_frames_or_a_corrupted_byte_fail_the_crc_or_never_complete),

@@ -216,7 +216,7 @@ static void test_gains_over_isotp_reach_the_controller_and_the_ack_comes_back(vo
         if (got_ack && t % 2000 == 0 && !fwi_isotp_tx_busy(&rig.tx))
             (void)fwi_ctrl_step(&c, x, t, u);
     }
-    assert_int_equal(frames, 80);
+    assert_int_equal(frames, 81);
     assert_int_equal(got_ack, 1);
     assert_int_equal(got_report, 1);
 }

@@ -218,7 +218,7 @@ static void test_gains_payload_is_big_endian_with_fingerprint_first(void **st)
     g.rig_id = 0x01020304; g.seq = 0x1122334455667788LL; g.K[0][0] = 1.0;
     uint8_t buf[FWI_RIG_PAYLOAD_MAX];
     int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
-    assert_int_equal(n, 553);
+    assert_int_equal(n, 561);
     uint64_t fp = 0;
     for (int i = 0; i < 8; i++) fp = (fp << 8) | buf[i];
     assert_true(fp == (uint64_t)__gtmsg_gains_t_get_hash());

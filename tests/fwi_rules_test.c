@@ -93,7 +93,7 @@ static void test_validation_order_and_unused_entries_follow_the_documented_rules
     uint8_t buf[FWI_RIG_PAYLOAD_MAX];
     rig_gains(&g, seq++, 1.0, 0.5, 3);
     int len = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
-    buf[520] = 0x02; /* auth */
+    buf[528] = 0x02; /* auth (PROTOCOL.md §2: payload byte 528) */
     n = s.n_acks;
     assert_int_equal(fwi_ctrl_on_message(&c, FWI_MSG_GAINS, buf, (size_t)len, 0), FWI_E_DECODE);
     assert_int_equal(s.n_acks, n);

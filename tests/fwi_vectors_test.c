@@ -204,6 +204,14 @@ static void test_a_rig_takes_the_documents_hello_heartbeat_gains_and_excite(void
         flipped(g, at, b);
         assert_int_not_equal(fwi_auth_rig_request(&rig, FWI_MSG_GAINS, b, g->msg_len), FWI_OK);
     }
+    /* the cost budget (payload bytes 520..527) is covered by the tag like every field */
+    gtmsg_gains_t gd;
+    assert_int_equal(fwi_msg_decode(FWI_MSG_GAINS, g->msg, g->msg_len, &gd), FWI_OK);
+    assert_true(gd.cost_budget == 3000.0 && gd.horizon == 2500);
+    for (size_t at = 520; at < 528; at++) {
+        flipped(g, at, b);
+        assert_int_not_equal(fwi_auth_rig_request(&rig, FWI_MSG_GAINS, b, g->msg_len), FWI_OK);
+    }
 }
 
 static void test_a_host_takes_the_documents_statuses_ack_and_report(void **state)

@@ -136,6 +136,40 @@ static void test_firmware_episode_equals_the_reference_rollout_bit_for_bit(void 
     }
 }
 
+// A cost budget stops the firmware's episode and the reference rollout on the same tick, with
+// the same cost, steps and final state: half the nominal cost on every task.
+static void test_a_cost_budget_stops_firmware_and_rollout_bit_for_bit(void **) {
+    for (const char *const *n = sim_task_names(); *n; ++n) {
+        sim_rig *r = make_rig(*n, nullptr);
+        sim_task t = *sim_rig_task(r);
+        sim_plant *p = nullptr;
+        assert_int_equal(sim_task_make_plant(&t, nullptr, &p), GT_OK);
+        sim_episode_result full, ref, a;
+        assert_int_equal(sim_task_rollout(&t, p, sim_rig_nominal_K(r), 3, &full), GT_OK);
+        t.cost_budget = 0.5 * full.cost;
+        assert_int_equal(sim_task_rollout(&t, p, sim_rig_nominal_K(r), 3, &ref), GT_OK);
+        char detail[SIM_RIG_DETAIL_CAP] = "";
+        assert_int_equal(sim_rig_episode_budget(r, sim_rig_nominal_K(r), 3, t.cost_budget, &a, detail), GT_OK);
+        std::printf("# %s: budget %.6f, firmware J = %.6f after %d steps, rollout J = %.6f after %d\n", *n,
+                    t.cost_budget, a.cost, a.steps, ref.cost, ref.steps);
+        assert_int_equal(ref.abort_reason, FWI_REASON_COST_BUDGET);
+        assert_int_equal(a.abort_reason, FWI_REASON_COST_BUDGET);
+        assert_true(ref.cost > t.cost_budget && ref.steps > 0 && ref.steps < t.horizon);
+        assert_true(a.cost == ref.cost);
+        assert_int_equal(a.steps, ref.steps);
+        assert_memory_equal(a.x_final, ref.x_final, sizeof(double) * t.nx);
+        // the cost one tick earlier had not passed the budget
+        sim_task t2 = t;
+        t2.cost_budget = 0;
+        t2.horizon = ref.steps - 1;
+        sim_episode_result before;
+        assert_int_equal(sim_task_rollout(&t2, p, sim_rig_nominal_K(r), 3, &before), GT_OK);
+        assert_true(!(before.cost > t.cost_budget));
+        sim_plant_destroy(p);
+        sim_rig_destroy(r);
+    }
+}
+
 static void test_unstable_gains_through_the_firmware_abort_on_the_state_limit(void **) {
     sim_rig *r = make_rig("furuta", nullptr);
     double K[4];
@@ -318,6 +352,7 @@ static void test_run_paces_idle_and_realtime_ticks_but_not_fast_episodes(void **
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_firmware_episode_equals_the_reference_rollout_bit_for_bit),
+        cmocka_unit_test(test_a_cost_budget_stops_firmware_and_rollout_bit_for_bit),
         cmocka_unit_test(test_unstable_gains_through_the_firmware_abort_on_the_state_limit),
         cmocka_unit_test(test_gains_the_controller_rejects_are_reported_with_the_reason),
         cmocka_unit_test(test_rig_answers_a_host_over_its_transport),

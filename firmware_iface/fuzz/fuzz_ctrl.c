@@ -146,6 +146,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             g.x0[1] = take_double(&p, &n);
             g.horizon = n ? (int32_t)(*p % 64) - 2 : 5;
             if (n) { p++; n--; }
+            g.cost_budget = take_double(&p, &n);
             if (cfg.auth_required && n && (*p & 1))
                 if (fwi_auth_sign_gains(&g, key, sizeof key - 1, c.auth.active.nh, c.auth.active.nr))
                     abort();

@@ -21,7 +21,7 @@
  *           (heartbeat older than heartbeat_timeout_us; an episode in progress is aborted with
  *            a report, reason WATCHDOG)
  *   HOMING ──homing timeout / homing failed / non-finite x──▶ IDLE (report, u = 0)
- *   RUNNING ──state limit / non-finite x──▶ IDLE (report, u = 0)
+ *   RUNNING ──state limit / non-finite x / cost budget passed──▶ IDLE (report, u = 0)
  *   HOMING / RUNNING / EXCITING ──device fault bit in raw.status──▶ IDLE (report AMP_FAULT,
  *            STALL_ERROR or STALL_DETECTED, u = 0; FWI_STATUS_*)
  *
@@ -50,6 +50,11 @@
  *   adds no cost and outputs 0. On the tick after the last running tick (t = horizon) the
  *   report is sent (steps = horizon, x_final = that tick's measurement), u = 0, mode IDLE.
  *   So an episode of horizon H occupies H + 1 step calls after homing, and J sums H terms.
+ * - Cost budget: with gains.cost_budget b > 0 and finite, a running tick t >= 1 of an episode
+ *   whose J after ticks 0..t-1 exceeds b (fwi_cost_budget_passed) ends it before anything else
+ *   but the horizon is looked at: report COST_BUDGET (steps = t, J = the cost so far, x_final
+ *   = that tick's measurement), u = 0, mode IDLE, the hold as after any abort. b <= 0 or +inf:
+ *   no budget; NaN is refused (NOT_FINITE). Experiments carry no budget.
  * - Every tick (decimated by state_decimation) a rig_state_t with the tick counter, the
  *   measured x, the applied u and the mode that produced u is sent; a rig_status_t every
  *   status_period_us (and at the first step).
@@ -66,7 +71,7 @@
  *   5. seq < last answered seq, or seq <= seq_floor → reject STALE_SEQ (replay);
  *   6. from here the seq is "answered" (a later duplicate gets this same answer): BUSY when
  *      HOMING/RUNNING, NO_HEARTBEAT when SAFE, DIMENSION (n_x/n_u != config, or an unused
- *      entry of K/x0 non-zero), NOT_FINITE, GAIN_BOUND (|K_ij| > k_abs_max), X0_LIMIT,
+ *      entry of K/x0 non-zero), NOT_FINITE (K, x0; NaN cost_budget), GAIN_BOUND (|K_ij| > k_abs_max), X0_LIMIT,
  *      HORIZON (< 1 or > horizon_max) → reject with that reason; otherwise accept: ack
  *      accepted, mode HOMING.
  * Host heartbeats (rig_id == config rig_id or -1) refresh the watchdog; with auth_required only
@@ -271,6 +276,11 @@ typedef struct fwi_ctrl {
  * that order), for a host to pre-validate against the rig's configuration before sending.
  * Returns FWI_REASON_NONE or the reason the rig would give. cfg must be valid. */
 int fwi_gains_check(const fwi_ctrl_config *cfg, const gtmsg_gains_t *g);
+
+/* Whether a running cost J has passed a gains message's cost budget: budget > 0, finite, and
+ * J > budget (so budget <= 0, +inf and NaN never stop an episode). The simulator's offline
+ * rollouts use the same test. */
+int fwi_cost_budget_passed(double budget, double J);
 
 /* The content checks a rig applies to an excite message (step 6 of the order above, after BUSY
  * and NO_HEARTBEAT), in this order: DIMENSION (n_x/n_u != the rig's; an unused entry of K,

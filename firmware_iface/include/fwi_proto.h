@@ -122,10 +122,11 @@ typedef enum fwi_reason {
     FWI_REASON_LIMITS = 20,         /* excite: an experiment state limit not > 0 */
     FWI_REASON_AMP_FAULT = 21,      /* abort: the device's amplifier reports a fault */
     FWI_REASON_STALL_DETECTED = 22, /* abort: the device detected a motor stall */
-    FWI_REASON_STALL_ERROR = 23     /* abort: the device stopped the motor on a stall (21..23:
+    FWI_REASON_STALL_ERROR = 23,    /* abort: the device stopped the motor on a stall (21..23:
                                        device faults, fwi_ctrl_raw.status; a person must look) */
+    FWI_REASON_COST_BUDGET = 24     /* abort: the running cost J passed the gains' cost_budget */
 } fwi_reason;
-#define FWI_REASON_COUNT 24
+#define FWI_REASON_COUNT 25
 const char *fwi_reason_str(int reason);
 
 /* Controller modes (rig_state_t.mode, rig_status_t.mode). */

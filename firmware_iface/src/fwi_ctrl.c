@@ -322,6 +322,10 @@ static int run_tick(fwi_ctrl *c, const double *x, uint64_t now_us, double *u)
         finish(c, FWI_REASON_NONE, x, now_us);
         return FWI_MODE_IDLE;
     }
+    if (fwi_cost_budget_passed(c->g.cost_budget, c->cost)) {
+        finish(c, FWI_REASON_COST_BUDGET, x, now_us);
+        return FWI_MODE_IDLE;
+    }
     if (!all_finite(x, nx)) {
         finish(c, FWI_REASON_BAD_MEASUREMENT, x, now_us);
         return FWI_MODE_IDLE;

@@ -92,7 +92,7 @@ int fwi_gains_check(const fwi_ctrl_config *cfg, const gtmsg_gains_t *g)
             if ((i >= nu || j >= nx) && !plus_zero(g->K[i][j])) return FWI_REASON_DIMENSION;
     for (int j = nx; j < FWI_MAX_NX; j++) if (!plus_zero(g->x0[j])) return FWI_REASON_DIMENSION;
     for (int i = 0; i < nu; i++) if (!all_finite(g->K[i], nx)) return FWI_REASON_NOT_FINITE;
-    if (!all_finite(g->x0, nx)) return FWI_REASON_NOT_FINITE;
+    if (!all_finite(g->x0, nx) || isnan(g->cost_budget)) return FWI_REASON_NOT_FINITE;
     for (int i = 0; i < nu; i++)
         for (int j = 0; j < nx; j++)
             if (fabs(g->K[i][j]) > cfg->k_abs_max) return FWI_REASON_GAIN_BOUND;
@@ -102,6 +102,11 @@ int fwi_gains_check(const fwi_ctrl_config *cfg, const gtmsg_gains_t *g)
     return FWI_REASON_NONE;
 }
 
+
+int fwi_cost_budget_passed(double budget, double J)
+{
+    return budget > 0.0 && budget < INFINITY && J > budget;
+}
 
 static int any_nonzero(const double *v, int from, int to)
 {

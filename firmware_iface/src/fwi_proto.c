@@ -81,6 +81,7 @@ const char *fwi_reason_str(int reason)
     case FWI_REASON_AMP_FAULT: return "amplifier fault";
     case FWI_REASON_STALL_DETECTED: return "stall detected";
     case FWI_REASON_STALL_ERROR: return "stall error";
+    case FWI_REASON_COST_BUDGET: return "running cost passed the cost budget";
     default: return "unknown reason";
     }
 }
@@ -147,7 +148,7 @@ int fwi_packet_check(const uint8_t *pkt, size_t n, uint8_t *type, const uint8_t 
 /* Encoded sizes of the fixed-size types (fingerprint included); fwi_proto_test checks them
  * against the generated *_encoded_size() so a changed .lcm cannot leave them stale. A table
  * instead of calling the generated functions keeps 2 kB of zeroed structs out of flash. */
-static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 553, 74, 201, 212, 205, 101, 1500, 718};
+static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 561, 74, 201, 212, 205, 101, 1500, 718};
 
 int fwi_msg_size(int type)
 {

@@ -140,10 +140,10 @@ static int cmd_vectors(void)
     memset(&g, 0, sizeof g);
     g.rig_id = 7; g.seq = 1; g.episode_id = 42; g.n_x = 4; g.n_u = 1;
     g.K[0][0] = -1.0; g.K[0][1] = 25.0; g.K[0][2] = -1.5; g.K[0][3] = 2.0; g.x0[1] = 0.125;
-    g.horizon = 2500;
+    g.horizon = 2500; g.cost_budget = 3000.0;
     vector("gains (gains_t)",
            "rig_id 7, seq 1, episode_id 42, n_x 4, n_u 1, K[0][0..3] = -1, 25, -1.5, 2, "
-           "x0[1] = 0.125, horizon 2500, all else 0",
+           "x0[1] = 0.125, horizon 2500, cost_budget 3000, all else 0",
            FWI_MSG_GAINS, &g, nh, nr);
     gtmsg_ack_t a;
     memset(&a, 0, sizeof a);

@@ -148,6 +148,11 @@ GT_NODISCARD gt_status sim_rig_run(sim_rig *r, int64_t max_ticks, volatile int *
  * sending). */
 GT_NODISCARD gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed,
                                        sim_episode_result *out, char *detail);
+/* The same with the gains' cost_budget (fwi_ctrl.h: the episode stops with COST_BUDGET once J
+ * passes it; ≤ 0 or +inf = none; sim_rig_episode sends the task's, 0). */
+GT_NODISCARD gt_status sim_rig_episode_budget(sim_rig *r, const double *K, uint64_t seed,
+                                              double cost_budget, sim_episode_result *out,
+                                              char *detail);
 
 /* Fills e for this rig (fwi_excite_fill with the controller's configuration: rig id, n_x, n_u,
  * white noise, +inf experiment limits, no gain; amplitude and duration still to set). */

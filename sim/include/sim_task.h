@@ -7,8 +7,9 @@
  *   reset the plant to x0 and its noise stream to seed; for t = 0 .. H−1:
  *     y_t = the measured state (sim_sensor: the Qube's SPI frame through fwi_qube and fwi_est
  *           for the Qube plants, read after each step; tick 0 uses x0 itself);
- *     y_t non-finite → abort BAD_MEASUREMENT; y_t outside [x_min, x_max] → abort STATE_LIMIT
- *     (the aborted tick adds no cost);
+ *     J so far > cost_budget (fwi_cost_budget_passed: a budget > 0 and finite) → abort
+ *     COST_BUDGET; y_t non-finite → abort BAD_MEASUREMENT; y_t outside [x_min, x_max] → abort
+ *     STATE_LIMIT (the aborted tick adds no cost);
  *     u_t = sat(−K y_t) to [u_min, u_max];  J += y_tᵀ Q y_t + u_tᵀ R u_t  (per tick, no dt);
  *     plant step with u_t over dt.
  *   steps = ticks that added cost (H when completed), x_final = y at the last tick seen.
@@ -40,12 +41,15 @@ typedef struct sim_task {
     double u_min[SIM_MAX_NU], u_max[SIM_MAX_NU]; /* episode input limits (the Qube plants: ±10 V
                                                     inside their ±15 V amplifier range) */
     double x_min[SIM_MAX_NX], x_max[SIM_MAX_NX]; /* abort limits on the observed state */
+    double cost_budget;          /* the gains message's cost_budget: stop once J passes it;
+                                    0 (sim_task_get) = none, as ≤ 0 and +inf */
 } sim_task;
 
 typedef struct sim_episode_result {
     double cost;                 /* J over the ticks run */
     int steps;                   /* ticks that added cost */
-    int abort_reason;            /* fwi_reason numbering: 0 none, 13 state limit, 17 bad measurement */
+    int abort_reason;            /* fwi_reason numbering: 0 none, 13 state limit, 17 bad
+                                    measurement, 24 cost budget */
     double x_final[SIM_MAX_NX];
 } sim_episode_result;
 

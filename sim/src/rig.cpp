@@ -431,6 +431,12 @@ extern "C" {
 
 gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed, sim_episode_result *out,
                           char *detail) {
+    if (!r) return GT_E_INVALID_ARG;
+    return sim_rig_episode_budget(r, K, seed, r->task.cost_budget, out, detail);
+}
+
+gt_status sim_rig_episode_budget(sim_rig *r, const double *K, uint64_t seed, double cost_budget,
+                                 sim_episode_result *out, char *detail) {
     if (!r || !K || !out) return GT_E_INVALID_ARG;
     const sim_task &t = r->task;
     for (int i = 0; i < t.nx * t.nu; ++i)
@@ -449,6 +455,7 @@ gt_status sim_rig_episode(sim_rig *r, const double *K, uint64_t seed, sim_episod
         for (int j = 0; j < t.nx; ++j) g.K[i][j] = K[i * t.nx + j];
     for (int j = 0; j < t.nx; ++j) g.x0[j] = t.x0[j];
     g.horizon = t.horizon;
+    g.cost_budget = cost_budget;
     uint8_t buf[FWI_RIG_PAYLOAD_MAX];
     const int n = fwi_msg_encode(FWI_MSG_GAINS, &g, buf, sizeof buf);
     if (n < 0) return GT_E_IO;

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "fwi_ctrl.h"
 #include "fwi_proto.h"
 #include "gaintune/gt_lqr.h"
 #include "sim_cartpole.h"
@@ -172,6 +173,10 @@ gt_status sim_task_rollout_traced(const sim_task *t, sim_plant *p, const double 
         // Tick 0 runs from exactly x0, as fwi_ctrl does after its teleport hook.
         if (k == 0) std::memcpy(y, t->x0, sizeof(double) * nx);
         else (void)sim_sensor_read(&sens, p, y);  // non-finite: y is NaN, the check aborts
+        if (fwi_cost_budget_passed(t->cost_budget, r.cost)) {
+            r.abort_reason = FWI_REASON_COST_BUDGET;
+            break;
+        }
         int bad = 0, out_of = 0;
         for (int i = 0; i < nx; ++i) {
             if (!std::isfinite(y[i])) bad = 1;
