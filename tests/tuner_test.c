@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -452,6 +453,99 @@ static void test_penalties_count_as_failures_for_the_shrink_when_asked(void **st
     }
 }
 
+/* A censored tell (the rig stopped the episode at a cost budget b): five completed evaluations,
+ * then the sixth query's episode is stopped. The GP is told a cost >= b from its own
+ * predictive, deterministic, larger for a larger budget, close to b when b is far above what the
+ * model expects; it counts as an aborted episode, never the best, and as a failure for the
+ * shrink rule. */
+static double censored_after_five(double budget_factor, gt_tuner_info *inf, double *J0, gt_status *st) {
+    gt_sysid_post post;
+    make_post(&post, 2, 1, A2, B2, 0.01, 400, 3);
+    gt_tuner_settings s;
+    gt_tuner *t = make(GT_TUNER_K_PCA_DDA, &post, &s);
+    gt_tuner_query q;
+    for (int i = 0; i < 5; ++i) {
+        assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+        int steps;
+        double J = lq_cost(q.K, &steps);
+        if (i == 0) *J0 = J;
+        if (i == 0) {
+            /* the initial policy is the reference: never censored */
+            assert_int_equal(gt_tuner_tell_censored(t, &q, J, NULL), GT_E_STATE);
+        }
+        assert_int_equal(gt_tuner_tell(t, &q, J, steps, 200, NULL, NULL), GT_OK);
+    }
+    assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+    assert_int_equal(gt_tuner_tell_censored(t, &q, NAN, NULL), GT_E_INVALID_ARG);
+    assert_int_equal(gt_tuner_tell_censored(t, &q, 0.0, NULL), GT_E_INVALID_ARG);
+    assert_int_equal(gt_tuner_tell_censored(t, &q, INFINITY, NULL), GT_E_INVALID_ARG);
+    double told = NAN;
+    *st = gt_tuner_tell_censored(t, &q, budget_factor * *J0, &told);
+    gt_tuner_get_info(t, inf);
+    /* told once: the same query again is not pending */
+    assert_int_equal(gt_tuner_tell_censored(t, &q, budget_factor * *J0, NULL), GT_E_STATE);
+    gt_tuner_destroy(t);
+    return told;
+}
+
+static void test_a_censored_tell_gives_the_gp_its_own_truncated_mean_above_the_budget(void **state) {
+    (void)state;
+    gt_tuner_info inf;
+    double J0;
+    gt_status st;
+    const double t3 = censored_after_five(3.0, &inf, &J0, &st);
+    assert_int_equal(st, GT_OK);
+    assert_true(isfinite(t3) && t3 > 3.0 * J0); /* the truncated mean lies above its bound */
+    assert_int_equal(inf.evaluations, 6);
+    assert_int_equal(inf.rollouts, 6);
+    assert_int_equal(inf.aborted, 1);
+    assert_int_equal(inf.budget_stops, 1);
+    assert_true(inf.best_index >= 0 && inf.best_index < 5 && inf.best_cost < t3);
+    /* deterministic */
+    gt_tuner_info inf2;
+    double J02;
+    assert_true(censored_after_five(3.0, &inf2, &J02, &st) == t3);
+    /* a larger budget gives a larger told cost; far above the model's expectation it is just above b */
+    const double t30 = censored_after_five(30.0, &inf2, &J02, &st);
+    const double t1e6 = censored_after_five(1e6, &inf2, &J02, &st);
+    printf("# J0 %.9g: told %.9g at b = 3 J0, %.9g at 30 J0, %.9g at 1e6 J0\n", J0, t3, t30, t1e6);
+    assert_true(t30 >= 30.0 * J0 && t30 > t3);
+    assert_true(t1e6 >= 1e6 * J0 && t1e6 < 1.01e6 * J0);
+    /* a budget below what the model expects there: the told cost is above the budget */
+    const double tlow = censored_after_five(1e-3, &inf2, &J02, &st);
+    assert_true(tlow > 1e-3 * J0 && isfinite(tlow));
+}
+
+static void test_censored_tells_count_as_failures_for_the_shrink(void **state) {
+    (void)state;
+    gt_sysid_post post;
+    make_post(&post, 2, 1, A2, B2, 0.01, 400, 3);
+    gt_tuner_settings s;
+    gt_tuner_settings_default(&s);
+    s.model_samples = 200;
+    s.seed = 7;
+    s.adapt.flat_rel = 0;
+    s.adapt.shrink_fails = 2;
+    s.adapt.shrink_rel = 1e6; /* no cost is "much worse": only the failure flag counts */
+    s.cost_budget = 3;
+    gt_tuner *t = gt_tuner_create(&s, &post, Q2, R2, NULL, NULL, 0);
+    assert_non_null(t);
+    gt_tuner_query q;
+    assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+    assert_int_equal(gt_tuner_tell(t, &q, 3.5, 200, 200, NULL, NULL), GT_OK);
+    for (int k = 0; k < 2; ++k) {
+        assert_int_equal(gt_tuner_ask(t, &q), GT_OK);
+        double told;
+        assert_int_equal(gt_tuner_tell_censored(t, &q, 3.5 * s.cost_budget, &told), GT_OK);
+        assert_true(told >= 3.5 * s.cost_budget);
+    }
+    gt_tuner_info inf;
+    gt_tuner_get_info(t, &inf);
+    assert_int_equal(inf.shrink_events, 1);
+    assert_int_equal(inf.budget_stops, 2);
+    gt_tuner_destroy(t);
+}
+
 /* risk_max cuts the initial box about its centre while a face centre is predicted unstable above
  * it: with a wide box (β = 8) on a poorly identified model the faces are risky, the box shrinks
  * by the factor info.box_cut (never below the paper's box), and with risk_max 0 nothing changes. */
@@ -494,6 +588,8 @@ int main(void) {
         cmocka_unit_test(test_parser_takes_the_config_spellings_and_ignores_case),
         cmocka_unit_test(test_tell_returns_the_cost_the_gp_was_told),
         cmocka_unit_test(test_penalties_count_as_failures_for_the_shrink_when_asked),
+        cmocka_unit_test(test_a_censored_tell_gives_the_gp_its_own_truncated_mean_above_the_budget),
+        cmocka_unit_test(test_censored_tells_count_as_failures_for_the_shrink),
         cmocka_unit_test(test_risky_faces_cut_the_initial_box_down_to_its_floor),
         cmocka_unit_test(test_fingerprint_follows_the_model_not_the_evaluations),
         cmocka_unit_test(test_settings_validate_names_the_bad_field),

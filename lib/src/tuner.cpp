@@ -377,12 +377,82 @@ int gt_tuner_pending(const gt_tuner *t, gt_tuner_query *q, int cap) {
     return t->npend;
 }
 
+namespace {
+
+// The pending query q answers (its slot), or -1.
+int pending_slot(const gt_tuner *t, const gt_tuner_query *q) {
+    for (int i = 0; i < t->npend; ++i)
+        if (q->index == t->pend[i].index && !std::memcmp(q->z, t->pend[i].z, sizeof(double) * t->pend[i].d)) return i;
+    return -1;
+}
+
+// E[y | y >= a] for y ~ N(m, s²): m + s·φ(α)/Q(α), α = (a − m)/s (the inverse Mills ratio by
+// its asymptotic series where Q(α) underflows); max(m, a) when s is 0.
+double truncated_normal_mean(double m, double s, double a) {
+    if (!(s > 0)) return std::fmax(m, a);
+    const double al = (a - m) / s;
+    double lambda;
+    if (al > 25) {
+        lambda = al + 1 / al - 2 / (al * al * al);
+    } else {
+        const double q = 0.5 * std::erfc(al / std::sqrt(2.0));
+        lambda = std::exp(-0.5 * al * al) / std::sqrt(2 * M_PI) / q;
+    }
+    return m + s * lambda;
+}
+
+}  // namespace
+
+gt_status gt_tuner_tell_censored(gt_tuner *t, const gt_tuner_query *q, double budget, double *told) {
+    if (!t || !q) return GT_E_INVALID_ARG;
+    const int slot = pending_slot(t, q);
+    if (slot < 0) {
+        setmsg(t, "tuner: censored tell does not answer a pending ask (evaluation %d; %d pending)", q->index, t->npend);
+        return GT_E_STATE;
+    }
+    if (t->pend[slot].verdict != GT_TUNER_RUN || t->pend[slot].index == 0) {
+        setmsg(t, "tuner: evaluation %d: a censored cost needs an episode that ran after the initial policy", q->index);
+        return GT_E_STATE;
+    }
+    if (!(budget > 0) || !std::isfinite(budget)) {
+        setmsg(t, "tuner: evaluation %d: cost budget %g must be > 0 and finite", q->index, budget);
+        return GT_E_INVALID_ARG;
+    }
+    t->q = t->pend[slot];
+    // The GP models y = log J (gt_bo's log_cost, which the tuner never turns off).
+    const double a = std::log(budget);
+    double y = a;
+    gt_gp *gp = gt_bo_gp(t->bo);
+    double mu, var;
+    if (gt_bo_count(t->bo) > 0 && gt_gp_predict(gp, t->q.z, &mu, &var, nullptr, nullptr) == GT_OK) {
+        double ym, ys, h[GT_MAX_DIM + 2];
+        gt_gp_standardisation(gp, &ym, &ys);
+        gt_gp_hyper(gp, h);
+        const double sn = std::exp(h[gt_gp_hyper_count(gp) - 1]);
+        const double e = truncated_normal_mean(ym + ys * mu, ys * std::sqrt(std::fmax(var, 0.0) + sn * sn), a);
+        if (std::isfinite(e) && e > y && std::isfinite(std::exp(e))) y = e;
+    }
+    const double Jt = std::exp(y);
+    gt_status st = t->s.shrink_penalty ? gt_bo_observe_failed(t->bo, t->q.z, Jt) : gt_bo_observe(t->bo, t->q.z, Jt);
+    if (st != GT_OK) {
+        setmsg(t, "tuner: observe: %s", gt_bo_message(t->bo));
+        return st;
+    }
+    if (told) *told = Jt;
+    ++t->evals;
+    ++t->budget_stops;
+    count_outcome(t, true, true, Jt);
+    queue_events(t);
+    --t->npend;
+    for (int i = slot; i < t->npend; ++i) t->pend[i] = t->pend[i + 1];
+    t->msg[0] = 0;
+    return GT_OK;
+}
+
 gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int steps, int horizon,
                         const double *x_final, double *told) {
     if (!t || !q) return GT_E_INVALID_ARG;
-    int slot = -1;
-    for (int i = 0; i < t->npend && slot < 0; ++i)
-        if (q->index == t->pend[i].index && !std::memcmp(q->z, t->pend[i].z, sizeof(double) * t->pend[i].d)) slot = i;
+    const int slot = pending_slot(t, q);
     if (slot < 0) {
         setmsg(t, "tuner: tell does not answer a pending ask (evaluation %d; %d pending)", q->index, t->npend);
         return GT_E_STATE;
@@ -464,6 +534,7 @@ void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *i) {
     i->pending = t->npend;
     i->rollouts = t->rollouts;
     i->aborted = t->aborted;
+    i->budget_stops = t->budget_stops;
     i->rejected_precheck = t->rej_pre;
     i->rejected_infeasible = t->rej_inf;
     i->rejected_invalid = t->rej_inv;

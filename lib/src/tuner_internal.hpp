@@ -46,7 +46,7 @@ struct gt_tuner {
     gt_tuner_query q;               // the query being told
     double init_lo[GT_MAX_DIM], init_hi[GT_MAX_DIM];  // the search box at create
     double risk_initial, box_cut;   // risk_max: face-centre risk before the cut, its factor
-    int evals, rollouts, aborted, rej_pre, rej_inf, rej_inv, dda_events, vd_events, grow_events,
+    int evals, rollouts, aborted, budget_stops, rej_pre, rej_inf, rej_inv, dda_events, vd_events, grow_events,
         shrink_events;
     double post_scale;              // c of the K domain (1 = the posterior as identified)
     bool calibrated;                // c came from gt_calib

@@ -79,6 +79,7 @@ const Entry TABLE[] = {
     {"penalty", REAL, OFF(penalty), 0, INF, false, true, false, nullptr, "penalty must be > 0, or 0 (initial: the initial policy's cost)"},
     {"abort_cost", ENUM, OFF(abort_cost), 0, 0, false, false, false, ABORTS, "abort_cost must be penalty or extrapolate"},
     {"penalty_floor", REAL, OFF(penalty_floor), 0, INF, false, true, false, nullptr, "penalty_floor must be >= 0 and finite"},
+    {"cost_budget", REAL, OFF(cost_budget), 0, INF, false, true, false, nullptr, "cost_budget must be >= 0 and finite (0: no budget)"},
     {"posterior_scale", REAL, OFF(posterior_scale), 0, INF, false, true, false, nullptr, "posterior_scale must be >= 0 and finite (0: calibrate)"},
     {"calib_folds", INT, OFF(calib.folds), 2, GT_CALIB_MAX_FOLDS, false, false, false, nullptr, "calib_folds must be in 2..GT_CALIB_MAX_FOLDS"},
     {"calib_horizon", INT, OFF(calib.horizon), 1, GT_CALIB_MAX_HORIZON, false, false, false, nullptr, "calib_horizon must be in 1..GT_CALIB_MAX_HORIZON"},

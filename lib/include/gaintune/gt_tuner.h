@@ -119,6 +119,12 @@ typedef struct gt_tuner_settings {
     double penalty_floor;        /* ≥ 0: lower bound of the penalty derived from an aborted
                                     initial episode (e.g. a multiple of the nominal design's
                                     cost), so a failure never looks cheaper than a good gain */
+    double cost_budget;          /* ≥ 0, 0 = off (default): the caller sends every episode after
+                                    its reference a cost budget of cost_budget × its reference
+                                    cost (the cost η is measured against: the nominal design's,
+                                    or the initial policy's J when it has none); the rig stops
+                                    the episode once J passes it, and the caller tells
+                                    gt_tuner_tell_censored */
     double posterior_scale;      /* c applied to the posterior's spread for the K domain:
                                     0 = calibrated on the system-ID data (gt_calib.h; 1 when
                                     none are given), > 0 = that c (1 = the paper's rule) */
@@ -162,7 +168,8 @@ typedef struct gt_tuner_info {
     int evaluations;                 /* told so far */
     int pending;                     /* asked, not yet told */
     int rollouts;                    /* GT_TUNER_RUN evaluations told (episodes actually run) */
-    int aborted;                     /* of those, aborted episodes */
+    int aborted;                     /* of those, aborted episodes (budget stops included) */
+    int budget_stops;                /* of those, stopped by a cost budget (gt_tuner_tell_censored) */
     int rejected_precheck, rejected_infeasible, rejected_invalid;
     int dda_events, vd_events;
     double penalty;                  /* current penalty (NaN before the initial cost is told) */
@@ -260,6 +267,20 @@ int gt_tuner_pending(const gt_tuner *t, gt_tuner_query *q, int cap);
  * GT_E_DATA when the initial policy aborts with no cost to derive a penalty from. */
 GT_NODISCARD gt_status gt_tuner_tell(gt_tuner *t, const gt_tuner_query *q, double J, int steps,
                                      int horizon, const double *x_final, double *told);
+/* Outcome of a pending GT_TUNER_RUN query whose episode the rig stopped on a cost budget b
+ * (finite, > 0): the cost is censored, J_full ≥ b. The GP (which models y = log J) is told the
+ * mean of its own predictive for y at the query's z truncated to y ≥ log b — μ + σ φ(α)/Q(α),
+ * α = (log b − μ)/σ, μ and σ² the posterior mean and variance of y plus the noise, taken before
+ * the observation — and never less than log b: exp of that is *told. No value is made up: with
+ * a model that expects the cost far above b the told cost is its expectation, with one that
+ * expects it near b it is just above b. It counts as an aborted episode (info.aborted,
+ * info.budget_stops; never the best) and as a failure for the shrink rule when shrink_penalty
+ * is on, like gt_bo_observe_failed for an abort. Deterministic (no random draw).
+ * GT_E_STATE if q is not a pending query, is the initial policy (index 0: its cost sets the
+ * penalty and must be measured in full) or was rejected; GT_E_INVALID_ARG for a budget not
+ * finite and > 0. */
+GT_NODISCARD gt_status gt_tuner_tell_censored(gt_tuner *t, const gt_tuner_query *q,
+                                              double budget, double *told);
 /* Best completed episode so far: K (nu × nx) and J. GT_E_STATE if none. */
 GT_NODISCARD gt_status gt_tuner_best(const gt_tuner *t, double *K, double *J, int *index);
 void gt_tuner_get_info(const gt_tuner *t, gt_tuner_info *info);
