@@ -16,7 +16,7 @@ for p in cartpole disk; do
     && ok "$p: the study runs with and without --stats/--evals" || bad "$p: the study fails" "$(head -c 300 "$T/err")"
   cmp -s "$T/$p.plain.csv" "$T/$p.csv" && ok "$p: the values CSV is byte-identical with --stats and --evals" \
     || bad "$p: --stats/--evals change the values CSV"
-  [ "$(head -1 "$T/$p.evals.csv")" = "method,run,iter,status,J,J_lqr,p_unstable" ] \
+  [ "$(head -1 "$T/$p.evals.csv")" = "method,run,iter,status,J,J_lqr,p_unstable,steps" ] \
     && [ "$(head -1 "$T/$p.stats.csv" | awk -F, '{ print $NF }')" = hard ] \
     && ok "$p: the evals header, and hard as the stats' last column" || bad "$p: headers" "$(head -1 "$T/$p.evals.csv")"
   # per (method, run): from the evals rows, rows, ok, aborted, budget, rejected, hard; against

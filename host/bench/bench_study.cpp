@@ -41,14 +41,17 @@
 // and how many pre-check rejections would have completed (each rejected gain's episode is run
 // on the same noise seed for this count only; the tuner is told the penalty), the simulated
 // wall-clock at 20, 40 and all evaluations, and `hard` (last column): the run's hard episodes —
-// evaluations that ran and were aborted (state limit, diverging simulation), stopped by a cost
-// budget (no budget exists yet: the status is kept), or completed above 3·J_LQR. Rejected
+// evaluations that ran and were aborted (state limit, diverging simulation), stopped by the cost
+// budget, or completed above 3·J_LQR. Rejected
 // evaluations (pre-check, infeasible, invalid) never ran: they are no episode and never hard.
 // --evals FILE adds one row per evaluation, in completion order: method,run,iter,status,J,J_lqr,
-// p_unstable with status ok|aborted|budget|rejected; J is the episode's cost on its noise seed
-// (for an aborted one the partial cost up to the abort; NaN when rejected or when the simulation
-// diverged), J_lqr the run's J_LQR, p_unstable the pre-check's P[unstable] of the gain (NaN
-// when the method computes none). Tasks (method × run) run in forked
+// p_unstable,steps with status ok|aborted|budget|rejected; J is the episode's cost on its noise
+// seed (for an aborted or budget-stopped one the partial cost up to the stop; NaN when rejected
+// or when the simulation diverged), J_lqr the run's J_LQR, p_unstable the pre-check's
+// P[unstable] of the gain (NaN when the method computes none), steps the running ticks the
+// episode took (nan when rejected). --set cost_budget=F (the tuner setting, 0 = off) gives
+// every episode after the initial policy the rig's cost budget F·J_LQR (sim_task.cost_budget:
+// the firmware's rule, stopped with status budget and told censored, gt_tuner_tell_censored). Tasks (method × run) run in forked
 // processes (-j, default one per online core); every task's result depends only on its seeds.
 // --batch Q runs every method a second time (label "m/qQ") with Q simulated rigs in parallel
 // (study_batch.h: evaluations told in completion order, the same seeds, episode i's noise seed
@@ -74,6 +77,7 @@
 #include "io/rig_log.h"
 #include "sim_plant.h"
 #include "sim_record.h"
+#include "fwi_proto.h"
 #include "sim_task.h"
 #include "gaintune/gt_calib.h"
 #include "bench_settings.h"
@@ -125,19 +129,25 @@ struct Run {
     std::vector<unsigned char> diverged;   // by ask index: the episode's simulation failed
     int told = 0;          // evaluations told so far
     double clock = 0;      // simulated seconds at the last tell
+    double budget = 0;     // cost_budget on: the rig's cost budget, cost_budget · J_LQR; 0 = off
 };
 
 // Evaluation i's episode on the plant with its own noise seed (r, i).
 int sim_episode(void *user, const gt_tuner_query *q, study_outcome *out) {
     Run *r = static_cast<Run *>(user);
     sim_episode_result res;
-    if (sim_task_rollout_traced(&r->task, r->p, q->K, mix(r->S, (uint64_t)r->run, 100 + (uint64_t)q->index), nullptr, &res,
-                                nullptr) != GT_OK) {
+    // Every episode after the initial policy (the tuner's reference) carries the budget.
+    r->task.cost_budget = q->index > 0 ? r->budget : 0;
+    const gt_status st = sim_task_rollout_traced(&r->task, r->p, q->K, mix(r->S, (uint64_t)r->run, 100 + (uint64_t)q->index),
+                                                 nullptr, &res, nullptr);
+    r->task.cost_budget = 0;
+    if (st != GT_OK) {
         out->J = 1, out->steps = 0;  // a diverging simulation is an aborted episode
         if ((size_t)q->index < r->diverged.size()) r->diverged[(size_t)q->index] = 1;
     } else {
         out->J = res.cost, out->steps = res.steps;
         std::memcpy(out->x_final, res.x_final, sizeof(double) * (size_t)r->task.nx);
+        if (res.abort_reason == FWI_REASON_COST_BUDGET) out->budget = r->budget;
     }
     out->has_x_final = 1;
     if (out->steps == r->task.horizon && !(out->J > 0)) out->J = 1e-300;
@@ -215,9 +225,10 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
                      inf.shrink_events);
     double *e = r->evals + (size_t)k * EVAL_FIELDS;
     const bool ran = q->verdict == GT_TUNER_RUN;
-    e[0] = !ran ? EVAL_REJECTED : out->steps < r->task.horizon ? EVAL_ABORTED : EVAL_OK;
+    e[0] = !ran ? EVAL_REJECTED : out->budget > 0 ? EVAL_BUDGET : out->steps < r->task.horizon ? EVAL_ABORTED : EVAL_OK;
     e[1] = ran && !((size_t)q->index < r->diverged.size() && r->diverged[(size_t)q->index]) ? out->J : NAN;
     e[2] = q->unstable_fraction;
+    e[3] = ran ? out->steps : NAN;
     if (eval_is_hard((int)e[0], e[1], r->J_lqr)) r->stat[STAT_HARD] += 1;
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
     r->val[k] = (Jv - r->J_lqr) / r->J_lqr;
@@ -324,6 +335,9 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
         // A run whose MAP LQR aborts must not score failures below the nominal design: the
         // penalty derived from that abort is at least 2·J_LQR (a rig sets [tuner] penalty_floor).
         if (ts.penalty_floor <= 0) ts.penalty_floor = 2 * r.J_lqr;
+        // cost_budget on: every episode after the initial policy carries cost_budget · J_LQR,
+        // the reference η is measured against (gaintuned: its η reference).
+        r.budget = ts.cost_budget > 0 ? ts.cost_budget * r.J_lqr : 0;
         if (o.verbose) print_model(r, post, Knom);
         char e2[GT_TUNER_MESSAGE_CAP + 64];
         gt_calib *data = cal && gt_calib_transitions(cal) > 0 ? cal : nullptr;
@@ -344,10 +358,12 @@ const char HELP_HARD[] =
     "were aborted for any reason (state limit, diverging simulation), stopped by a cost budget, or\n"
     "completed above 3 J_LQR. Rejections (pre-check, infeasible, invalid) never ran: they are no\n"
     "episode and none counts.\n"
-    "--evals FILE.csv: method,run,iter,status,J,J_lqr,p_unstable per evaluation (completion order);\n"
-    "status ok|aborted|budget|rejected; J of an aborted episode is its partial cost up to the abort\n"
-    "(nan when rejected or when the simulation diverged); p_unstable the pre-check's P[unstable]\n"
-    "(nan when not computed).\n";
+    "--evals FILE.csv: method,run,iter,status,J,J_lqr,p_unstable,steps per evaluation (completion\n"
+    "order); status ok|aborted|budget|rejected; J of an aborted or budget-stopped episode is its\n"
+    "partial cost up to the stop (nan when rejected or when the simulation diverged); p_unstable the\n"
+    "pre-check's P[unstable] (nan when not computed); steps the running ticks (nan when rejected).\n"
+    "--set cost_budget=F: every episode after the initial policy stops once its cost passes F J_LQR\n"
+    "(status budget, told to the tuner as censored); 0 (default) = no budget.\n";
 
 // Command line into o (methods and --set still as text). 0, -1 after --help, or the exit code
 // (usage printed).

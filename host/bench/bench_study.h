@@ -20,9 +20,10 @@ constexpr int NSTAT = 19;
 constexpr int STAT_WALL20 = 13, STAT_WALL40 = 14, STAT_WALL_LAST = 15, STAT_SHRINK = 16;
 constexpr int STAT_HARD = 17, STAT_JLQR = 18;
 // Per evaluation (by completion), after the stats: status (EvalStatus), the episode's J (its
-// partial cost when aborted; NaN when rejected or when the simulation diverged) and the
-// pre-check's P[unstable] of the gain (NaN when not computed). NaN status: never told.
-constexpr int EVAL_FIELDS = 3;
+// partial cost when aborted or stopped by the budget; NaN when rejected or when the simulation
+// diverged), the pre-check's P[unstable] of the gain (NaN when not computed) and the running
+// ticks the episode took on the rig (NaN when rejected). NaN status: never told.
+constexpr int EVAL_FIELDS = 4;
 enum EvalStatus { EVAL_OK = 0, EVAL_ABORTED = 1, EVAL_BUDGET = 2, EVAL_REJECTED = 3 };
 // A hard episode costs more than HARD_COST_FACTOR · J_LQR, or was aborted or stopped by a budget.
 constexpr double HARD_COST_FACTOR = 3;
@@ -62,7 +63,7 @@ int write_values(const Opts &o, const std::vector<double> &res, const std::vecto
 // One row per (method, run) into o.stats; 0 or 1.
 int write_stats(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
 // --evals: one row per told evaluation of the completed runs,
-// method,run,iter,status,J,J_lqr,p_unstable; 0 or 1.
+// method,run,iter,status,J,J_lqr,p_unstable,steps; 0 or 1.
 int write_evals(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
 // The median η [25 %, 75 %] table, rollouts / rejections per run, and the hard episodes.
 void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);

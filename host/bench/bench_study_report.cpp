@@ -75,7 +75,7 @@ int write_evals(const Opts &o, const std::vector<double> &res, const std::vector
     const size_t rowlen = row_len(T);
     FILE *f = std::fopen(o.evals, "w");
     if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.evals, std::strerror(errno)); return 1; }
-    std::fprintf(f, "method,run,iter,status,J,J_lqr,p_unstable\n");
+    std::fprintf(f, "method,run,iter,status,J,J_lqr,p_unstable,steps\n");
     for (long mi = 0; mi < nm; ++mi)
         for (long r = 0; r < o.runs; ++r) {
             size_t t = (size_t)(mi * o.runs + r);
@@ -83,8 +83,8 @@ int write_evals(const Opts &o, const std::vector<double> &res, const std::vector
             const double *s = &res[t * rowlen + (size_t)T], *e = s + NSTAT;
             for (long i = 0; i < T; ++i, e += EVAL_FIELDS)
                 if (std::isfinite(e[0]))
-                    std::fprintf(f, "%s,%ld,%ld,%s,%.10g,%.10g,%.4g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1,
-                                 eval_status_name((int)e[0]), e[1], s[STAT_JLQR], e[2]);
+                    std::fprintf(f, "%s,%ld,%ld,%s,%.10g,%.10g,%.4g,%g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1,
+                                 eval_status_name((int)e[0]), e[1], s[STAT_JLQR], e[2], e[3]);
         }
     if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", cmd, o.evals); return 1; }
     return 0;

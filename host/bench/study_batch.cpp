@@ -22,7 +22,7 @@ struct Session {
 // Tells q its outcome at the current clock and hands it to the observer.
 int tell(Session &S, const gt_tuner_query &q, const study_outcome &o) {
     double told;
-    if (gt_tuner_tell(S.tu, &q, o.J, o.steps, S.horizon, o.has_x_final ? o.x_final : nullptr, &told) != GT_OK) {
+    if (study_tell(S.tu, &q, &o, S.horizon, &told) != GT_OK) {
         std::snprintf(S.err, S.cap, "%s", gt_tuner_message(S.tu));
         return -1;
     }

@@ -27,6 +27,12 @@ extern "C" int study_identify_log_calib(const char *path, int nx, int reconstruc
     return rig_log_calib_fill(path, &lo, id, cal, calibratable, err, cap);
 }
 
+extern "C" gt_status study_tell(gt_tuner *t, const gt_tuner_query *q, const study_outcome *o,
+                                int horizon, double *told) {
+    if (o->budget > 0) return gt_tuner_tell_censored(t, q, o->budget, told);
+    return gt_tuner_tell(t, q, o->J, o->steps, horizon, o->has_x_final ? o->x_final : nullptr, told);
+}
+
 extern "C" int study_tune(const gt_tuner_settings *s, const gt_sysid_post *post, const double *Q,
                           const double *R, int iters, int horizon, study_episode_fn episode,
                           study_observe_fn observe, void *user, char *err, size_t cap) {
@@ -60,8 +66,7 @@ extern "C" int study_tune_calibrated(const gt_tuner_settings *s, const gt_sysid_
             break;
         }
         double told;
-        if (gt_tuner_tell(tu, &q, o.J, o.steps, horizon, o.has_x_final ? o.x_final : nullptr,
-                          &told) != GT_OK) {
+        if (study_tell(tu, &q, &o, horizon, &told) != GT_OK) {
             std::snprintf(err, cap, "%s", gt_tuner_message(tu));
             rc = -1;
             break;

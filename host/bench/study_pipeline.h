@@ -21,13 +21,20 @@ extern "C" {
 #endif
 
 /* What an episode gave: cost J after `steps` of the horizon (steps < horizon = aborted) and,
- * when has_x_final, the state at its end (gt_tuner_tell's abort rule uses it). */
+ * when has_x_final, the state at its end (gt_tuner_tell's abort rule uses it). budget > 0: the
+ * rig stopped the episode on that cost budget (J > budget), told censored
+ * (gt_tuner_tell_censored); 0 otherwise. */
 typedef struct study_outcome {
     double J;
     int steps;
     int has_x_final;
     double x_final[GT_MAX_NX];
+    double budget;
 } study_outcome;
+
+/* Tells the tuner o for q: gt_tuner_tell, or gt_tuner_tell_censored when o->budget > 0. */
+gt_status study_tell(gt_tuner *t, const gt_tuner_query *q, const study_outcome *o, int horizon,
+                     double *told);
 
 /* Runs the episode of q (verdict GT_TUNER_RUN); 0, or nonzero to stop the run. */
 typedef int (*study_episode_fn)(void *user, const gt_tuner_query *q, study_outcome *out);
