@@ -225,6 +225,85 @@ static void test_without_lqr_cost_the_sysid_gain_is_measured_once_as_etas_refere
     assert_int_equal(system(cmd), 0);
 }
 
+/* [tuner] cost_budget = 1: every evaluation after the initial policy carries a cost budget of
+ * once eta's reference (here the initial policy's J); the rig stops a dearer episode with
+ * COST_BUDGET, returns to the next homing as after any abort, the journal has it as an abort
+ * with that reason, and the tuner is told its censored cost (at least the budget, never the
+ * partial J). A crash right after that journal record resumes to the same told costs. */
+static double budget_seen[RIG_MAX_SEQS];
+static int n_budget_seen;
+static void note_budget(rig *r, const gtmsg_gains_t *g) {
+    (void)r;
+    if (n_budget_seen < RIG_MAX_SEQS) budget_seen[n_budget_seen++] = g->cost_budget;
+}
+
+static void test_a_cost_budget_stops_dear_episodes_and_they_are_told_censored(void **s) {
+    (void)s;
+    write_config2("evaluations = 8\nseed = 3\nbeta = 0.5\ncost_budget = 1", NULL);
+    static rig r;
+    n_budget_seen = 0;
+    rig_start(&r);
+    r.on_gains = note_budget; /* before any gains: the session identifies its model first */
+    char err[DAEMON_ERR_MAX] = "", out_path[300];
+    snprintf(out_path, sizeof out_path, "%s/out.txt", dir);
+    run_out = fopen(out_path, "w");
+    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
+    fclose(run_out);
+    run_out = NULL;
+    rig_stop(&r);
+    if (res != DAEMON_DONE) fail_msg("result %d: %s", res, err);
+    check_journal_sane(8);
+    const double J1 = jr.evals[0].J;
+    assert_int_equal(jr.evals[0].status, JOURNAL_OK);
+    /* the initial policy (the reference) has no budget, every later gains message has J1 */
+    int sent = 0, stopped = -1;
+    for (int i = 0; i < 8; ++i) {
+        const journal_eval *e = &jr.evals[i];
+        if (!e->seq) continue;
+        assert_true(sent < n_budget_seen);
+        assert_true(budget_seen[sent] == (i == 0 ? 0.0 : J1));
+        sent++;
+        if (e->status == JOURNAL_ABORTED) {
+            assert_string_equal(e->reason, "cost-budget-passed");
+            assert_true(e->J > J1 && e->steps > 0 && e->steps < HORIZON);
+            assert_true(isfinite(e->cost) && e->cost >= J1);
+            if (stopped < 0) stopped = i;
+        }
+    }
+    assert_int_equal(sent, n_budget_seen);
+    if (stopped < 0) fail_msg("no evaluation passed its budget (J1 = %g)", J1);
+    /* the rig took every later gains message: it went back to homing after the stop */
+    assert_int_equal(fwi_ctrl_get_stats(&r.ctrl)->n_accepted, sent);
+    assert_true(fwi_ctrl_get_stats(&r.ctrl)->n_aborted >= 1);
+    int n_stopped = 0, ran_after = 0;
+    for (int i = 0; i < 8; ++i) {
+        n_stopped += jr.evals[i].status == JOURNAL_ABORTED;
+        ran_after += i > stopped && jr.evals[i].seq && jr.evals[i].steps > 0;
+    }
+    printf("# J1 %g: %d of %d sent evaluations stopped on the budget, the first at evaluation %d\n",
+           J1, n_stopped, sent, stopped + 1);
+    assert_true(ran_after >= 1); /* a later gain homed and ran after the stop */
+    assert_true(count_lines(out_path, "eval ") == 8);
+    char want[64];
+    snprintf(want, sizeof want, "eval %d/8 seq=", stopped + 1);
+    assert_int_equal(count_lines(out_path, want), 1);
+    static journal ref;
+    ref = jr;
+    /* crash right after the stopped evaluation's E record: the resume tells it from the journal */
+    unlink(journal_path);
+    static rig r2;
+    rig_start(&r2);
+    assert_int_equal(run(DAEMON_CRASH_AFTER_JOURNAL, (int)stopped + 1, err), DAEMON_STOPPED);
+    res = run(DAEMON_CRASH_NONE, 0, err);
+    rig_stop(&r2);
+    if (res != DAEMON_DONE) fail_msg("resume: %s", err);
+    check_journal_sane(8);
+    for (int i = 0; i < 8; ++i) {
+        assert_true(jr.evals[i].cost == ref.evals[i].cost);
+        assert_int_equal(jr.evals[i].status, ref.evals[i].status);
+    }
+}
+
 static void test_rig_silent_stops_with_a_clear_reason(void **s) {
     (void)s;
     char err[DAEMON_ERR_MAX] = "";
@@ -469,6 +548,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_a_refused_tell_after_journaling_loses_nothing, setup, teardown),
         cmocka_unit_test_setup_teardown(test_aborted_episodes_tell_steps_and_final_state_and_have_no_best, setup, teardown),
         cmocka_unit_test_setup_teardown(test_without_lqr_cost_the_sysid_gain_is_measured_once_as_etas_reference, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_a_cost_budget_stops_dear_episodes_and_they_are_told_censored, setup, teardown),
         cmocka_unit_test_setup_teardown(test_rig_silent_stops_with_a_clear_reason, setup, teardown),
         cmocka_unit_test_setup_teardown(test_lost_reports_resend_the_same_sequence_then_stop, setup, teardown),
         cmocka_unit_test_setup_teardown(test_lost_acks_resend_the_same_sequence_then_stop, setup, teardown),

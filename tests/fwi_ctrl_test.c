@@ -531,7 +531,7 @@ static void test_cost_budget_stops_the_episode_the_tick_after_the_cost_passes_it
     assert_int_equal(fwi_ctrl_get_stats(&c)->n_aborted, 1);
     gtmsg_rig_status_t rs; fwi_ctrl_fill_status(&c, t, &rs);
     assert_int_equal(rs.last_reason, FWI_REASON_COST_BUDGET);
-    assert_string_equal(fwi_reason_str(FWI_REASON_COST_BUDGET), "running cost passed the cost budget");
+    assert_string_equal(fwi_reason_str(FWI_REASON_COST_BUDGET), "cost budget passed");
     /* the rig takes the next gains and homes as after any abort */
     rig_gains(&g, 2, 1.0, 0.0, 2);
     assert_int_equal(rig_deliver(&c, FWI_MSG_GAINS, &g, t), 0);

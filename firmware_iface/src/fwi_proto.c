@@ -81,7 +81,7 @@ const char *fwi_reason_str(int reason)
     case FWI_REASON_AMP_FAULT: return "amplifier fault";
     case FWI_REASON_STALL_DETECTED: return "stall detected";
     case FWI_REASON_STALL_ERROR: return "stall error";
-    case FWI_REASON_COST_BUDGET: return "running cost passed the cost budget";
+    case FWI_REASON_COST_BUDGET: return "cost budget passed";
     default: return "unknown reason";
     }
 }

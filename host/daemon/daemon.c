@@ -161,6 +161,7 @@ static int run_episode(sess *s, uint32_t eval, const double *z, const double *K,
     int r;
     for (int new_seqs = 0;; ++new_seqs) {
         if ((r = new_sequence(s, eval, z)) != EP_DONE) return r;
+        p->cost_budget = eval_cost_budget(s, eval);
         if (peer_send_gains(p, eval, s->c->nx, s->c->nu, K, s->c->x0, s->c->horizon) < 0)
             return ep_of(s, PEER_LINK);
         if (crash_here(s, DAEMON_CRASH_AFTER_SEND, eval)) return EP_CRASH;

@@ -32,14 +32,26 @@ void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journa
     }
 }
 
+double eval_cost_budget(const sess *s, uint32_t eval) {
+    if (!(s->c->tuner.cost_budget > 0) || eval < 2) return 0;
+    int b;
+    double best, ref, eta;
+    report_best(s, &b, &best, &ref, &eta);
+    const double budget = s->c->tuner.cost_budget * ref;
+    return budget > 0 && isfinite(budget) ? budget : 0;
+}
+
 /* The tuner hears what the rig reported: a completed episode its J over the whole horizon, an
  * aborted one its J, the steps it ran and its final state (the tuner's abort rule decides the
- * cost). An outcome with no usable report — refused by the rig, a completed report whose cost
- * is not positive and finite, a journal from before steps were recorded — is an abort after 0
- * steps. Rejected verdicts ignore all of it. */
+ * cost), one the rig stopped on its cost budget that its cost is at least that budget (a
+ * censored tell). An outcome with no usable report — refused by the rig, a completed report
+ * whose cost is not positive and finite, a journal from before steps were recorded — is an
+ * abort after 0 steps. Rejected verdicts ignore all of it. */
 gt_status eval_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, double *cost) {
     const int H = s->c->horizon;
     if (e->status == JOURNAL_OK) return gt_tuner_tell(s->tu, q, e->J, H, H, NULL, cost);
+    const double budget = eval_cost_budget(s, e->eval);
+    if (peer_outcome_is_budget(e) && budget > 0) return gt_tuner_tell_censored(s->tu, q, budget, cost);
     if (e->status == JOURNAL_ABORTED && e->steps >= 0 && e->steps < H && isfinite(e->J))
         return gt_tuner_tell(s->tu, q, e->J, e->steps, H, e->x_final, cost);
     return gt_tuner_tell(s->tu, q, 0.0, 0, H, NULL, cost);

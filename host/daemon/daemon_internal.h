@@ -112,8 +112,13 @@ int excite_journal(sess *s);
 /* The journal record of query q as evaluation eval, before its outcome is known (the verdict's
  * status and reason when the tuner rejected it). */
 void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journal_eval *e);
+/* The cost_budget of evaluation eval's gains: [tuner] cost_budget × eta's reference cost
+ * (report_best) for evaluations after the initial policy once the reference is known; 0 (no
+ * budget) otherwise, for the nominal gain's episode (eval 0) and the initial policy (eval 1). */
+double eval_cost_budget(const sess *s, uint32_t eval);
 /* Tells the tuner a journaled outcome, the same call live and on resume: J, the steps the rig
- * ran and its final state as journaled; *cost = the told cost. */
+ * ran and its final state as journaled, or the censored cost of a budget stop
+ * (gt_tuner_tell_censored with eval_cost_budget); *cost = the told cost. */
 gt_status eval_tell(sess *s, const gt_tuner_query *q, const journal_eval *e, double *cost);
 /* Journals the tuner's box events with their kind (resuming: skips the first *skip already
  * journaled). 0 or -1. */

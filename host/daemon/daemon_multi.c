@@ -134,6 +134,7 @@ static int start(sess *s, mrig *r, const gt_tuner_query *q) {
     r->q = *q;
     record_of(s, q, r->p.id, &r->e);
     peer_begin_seq(&r->p, seq);
+    r->p.cost_budget = eval_cost_budget(s, (uint32_t)q->index + 1);
     peer_prepare_gains(&r->p, (int64_t)q->index + 1, s->c->nx, s->c->nu, q->K, s->c->x0,
                        s->c->horizon);
     r->sends = 0;

@@ -115,6 +115,7 @@ void peer_prepare_gains(rig_peer *p, int64_t episode_id, int nx, int nu, const d
         for (int k = 0; k < nx; ++k) g->K[i][k] = K[i * nx + k];
     for (int k = 0; k < nx; ++k) g->x0[k] = x0[k];
     g->horizon = horizon;
+    g->cost_budget = p->cost_budget;
     g->auth = 0;
     p->req_type = FWI_MSG_GAINS;
 }
@@ -406,6 +407,12 @@ void peer_outcome_of_report(const gtmsg_report_t *rep, journal_eval *e) {
         peer_clean_reason(e->reason, sizeof e->reason, rep->abort_reason == FWI_REASON_NONE
                           ? "cost-not-positive-finite" : fwi_reason_str(rep->abort_reason));
     }
+}
+
+int peer_outcome_is_budget(const journal_eval *e) {
+    char w[JOURNAL_REASON_MAX];
+    peer_clean_reason(w, sizeof w, fwi_reason_str(FWI_REASON_COST_BUDGET));
+    return e->status == JOURNAL_ABORTED && !strcmp(e->reason, w);
 }
 
 void peer_outcome_of_refusal(const gtmsg_ack_t *a, uint32_t seq, journal_eval *e) {

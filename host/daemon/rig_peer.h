@@ -75,6 +75,7 @@ typedef struct rig_peer {
     gtmsg_ack_t done_ack;
     gtmsg_report_t done_report;
     long ignored_acks, ignored_reports;
+    double cost_budget;         /* the next gains' cost_budget (0 = none; the session sets it) */
     int req_type;               /* the request in flight (gains or excite), for re-sends */
     union { gtmsg_gains_t gains; gtmsg_excite_t excite; } req;
     link_msg msg;               /* peer_wait's receive buffer */
@@ -113,8 +114,8 @@ int peer_tick(rig_peer *p, int64_t now);
 /* Sends request m (FWI_MSG_GAINS or FWI_MSG_EXCITE, its seq set) and keeps it for the re-sends
  * of peer_await_ack / peer_await_report. 0 (sent or held) or -1. */
 int peer_request(rig_peer *p, int type, const void *m);
-/* The gains of episode `episode_id` with sequence p->seq — K (nu x nx row-major), x0, horizon —
- * as the request, not sent yet. */
+/* The gains of episode `episode_id` with sequence p->seq — K (nu x nx row-major), x0, horizon,
+ * and p->cost_budget as its cost_budget — as the request, not sent yet. */
 void peer_prepare_gains(rig_peer *p, int64_t episode_id, int nx, int nu, const double *K,
                         const double *x0, int horizon);
 /* Sends the request (again: the same sequence). 0 (sent or held) or -1. */
@@ -177,6 +178,9 @@ void peer_homing_stop_error(char *dst, size_t cap, uint32_t rig, const gtmsg_rep
 /* The journal's view of a report: completed (no abort reason, J > 0 and finite) or aborted
  * with its reason; steps and the final state as the rig reported them. */
 void peer_outcome_of_report(const gtmsg_report_t *rep, journal_eval *e);
+/* 1 when a journaled outcome is an episode the rig stopped on its cost budget (aborted, reason
+ * COST_BUDGET's word "cost-budget-passed"). */
+int peer_outcome_is_budget(const journal_eval *e);
 /* The journal's view of a refusal of the gains. */
 void peer_outcome_of_refusal(const gtmsg_ack_t *a, uint32_t seq, journal_eval *e);
 
