@@ -106,6 +106,7 @@ const char *abort_token(int reason) {
     case FWI_REASON_WATCHDOG: return "watchdog";
     case FWI_REASON_HOMING_TIMEOUT: return "homing_timeout";
     case FWI_REASON_HOMING_FAILED: return "homing_failed";
+    case FWI_REASON_COST_BUDGET: return "cost_budget";
     default: return "other";
     }
 }
