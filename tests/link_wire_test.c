@@ -206,7 +206,7 @@ static void test_can_socketpair_carries_every_type_with_isotp(void **st) {
     link_close(r);
 }
 
-/* A 4x12 gain (the largest rig message, 553 + 5 bytes) is 1 FF + 79 CFs of 16-byte records on
+/* A 4x12 gain (the largest rig message, 561 + 5 bytes) is 1 FF + 80 CFs of 16-byte records on
  * id 0x300 + rig, after one FC CTS back on 0x380 + rig; the bytes are the link packet. */
 typedef struct send_ctx { link_t *l; const sample *s; gt_status st; } send_ctx;
 
@@ -225,7 +225,7 @@ static int read_frame(int fd, struct can_frame *f) {
     return -1;
 }
 
-static void test_can_gains_are_80_frames_on_the_rigs_ids(void **st) {
+static void test_can_gains_are_81_frames_on_the_rigs_ids(void **st) {
     (void)st;
     int sv[2];
     assert_int_equal(socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv), 0);
@@ -236,10 +236,10 @@ static void test_can_gains_are_80_frames_on_the_rigs_ids(void **st) {
     assert_non_null(h);
     static sample g;
     make_sample(FWI_MSG_GAINS, 0, &g);
-    assert_int_equal(g.len, 553);
+    assert_int_equal(g.len, 561);
     static uint8_t pkt[FWI_PACKET_MAX], got[FWI_PACKET_MAX];
     int np = fwi_packet_build(FWI_MSG_GAINS, g.buf, g.len, pkt, sizeof pkt);
-    assert_int_equal(np, 558);
+    assert_int_equal(np, 566);
     send_ctx c = {h, &g, GT_E_STATE};
     pthread_t t;
     assert_int_equal(pthread_create(&t, NULL, send_thread, &c), 0);
@@ -248,7 +248,7 @@ static void test_can_gains_are_80_frames_on_the_rigs_ids(void **st) {
     assert_int_equal(f.can_id, 0x309);
     assert_int_equal(f.can_dlc, 8);
     assert_int_equal(f.data[0] >> 4, 1);                        /* first frame */
-    assert_int_equal(((f.data[0] & 0xF) << 8) | f.data[1], 558);
+    assert_int_equal(((f.data[0] & 0xF) << 8) | f.data[1], 566);
     memcpy(got, f.data + 2, 6);
     size_t have = 6;
     struct can_frame fc;
@@ -259,22 +259,22 @@ static void test_can_gains_are_80_frames_on_the_rigs_ids(void **st) {
     memset(fc.data + 3, 0xCC, 5);
     assert_int_equal(send(sv[1], &fc, sizeof fc, 0), (ssize_t)sizeof fc);
     int n_cf = 0;
-    while (have < 558) {
+    while (have < 566) {
         assert_int_equal(read_frame(sv[1], &f), 0);
         assert_int_equal(f.can_id, 0x309);
         assert_int_equal(f.data[0], 0x20 | ((n_cf + 1) & 0xF));  /* sequence 1..15, 0, 1... */
-        size_t k = 558 - have < 7 ? 558 - have : 7;
+        size_t k = 566 - have < 7 ? 566 - have : 7;
         memcpy(got + have, f.data + 1, k);
         have += k;
         n_cf++;
     }
     pthread_join(t, NULL);
     assert_int_equal(c.st, GT_OK);
-    assert_int_equal(n_cf, 79);
-    assert_memory_equal(got, pkt, 558);
+    assert_int_equal(n_cf, 80);
+    assert_memory_equal(got, pkt, 566);
     link_stats s;
     link_get_stats(h, &s);
-    assert_int_equal(s.tx_bytes, 80 * 16);
+    assert_int_equal(s.tx_bytes, 81 * 16);
     assert_int_equal(s.tx_msgs, 1);
     link_close(h);
     close(sv[1]);
@@ -574,7 +574,7 @@ int main(void) {
         cmocka_unit_test(test_pty_device_survives_a_host_reconnect),
         cmocka_unit_test(test_can_probes_af_can_and_names_the_missing_family),
         cmocka_unit_test(test_can_socketpair_carries_every_type_with_isotp),
-        cmocka_unit_test(test_can_gains_are_80_frames_on_the_rigs_ids),
+        cmocka_unit_test(test_can_gains_are_81_frames_on_the_rigs_ids),
         cmocka_unit_test(test_can_lost_frame_drops_only_that_message),
         cmocka_unit_test(test_can_short_records_and_foreign_ids_are_not_delivered),
         cmocka_unit_test(test_can_peer_gone_is_a_clear_error),

@@ -56,7 +56,7 @@ if [ "$(field "$r" corrupt)" = 0 ] && [ "${cor:-0}" -gt 10 ] && [ "$(field "$r" 
   ok "serial bytes level: $cor frames corrupted by the relay, none delivered ($(field "$r" unique) unique of 300, $(field "$r" duplicates) duplicates of $dup)"
 else bad "serial bytes level: no corrupted gains delivered" "$(tail -1 "$r")" "$(cat "$rl")"; fi
 
-# 3. CAN frame level (ISO-TP, 80 frames per gains): corrupted frames never make a message.
+# 3. CAN frame level (ISO-TP, 81 frames per gains): corrupted frames never make a message.
 run_case can "can+unix://$T/h.sock?listen" "can+unix://$T/r.sock?listen" "can+unix://$T/h.sock" \
   "can+unix://$T/r.sock" gains 60 2 2500 --corrupt 0.005 --drop 0.001 --dup 0.002 --delay-ms 1 --seed 5
 r=$T/can.rx; rl=$T/can.relay

@@ -26,7 +26,7 @@ cat_ --url "can://$IF?rig=3" --role rig --recv --count 10 --idle-ms 4000 >"$T/rx
 rp=$!; sleep 0.3
 cat_ --url "can://$IF?rig=3" --role host --send gains --count 10 --interval-ms 2 >/dev/null 2>&1
 wait "$rp"
-if grep -q 'received=10 valid=10 corrupt=0 duplicates=0 unique=10' "$T/rx"; then ok "vcan: 10 gains host -> rig (ISO-TP, 80 frames each)"
+if grep -q 'received=10 valid=10 corrupt=0 duplicates=0 unique=10' "$T/rx"; then ok "vcan: 10 gains host -> rig (ISO-TP, 81 frames each)"
 else bad "vcan gains" "$(cat "$T/rx")"; fi
 
 cat_ --url "can://$IF?rig=3" --role host --recv --count 10 --idle-ms 4000 >"$T/rx2" 2>&1 &

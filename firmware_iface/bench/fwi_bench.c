@@ -111,7 +111,7 @@ static void bench_isotp_and_hmac(void)
         }
     }
     double dt = now_s() - t0;
-    printf("ISO-TP segment+reassemble of gains (%d B packet, 80 frames): %.2f us/message (%d)\n", pn,
+    printf("ISO-TP segment+reassemble of gains (%d B packet, 81 frames): %.2f us/message (%d)\n", pn,
            1e6 * dt / N, N);
     t0 = now_s();
     int ok = 0;
