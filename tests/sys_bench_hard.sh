@@ -60,21 +60,21 @@ want=$(awk -F, 'NR > 1 { s += $NF; a += $NF >= 1; if ($NF > m) m = $NF } END { p
 got=$(awk '/^hard episodes/ { f = 1; next } f && $1 == "qr" { print $2, $3, $4 }' "$T/q.txt")
 [ -n "$got" ] && [ "$got" = "$want" ] && ok "summary: mean, runs >= 1 and max hard per run ($got)" \
   || bad "summary's hard table differs from the stats" "got '$got' want '$want'"
-# --set cost_budget=F: 0 is the default (byte-identical values); F = 3 stops dear episodes after
-# the initial policy with status budget, each above 3 J_lqr and short of the horizon (200 ticks).
+# --set cost_budget=F: 3 is the default (byte-identical values); F = 2 stops dear episodes after
+# the initial policy with status budget, each above 2 J_lqr and short of the horizon (200 ticks).
 args=(bench disk --runs 10 --iters 15 --seed 5 --methods k-pca-dda -j 1 --quiet)
 "$BIN/gaintune" "${args[@]}" --out "$T/b.plain.csv" 2>/dev/null
-"$BIN/gaintune" "${args[@]}" --set cost_budget=0 --out "$T/b.zero.csv" 2>/dev/null
-cmp -s "$T/b.plain.csv" "$T/b.zero.csv" && ok "cost_budget=0 is the default: the values CSV is byte-identical" \
-  || bad "cost_budget=0 changes the study"
-"$BIN/gaintune" "${args[@]}" --set cost_budget=3 --out "$T/b.csv" --evals "$T/b.evals.csv" --stats "$T/b.stats.csv" 2>/dev/null
+"$BIN/gaintune" "${args[@]}" --set cost_budget=3 --out "$T/b.three.csv" 2>/dev/null
+cmp -s "$T/b.plain.csv" "$T/b.three.csv" && ok "cost_budget=3 is the default: the values CSV is byte-identical" \
+  || bad "cost_budget=3 is not the default"
+"$BIN/gaintune" "${args[@]}" --set cost_budget=2 --out "$T/b.csv" --evals "$T/b.evals.csv" --stats "$T/b.stats.csv" 2>/dev/null
 nb=$(awk -F, '$4 == "budget"' "$T/b.evals.csv" | wc -l)
-awk -F, 'NR > 1 && $4 == "budget" { if (!($5 > 3 * $6) || !($9 < 200) || $3 == 1) bad = 1 } END { exit bad }' "$T/b.evals.csv" \
-  && [ "$nb" -gt 0 ] && ok "cost_budget=3: $nb episodes stopped (status budget), each above 3 J_lqr, short of the horizon, never the initial policy" \
-  || bad "cost_budget=3: budget rows wrong or none ($nb)" "$(grep budget "$T/b.evals.csv" | head -3)"
+awk -F, 'NR > 1 && $4 == "budget" { if (!($5 > 2 * $6) || !($9 < 200) || $3 == 1) bad = 1 } END { exit bad }' "$T/b.evals.csv" \
+  && [ "$nb" -gt 0 ] && ok "cost_budget=2: $nb episodes stopped (status budget), each above 2 J_lqr, short of the horizon, never the initial policy" \
+  || bad "cost_budget=2: budget rows wrong or none ($nb)" "$(grep budget "$T/b.evals.csv" | head -3)"
 awk -F, 'NR == FNR { if (FNR > 1 && ($4 == "aborted" || $4 == "budget" || ($4 == "ok" && $5 > 3 * $6))) h++; next }
          FNR > 1 { s += $NF } END { exit h != s }' "$T/b.evals.csv" "$T/b.stats.csv" \
-  && ok "cost_budget=3: budget stops count as hard episodes in the stats" || bad "cost_budget=3: hard count disagrees"
+  && ok "cost_budget=2: budget stops count as hard episodes in the stats" || bad "cost_budget=2: hard count disagrees"
 "$BIN/gaintune" bench disk --help >"$T/help" 2>&1; rc=$?
 [ $rc -eq 0 ] && grep -q "none counts" "$T/help" && grep -q -- "--evals" "$T/help" \
   && ok "--help says which rejections count as episodes" || bad "--help lacks the hard-episode definition"

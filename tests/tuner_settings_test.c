@@ -37,7 +37,7 @@ static const setting_case CASES[] = {
     {"penalty", "-3", "12", NULL},
     {"abort_cost", "until-completed", "extrapolate", NULL},
     {"penalty_floor", "-1", "12.5", NULL},
-    {"cost_budget", "inf", "3", NULL},
+    {"cost_budget", "inf", "0", NULL},
     {"posterior_scale", "-1", "2.5", NULL},
     {"calib_folds", "1", "4", NULL},
     {"calib_horizon", "0", "8", NULL},
@@ -174,7 +174,7 @@ static void test_defaults_are_valid_and_the_adaptation_is_gt_bos(void **state) {
                 a.gp_ls_sqrt_dim == 1 && a.refit_full_every == 10);
     assert_true(s.beta == GT_TUNER_DEFAULT_BETA && s.posterior_scale == 0 && s.precheck == 1 &&
                 s.abort_cost == GT_TUNER_ABORT_PENALTY && s.shrink_penalty == 1 &&
-                s.risk_max == GT_TUNER_DEFAULT_RISK_MAX && s.seed == 1 && s.cost_budget == 0);
+                s.risk_max == GT_TUNER_DEFAULT_RISK_MAX && s.seed == 1 && s.cost_budget == GT_TUNER_DEFAULT_COST_BUDGET);
 }
 
 static void test_validate_names_the_field_set_behind_its_back(void **state) {

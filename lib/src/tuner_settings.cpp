@@ -232,6 +232,7 @@ void gt_tuner_settings_default(gt_tuner_settings *s) {
     gt_calib_settings_default(&s->calib);
     s->shrink_penalty = 1;
     s->risk_max = GT_TUNER_DEFAULT_RISK_MAX;
+    s->cost_budget = GT_TUNER_DEFAULT_COST_BUDGET;
     gt_bo_adapt_default(&s->adapt);
     s->seed = 1;
 }

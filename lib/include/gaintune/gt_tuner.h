@@ -88,6 +88,7 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_PRECHECK_THRESHOLD 0.5
 #define GT_TUNER_DEFAULT_PRECHECK_SAMPLES 100
 #define GT_TUNER_DEFAULT_PRECHECK_HARD 1
+#define GT_TUNER_DEFAULT_COST_BUDGET 3.0     /* = GT_TUNER_HARD_COST_FACTOR: a stop is a hard episode */
 #define GT_TUNER_DEFAULT_RISK_MAX 0.1         /* initial box cut while a face centre's P[ρ ≥ 1] > 10 % */
 #define GT_TUNER_MAX_PRECHECK_SAMPLES GT_MAX_K_SAMPLES
 /* A hard episode: aborted, or completed above this multiple of the reference (nominal) cost;
@@ -127,7 +128,7 @@ typedef struct gt_tuner_settings {
     double penalty_floor;        /* ≥ 0: lower bound of the penalty derived from an aborted
                                     initial episode (e.g. a multiple of the nominal design's
                                     cost), so a failure never looks cheaper than a good gain */
-    double cost_budget;          /* ≥ 0, 0 = off (default): the caller sends every episode after
+    double cost_budget;          /* ≥ 0 (default 3), 0 = off: the caller sends every episode after
                                     its reference a cost budget of cost_budget × its reference
                                     cost (the cost η is measured against: the nominal design's,
                                     or the initial policy's J when it has none); the rig stops
