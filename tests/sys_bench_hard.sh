@@ -9,9 +9,10 @@ BIN=${BUILD:-build}/bin
 T=$(mktemp -d /tmp/gaintune-sys-hard-XXXXXX)
 trap 'rm -rf "$T"' EXIT
 
-# cartpole: aborts and completed episodes above 3 J_lqr; disk: vanilla's pre-check rejections.
+# cartpole: aborts and completed episodes above 3 J_lqr (no cost budget, which would stop
+# those); disk: vanilla's pre-check rejections.
 for p in cartpole disk; do
-  args=(bench $p --runs 3 --iters 15 --seed 5 -j 1 --quiet)
+  args=(bench $p --runs 3 --iters 15 --seed 5 -j 1 --quiet --set cost_budget=0)
   "$BIN/gaintune" "${args[@]}" --out "$T/$p.plain.csv" 2>"$T/err" \
     && "$BIN/gaintune" "${args[@]}" --out "$T/$p.csv" --stats "$T/$p.stats.csv" --evals "$T/$p.evals.csv" 2>>"$T/err" \
     && ok "$p: the study runs with and without --stats/--evals" || bad "$p: the study fails" "$(head -c 300 "$T/err")"
