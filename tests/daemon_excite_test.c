@@ -205,10 +205,10 @@ static void check_recording(int n, int ticks, const rig *r) {
     assert_true(jr.nominal.seq > jr.sysid.seq_last && jr.nominal.seq < jr.evals[0].seq);
     assert_true(jr.nominal.K[0] == 60 && jr.nominal.K[1] == 10);
     /* the rig ran each experiment once: accepted = experiments + the nominal gain + gains
-     * episodes */
+     * episodes + confirmation episodes */
     int sent = 0;
     for (int i = 0; i < jr.n_evals; ++i) sent += jr.evals[i].seq != 0;
-    assert_int_equal(fwi_ctrl_get_stats(&r->ctrl)->n_accepted, n + 1 + sent);
+    assert_int_equal(fwi_ctrl_get_stats(&r->ctrl)->n_accepted, n + 1 + sent + jr.n_confirm);
 }
 
 /* ---- tests --------------------------------------------------------------------------------- */

@@ -141,4 +141,61 @@ static void check_journal_sane(int n) {
     }
 }
 
+/* Hard episodes of journal j counted from its records, the reference ref: every episode that ran
+ * (E, N and V records but the rejected ones) that aborted or completed above 3 ref. */
+static int hard_of(const journal *j, double ref) {
+    int n = 0;
+    for (int i = 0; i < j->n_evals; ++i)
+        n += j->evals[i].status == JOURNAL_ABORTED || (j->evals[i].status == JOURNAL_OK && j->evals[i].J > 3 * ref);
+    if (j->nominal.present)
+        n += j->nominal.status == JOURNAL_ABORTED || (j->nominal.status == JOURNAL_OK && j->nominal.J > 3 * ref);
+    for (int i = 0; i < j->n_confirm; ++i)
+        n += j->confirm[i].status == JOURNAL_ABORTED || (j->confirm[i].status == JOURNAL_OK && j->confirm[i].J > 3 * ref);
+    return n;
+}
+
+/* The candidates of journal j's V records, in order of their first V record. */
+typedef struct vgroup { uint32_t eval; int n, out; double sum, ss, mean; } vgroup;
+static int vgroups(const journal *j, vgroup *g, int cap) {
+    int n = 0;
+    for (int i = 0; i < j->n_confirm; ++i) {
+        const journal_confirm *v = &j->confirm[i];
+        int k = 0;
+        while (k < n && g[k].eval != v->eval) ++k;
+        if (k == n) { assert_true(n < cap); memset(&g[n], 0, sizeof g[n]); g[n++].eval = v->eval; }
+        if (v->status != JOURNAL_OK) g[k].out = 1;
+        else { g[k].n++; g[k].sum += v->J; }
+    }
+    for (int k = 0; k < n; ++k) {
+        g[k].mean = g[k].out ? INFINITY : g[k].sum / g[k].n;
+        for (int i = 0; i < j->n_confirm; ++i)
+            if (j->confirm[i].eval == g[k].eval && j->confirm[i].status == JOURNAL_OK)
+                g[k].ss += (j->confirm[i].J - g[k].mean) * (j->confirm[i].J - g[k].mean);
+    }
+    return n;
+}
+
+/* The summary line a confirmed session prints, recomputed from journal j's V records: the
+ * candidate of least mean, the nominal candidate (evaluation nominal_eval, 0 = the [sysid]
+ * gain), the pooled sd, eta against the nominal mean, and hard_of(j, ref). Also *best_eval. */
+static void confirmed_line(const journal *j, uint32_t nominal_eval, double ref, char *out,
+                           size_t cap, uint32_t *best_eval) {
+    vgroup g[16];
+    int n = vgroups(j, g, 16), b = -1, dof = 0;
+    double ss = 0, nominal = NAN;
+    for (int k = 0; k < n; ++k) {
+        if (g[k].eval == nominal_eval) nominal = g[k].mean;
+        if (g[k].out) continue;
+        if (b < 0 || g[k].mean < g[b].mean) b = k;
+        if (g[k].n > 1) { ss += g[k].ss; dof += g[k].n - 1; }
+    }
+    assert_true(b >= 0);
+    *best_eval = g[b].eval;
+    double eta = isfinite(nominal) ? g[b].mean / nominal - 1 : (g[b].mean - ref) / ref;
+    snprintf(out, cap, "best_cost=%.6g best_episodes=%d best_sd=%.6g nominal_cost=%.6g noise=%.6g "
+             "eta=%.4f evaluations=%d hard=%d", g[b].mean, g[b].n,
+             g[b].n > 1 ? sqrt(g[b].ss / (g[b].n - 1)) : NAN, nominal, dof ? sqrt(ss / dof) : NAN,
+             eta, j->n_evals, hard_of(j, ref));
+}
+
 #endif

@@ -20,10 +20,19 @@ static void test_session_completes_and_starts_from_the_map_lqr(void **s) {
     check_journal_sane(8);
     assert_int_equal(jr.ended, 1);
     assert_int_equal(jr.evals[0].status, JOURNAL_OK);
-    /* the rig ran what the journal says: one gains message per sent evaluation */
+    /* the rig ran what the journal says: one gains message per sent evaluation and per
+     * confirmation episode (the default: the MAP LQR and the 2 cheapest others, 3 each) */
     int sent = 0;
     for (int i = 0; i < 8; ++i) sent += jr.evals[i].seq != 0;
-    assert_int_equal(r.n_gains_msgs, sent);
+    assert_int_equal(jr.n_confirm, 3 * 3);
+    assert_int_equal(r.n_gains_msgs, sent + jr.n_confirm);
+    /* the rig is noise-free: a confirmation episode costs what its candidate's episode did */
+    for (int i = 0; i < jr.n_confirm; ++i) {
+        const journal_confirm *v = &jr.confirm[i];
+        int at = journal_find_eval(&jr, v->eval);
+        assert_true(at >= 0 && v->status == JOURNAL_OK && v->J == jr.evals[at].J);
+        assert_true(v->seq > jr.last_seq - (uint32_t)jr.n_confirm);
+    }
     FILE *f = fopen(cfg.best_k, "r");
     assert_non_null(f);
     double k1, k2;
@@ -173,7 +182,12 @@ static void test_aborted_episodes_tell_steps_and_final_state_and_have_no_best(vo
     assert_true(shrinks >= 1);
     assert_int_equal(journal_best(&jr), -1);
     assert_int_not_equal(access(cfg.best_k, F_OK), 0); /* no K to call best */
-    assert_int_equal(count_lines(out_path, "best_cost=nan eta=nan evaluations=8"), 1);
+    /* no candidate to confirm; every episode that ran aborted: each is hard */
+    assert_int_equal(jr.n_confirm, 0);
+    char want[200];
+    snprintf(want, sizeof want, "best_cost=nan best_episodes=0 best_sd=nan nominal_cost=nan "
+             "noise=nan eta=nan evaluations=8 hard=%d", aborted);
+    if (count_lines(out_path, want) != 1) fail_msg("no line '%s'", want);
     assert_int_equal(count_lines(out_path, "summary: no episode completed (no best K); "), 1);
 }
 
@@ -214,14 +228,17 @@ static void test_without_lqr_cost_the_sysid_gain_is_measured_once_as_etas_refere
     assert_int_equal(count_lines(journal_path, "GTJ1 N "), 1);
     assert_false(rig_saw_seq(&r2, (int64_t)jr.nominal.seq));
     assert_true(jr.nominal.J == Jn);
-    int b = journal_best(&jr);
-    char want[200];
-    snprintf(want, sizeof want, "best_cost=%.6g eta=%.4f evaluations=8", jr.evals[b].J,
-             (jr.evals[b].J - Jn) / Jn);
+    /* the nominal candidate is the [sysid] gain (its V records: eval=0), eta its mean's */
+    char want[300];
+    uint32_t best_eval;
+    confirmed_line(&jr, 0, Jn, want, sizeof want, &best_eval);
     if (count_lines(out_path, want) != 1) fail_msg("no line '%s'", want);
-    assert_int_equal(count_lines(out_path, "summary: best evaluation "), 1);
+    int nominal_v = 0;
+    for (int i = 0; i < jr.n_confirm; ++i) nominal_v += jr.confirm[i].eval == 0;
+    assert_int_equal(nominal_v, 3);
+    assert_int_equal(count_lines(out_path, "summary: best "), 1);
     char cmd[400];
-    snprintf(cmd, sizeof cmd, "grep -q \"eta relative to the \\[sysid\\] gain's cost measured on the rig\" %s", out_path);
+    snprintf(cmd, sizeof cmd, "grep -q \"eta relative to the confirmed mean of the \\[sysid\\] gain\" %s", out_path);
     assert_int_equal(system(cmd), 0);
 }
 
@@ -306,7 +323,7 @@ static void test_precheck_rejections_are_never_sent_and_get_the_penalty(void **s
         }
     }
     assert_true(rejected > 0);
-    assert_int_equal(r.n_gains_msgs, sent);
+    assert_int_equal(r.n_gains_msgs, sent + jr.n_confirm);
 }
 
 static void test_journal_of_another_config_is_refused(void **s) {
@@ -380,9 +397,9 @@ static void test_homing_failures_run_the_same_gain_again_and_are_never_told(void
     assert_int_equal(requeues_with("reason=homing-failed"), 2);
     assert_int_equal(jr.n_rig_events, 2);
     assert_int_equal(jr.rig_events[0].eval, 1);
-    assert_int_equal(r.n_gains_msgs, 8 + 2);
+    assert_int_equal(r.n_gains_msgs, 8 + 2 + jr.n_confirm);
     assert_true(r.seqs[0] < r.seqs[1] && r.seqs[1] < r.seqs[2]);
-    assert_int_equal(fwi_ctrl_get_stats(&r.ctrl)->n_completed, 8);
+    assert_int_equal(fwi_ctrl_get_stats(&r.ctrl)->n_completed, 8 + jr.n_confirm);
 }
 
 static void test_consecutive_homing_failures_stop_the_session_and_it_resumes(void **s) {
@@ -458,8 +475,8 @@ static void test_session_over_a_can_socketpair(void **s) {
     rig_stop(&r);
     if (res != DAEMON_DONE) fail_msg("%s", err);
     check_journal_sane(4);
-    assert_int_equal(r.n_gains_msgs, 4);
-    assert_int_equal(fwi_ctrl_get_stats(&r.ctrl)->n_completed, 4);
+    assert_int_equal(r.n_gains_msgs, 4 + jr.n_confirm);
+    assert_int_equal(fwi_ctrl_get_stats(&r.ctrl)->n_completed, 4 + jr.n_confirm);
 }
 
 int main(void) {

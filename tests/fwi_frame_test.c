@@ -116,7 +116,7 @@ static void test_encoder_agrees_with_reference_cobs_and_worst_case_size(void **s
                      FWI_E_ARG);
     /* the bounds PROTOCOL.md §3 states */
     assert_int_equal(FWI_RIG_FRAME_MAX, 727);   /* excite_t: 723-byte packet */
-    assert_int_equal(FWI_FRAME_MAX, 1512);
+    assert_int_equal(FWI_FRAME_MAX, 1516);
     assert_int_equal(FWI_RIG_PACKET_MAX, 723);
     assert_int_equal(FWI_FRAME_ENCODED_MAX(fwi_msg_size(FWI_MSG_GAINS)), 562);
 }

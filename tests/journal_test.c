@@ -85,7 +85,7 @@ static void test_records_round_trip_exactly(void **s) {
         assert_true(isnan(J.evals[n - 1].cost)); /* not told yet */
         assert_int_equal(journal_append_told(&J, n, e.cost, err, sizeof err), 0);
     }
-    assert_int_equal(journal_append_end(&J, "done", err, sizeof err), 0);
+    assert_int_equal(journal_append_end(&J, "done", -1, err, sizeof err), 0);
     journal_close(&J);
     static journal R;
     if (journal_read(&R, path, err, sizeof err)) fail_msg("%s", err);
@@ -187,7 +187,7 @@ static void test_read_each_passes_every_record_in_file_order(void **s) {
         journal_eval e = make_eval(n, JOURNAL_OK);
         assert_int_equal(journal_append_eval(&J, &e, err, sizeof err), 0);
     }
-    assert_int_equal(journal_append_end(&J, "done", err, sizeof err), 0);
+    assert_int_equal(journal_append_end(&J, "done", -1, err, sizeof err), 0);
     journal_close(&J);
     long n;
     char *text = slurp(path, &n);

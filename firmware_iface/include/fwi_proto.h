@@ -145,7 +145,7 @@ const char *fwi_mode_str(int mode);
 
 /* Largest LCM payload of any type and of the types a rig exchanges (checked by a test against
  * the generated *_encoded_size()). */
-#define FWI_PAYLOAD_MAX 1500     /* tuner_status_t */
+#define FWI_PAYLOAD_MAX 1504     /* tuner_status_t */
 #define FWI_RIG_PAYLOAD_MAX 718  /* excite_t: the largest message a rig sends or receives */
 #define FWI_RIG_TX_PAYLOAD_MAX 212 /* rig_state_t: the largest message a rig sends */
 /* A packet adds the type byte and the CRC. */

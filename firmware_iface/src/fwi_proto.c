@@ -147,7 +147,7 @@ int fwi_packet_check(const uint8_t *pkt, size_t n, uint8_t *type, const uint8_t 
 /* Encoded sizes of the fixed-size types (fingerprint included); fwi_proto_test checks them
  * against the generated *_encoded_size() so a changed .lcm cannot leave them stale. A table
  * instead of calling the generated functions keeps 2 kB of zeroed structs out of flash. */
-static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 553, 74, 201, 212, 205, 101, 1500, 718};
+static const int msg_sizes[FWI_MSG_TYPE_MAX + 1] = {0, 553, 74, 201, 212, 205, 101, 1504, 718};
 
 int fwi_msg_size(int type)
 {

@@ -21,7 +21,8 @@ const char *eval_status_name(int status) {
 }
 
 bool eval_is_hard(int status, double J, double J_lqr) {
-    return status == EVAL_ABORTED || status == EVAL_BUDGET || (status == EVAL_OK && J > HARD_COST_FACTOR * J_lqr);
+    const bool ran = status == EVAL_OK || status == EVAL_ABORTED || status == EVAL_BUDGET;
+    return ran && hard_episode(status == EVAL_OK, J, J_lqr);
 }
 
 double quantile(std::vector<double> v, double q) {

@@ -31,7 +31,7 @@ int gt_cmd_journal(int argc, char **argv) {
         fprintf(help ? stdout : stderr,
                 "usage: gaintune journal JOURNAL\n"
                 "  prints every record of a gaintuned journal, checked (checksum, fields, order),\n"
-                "  one line each: its kind (H S C N I E T D Q R X) and its key=value fields\n");
+                "  one line each: its kind (H S C N I E T D V Q R X) and its key=value fields\n");
         return help ? 0 : 2;
     }
     const char *path = argv[1];

@@ -13,6 +13,8 @@
 #define DEF_LINK "lcm://udpm://239.255.76.67:7667?ttl=0"
 #define DEF_HORIZON 2500
 #define DEF_EVALUATIONS 20
+#define DEF_CONFIRM_TOP 2
+#define DEF_CONFIRM_EPISODES 3
 #define DEF_ACK_TIMEOUT_MS 500
 #define DEF_REPORT_TIMEOUT_MS 30000
 #define DEF_RETRIES 3
@@ -29,6 +31,8 @@ void config_default(config *c) {
     config_excite_default(c);
     for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = INFINITY;
     c->evaluations = DEF_EVALUATIONS;
+    c->confirm_top = DEF_CONFIRM_TOP;
+    c->confirm_episodes = DEF_CONFIRM_EPISODES;
     gt_tuner_settings_default(&c->tuner); /* one set of defaults for gaintuned and the studies */
     c->ack_timeout_ms = DEF_ACK_TIMEOUT_MS;
     c->report_timeout_ms = DEF_REPORT_TIMEOUT_MS;
@@ -81,6 +85,8 @@ static const key keys[] = {
     {"sysid", "dt", K_DBL, F(sysid_dt)},
     {"sysid", "state_window", K_MAT, F(state_window)},
     {"tuner", "evaluations", K_INT, F(evaluations)},
+    {"tuner", "confirm_top", K_INT, F(confirm_top)},
+    {"tuner", "confirm_episodes", K_INT, F(confirm_episodes)},
     {"safety", "ack_timeout_ms", K_INT, F(ack_timeout_ms)},
     {"safety", "report_timeout_ms", K_INT, F(report_timeout_ms)},
     {"safety", "retries", K_INT, F(retries)},
@@ -273,7 +279,7 @@ static int handler(void *user, const char *section, const char *name, const char
     for (size_t a = 0; a < NALIASES; ++a)
         if (!strcmp(aliases[a].section, section) && !strcmp(aliases[a].name, name))
             return store_tuner(p, tuner_index(aliases[a].setting), section, name, value);
-    if (!strcmp(section, "tuner") && strcmp(name, "evaluations")) {
+    if (!strcmp(section, "tuner") && strcmp(name, "evaluations") && strncmp(name, "confirm_", 8)) {
         int ti = tuner_index(name);
         if (ti >= 0) return store_tuner(p, ti, section, name, value);
     }
@@ -562,6 +568,11 @@ static void validate_ranges(pstate *p) {
     if (!c->sysid_log[0]) { fail(p, 0, "missing key [sysid] log"); return; }
     RANGE(c->evaluations >= 1 && c->evaluations <= GT_MAX_OBS, "tuner", "evaluations",
           "[tuner] evaluations must be in 1..%d", GT_MAX_OBS);
+    RANGE(c->confirm_top >= 0 && c->confirm_top <= CONFIG_CONFIRM_TOP_MAX, "tuner", "confirm_top",
+          "[tuner] confirm_top must be in 0..%d (0 = no confirmation)", CONFIG_CONFIRM_TOP_MAX);
+    RANGE(c->confirm_episodes >= 0 && c->confirm_episodes <= CONFIG_CONFIRM_EPISODES_MAX, "tuner",
+          "confirm_episodes", "[tuner] confirm_episodes must be in 0..%d (0 = no confirmation)",
+          CONFIG_CONFIRM_EPISODES_MAX);
     const int rd = tuner_index("rembo_dim");
     if (p->rembo_dim_of_method) {
         if (p->tuner_line[rd] && p->rembo_dim_key != p->rembo_dim_of_method) {

@@ -10,7 +10,8 @@
  *             rig when record = true and the log does not exist: record, signal, amplitude,
  *             seed, experiments, ticks, hold_ticks, sines, f_min_hz, f_max_hz, x0, x_limit, gain;
  *             dt (the control period for rebuilding velocities)
- *   [tuner]   evaluations, and every gt_tuner setting by its name (gt_tuner_settings_set: method,
+ *   [tuner]   evaluations, confirm_top, confirm_episodes (the confirmation of the best after
+ *             the evaluations: daemon_confirm.c), and every gt_tuner setting by its name (gt_tuner_settings_set: method,
  *             beta, posterior_scale, dda_gamma, seed, penalty, precheck_threshold, ...), but
  *             abort_cost, which gaintuned keeps at penalty; also read under their earlier
  *             names: [tuner] gamma (dda_gamma), [sysid] model_samples, [precheck] enabled,
@@ -40,6 +41,8 @@ extern "C" {
 
 #define CONFIG_STR_MAX 256
 #define CONFIG_ERR_MAX 512
+#define CONFIG_CONFIRM_TOP_MAX 8
+#define CONFIG_CONFIRM_EPISODES_MAX 16
 
 typedef struct config {
     char path[CONFIG_STR_MAX];        /* the file it was read from */
@@ -85,6 +88,11 @@ typedef struct config {
                                          +inf (default) = every transition */
     /* [tuner] */
     int evaluations;                  /* rollouts of the session, MAP-LQR one included */
+    int confirm_top;                  /* candidates besides the nominal gain: the cheapest
+                                         distinct completed gains, 0..CONFIG_CONFIRM_TOP_MAX;
+                                         0 = no confirmation */
+    int confirm_episodes;             /* confirmation episodes of each candidate,
+                                         0..CONFIG_CONFIRM_EPISODES_MAX; 0 = no confirmation */
     gt_tuner_settings tuner;          /* gt_tuner_settings_default, then the [tuner] keys */
     /* [safety] */
     int ack_timeout_ms, report_timeout_ms, retries;

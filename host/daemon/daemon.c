@@ -138,12 +138,13 @@ static int ep_of(sess *s, int r) {
 }
 
 /* A new sequence above the journal's and the rig's last, journaled as intent before use (an
- * evaluation; the nominal gain's episode, eval 0, has its N record only). */
+ * evaluation; the nominal gain's episode, eval 0, has its N record only, a confirmation episode
+ * its V record only). */
 static int new_sequence(sess *s, uint32_t eval, const double *z) {
     char je[JOURNAL_ERR_MAX];
     int64_t seq = peer_next_seq(&s->rig, (int64_t)s->j.last_seq);
     if (seq > UINT32_MAX) { fail(s, "sequence numbers exhausted"); return EP_FAIL; }
-    if (eval && journal_append_intent(&s->j, (uint32_t)seq, z, s->q.d, je, sizeof je)) {
+    if (eval && !s->confirm_ep && journal_append_intent(&s->j, (uint32_t)seq, z, s->q.d, je, sizeof je)) {
         fail(s, "%s", je);
         return EP_FAIL;
     }
@@ -152,20 +153,34 @@ static int new_sequence(sess *s, uint32_t eval, const double *z) {
     return EP_DONE;
 }
 
-/* One episode of evaluation `eval` (0: the nominal gain): intent journaled, gains sent until
- * acked (a transient refusal asks again with a new sequence once the rig is idle), report
- * awaited (the same sequence re-sent on silence); fills e's outcome. EP_* result. */
+/* What the episode in flight is, for messages: "evaluation 3", "the nominal gain",
+ * "confirmation 2 (evaluation 3's gain)". */
+static void episode_name(const sess *s, uint32_t eval, char *dst, size_t cap) {
+    char g[32];
+    if (eval) snprintf(g, sizeof g, "evaluation %u", eval);
+    else snprintf(g, sizeof g, "the nominal gain");
+    if (!s->confirm_ep) snprintf(dst, cap, "%s", g);
+    else if (eval) snprintf(dst, cap, "confirmation %d (evaluation %u's gain)", s->confirm_ep, eval);
+    else snprintf(dst, cap, "confirmation %d (the nominal gain)", s->confirm_ep);
+}
+
+/* One episode of evaluation `eval` (0: the nominal gain; s->confirm_ep: a confirmation episode
+ * of its gain): intent journaled, gains sent until acked (a transient refusal asks again with a
+ * new sequence once the rig is idle), report awaited (the same sequence re-sent on silence);
+ * fills e's outcome. EP_* result. */
 static int run_episode(sess *s, uint32_t eval, const double *z, const double *K, journal_eval *e) {
     rig_peer *p = &s->rig;
-    char what[96], label[32];
+    char what[160], label[32], name[64];
     int r;
+    episode_name(s, eval, name, sizeof name);
     for (int new_seqs = 0;; ++new_seqs) {
         if ((r = new_sequence(s, eval, z)) != EP_DONE) return r;
         if (peer_send_gains(p, eval, s->c->nx, s->c->nu, K, s->c->x0, s->c->horizon) < 0)
             return ep_of(s, PEER_LINK);
-        if (crash_here(s, DAEMON_CRASH_AFTER_SEND, eval)) return EP_CRASH;
-        if (eval) snprintf(what, sizeof what, "gains seq %" PRId64 " (evaluation %u)", p->seq, eval);
-        else snprintf(what, sizeof what, "gains seq %" PRId64 " (the nominal gain)", p->seq);
+        if (crash_here(s, DAEMON_CRASH_AFTER_SEND, eval) ||
+            crash_confirm(s, DAEMON_CRASH_CONFIRM_AFTER_SEND))
+            return EP_CRASH;
+        snprintf(what, sizeof what, "gains seq %" PRId64 " (%s)", p->seq, name);
         snprintf(label, sizeof label, "seq %" PRId64, p->seq);
         if ((r = ep_of(s, peer_await_ack(p, what, label))) != EP_DONE)
             return r;
@@ -181,17 +196,13 @@ static int run_episode(sess *s, uint32_t eval, const double *z, const double *K,
         peer_outcome_of_refusal(&p->ack, (uint32_t)p->seq, e);
         return EP_REJECTED;
     }
-    if (eval) snprintf(what, sizeof what, "episode report for gains seq %" PRId64 " (evaluation %u)", p->seq, eval);
-    else snprintf(what, sizeof what, "episode report for gains seq %" PRId64 " (the nominal gain)", p->seq);
+    snprintf(what, sizeof what, "episode report for gains seq %" PRId64 " (%s)", p->seq, name);
     if ((r = ep_of(s, peer_await_report(p, what, label))) != EP_DONE)
         return r;
     if (crash_here(s, DAEMON_CRASH_AFTER_REPORT, eval)) return EP_CRASH;
     if (peer_report_is_homing_fault(&p->report)) return EP_HOMING;
     if (peer_report_is_device_fault(&p->report)) {
-        char what[48];
-        if (eval) snprintf(what, sizeof what, "evaluation %u", eval);
-        else snprintf(what, sizeof what, "the nominal gain");
-        peer_device_fault_error(s->err, sizeof s->err, p->id, &p->report, what, s->c->journal);
+        peer_device_fault_error(s->err, sizeof s->err, p->id, &p->report, name, s->c->journal);
         return EP_FAIL;
     }
     peer_outcome_of_report(&p->report, e);
@@ -199,9 +210,10 @@ static int run_episode(sess *s, uint32_t eval, const double *z, const double *K,
 }
 
 /* run_episode until the rig homes: a homing timeout or failure (the gain never ran) is the
- * rig's fault — journaled (Q record, reason homing-timeout / homing-failed) and run again with a
- * new sequence once the rig is back, up to [rig] homing_retries consecutive times, then the
- * session stops. Never told to the tuner. EP_* result. */
+ * rig's fault — journaled (Q record, reason homing-timeout / homing-failed; a confirmation
+ * episode, which has no intent, none) and run again with a new sequence once the rig is back, up
+ * to [rig] homing_retries consecutive times, then the session stops. Never told to the tuner.
+ * EP_* result. */
 static int run_homed(sess *s, uint32_t eval, const double *z, const double *K, journal_eval *e) {
     rig_peer *p = &s->rig;
     for (;;) {
@@ -210,17 +222,16 @@ static int run_homed(sess *s, uint32_t eval, const double *z, const double *K, j
             if (r == EP_DONE) s->homing_failures = 0;
             return r;
         }
-        char reason[JOURNAL_REASON_MAX], what[48];
+        char reason[JOURNAL_REASON_MAX], what[64];
         peer_reason_word(reason, sizeof reason, p->report.abort_reason);
-        if (eval) snprintf(what, sizeof what, "evaluation %u", eval);
-        else snprintf(what, sizeof what, "the nominal gain");
+        episode_name(s, eval, what, sizeof what);
         if (++s->homing_failures > s->c->homing_retries) {
             peer_homing_stop_error(s->err, sizeof s->err, p->id, &p->report, s->homing_failures,
                                    what, s->c->journal);
             return EP_FAIL;
         }
         char je[JOURNAL_ERR_MAX];
-        if (eval && journal_append_requeue(&s->j, eval, 0, reason, je, sizeof je)) {
+        if (eval && !s->confirm_ep && journal_append_requeue(&s->j, eval, 0, reason, je, sizeof je)) {
             fail(s, "%s", je);
             return EP_FAIL;
         }
@@ -324,6 +335,39 @@ static int measure_nominal(sess *s) {
     return NEXT_EVALUATION;
 }
 
+/* After the evaluations: every candidate's confirmation episodes (daemon_confirm.c) not yet
+ * journaled, round robin, each a fresh episode with a new sequence through the same rig peer
+ * (re-sends, refusals, homing retries as for an evaluation), journaled as its V record; never
+ * told to the tuner. NEXT_EVALUATION, or how the session ends. */
+static int confirm_phase(sess *s) {
+    static confirm_plan p;
+    for (;;) {
+        confirm_plan_of(s, &p);
+        int k = confirm_next(&p, NULL);
+        if (k < 0) return NEXT_EVALUATION;
+        if (stop_requested(s)) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }
+        int r;
+        if (!s->rig.lk && (r = session_connect(s)) != NEXT_EVALUATION) return r;
+        static journal_eval e;
+        memset(&e, 0, sizeof e);
+        e.nx = s->c->nx;
+        e.nu = s->c->nu;
+        e.J = NAN;
+        e.steps = -1;
+        const uint32_t eval = p.c[k].eval;
+        s->confirm_ep = s->j.n_confirm + 1;
+        int ep = run_homed(s, eval, NULL, p.c[k].K, &e);
+        if (ep == EP_CRASH) return DAEMON_STOPPED;
+        if (ep == EP_STOP) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }
+        if (ep == EP_FAIL) { s->confirm_ep = 0; report_status(s, ST_FAILED); return failed(s); }
+        r = confirm_finish(s, eval, &e);
+        s->confirm_ep = 0;
+        if (r > 0) return DAEMON_STOPPED;
+        if (r < 0) return failed(s);
+        report_status(s, ST_OPT);
+    }
+}
+
 /* After replay: the evaluations the journal says were run again because the rig's homing
  * failed (its Q records), on stdout. */
 static void resume_note_homing(const sess *s) {
@@ -355,18 +399,26 @@ static daemon_result session(sess *s) {
     if (resume_check_scale(s) || resume_journal(s) || excite_journal(s) || resume_note_scale(s))
         return s->rig.lk ? failed(s) : DAEMON_FAILED;
     resume_note_homing(s);
-    if (s->j.n_evals >= c->evaluations) {
+    static confirm_plan p;
+    confirm_plan_of(s, &p);
+    if (s->j.n_evals >= c->evaluations && confirm_next(&p, NULL) < 0) {
         daemon_result res = report_finish(s);
         if (s->rig.lk) peer_go_safe(&s->rig);
         return res;
     }
+    if (s->j.n_confirm && !s->o->quiet)
+        fprintf(s->out, "journal: %d confirmation episodes journaled; the rest are run\n",
+                s->j.n_confirm);
     if (!s->rig.lk && (r = session_connect(s)) != NEXT_EVALUATION) return (daemon_result)r;
-    if ((r = measure_nominal(s)) != NEXT_EVALUATION) return (daemon_result)r;
-    report_status(s, ST_OPT);
+    if (s->j.n_evals < c->evaluations) {
+        if ((r = measure_nominal(s)) != NEXT_EVALUATION) return (daemon_result)r;
+        report_status(s, ST_OPT);
+    }
     while (s->j.n_evals < c->evaluations) {
         if (stop_requested(s)) { peer_go_safe(&s->rig); return DAEMON_STOPPED; }
         if ((r = evaluate(s, (uint32_t)s->j.n_evals + 1)) != NEXT_EVALUATION) return (daemon_result)r;
     }
+    if ((r = confirm_phase(s)) != NEXT_EVALUATION) return (daemon_result)r;
     daemon_result res = report_finish(s);
     peer_go_safe(&s->rig);
     return res;

@@ -66,6 +66,7 @@ typedef struct sess {
     sess_rec rec;
     int dda_events, n_rejected;
     int homing_failures;       /* consecutive homing failures of the rig (one rig) */
+    int confirm_ep;            /* one rig: the confirmation episode in flight (1-based), or 0 */
     double last_cost;
     int64_t status_seq;        /* tuner_status_t sent */
     uint32_t status_rig;       /* rig id of the next tuner status (0: [rig] rig_id) */
@@ -86,7 +87,12 @@ static inline int fail(sess *s, const char *fmt, ...) {
 static inline int stop_requested(const sess *s) { return s->o->stop && *s->o->stop; }
 
 static inline int crash_here(const sess *s, daemon_crash_point p, uint32_t eval) {
-    return s->o->crash_point == p && (uint32_t)s->o->crash_eval == eval;
+    return !s->confirm_ep && s->o->crash_point == p && (uint32_t)s->o->crash_eval == eval;
+}
+
+/* The confirmation episode in flight (s->confirm_ep) is the test's crash point p. */
+static inline int crash_confirm(const sess *s, daemon_crash_point p) {
+    return s->confirm_ep && s->o->crash_point == p && s->o->crash_eval == s->confirm_ep;
 }
 
 #define SESS_GO_ON (-1) /* a step's "go on": not a daemon_result */
@@ -138,11 +144,70 @@ int resume_note_scale(sess *s);
  * the tuner are set up): journal replay in completion order, then every idle rig gets work. */
 daemon_result multi_session(sess *s);
 
+/* daemon_confirm.c: the confirmation of the best, all of it derived from the journal (its E, N
+ * and V records) and [tuner] confirm_top, confirm_episodes. Candidates: first the nominal one
+ * (the reference of eta: the N record's gain when it completed and no [task] lqr_cost is
+ * given, else evaluation 1, the MAP LQR, when it completed), then the confirm_top cheapest
+ * completed evaluations by their one observed J (ties: earliest) whose gain differs from every
+ * candidate's so far; only gains within the tuner's k_abs_max and finite. Each runs
+ * confirm_episodes episodes; one that does not complete (aborted, refused) takes its candidate
+ * out (mean inf). The selection episode is not part of the mean. */
+#define CONFIRM_MAX_CANDIDATES (CONFIG_CONFIRM_TOP_MAX + 1)
+typedef struct confirm_cand {
+    uint32_t eval;             /* its evaluation, or 0 = the N record's gain */
+    const double *K;           /* its gain (nu x nx), in the journal */
+    double J_sel;              /* the J of the episode that made it a candidate */
+    int n;                     /* its V records of status ok */
+    int out;                   /* a V record of it did not complete */
+    double mean, sd, ss;       /* over its ok V records: mean (inf when out, NAN when none),
+                                  sample sd (NAN below 2), sum of squared deviations */
+} confirm_cand;
+typedef struct confirm_plan {
+    int on;                    /* confirm_top > 0 and confirm_episodes > 0 */
+    int episodes;              /* confirm_episodes */
+    int n;                     /* candidates */
+    int nominal;               /* index of the nominal candidate, or -1 (none completed) */
+    int done;                  /* V records of these candidates */
+    confirm_cand c[CONFIRM_MAX_CANDIDATES];
+} confirm_plan;
+typedef struct confirm_result {
+    int best;                  /* candidate of least mean (ties: first), or -1 */
+    double mean, sd;           /* its mean and sd */
+    int episodes;              /* its ok V records */
+    double nominal;            /* the nominal candidate's mean (inf: out; NAN: none) */
+    double noise;              /* pooled per-episode sd of the candidates not out (NAN: none) */
+} confirm_result;
+void confirm_plan_of(const sess *s, confirm_plan *p);
+/* The candidate the next confirmation episode is for (the fewest episodes journaled plus
+ * inflight[i] running, NULL = none; ties: first), or -1 when none needs one. */
+int confirm_next(const confirm_plan *p, const int *inflight);
+/* Index of the candidate of evaluation eval (0: the nominal gain), or -1. */
+int confirm_index(const confirm_plan *p, uint32_t eval);
+void confirm_result_of(const confirm_plan *p, confirm_result *r);
+/* The outcome e of a confirmation episode of candidate eval journaled (V record), its progress
+ * line. 0, 1 (a test crash point) or -1. */
+int confirm_finish(sess *s, uint32_t eval, const journal_eval *e);
+/* One line per candidate (before the summary). */
+void confirm_print(sess *s);
+
 /* daemon_report.c */
-/* Best and eta, the one rule (journal_best, eta_ref): best = the completed evaluation of least
- * J; J_ref = [task] lqr_cost when given, else the initial policy's J when it completed; eta =
- * (best - J_ref) / J_ref. NAN where undefined. *index = journal index of the best, or -1. */
-void report_best(const sess *s, int *index, double *best, double *ref, double *eta);
+/* The best and eta the session reports. Before the confirmation is complete (or with it off):
+ * best = the completed evaluation of least J (journal_best); J_ref = [task] lqr_cost when
+ * given, else the N record's J when it completed, else the initial policy's J when it
+ * completed; eta = (best - J_ref) / J_ref. Once every candidate is confirmed: best = the
+ * confirmed candidate of least mean, eta = best / the nominal candidate's mean - 1 (relative to
+ * J_ref when that mean is not finite). NAN where undefined. */
+typedef struct report_figures {
+    const double *K;           /* the best gain (nu x nx), or NULL */
+    uint32_t eval;             /* its evaluation (0: the nominal gain) */
+    double best, ref, eta;     /* ref: J_ref */
+    int confirmed;             /* 1: best and eta are the confirmation's (res holds it) */
+    confirm_result res;
+} report_figures;
+void report_best(const sess *s, report_figures *f);
+/* The hard episodes of the session, counted from the journal (io/hard_episode.h; the factor
+ * applies to J_ref): E, N and V records of episodes that ran on the rig. */
+int report_hard(const sess *s);
 void report_status(sess *s, int state);            /* tuner_status_t on the status link, if any */
 void report_progress(sess *s, const journal_eval *e); /* one line per evaluation */
 void report_scale(sess *s, const gt_tuner_info *ti); /* the posterior scale line at start */

@@ -7,7 +7,10 @@
  * work per rig as for one rig (one rig_peer each); resume replays the journal's asks and tells in
  * their order (daemon_resume.c's checks), re-queues every evaluation that was in flight and
  * keeps the rigs the journal left out without heartbeats until they are heard. Reports are
- * acknowledged per rig (heartbeat report_ack_seq). Signed sessions: [rig] key_dir gives every
+ * acknowledged per rig (heartbeat report_ack_seq). Once every evaluation is told, the
+ * confirmation episodes of the best's candidates (daemon_confirm.c) go to the idle rigs the
+ * same way (no intent: a confirmation episode lost with its rig is planned again from the
+ * journal's V records, never re-queued). Signed sessions: [rig] key_dir gives every
  * rig its key, and every rig its own daemon_wire (session nonces, signing, verification,
  * rejected-input counters); one key_file for several rigs is refused. */
 #include <inttypes.h>
@@ -29,6 +32,8 @@ typedef struct mrig {
     journal_eval e;
     int li;                     /* its link (daemon_links.h) */
     int homing_failures;        /* consecutive homing failures */
+    int conf;                   /* its episode is confirmation episode conf (1-based), or 0 */
+    uint32_t conf_eval;         /* ... of this candidate's gain (0: the nominal gain) */
 } mrig;
 
 static struct {
@@ -143,11 +148,79 @@ static int start(sess *s, mrig *r, const gt_tuner_query *q) {
     return crash_here(s, DAEMON_CRASH_AFTER_SEND, (uint32_t)q->index + 1) ? 1 : 0;
 }
 
+/* Confirmation episodes running on the rigs: per candidate of p (inflight), in all (returned). */
+static int confirm_inflight(const confirm_plan *p, int *inflight) {
+    int n = 0;
+    memset(inflight, 0, sizeof(int) * CONFIRM_MAX_CANDIDATES);
+    for (int i = 0; i < M.n; ++i) {
+        if (!M.r[i].conf || M.r[i].state < R_ACK) continue;
+        int k = confirm_index(p, M.r[i].conf_eval);
+        if (k >= 0) inflight[k]++;
+        n++;
+    }
+    return n;
+}
+
+/* A confirmation episode of the next candidate that needs one on idle rig r (every evaluation
+ * told): a new sequence, no intent. 0 (started, or none needed: *none = 1), 1 (crash point), -1. */
+static int start_confirm(sess *s, mrig *r, int *none) {
+    static confirm_plan p;
+    int inflight[CONFIRM_MAX_CANDIDATES];
+    *none = 0;
+    confirm_plan_of(s, &p);
+    int running = confirm_inflight(&p, inflight);
+    int k = confirm_next(&p, inflight);
+    if (k < 0) { *none = 1; return 0; }
+    int64_t seq = (int64_t)s->j.last_seq;
+    for (int i = 0; i < M.n; ++i)
+        if (M.r[i].p.rig_last_seq > seq) seq = M.r[i].p.rig_last_seq;
+    for (int i = 0; i < M.n; ++i)
+        if (M.r[i].state >= R_ACK && M.r[i].p.seq > seq) seq = M.r[i].p.seq;
+    if (++seq > UINT32_MAX) return fail(s, "sequence numbers exhausted");
+    r->conf = s->j.n_confirm + running + 1;
+    r->conf_eval = p.c[k].eval;
+    memset(&r->e, 0, sizeof r->e);
+    r->e.nx = s->c->nx;
+    r->e.nu = s->c->nu;
+    r->e.J = NAN;
+    r->e.steps = -1;
+    r->e.rig = r->p.id;
+    peer_begin_seq(&r->p, seq);
+    peer_prepare_gains(&r->p, (int64_t)r->conf_eval, s->c->nx, s->c->nu, p.c[k].K, s->c->x0,
+                       s->c->horizon);
+    r->sends = 0;
+    r->state = R_ACK;
+    r->deadline_ms = now_ms() + s->c->ack_timeout_ms;
+    if (send_gains_to(s, r)) return -1;
+    s->confirm_ep = r->conf;
+    int crash = crash_confirm(s, DAEMON_CRASH_CONFIRM_AFTER_SEND);
+    s->confirm_ep = 0;
+    return crash;
+}
+
+/* r's confirmation episode ended (outcome in r->e): its V record, the rig idle. 0, 1, -1. */
+static int finish_confirm(sess *s, mrig *r) {
+    s->confirm_ep = r->conf;
+    r->conf = 0;
+    r->state = R_IDLE;
+    int rc = confirm_finish(s, r->conf_eval, &r->e);
+    s->confirm_ep = 0;
+    if (rc) return rc;
+    if (!s->o->quiet) fprintf(s->out, "  (confirmation ran on rig %u)\n", r->p.id);
+    fflush(s->out);
+    return 0;
+}
+
 /* Every idle rig gets work. 0, 1 (crash point), or -1. */
 static int dispatch(sess *s) {
     for (int i = 0; i < M.n; ++i) {
         mrig *r = &M.r[i];
         while (r->state == R_IDLE) {
+            if (s->j.n_evals >= s->c->evaluations) {
+                int none, rc = start_confirm(s, r, &none);
+                if (rc || none) return rc;
+                continue;
+            }
             gt_tuner_query q;
             int got = next_query(s, &q);
             if (got <= 0) return got;
@@ -179,10 +252,14 @@ static int requeue(sess *s, mrig *r, const char *reason) {
  * its watchdog puts it in SAFE. It rejoins when it is heard again. 0 or -1. */
 static int take_out(sess *s, mrig *r, const char *why, const char *reason) {
     fprintf(s->diag, "rig %u: %s: taken out%s\n", r->p.id, why,
-            r->state >= R_ACK ? "; its evaluation is re-queued" : "");
+            r->state < R_ACK ? "" : r->conf ? "; its confirmation episode is run again"
+                                            : "; its evaluation is re-queued");
     char je[JOURNAL_ERR_MAX];
     if (journal_append_rig(&s->j, r->p.id, 1, reason, je, sizeof je)) return fail(s, "%s", je);
-    if (r->state >= R_ACK) {
+    if (r->state >= R_ACK && r->conf) {
+        fprintf(s->out, "rig %u out: its confirmation episode is run again (%s)\n", r->p.id, why);
+        r->conf = 0;
+    } else if (r->state >= R_ACK) {
         if (requeue(s, r, reason)) return -1;
         fprintf(s->out, "rig %u out: evaluation %d re-queued (%s)\n", r->p.id, r->q.index + 1, why);
     } else {
@@ -228,6 +305,17 @@ static int on_ack(sess *s, mrig *r) {
         return 0;
     }
     int why = a->reason;
+    if (r->conf && peer_refusal_is_transient(why)) {
+        fprintf(s->diag, "rig %u refused seq %" PRId64 " (%s): its confirmation episode is run "
+                "again\n", r->p.id, r->p.seq, fwi_reason_str(why));
+        r->conf = 0;
+        r->state = R_DOWN; /* back when its status says IDLE */
+        return 0;
+    }
+    if (r->conf) {
+        peer_outcome_of_refusal(a, (uint32_t)r->p.seq, &r->e);
+        return finish_confirm(s, r);
+    }
     if (peer_refusal_is_transient(why)) {
         /* transient: the evaluation waits for the next idle rig, with a new sequence */
         fprintf(s->diag, "rig %u refused seq %" PRId64 " (%s): evaluation %d re-queued\n", r->p.id,
@@ -245,10 +333,11 @@ static int on_ack(sess *s, mrig *r) {
 
 static int on_report(sess *s, mrig *r) {
     if (r->state < R_ACK) return 0;
-    if (crash_here(s, DAEMON_CRASH_AFTER_REPORT, (uint32_t)r->q.index + 1)) return 1;
+    if (!r->conf && crash_here(s, DAEMON_CRASH_AFTER_REPORT, (uint32_t)r->q.index + 1)) return 1;
     const gtmsg_report_t *rep = &r->p.report;
-    char what[48];
-    snprintf(what, sizeof what, "evaluation %d", r->q.index + 1);
+    char what[64];
+    if (r->conf) snprintf(what, sizeof what, "confirmation %d (of evaluation %u's gain)", r->conf, r->conf_eval);
+    else snprintf(what, sizeof what, "evaluation %d", r->q.index + 1);
     if (peer_report_is_device_fault(rep)) {
         peer_device_fault_error(s->err, sizeof s->err, r->p.id, rep, what, s->c->journal);
         return -1;
@@ -262,7 +351,8 @@ static int on_report(sess *s, mrig *r) {
         }
         char reason[JOURNAL_REASON_MAX];
         peer_reason_word(reason, sizeof reason, rep->abort_reason);
-        if (requeue(s, r, reason)) return -1;
+        if (r->conf) r->conf = 0; /* planned again from the journal */
+        else if (requeue(s, r, reason)) return -1;
         fprintf(s->out, "rig %u: homing failed for seq %" PRId64 " (%s): %s never ran; re-queued "
                 "(%d of %d)\n", r->p.id, r->p.seq, fwi_reason_str(rep->abort_reason), what,
                 r->homing_failures, s->c->homing_retries);
@@ -272,6 +362,7 @@ static int on_report(sess *s, mrig *r) {
     }
     r->homing_failures = 0;
     peer_outcome_of_report(&r->p.report, &r->e);
+    if (r->conf) return finish_confirm(s, r);
     r->state = R_IDLE;
     return finish(s, &r->q, &r->e);
 }
@@ -434,6 +525,14 @@ static int init_rigs(sess *s) {
     return 0;
 }
 
+/* Every evaluation told and every confirmation episode journaled. */
+static int multi_done(const sess *s) {
+    static confirm_plan p;
+    if (s->j.n_evals < s->c->evaluations) return 0;
+    confirm_plan_of(s, &p);
+    return confirm_next(&p, NULL) < 0;
+}
+
 static daemon_result run_session(sess *s) {
     const config *c = s->c;
     memset(&M, 0, sizeof M);
@@ -448,7 +547,7 @@ static daemon_result run_session(sess *s) {
     if (np && !s->o->quiet) fprintf(s->out, "journal: %d evaluations in flight are re-queued\n", np);
     resume_rigs(s);
     fflush(s->out);
-    if (s->j.n_evals >= c->evaluations) return report_finish(s);
+    if (multi_done(s)) return report_finish(s);
     int rig_link[GT_MAX_PENDING];
     if (links_open(c, rig_link, s->err, sizeof s->err)) return DAEMON_FAILED;
     for (int i = 0; i < M.n; ++i) {
@@ -458,7 +557,7 @@ static daemon_result run_session(sess *s) {
     int64_t t0 = now_ms();
     for (int i = 0; i < M.n; ++i) { s->status_rig = M.r[i].p.id; report_status(s, ST_OPT); }
     s->status_rig = 0;
-    while (s->j.n_evals < c->evaluations) {
+    while (!multi_done(s)) {
         if (stop_requested(s)) { all_safe(s); return DAEMON_STOPPED; }
         int rc = dispatch(s);
         if (rc == 0) rc = pump(s, 20);

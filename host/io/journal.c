@@ -21,6 +21,12 @@ const char *journal_status_name(journal_status s) {
     return (s >= 0 && s < JOURNAL_STATUS_COUNT) ? status_names[s] : "?";
 }
 
+int jn_status_of(const char *s) {
+    for (int k = 0; k < JOURNAL_STATUS_COUNT; ++k)
+        if (!strcmp(s, status_names[k])) return k;
+    return -1;
+}
+
 uint32_t journal_crc32(const void *data, size_t n) {
     const unsigned char *p = data;
     uint32_t c = 0xFFFFFFFFu;
@@ -259,13 +265,15 @@ int journal_append_domain(journal *j, const journal_domain *d, char *err, size_t
     return 0;
 }
 
-int journal_append_end(journal *j, const char *reason, char *err, size_t errcap) {
+int journal_append_end(journal *j, const char *reason, int hard, char *err, size_t errcap) {
     static lbuf b;
     if (!jn_reason_ok(reason) || strlen(reason) >= JOURNAL_REASON_MAX) { jn_seterr(err, errcap, "%s: bad end reason", j->path); return -1; }
     b.n = 0; b.overflow = 0;
     jn_put(&b, MAGIC "X evaluations=%d reason=%s", j->n_evals, reason);
+    if (hard >= 0) jn_put(&b, " hard=%d", hard);
     if (jn_emit(j, &b, err, errcap)) return -1;
     j->ended = 1;
+    j->end_hard = hard >= 0 ? hard : -1;
     snprintf(j->end_reason, sizeof j->end_reason, "%s", reason);
     return 0;
 }
@@ -533,11 +541,16 @@ static int parse_record(reader *r, const char *body, long off, int first) {
     case 'Q': case 'R': rc = journal_parse_rig_record(r, t, body, off); break;
     case 'S': rc = parse_sysid(r, body); break;
     case 'C': rc = journal_parse_scale(r, body, off); break;
-    case 'X':
+    case 'V': rc = journal_parse_confirm(r, body, off); break;
+    case 'X': {
+        uint64_t hard = 0;
         if (jn_get_str(body, "reason", j->end_reason, sizeof j->end_reason)) break;
+        if (strstr(body, " hard=") && (jn_get_u(body, "hard", &hard) || hard > INT32_MAX)) break;
+        j->end_hard = strstr(body, " hard=") ? (int)hard : -1;
         j->ended = 1;
         rc = 0;
         break;
+    }
     default: break;
     }
     if (rc == MALFORMED)
@@ -610,6 +623,7 @@ static int scan(journal *j, FILE *f, const char *path, long *good_end, int *torn
 static void reset(journal *j, const char *path) {
     memset(j, 0, sizeof *j);
     j->fd = -1;
+    j->end_hard = -1;
     snprintf(j->path, sizeof j->path, "%s", path);
 }
 

@@ -1,7 +1,9 @@
 /* gaintuned's journal: the append-only, crash-safe record of one tuning session — header (H),
  * the system-ID log it identified from (S), the posterior scale c of its search domain (C),
  * intent before a gains message is sent (I), evaluation (E: the outcome, written before the
- * tuner is told), the cost the tuner was told for it (T), domain event (D), end (X), and with
+ * tuner is told), the cost the tuner was told for it (T), domain event (D), a confirmation
+ * episode of a candidate best gain after the evaluations (V: never told to the tuner), end (X,
+ * with the session's hard-episode count), and with
  * several rigs an evaluation re-queued off a rig (Q) and a rig taken out or back (R); one
  * checksummed text line each (CRC-32/ISO-HDLC), vectors as %.17g. The format and the recovery
  * rules are in docs/DAEMON.md ("Journal format").
@@ -28,6 +30,7 @@ extern "C" {
 #define JOURNAL_THETA_MAX (GT_MAX_NX * GT_MAX_NX + GT_MAX_NX * GT_MAX_NU) /* AB-learning */
 #define JOURNAL_MAX_DOMAIN_EVENTS 512
 #define JOURNAL_MAX_RIG_EVENTS 512    /* Q/R records kept in memory; more are written and counted */
+#define JOURNAL_MAX_CONFIRM 256       /* V records of a journal */
 
 typedef enum journal_status {
     JOURNAL_OK = 0,         /* the rig ran the episode to the end; J is its cost */
@@ -135,6 +138,19 @@ typedef struct journal_scale {
     double coverage;                  /* calibrated: held-out coverage at c; else NAN */
 } journal_scale;
 
+/* A confirmation episode (V record): the gain of a candidate best re-run as a fresh episode after
+ * the evaluations, to measure its mean cost. Never told to the tuner. */
+typedef struct journal_confirm {
+    uint32_t eval;                    /* the candidate: its evaluation (an E record of status ok),
+                                         or 0 = the N record's gain (its status ok) */
+    uint32_t seq;                     /* its gains sequence (counts in last_seq; unique among V) */
+    journal_status status;            /* ok, aborted or rejected-rig */
+    char reason[JOURNAL_REASON_MAX];
+    double J;                         /* the rig's cost (NAN when refused) */
+    int steps;                        /* ticks run (-1 when refused) */
+    uint32_t rig;                     /* rig id that ran it; 0 = not recorded (one rig) */
+} journal_confirm;
+
 typedef struct journal_header {
     uint64_t fingerprint;             /* config_fingerprint() */
     int nx, nu, dim;
@@ -165,8 +181,11 @@ typedef struct journal {
     journal_rig_event rig_events[JOURNAL_MAX_RIG_EVENTS];
     int n_out;                        /* rigs whose last R record says out */
     uint32_t out[GT_MAX_PENDING];
+    int n_confirm;                    /* V records, in file order */
+    journal_confirm confirm[JOURNAL_MAX_CONFIRM];
     int ended;                        /* an X record was read or written */
     char end_reason[JOURNAL_REASON_MAX];
+    int end_hard;                     /* the X record's hard= (-1: none, or no X record) */
     long dropped_bytes;               /* bytes of a torn last record dropped at open */
     journal_sysid sysid;              /* the S record, if any */
     journal_scale scale;              /* the C record, if any */
@@ -184,8 +203,8 @@ int journal_open(journal *j, const char *path, const journal_header *h, char *er
  * a torn last record is skipped but the file is not truncated. */
 int journal_read(journal *j, const char *path, char *err, size_t errcap);
 
-/* One checked record of journal_read_each: its kind (the letter after the magic: H, S, C, I, E,
- * D, Q, R, X), where it starts in the file, its length with the newline, and its fields as
+/* One checked record of journal_read_each: its kind (the letter after the magic: H, S, C, N, I,
+ * E, T, D, V, Q, R, X), where it starts in the file, its length with the newline, and its fields as
  * written (" key=value" pairs, blank-separated, checksum removed; valid during the call). */
 typedef struct journal_record {
     char kind;
@@ -230,7 +249,13 @@ int journal_append_rig(journal *j, uint32_t rig, int out, const char *reason, ch
 /* 1 when the journal's last R record of `rig` says out. */
 int journal_rig_is_out(const journal *j, uint32_t rig);
 int journal_append_domain(journal *j, const journal_domain *d, char *err, size_t errcap);
-int journal_append_end(journal *j, const char *reason, char *err, size_t errcap);
+/* X: the end of the session; hard >= 0 is written as hard= (the hard episodes the session
+ * counted from its records), -1 writes none. */
+int journal_append_end(journal *j, const char *reason, int hard, char *err, size_t errcap);
+/* V: a confirmation episode of candidate v->eval (0: the N record's gain, which must be present
+ * and ok; else an E record of status ok); status ok, aborted or rejected-rig; a sequence > 0 no
+ * other V record has; at most JOURNAL_MAX_CONFIRM. Its seq counts in last_seq. */
+int journal_append_confirm(journal *j, const journal_confirm *v, char *err, size_t errcap);
 /* At most one S record per journal (a second is refused); its seq_last counts in last_seq. */
 int journal_append_sysid(journal *j, const journal_sysid *r, char *err, size_t errcap);
 

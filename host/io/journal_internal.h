@@ -37,4 +37,9 @@ int journal_parse_rig_record(reader *r, char t, const char *body, long off);
 /* journal_scale.c: a C record body read back: 0, MALFORMED, or -1 with r->err. */
 int journal_parse_scale(reader *r, const char *body, long off);
 
+/* journal_confirm.c: a V record body read back: 0, MALFORMED, or -1 with r->err. */
+int journal_parse_confirm(reader *r, const char *body, long off);
+/* The status named s, or -1. */
+int jn_status_of(const char *s);
+
 #endif
