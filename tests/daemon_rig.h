@@ -65,6 +65,11 @@ typedef struct rig {
     /* 0: hold this report (a test's completion order); NULL = send every report */
     int (*report_gate)(struct rig *r, const gtmsg_report_t *rep);
     void (*on_gains)(struct rig *r, const gtmsg_gains_t *g); /* every gains message, or NULL */
+    /* every homing of an episode (r->ctrl.g is its request): the plant starts at x0 times the
+     * factor returned (its first tick is still computed from x0; from there on the noise-free
+     * cost scales by about its square, and a large factor aborts the episode on the state
+     * limit), or NULL */
+    double (*x0_scale)(struct rig *r);
     /* what it received and sent */
     int n_gains_msgs;               /* gains messages received (re-sends included) */
     int64_t seqs[RIG_MAX_SEQS];     /* their sequences */
@@ -98,6 +103,10 @@ static int rig_reset(void *user, const double *x0, int n) {
         return 1;
     }
     memcpy(r->x, x0, sizeof(double) * (size_t)n);
+    if (r->x0_scale) {
+        double k = r->x0_scale(r);
+        for (int i = 0; i < n; ++i) r->x[i] *= k;
+    }
     return 0;
 }
 

@@ -7,7 +7,7 @@ $(OBJ)/tests/%.o: INC := $(INC_TEST)
 
 # Layer of a test, from its name: fwi_* → firmware_iface (+ LCM for its generated pub/sub),
 # sim_* and rig_link_test → sim + firmware_iface + lib + ODE + LCM (logs; rig_link_test also the links), host modules → host libraries, the rest → lib only.
-TESTS_HOST := config_test csv_test daemon_calib_test daemon_excite_test daemon_multi_test daemon_test journal_test link_test link_wire_test rig_log_test study_batch_test study_optimum_test
+TESTS_HOST := config_test csv_test daemon_calib_test daemon_confirm_test daemon_excite_test daemon_multi_test daemon_test journal_test link_test link_wire_test rig_log_test study_batch_test study_optimum_test
 TEST_LIBS_lib  := $(LIB_GT)
 TEST_EXT_lib   := -lm
 TEST_LIBS_fwi  := $(LIB_FWI)

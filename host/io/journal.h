@@ -254,7 +254,9 @@ int journal_append_domain(journal *j, const journal_domain *d, char *err, size_t
 int journal_append_end(journal *j, const char *reason, int hard, char *err, size_t errcap);
 /* V: a confirmation episode of candidate v->eval (0: the N record's gain, which must be present
  * and ok; else an E record of status ok); status ok, aborted or rejected-rig; a sequence > 0 no
- * other V record has; at most JOURNAL_MAX_CONFIRM. Its seq counts in last_seq. */
+ * other V record has; at most JOURNAL_MAX_CONFIRM. Its seq counts in last_seq. A V record after
+ * an X record (a finished session resumed into its confirmation) clears ended: the next X
+ * record ends the session. */
 int journal_append_confirm(journal *j, const journal_confirm *v, char *err, size_t errcap);
 /* At most one S record per journal (a second is refused); its seq_last counts in last_seq. */
 int journal_append_sysid(journal *j, const journal_sysid *r, char *err, size_t errcap);

@@ -32,6 +32,7 @@ static const char *confirm_error(const journal *j, const journal_confirm *v) {
 
 static void note_confirm(journal *j, const journal_confirm *v) {
     j->confirm[j->n_confirm++] = *v;
+    j->ended = 0; /* a confirmation after an X record (resumed into it): the next X ends it */
     if (v->seq > j->last_seq) j->last_seq = v->seq;
 }
 
