@@ -229,6 +229,31 @@ static void check_session(void) {
     /* the rigs' one tuner calibrated its posterior scale on the log, journaled once */
     assert_true(jr.scale.present && jr.scale.c >= 1);
     assert_int_equal(jr.scale.source, JOURNAL_SCALE_CALIBRATED);
+    /* then the confirmation (the defaults: evaluation 1 and the 2 cheapest others, 3 episodes
+     * each), spread over the rigs: each V record's sequence one its rig received (V records
+     * come in completion order) */
+    assert_int_equal(jr.n_confirm, 9);
+    int vused[NRIGS + 1] = {0}, vrigs = 0;
+    uint32_t cand[3];
+    int ncand = 0, per[3] = {0};
+    for (int i = 0; i < jr.n_confirm; ++i) {
+        const journal_confirm *v = &jr.confirm[i];
+        assert_int_equal(v->status, JOURNAL_OK);
+        assert_true(v->rig >= 1 && v->rig <= NRIGS);
+        if (!rig_saw_seq(&R[v->rig - 1], (int64_t)v->seq)) fail_msg("confirmation seq %u was never received by rig %u", v->seq, v->rig);
+        if (!vused[v->rig]++) vrigs++;
+        int k = 0;
+        while (k < ncand && cand[k] != v->eval) ++k;
+        if (k == ncand) { assert_true(ncand < 3); cand[ncand++] = v->eval; }
+        per[k]++;
+        /* noise-free rigs: a confirmation costs what its candidate's evaluation did */
+        int at = journal_find_eval(&jr, v->eval);
+        assert_true(at >= 0 && jr.evals[at].J == v->J);
+    }
+    assert_int_equal(ncand, 3);
+    assert_true(cand[0] == 1 || cand[1] == 1 || cand[2] == 1); /* the nominal candidate */
+    for (int k = 0; k < 3; ++k) assert_int_equal(per[k], 3);
+    assert_true(vrigs >= 2);
 }
 
 static journal ref;
@@ -263,6 +288,7 @@ static void test_crash_with_evaluations_in_flight_then_resume_equals_the_uninter
     const struct { daemon_crash_point p; int eval; } crashes[] = {
         {DAEMON_CRASH_AFTER_INTENT, 3}, {DAEMON_CRASH_AFTER_REPORT, 4},
         {DAEMON_CRASH_AFTER_SEND, 6}, {DAEMON_CRASH_AFTER_EVAL, 7}, {DAEMON_CRASH_AFTER_JOURNAL, 8},
+        {DAEMON_CRASH_CONFIRM_AFTER_SEND, 2}, {DAEMON_CRASH_CONFIRM_AFTER_RECORD, 5},
     };
     unlink(journal_path);
     rigs_start();
@@ -270,6 +296,16 @@ static void test_crash_with_evaluations_in_flight_then_resume_equals_the_uninter
         daemon_result res = run(crashes[c].p, crashes[c].eval, err);
         if (res != DAEMON_STOPPED) { rigs_stop(); fail_msg("crash %zu: result %d: %s", c, res, err); }
         read_journal();
+        if (crashes[c].p >= DAEMON_CRASH_CONFIRM_AFTER_SEND) {
+            /* the 2nd confirmation episode sent (it runs beside the 1st: at most that one is
+             * journaled); the 5th started has its V record on disk, completion order */
+            if (crashes[c].p == DAEMON_CRASH_CONFIRM_AFTER_SEND ? jr.n_confirm > 1
+                                                               : jr.n_confirm < 1 || jr.ended) {
+                rigs_stop();
+                fail_msg("crash %zu: %d confirmation episodes journaled", c, jr.n_confirm);
+            }
+            continue;
+        }
         if (crashes[c].p != DAEMON_CRASH_AFTER_EVAL && crashes[c].p != DAEMON_CRASH_AFTER_JOURNAL &&
             jr.n_open < 2) {
             rigs_stop();
@@ -287,6 +323,13 @@ static void test_crash_with_evaluations_in_flight_then_resume_equals_the_uninter
         assert_true(a->cost == b->cost && a->status == b->status);
     }
     assert_true(jr.scale.c == ref.scale.c); /* the resumes recomputed the same c */
+    /* the same candidates confirmed as often as in the uninterrupted session */
+    for (int i = 0; i < ref.n_confirm; ++i) {
+        int a = 0, b = 0;
+        for (int k = 0; k < ref.n_confirm; ++k) a += ref.confirm[k].eval == ref.confirm[i].eval;
+        for (int k = 0; k < jr.n_confirm; ++k) b += jr.confirm[k].eval == ref.confirm[i].eval;
+        assert_int_equal(a, b);
+    }
 }
 
 /* Rig 2 goes silent mid-episode for 1.5 s: it is taken out (R out), its evaluation re-queued
