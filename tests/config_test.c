@@ -129,6 +129,25 @@ static void test_method_spellings_are_the_tuners_parser(void **s) {
     assert_non_null(strstr(err, "contradicts method = rembo7"));
 }
 
+/* The confirmation's keys: defaults 2 and 3, read from [tuner] (not passed to the tuner's
+ * settings), 0 allowed (off), out of range refused with the line. */
+static void test_confirmation_keys_have_defaults_and_ranges(void **s) {
+    (void)s;
+    config c;
+    char err[CONFIG_ERR_MAX] = "", t[2048];
+    assert_int_equal(config_load_string(&c, good, "t.ini", err, sizeof err), 0);
+    assert_int_equal(c.confirm_top, 2);
+    assert_int_equal(c.confirm_episodes, 3);
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nconfirm_top = 0\nconfirm_episodes = 5");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_int_equal(c.confirm_top, 0);
+    assert_int_equal(c.confirm_episodes, 5);
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nconfirm_top = 9");
+    expect_error(t, "t.ini:14: [tuner] confirm_top must be in 0..8 (0 = no confirmation)");
+    replace(t, sizeof t, good, "beta = 0.75", "beta = 0.75\nconfirm_episodes = -1");
+    expect_error(t, "t.ini:14: [tuner] confirm_episodes must be in 0..16 (0 = no confirmation)");
+}
+
 static void test_unknown_key_names_file_and_line(void **s) {
     (void)s;
     char t[2048];
@@ -348,6 +367,7 @@ int main(void) {
         cmocka_unit_test(test_posterior_scale_is_read_and_must_not_be_negative),
         cmocka_unit_test(test_method_spellings_are_the_tuners_parser),
         cmocka_unit_test(test_unknown_key_names_file_and_line),
+        cmocka_unit_test(test_confirmation_keys_have_defaults_and_ranges),
         cmocka_unit_test(test_missing_value_names_file_and_line),
         cmocka_unit_test(test_wrong_dimensions_name_the_matrix_line),
         cmocka_unit_test(test_missing_required_key_is_named),

@@ -28,6 +28,46 @@ static double scale_by_table(rig *r) {
 
 static char out_path[300];
 
+/* ---- a monitor on the status URL: the last tuner status heard ------------------------------ */
+
+typedef struct monitor {
+    pthread_t th;
+    volatile int quit;
+    link_t *lk;
+    int n;                     /* statuses decoded */
+    gtmsg_tuner_status_t last;
+    link_msg m;
+} monitor;
+
+static void *monitor_main(void *arg) {
+    monitor *mo = arg;
+    while (!mo->quit) {
+        if (link_recv(mo->lk, &mo->m, 20) != 1 || mo->m.type != FWI_MSG_TUNER_STATUS) continue;
+        gtmsg_tuner_status_t ts;
+        if (fwi_msg_decode(FWI_MSG_TUNER_STATUS, mo->m.payload, mo->m.len, &ts) != FWI_OK) continue;
+        mo->last = ts;
+        mo->n++;
+    }
+    return NULL;
+}
+
+static void monitor_start(monitor *mo, const char *status_url) {
+    memset(mo, 0, sizeof *mo);
+    link_error le;
+    char u[128];
+    snprintf(u, sizeof u, "lcm://%s", status_url);
+    mo->lk = link_open(u, LINK_ROLE_MONITOR, &le);
+    if (!mo->lk) fail_msg("monitor link: %s", le.text);
+    assert_int_equal(pthread_create(&mo->th, NULL, monitor_main, mo), 0);
+}
+
+static void monitor_stop(monitor *mo) {
+    sleep_us(200000); /* the last statuses on their way */
+    mo->quit = 1;
+    pthread_join(mo->th, NULL);
+    link_close(mo->lk);
+}
+
 /* One session on a fresh rig with the scale table; its stdout in out_path. */
 static daemon_result run_logged(rig *r, daemon_crash_point cp, int at, char *err) {
     run_out = fopen(out_path, "w");
@@ -210,7 +250,13 @@ static void test_aborts_and_costs_above_three_references_are_hard_confirmations_
     snprintf(out_path, sizeof out_path, "%s/out.txt", dir);
     char err[DAEMON_ERR_MAX] = "", want[400], got[4096];
     static rig r;
-    write_config2(TUNER_ON, NULL);
+    static monitor mo;
+    char status_url[96], extra[160];
+    snprintf(status_url, sizeof status_url, "udpm://239.255.76.67:%d?ttl=0",
+             40000 + (int)(getpid() % 20000));
+    snprintf(extra, sizeof extra, "status_url = %s\n", status_url);
+    write_config2(TUNER_ON, extra);
+    monitor_start(&mo, status_url);
     luck_reset();
     factor[3][0] = 100;
     factor[5][0] = 3;
@@ -219,6 +265,7 @@ static void test_aborts_and_costs_above_three_references_are_hard_confirmations_
     r.x0_scale = scale_by_table;
     daemon_result res = run_logged(&r, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r);
+    monitor_stop(&mo);
     if (res != DAEMON_DONE) fail_msg("%s", err);
     check_journal_sane(8);
     const double J1 = jr.evals[0].J;
@@ -245,6 +292,13 @@ static void test_aborts_and_costs_above_three_references_are_hard_confirmations_
     snprintf(tail, sizeof tail, " hard=%d", hard);
     assert_string_equal(got + strlen(got) - strlen(tail), tail);
     assert_int_equal(jr.end_hard, hard);
+    /* the tuner status: the last one (done) carries the count and the confirmed best */
+    assert_true(mo.n > 0);
+    assert_int_equal(mo.last.state, 4);
+    assert_int_equal(mo.last.n_hard, hard);
+    char best[32];
+    snprintf(best, sizeof best, "best_cost=%.6g ", mo.last.best_cost);
+    assert_int_equal(strncmp(got, best, strlen(best)), 0);
     /* the journal printer shows the V and X records */
     char cmd[1200];
     snprintf(cmd, sizeof cmd, "%s journal %s | grep -c '^V eval=1 .* status=aborted ' | grep -qx 1 && "

@@ -40,8 +40,8 @@ session() {
     check "$name: the rig accepted each experiment and each sent evaluation once ($accepted accepted)" \
       '[ "$accepted" = "$((nexp + $(journal_dump "$j" | grep -c "^N ") + $(journal_dump "$j" | grep "^E " | grep -vc " seq=0 ")))" ]'
   fi
-  check "$name: final line best_cost=… eta=… evaluations=$evals" \
-    'tail -n 1 "$OUT/$name.out" | grep -Eq "^best_cost=[0-9.e+-]+ eta=[-0-9.e+]+ evaluations=$evals$"'
+  check "$name: final line best_cost=… eta=… evaluations=$evals hard=…" \
+    'tail -n 1 "$OUT/$name.out" | grep -Eq "$(summary_re "$evals")"'
   check "$name: every evaluation journaled exactly once, in order" \
     '[ "$(journal_dump "$j" | grep "^E " | sed "s/.* eval=\([0-9]*\) .*/\1/" | tr "\n" " ")" = "$(seq -s " " 1 "$evals") " ]'
   check "$name: sent evaluations have strictly increasing sequences" \

@@ -498,6 +498,65 @@ static void test_foreign_file_and_bad_appends_are_refused(void **s) {
     assert_int_equal(J.n_evals, 0);
 }
 
+/* V records: written and read back exactly, counted in last_seq; a second one of a sequence, one
+ * of an evaluation that did not complete, of the nominal gain without a completed N record, or
+ * with another status are refused (state unchanged); a V after the X record re-opens the
+ * session; the X record's hard= reads back, and a journal without it or without V records
+ * reads as before. */
+static void test_confirmation_records_round_trip_and_are_checked(void **s) {
+    (void)s;
+    char err[JOURNAL_ERR_MAX];
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    for (uint32_t n = 1; n <= 3; ++n) {
+        journal_eval e = make_eval(n, n == 2 ? JOURNAL_ABORTED : JOURNAL_OK);
+        assert_int_equal(journal_append_eval(&J, &e, err, sizeof err), 0);
+        assert_int_equal(journal_append_told(&J, n, e.cost, err, sizeof err), 0);
+    }
+    assert_int_equal(journal_append_end(&J, "done", -1, err, sizeof err), 0);
+    assert_int_equal(J.end_hard, -1);
+    journal_confirm v = {3, 200, JOURNAL_OK, "none", 1.0 / 3.0, 250, 0};
+    assert_int_equal(journal_append_confirm(&J, &v, err, sizeof err), 0);
+    assert_false(J.ended);
+    assert_int_equal(J.last_seq, 200);
+    journal_confirm a = {1, 201, JOURNAL_ABORTED, "state-limit", 12.5, 17, 2};
+    assert_int_equal(journal_append_confirm(&J, &a, err, sizeof err), 0);
+    const journal_confirm bad[] = {
+        {1, 200, JOURNAL_OK, "none", 1, 250, 0},          /* its sequence again */
+        {2, 202, JOURNAL_OK, "none", 1, 250, 0},          /* evaluation 2 aborted */
+        {4, 202, JOURNAL_OK, "none", 1, 250, 0},          /* no evaluation 4 */
+        {0, 202, JOURNAL_OK, "none", 1, 250, 0},          /* no N record */
+        {1, 202, JOURNAL_REJECTED_PRECHECK, "x", 1, 0, 0}, /* never a confirmation's status */
+        {1, 0, JOURNAL_OK, "none", 1, 250, 0},            /* no sequence */
+        {1, 202, JOURNAL_OK, "two words", 1, 250, 0},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        err[0] = 0;
+        assert_int_equal(journal_append_confirm(&J, &bad[i], err, sizeof err), -1);
+        assert_non_null(strstr(err, "confirmation episode"));
+        assert_int_equal(J.n_confirm, 2);
+    }
+    assert_int_equal(journal_append_end(&J, "done", 3, err, sizeof err), 0);
+    journal_close(&J);
+    static journal R;
+    if (journal_read(&R, path, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(R.n_confirm, 2);
+    assert_true(R.confirm[0].eval == 3 && R.confirm[0].seq == 200 && R.confirm[0].status == JOURNAL_OK &&
+                R.confirm[0].J == 1.0 / 3.0 && R.confirm[0].steps == 250 && R.confirm[0].rig == 0);
+    assert_string_equal(R.confirm[1].reason, "state-limit");
+    assert_true(R.confirm[1].rig == 2 && R.confirm[1].J == 12.5 && R.confirm[1].steps == 17);
+    assert_int_equal(R.last_seq, 201);
+    assert_true(R.ended && R.end_hard == 3);
+    /* an old journal (no V, an X without hard=) reads as before */
+    unlink(path);
+    assert_int_equal(journal_open(&J, path, &H, err, sizeof err), 0);
+    journal_eval e = make_eval(1, JOURNAL_OK);
+    assert_int_equal(journal_append_eval(&J, &e, err, sizeof err), 0);
+    assert_int_equal(journal_append_end(&J, "done", -1, err, sizeof err), 0);
+    journal_close(&J);
+    if (journal_read(&R, path, err, sizeof err)) fail_msg("%s", err);
+    assert_true(R.n_confirm == 0 && R.ended && R.end_hard == -1);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc32_matches_the_ieee_check_value),
@@ -508,6 +567,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_several_rigs_tell_out_of_order_and_reopen_keeps_the_order, setup, teardown),
         cmocka_unit_test_setup_teardown(test_requeue_and_rig_records_are_checked_and_read_back, setup, teardown),
         cmocka_unit_test_setup_teardown(test_scale_record_round_trips_once_and_a_second_is_refused, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_confirmation_records_round_trip_and_are_checked, setup, teardown),
         cmocka_unit_test_setup_teardown(test_torn_last_record_is_dropped_at_every_cut_point, setup, teardown),
         cmocka_unit_test_setup_teardown(test_corrupt_record_followed_by_good_ones_is_refused_with_offset, setup, teardown),
         cmocka_unit_test_setup_teardown(test_journal_of_another_config_is_refused_and_left_intact, setup, teardown),

@@ -55,5 +55,9 @@ lcm_url() { echo "udpm://239.255.76.67:$1?ttl=0"; }
 # line each, its kind letter then key=value fields), never the raw file.
 #   journal_dump FILE       every record
 #   records FILE KIND       the records of one kind (H S C I E D Q R X), kind letter first
+# ERE of the summary line gaintuned ends with after N evaluations (its confirmation of the best
+# on, the default): best_cost=... best_episodes=... best_sd=... nominal_cost=... noise=... eta=...
+# evaluations=N hard=H.
+summary_re() { echo "^best_cost=[-0-9.e+a-z]+ best_episodes=[0-9]+ best_sd=[-0-9.e+a-z]+ nominal_cost=[-0-9.e+a-z]+ noise=[-0-9.e+a-z]+ eta=[-0-9.e+a-z]+ evaluations=$1 hard=[0-9]+\$"; }
 journal_dump() { "${BIN:-${BUILD:-build}/bin}/gaintune" journal "$1"; }
 records() { journal_dump "$1" | grep "^$2 "; }

@@ -50,7 +50,7 @@ NEXP=$(sed -n 's/^experiments = //p' "$OUT/session.ini")
 NEV=$(sed -n 's/^evaluations = //p' "$OUT/session.ini")
 NNOM=$(grep -c "^nominal: the \[sysid\] gain ran on the rig" "$OUT/session.out")  # the balance gain's episode
 check "$NAME: gaintuned ran the session (exit $rc): $(tail -1 "$OUT/session.out")" \
-  '[ "$rc" -eq 0 ] && grep -q "^best_cost=.* evaluations=$NEV$" "$OUT/session.out"'
+  '[ "$rc" -eq 0 ] && grep -Eq "$(summary_re "$NEV")" "$OUT/session.out"'
 check "$NAME: all $NEXP excitation experiments completed on the stand-in" \
   '[ "$(grep -c "^excite [0-9]*/$NEXP .* end=completed" "$OUT/session.out")" -eq "$NEXP" ]'
 check "$NAME: every evaluation ran (ok) with physical homing: $(grep -o "reset=.*homing_s_max=[^ ]*" "$OUT/session.rig")" \

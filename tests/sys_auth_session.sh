@@ -29,7 +29,7 @@ mkcfg() { # NAME LINK [extra sed]
       -e "s#^evaluations = .*#evaluations = $EVALS#" -e "s#^horizon = .*#horizon = 250#" \
       -e "s#^rig_id = 1#rig_id = 1\nkey_file = $OUT/rig.key#" "$@" configs/furuta_lcm.ini > "$OUT/$name.ini"
 }
-final_ok() { tail -n 1 "$1" | grep -Eq "^best_cost=[0-9.e+-]+ eta=[-0-9.e+]+ evaluations=$EVALS$"; }
+final_ok() { tail -n 1 "$1" | grep -Eq "$(summary_re "$EVALS")"; }
 sent() { echo $(( $(journal_dump "$1" | grep "^E " | grep -vc " seq=0 ") + $(journal_dump "$1" | grep -c "^N ") )); }  # gains sent: evaluations (pre-check rejections are not) and the nominal gain
 
 # --- the key file is refused when others can read it ---

@@ -102,7 +102,7 @@ check "ten kill -9 at random points ($kills landed while running)" '[ "$kills" -
 timeout 150 "$BIN/gaintuned" --config "$CFG" > "$OUT/final.out" 2> "$OUT/final.err"
 rc=$?
 check "the resumed session completes (exit $rc)" '[ "$rc" -eq 0 ]'
-check "final line reports $EVALS evaluations" 'tail -n 1 "$OUT/final.out" | grep -q "evaluations=$EVALS$"'
+check "final line reports $EVALS evaluations" 'tail -n 1 "$OUT/final.out" | grep -Eq "$(summary_re "$EVALS")"'
 J=$OUT/j.journal
 check "every evaluation exactly once, in order" \
   '[ "$(journal_dump "$J" | grep "^E " | sed "s/.* eval=\([0-9]*\) .*/\1/" | tr "\n" " ")" = "$(seq -s " " 1 "$EVALS") " ]'

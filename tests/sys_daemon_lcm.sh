@@ -158,8 +158,8 @@ fi
 check "gaintune-rig stopped cleanly on SIGTERM (status $sim_rc)" '[ "$sim_rc" -eq 0 ]'
 [ -n "$RELAY" ] && check "gaintune-relay stopped cleanly on SIGTERM (status $relay_rc)" '[ "$relay_rc" -eq 0 ]'
 last=$(tail -n 1 "$OUT/gaintuned.out")
-check "final line is best_cost=… eta=… evaluations=$EVALS ($last)" \
-  '[[ "$last" =~ ^best_cost=[0-9.e+-]+\ eta=[-0-9.e+]+\ evaluations=$EVALS$ ]]'
+check "final line is best_cost=… best_episodes=3 … eta=… evaluations=$EVALS hard=… ($last)" \
+  'grep -Eq "$(summary_re "$EVALS")" <<< "$last" && [[ "$last" == *" best_episodes=3 "* ]]'
 check "one progress line per evaluation" \
   '[ "$(grep -c "^eval [0-9]*/$EVALS " "$OUT/gaintuned.out")" -eq "$EVALS" ]'
 check "journal holds every evaluation exactly once" \

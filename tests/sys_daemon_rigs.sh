@@ -133,7 +133,7 @@ rm -f "$JOURNAL"
 for r in 1 2 3; do start_rig "$r"; done
 timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d1.out" 2> "$OUT/d1.err"; rc=$?
 check "3 rigs: gaintuned exit 0 (got $rc)" '[ "$rc" -eq 0 ]'
-check "3 rigs: final line ($(tail -n 1 "$OUT/d1.out"))" '[[ "$(tail -n 1 "$OUT/d1.out")" =~ ^best_cost=[0-9.e+-]+\ eta=[-0-9.e+]+\ evaluations=$EVALS$ ]]'
+check "3 rigs: final line ($(tail -n 1 "$OUT/d1.out"))" 'tail -n 1 "$OUT/d1.out" | grep -Eq "$(summary_re "$EVALS")"'
 check "3 rigs: every evaluation journaled exactly once" evals_once
 check "3 rigs: evaluations ran on all three rigs" \
   '[ "$(journal_dump "$JOURNAL" | grep "^E " | sed -n "s/.* rig=\([0-9]*\).*/\1/p" | sort -u | wc -l)" -eq 3 ]'
@@ -166,7 +166,7 @@ journaled && resumes=$((resumes + 1))
 timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d2f.out" 2>> "$OUT/d2.err"; rc=$?
 check "kill -9 x10: $kills kills, $inflight of them with evaluations in flight on all 3 rigs (in flight at each kill:$opens)" \
   '[ "$kills" -eq 10 ] && [ "$inflight" -ge 5 ]'
-check "kill -9 x10: the resumed session completes (exit $rc)" '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d2f.out")" =~ evaluations=$EVALS$ ]]'
+check "kill -9 x10: the resumed session completes (exit $rc)" '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d2f.out")" =~ evaluations=$EVALS\ hard=[0-9]+$ ]]'
 check "kill -9 x10: every evaluation exactly once in the final journal" evals_once
 replayed=$(cat "$OUT/d2.out" "$OUT/d2f.out" | grep -c "replayed in completion order")
 check "kill -9 x10: every resume replayed in completion order ($replayed of $resumes starts on a journal with evaluations)" \
@@ -231,7 +231,7 @@ for r in 1 2 3; do start_keyed_rig "$r" "$KEYS/rig$r.key"; done
 rm -f "$JOURNAL"
 timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d5.out" 2> "$OUT/d5.err"; rc=$?
 check "signed, a key per rig: the 3-rig session completes (exit $rc)" \
-  '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d5.out")" =~ evaluations=$EVALS$ ]] && evals_once'
+  '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d5.out")" =~ evaluations=$EVALS\ hard=[0-9]+$ ]] && evals_once'
 check "signed, a key per rig: evaluations ran on all three rigs, each in a signed session with no refusals" \
   '[ "$(journal_dump "$JOURNAL" | grep "^E " | sed -n "s/.* rig=\([0-9]*\).*/\1/p" | sort -u | wc -l)" -eq 3 ] &&
    [ "$(grep -c "signed session: [0-9]* restarts, refused 0 unsigned, 0 bad tag" "$OUT/d5.err")" -eq 3 ]'
@@ -268,7 +268,7 @@ sed -i -e "s#^rig_ids = .*#rig_ids = 1,2\nrig_links = lcm://$URL serial://$OUT/r
 rm -f "$JOURNAL"
 timeout 120 "$BIN/gaintuned" --config "$CFG" > "$OUT/d6.out" 2> "$OUT/d6.err"; rc=$?
 check "two links (LCM + pty serial): the session completes (exit $rc), every evaluation once" \
-  '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d6.out")" =~ evaluations=$EVALS$ ]] && evals_once'
+  '[ "$rc" -eq 0 ] && [[ "$(tail -n 1 "$OUT/d6.out")" =~ evaluations=$EVALS\ hard=[0-9]+$ ]] && evals_once'
 check "two links: evaluations ran on both rigs" \
   '[ "$(journal_dump "$JOURNAL" | grep "^E " | sed -n "s/.* rig=\([0-9]*\).*/\1/p" | sort -u | tr "\n" " ")" = "1 2 " ]'
 # the serial rig killed -9 mid-episode and started again (a new pty at the same path)

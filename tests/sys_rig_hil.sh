@@ -68,7 +68,7 @@ timeout 240 "$BIN/gaintuned" --config "$FOUT/host.ini" > "$FOUT/session.out" 2> 
 rc=$?
 kill -TERM "$RIG"; wait "$RIG"; rig_rc=$?
 check "hil furuta: gaintuned ran the session from hanging (exit $rc): $(tail -1 "$FOUT/session.out")" \
-  '[ "$rc" -eq 0 ] && grep -q "^best_cost=.* evaluations=4$" "$FOUT/session.out"'
+  '[ "$rc" -eq 0 ] && grep -Eq "$(summary_re 4)" "$FOUT/session.out"'
 ran=$(grep -cE "^eval [0-9]+/4 seq=[0-9]+ (ok|aborted) " "$FOUT/session.out")
 nom=$(grep -c "^nominal: the \[sysid\] gain ran on the rig" "$FOUT/session.out")
 rehome=$(grep -c "^rig 1: homing failed for .* run again" "$FOUT/session.out")  # each run again
