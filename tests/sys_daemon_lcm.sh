@@ -111,10 +111,11 @@ if [ "$MODE" = test ]; then
 fi
 DAEMON_ARGS=(--config "$CFG")
 if [ "$MODE" = run ]; then
-  timeout 170 "$BIN/gaintuned" "${DAEMON_ARGS[@]}" | tee "$OUT/gaintuned.out"
+  # 20 evaluations, the nominal gain and 9 confirmation episodes of 5 s, each homed physically
+  timeout 330 "$BIN/gaintuned" "${DAEMON_ARGS[@]}" | tee "$OUT/gaintuned.out"
   rc=${PIPESTATUS[0]}
 else
-  timeout 120 "$BIN/gaintuned" "${DAEMON_ARGS[@]}" > "$OUT/gaintuned.out" 2> "$OUT/gaintuned.err"
+  timeout 240 "$BIN/gaintuned" "${DAEMON_ARGS[@]}" > "$OUT/gaintuned.out" 2> "$OUT/gaintuned.err"
   rc=$?
 fi
 if [ -n "$RELAY" ]; then kill -TERM "$RELAY" 2>/dev/null; wait "$RELAY"; relay_rc=$?; fi
