@@ -37,8 +37,8 @@ session() {
     accepted=$(sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p' "$OUT/$name.sim.out")
     check "$name: gaintuned ran the $nexp experiments on the rig through $daemon_url and recorded them" \
       '[ "$(grep -c "^excite [0-9]*/$nexp seq=" "$OUT/$name.out")" -eq "$nexp" ] && [ -s "$log" ] && journal_dump "$j" | grep -q "^S recorded=1 experiments=$nexp "'
-    check "$name: the rig accepted each experiment and each sent evaluation once ($accepted accepted)" \
-      '[ "$accepted" = "$((nexp + $(journal_dump "$j" | grep -c "^N ") + $(journal_dump "$j" | grep "^E " | grep -vc " seq=0 ")))" ]'
+    check "$name: the rig accepted each experiment, each sent evaluation and each confirmation episode once ($accepted accepted)" \
+      '[ "$accepted" = "$((nexp + $(journal_dump "$j" | grep -c "^[NV] ") + $(journal_dump "$j" | grep "^E " | grep -vc " seq=0 ")))" ]'
   fi
   check "$name: final line best_cost=… eta=… evaluations=$evals hard=…" \
     'tail -n 1 "$OUT/$name.out" | grep -Eq "$(summary_re "$evals")"'

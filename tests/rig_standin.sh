@@ -43,18 +43,19 @@ left_safe() { [ "$(field amp)" = 0 ] && [ "$(field volts)" = 0.0000 ]; }
 host_cfg session
 rm -f "$STATE"
 start_rig session
-timeout 120 "$BIN/gaintuned" --config "$OUT/session.ini" > "$OUT/session.out" 2> "$OUT/session.err"
+timeout 240 "$BIN/gaintuned" --config "$OUT/session.ini" > "$OUT/session.out" 2> "$OUT/session.err"
 rc=$?
 kill -TERM "$RIG"; wait "$RIG"; rig_rc=$?
 NEXP=$(sed -n 's/^experiments = //p' "$OUT/session.ini")
 NEV=$(sed -n 's/^evaluations = //p' "$OUT/session.ini")
 NNOM=$(grep -c "^nominal: the \[sysid\] gain ran on the rig" "$OUT/session.out")  # the balance gain's episode
+NCONF=$(grep -c "^confirm [0-9]*/[0-9]* " "$OUT/session.out")  # the confirmation of the best
 check "$NAME: gaintuned ran the session (exit $rc): $(tail -1 "$OUT/session.out")" \
   '[ "$rc" -eq 0 ] && grep -Eq "$(summary_re "$NEV")" "$OUT/session.out"'
 check "$NAME: all $NEXP excitation experiments completed on the stand-in" \
   '[ "$(grep -c "^excite [0-9]*/$NEXP .* end=completed" "$OUT/session.out")" -eq "$NEXP" ]'
 check "$NAME: every evaluation ran (ok) with physical homing: $(grep -o "reset=.*homing_s_max=[^ ]*" "$OUT/session.rig")" \
-  '[ "$(grep -c "^eval [0-9]*/$NEV .* ok " "$OUT/session.out")" -eq "$NEV" ] && grep -q "reset=physical homings=$((NEXP + NNOM + NEV)) swingups=0 teleports=0" "$OUT/session.rig"'
+  '[ "$(grep -c "^eval [0-9]*/$NEV .* ok " "$OUT/session.out")" -eq "$NEV" ] && [ "$NCONF" -ge 3 ] && grep -q "reset=physical homings=$((NEXP + NNOM + NEV + NCONF)) swingups=0 teleports=0" "$OUT/session.rig"'
 # the loop and homing counters as gaintuned read them from the rig's last rig_status on the link
 st_line=$(grep -o "rig 1 status: .*" "$OUT/session.err" | tail -1)
 st_ov=$(echo "$st_line" | sed -n 's/.* loop_overruns=\([0-9]*\) .*/\1/p')

@@ -30,7 +30,7 @@ mkcfg() { # NAME LINK [extra sed]
       -e "s#^rig_id = 1#rig_id = 1\nkey_file = $OUT/rig.key#" "$@" configs/furuta_lcm.ini > "$OUT/$name.ini"
 }
 final_ok() { tail -n 1 "$1" | grep -Eq "$(summary_re "$EVALS")"; }
-sent() { echo $(( $(journal_dump "$1" | grep "^E " | grep -vc " seq=0 ") + $(journal_dump "$1" | grep -c "^N ") )); }  # gains sent: evaluations (pre-check rejections are not) and the nominal gain
+sent() { echo $(( $(journal_dump "$1" | grep "^E " | grep -vc " seq=0 ") + $(journal_dump "$1" | grep -c "^[NV] ") )); }  # gains sent: evaluations (pre-check rejections are not), the nominal gain and the confirmation episodes
 
 # --- the key file is refused when others can read it ---
 mkcfg perms "lcm://$URL"

@@ -57,8 +57,8 @@ NEXP=$(sed -n 's/^experiments = //p' "$CFG")
 check "gaintuned recorded the $NEXP experiments through the faults ($(sed -n 's/^sysid: \([0-9]*\) trans.*episodes.*/\1 transitions/p' "$OUT/d.out"))" \
   '[ "$(grep -c "^excite [0-9]*/$NEXP seq=" "$OUT/d.out")" -eq "$NEXP" ] && journal_dump "$OUT/j.journal" | grep -q "^S recorded=1 experiments=$NEXP "'
 accepted=$(sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p' "$OUT/sim.out")
-check "the rig ran each experiment and each sent evaluation once ($accepted accepted)" \
-  '[ "$accepted" = "$((NEXP + $(journal_dump "$OUT/j.journal" | grep -c "^N ") + $(journal_dump "$OUT/j.journal" | grep "^E " | grep -vc " seq=0 ")))" ]'
+check "the rig ran each experiment, each sent evaluation and each confirmation episode once ($accepted accepted)" \
+  '[ "$accepted" = "$((NEXP + $(journal_dump "$OUT/j.journal" | grep -c "^[NV] ") + $(journal_dump "$OUT/j.journal" | grep "^E " | grep -vc " seq=0 ")))" ]'
 for dir in to_rig to_host; do
   line=$(grep "^relay $dir " "$OUT/relay.out")
   check "relay $dir injected drops, duplicates and corruptions ($line)" \

@@ -47,7 +47,7 @@ echo "# sim: $(tail -1 "$OUT/sim.out")"
 grep -m3 "no report\|no ack\|did not\|silent" "$OUT/d.err" | sed 's/^/# /'
 echo "# journal: $(journal_dump "$OUT/j.journal" 2>/dev/null | grep '^E ' | sed 's/.* status=\([a-z-]*\) .*/\1/' | sort | uniq -c | tr '\n' ' ')"
 acc=$(sed -n 's/.*stopped: \([0-9]*\) accepted.*/\1/p' "$OUT/sim.out")
-EPIS=$((EVALS + $(grep -c "^GTJ1 N " "$OUT/j.journal" 2>/dev/null)))  # and the nominal gain's, when measured
+EPIS=$((EVALS + $(grep -c "^GTJ1 [NV] " "$OUT/j.journal" 2>/dev/null)))  # and the nominal gain's, when measured, and the confirmation's
 check "gaintuned ran all $EVALS episodes without the host's retry path (exit $rc)" '[ "$rc" -eq 0 ]'
 check "$EPIS episodes ran on the rig (accepted: ${acc:-?})" '[ "${acc:-0}" -eq "$EPIS" ]'
 check "every report arrived: first ${first:-?} + repeated ${rep:-?} = $EPIS" '[ "$((${first:-0} + ${rep:-0}))" -eq "$EPIS" ]'
