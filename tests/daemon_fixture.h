@@ -143,7 +143,7 @@ static void check_journal_sane(int n) {
 
 /* Hard episodes of journal j counted from its records, the reference ref: every episode that ran
  * (E, N and V records but the rejected ones) that aborted or completed above 3 ref. */
-static int hard_of(const journal *j, double ref) {
+static inline int hard_of(const journal *j, double ref) {
     int n = 0;
     for (int i = 0; i < j->n_evals; ++i)
         n += j->evals[i].status == JOURNAL_ABORTED || (j->evals[i].status == JOURNAL_OK && j->evals[i].J > 3 * ref);
@@ -156,7 +156,7 @@ static int hard_of(const journal *j, double ref) {
 
 /* The candidates of journal j's V records, in order of their first V record. */
 typedef struct vgroup { uint32_t eval; int n, out; double sum, ss, mean; } vgroup;
-static int vgroups(const journal *j, vgroup *g, int cap) {
+static inline int vgroups(const journal *j, vgroup *g, int cap) {
     int n = 0;
     for (int i = 0; i < j->n_confirm; ++i) {
         const journal_confirm *v = &j->confirm[i];
@@ -178,7 +178,7 @@ static int vgroups(const journal *j, vgroup *g, int cap) {
 /* The summary line a confirmed session prints, recomputed from journal j's V records: the
  * candidate of least mean, the nominal candidate (evaluation nominal_eval, 0 = the [sysid]
  * gain), the pooled sd, eta against the nominal mean, and hard_of(j, ref). Also *best_eval. */
-static void confirmed_line(const journal *j, uint32_t nominal_eval, double ref, char *out,
+static inline void confirmed_line(const journal *j, uint32_t nominal_eval, double ref, char *out,
                            size_t cap, uint32_t *best_eval) {
     vgroup g[16];
     int n = vgroups(j, g, 16), b = -1, dof = 0;
