@@ -29,8 +29,8 @@ mkcfg() { # NAME LINK [extra sed]
       -e "s#^evaluations = .*#evaluations = $EVALS#" -e "s#^horizon = .*#horizon = 250#" \
       -e "s#^rig_id = 1#rig_id = 1\nkey_file = $OUT/rig.key#" "$@" configs/furuta_lcm.ini > "$OUT/$name.ini"
 }
-final_ok() { tail -n 1 "$1" | grep -Eq "^best_cost=[0-9.e+-]+ eta=[-0-9.e+]+ evaluations=$EVALS$"; }
-sent() { echo $(( $(journal_dump "$1" | grep "^E " | grep -vc " seq=0 ") + $(journal_dump "$1" | grep -c "^N ") )); }  # gains sent: evaluations (pre-check rejections are not) and the nominal gain
+final_ok() { tail -n 1 "$1" | grep -Eq "$(summary_re "$EVALS")"; }
+sent() { echo $(( $(journal_dump "$1" | grep "^E " | grep -vc " seq=0 ") + $(journal_dump "$1" | grep -c "^[NV] ") )); }  # gains sent: evaluations (pre-check rejections are not), the nominal gain and the confirmation episodes
 
 # --- the key file is refused when others can read it ---
 mkcfg perms "lcm://$URL"

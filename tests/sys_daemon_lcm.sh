@@ -111,10 +111,11 @@ if [ "$MODE" = test ]; then
 fi
 DAEMON_ARGS=(--config "$CFG")
 if [ "$MODE" = run ]; then
-  timeout 170 "$BIN/gaintuned" "${DAEMON_ARGS[@]}" | tee "$OUT/gaintuned.out"
+  # 20 evaluations, the nominal gain and 9 confirmation episodes of 5 s, each homed physically
+  timeout 330 "$BIN/gaintuned" "${DAEMON_ARGS[@]}" | tee "$OUT/gaintuned.out"
   rc=${PIPESTATUS[0]}
 else
-  timeout 120 "$BIN/gaintuned" "${DAEMON_ARGS[@]}" > "$OUT/gaintuned.out" 2> "$OUT/gaintuned.err"
+  timeout 240 "$BIN/gaintuned" "${DAEMON_ARGS[@]}" > "$OUT/gaintuned.out" 2> "$OUT/gaintuned.err"
   rc=$?
 fi
 if [ -n "$RELAY" ]; then kill -TERM "$RELAY" 2>/dev/null; wait "$RELAY"; relay_rc=$?; fi
@@ -158,8 +159,8 @@ fi
 check "gaintune-rig stopped cleanly on SIGTERM (status $sim_rc)" '[ "$sim_rc" -eq 0 ]'
 [ -n "$RELAY" ] && check "gaintune-relay stopped cleanly on SIGTERM (status $relay_rc)" '[ "$relay_rc" -eq 0 ]'
 last=$(tail -n 1 "$OUT/gaintuned.out")
-check "final line is best_cost=… eta=… evaluations=$EVALS ($last)" \
-  '[[ "$last" =~ ^best_cost=[0-9.e+-]+\ eta=[-0-9.e+]+\ evaluations=$EVALS$ ]]'
+check "final line is best_cost=… best_episodes=3 … eta=… evaluations=$EVALS hard=… ($last)" \
+  'grep -Eq "$(summary_re "$EVALS")" <<< "$last" && [[ "$last" == *" best_episodes=3 "* ]]'
 check "one progress line per evaluation" \
   '[ "$(grep -c "^eval [0-9]*/$EVALS " "$OUT/gaintuned.out")" -eq "$EVALS" ]'
 check "journal holds every evaluation exactly once" \
