@@ -9,7 +9,10 @@
 
 #include <math.h>
 
-#define HARD_EPISODE_COST_FACTOR 3.0
+#include "gaintune/gt_tuner.h"
+
+/* the tuner's: its pre-check predicts hard episodes, its default cost budget stops at it */
+#define HARD_EPISODE_COST_FACTOR GT_TUNER_HARD_COST_FACTOR
 
 /* 1 when an episode that ran is hard: not completed, or J > factor x ref (ref not positive or
  * NAN: only the aborts count). */
