@@ -34,10 +34,9 @@ void eval_of_query(const sess *s, const gt_tuner_query *q, uint32_t eval, journa
 
 double eval_cost_budget(const sess *s, uint32_t eval) {
     if (!(s->c->tuner.cost_budget > 0) || eval < 2) return 0;
-    int b;
-    double best, ref, eta;
-    report_best(s, &b, &best, &ref, &eta);
-    const double budget = s->c->tuner.cost_budget * ref;
+    static report_figures f;
+    report_best(s, &f);
+    const double budget = s->c->tuner.cost_budget * f.ref;
     return budget > 0 && isfinite(budget) ? budget : 0;
 }
 
