@@ -73,12 +73,11 @@ if [ -n "$REC_FLAGS" ] && [ ! -s "$LOG" ]; then
   check "gaintune-sim --record wrote an LCM log" '[ -s "$LOG" ]'
 fi
 
-# J_LQR for eta: the nominal LQR run once through the firmware controller (encoders, estimator)
+# eta's reference, as on a Qube: no [task] lqr_cost, so gaintuned measures the rig's balance gain
+# (the nominal LQR, [sysid] gain) as evaluation 0 and confirms it with the best's candidates.
+# For the reader, one episode of it through the firmware controller (encoders, estimator):
 JLQR=$("$BIN/gaintune-sim" --system furuta $SIM_FLAGS --episode --gains "$KNOM" | sed -n 's/^cost=\([^ ]*\) .*/\1/p')
-if [ "$MODE" = run ] && [ -n "${JLQR:-}" ]; then  # same horizon as the task only in run mode
-  sed -i "s/^R = \(.*\)$/R = \1\nlqr_cost = $JLQR/" "$CFG"
-  echo "# J_LQR (nominal LQR on the simulated plant) = $JLQR"
-fi
+[ "$MODE" = run ] && [ -n "${JLQR:-}" ] && echo "# J_LQR (one episode of the nominal LQR on the simulated plant, teleported) = $JLQR"
 
 # 2. the rig, 3. the tuner
 # make run homes physically as on hardware (the pendulum starts hanging: swing-up, catch, arm
