@@ -15,6 +15,7 @@
 #include "daemon/config.h"
 #include "fwi_excite.h"
 #include "sim_record.h"
+#include "sim_task.h"
 
 /* The configs that record and the plant whose rig experiment each must state. */
 static const struct {
@@ -92,6 +93,34 @@ static void test_every_recording_config_states_the_sims_rig_experiment(void **s)
     }
 }
 
+/* The configs of the simulated Furuta rig also state its task's episode — [rig] x0 and horizon,
+ * [task] x_limit and u_limit — so gaintuned's pre-check predicts the episode the studies'
+ * does (gt_tuner_set_episode). */
+static void test_the_sim_rig_configs_state_the_tasks_episode(void **s) {
+    (void)s;
+    static const char *const files[] = {"configs/furuta_lcm.ini", "configs/furuta_loop.ini",
+                                        "configs/furuta_can.ini", "configs/furuta_serial.ini"};
+    sim_task t;
+    assert_int_equal(sim_task_get("furuta", &t), GT_OK);
+    for (size_t k = 0; k < sizeof files / sizeof files[0]; ++k) {
+        config c;
+        char err[CONFIG_ERR_MAX];
+        if (config_load(&c, files[k], err, sizeof err)) fail_msg("%s", err);
+        assert_int_equal(c.nx, t.nx);
+        assert_int_equal(c.nu, t.nu);
+        for (int i = 0; i < t.nx; ++i) {
+            if (c.x0[i] != t.x0[i]) fail_msg("%s: [rig] x0 state %d: %.17g, the task's %.17g", files[k], i + 1, c.x0[i], t.x0[i]);
+            if (c.task_x_limit[i] != t.x_max[i] || -c.task_x_limit[i] != t.x_min[i])
+                fail_msg("%s: [task] x_limit state %d: %.17g, the task's [%.17g, %.17g]", files[k], i + 1,
+                         c.task_x_limit[i], t.x_min[i], t.x_max[i]);
+        }
+        for (int i = 0; i < t.nu; ++i)
+            if (c.task_u_limit[i] != t.u_max[i] || -c.task_u_limit[i] != t.u_min[i])
+                fail_msg("%s: [task] u_limit input %d: %.17g, the task's [%.17g, %.17g]", files[k], i + 1,
+                         c.task_u_limit[i], t.u_min[i], t.u_max[i]);
+    }
+}
+
 /* The check finds a changed value: the make-run config with one key changed at a time. */
 static char *slurp(const char *path) {
     FILE *f = fopen(path, "rb");
@@ -160,6 +189,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_every_recording_config_states_the_sims_rig_experiment),
         cmocka_unit_test(test_a_changed_key_is_a_difference),
+        cmocka_unit_test(test_the_sim_rig_configs_state_the_tasks_episode),
         cmocka_unit_test(test_only_rig_plants_have_an_experiment),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

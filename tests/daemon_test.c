@@ -256,7 +256,7 @@ static void note_budget(rig *r, const gtmsg_gains_t *g) {
 
 static void test_a_cost_budget_stops_dear_episodes_and_they_are_told_censored(void **s) {
     (void)s;
-    write_config2("evaluations = 8\nseed = 3\nbeta = 0.5\ncost_budget = 1", NULL);
+    write_config2("evaluations = 8\nseed = 3\nbeta = 0.5\ncost_budget = 1\nconfirm_top = 0", NULL);
     static rig r;
     n_budget_seen = 0;
     rig_start(&r);

@@ -29,7 +29,8 @@ void config_default(config *c) {
     c->horizon = DEF_HORIZON;
     c->lqr_cost = NAN;
     config_excite_default(c);
-    for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = INFINITY;
+    for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = c->task_x_limit[i] = INFINITY;
+    for (int i = 0; i < GT_MAX_NU; ++i) c->task_u_limit[i] = INFINITY;
     c->evaluations = DEF_EVALUATIONS;
     c->confirm_top = DEF_CONFIRM_TOP;
     c->confirm_episodes = DEF_CONFIRM_EPISODES;
@@ -68,6 +69,8 @@ static const key keys[] = {
     {"task", "Q", K_MAT, F(Q)},
     {"task", "R", K_MAT, F(R)},
     {"task", "lqr_cost", K_DBL, F(lqr_cost)},
+    {"task", "x_limit", K_MAT, F(task_x_limit)},
+    {"task", "u_limit", K_MAT, F(task_u_limit)},
     {"sysid", "log", K_STR, F(sysid_log)},
     {"sysid", "record", K_BOOL, F(record)},
     {"sysid", "signal", K_STR, F(excite_signal_name)},
@@ -132,7 +135,8 @@ typedef struct pstate {
     int line;           /* current line (the reader counts) */
     int key_line[NKEYS];
     int last_key;       /* index of the key of the previous handler call, for continuation */
-    mat m[7];           /* x0, Q, R, state_window, [sysid] amplitude, x0, x_limit */
+    mat m[9];           /* x0, Q, R, state_window, [sysid] amplitude, x0, x_limit, [task]
+                           x_limit, u_limit */
     int too_long_line;
     int rembo_dim_of_method; /* N of "method = remboN"; 0 = not given that way */
     int rembo_dim_key;       /* the value of a [tuner] rembo_dim key */
@@ -156,6 +160,8 @@ static void fail(pstate *p, int line, const char *fmt, ...) {
 }
 
 static int mat_index(const key *k) {
+    if (!strcmp(k->section, "task") && strcmp(k->name, "Q") && strcmp(k->name, "R"))
+        return !strcmp(k->name, "x_limit") ? 7 : 8;
     if (!strcmp(k->section, "sysid") && strcmp(k->name, "state_window"))
         return !strcmp(k->name, "amplitude") ? 4 : !strcmp(k->name, "x0") ? 5 : 6;
     if (!strcmp(k->name, "x0")) return 0;
@@ -516,6 +522,23 @@ static void validate(pstate *p) {
                   "[sysid] state_window"))
         return;
     if (check_excite_mats(p)) return;
+    if (check_mat(p, key_idx("task", "x_limit"), &p->m[7], 1, c->nx, c->task_x_limit,
+                  "[task] x_limit") ||
+        check_mat(p, key_idx("task", "u_limit"), &p->m[8], 1, c->nu, c->task_u_limit,
+                  "[task] u_limit"))
+        return;
+    for (int i = 0; i < c->nx; ++i)
+        if (!(c->task_x_limit[i] > 0) || !(fabs(c->x0[i]) < c->task_x_limit[i])) {
+            fail(p, KL("task", "x_limit"), "[task] x_limit entries must be > 0 and hold [rig] x0 "
+                 "(state %d: limit %g, x0 %g)", i + 1, c->task_x_limit[i], c->x0[i]);
+            return;
+        }
+    for (int i = 0; i < c->nu; ++i)
+        if (!(c->task_u_limit[i] > 0)) {
+            fail(p, KL("task", "u_limit"), "[task] u_limit entries must be > 0 (input %d: %g)",
+                 i + 1, c->task_u_limit[i]);
+            return;
+        }
     for (int i = 0; i < c->nx; ++i)
         if (!(c->state_window[i] > 0)) {
             fail(p, KL("sysid", "state_window"), "[sysid] state_window entries must be > 0");

@@ -5,7 +5,8 @@
  *             rig_links), nx, nu, x0, horizon (steps), homing_retries (consecutive homing
  *             failures re-run before the session stops),
  *             key_file, or key_dir (one key file per rig id: DIR/rig<ID>.key)
- *   [task]    Q (nx x nx), R (nu x nu), lqr_cost (J of the nominal LQR on the true plant, for eta)
+ *   [task]    Q (nx x nx), R (nu x nu), lqr_cost (J of the nominal LQR on the true plant, for eta),
+ *             x_limit (nx), u_limit (nu): the rig's episode limits, for the pre-check
  *   [sysid]   log, state_window; the excitation experiment gaintuned runs on the
  *             rig when record = true and the log does not exist: record, signal, amplitude,
  *             seed, experiments, ticks, hold_ticks, sines, f_min_hz, f_max_hz, x0, x_limit, gain;
@@ -65,6 +66,9 @@ typedef struct config {
     double Q[GT_MAX_NX * GT_MAX_NX];  /* nx x nx, row-major, symmetric PSD (checked by dlqr) */
     double R[GT_MAX_NU * GT_MAX_NU];  /* nu x nu, row-major, symmetric PD */
     double lqr_cost;                  /* J_LQR for eta = (J - J_LQR)/J_LQR; NAN = unknown */
+    double task_x_limit[GT_MAX_NX];   /* the rig's abort limits |x_i| (the pre-check's predicted
+                                         episode); +inf = not given */
+    double task_u_limit[GT_MAX_NU];   /* the rig's input saturation |u_i|; +inf = not given */
     /* [sysid] */
     char sysid_log[CONFIG_STR_MAX];   /* LCM log of rig-state messages */
     int record;                       /* 1: run the excitation on the rig through the link when

@@ -51,6 +51,13 @@ uint64_t config_fingerprint(const config *c, char *canon, size_t canoncap) {
     /* only when set, so the fingerprints of configs without it stay what they were */
     if (ts->penalty_floor > 0) cat(&b, &h, "penalty_floor=%.17g;", ts->penalty_floor);
     if (c->sysid_dt > 0) cat(&b, &h, "sysid_dt=%.17g;", c->sysid_dt);
+    int lim = 0;
+    for (int i = 0; i < c->nx; ++i) lim |= isfinite(c->task_x_limit[i]);
+    for (int i = 0; i < c->nu; ++i) lim |= isfinite(c->task_u_limit[i]);
+    if (lim) {
+        cat_vec(&b, &h, "x_limit", c->task_x_limit, c->nx);
+        cat_vec(&b, &h, "u_limit", c->task_u_limit, c->nu);
+    }
     cat(&b, &h, "k_abs_max=%.17g;scale=%d;vd_every=%d;rembo_dim=%d;", ts->k_abs_max,
         ts->scale == GT_KDOMAIN_SCALE_EIGENVALUE, ts->adapt.vd_period, ts->rembo_dim);
     cat(&b, &h, "precheck=%d;threshold=%.17g;psamples=%d;", ts->precheck, ts->precheck_threshold,

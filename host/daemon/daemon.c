@@ -78,6 +78,8 @@ void daemon_tuner_episode(const config *c, gt_tuner_episode *e) {
     gt_tuner_episode_default(e);
     e->horizon = c->horizon;
     memcpy(e->x0, c->x0, sizeof(double) * (size_t)c->nx);
+    for (int i = 0; i < c->nx; ++i) e->x_min[i] = -c->task_x_limit[i], e->x_max[i] = c->task_x_limit[i];
+    for (int i = 0; i < c->nu; ++i) e->u_min[i] = -c->task_u_limit[i], e->u_max[i] = c->task_u_limit[i];
 }
 
 static int setup_tuner(sess *s) {

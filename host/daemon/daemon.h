@@ -57,8 +57,8 @@ typedef struct daemon_opts {
 
 /* The config's tuner settings (config.tuner): what the session creates its tuner with. */
 void daemon_tuner_settings(const config *c, gt_tuner_settings *ts);
-/* The episode the tuner's pre-check predicts: [rig] x0 and horizon; the rig's own state and
- * input limits are not in the config, so none are set. */
+/* The episode the tuner's pre-check predicts: [rig] x0 and horizon, [task] x_limit and u_limit
+ * (none when not given). */
 void daemon_tuner_episode(const config *c, gt_tuner_episode *e);
 
 /* Runs (or resumes) the session the config describes. err (DAEMON_ERR_MAX) gets one line on
