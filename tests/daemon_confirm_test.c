@@ -255,7 +255,7 @@ static void test_aborts_and_costs_above_three_references_are_hard_confirmations_
     snprintf(status_url, sizeof status_url, "udpm://239.255.76.67:%d?ttl=0",
              40000 + (int)(getpid() % 20000));
     snprintf(extra, sizeof extra, "status_url = %s\n", status_url);
-    write_config2(TUNER_ON, extra);
+    write_config2(TUNER_ON "\ncost_budget = 0", extra); /* evaluation 5 completes above 3 J_ref */
     monitor_start(&mo, status_url);
     luck_reset();
     factor[3][0] = 100;
