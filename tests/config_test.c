@@ -175,6 +175,25 @@ static void test_wrong_dimensions_name_the_matrix_line(void **s) {
     expect_error(t, "t.ini:7: [task] Q has rows of different lengths");
 }
 
+/* [task] x_limit and u_limit, the rig's episode limits for the pre-check: read with their shape
+ * and range checked on their line; absent, they are +inf. */
+static void test_task_limits_are_read_and_checked(void **s) {
+    (void)s;
+    config c;
+    char t[2048], err[CONFIG_ERR_MAX] = "";
+    assert_int_equal(config_load_string(&c, good, "t.ini", err, sizeof err), 0);
+    assert_true(isinf(c.task_x_limit[0]) && isinf(c.task_x_limit[3]) && isinf(c.task_u_limit[0]));
+    replace(t, sizeof t, good, "R = [[0.5]]", "R = [[0.5]]\nx_limit = [2.6, 0.7, 60, 80]\nu_limit = [10]");
+    assert_int_equal(config_load_string(&c, t, "t.ini", err, sizeof err), 0);
+    assert_true(c.task_x_limit[0] == 2.6 && c.task_x_limit[3] == 80 && c.task_u_limit[0] == 10);
+    replace(t, sizeof t, good, "R = [[0.5]]", "R = [[0.5]]\nx_limit = [2.6, 0.7, 60]");
+    expect_error(t, "t.ini:10: [task] x_limit is 1 x 3, expected 1 x 4");
+    replace(t, sizeof t, good, "R = [[0.5]]", "R = [[0.5]]\nx_limit = [0.5, 0.7, 60, 80]");
+    expect_error(t, "t.ini:10: [task] x_limit entries must be > 0 and hold [rig] x0 (state 1: limit 0.5, x0 0.785)");
+    replace(t, sizeof t, good, "R = [[0.5]]", "R = [[0.5]]\nu_limit = [0]");
+    expect_error(t, "t.ini:10: [task] u_limit entries must be > 0 (input 1: 0)");
+}
+
 static void test_missing_required_key_is_named(void **s) {
     (void)s;
     char t[2048];
@@ -371,6 +390,7 @@ int main(void) {
         cmocka_unit_test(test_missing_value_names_file_and_line),
         cmocka_unit_test(test_wrong_dimensions_name_the_matrix_line),
         cmocka_unit_test(test_missing_required_key_is_named),
+        cmocka_unit_test(test_task_limits_are_read_and_checked),
         cmocka_unit_test(test_bad_values_are_refused_with_their_line),
         cmocka_unit_test(test_overlong_line_is_an_error_not_a_silent_truncation),
         cmocka_unit_test(test_fingerprint_covers_meaning_not_paths_or_timeouts),

@@ -54,7 +54,7 @@ base "$LOG" | sed 's/^amplitude = .*/amplitude = [2, 1]/' > "$C"
 ln=$(grep -n '^amplitude =' "$C" | cut -d: -f1)
 expect "amplitude per input" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] amplitude is 1 x 2, expected 1 x 1"
 base "$LOG" | sed 's/^ticks = .*/&\nx_limit = [3, 0, 100, 100]/' > "$C"
-ln=$(grep -n '^x_limit =' "$C" | cut -d: -f1)
+ln=$(grep -n '^x_limit = \[3, 0, 100, 100\]' "$C" | cut -d: -f1)
 expect "experiment state limit" "$C" 2 "^gaintuned: $C:$ln: \[sysid\] x_limit entries must be > 0 \(state 2 is 0\)$"
 # the experiments' start state ([sysid] x0: the configs' upright start, not the task's x0)
 base "$LOG" | sed 's/^x0 = \[0, 0, 0, 0\]$/x0 = [0, 0, 0]/' > "$C"
