@@ -83,8 +83,8 @@ static int same_as_journal(void *user, const gt_tuner *t, const gt_tuner_query *
 }
 
 /* The studies' path: the session's log read as the studies read theirs (with its calibration
- * data), its settings, and the journaled outcomes through study_tune_calibrated (calibrate = 0:
- * study_tune, c = 1). */
+ * data), its settings, the daemon's episode (daemon_tuner_episode) and the journaled outcomes
+ * through study_tune_calibrated (calibrate = 0: no calibration data, c = 1). */
 static replay_ctx replay_through_the_study(const gt_tuner_settings *ts, int calibrate) {
     static gt_sysid id;
     static gt_sysid_post post;

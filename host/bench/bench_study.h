@@ -26,9 +26,8 @@ constexpr int STAT_HARD = 17, STAT_JLQR = 18;
 // running ticks the episode took on the rig (NaN when rejected). NaN status: never told.
 constexpr int EVAL_FIELDS = 5;
 enum EvalStatus { EVAL_OK = 0, EVAL_ABORTED = 1, EVAL_BUDGET = 2, EVAL_REJECTED = 3 };
-// A hard episode costs more than HARD_COST_FACTOR · J_LQR, or was aborted or stopped by a budget
-// (io/hard_episode.h: the definition gaintuned counts by too).
-constexpr double HARD_COST_FACTOR = HARD_EPISODE_COST_FACTOR;
+// A hard episode costs more than GT_TUNER_HARD_COST_FACTOR · J_LQR, or was aborted or stopped by
+// a budget (io/hard_episode.h: the definition gaintuned counts by too).
 
 // Doubles in one (method, run) result row of T evaluations.
 inline size_t row_len(long T) { return (size_t)T * (1 + EVAL_FIELDS) + NSTAT; }

@@ -126,7 +126,7 @@ void print_summary(const Opts &o, const std::vector<double> &res, const std::vec
         }
         std::printf("  %.1f/%.1f\n", n ? rolls / n : 0, n ? rej / n : 0);
     }
-    std::printf("hard episodes (aborted, stopped by a budget, or J > %g J_LQR) per run\n", HARD_COST_FACTOR);
+    std::printf("hard episodes (aborted, stopped by a budget, or J > %g J_LQR) per run\n", GT_TUNER_HARD_COST_FACTOR);
     std::printf("%-14s %10s %10s %8s %6s\n", "method", "mean", "runs>=1", "max", "runs");
     for (long mi = 0; mi < nm; ++mi) {
         double sum = 0, mx = 0;

@@ -139,8 +139,7 @@ void check_gains(const gt_tuner *t, gt_tuner_query *n) {
 
 // The model-based pre-check; the initial policy is measured, never refused.
 void precheck(const gt_tuner *t, gt_tuner_query *n) {
-    n->unstable_fraction = gt_tuner_unstable_fraction(t, n->K);
-    n->hard_fraction = gt_tuner_hard_fraction(t, n->K);
+    precheck_fractions(t, n->K, &n->unstable_fraction, &n->hard_fraction);
     if (n->index == 0) return;
     if (t->has_episode && t->s.precheck_hard && n->hard_fraction > t->s.precheck_threshold)
         reject(n, GT_TUNER_REJECT_PRECHECK, GT_TUNER_REASON_PREDICTED_HARD,

@@ -80,6 +80,9 @@ void bo_apply_settings(const gt_tuner_settings *s, gt_bo_settings *b);
 void draw_precheck_models(gt_tuner *t, const gt_sysid_post *post);
 // Pre-check model i is unstable under K (the rig's filtered loop with precheck_filter_hz).
 bool model_unstable(const gt_tuner *t, int i, const double *K);
+// P[ρ ≥ 1] and P[hard] of K over the pre-check models in one pass (tuner_risk.cpp); NaN without
+// models, P[hard] NaN without an episode.
+void precheck_fractions(const gt_tuner *t, const double *K, double *unstable, double *hard);
 void setmsg(gt_tuner *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 // risk_max: cuts the initial box of a K-box DDA method (b, affine map) about its centre until
 // no face centre is predicted unstable above risk_max (settings contract).

@@ -83,17 +83,28 @@ gt_status gt_tuner_set_episode(gt_tuner *t, const gt_tuner_episode *e) {
 }
 
 double gt_tuner_hard_fraction(const gt_tuner *t, const double *K) {
-    if (!t || !K || t->npre == 0 || !t->has_episode) return NAN;
-    int hard = 0;
-    for (int i = 0; i < t->npre; ++i) {
-        if (gt_tuner_detail::model_unstable(t, i, K)) {
-            ++hard;
-            continue;
-        }
-        const double J = predicted_cost(t, t->preA[i], t->preB[i], K);
-        if (!std::isfinite(J) || J > GT_TUNER_HARD_COST_FACTOR * t->preJ0[i]) ++hard;
-    }
-    return (double)hard / t->npre;
+    double unstable, hard;
+    if (!t || !K) return NAN;
+    gt_tuner_detail::precheck_fractions(t, K, &unstable, &hard);
+    return hard;
 }
 
 } /* extern "C" */
+
+void gt_tuner_detail::precheck_fractions(const gt_tuner *t, const double *K, double *unstable,
+                                         double *hard) {
+    *unstable = *hard = NAN;
+    if (t->npre == 0) return;
+    int nu = 0, nh = 0;
+    for (int i = 0; i < t->npre; ++i) {
+        if (model_unstable(t, i, K)) {
+            ++nu;
+            ++nh;
+        } else if (t->has_episode) {
+            const double J = predicted_cost(t, t->preA[i], t->preB[i], K);
+            nh += !std::isfinite(J) || J > GT_TUNER_HARD_COST_FACTOR * t->preJ0[i];
+        }
+    }
+    *unstable = (double)nu / t->npre;
+    if (t->has_episode) *hard = (double)nh / t->npre;
+}

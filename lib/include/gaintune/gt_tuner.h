@@ -88,7 +88,7 @@ typedef enum gt_tuner_abort_cost {
 #define GT_TUNER_DEFAULT_PRECHECK_THRESHOLD 0.5
 #define GT_TUNER_DEFAULT_PRECHECK_SAMPLES 100
 #define GT_TUNER_DEFAULT_PRECHECK_HARD 1
-#define GT_TUNER_DEFAULT_COST_BUDGET 3.0     /* = GT_TUNER_HARD_COST_FACTOR: a stop is a hard episode */
+#define GT_TUNER_DEFAULT_COST_BUDGET GT_TUNER_HARD_COST_FACTOR /* a stop is a hard episode */
 #define GT_TUNER_DEFAULT_RISK_MAX 0.1         /* initial box cut while a face centre's P[ρ ≥ 1] > 10 % */
 #define GT_TUNER_MAX_PRECHECK_SAMPLES GT_MAX_K_SAMPLES
 /* A hard episode: aborted, or completed above this multiple of the reference (nominal) cost;
