@@ -2,7 +2,7 @@
 # `gaintune bench optimum` and the real-Qube study variants end to end: the one result line of
 # the direct search on disk-real (a K_star no worse than the nominal LQR beyond 3 standard
 # errors on the same fresh seeds, the same line twice), a refused budget, and a tiny furuta-real
-# study with the fraction table of --eta-star.
+# study with the fraction table of --eta-star, and its --eval-episodes.
 set -u
 . "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BUILD:-build}/bin
@@ -48,6 +48,30 @@ if "$G" bench furuta-real --runs 2 --iters 10 --seed 5 --methods k-pca-dda --eta
   fi
 else
   bad "furuta-real study failed" "$(tail -3 "$T/s.err")"
+fi
+# --eval-episodes: 1 is the default measure, bit for bit; 4 averages the best-so-far gain and the
+# nominal LQR over 4 evaluation seeds, which changes the values but not the tuning (the same
+# evaluations, the same hard count: the tuner's reference stays J_LQR on the run's seed).
+if "$G" bench furuta-real --runs 2 --iters 10 --seed 5 --methods k-pca-dda --eta-star -0.1 -j 1 --quiet \
+     --eval-episodes 1 --out "$T/e1.csv" --stats "$T/e1.st" --evals "$T/e1.ev" 2> "$T/e1.err" &&
+   "$G" bench furuta-real --runs 2 --iters 10 --seed 5 --methods k-pca-dda --eta-star -0.1 -j 1 \
+     --eval-episodes 4 --out "$T/e4.csv" --evals "$T/e4.ev" > "$T/e4.out" 2> "$T/e4.err"; then
+  if cmp -s "$T/s.csv" "$T/e1.csv"; then ok "--eval-episodes 1 gives the default values"
+  else bad "--eval-episodes 1 differs from the default" "$(diff "$T/s.csv" "$T/e1.csv" | head -4)"; fi
+  if cmp -s "$T/e1.ev" "$T/e4.ev" && ! cmp -s "$T/e1.csv" "$T/e4.csv" &&
+     grep -q "eta_t over 4 evaluation episodes" "$T/e4.out"; then
+    ok "--eval-episodes 4: the same evaluations, other values"
+  else
+    bad "--eval-episodes 4 changed the tuning or not the values" "$(diff "$T/e1.ev" "$T/e4.ev" | head -4)"
+  fi
+else
+  bad "--eval-episodes studies failed" "$(tail -3 "$T/e1.err" "$T/e4.err")"
+  bad "--eval-episodes 4 (not run)"
+fi
+if "$G" bench furuta --runs 1 --iters 2 --eval-episodes 0 > /dev/null 2>&1; then
+  bad "--eval-episodes 0 accepted"
+else
+  ok "--eval-episodes must be at least 1"
 fi
 if "$G" bench furuta --runs 1 --iters 2 --eta-star 0.1 > /dev/null 2>&1; then
   bad "--eta-star must be negative (0.1 accepted)"

@@ -22,7 +22,9 @@
 //      tuning cost), J_e its cost re-run on the evaluation seed e_r (common random numbers with
 //      J_LQR, and no winner's-curse from picking the luckiest noisy episode). Best-so-far, as in
 //      the paper's plots. An aborting re-run costs max(J + (H − s)·x_sᵀQx_s, 2·J_LQR); with no
-//      completed episode yet η uses the penalty. The tuner's penalty_floor is 2·J_LQR: when the
+//      completed episode yet η uses the penalty. --eval-episodes N: J_e and J_LQR are the means
+//      over N evaluation seeds (e_r and N − 1 more, common to both); the tuner's reference (its
+//      penalty floor, the cost budget, the hard-episode count) stays J_LQR on e_r. The tuner's penalty_floor is 2·J_LQR: when the
 //      MAP LQR aborts, the penalty derived from it never undercuts the nominal design.
 // Diagnostics: --verbose prints each run's MAP model, K_MAP against the nominal K and how K_MAP
 // does on the task; --no-quantize records the system-ID log without the Qube encoders (a
@@ -122,7 +124,8 @@ struct Run {
     uint64_t S, eval_seed;
     sim_task task;
     sim_plant *p = nullptr;
-    double J_lqr = NAN, J_best_eval = NAN;
+    double J_lqr = NAN, J_best_eval = NAN;  // J_lqr on e_r: the tuner's reference (penalty floor, budget, hard)
+    double J_lqr_eval = NAN;                 // J_LQR over the evaluation seeds: η's reference
     int best_seen = -1, would_complete = 0;
     double Kbest[SIM_MAX_NX * SIM_MAX_NU], Knom[SIM_MAX_NX * SIM_MAX_NU];
     double *val, *stat, *evals;            // evals: EVAL_FIELDS per completion
@@ -168,17 +171,28 @@ void episode_of_task(const sim_task &t, gt_tuner_episode *e) {
     for (int i = 0; i < t.nu; ++i) e->u_min[i] = t.u_min[i], e->u_max[i] = t.u_max[i];
 }
 
-// J_e of the best K so far on the evaluation seed e_r (an abort completed at its abort state, as
-// the tuner's penalty rule does, and at least 2·J_LQR); NaN when the re-run fails.
+// Evaluation seed j of run r: e_r itself for j = 0, then its own stream.
+uint64_t eval_seed_of(const Run &r, long j) { return j == 0 ? r.eval_seed : mix(r.S, (uint64_t)r.run, (1u << 19) + (uint64_t)j); }
+
+// J_e of the best K so far: its mean cost over the evaluation seeds (e_r alone by default; an
+// abort completed at its abort state, as the tuner's penalty rule does, and at least 2·J_LQR);
+// NaN when a re-run fails.
 double rerun_best(const Run &r, const double *K) {
     const sim_task &task = r.task;
-    sim_episode_result res;
-    if (sim_task_rollout(&task, r.p, K, r.eval_seed, &res) != GT_OK || res.steps < 1) return NAN;
-    if (res.steps >= task.horizon) return res.cost;
-    double l = 0;
-    for (int a = 0; a < task.nx; ++a)
-        for (int b = 0; b < task.nx; ++b) l += res.x_final[a] * task.Q[a * task.nx + b] * res.x_final[b];
-    return std::fmax(res.cost + (double)(task.horizon - res.steps) * l, 2 * r.J_lqr);
+    double sum = 0;
+    for (long j = 0; j < r.o->eval_episodes; ++j) {
+        sim_episode_result res;
+        if (sim_task_rollout(&task, r.p, K, eval_seed_of(r, j), &res) != GT_OK || res.steps < 1) return NAN;
+        if (res.steps >= task.horizon) {
+            sum += res.cost;
+            continue;
+        }
+        double l = 0;
+        for (int a = 0; a < task.nx; ++a)
+            for (int b = 0; b < task.nx; ++b) l += res.x_final[a] * task.Q[a * task.nx + b] * res.x_final[b];
+        sum += std::fmax(res.cost + (double)(task.horizon - res.steps) * l, 2 * r.J_lqr);
+    }
+    return sum / (double)r.o->eval_episodes;
 }
 
 // --verbose: the posterior scale c and where the nominal K lies in the PCA box: the RMS and the
@@ -240,7 +254,7 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
     e[4] = ran ? out->steps : NAN;
     if (eval_is_hard((int)e[0], e[1], r->J_lqr)) r->stat[STAT_HARD] += 1;
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
-    r->val[k] = (Jv - r->J_lqr) / r->J_lqr;
+    r->val[k] = (Jv - r->J_lqr_eval) / r->J_lqr_eval;
     if (k + 1 == 20) r->stat[STAT_WALL20] = r->clock;
     if (k + 1 == 40) r->stat[STAT_WALL40] = r->clock;
     if (k == r->o->iters - 1) {
@@ -301,6 +315,13 @@ int prepare_run(Run &r, const char *pl, gt_sysid &id, gt_sysid_post *post, gt_ca
     if ((st = sim_task_nominal_lqr(&r.task, r.p, Knom, detail)) != GT_OK) { *err = std::string("nominal LQR: ") + detail; return 1; }
     r.J_lqr = rollout_cost(r.task, r.p, Knom, r.eval_seed, &ab);
     if (ab || !(r.J_lqr > 0)) { *err = "the nominal LQR does not complete the task"; return 1; }
+    double sum = r.J_lqr;
+    for (long j = 1; j < r.o->eval_episodes; ++j) {
+        const double J = rollout_cost(r.task, r.p, Knom, eval_seed_of(r, j), &ab);
+        if (ab || !(J > 0)) { *err = "the nominal LQR does not complete the task on an evaluation seed"; return 1; }
+        sum += J;
+    }
+    r.J_lqr_eval = sum / (double)r.o->eval_episodes;
     if ((st = gt_sysid_init(&id, r.task.nx, r.task.nu, nullptr)) != GT_OK) { *err = "sysid init"; return 1; }
     int calibratable = 0;
     if (bench_run_experiment(r.task, mix(r.S, (uint64_t)r.run, 2), r.o->x, &id, cal, &calibratable, nullptr, err)) return 1;
@@ -363,7 +384,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     return rc;
 }
 
-const char USAGE[] = "--runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--evals FILE.csv] [--batch Q [--episode-overhead S]] [--eta-star E] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify] [--help]";
+const char USAGE[] = "--runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--evals FILE.csv] [--batch Q [--episode-overhead S]] [--eta-star E] [--eval-episodes N] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify] [--help]";
 const char HELP_HARD[] =
     "Hard episodes (--stats column hard, the summary's table): evaluations that ran on the rig and\n"
     "were aborted for any reason (state limit, diverging simulation), stopped by a cost budget, or\n"
@@ -375,7 +396,9 @@ const char HELP_HARD[] =
     "p_unstable the pre-check's P[unstable], p_hard its P[hard] of the predicted episode (nan when\n"
     "not computed); steps the running ticks (nan when rejected).\n"
     "--set cost_budget=F: every episode after the initial policy stops once its cost passes F J_LQR\n"
-    "(status budget, told to the tuner as censored); 0 (default) = no budget.\n";
+    "(status budget, told to the tuner as censored); 0 (default) = no budget.\n"
+    "--eval-episodes N: the value eta_t measures the best-so-far gain and the nominal LQR as their\n"
+    "mean cost over N evaluation seeds (common to both; default 1, the run's evaluation seed).\n";
 
 // Command line into o (methods and --set still as text). 0, -1 after --help, or the exit code
 // (usage printed).
@@ -412,6 +435,7 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
             o.overhead = std::strtod(argv[++i], &end);
             if (*end || end == argv[i] || !(o.overhead >= 0) || !std::isfinite(o.overhead)) goto bad;
         }
+        else if (!std::strcmp(a, "--eval-episodes") && has) { if (!bench_parse_long(argv[++i], 1, 1024, &o.eval_episodes)) goto bad; }
         else if (!std::strcmp(a, "--eta-star") && has) {
             char *end;
             o.eta_star = std::strtod(argv[++i], &end);

@@ -55,6 +55,7 @@ struct Opts {
     long batch = 0;         // --batch Q: every method also on Q rigs
     double overhead = 0;    // --episode-overhead: seconds per episode beyond its ticks
     double eta_star = NAN;  // --eta-star: the attainable η (< 0); NaN = not known
+    long eval_episodes = 1; // --eval-episodes: evaluation seeds η_t averages over (1: e_r alone)
 };
 
 // The q-quantile of v (linear interpolation); NaN when empty.

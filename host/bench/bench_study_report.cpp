@@ -173,7 +173,8 @@ void print_fraction_summary(const Opts &o, const std::vector<double> &res, const
     std::vector<long> its;
     for (long i : {10L, 20L, 30L})
         if (i <= T) its.push_back(i);
-    std::printf("%s: median fraction of the attainable improvement eta_t / eta_star [25%%, 75%%], eta_star = %.4f\n", o.plant.c_str(), o.eta_star);
+    std::printf("%s: median fraction of the attainable improvement eta_t / eta_star [25%%, 75%%], eta_star = %.4f, eta_t over %ld evaluation episode%s\n",
+                o.plant.c_str(), o.eta_star, o.eval_episodes, o.eval_episodes == 1 ? "" : "s");
     std::printf("%-14s", "method");
     for (long i : its) std::printf("  frac%-22ld", i);
     std::printf("  runs\n");
