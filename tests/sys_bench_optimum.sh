@@ -2,7 +2,7 @@
 # `gaintune bench optimum` and the real-Qube study variants end to end: the one result line of
 # the direct search on disk-real (a K_star no worse than the nominal LQR beyond 3 standard
 # errors on the same fresh seeds, the same line twice), a refused budget, and a tiny furuta-real
-# study with the fraction table of --eta-star, and its --eval-episodes.
+# study with the fraction table of --eta-star, its --eval-episodes and --evaluated.
 set -u
 . "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BUILD:-build}/bin
@@ -55,7 +55,7 @@ fi
 if "$G" bench furuta-real --runs 2 --iters 10 --seed 5 --methods k-pca-dda --eta-star -0.1 -j 1 --quiet \
      --eval-episodes 1 --out "$T/e1.csv" --stats "$T/e1.st" --evals "$T/e1.ev" 2> "$T/e1.err" &&
    "$G" bench furuta-real --runs 2 --iters 10 --seed 5 --methods k-pca-dda --eta-star -0.1 -j 1 \
-     --eval-episodes 4 --out "$T/e4.csv" --evals "$T/e4.ev" > "$T/e4.out" 2> "$T/e4.err"; then
+     --eval-episodes 4 --out "$T/e4.csv" --evals "$T/e4.ev" --evaluated "$T/e4.best" > "$T/e4.out" 2> "$T/e4.err"; then
   if cmp -s "$T/s.csv" "$T/e1.csv"; then ok "--eval-episodes 1 gives the default values"
   else bad "--eval-episodes 1 differs from the default" "$(diff "$T/s.csv" "$T/e1.csv" | head -4)"; fi
   if cmp -s "$T/e1.ev" "$T/e4.ev" && ! cmp -s "$T/e1.csv" "$T/e4.csv" &&
@@ -64,9 +64,21 @@ if "$G" bench furuta-real --runs 2 --iters 10 --seed 5 --methods k-pca-dda --eta
   else
     bad "--eval-episodes 4 changed the tuning or not the values" "$(diff "$T/e1.ev" "$T/e4.ev" | head -4)"
   fi
+  # --evaluated: the best of every gain that completed, measured as the best-so-far is; the
+  # tuner's choice is one of them, so it is never better, and the best can only improve.
+  if [ "$(wc -l < "$T/e4.best")" -eq "$(wc -l < "$T/e4.csv")" ] &&
+     awk -F, 'NR == FNR { if (FNR > 1) v[$1 FS $2 FS $3] = $4; next }
+       FNR > 1 { k = $1 FS $2 FS $3; if ($4 > v[k] + 1e-12) exit 1
+                 p = $1 FS $2; if (p in last && $4 > last[p] + 1e-12) exit 1; last[p] = $4 }' \
+       "$T/e4.csv" "$T/e4.best" && grep -qE "^k-pca-dda/evaluated +[-+][0-9]" "$T/e4.out"; then
+    ok "--evaluated: never above the best-so-far's eta, never rising, and its fraction row"
+  else
+    bad "--evaluated rows" "$(paste -d' ' "$T/e4.csv" "$T/e4.best" | head -6)"
+  fi
 else
   bad "--eval-episodes studies failed" "$(tail -3 "$T/e1.err" "$T/e4.err")"
   bad "--eval-episodes 4 (not run)"
+  bad "--evaluated (not run)"
 fi
 if "$G" bench furuta --runs 1 --iters 2 --eval-episodes 0 > /dev/null 2>&1; then
   bad "--eval-episodes 0 accepted"

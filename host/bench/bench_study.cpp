@@ -126,6 +126,7 @@ struct Run {
     sim_plant *p = nullptr;
     double J_lqr = NAN, J_best_eval = NAN;  // J_lqr on e_r: the tuner's reference (penalty floor, budget, hard)
     double J_lqr_eval = NAN;                 // J_LQR over the evaluation seeds: η's reference
+    double J_evaluated = INFINITY;           // --evaluated: the lowest mean cost of a gain evaluated
     int best_seen = -1, would_complete = 0;
     double Kbest[SIM_MAX_NX * SIM_MAX_NU], Knom[SIM_MAX_NX * SIM_MAX_NU];
     double *val, *stat, *evals;            // evals: EVAL_FIELDS per completion
@@ -253,6 +254,15 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
     e[3] = q->hard_fraction;
     e[4] = ran ? out->steps : NAN;
     if (eval_is_hard((int)e[0], e[1], r->J_lqr)) r->stat[STAT_HARD] += 1;
+    if (r->o->evaluated) {
+        // Every gain that completed its episode, measured as the best-so-far is: the best of them.
+        if (e[0] == EVAL_OK && std::isfinite(e[1])) {
+            const double Jm = rerun_best(*r, q->K);
+            if (Jm < r->J_evaluated) r->J_evaluated = Jm;
+        }
+        const double Je = std::isfinite(r->J_evaluated) ? r->J_evaluated : inf.penalty;
+        e[EVAL_EVALUATED] = (Je - r->J_lqr_eval) / r->J_lqr_eval;
+    }
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
     r->val[k] = (Jv - r->J_lqr_eval) / r->J_lqr_eval;
     if (k + 1 == 20) r->stat[STAT_WALL20] = r->clock;
@@ -384,7 +394,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     return rc;
 }
 
-const char USAGE[] = "--runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--evals FILE.csv] [--batch Q [--episode-overhead S]] [--eta-star E] [--eval-episodes N] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify] [--help]";
+const char USAGE[] = "--runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--evals FILE.csv] [--batch Q [--episode-overhead S]] [--eta-star E] [--eval-episodes N] [--evaluated FILE.csv] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify] [--help]";
 const char HELP_HARD[] =
     "Hard episodes (--stats column hard, the summary's table): evaluations that ran on the rig and\n"
     "were aborted for any reason (state limit, diverging simulation), stopped by a cost budget, or\n"
@@ -398,7 +408,10 @@ const char HELP_HARD[] =
     "--set cost_budget=F: every episode after the initial policy stops once its cost passes F J_LQR\n"
     "(status budget, told to the tuner as censored); 0 (default) = no budget.\n"
     "--eval-episodes N: the value eta_t measures the best-so-far gain and the nominal LQR as their\n"
-    "mean cost over N evaluation seeds (common to both; default 1, the run's evaluation seed).\n";
+    "mean cost over N evaluation seeds (common to both; default 1, the run's evaluation seed).\n"
+    "--evaluated FILE.csv: method,run,iter,value with value the eta of the best gain evaluated by\n"
+    "then (every completed episode's gain measured as the best-so-far is; the tuner's choice\n"
+    "among its evaluations against the best of them); with --eta-star also its fraction table.\n";
 
 // Command line into o (methods and --set still as text). 0, -1 after --help, or the exit code
 // (usage printed).
@@ -426,6 +439,7 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
         else if (!std::strcmp(a, "--out") && has) o.out = argv[++i];
         else if (!std::strcmp(a, "--stats") && has) o.stats = argv[++i];
         else if (!std::strcmp(a, "--evals") && has) o.evals = argv[++i];
+        else if (!std::strcmp(a, "--evaluated") && has) o.evaluated = argv[++i];
         else if (!std::strcmp(a, "-j") && has) { if (!bench_parse_long(argv[++i], 1, 256, &o.jobs)) goto bad; }
         else if (!std::strcmp(a, "--methods") && has) methods = argv[++i];
         else if (!std::strcmp(a, "--set") && has) sets.push_back(argv[++i]);
@@ -621,6 +635,7 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     long nbad = 0;
     for (long t = 0; t < ntask; ++t) nbad += !ok[(size_t)t];
     if (o.out && write_values(o, res, ok, argv[0])) return 1;
+    if (o.evaluated && write_evaluated(o, res, ok, argv[0])) return 1;
     if (o.stats && write_stats(o, res, ok, argv[0])) return 1;
     if (o.evals && write_evals(o, res, ok, argv[0])) return 1;
     if (!o.quiet) print_summary(o, res, ok);

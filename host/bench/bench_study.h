@@ -23,8 +23,11 @@ constexpr int STAT_HARD = 17, STAT_JLQR = 18;
 // Per evaluation (by completion), after the stats: status (EvalStatus), the episode's J (its
 // partial cost when aborted or stopped by the budget; NaN when rejected or when the simulation
 // diverged), the pre-check's P[unstable] and P[hard] of the gain (NaN when not computed) and the
-// running ticks the episode took on the rig (NaN when rejected). NaN status: never told.
-constexpr int EVAL_FIELDS = 5;
+// running ticks the episode took on the rig (NaN when rejected), and with --evaluated the η of
+// the best gain evaluated so far by its mean over the evaluation seeds (NaN otherwise). NaN
+// status: never told.
+constexpr int EVAL_FIELDS = 6;
+constexpr int EVAL_EVALUATED = 5;
 enum EvalStatus { EVAL_OK = 0, EVAL_ABORTED = 1, EVAL_BUDGET = 2, EVAL_REJECTED = 3 };
 // A hard episode costs more than GT_TUNER_HARD_COST_FACTOR · J_LQR, or was aborted or stopped by
 // a budget (io/hard_episode.h: the definition gaintuned counts by too).
@@ -49,6 +52,7 @@ struct Opts {
     std::string plant;
     long runs = 10, iters = 30, seed = 1, jobs = 0;
     const char *out = nullptr, *stats = nullptr, *evals = nullptr;
+    const char *evaluated = nullptr;  // --evaluated FILE: η of the best gain evaluated so far
     std::vector<Method> methods;
     bool quiet = false, verbose = false, identify = false;
     bench_experiment x;     // the system-ID experiment (bench_experiment.h)
@@ -71,8 +75,12 @@ int write_evals(const Opts &o, const std::vector<double> &res, const std::vector
 void print_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
 // --batch: the batched twins against the sequential methods (η at 20 and 40, wall-clock).
 void print_batch_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
+// --evaluated: rows method,run,iter,value, value the η of the best gain evaluated by then (the
+// lowest mean cost over the evaluation seeds among the completed episodes' gains); 0 or 1.
+int write_evaluated(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
 // --eta-star: per method, the median [25 %, 75 %] over runs of η_t / η_star at 10, 20 and 30
-// evaluations (1 = the attainable optimum reached, 0 = no better than the nominal LQR, < 0 worse).
+// evaluations (1 = the attainable optimum reached, 0 = no better than the nominal LQR, < 0 worse);
+// with --evaluated also a row "METHOD/evaluated": the same for the best gain evaluated.
 void print_fraction_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
 
 }  // namespace study

@@ -52,6 +52,24 @@ int write_values(const Opts &o, const std::vector<double> &res, const std::vecto
     return 0;
 }
 
+int write_evaluated(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
+    const long nm = (long)o.methods.size(), T = o.iters;
+    const size_t rowlen = row_len(T);
+    FILE *f = std::fopen(o.evaluated, "w");
+    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.evaluated, std::strerror(errno)); return 1; }
+    std::fprintf(f, "method,run,iter,value\n");
+    for (long mi = 0; mi < nm; ++mi)
+        for (long r = 0; r < o.runs; ++r) {
+            size_t t = (size_t)(mi * o.runs + r);
+            if (!ok[t]) continue;
+            const double *e = &res[t * rowlen + (size_t)T + NSTAT];
+            for (long i = 0; i < T; ++i, e += EVAL_FIELDS)
+                std::fprintf(f, "%s,%ld,%ld,%.10g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1, e[EVAL_EVALUATED]);
+        }
+    if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", cmd, o.evaluated); return 1; }
+    return 0;
+}
+
 // One row per (method, run): rollouts, rejections, aborts, DDA events, dimension, wall time.
 int write_stats(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
     const long nm = (long)o.methods.size(), T = o.iters;
@@ -175,25 +193,31 @@ void print_fraction_summary(const Opts &o, const std::vector<double> &res, const
         if (i <= T) its.push_back(i);
     std::printf("%s: median fraction of the attainable improvement eta_t / eta_star [25%%, 75%%], eta_star = %.4f, eta_t over %ld evaluation episode%s\n",
                 o.plant.c_str(), o.eta_star, o.eval_episodes, o.eval_episodes == 1 ? "" : "s");
-    std::printf("%-14s", "method");
+    const int w = o.evaluated ? 20 : 14;  // room for "METHOD/evaluated"
+    std::printf("%-*s", w, "method");
     for (long i : its) std::printf("  frac%-22ld", i);
     std::printf("  runs\n");
-    for (long mi = 0; mi < nm; ++mi) {
-        std::printf("%-14s", o.methods[(size_t)mi].label.c_str());
-        long n = 0;
-        for (long i : its) {
-            std::vector<double> v;
-            for (long r = 0; r < o.runs; ++r) {
-                size_t t = (size_t)(mi * o.runs + r);
-                if (ok[t]) v.push_back(res[t * rowlen + (size_t)(i - 1)] / o.eta_star);
+    // Row kind 0: the best-so-far gain (the values); 1: the best gain evaluated (--evaluated).
+    for (long mi = 0; mi < nm; ++mi)
+        for (int kind = 0; kind < (o.evaluated ? 2 : 1); ++kind) {
+            const std::string label = o.methods[(size_t)mi].label + (kind ? "/evaluated" : "");
+            std::printf("%-*s", w, label.c_str());
+            long n = 0;
+            for (long i : its) {
+                std::vector<double> v;
+                for (long r = 0; r < o.runs; ++r) {
+                    size_t t = (size_t)(mi * o.runs + r);
+                    const double *row = &res[t * rowlen];
+                    const double eta = kind ? row[(size_t)T + NSTAT + (size_t)(i - 1) * EVAL_FIELDS + EVAL_EVALUATED] : row[i - 1];
+                    if (ok[t]) v.push_back(eta / o.eta_star);
+                }
+                n = (long)v.size();
+                char cell[64];
+                std::snprintf(cell, sizeof cell, "%+.3f [%+.3f,%+.3f]", quantile(v, .5), quantile(v, .25), quantile(v, .75));
+                std::printf("  %-26s", cell);
             }
-            n = (long)v.size();
-            char cell[64];
-            std::snprintf(cell, sizeof cell, "%+.3f [%+.3f,%+.3f]", quantile(v, .5), quantile(v, .25), quantile(v, .75));
-            std::printf("  %-26s", cell);
+            std::printf("  %ld\n", n);
         }
-        std::printf("  %ld\n", n);
-    }
 }
 
 }  // namespace study
