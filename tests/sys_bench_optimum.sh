@@ -2,7 +2,7 @@
 # `gaintune bench optimum` and the real-Qube study variants end to end: the one result line of
 # the direct search on disk-real (a K_star no worse than the nominal LQR beyond 3 standard
 # errors on the same fresh seeds, the same line twice), a refused budget, and a tiny furuta-real
-# study with the fraction table of --eta-star, its --eval-episodes and --evaluated.
+# study with the fraction table of --eta-star, its --eval-episodes, --evaluated and --confirmed.
 set -u
 . "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 BIN=${BUILD:-build}/bin
@@ -55,7 +55,7 @@ fi
 if "$G" bench furuta-real --runs 2 --iters 10 --seed 5 --methods k-pca-dda --eta-star -0.1 -j 1 --quiet \
      --eval-episodes 1 --out "$T/e1.csv" --stats "$T/e1.st" --evals "$T/e1.ev" 2> "$T/e1.err" &&
    "$G" bench furuta-real --runs 2 --iters 10 --seed 5 --methods k-pca-dda --eta-star -0.1 -j 1 \
-     --eval-episodes 4 --out "$T/e4.csv" --evals "$T/e4.ev" --evaluated "$T/e4.best" > "$T/e4.out" 2> "$T/e4.err"; then
+     --eval-episodes 4 --out "$T/e4.csv" --evals "$T/e4.ev" --evaluated "$T/e4.best" --confirmed "$T/e4.conf" > "$T/e4.out" 2> "$T/e4.err"; then
   if cmp -s "$T/s.csv" "$T/e1.csv"; then ok "--eval-episodes 1 gives the default values"
   else bad "--eval-episodes 1 differs from the default" "$(diff "$T/s.csv" "$T/e1.csv" | head -4)"; fi
   if cmp -s "$T/e1.ev" "$T/e4.ev" && ! cmp -s "$T/e1.csv" "$T/e4.csv" &&
@@ -75,11 +75,29 @@ if "$G" bench furuta-real --runs 2 --iters 10 --seed 5 --methods k-pca-dda --eta
   else
     bad "--evaluated rows" "$(paste -d' ' "$T/e4.csv" "$T/e4.best" | head -6)"
   fi
+  # --confirmed: gaintuned's pick is the nominal (eta 0) or one of the evaluated gains, so never
+  # below the better of the two.
+  if [ "$(wc -l < "$T/e4.conf")" -eq "$(wc -l < "$T/e4.csv")" ] &&
+     awk -F, 'NR == FNR { if (FNR > 1) v[$1 FS $2 FS $3] = $4; next }
+       FNR > 1 { k = $1 FS $2 FS $3; m = v[k] < 0 ? v[k] : 0; if (!($4 + 0 >= m - 1e-12)) exit 1 }' \
+       "$T/e4.best" "$T/e4.conf" && grep -qE "^k-pca-dda/confirmed +[-+][0-9]" "$T/e4.out"; then
+    ok "--confirmed: never below the best evaluated or the nominal, and its fraction row"
+  else
+    bad "--confirmed rows" "$(paste -d' ' "$T/e4.best" "$T/e4.conf" | head -6)"
+  fi
 else
   bad "--eval-episodes studies failed" "$(tail -3 "$T/e1.err" "$T/e4.err")"
   bad "--eval-episodes 4 (not run)"
   bad "--evaluated (not run)"
+  bad "--confirmed (not run)"
 fi
+for c in 0,3 2 2,0 2,3x; do
+  if "$G" bench furuta --runs 1 --iters 2 --confirm "$c" --confirmed "$T/x.csv" > /dev/null 2>&1; then
+    bad "--confirm $c accepted"
+  else
+    ok "--confirm $c refused"
+  fi
+done
 if "$G" bench furuta --runs 1 --iters 2 --eval-episodes 0 > /dev/null 2>&1; then
   bad "--eval-episodes 0 accepted"
 else

@@ -88,6 +88,7 @@
 #include "study_pipeline.h"
 #include "gaintune/gt_tuner.h"
 #include "bench_experiment.h"
+#include "daemon/config.h"
 
 namespace {
 using namespace study;
@@ -127,6 +128,12 @@ struct Run {
     double J_lqr = NAN, J_best_eval = NAN;  // J_lqr on e_r: the tuner's reference (penalty floor, budget, hard)
     double J_lqr_eval = NAN;                 // J_LQR over the evaluation seeds: η's reference
     double J_evaluated = INFINITY;           // --evaluated: the lowest mean cost of a gain evaluated
+    // --confirmed: each completed evaluation's gain, its episode's J, its confirmation mean
+    // (NaN: not confirmed yet; inf: a confirmation episode did not complete) and its η measured
+    // as the best-so-far is (NaN: not yet); the nominal LQR's confirmation mean.
+    struct Done { std::vector<double> K; int index; double J, conf, eta; };
+    std::vector<Done> done;
+    double nominal_conf = NAN;
     int best_seen = -1, would_complete = 0;
     double Kbest[SIM_MAX_NX * SIM_MAX_NU], Knom[SIM_MAX_NX * SIM_MAX_NU];
     double *val, *stat, *evals;            // evals: EVAL_FIELDS per completion
@@ -196,6 +203,52 @@ double rerun_best(const Run &r, const double *K) {
     return sum / (double)r.o->eval_episodes;
 }
 
+// gaintuned's confirmation of one gain: the mean cost of confirm_episodes fresh episodes (its
+// own seeds by ask index, index −1 the nominal LQR; the cost budget as the rig would carry it,
+// none for the nominal and the initial policy); inf once one does not complete, as gaintuned
+// drops such a candidate.
+double confirm_mean(Run &r, const double *K, int index) {
+    double sum = 0;
+    const uint64_t base = index < 0 ? (1u << 21) : (1u << 20) + 16 * (uint64_t)index;
+    for (long j = 0; j < r.o->confirm_episodes; ++j) {
+        sim_episode_result res;
+        r.task.cost_budget = index > 0 ? r.budget : 0;
+        const gt_status st = sim_task_rollout(&r.task, r.p, K, mix(r.S, (uint64_t)r.run, base + (uint64_t)j), &res);
+        r.task.cost_budget = 0;
+        if (st != GT_OK || res.steps < r.task.horizon) return INFINITY;
+        sum += res.cost;
+    }
+    return sum / (double)r.o->confirm_episodes;
+}
+
+// η of the best gaintuned would report now: the nominal LQR and the confirm_top cheapest
+// distinct completed gains (by their one episode, ties: the earliest), the lowest confirmed
+// mean chosen (the nominal's when none beats it: η = 0), measured as the best-so-far is.
+double confirmed_eta(Run &r) {
+    if (std::isnan(r.nominal_conf)) r.nominal_conf = confirm_mean(r, r.Knom, -1);
+    double best = r.nominal_conf;
+    Run::Done *pick = nullptr;
+    std::vector<size_t> taken;
+    for (long t = 0; t < r.o->confirm_top; ++t) {
+        size_t b = r.done.size();
+        for (size_t i = 0; i < r.done.size(); ++i) {
+            if (std::find(taken.begin(), taken.end(), i) != taken.end()) continue;
+            bool same = false;  // a gain already taken (the nominal's, or a repeat) is not a new candidate
+            for (size_t k : taken) same |= r.done[k].K == r.done[i].K;
+            same |= std::equal(r.done[i].K.begin(), r.done[i].K.end(), r.Knom);
+            if (!same && (b == r.done.size() || r.done[i].J < r.done[b].J)) b = i;
+        }
+        if (b == r.done.size()) break;
+        taken.push_back(b);
+        Run::Done &c = r.done[b];
+        if (std::isnan(c.conf)) c.conf = confirm_mean(r, c.K.data(), c.index);
+        if (c.conf < best) best = c.conf, pick = &c;
+    }
+    if (!pick) return std::isfinite(best) ? 0.0 : NAN;  // the nominal stays the best
+    if (std::isnan(pick->eta)) pick->eta = (rerun_best(r, pick->K.data()) - r.J_lqr_eval) / r.J_lqr_eval;
+    return pick->eta;
+}
+
 // --verbose: the posterior scale c and where the nominal K lies in the PCA box: the RMS and the
 // largest |z_i| of (K_nom − K_MAP) in units of c·σ_i (about 1 and 2–3 when c is right).
 void print_domain(const Run &r, const gt_tuner *tu, const gt_tuner_info &inf) {
@@ -262,6 +315,11 @@ int observe(void *user, const gt_tuner *tu, const gt_tuner_query *q, const study
         }
         const double Je = std::isfinite(r->J_evaluated) ? r->J_evaluated : inf.penalty;
         e[EVAL_EVALUATED] = (Je - r->J_lqr_eval) / r->J_lqr_eval;
+    }
+    if (r->o->confirmed) {
+        if (e[0] == EVAL_OK && std::isfinite(e[1]))
+            r->done.push_back({std::vector<double>(q->K, q->K + r->task.nx * r->task.nu), q->index, e[1], NAN, NAN});
+        e[EVAL_CONFIRMED] = confirmed_eta(*r);
     }
     double Jv = r->best_seen >= 0 && std::isfinite(r->J_best_eval) ? r->J_best_eval : inf.penalty;
     r->val[k] = (Jv - r->J_lqr_eval) / r->J_lqr_eval;
@@ -394,7 +452,7 @@ int run_task(const Opts &o, const Method &m, int run, double *val, double *stat)
     return rc;
 }
 
-const char USAGE[] = "--runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--evals FILE.csv] [--batch Q [--episode-overhead S]] [--eta-star E] [--eval-episodes N] [--evaluated FILE.csv] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify] [--help]";
+const char USAGE[] = "--runs N --iters T --seed S --out FILE.csv [-j J] [--methods a,b] [--set key=value,...] [--stats FILE.csv] [--evals FILE.csv] [--batch Q [--episode-overhead S]] [--eta-star E] [--eval-episodes N] [--evaluated FILE.csv] [--confirmed FILE.csv [--confirm TOP,EPISODES]] [--quiet] [--verbose] [--no-quantize] [--experiment rig|random] [--amplitude A] [--signal white|prbs] [--hold N] [--face-value] [--identify] [--help]";
 const char HELP_HARD[] =
     "Hard episodes (--stats column hard, the summary's table): evaluations that ran on the rig and\n"
     "were aborted for any reason (state limit, diverging simulation), stopped by a cost budget, or\n"
@@ -411,7 +469,11 @@ const char HELP_HARD[] =
     "mean cost over N evaluation seeds (common to both; default 1, the run's evaluation seed).\n"
     "--evaluated FILE.csv: method,run,iter,value with value the eta of the best gain evaluated by\n"
     "then (every completed episode's gain measured as the best-so-far is; the tuner's choice\n"
-    "among its evaluations against the best of them); with --eta-star also its fraction table.\n";
+    "among its evaluations against the best of them); with --eta-star also its fraction table.\n"
+    "--confirmed FILE.csv: the same for the best gaintuned would report after that many\n"
+    "evaluations: the nominal LQR and the TOP cheapest distinct completed gains (--confirm\n"
+    "TOP,EPISODES, default [tuner] confirm_top,confirm_episodes = 2,3) each run EPISODES fresh\n"
+    "episodes, the lowest mean chosen (the nominal: eta 0); episodes beyond the evaluations.\n";
 
 // Command line into o (methods and --set still as text). 0, -1 after --help, or the exit code
 // (usage printed).
@@ -440,6 +502,16 @@ int parse_args(int argc, char **argv, Opts &o, std::string &methods, std::vector
         else if (!std::strcmp(a, "--stats") && has) o.stats = argv[++i];
         else if (!std::strcmp(a, "--evals") && has) o.evals = argv[++i];
         else if (!std::strcmp(a, "--evaluated") && has) o.evaluated = argv[++i];
+        else if (!std::strcmp(a, "--confirmed") && has) o.confirmed = argv[++i];
+        else if (!std::strcmp(a, "--confirm") && has) {
+            char *end;
+            const char *v = argv[++i];
+            o.confirm_top = std::strtol(v, &end, 10);
+            if (end == v || *end != ',' || o.confirm_top < 1 || o.confirm_top > CONFIG_CONFIRM_TOP_MAX) goto bad;
+            v = end + 1;
+            o.confirm_episodes = std::strtol(v, &end, 10);
+            if (end == v || *end || o.confirm_episodes < 1 || o.confirm_episodes > CONFIG_CONFIRM_EPISODES_MAX) goto bad;
+        }
         else if (!std::strcmp(a, "-j") && has) { if (!bench_parse_long(argv[++i], 1, 256, &o.jobs)) goto bad; }
         else if (!std::strcmp(a, "--methods") && has) methods = argv[++i];
         else if (!std::strcmp(a, "--set") && has) sets.push_back(argv[++i]);
@@ -636,6 +708,7 @@ extern "C" int gt_bench_study(int argc, char **argv) {
     for (long t = 0; t < ntask; ++t) nbad += !ok[(size_t)t];
     if (o.out && write_values(o, res, ok, argv[0])) return 1;
     if (o.evaluated && write_evaluated(o, res, ok, argv[0])) return 1;
+    if (o.confirmed && write_confirmed(o, res, ok, argv[0])) return 1;
     if (o.stats && write_stats(o, res, ok, argv[0])) return 1;
     if (o.evals && write_evals(o, res, ok, argv[0])) return 1;
     if (!o.quiet) print_summary(o, res, ok);

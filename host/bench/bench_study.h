@@ -11,6 +11,7 @@
 #include "bench_experiment.h"
 #include "gaintune/gt_tuner.h"
 #include "io/hard_episode.h"
+#include "daemon/config.h"
 
 namespace study {
 
@@ -24,10 +25,10 @@ constexpr int STAT_HARD = 17, STAT_JLQR = 18;
 // partial cost when aborted or stopped by the budget; NaN when rejected or when the simulation
 // diverged), the pre-check's P[unstable] and P[hard] of the gain (NaN when not computed) and the
 // running ticks the episode took on the rig (NaN when rejected), and with --evaluated the η of
-// the best gain evaluated so far by its mean over the evaluation seeds (NaN otherwise). NaN
-// status: never told.
-constexpr int EVAL_FIELDS = 6;
-constexpr int EVAL_EVALUATED = 5;
+// the best gain evaluated so far by its mean over the evaluation seeds, with --confirmed the η of
+// gaintuned's confirmed best (NaN otherwise). NaN status: never told.
+constexpr int EVAL_FIELDS = 7;
+constexpr int EVAL_EVALUATED = 5, EVAL_CONFIRMED = 6;
 enum EvalStatus { EVAL_OK = 0, EVAL_ABORTED = 1, EVAL_BUDGET = 2, EVAL_REJECTED = 3 };
 // A hard episode costs more than GT_TUNER_HARD_COST_FACTOR · J_LQR, or was aborted or stopped by
 // a budget (io/hard_episode.h: the definition gaintuned counts by too).
@@ -53,6 +54,9 @@ struct Opts {
     long runs = 10, iters = 30, seed = 1, jobs = 0;
     const char *out = nullptr, *stats = nullptr, *evals = nullptr;
     const char *evaluated = nullptr;  // --evaluated FILE: η of the best gain evaluated so far
+    const char *confirmed = nullptr;  // --confirmed FILE: η of gaintuned's confirmed best
+    long confirm_top = CONFIG_DEFAULT_CONFIRM_TOP;            // --confirm TOP,EPISODES: gaintuned's
+    long confirm_episodes = CONFIG_DEFAULT_CONFIRM_EPISODES;  // [tuner] defaults
     std::vector<Method> methods;
     bool quiet = false, verbose = false, identify = false;
     bench_experiment x;     // the system-ID experiment (bench_experiment.h)
@@ -78,9 +82,14 @@ void print_batch_summary(const Opts &o, const std::vector<double> &res, const st
 // --evaluated: rows method,run,iter,value, value the η of the best gain evaluated by then (the
 // lowest mean cost over the evaluation seeds among the completed episodes' gains); 0 or 1.
 int write_evaluated(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
+// --confirmed: the same rows, value the η of the best gaintuned would report after that many
+// evaluations (the nominal LQR and the confirm_top cheapest distinct completed gains, each run
+// confirm_episodes fresh episodes, the lowest mean chosen), measured as the best-so-far is; 0 or 1.
+int write_confirmed(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd);
 // --eta-star: per method, the median [25 %, 75 %] over runs of η_t / η_star at 10, 20 and 30
 // evaluations (1 = the attainable optimum reached, 0 = no better than the nominal LQR, < 0 worse);
-// with --evaluated also a row "METHOD/evaluated": the same for the best gain evaluated.
+// with --evaluated also a row "METHOD/evaluated": the same for the best gain evaluated, with
+// --confirmed a row "METHOD/confirmed" for gaintuned's confirmed best.
 void print_fraction_summary(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok);
 
 }  // namespace study

@@ -52,11 +52,13 @@ int write_values(const Opts &o, const std::vector<double> &res, const std::vecto
     return 0;
 }
 
-int write_evaluated(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
+// Rows method,run,iter,value of one EVAL_ field of every completed run into path.
+int write_eval_field(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd,
+                     const char *path, int field) {
     const long nm = (long)o.methods.size(), T = o.iters;
     const size_t rowlen = row_len(T);
-    FILE *f = std::fopen(o.evaluated, "w");
-    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, o.evaluated, std::strerror(errno)); return 1; }
+    FILE *f = std::fopen(path, "w");
+    if (!f) { std::fprintf(stderr, "bench %s: cannot write %s: %s\n", cmd, path, std::strerror(errno)); return 1; }
     std::fprintf(f, "method,run,iter,value\n");
     for (long mi = 0; mi < nm; ++mi)
         for (long r = 0; r < o.runs; ++r) {
@@ -64,10 +66,18 @@ int write_evaluated(const Opts &o, const std::vector<double> &res, const std::ve
             if (!ok[t]) continue;
             const double *e = &res[t * rowlen + (size_t)T + NSTAT];
             for (long i = 0; i < T; ++i, e += EVAL_FIELDS)
-                std::fprintf(f, "%s,%ld,%ld,%.10g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1, e[EVAL_EVALUATED]);
+                std::fprintf(f, "%s,%ld,%ld,%.10g\n", o.methods[(size_t)mi].label.c_str(), r, i + 1, e[field]);
         }
-    if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", cmd, o.evaluated); return 1; }
+    if (std::fclose(f)) { std::fprintf(stderr, "bench %s: write error on %s\n", cmd, path); return 1; }
     return 0;
+}
+
+int write_evaluated(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
+    return write_eval_field(o, res, ok, cmd, o.evaluated, EVAL_EVALUATED);
+}
+
+int write_confirmed(const Opts &o, const std::vector<double> &res, const std::vector<int> &ok, const char *cmd) {
+    return write_eval_field(o, res, ok, cmd, o.confirmed, EVAL_CONFIRMED);
 }
 
 // One row per (method, run): rollouts, rejections, aborts, DDA events, dimension, wall time.
@@ -193,14 +203,18 @@ void print_fraction_summary(const Opts &o, const std::vector<double> &res, const
         if (i <= T) its.push_back(i);
     std::printf("%s: median fraction of the attainable improvement eta_t / eta_star [25%%, 75%%], eta_star = %.4f, eta_t over %ld evaluation episode%s\n",
                 o.plant.c_str(), o.eta_star, o.eval_episodes, o.eval_episodes == 1 ? "" : "s");
-    const int w = o.evaluated ? 20 : 14;  // room for "METHOD/evaluated"
+    const int w = o.evaluated || o.confirmed ? 20 : 14;  // room for "METHOD/evaluated"
     std::printf("%-*s", w, "method");
     for (long i : its) std::printf("  frac%-22ld", i);
     std::printf("  runs\n");
-    // Row kind 0: the best-so-far gain (the values); 1: the best gain evaluated (--evaluated).
+    // Row kind 0: the best-so-far gain (the values); 1: the best gain evaluated (--evaluated);
+    // 2: gaintuned's confirmed best (--confirmed).
+    static const char *const suffix[] = {"", "/evaluated", "/confirmed"};
+    static const int field[] = {-1, EVAL_EVALUATED, EVAL_CONFIRMED};
     for (long mi = 0; mi < nm; ++mi)
-        for (int kind = 0; kind < (o.evaluated ? 2 : 1); ++kind) {
-            const std::string label = o.methods[(size_t)mi].label + (kind ? "/evaluated" : "");
+        for (int kind = 0; kind < 3; ++kind) {
+            if ((kind == 1 && !o.evaluated) || (kind == 2 && !o.confirmed)) continue;
+            const std::string label = o.methods[(size_t)mi].label + suffix[kind];
             std::printf("%-*s", w, label.c_str());
             long n = 0;
             for (long i : its) {
@@ -208,7 +222,7 @@ void print_fraction_summary(const Opts &o, const std::vector<double> &res, const
                 for (long r = 0; r < o.runs; ++r) {
                     size_t t = (size_t)(mi * o.runs + r);
                     const double *row = &res[t * rowlen];
-                    const double eta = kind ? row[(size_t)T + NSTAT + (size_t)(i - 1) * EVAL_FIELDS + EVAL_EVALUATED] : row[i - 1];
+                    const double eta = kind ? row[(size_t)T + NSTAT + (size_t)(i - 1) * EVAL_FIELDS + (size_t)field[kind]] : row[i - 1];
                     if (ok[t]) v.push_back(eta / o.eta_star);
                 }
                 n = (long)v.size();

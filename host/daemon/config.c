@@ -13,8 +13,6 @@
 #define DEF_LINK "lcm://udpm://239.255.76.67:7667?ttl=0"
 #define DEF_HORIZON 2500
 #define DEF_EVALUATIONS 20
-#define DEF_CONFIRM_TOP 2
-#define DEF_CONFIRM_EPISODES 3
 #define DEF_ACK_TIMEOUT_MS 500
 #define DEF_REPORT_TIMEOUT_MS 30000
 #define DEF_RETRIES 3
@@ -32,8 +30,8 @@ void config_default(config *c) {
     for (int i = 0; i < GT_MAX_NX; ++i) c->state_window[i] = c->task_x_limit[i] = INFINITY;
     for (int i = 0; i < GT_MAX_NU; ++i) c->task_u_limit[i] = INFINITY;
     c->evaluations = DEF_EVALUATIONS;
-    c->confirm_top = DEF_CONFIRM_TOP;
-    c->confirm_episodes = DEF_CONFIRM_EPISODES;
+    c->confirm_top = CONFIG_DEFAULT_CONFIRM_TOP;
+    c->confirm_episodes = CONFIG_DEFAULT_CONFIRM_EPISODES;
     gt_tuner_settings_default(&c->tuner); /* one set of defaults for gaintuned and the studies */
     c->ack_timeout_ms = DEF_ACK_TIMEOUT_MS;
     c->report_timeout_ms = DEF_REPORT_TIMEOUT_MS;

@@ -44,6 +44,8 @@ extern "C" {
 #define CONFIG_ERR_MAX 512
 #define CONFIG_CONFIRM_TOP_MAX 8
 #define CONFIG_CONFIRM_EPISODES_MAX 16
+#define CONFIG_DEFAULT_CONFIRM_TOP 2      /* [tuner] confirm_top */
+#define CONFIG_DEFAULT_CONFIRM_EPISODES 3 /* [tuner] confirm_episodes */
 
 typedef struct config {
     char path[CONFIG_STR_MAX];        /* the file it was read from */
