@@ -155,47 +155,18 @@ static void test_a_daemon_journal_replays_through_the_calibrated_study_pipeline_
 
 /* ---- c journaled, reported and reproduced ----------------------------------------------------- */
 
-/* A monitor on the status URL: the posterior_scale of every tuner status heard. */
-typedef struct monitor {
-    pthread_t th;
-    volatile int quit;
-    link_t *lk;
-    int n;                    /* statuses decoded */
-    int n_scale;              /* of them with a finite posterior_scale */
-    double scale;             /* the last finite one */
-    int n_other;              /* finite ones that differ from the first finite one */
-    link_msg m;
-} monitor;
+/* The posterior_scale of every tuner status a monitor heard. */
+typedef struct scales {
+    int n_scale; /* statuses with a finite posterior_scale */
+    double scale; /* the first finite one */
+    int n_other; /* finite ones that differ from it */
+} scales;
 
-static void *monitor_main(void *arg) {
-    monitor *mo = arg;
-    while (!mo->quit) {
-        if (link_recv(mo->lk, &mo->m, 20) != 1 || mo->m.type != FWI_MSG_TUNER_STATUS) continue;
-        gtmsg_tuner_status_t ts;
-        if (fwi_msg_decode(FWI_MSG_TUNER_STATUS, mo->m.payload, mo->m.len, &ts) != FWI_OK) continue;
-        mo->n++;
-        if (!isfinite(ts.posterior_scale)) continue;
-        if (mo->n_scale++ && ts.posterior_scale != mo->scale) mo->n_other++;
-        if (mo->n_scale == 1) mo->scale = ts.posterior_scale;
-    }
-    return NULL;
-}
-
-static void monitor_start(monitor *mo, const char *status_url) {
-    memset(mo, 0, sizeof *mo);
-    link_error le;
-    char u[128];
-    snprintf(u, sizeof u, "lcm://%s", status_url);
-    mo->lk = link_open(u, LINK_ROLE_MONITOR, &le);
-    if (!mo->lk) fail_msg("monitor link: %s", le.text);
-    assert_int_equal(pthread_create(&mo->th, NULL, monitor_main, mo), 0);
-}
-
-static void monitor_stop(monitor *mo) {
-    sleep_us(200000); /* the last statuses on their way */
-    mo->quit = 1;
-    pthread_join(mo->th, NULL);
-    link_close(mo->lk);
+static void note_scale(status_monitor *mo, const gtmsg_tuner_status_t *ts) {
+    scales *sc = mo->user;
+    if (!isfinite(ts->posterior_scale)) return;
+    if (sc->n_scale++ && ts->posterior_scale != sc->scale) sc->n_other++;
+    if (sc->n_scale == 1) sc->scale = ts->posterior_scale;
 }
 
 /* The whole output of a file (static buffer). */
@@ -218,14 +189,13 @@ static void test_the_session_journals_c_reports_it_and_a_resume_reproduces_it(vo
     write_config(extra);
     snprintf(out_path, sizeof out_path, "%s/out.txt", dir);
     static rig r;
-    static monitor mo;
-    monitor_start(&mo, status_url);
+    static status_monitor mo;
+    static scales sc;
+    memset(&sc, 0, sizeof sc);
+    status_monitor_start(&mo, status_url, note_scale, &sc);
     rig_start(&r);
     char err[DAEMON_ERR_MAX] = "";
-    run_out = fopen(out_path, "w");
-    daemon_result res = run(DAEMON_CRASH_AFTER_EVAL, 3, err);
-    fclose(run_out);
-    run_out = NULL;
+    daemon_result res = run_into(out_path, DAEMON_CRASH_AFTER_EVAL, 3, err);
     assert_int_equal(res, DAEMON_STOPPED);
     read_journal();
     assert_true(jr.scale.present);
@@ -237,12 +207,9 @@ static void test_the_session_journals_c_reports_it_and_a_resume_reproduces_it(vo
     snprintf(line, sizeof line, "posterior scale c=%.6g (calibrated), coverage ", c);
     if (!strstr(slurp(out_path), line)) fail_msg("no '%s' in the output", line);
     /* resumed: c recomputed from the same log, the same; the C record is not written again */
-    run_out = fopen(out_path, "w");
-    res = run(DAEMON_CRASH_NONE, 0, err);
-    fclose(run_out);
-    run_out = NULL;
+    res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r);
-    monitor_stop(&mo);
+    status_monitor_stop(&mo);
     if (res != DAEMON_DONE) fail_msg("resume: %s", err);
     check_journal_sane(8);
     assert_true(jr.scale.c == c);
@@ -251,9 +218,9 @@ static void test_the_session_journals_c_reports_it_and_a_resume_reproduces_it(vo
     if (!strstr(slurp(out_path), line)) fail_msg("no '%s' in the summary", line);
     /* the tuner status carries c once the domain is set up, and nothing else */
     assert_true(mo.n > 8);
-    assert_true(mo.n_scale > 8);
-    assert_true(mo.scale == c);
-    assert_int_equal(mo.n_other, 0);
+    assert_true(sc.n_scale > 8);
+    assert_true(sc.scale == c);
+    assert_int_equal(sc.n_other, 0);
 }
 
 /* Replaces the journal's C record by one with c (a valid checksum). */

@@ -30,54 +30,13 @@ static char out_path[300];
 
 /* ---- a monitor on the status URL: the last tuner status heard ------------------------------ */
 
-typedef struct monitor {
-    pthread_t th;
-    volatile int quit;
-    link_t *lk;
-    int n;                     /* statuses decoded */
-    gtmsg_tuner_status_t last;
-    link_msg m;
-} monitor;
+static gtmsg_tuner_status_t last_status;
 
-static void *monitor_main(void *arg) {
-    monitor *mo = arg;
-    while (!mo->quit) {
-        if (link_recv(mo->lk, &mo->m, 20) != 1 || mo->m.type != FWI_MSG_TUNER_STATUS) continue;
-        gtmsg_tuner_status_t ts;
-        if (fwi_msg_decode(FWI_MSG_TUNER_STATUS, mo->m.payload, mo->m.len, &ts) != FWI_OK) continue;
-        mo->last = ts;
-        mo->n++;
-    }
-    return NULL;
+static void keep_last(status_monitor *mo, const gtmsg_tuner_status_t *ts) {
+    (void)mo;
+    last_status = *ts;
 }
 
-static void monitor_start(monitor *mo, const char *status_url) {
-    memset(mo, 0, sizeof *mo);
-    link_error le;
-    char u[128];
-    snprintf(u, sizeof u, "lcm://%s", status_url);
-    mo->lk = link_open(u, LINK_ROLE_MONITOR, &le);
-    if (!mo->lk) fail_msg("monitor link: %s", le.text);
-    assert_int_equal(pthread_create(&mo->th, NULL, monitor_main, mo), 0);
-}
-
-static void monitor_stop(monitor *mo) {
-    sleep_us(200000); /* the last statuses on their way */
-    mo->quit = 1;
-    pthread_join(mo->th, NULL);
-    link_close(mo->lk);
-}
-
-/* One session on a fresh rig with the scale table; its stdout in out_path. */
-static daemon_result run_logged(rig *r, daemon_crash_point cp, int at, char *err) {
-    run_out = fopen(out_path, "w");
-    assert_non_null(run_out);
-    daemon_result res = run(cp, at, err);
-    fclose(run_out);
-    run_out = NULL;
-    (void)r;
-    return res;
-}
 
 /* The summary line (the last best_cost= line) of out_path. */
 static void last_line(char *dst, size_t cap) {
@@ -115,7 +74,7 @@ static void test_the_best_is_the_least_mean_not_the_luckiest_episode(void **s) {
     static rig r;
     write_config2(TUNER_OFF, NULL);
     rig_start(&r);
-    daemon_result res = run_logged(&r, DAEMON_CRASH_NONE, 0, err);
+    daemon_result res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r);
     if (res != DAEMON_DONE) fail_msg("%s", err);
     check_journal_sane(8);
@@ -152,7 +111,7 @@ static void test_the_best_is_the_least_mean_not_the_luckiest_episode(void **s) {
     factor[w_eval][0] = 0.3;
     rig_start(&r);
     r.x0_scale = scale_by_table;
-    res = run_logged(&r, DAEMON_CRASH_NONE, 0, err);
+    res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r);
     if (res != DAEMON_DONE) fail_msg("%s", err);
     check_journal_sane(8);
@@ -203,7 +162,7 @@ static void test_a_crash_in_the_confirmation_resumes_without_running_or_counting
     static rig r;
     write_config2(TUNER_ON, NULL);
     rig_start(&r);
-    daemon_result res = run_logged(&r, DAEMON_CRASH_NONE, 0, err);
+    daemon_result res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r);
     if (res != DAEMON_DONE) fail_msg("%s", err);
     read_journal();
@@ -220,7 +179,7 @@ static void test_a_crash_in_the_confirmation_resumes_without_running_or_counting
         assert_int_equal(jr.n_confirm, points[p] == DAEMON_CRASH_CONFIRM_AFTER_SEND ? 1 : 2);
         assert_false(jr.ended);
         assert_int_equal(run(points[p], 5, err), DAEMON_STOPPED);
-        res = run_logged(&r, DAEMON_CRASH_NONE, 0, err);
+        res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
         rig_stop(&r);
         if (res != DAEMON_DONE) fail_msg("crash point %d: %s", points[p], err);
         check_journal_sane(8);
@@ -250,22 +209,22 @@ static void test_aborts_and_costs_above_three_references_are_hard_confirmations_
     snprintf(out_path, sizeof out_path, "%s/out.txt", dir);
     char err[DAEMON_ERR_MAX] = "", want[400], got[4096];
     static rig r;
-    static monitor mo;
+    static status_monitor mo;
     char status_url[96], extra[160];
     snprintf(status_url, sizeof status_url, "udpm://239.255.76.67:%d?ttl=0",
              40000 + (int)(getpid() % 20000));
     snprintf(extra, sizeof extra, "status_url = %s\n", status_url);
     write_config2(TUNER_ON "\ncost_budget = 0", extra); /* evaluation 5 completes above 3 J_ref */
-    monitor_start(&mo, status_url);
+    status_monitor_start(&mo, status_url, keep_last, NULL);
     luck_reset();
     factor[3][0] = 100;
     factor[5][0] = 3;
     factor[1][1] = 100;
     rig_start(&r);
     r.x0_scale = scale_by_table;
-    daemon_result res = run_logged(&r, DAEMON_CRASH_NONE, 0, err);
+    daemon_result res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r);
-    monitor_stop(&mo);
+    status_monitor_stop(&mo);
     if (res != DAEMON_DONE) fail_msg("%s", err);
     check_journal_sane(8);
     const double J1 = jr.evals[0].J;
@@ -294,10 +253,10 @@ static void test_aborts_and_costs_above_three_references_are_hard_confirmations_
     assert_int_equal(jr.end_hard, hard);
     /* the tuner status: the last one (done) carries the count and the confirmed best */
     assert_true(mo.n > 0);
-    assert_int_equal(mo.last.state, 4);
-    assert_int_equal(mo.last.n_hard, hard);
+    assert_int_equal(last_status.state, 4);
+    assert_int_equal(last_status.n_hard, hard);
     char best[32];
-    snprintf(best, sizeof best, "best_cost=%.6g ", mo.last.best_cost);
+    snprintf(best, sizeof best, "best_cost=%.6g ", last_status.best_cost);
     assert_int_equal(strncmp(got, best, strlen(best)), 0);
     /* the journal printer shows the V and X records */
     char cmd[1200];
@@ -322,7 +281,7 @@ static void test_a_finished_journal_without_confirmations_resumes_into_them(void
     assert_int_equal(jr.n_confirm, 0);
     write_config2(TUNER_ON, NULL);
     int before = r.n_gains_msgs;
-    daemon_result res = run_logged(&r, DAEMON_CRASH_NONE, 0, err);
+    daemon_result res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r);
     if (res != DAEMON_DONE) fail_msg("%s", err);
     check_journal_sane(8);

@@ -1,7 +1,7 @@
-/* The fixtures of the daemon tests (daemon_test.c, daemon_calib_test.c): the in-process rig
- * (daemon_rig.h) on a link of the test's own (real LCM on a loopback port of its own, or a CAN
- * socketpair), a synthetic system-ID log, the config, and a session run in-process. Included
- * once per test executable. */
+/* The fixtures of the daemon tests (daemon_test.c, daemon_calib_test.c, daemon_confirm_test.c):
+ * the in-process rig (daemon_rig.h) on a link of the test's own (real LCM on a loopback port of
+ * its own, or a CAN socketpair), a synthetic system-ID log, the config, a session run
+ * in-process, and a monitor on the session's status URL. Included once per test executable. */
 #ifndef GT_TEST_DAEMON_FIXTURE_H
 #define GT_TEST_DAEMON_FIXTURE_H
 
@@ -120,6 +120,15 @@ static daemon_result run(daemon_crash_point cp, int crash_eval, char *err) {
     return daemon_run(&o, err, DAEMON_ERR_MAX);
 }
 
+/* run with the session's output into the file at path (overwritten). */
+static inline daemon_result run_into(const char *path, daemon_crash_point cp, int crash_eval, char *err) {
+    if (!(run_out = fopen(path, "w"))) fail_msg("cannot write %s", path);
+    const daemon_result res = run(cp, crash_eval, err);
+    fclose(run_out);
+    run_out = NULL;
+    return res;
+}
+
 static journal jr;
 
 static void read_journal(void) {
@@ -196,6 +205,51 @@ static inline void confirmed_line(const journal *j, uint32_t nominal_eval, doubl
              "eta=%.4f evaluations=%d hard=%d", g[b].mean, g[b].n,
              g[b].n > 1 ? sqrt(g[b].ss / (g[b].n - 1)) : NAN, nominal, dof ? sqrt(ss / dof) : NAN,
              eta, j->n_evals, hard_of(j, ref));
+}
+
+/* A monitor on a status URL (the daemon's status_url): on its own thread it decodes every tuner
+ * status and hands it to on_status (n counts them). Static storage: the thread reads it. */
+typedef struct status_monitor {
+    pthread_t th;
+    volatile int quit;
+    link_t *lk;
+    int n; /* statuses decoded */
+    link_msg m;
+    void (*on_status)(struct status_monitor *mo, const gtmsg_tuner_status_t *ts);
+    void *user;
+} status_monitor;
+
+static inline void *status_monitor_main(void *arg) {
+    status_monitor *mo = arg;
+    while (!mo->quit) {
+        if (link_recv(mo->lk, &mo->m, 20) != 1 || mo->m.type != FWI_MSG_TUNER_STATUS) continue;
+        gtmsg_tuner_status_t ts;
+        if (fwi_msg_decode(FWI_MSG_TUNER_STATUS, mo->m.payload, mo->m.len, &ts) != FWI_OK) continue;
+        mo->n++;
+        mo->on_status(mo, &ts);
+    }
+    return NULL;
+}
+
+static inline void status_monitor_start(status_monitor *mo, const char *status_url,
+                                        void (*on_status)(status_monitor *, const gtmsg_tuner_status_t *),
+                                        void *user) {
+    memset(mo, 0, sizeof *mo);
+    mo->on_status = on_status;
+    mo->user = user;
+    link_error le;
+    char u[128];
+    snprintf(u, sizeof u, "lcm://%s", status_url);
+    mo->lk = link_open(u, LINK_ROLE_MONITOR, &le);
+    if (!mo->lk) fail_msg("monitor link: %s", le.text);
+    assert_int_equal(pthread_create(&mo->th, NULL, status_monitor_main, mo), 0);
+}
+
+static inline void status_monitor_stop(status_monitor *mo) {
+    sleep_us(200000); /* the last statuses on their way */
+    mo->quit = 1;
+    pthread_join(mo->th, NULL);
+    link_close(mo->lk);
 }
 
 #endif

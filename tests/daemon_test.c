@@ -155,10 +155,7 @@ static void test_aborted_episodes_tell_steps_and_final_state_and_have_no_best(vo
     char err[DAEMON_ERR_MAX] = "";
     char out_path[300];
     snprintf(out_path, sizeof out_path, "%s/out.txt", dir);
-    run_out = fopen(out_path, "w");
-    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
-    fclose(run_out);
-    run_out = NULL;
+    daemon_result res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r);
     if (res != DAEMON_DONE) fail_msg("result %d: %s", res, err);
     check_journal_sane(8);
@@ -218,10 +215,7 @@ static void test_without_lqr_cost_the_sysid_gain_is_measured_once_as_etas_refere
     static rig r2;
     rig_start(&r2);
     snprintf(out_path, sizeof out_path, "%s/out.txt", dir);
-    run_out = fopen(out_path, "w");
-    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
-    fclose(run_out);
-    run_out = NULL;
+    daemon_result res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r2);
     if (res != DAEMON_DONE) fail_msg("resume: %s", err);
     check_journal_sane(8);
@@ -263,10 +257,7 @@ static void test_a_cost_budget_stops_dear_episodes_and_they_are_told_censored(vo
     r.on_gains = note_budget; /* before any gains: the session identifies its model first */
     char err[DAEMON_ERR_MAX] = "", out_path[300];
     snprintf(out_path, sizeof out_path, "%s/out.txt", dir);
-    run_out = fopen(out_path, "w");
-    daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
-    fclose(run_out);
-    run_out = NULL;
+    daemon_result res = run_into(out_path, DAEMON_CRASH_NONE, 0, err);
     rig_stop(&r);
     if (res != DAEMON_DONE) fail_msg("result %d: %s", res, err);
     check_journal_sane(8);
