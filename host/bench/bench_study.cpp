@@ -22,10 +22,12 @@
 //      tuning cost), J_e its cost re-run on the evaluation seed e_r (common random numbers with
 //      J_LQR, and no winner's-curse from picking the luckiest noisy episode). Best-so-far, as in
 //      the paper's plots. An aborting re-run costs max(J + (H − s)·x_sᵀQx_s, 2·J_LQR); with no
-//      completed episode yet η uses the penalty. --eval-episodes N: J_e and J_LQR are the means
-//      over N evaluation seeds (e_r and N − 1 more, common to both); the tuner's reference (its
-//      penalty floor, the cost budget, the hard-episode count) stays J_LQR on e_r. The tuner's penalty_floor is 2·J_LQR: when the
+//      completed episode yet η uses the penalty. The tuner's penalty_floor is 2·J_LQR: when the
 //      MAP LQR aborts, the penalty derived from it never undercuts the nominal design.
+//      --eval-episodes N: J_e and J_LQR are the means over N evaluation seeds (e_r and N − 1
+//      more, common to both); the tuner's reference (its penalty floor, the cost budget, the
+//      hard-episode count) stays J_LQR on e_r. --evaluated and --confirmed measure, in the same
+//      way, the best gain evaluated so far and the best gaintuned's confirmation would pick.
 // Diagnostics: --verbose prints each run's MAP model, K_MAP against the nominal K and how K_MAP
 // does on the task; --no-quantize records the system-ID log without the Qube encoders (a
 // diagnostic only: the studies keep the rig's sensors); --experiment random|rig, --amplitude,
