@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Signed sessions end to end (PROTOCOL.md §5): gaintune-rig --key-file and gaintuned with
 # [rig] key_file run whole tuning sessions over LCM and over serial; then the probe:
-#  - an lcm-logplayer replay of the recorded LCM session onto a freshly started rig: nothing
-#    taken (no gains accepted, the rig stays SAFE), every replayed message counted as an auth
-#    failure by the rig;
+#  - an lcm-logplayer replay of the recorded LCM session's host messages onto a freshly started
+#    rig: nothing taken (no gains accepted, the rig stays SAFE), every recorded gains message
+#    counted as an auth failure by the rig;
 #  - the same replay during a second live session, plus forged unsigned gains, heartbeats, acks,
 #    reports and statuses (gaintune-linkcat): the live session completes with exactly its own
 #    episodes accepted; the daemon refuses the replayed and forged rig messages (counted by
@@ -30,6 +30,20 @@ mkcfg() { # NAME LINK [extra sed]
       -e "s#^rig_id = 1#rig_id = 1\nkey_file = $OUT/rig.key#" "$@" configs/furuta_lcm.ini > "$OUT/$name.ini"
 }
 final_ok() { tail -n 1 "$1" | grep -Eq "$(summary_re "$EVALS")"; }
+# Events on channel $2 in the LCM log $1 (each: sync word, event number, time, channel and data
+# lengths, channel, data).
+lcm_count() {
+  python3 - "$1" "$2" <<'PY'
+import struct, sys
+b, n, i = open(sys.argv[1], 'rb').read(), 0, 0
+while i + 28 <= len(b):
+    sync, _, _, cl, dl = struct.unpack('>IqqII', b[i:i + 28])
+    if sync != 0xEDA1DA01: sys.exit('bad sync at byte %d' % i)
+    n += b[i + 28:i + 28 + cl].decode() == sys.argv[2]
+    i += 28 + cl + dl
+print(n)
+PY
+}
 sent() { echo $(( $(journal_dump "$1" | grep "^E " | grep -vc " seq=0 ") + $(journal_dump "$1" | grep -c "^[NV] ") )); }  # gains sent: evaluations (pre-check rejections are not), the nominal gain and the confirmation episodes
 
 # --- the key file is refused when others can read it ---
@@ -54,10 +68,12 @@ lcm-logger --lcm-url='$URL' -q -f '$OUT/session.lcm' > /dev/null 2>&1 & lg=\$!
 sleep 0.3
 timeout 120 '$BIN/gaintuned' --config '$OUT/lcm.ini' > '$OUT/lcm.out' 2> '$OUT/lcm.err'; echo \$? > '$OUT/lcm.rc'
 kill -TERM \$sim; wait \$sim; sleep 0.2; kill -INT \$lg; wait \$lg
-# 2. the recording replayed onto a freshly started rig (no host)
+# 2. the recording's host messages (gains, heartbeats) replayed onto a freshly started rig (no
+#    host), once the rig has its link open (its banner); without the rig's own stream of states
+#    the replay is no burst a loopback socket could drop from
 '$BIN/gaintune-rig' --device sim:furuta --homing teleport --link 'lcm://$URL' --key-file '$OUT/rig.key' > '$OUT/replay.sim' 2>&1 & sim=\$!
-sleep 0.3
-lcm-logplayer -s 4 --lcm-url='$URL' '$OUT/session.lcm' > /dev/null 2>&1
+for i in \$(seq 100); do grep -q '^gaintune-rig: furuta rig' '$OUT/replay.sim' && break; sleep 0.1; done
+lcm-logplayer -s 4 -e '^(GT_GAINS|GT_HOST_HEARTBEAT)\$' --lcm-url='$URL' '$OUT/session.lcm' > /dev/null 2>&1
 sleep 0.3; kill -TERM \$sim; wait \$sim
 # 3. a live session (real time: ~1 s per episode) while the recording is replayed and
 #    forgeries are sent, both once the daemon has its link open (1 s after its start; its set-up
@@ -87,10 +103,11 @@ NS
     'grep -q "signed session: 0 restarts, refused 0 unsigned, 0 bad tag, 0 other session, 0 stale" "$OUT/lcm.err"'
   check "LCM: the session was recorded ($(stat -c %s "$OUT/session.lcm" 2>/dev/null) bytes)" '[ -s "$OUT/session.lcm" ]'
   # every replayed gains message is refused on its tag (replayed heartbeats add to the count when
-  # the player gets to them before the rig is stopped)
+  # the player gets to them before the rig is stopped); the gains played are those recorded
   acc=$(field "$OUT/replay.sim" accepted); auth=$(field "$OUT/replay.sim" auth)
-  check "replay onto a fresh rig: 0 gains accepted ($acc), the replayed messages counted as auth failures ($auth)" \
-    '[ "$acc" = 0 ] && [ "${auth:-0}" -ge "$nsent" ]'
+  played=$(lcm_count "$OUT/session.lcm" GT_GAINS)
+  check "replay onto a fresh rig: 0 gains accepted ($acc), the $played recorded gains counted as auth failures ($auth)" \
+    '[ "$acc" = 0 ] && [ "${played:-0}" -ge 1 ] && [ "${auth:-0}" -ge "$played" ]'
   rc=$(cat "$OUT/live.rc" 2>/dev/null || echo x)
   check "replay + forgeries during a live session: it completes $EVALS evaluations (exit $rc)" \
     '[ "$rc" = 0 ] && final_ok "$OUT/live.out"'
