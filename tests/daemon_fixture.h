@@ -93,6 +93,7 @@ static int setup(void **s) {
 
 static int teardown(void **s) {
     (void)s;
+    rig_stop_all(); /* the rig of a test that failed before its rig_stop */
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     return system(cmd) == 0 ? 0 : -1;

@@ -179,6 +179,12 @@ static void *rig_main(void *arg) {
     return NULL;
 }
 
+/* The rigs started and not yet stopped: a test that fails between rig_start_on and rig_stop
+ * leaves its rig running, and rig_stop_all (the fixtures' teardown) stops it, so that it does not
+ * answer the next test's daemon. */
+#define RIG_LIVE_MAX 8
+static rig *rig_live[RIG_LIVE_MAX];
+
 /* Starts rig r on url (rig role) with options o (NULL: rig_opts_default). */
 static void rig_start_on(rig *r, const char *url, const rig_opts *o) {
     memset(r, 0, sizeof *r);
@@ -207,12 +213,21 @@ static void rig_start_on(rig *r, const char *url, const rig_opts *o) {
     fwi_ctrl_io io = {rig_send, rig_reset, r};
     assert_int_equal(fwi_ctrl_init(&r->ctrl, &c, &io, mono_us()), FWI_OK);
     assert_int_equal(pthread_create(&r->th, NULL, rig_main, r), 0);
+    for (int i = 0; i < RIG_LIVE_MAX; ++i)
+        if (!rig_live[i]) { rig_live[i] = r; break; }
 }
 
 static void rig_stop(rig *r) {
     r->quit = 1;
     pthread_join(r->th, NULL);
     link_close(r->lk);
+    for (int i = 0; i < RIG_LIVE_MAX; ++i)
+        if (rig_live[i] == r) rig_live[i] = NULL;
+}
+
+static inline void rig_stop_all(void) {
+    for (int i = 0; i < RIG_LIVE_MAX; ++i)
+        if (rig_live[i]) rig_stop(rig_live[i]);
 }
 
 #endif

@@ -431,7 +431,7 @@ static void test_stop_request_puts_the_rig_in_safe_and_the_session_resumes(void 
     /* run() clears stop_flag first; the rig sets it after its third report */
     daemon_result res = run(DAEMON_CRASH_NONE, 0, err);
     assert_int_equal(res, DAEMON_STOPPED);
-    sleep_us(100000);
+    for (int i = 0; i < 300 && r.final_mode != FWI_MODE_SAFE; ++i) sleep_us(10000); /* up to 3 s */
     assert_int_equal(r.final_mode, FWI_MODE_SAFE);
     r.stop_after_reports = 0;
     res = run(DAEMON_CRASH_NONE, 0, err);
